@@ -1,0 +1,200 @@
+"""Throughput benchmarks: numbers a reader can reproduce with ``python -m plancomm bench``."""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from .env.core import NUM_ACTIONS, GridConfig, GridCore
+from .env.pettingzoo import GridWorldParallelEnv
+
+BATCH_SIZES = (1, 64, 1024, 8192)
+
+
+def _timed(step: Callable[[], int], seconds: float, warmup: int = 3) -> float:
+    """Call ``step`` (which returns the env-steps it took) for about ``seconds``; steps/s."""
+    for _ in range(warmup):
+        step()
+    done, start = 0, time.perf_counter()
+    while True:
+        done += step()
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return done / elapsed
+
+
+def bench_pettingzoo(config: GridConfig, seconds: float, seed: int = 0) -> float:
+    """Steps per second of the ParallelEnv, one env at a time, random actions, with resets."""
+    env = GridWorldParallelEnv(
+        grid_size=config.grid_size,
+        vision_range=config.vision_range,
+        max_cycles=config.max_cycles,
+        obs_encoding=config.obs_encoding,
+    )
+    env.reset(seed=seed)
+    actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=(4096, 2)).tolist()
+    cursor = 0
+
+    def chunk() -> int:
+        nonlocal cursor
+        for _ in range(256):
+            a0, a1 = actions[cursor % 4096]
+            cursor += 1
+            env.step({"agent_0": a0, "agent_1": a1})
+            if not env.agents:
+                env.reset()
+        return 256
+
+    return _timed(chunk, seconds)
+
+
+def bench_batched(config: GridConfig, num_envs: int, seconds: float, seed: int = 0) -> float:
+    """Env-steps per second of the batched core: random actions, auto-reset, observations."""
+    core = GridCore(config, num_envs=num_envs, seed=seed)
+    core.reset()
+    gen = torch.Generator().manual_seed(seed)
+    steps = max(1, 16384 // num_envs)
+
+    @torch.inference_mode()
+    def chunk() -> int:
+        for _ in range(steps):
+            actions = torch.randint(0, NUM_ACTIONS, (num_envs, 2), generator=gen)
+            core.step_autoreset(actions)
+        return steps * num_envs
+
+    return _timed(chunk, seconds)
+
+
+def run_benchmarks(
+    config: GridConfig, seconds: float = 1.5, batch_sizes: tuple[int, ...] = BATCH_SIZES
+) -> dict:
+    """All environment benchmarks, measured in one run, with the machine they ran on."""
+    torch.set_num_threads(1)
+    return {
+        "env_pettingzoo_steps_per_s": round(bench_pettingzoo(config, seconds)),
+        "env_batched_steps_per_s": {
+            str(b): round(bench_batched(config, b, seconds)) for b in batch_sizes
+        },
+        "env": {
+            "grid_size": config.grid_size,
+            "vision_range": config.vision_range,
+            "obs_encoding": config.obs_encoding,
+        },
+        "seconds_per_measurement": seconds,
+        "cpu_count": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "torch_version": torch.__version__,
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+    }
+
+
+def format_table(result: dict) -> str:
+    """A readable table of :func:`run_benchmarks`'s result."""
+    env = result["env"]
+    view = "full view" if env["vision_range"] is None else f"vision range {env['vision_range']}"
+    lines = [
+        f"plancomm bench: {env['grid_size']}x{env['grid_size']} grid, {view}, "
+        f"{env['obs_encoding']} observations; {result['cpu_count']} cores, "
+        f"{result['torch_threads']} torch thread(s), torch {result['torch_version']}",
+        f"{'what':<44}{'env-steps/s':>14}",
+        f"{'PettingZoo ParallelEnv, one env at a time':<44}"
+        f"{result['env_pettingzoo_steps_per_s']:>14,}",
+    ]
+    for b, rate in result["env_batched_steps_per_s"].items():
+        lines.append(f"{f'batched core, B = {b}':<44}{rate:>14,}")
+    return "\n".join(lines)
+
+
+def _ldc_config(config: GridConfig, num_envs: int):
+    from .train import Config
+
+    return Config(
+        model="ldc", grid_size=config.grid_size, vision_range=config.vision_range,
+        max_cycles=config.max_cycles, obs_encoding=config.obs_encoding, scheme="episode",
+        num_envs=num_envs,
+    )  # fmt: skip
+
+
+def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float:
+    """Agent-steps per second of LDC trained the way a PettingZoo tutorial would: the
+    ParallelEnv stepped one environment at a time, batch-1 forward passes, and the paper's
+    update at the end of every episode (the same loss as the batched trainer)."""
+    from .agents.common import FrameStack, sample_categorical
+    from .train import a2c_loss, discounted_returns, make_agent
+
+    cfg = _ldc_config(config, 1)
+    torch.manual_seed(seed)
+    agent = make_agent(cfg)
+    opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
+    env = GridWorldParallelEnv(
+        grid_size=config.grid_size, vision_range=config.vision_range,
+        max_cycles=config.max_cycles, obs_encoding=config.obs_encoding,
+    )  # fmt: skip
+    gen = torch.Generator().manual_seed(seed)
+    episode_seed = seed
+
+    def one_episode() -> int:
+        nonlocal episode_seed
+        episode_seed += 1
+        obs, _ = env.reset(seed=episode_seed)
+        stack = FrameStack(1, config.obs_dim, cfg.frames, torch.device("cpu"))
+        stack.reset(torch.as_tensor(np.stack([obs["agent_0"], obs["agent_1"]]))[None])
+        heard = torch.zeros(1, 2, 1, dtype=torch.long)
+        records: list[dict] = []
+        while env.agents:
+            with torch.no_grad():
+                out = agent(stack.buffer, heard)
+                actions = sample_categorical(out.action_logits, gen)
+                messages = sample_categorical(out.message_logits, gen)
+            obs, rewards, terms, _, _ = env.step(
+                {"agent_0": int(actions[0, 0]), "agent_1": int(actions[0, 1])}
+            )
+            records.append({
+                "stack": stack.buffer, "received": heard, "actions": actions,
+                "messages": messages, "reward": torch.tensor([rewards["agent_0"]]),
+            })  # fmt: skip
+            stack.push(torch.as_tensor(np.stack([obs["agent_0"], obs["agent_1"]]))[None])
+            heard = messages.flip(1)
+        batch = {k: torch.stack([r[k] for r in records]) for k in records[0]}
+        batch["valid"] = torch.ones(len(records), 1, dtype=torch.bool)
+        batch["returns"] = (
+            discounted_returns(batch["reward"], batch["valid"].float(), cfg.gamma)
+            .unsqueeze(-1).expand(-1, -1, 2)
+        )  # fmt: skip
+        loss, _, _ = a2c_loss(agent, batch, cfg)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        return len(records)
+
+    return _timed(one_episode, seconds)
+
+
+def bench_train_batched(
+    config: GridConfig, seconds: float, num_envs: int = 4096, seed: int = 0
+) -> float:
+    """Agent-steps per second of the same agent and update on the batched core: ``num_envs``
+    episodes in lockstep per update (the ``episode`` scheme), updates included."""
+    from .train import Runner, a2c_loss, collect_episodes, make_agent
+
+    cfg = _ldc_config(config, num_envs)
+    torch.manual_seed(seed)
+    agent = make_agent(cfg)
+    opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
+    runner = Runner(agent, cfg, num_envs, seed=seed)
+
+    def one_update() -> int:
+        batch = collect_episodes(runner)
+        loss, _, n_valid = a2c_loss(agent, batch, cfg)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        return int(batch["valid"].sum())
+
+    return _timed(one_update, seconds)

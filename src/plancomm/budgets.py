@@ -1,0 +1,86 @@
+"""The three compute budgets of the book, in one table.
+
+``smoke`` is for CI and nbmake (every notebook in about a minute), ``quick`` the classroom
+default (minutes per notebook, enough to show the paper's effects) and ``paper`` the full
+reproduction. A notebook calls :func:`get_budget`, which reads ``PLANCOMM_BUDGET``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+ENV_VAR = "PLANCOMM_BUDGET"
+DEFAULT_BUDGET = "quick"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much compute one run of a chapter may spend."""
+
+    name: str
+    """``smoke``, ``quick`` or ``paper``."""
+    summary: str
+    """What the budget is for, in a line."""
+    eval_episodes: int
+    """Episodes to evaluate a fixed policy (random, scripted or trained) per setting."""
+    animation_steps: int
+    """Longest episode replay drawn as an animation in the book."""
+    bench_seconds: float
+    """Wall-clock seconds each throughput measurement of ``plancomm bench`` runs for."""
+    seeds: int
+    """Independent training runs (seeds) per experiment."""
+    train_env_steps_small: int
+    """Training length, in environment steps, on grids up to 6 x 6."""
+    train_env_steps_large: int
+    """Training length, in environment steps, on the 10 x 10 and 15 x 15 grids."""
+
+    def train_env_steps(self, grid_size: int) -> int:
+        """Training length for a grid of side ``grid_size``."""
+        return self.train_env_steps_small if grid_size <= 6 else self.train_env_steps_large
+
+
+BUDGETS: dict[str, Budget] = {
+    "smoke": Budget(
+        name="smoke",
+        summary="CI and nbmake: every notebook in about a minute, numbers not meaningful",
+        eval_episodes=256,
+        animation_steps=12,
+        bench_seconds=0.2,
+        seeds=1,
+        train_env_steps_small=20_000,
+        train_env_steps_large=20_000,
+    ),
+    "quick": Budget(
+        name="quick",
+        summary="classroom default: minutes per notebook, shows the paper's effects",
+        eval_episodes=8192,
+        animation_steps=40,
+        bench_seconds=1.5,
+        seeds=2,
+        train_env_steps_small=1_000_000,
+        train_env_steps_large=5_000_000,
+    ),
+    "paper": Budget(
+        name="paper",
+        summary="the full reproduction: the paper's settings, several seeds",
+        eval_episodes=100_000,
+        animation_steps=60,
+        bench_seconds=3.0,
+        seeds=5,
+        train_env_steps_small=3_000_000,
+        train_env_steps_large=20_000_000,
+    ),
+}
+
+
+def get_budget(name: str | None = None) -> Budget:
+    """The budget called ``name``; without a name, the one ``PLANCOMM_BUDGET`` names (default
+    ``quick``). An unknown name is a ValueError that lists the known ones."""
+    if name is None:
+        name = os.environ.get(ENV_VAR, DEFAULT_BUDGET).strip() or DEFAULT_BUDGET
+    try:
+        return BUDGETS[name]
+    except KeyError:
+        source = f"{ENV_VAR}={name!r}" if name == os.environ.get(ENV_VAR) else repr(name)
+        raise ValueError(f"unknown budget {source}: choose one of {', '.join(BUDGETS)}") from None

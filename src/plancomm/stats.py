@@ -1,0 +1,128 @@
+"""Statistics for few-seed RL results: bootstrap confidence intervals, the interquartile mean,
+and the test of independence and mutual information behind the protocol tables (1-2).
+
+Seeds of emergent-communication runs are often bimodal, so the book reports per-seed values
+beside every mean. A small NumPy bootstrap replaces rliable (whose pins clash with pandas 3).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+
+def iqm(values: Sequence[float] | np.ndarray) -> float:
+    """Interquartile mean: the mean of the middle 50% of the values (25% trimmed each side,
+    fractional end points weighted, as in Agarwal et al. 2021)."""
+    x = np.sort(np.asarray(values, dtype=float).ravel())
+    n = x.size
+    if n == 0:
+        raise ValueError("iqm of an empty sequence")
+    lo, hi = 0.25 * n, 0.75 * n
+    weights = np.clip(np.minimum(np.arange(1, n + 1), hi) - np.maximum(np.arange(n), lo), 0, 1)
+    return float((weights * x).sum() / weights.sum())
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A point estimate with a bootstrap confidence interval."""
+
+    estimate: float
+    low: float
+    high: float
+
+
+def bootstrap_ci(
+    values: Sequence[float] | np.ndarray,
+    statistic: Callable[[np.ndarray], float] = np.mean,
+    confidence: float = 0.95,
+    resamples: int = 5000,
+    seed: int = 0,
+) -> Interval:
+    """Percentile bootstrap interval of ``statistic`` over ``values`` (e.g. one value per
+    seed). Same inputs and seed, same interval."""
+    x = np.asarray(values, dtype=float).ravel()
+    if x.size == 0:
+        raise ValueError("bootstrap_ci of an empty sequence")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, x.size, size=(resamples, x.size))
+    stats = np.array([statistic(x[row]) for row in idx])
+    alpha = (1 - confidence) / 2
+    return Interval(
+        float(statistic(x)), float(np.quantile(stats, alpha)), float(np.quantile(stats, 1 - alpha))
+    )
+
+
+def stratified_bootstrap_ci(
+    groups: Sequence[Sequence[float]],
+    statistic: Callable[[np.ndarray], float] = np.mean,
+    confidence: float = 0.95,
+    resamples: int = 5000,
+    seed: int = 0,
+) -> Interval:
+    """Bootstrap interval of ``statistic`` over the pooled values of several groups (e.g.
+    seeds of several tasks), resampling within each group so every group keeps its size."""
+    arrays = [np.asarray(g, dtype=float).ravel() for g in groups]
+    if not arrays or any(a.size == 0 for a in arrays):
+        raise ValueError("stratified_bootstrap_ci needs non-empty groups")
+    rng = np.random.default_rng(seed)
+    pooled = np.concatenate(arrays)
+    stats = np.empty(resamples)
+    for r in range(resamples):
+        stats[r] = statistic(np.concatenate([a[rng.integers(0, a.size, a.size)] for a in arrays]))
+    alpha = (1 - confidence) / 2
+    return Interval(
+        float(statistic(pooled)),
+        float(np.quantile(stats, alpha)),
+        float(np.quantile(stats, 1 - alpha)),
+    )
+
+
+@dataclass(frozen=True)
+class Independence:
+    """Pearson's chi-square test of independence and the mutual information of a table."""
+
+    chi2: float
+    dof: int
+    p_value: float
+    mutual_information_bits: float
+
+
+def chi2_sf(x: float, dof: int) -> float:
+    """Survival function of the chi-square distribution, ``P(X > x)``."""
+    if dof <= 0:
+        return float("nan")
+    return float(torch.special.gammaincc(torch.tensor(dof / 2.0), torch.tensor(x / 2.0)))
+
+
+def independence(counts: Sequence[Sequence[float]] | np.ndarray) -> Independence:
+    """Test whether rows (e.g. the message received) and columns (the action taken) of a
+    contingency table of counts are independent; rows or columns of zeros are dropped."""
+    table = np.asarray(counts, dtype=float)
+    if table.ndim != 2 or (table < 0).any():
+        raise ValueError(f"counts must be a 2-d table of non-negative counts, got {table!r}")
+    table = table[table.sum(1) > 0][:, table.sum(0) > 0]
+    n = table.sum()
+    if n == 0 or min(table.shape) < 2:
+        return Independence(0.0, 0, float("nan"), 0.0)
+    expected = table.sum(1, keepdims=True) * table.sum(0, keepdims=True) / n
+    chi2 = float(((table - expected) ** 2 / expected).sum())
+    dof = (table.shape[0] - 1) * (table.shape[1] - 1)
+    p = table / n
+    nz = p > 0
+    mi = float((p[nz] * np.log2(p[nz] / (expected[nz] / n))).sum())
+    return Independence(chi2, dof, chi2_sf(chi2, dof), max(mi, 0.0))
+
+
+def conditional_distribution(counts: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """Rows of a count table normalised to probabilities (NaN for an empty row)."""
+    table = np.asarray(counts, dtype=float)
+    totals = table.sum(1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(totals > 0, table / totals, math.nan)
