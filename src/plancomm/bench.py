@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import platform
 import time
@@ -14,6 +15,7 @@ from .env.core import NUM_ACTIONS, GridConfig, GridCore
 from .env.pettingzoo import GridWorldParallelEnv
 
 BATCH_SIZES = (1, 64, 1024, 8192)
+TRAIN_BATCH = 256  # episodes per update of the batched-trainer benchmark
 
 
 def _timed(step: Callable[[], int], seconds: float, warmup: int = 3) -> float:
@@ -30,12 +32,7 @@ def _timed(step: Callable[[], int], seconds: float, warmup: int = 3) -> float:
 
 def bench_pettingzoo(config: GridConfig, seconds: float, seed: int = 0) -> float:
     """Steps per second of the ParallelEnv, one env at a time, random actions, with resets."""
-    env = GridWorldParallelEnv(
-        grid_size=config.grid_size,
-        vision_range=config.vision_range,
-        max_cycles=config.max_cycles,
-        obs_encoding=config.obs_encoding,
-    )
+    env = GridWorldParallelEnv(**dataclasses.asdict(config))
     env.reset(seed=seed)
     actions = np.random.default_rng(seed).integers(0, NUM_ACTIONS, size=(4096, 2)).tolist()
     cursor = 0
@@ -75,11 +72,18 @@ def run_benchmarks(
 ) -> dict:
     """All environment benchmarks, measured in one run, with the machine they ran on."""
     torch.set_num_threads(1)
+    loop = bench_train_loop(config, seconds)
+    batched = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH)
     return {
         "env_pettingzoo_steps_per_s": round(bench_pettingzoo(config, seconds)),
         "env_batched_steps_per_s": {
             str(b): round(bench_batched(config, b, seconds)) for b in batch_sizes
         },
+        # Agent-steps: one agent acting once; a joint env step is two agent-steps.
+        "train_loop_agent_steps_per_s": round(2 * loop),
+        "train_batched_agent_steps_per_s": round(2 * batched),
+        "train_batched_over_loop": round(batched / loop, 1),
+        "train_batched_num_envs": TRAIN_BATCH,
         "env": {
             "grid_size": config.grid_size,
             "vision_range": config.vision_range,
@@ -108,6 +112,14 @@ def format_table(result: dict) -> str:
     ]
     for b, rate in result["env_batched_steps_per_s"].items():
         lines.append(f"{f'batched core, B = {b}':<44}{rate:>14,}")
+    lines += [
+        f"{'what':<44}{'agent-steps/s':>14}",
+        f"{'LDC training, PettingZoo loop, batch 1':<44}"
+        f"{result['train_loop_agent_steps_per_s']:>14,}",
+        f"{'LDC training, batched core, B = ' + str(result['train_batched_num_envs']):<44}"
+        f"{result['train_batched_agent_steps_per_s']:>14,}",
+        f"batched trainer / loop trainer: {result['train_batched_over_loop']}x",
+    ]
     return "\n".join(lines)
 
 
@@ -132,10 +144,7 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
     torch.manual_seed(seed)
     agent = make_agent(cfg)
     opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
-    env = GridWorldParallelEnv(
-        grid_size=config.grid_size, vision_range=config.vision_range,
-        max_cycles=config.max_cycles, obs_encoding=config.obs_encoding,
-    )  # fmt: skip
+    env = GridWorldParallelEnv(**dataclasses.asdict(config))
     gen = torch.Generator().manual_seed(seed)
     episode_seed = seed
 
@@ -152,7 +161,7 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
                 out = agent(stack.buffer, heard)
                 actions = sample_categorical(out.action_logits, gen)
                 messages = sample_categorical(out.message_logits, gen)
-            obs, rewards, terms, _, _ = env.step(
+            obs, rewards, _, _, _ = env.step(
                 {"agent_0": int(actions[0, 0]), "agent_1": int(actions[0, 1])}
             )
             records.append({
@@ -173,7 +182,7 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
         opt.step()
         return len(records)
 
-    return _timed(one_episode, seconds)
+    return _timed(one_episode, seconds, warmup=1)
 
 
 def bench_train_batched(
@@ -191,10 +200,10 @@ def bench_train_batched(
 
     def one_update() -> int:
         batch = collect_episodes(runner)
-        loss, _, n_valid = a2c_loss(agent, batch, cfg)
+        loss, _, _ = a2c_loss(agent, batch, cfg)
         opt.zero_grad()
         loss.backward()
         opt.step()
         return int(batch["valid"].sum())
 
-    return _timed(one_update, seconds)
+    return _timed(one_update, seconds, warmup=1)

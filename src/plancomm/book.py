@@ -28,7 +28,8 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
     notebook.metadata.setdefault("kernelspec", {
         "name": "python3", "display_name": "Python 3", "language": "python",
     })  # fmt: skip
-    notebook.metadata.setdefault("jupytext", {})["formats"] = "ipynb,py:percent"
+    # The pairing is declared once, in jupytext.toml, not in each notebook's metadata.
+    notebook.metadata.get("jupytext", {}).pop("formats", None)
     previous = os.environ.get(ENV_VAR)
     os.environ[ENV_VAR] = budget
     start = time.perf_counter()

@@ -34,6 +34,10 @@ class Budget:
     """Training length, in environment steps, on grids up to 6 x 6."""
     train_env_steps_large: int
     """Training length, in environment steps, on the 10 x 10 and 15 x 15 grids."""
+    capacity_env_steps: int
+    """Training length of each run of the message-capacity sweep (Table 6)."""
+    agent_eval_episodes: int
+    """Evaluation episodes per trained agent and evaluation condition."""
 
     def train_env_steps(self, grid_size: int) -> int:
         """Training length for a grid of side ``grid_size``."""
@@ -50,6 +54,8 @@ BUDGETS: dict[str, Budget] = {
         seeds=1,
         train_env_steps_small=20_000,
         train_env_steps_large=20_000,
+        capacity_env_steps=10_000,
+        agent_eval_episodes=64,
     ),
     "quick": Budget(
         name="quick",
@@ -60,6 +66,8 @@ BUDGETS: dict[str, Budget] = {
         seeds=2,
         train_env_steps_small=1_000_000,
         train_env_steps_large=5_000_000,
+        capacity_env_steps=300_000,
+        agent_eval_episodes=500,
     ),
     "paper": Budget(
         name="paper",
@@ -70,6 +78,8 @@ BUDGETS: dict[str, Budget] = {
         seeds=5,
         train_env_steps_small=3_000_000,
         train_env_steps_large=20_000_000,
+        capacity_env_steps=1_000_000,
+        agent_eval_episodes=2000,
     ),
 }
 

@@ -90,6 +90,16 @@ def build_parser() -> argparse.ArgumentParser:
                           default="none")  # fmt: skip
     evaluate.add_argument("--seed", type=_non_negative_int, default=12345)
 
+    repro = sub.add_parser("reproduce", help="run the paper's experiments, resumably")
+    repro.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
+    repro.add_argument(
+        "--only", default=None,
+        help="comma-separated experiments: baseline, table3 (also Tables 1-2), table4, table6",
+    )  # fmt: skip
+    repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
+    repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
+    repro.add_argument("--out", default=None, help="results folder (default runs/<budget>)")
+
     book = sub.add_parser("book", help="re-execute the book's chapters into their notebooks")
     book.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
     book.add_argument(
@@ -179,6 +189,33 @@ def _evaluate(args: argparse.Namespace) -> None:
     print(json.dumps(out))
 
 
+def _reproduce(args: argparse.Namespace) -> None:
+    import time
+    from pathlib import Path
+
+    from .budgets import get_budget
+    from .experiments import registry, run_all
+    from .report import table_rows
+
+    budget = get_budget(args.budget)
+    only = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
+    specs = registry(budget, only, args.seeds)
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    root = Path(args.out) if args.out else Path("runs") / budget.name
+    start = time.perf_counter()
+    results = run_all(specs, budget, root, jobs=args.jobs)
+    rows = table_rows(results)
+    (root / "rows.json").write_text(json.dumps(rows, indent=2))
+    print(f"{len(specs)} runs in {root} ({time.perf_counter() - start:.0f} s this call)")
+    for r in rows:
+        print(
+            f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<16} {r['metric']:<24}"
+            f" {r['condition']:<34} paper {r['paper']:7.3f}  ours {r['mean']:7.3f} "
+            f"[{r['ci_low']:.3f}, {r['ci_high']:.3f}]  {r['verdict']}"
+        )
+
+
 def _bench(args: argparse.Namespace) -> None:
     from .bench import format_table, run_benchmarks
     from .budgets import get_budget
@@ -193,8 +230,6 @@ def _bench(args: argparse.Namespace) -> None:
 
 
 def _demo(args: argparse.Namespace) -> None:
-    import numpy as np
-
     from .env import parallel_env
     from .env.core import GridConfig
     from .rollout import RandomPolicy, run_episodes
@@ -206,14 +241,11 @@ def _demo(args: argparse.Namespace) -> None:
     make_policy = {"random": lambda: RandomPolicy(args.seed), "oracle": OraclePolicy}[args.policy]
     env = parallel_env(grid_size=args.grid_size, vision_range=args.vision_range, render_mode="ansi")
     env.reset(seed=args.seed)
-    policy, rng = make_policy(), np.random.default_rng(args.seed)
+    policy = make_policy()
     print(f"step 0\n{env.render()}\n")
     step, reward = 0, 0.0
     while env.agents:
-        if args.policy == "random":
-            a = rng.integers(0, 5, size=2)
-        else:
-            a = policy(None, env.core)[0]
+        a = policy(None, env.core)[0]  # scripted policies read the (one-copy) core
         _, rewards, _, _, _ = env.step({"agent_0": int(a[0]), "agent_1": int(a[1])})
         step += 1
         reward += rewards["agent_0"]
@@ -238,6 +270,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "book": _book,
             "train": _train,
             "evaluate": _evaluate,
+            "reproduce": _reproduce,
         }[args.command](args)
     except ValueError as err:
         print(f"plancomm {args.command}: error: {err}", file=sys.stderr)

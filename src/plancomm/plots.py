@@ -187,6 +187,7 @@ def plot_histograms(
     col: str,
     hue: str | None = None,
     binwidth: float = 1.0,
+    discrete: bool = False,
     log_y: bool = False,
     references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
     xlabel: str | None = None,
@@ -194,7 +195,8 @@ def plot_histograms(
     panel_inches: float = 3.6,
 ) -> Figure:
     """One histogram panel per value of ``col`` (in order of appearance), split by ``hue``;
-    ``references[value]`` lists ``(x, label)`` vertical lines to mark on that panel."""
+    ``references[value]`` lists ``(x, label)`` vertical lines to mark on that panel.
+    ``discrete`` centres one bar on each integer (for counts such as steps)."""
     if data.empty:
         raise ValueError("plot_histograms needs at least one row")
     panels = list(pd.unique(data[col]))
@@ -207,16 +209,24 @@ def plot_histograms(
         sub = data[data[col] == value]
         sns.histplot(
             data=sub, x=x, hue=hue, hue_order=hue_order, stat="probability", common_norm=False,
-            binwidth=binwidth, element="step", alpha=0.25, ax=ax,
-            palette="deep" if hue is not None else None,
+            binwidth=None if discrete else binwidth, discrete=discrete, element="step",
+            alpha=0.25, ax=ax, palette="deep" if hue is not None else None,
         )  # fmt: skip
         if log_y:
             ax.set_yscale("log")
-        for k, (ref_x, label) in enumerate((references or {}).get(value, ())):
+        refs = (references or {}).get(value, ())
+        if refs:  # head room above the bars for the labels
+            bottom, top = ax.get_ylim()
+            ax.set_ylim(bottom, top * (6.0 if log_y else 1.25))
+        x_lo, x_hi = ax.get_xlim()
+        for k, (ref_x, label) in enumerate(refs):
             ax.axvline(ref_x, color="0.2", ls="--", lw=1.2)
+            right_half = ref_x > (x_lo + x_hi) / 2  # label on the side with more room
             ax.annotate(  # labels stacked downwards so that close lines stay readable
-                label, (ref_x, 0.97 - 0.09 * k), xycoords=("data", "axes fraction"), ha="right",
-                va="top", fontsize="small", xytext=(-4, 0), textcoords="offset points",
+                label, (ref_x, 0.97 - 0.09 * k), xycoords=("data", "axes fraction"),
+                ha="right" if right_half else "left", va="top", fontsize="small",
+                xytext=(-4 if right_half else 4, 0), textcoords="offset points",
+                bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8},
             )  # fmt: skip
         ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel(xlabel or x)

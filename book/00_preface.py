@@ -1,0 +1,299 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Communicating Plans, Not Percepts: a reproduction book
+#
+# ## Preface
+#
+# This book reproduces, chapter by chapter, the paper *Communicating Plans, Not Percepts:
+# Scalable Multi-Agent Coordination with Embodied World Models* by Brennen A. Hill, Mant Koh En
+# Wei and Thangavel Jishnuanandh (NeurIPS 2025 workshops). The paper asks a question that
+# every designer of cooperative agents meets sooner or later:
+#
+# > A central question in Multi-Agent Reinforcement Learning (MARL) is whether to engineer
+# > communication protocols or learn them end-to-end.
+#
+# It answers it with a small, carefully controlled experiment: two agents on a grid must
+# occupy two distinct goals, and they may talk. We rebuild that experiment from the text of
+# the paper: the environment, the three kinds of agent, the trainer and every table. Each
+# chapter is a notebook that quotes the paper next to the code implementing it, runs the code,
+# and compares what comes out with what the paper reports. Where the paper is ambiguous we say
+# so, choose a reading, and name it.
+#
+# This preface says what the paper claims, introduces its three agents, explains how the book
+# is organised and how to run it, and suggests how to teach from it.
+
+# %%
+import dataclasses
+
+import pandas as pd
+import torch
+
+from plancomm import paper, plots
+from plancomm.book import chapters
+from plancomm.budgets import BUDGETS, get_budget
+from plancomm.cli import main as plancomm_cli
+from plancomm.env import GridConfig
+from plancomm.rollout import RandomPolicy, run_episodes
+
+torch.set_num_threads(1)
+plots.set_style()
+
+budget = get_budget()
+print(f"this run uses the {budget.name!r} budget: {budget.summary}")
+
+# %% [markdown]
+# ## What the paper claims
+#
+# The abstract states the result in one sentence:
+#
+# > Our experiments reveal that while emergent communication is viable in simple settings, the
+# > engineered, world model-based approach shows superior performance, sample efficiency, and
+# > scalability as complexity increases.
+#
+# The evidence for "scalability" is Table 5 of the paper: success rates in partially observable
+# grids of side 10 and 15, with a vision range of 2 cells and a 200-step limit, for an agent that
+# does not communicate, for learned one-bit messages (LDC) and for Intention Communication. All
+# numbers the book quotes from the paper live in one module, `plancomm.paper`, so that no
+# chapter retypes them. Here is Table 5 as data, and as a picture.
+
+# %%
+table5 = pd.DataFrame(
+    [
+        {
+            "setting": setting.split(" ")[0],
+            "model": paper.MODEL_NAMES[model],
+            "success_rate": rate,
+        }
+        for (setting, model), rate in paper.table5().items()
+    ]
+)
+table5.pivot(index="model", columns="setting", values="success_rate").loc[
+    list(paper.MODEL_NAMES.values())
+]
+
+# %%
+fig = plots.plot_success_bars(
+    table5, xlabel="grid (partially observable, vision range 2)",
+    ylabel="success rate reported in the paper", title="The paper's Table 5",
+)  # fmt: skip
+
+# %% [markdown]
+# **Figure 1.** The paper's headline result (its Table 5), drawn from `plancomm.paper.table5()`:
+# success rates of the three agents on partially observable $10 \times 10$ and $15 \times 15$
+# grids. These are the paper's numbers, not ours yet; Chapter 6 measures our own and puts them
+# next to these bars. Intention Communication stays near the top as the grid grows, the
+# one-bit protocol falls, and the agent without messages never succeeds.
+
+# %%
+t5 = paper.table5()
+for grid in ("10x10", "15x15"):
+    setting = f"{grid} PO vision 2"
+    print(
+        f"{grid}: no communication {t5[(setting, 'nocomm')]:.1%}, "
+        f"LDC {t5[(setting, 'ldc')]:.1%}, Intention Communication {t5[(setting, 'ic')]:.1%}"
+    )
+
+# %% [markdown]
+# Two smaller claims come before it. In the fully observable $6 \times 6$ grid, LDC's messages
+# carry information: the receiver's action distribution depends on the bit it receives (Tables
+# 1 and 2) and replacing every message by 0 costs a little success (Table 3); under partial
+# observability the gap grows (Table 4). And in the appendix, LDC converges only with the
+# smallest message space (Table 6). The ablation numbers, from the same module:
+
+# %%
+pd.DataFrame(
+    [dataclasses.asdict(n) for n in paper.numbers("3") + paper.numbers("4")]
+).drop(columns=["note"])
+
+# %%
+converged = [k for k, ok in paper.TABLE_6_CONVERGED.items() if ok]
+print(
+    f"Table 6: {len(converged)} of {len(paper.TABLE_6_CONVERGED)} message configurations "
+    f"converged to more than 1% success: "
+    + ", ".join(f"range 0-{k - 1} with {m} token(s)" for k, m in converged)
+)
+print("Where the paper disagrees with itself:", paper.TABLE_6_NOTES)
+
+# %% [markdown]
+# ## The three agents
+#
+# All three agents are trained the same way, with advantage actor-critic (A2C) updated at the
+# end of every episode, and all three read the same observation: the last four frames of what
+# they see. They differ only in what passes between them.
+#
+# **The baseline without communication.** Each agent maps its stacked observations to an action
+# through a small multilayer perceptron (sizes in the table below), and nothing else. Under partial
+# observability an agent that cannot see a goal has no way to learn where it is, or which goal
+# its teammate is heading for. The paper reports that it "fails to learn a successful policy".
+# It is the control: whatever the other agents achieve beyond it is due to their messages.
+# (Chapter 2.)
+#
+# **Learned Direct Communication (LDC).** The emergent protocol. Each policy outputs an action
+# *and* a message, and conditions on the message its teammate sent one step earlier:
+#
+# > $\pi_{\theta_i}(a_t^{(i)}, m_t^{(i)} | o_t^{(i)}, m_{t-1}^{(j)})$ ... We keep the message
+# > space minimal to facilitate learning: a single binary value, $m_t^{(i)} \in \{0, 1\}$.
+#
+# Nothing says what a 0 or a 1 means; the meaning must emerge from the team reward alone. The
+# hope is a convention such as "0: I am taking the first goal". (Chapters 3 and 4.)
+#
+# **Intention Communication.** The engineered protocol. Each agent carries a small learned world
+# model, the *Imagined Trajectory Generation Module* (ITGM): from a latent encoding of its
+# observation and the last message it received, it rolls its own policy forward for a few
+# imagined steps through a learned latent transition. The *Message Generation Network* (MGN)
+# then summarises that imagined plan with self-attention and emits a message of several discrete
+# symbols. The agent tells its teammate not what it sees but what it is about to do:
+#
+# > An agent first generates an internal mental simulation of its future trajectory, and then
+# > compresses this plan into a message for its teammate.
+#
+# (Chapter 5, and the scaling experiment in Chapter 6.) The paper's hyperparameters (its
+# Table 7) fix the sizes:
+
+# %%
+pd.Series(paper.HYPERPARAMETERS, name="value").rename_axis("hyperparameter").to_frame()
+
+# %% [markdown]
+# ## How the book is organised
+#
+# The chapters follow the paper's order. Each one quotes the section it implements, builds or
+# calls the code, runs an experiment at the chosen budget, compares the result with the
+# paper's number, and ends with exercises. Reusable code lives in the `plancomm` package (the
+# environment in `plancomm.env`, figures in `plancomm.plots`, the paper's numbers in
+# `plancomm.paper`), so the notebooks stay short and every piece of logic is tested once.
+# The book is being written in order; the table below checks which chapters exist in this
+# checkout.
+
+# %%
+PLAN = [
+    ("00", "Preface: the claims, the agents, how to use the book", "Abstract, Table 5"),
+    ("01", "The environment: the Dec-POMDP, drawn and measured", "Section 3, Figure 1"),
+    ("02", "A2C and the no-communication baseline", "Section 3.3, Table 5 (baseline)"),
+    ("03", "Learned direct communication: protocol and ablations", "Section 4, Tables 1-4"),
+    ("04", "LDC message capacity", "Appendix, Table 6"),
+    ("05", "Intention Communication: the ITGM and the MGN", "Section 5"),
+    ("06", "Scaling to 10x10 and 15x15", "Section 6, Table 5"),
+    ("07", "The reproduction report", "all tables"),
+]
+written = {path.name[:2]: path.name for path in chapters()}
+pd.DataFrame(
+    [
+        {
+            "chapter": number,
+            "title": title,
+            "reproduces": source,
+            "file": written.get(number, ""),
+            "status": "written" if number in written else "being written",
+        }
+        for number, title, source in PLAN
+    ]
+).set_index("chapter")
+
+# %%
+print("chapters in this checkout:", ", ".join(sorted(written)) or "none")
+
+# %% [markdown]
+# ## How to run it
+#
+# Everything runs on a CPU. From the root of the repository:
+#
+# ```bash
+# python -m pip install -r environment.txt      # everything, the plancomm package included
+# PLANCOMM_BUDGET=quick jupyter lab             # then open book/00_preface.ipynb
+# ```
+#
+# The committed notebooks already carry the outputs of a `quick` run, so you can read them
+# without running anything. Every chapter reads a **budget** with `get_budget()`, which looks
+# at the environment variable `PLANCOMM_BUDGET` (default `quick`). The budget decides how many
+# episodes are evaluated, how long animations are and how long benchmarks run (later chapters
+# add training lengths). There are three:
+
+# %%
+pd.DataFrame([dataclasses.asdict(b) for b in BUDGETS.values()]).set_index("name")
+
+# %% [markdown]
+# `smoke` exists so that the tests can execute every notebook quickly; its numbers are not
+# meant to be read. `quick` is the classroom setting: a few minutes per chapter, enough to see
+# the paper's effects. `paper` is the full reproduction at the paper's settings.
+#
+# The command line does the rest; it calls the same functions the notebooks call:
+#
+# ```bash
+# python -m plancomm book --budget quick     # re-execute every chapter into its .ipynb
+# python -m plancomm book --only 00,01       # ... or only some chapters
+# python -m pytest                           # the unit tests, plus every notebook at smoke
+# python -m plancomm bench                   # environment throughput (steps per second)
+# python -m plancomm demo                    # play one episode and print it as text
+# ```
+#
+# Each chapter is a pair of files: `book/NN_name.py` (the source, in jupytext's percent format,
+# which diffs and reviews well) and `book/NN_name.ipynb` (the same chapter with its outputs).
+# Edit either in Jupyter and jupytext keeps the other in sync. Here is what `demo` prints for
+# a $6 \times 6$ grid, called from Python instead of the shell:
+
+# %%
+status = plancomm_cli(
+    ["demo", "--grid-size", "6", "--vision-range", "none", "--episodes", str(budget.eval_episodes)]
+)
+print("exit status:", status)
+
+# %% [markdown]
+# ## How to teach from it
+#
+# The book was written to be taught from. A course of five sessions of about 90 minutes each
+# could run like this:
+#
+# | Session | Chapters | Topic | In class |
+# |---|---|---|---|
+# | 1 | 00, 01 | Dec-POMDPs; the environment; floor and ceiling | Run Chapter 1 live; Exercises 1-3 |
+# | 2 | 02 | Actor-critic, the learning-rate schedule, the baseline | Train the baseline at `quick`; why does it fail? |
+# | 3 | 03, 04 | Emergent communication; reading a protocol; ablations | Compare conditional tables with the paper's |
+# | 4 | 05 | World models: the ITGM and the MGN, equation by equation | Trace one forward pass by hand |
+# | 5 | 06, 07 | Scaling; what a reproduction can and cannot show | Discuss the report; plan a follow-up experiment |
+#
+# **Exercises.** Every chapter ends with two or three exercises. Each has a solution folded
+# under a "Solution" marker; ask students to commit to an answer before they unfold it. The
+# exercises are of three kinds: a small computation by hand checked in code, a measurement
+# that tests an explanation, and a short piece of code (a policy, an ablation) whose result
+# has to be explained.
+#
+# **What students need.** Python with NumPy and pandas; enough PyTorch to read a module and a
+# training step; the basics of reinforcement learning (returns, policy gradients, the idea of a
+# baseline or critic); and the paper itself, which is short. A laptop is enough: the `quick`
+# budget keeps every chapter within minutes on a CPU. The `paper` budget is for homework or an
+# overnight run, and the results it produces are what the reproduction report compares with
+# the paper.
+#
+# **A suggestion for discussion.** The paper's argument is that structure (a world model, a
+# plan) beats emergence when coordination gets hard. A reproduction lets students ask how much
+# of a result is the idea and how much is the setup: the reward, the observation encoding, the
+# budget. Chapter 1 gives a first example, which takes one line to check: a policy that moves
+# at random, on the same $10 \times 10$ grid with vision 2, against the paper's trained
+# baseline.
+
+# %%
+random_stats = run_episodes(
+    RandomPolicy(seed=0), GridConfig(grid_size=10, vision_range=2), budget.eval_episodes, seed=0
+)
+print(
+    f"random actions, 10x10, vision 2: {random_stats.success_rate:.2%} success over "
+    f"{budget.eval_episodes} episodes; the paper's trained no-communication baseline: "
+    f"{t5[('10x10 PO vision 2', 'nocomm')]:.1%}"
+)
+
+# %% [markdown]
+# Why a policy trained to succeed could end up below chance, and whether ours does, is a good
+# question to carry into Chapter 2.
