@@ -56,7 +56,10 @@ def test_trunk_has_table7_architecture():
     # Table 7: two hidden layers of 64 units with ReLU.
     trunk = Trunk(32)
     assert len(trunk.layers) == 2
-    assert [(layer.in_features, layer.out_features) for layer in trunk.layers] == [(32, 64), (64, 64)]
+    assert [(layer.in_features, layer.out_features) for layer in trunk.layers] == [
+        (32, 64),
+        (64, 64),
+    ]
     out = trunk(_obs(5, 32))
     assert out.shape == (5, 2, 64)
     assert bool((out >= 0).all())  # after a ReLU
@@ -98,7 +101,9 @@ def test_changing_agent0_weights_leaves_agent1_output_unchanged():
     assert not torch.allclose(after[:, 0], before[:, 0])
 
 
-@pytest.mark.parametrize("make", [lambda: NoCommAgent(8, 2), lambda: LDCAgent(8, 2, message_range=5, message_count=3)])
+@pytest.mark.parametrize(
+    "make", [lambda: NoCommAgent(8, 2), lambda: LDCAgent(8, 2, message_range=5, message_count=3)]
+)
 def test_agents_share_no_weights(make):
     """Perturbing every agent-0 slice of every parameter changes agent 0's outputs only, and
     agent 1's loss sends no gradient into agent 0's slices."""
@@ -145,7 +150,9 @@ def test_agent_input_of_one_agent_does_not_reach_the_other():
 def _manual_trunk(agent, x):
     h = x
     for layer in agent.trunk.layers:
-        h = torch.relu(torch.stack([h[:, i] @ layer.weight[i] + layer.bias[i] for i in range(2)], 1))
+        h = torch.relu(
+            torch.stack([h[:, i] @ layer.weight[i] + layer.bias[i] for i in range(2)], 1)
+        )
     return h
 
 

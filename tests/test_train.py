@@ -431,11 +431,10 @@ def test_config_rejects_bad_values(field, value):
         Config(**{field: value})
 
 
-@pytest.mark.xfail(strict=True, reason="Config accepts a value that makes training fail or "
-                   "misbehave later: hidden=0 (ZeroDivisionError in make_agent), layers=0 "
-                   "(shape error in the first forward), max_grad_norm<=0 (clip_grad_norm_ "
-                   "with a negative max norm flips the gradient's sign)")  # fmt: skip
-@pytest.mark.parametrize(("field", "value"), [("hidden", 0), ("layers", 0), ("max_grad_norm", -1.0)])
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("hidden", 0), ("layers", 0), ("max_grad_norm", -1.0), ("max_grad_norm", 0.0)],
+)
 def test_config_rejects_unusable_network_settings(field, value):
     with pytest.raises(ValueError, match=field):
         Config(**{field: value})
@@ -533,8 +532,11 @@ def test_save_and_load_run_round_trip(tmp_path):
     run = tmp_path / "run"
     save_run(result, run, evaluation)
     assert sorted(p.name for p in run.iterdir()) == [
-        "checkpoint.pt", "config.json", "eval.json", "metrics.csv",
-    ]  # fmt: skip  (atomic writes leave no temporary files behind)
+        "checkpoint.pt",
+        "config.json",
+        "eval.json",
+        "metrics.csv",
+    ]  # atomic writes leave no temporary files behind
     assert json.loads((run / "config.json").read_text()) == cfg.to_dict()
     assert json.loads((run / "eval.json").read_text()) == evaluation
     with (run / "metrics.csv").open() as fh:
@@ -577,9 +579,10 @@ def test_every_torch_load_passes_weights_only_true():
                 and node.func.value.id == "torch"
             ):
                 kw = {k.arg: k.value for k in node.keywords}
-                ok = isinstance(kw.get("weights_only"), ast.Constant) and kw[
-                    "weights_only"
-                ].value is True
+                ok = (
+                    isinstance(kw.get("weights_only"), ast.Constant)
+                    and kw["weights_only"].value is True
+                )
                 calls.append((f"{path.name}:{node.lineno}", ok))
     assert calls, "expected at least the torch.load of load_run"
     assert all(ok for _, ok in calls), calls
@@ -602,3 +605,9 @@ def test_rolling_a2c_nocomm_learns_a_3x3_grid():
         assert greedy["success_rate"] > rand.success_rate + 0.15, (seed, greedy)
         assert sampled["mean_return"] > rand.ret.mean() + 0.4, (seed, sampled)
         assert sampled["avg_steps"] < rand.mean_steps_to_success - 5, (seed, sampled)
+
+
+def test_shuffle_ablation_needs_two_environments():
+    cfg = Config(model="ldc", grid_size=4)
+    with pytest.raises(ValueError, match="shuffle"):
+        evaluate(make_agent(cfg), cfg, episodes=1, ablate="shuffle")

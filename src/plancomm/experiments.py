@@ -35,6 +35,10 @@ SETTINGS: dict[str, dict] = {
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
 EXPERIMENTS = ("baseline", "table3", "table4", "table6")
+#: The capacity sweep runs under the rolling scheme only: 20 message spaces x seeds is the
+#: largest sweep of the book, and the episode scheme does not train even the 1-bit model
+#: within the sweep's budget (book chapter 04 shows the measurement behind this choice).
+TABLE6_SCHEMES = ("rolling",)
 #: (mode, ablation) pairs evaluated for every run that talks; no-comm runs need only "none".
 EVAL_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "zero"), ("greedy", "zero"),
@@ -89,25 +93,29 @@ def registry(budget: Budget, only: Iterable[str] | None = None, seeds: int | Non
     if n_seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {n_seeds}")
     specs: list[RunSpec] = []
-    for scheme in SCHEME_SETTINGS:
-        for seed in range(n_seeds):
-            steps = budget.train_env_steps(6)
-            if "baseline" in chosen:
-                for setting in ("6x6 FO", "6x6 PO vision 3"):
-                    specs.append(RunSpec("baseline", "nocomm", setting, scheme, seed, steps))
-            if "table3" in chosen:
-                specs.append(RunSpec("table3", "ldc", "6x6 FO", scheme, seed, steps))
-            if "table4" in chosen:
-                specs.append(RunSpec("table4", "ldc", "6x6 PO vision 3", scheme, seed, steps))
-            if "table6" in chosen:
-                for k in CAPACITY_RANGES:
-                    for m in CAPACITY_COUNTS:
-                        specs.append(
-                            RunSpec(
-                                "table6", "ldc", "6x6 FO", scheme, seed,
-                                budget.capacity_env_steps, k, m,
-                            )
-                        )  # fmt: skip
+    steps = budget.train_env_steps(6)
+    for experiment in EXPERIMENTS:  # registry order: experiment, scheme, seed
+        if experiment not in chosen:
+            continue
+        schemes = TABLE6_SCHEMES if experiment == "table6" else tuple(SCHEME_SETTINGS)
+        for scheme in schemes:
+            for seed in range(n_seeds):
+                if experiment == "baseline":
+                    for setting in ("6x6 FO", "6x6 PO vision 3"):
+                        specs.append(RunSpec("baseline", "nocomm", setting, scheme, seed, steps))
+                elif experiment == "table3":
+                    specs.append(RunSpec("table3", "ldc", "6x6 FO", scheme, seed, steps))
+                elif experiment == "table4":
+                    specs.append(RunSpec("table4", "ldc", "6x6 PO vision 3", scheme, seed, steps))
+                else:
+                    for k in CAPACITY_RANGES:
+                        for m in CAPACITY_COUNTS:
+                            specs.append(
+                                RunSpec(
+                                    "table6", "ldc", "6x6 FO", scheme, seed,
+                                    budget.capacity_env_steps, k, m,
+                                )
+                            )  # fmt: skip
     return specs
 
 

@@ -20,7 +20,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from matplotlib.ticker import PercentFormatter
+from matplotlib.ticker import EngFormatter, PercentFormatter
 
 from .env.render import AGENT_COLORS, GOAL_COLOR, render_rgb
 
@@ -231,4 +231,133 @@ def plot_histograms(
         ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel(xlabel or x)
         ax.set_ylabel(ylabel)
+    return fig
+
+
+def _reference_lines(ax: Axes, refs: Sequence[tuple[float, str]]) -> None:
+    """Dashed horizontal lines at ``y`` with their labels at the right end of the panel,
+    above the line or, near the top of the panel, below it."""
+    bottom, top = ax.get_ylim()
+    for ref_y, label in refs:
+        ax.axhline(ref_y, color="0.35", ls="--", lw=1.1, zorder=1)
+        below = ref_y > bottom + 0.9 * (top - bottom)
+        ax.annotate(
+            label, (0.99, ref_y), xycoords=("axes fraction", "data"), ha="right",
+            va="top" if below else "bottom", fontsize="small", color="0.25",
+            xytext=(0, -2 if below else 2), textcoords="offset points",
+        )  # fmt: skip
+
+
+def plot_lr_schedules(
+    data: pd.DataFrame,
+    x: str = "progress",
+    y: str = "lr",
+    hue: str = "schedule",
+    log_y: bool = True,
+    xlabel: str = "training progress (fraction of the env-step budget)",
+    ylabel: str = "learning rate",
+) -> Figure:
+    """Learning rate against training progress, one line per value of ``hue`` (in order of
+    appearance), on a log scale by default so that the floors can be read."""
+    if data.empty:
+        raise ValueError("plot_lr_schedules needs at least one row")
+    fig, ax = plt.subplots(figsize=(7.0, 3.6), layout="constrained")
+    order = list(pd.unique(data[hue]))
+    sns.lineplot(data=data, x=x, y=y, hue=hue, hue_order=order, style=hue, style_order=order,
+                 ax=ax, palette="deep", errorbar=None, lw=2)  # fmt: skip
+    if log_y:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    sns.move_legend(ax, "lower left", title=None, frameon=True)
+    return fig
+
+
+def plot_learning_curves(
+    data: pd.DataFrame,
+    x: str = "env_steps",
+    y: str = "success_rate",
+    col: str = "setting",
+    hue: str = "scheme",
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str = "environment steps",
+    ylabel: str = "training success rate",
+    percent: bool = True,
+    panel_inches: float = 4.2,
+) -> Figure:
+    """Learning curves, one panel per value of ``col`` and one line per value of ``hue``: the
+    mean over the rows at each ``x`` (e.g. one per seed) with a 95% bootstrap CI band.
+    ``references[value]`` lists ``(y, label)`` horizontal lines for that panel."""
+    if data.empty:
+        raise ValueError("plot_learning_curves needs at least one row")
+    panels = list(pd.unique(data[col]))
+    hue_order = list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
+        sub = data[data[col] == value]
+        sns.lineplot(
+            data=sub, x=x, y=y, hue=hue, hue_order=hue_order, errorbar=("ci", 95), seed=0,
+            ax=ax, palette="deep", legend=k == len(panels) - 1,
+        )  # fmt: skip
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+        if percent:
+            ax.set_ylim(-0.02, 1.05)
+            ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        _reference_lines(ax, (references or {}).get(value, ()))
+        ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+    legend_ax = axes.flat[len(panels) - 1]
+    sns.move_legend(legend_ax, "upper left", bbox_to_anchor=(1.0, 1.0), title=hue,
+                    frameon=False)  # fmt: skip
+    return fig
+
+
+def plot_seed_results(
+    data: pd.DataFrame,
+    x: str = "setting",
+    y: str = "success_rate",
+    hue: str = "scheme",
+    col: str | None = None,
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str = "setting",
+    ylabel: str = "success rate",
+    percent: bool = True,
+    panel_inches: float = 4.0,
+) -> Figure:
+    """One dot per row (e.g. per seed) and, beside the dots, the mean with its 95% bootstrap
+    CI, grouped by ``x`` and coloured by ``hue``; one panel per value of ``col`` (if given).
+    ``references[panel]`` (``None`` without ``col``) lists ``(y, label)`` horizontal lines."""
+    if data.empty:
+        raise ValueError("plot_seed_results needs at least one row")
+    panels = list(pd.unique(data[col])) if col is not None else [None]
+    order, hue_order = list(pd.unique(data[x])), list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
+        sub = data if col is None else data[data[col] == value]
+        sns.stripplot(
+            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order, dodge=True,
+            jitter=0.12, alpha=0.55, size=6, palette="deep", ax=ax, legend=False,
+        )  # fmt: skip
+        sns.pointplot(
+            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order, dodge=0.4,
+            errorbar=("ci", 95), seed=0, linestyle="none", marker="D", markersize=7,
+            capsize=0.08, palette="deep", ax=ax, legend=k == len(panels) - 1,
+        )  # fmt: skip
+        if percent:
+            ax.set_ylim(-0.02, 1.08)
+            ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        _reference_lines(ax, (references or {}).get(value, ()))
+        if value is not None:
+            ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+    sns.move_legend(axes.flat[len(panels) - 1], "upper left", bbox_to_anchor=(1.0, 1.0),
+                    title=hue, frameon=False)  # fmt: skip
     return fig

@@ -16,8 +16,9 @@ import torch
 
 
 def iqm(values: Sequence[float] | np.ndarray) -> float:
-    """Interquartile mean: the mean of the middle 50% of the values (25% trimmed each side,
-    fractional end points weighted, as in Agarwal et al. 2021)."""
+    """Interquartile mean: the mean of the middle 50% of the values, 25% trimmed each side
+    with fractional end points weighted (rliable trims whole values instead; the two agree
+    when the number of values is a multiple of 4)."""
     x = np.sort(np.asarray(values, dtype=float).ravel())
     n = x.size
     if n == 0:

@@ -38,11 +38,12 @@ import torch
 from torch import nn
 
 from .agents.common import FrameStack, log_prob_entropy, sample_categorical
+from .agents.intention import IntentionAgent
 from .agents.ldc import LDCAgent
 from .agents.nocomm import NoCommAgent
 from .env.core import GridConfig, GridCore
 
-MODELS = ("nocomm", "ldc")
+MODELS = ("nocomm", "ldc", "ic")
 SCHEMES = ("episode", "rolling")
 ABLATIONS = ("none", "zero", "one", "shuffle", "random")
 
@@ -104,6 +105,11 @@ class Config:
     """K, symbols per message token (LDC: 2, a single bit)."""
     message_count: int = 1
     """M, message tokens per step (LDC: 1)."""
+    horizon: int = 3
+    """H, the ITGM's imagined steps (Intention Communication only; Table 7)."""
+    straight_through: bool = True
+    """Intention Communication: let the message loss reach pi_act through the imagined
+    actions (straight-through estimator), as the paper's step 7 says."""
     seed: int = 0
     """Seeds the weights, the environments and every sample."""
     eval_episodes: int = 1000
@@ -115,7 +121,8 @@ class Config:
 
     def __post_init__(self) -> None:
         checks = {
-            "model": (self.model in (*MODELS, "ic"), "one of nocomm, ldc, ic"),
+            "model": (self.model in MODELS, "one of nocomm, ldc, ic"),
+            "horizon": (self.horizon >= 1, ">= 1"),
             "scheme": (self.scheme in SCHEMES, "'episode' or 'rolling'"),
             "num_envs": (isinstance(self.num_envs, int) and self.num_envs >= 1, "an int >= 1"),
             "total_env_steps": (self.total_env_steps >= 1, ">= 1"),
@@ -125,6 +132,9 @@ class Config:
             "lr": (self.lr > 0, "> 0"),
             "lr_final": (0 <= self.lr_final <= self.lr, "in [0, lr]"),
             "frames": (self.frames >= 1, ">= 1"),
+            "hidden": (self.hidden >= 1, ">= 1"),
+            "layers": (self.layers >= 1, ">= 1"),
+            "max_grad_norm": (self.max_grad_norm is None or self.max_grad_norm > 0, "None or > 0"),
             "message_range": (self.message_range >= 2, ">= 2"),
             "message_count": (self.message_count >= 1, ">= 1"),
             "eval_episodes": (self.eval_episodes >= 1, ">= 1"),
@@ -175,8 +185,6 @@ def make_agent(cfg: Config) -> nn.Module:
         return LDCAgent(
             obs_dim, cfg.frames, cfg.hidden, cfg.layers, cfg.message_range, cfg.message_count
         )
-    from .agents.intention import IntentionAgent  # the Intention Communication issue
-
     return IntentionAgent.from_config(cfg)
 
 
@@ -234,6 +242,11 @@ class Runner:
     ) -> None:
         if ablate not in ABLATIONS:
             raise ValueError(f"ablate must be one of {', '.join(ABLATIONS)}, got {ablate!r}")
+        if ablate == "shuffle" and num_envs < 2:
+            raise ValueError(
+                f"ablate='shuffle' hears another environment's message: it needs at least 2 "
+                f"environments (episodes), got {num_envs}"
+            )
         self.agent, self.cfg, self.ablate, self.greedy = agent, cfg, ablate, greedy
         self.device = torch.device(cfg.device)
         self.core = GridCore(cfg.env_config(), num_envs=num_envs, device=self.device, seed=seed)
@@ -272,7 +285,7 @@ class Runner:
     def step(self, autoreset: bool) -> dict[str, torch.Tensor]:
         """One joint step in every environment; returns the transition's tensors."""
         stack, heard = self.stack.buffer, self.received()
-        out = self.agent(stack, heard)
+        out = self.agent(stack, heard, generator=self.generator, greedy=self.greedy)
         actions = sample_categorical(out.action_logits, self.generator, self.greedy)
         reward, terminated, truncated = self.core.step(actions)
         done = terminated | truncated
@@ -285,6 +298,8 @@ class Runner:
             "done": done,
             "value": out.value,
         }
+        for key, value in (out.replay or {}).items():
+            record[f"replay_{key}"] = value
         if out.message_logits is not None:
             messages = sample_categorical(out.message_logits, self.generator, self.greedy)
             record["messages"] = messages
@@ -329,7 +344,9 @@ def collect_rollout(runner: Runner) -> dict[str, torch.Tensor]:
     steps = [runner.step(autoreset=True) for _ in range(runner.cfg.rollout_steps)]
     batch = {k: torch.stack([s[k] for s in steps]) for k in steps[0]}
     with torch.no_grad():
-        last_value = runner.agent(runner.stack.buffer, runner.received()).value
+        last_value = runner.agent(
+            runner.stack.buffer, runner.received(), generator=runner.generator
+        ).value
     adv = gae(
         batch["reward"], batch["value"], batch["done"], last_value,
         runner.cfg.gamma, runner.cfg.gae_lambda,
@@ -348,7 +365,8 @@ def a2c_loss(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config):
         x = batch[name]
         return x.reshape(-1, *x.shape[2:]).index_select(0, idx)
 
-    out = agent(flat("stack"), flat("received"))
+    replay = {k[len("replay_") :]: flat(k) for k in batch if k.startswith("replay_")}
+    out = agent(flat("stack"), flat("received"), **replay)
     returns = flat("returns")
     logp, entropy = log_prob_entropy(out.action_logits, flat("actions"))
     advantage = returns - out.value.detach()

@@ -61,6 +61,9 @@ class AgentOutput:
     """``(N, 2)``: each agent's critic estimate of the team return."""
     message_logits: torch.Tensor | None = None
     """``(N, 2, M, K)``: logits of each agent's M message tokens (None without messages)."""
+    replay: dict[str, torch.Tensor] | None = None
+    """Samples drawn inside the forward pass (Intention Communication's imagined actions),
+    stored with the transition and passed back so the update recomputes the same output."""
 
 
 class FrameStack:

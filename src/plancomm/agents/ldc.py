@@ -64,7 +64,7 @@ class LDCAgent(nn.Module):
         out = 1 if self.binary else message_count * message_range
         self.speaker = AgentLinear(hidden, out)
 
-    def forward(self, obs_stack: torch.Tensor, received: torch.Tensor) -> AgentOutput:
+    def forward(self, obs_stack: torch.Tensor, received: torch.Tensor, **_: object) -> AgentOutput:
         """``obs_stack (N, 2, F*D)``, ``received (N, 2, M)`` -> actions, values, messages."""
         x = torch.cat((obs_stack, message_features(received, self.message_range)), dim=-1)
         h = self.trunk(x)

@@ -27,7 +27,9 @@ class NoCommAgent(nn.Module):
         self.actor = AgentLinear(hidden, NUM_ACTIONS)
         self.critic = AgentLinear(hidden, 1)
 
-    def forward(self, obs_stack: torch.Tensor, received: torch.Tensor | None = None) -> AgentOutput:
+    def forward(
+        self, obs_stack: torch.Tensor, received: torch.Tensor | None = None, **_: object
+    ) -> AgentOutput:
         """``obs_stack (N, 2, F*D)`` -> action logits and values (``received`` is ignored)."""
         h = self.trunk(obs_stack)
         return AgentOutput(self.actor(h), self.critic(h).squeeze(-1))

@@ -1,0 +1,201 @@
+"""Intention Communication (Section 5 of the paper): an encoder, the Imagined Trajectory
+Generation Module (ITGM) and the Message Generation Network (MGN), one small class each.
+
+    z_t       = ReLU(W_enc [o_t (+) embed(m_{t-1}^(j))] + b_enc)                  (Encoder)
+    a~_{t+k}  ~ pi_act(. | z_{t+k})                                               (ITGM)
+    z_{t+k+1} = ReLU(W_trans [z_{t+k} (+) embed(a~_{t+k})] + b_trans), k = 0..H-1   (ITGM)
+    tau       = <z_{t+1}, ..., z_{t+H}>
+    Q, K, V   = tau W_Q, tau W_K, tau W_V;  attention, mean pooling -> v_pooled   (MGN)
+    h_1 = ReLU(W_1 v_pooled + b_1),  h_2 = ReLU(W_2 h_1 + b_2)                     (MGN)
+    logits^(k) = W_head^(k) h_2 + b_head^(k), k = 1..N_comp                       (MGN)
+
+The real action comes from ``pi_act(. | z_t)``, the same head the rollout reuses. Every layer
+has one weight matrix per agent (``AgentLinear``), as in the other models.
+
+Decisions where the paper is silent:
+
+* ``pi_act`` is a hidden layer of ``D_hidden`` then a linear layer to the 5 action logits (so
+  the action path has the paper's two hidden layers: the encoder and this one); the critic is
+  the same shape on ``z_t``.
+* Received messages are embedded per component (an ``N_sym x d_embed`` table, ``d_embed = 8``)
+  and flattened; at an episode's first step nothing has been received and the embedding input
+  is a zero vector.
+* The paper's step 7 says the message term's gradient updates ``pi_act``. A sampled (discrete)
+  imagined action passes no gradient, so we embed it with the straight-through estimator
+  (forward: the sampled one-hot; backward: the softmax), which makes that sentence true.
+  ``straight_through=False`` gives the plain, gradient-free reading.
+* Imagined actions are sampled while acting and stored, so the update recomputes exactly the
+  plan that produced the message.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from ..env.core import NUM_ACTIONS
+from .common import AgentLinear, AgentOutput, sample_categorical
+
+
+class Encoder(nn.Module):
+    """``z_t = ReLU(W_enc [o_t (+) embed(m_{t-1})] + b_enc)``, per agent."""
+
+    def __init__(self, obs_in: int, n_comp: int, n_sym: int, hidden: int, d_embed: int = 8):
+        super().__init__()
+        self.n_comp, self.n_sym = n_comp, n_sym
+        # embed(m): one table per agent, rows = symbols (the same table for every component)
+        self.embedding = nn.Parameter(torch.randn(2, n_sym, d_embed) / math.sqrt(d_embed))
+        self.linear = AgentLinear(obs_in + n_comp * d_embed, hidden)
+
+    def embed(self, received: torch.Tensor) -> torch.Tensor:
+        """``received (N, 2, N_comp)`` symbols -> ``(N, 2, N_comp * d_embed)``."""
+        agent = torch.arange(2, device=received.device).view(1, 2, 1)
+        return self.embedding[agent, received].flatten(-2)  # agent i's table, row = symbol
+
+    def forward(self, obs_stack: torch.Tensor, received: torch.Tensor) -> torch.Tensor:
+        """``(N, 2, F*D)``, ``(N, 2, N_comp)`` -> ``z_t (N, 2, D_hidden)``."""
+        return torch.relu(self.linear(torch.cat((obs_stack, self.embed(received)), dim=-1)))
+
+
+class PolicyHead(nn.Module):
+    """``pi_act(. | z)``: one hidden layer, then the 5 action logits (shared by the real
+    action and every imagined one)."""
+
+    def __init__(self, hidden: int, out: int = NUM_ACTIONS):
+        super().__init__()
+        self.hidden = AgentLinear(hidden, hidden)
+        self.out = AgentLinear(hidden, out)
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        """``(N, 2, D) -> (N, 2, out)``."""
+        return self.out(torch.relu(self.hidden(z)))
+
+
+class ITGM(nn.Module):
+    """The latent rollout: ``H`` imagined steps of ``z_{k+1} = f_trans(z_k, embed(a~_k))``."""
+
+    def __init__(self, hidden: int, horizon: int = 3, d_action: int = 8):
+        super().__init__()
+        self.horizon = horizon
+        self.action_embedding = nn.Parameter(
+            torch.randn(2, NUM_ACTIONS, d_action) / math.sqrt(d_action)
+        )
+        self.trans = AgentLinear(hidden + d_action, hidden)
+
+    @staticmethod
+    def _agent_index(a: torch.Tensor) -> torch.Tensor:
+        return torch.arange(2, device=a.device).view(1, 2)
+
+    def forward(
+        self,
+        z: torch.Tensor,
+        policy: PolicyHead,
+        imagined: torch.Tensor | None = None,
+        generator: torch.Generator | None = None,
+        greedy: bool = False,
+        straight_through: bool = True,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Roll out from ``z_t (N, 2, D)``; returns the plan ``tau (N, 2, H, D)`` and the
+        imagined actions ``(N, 2, H)`` (sampled unless ``imagined`` replays given ones)."""
+        plan, actions = [], []
+        for k in range(self.horizon):
+            logits = policy(z)
+            if imagined is None:
+                a = sample_categorical(logits.detach(), generator, greedy)
+            else:
+                a = imagined[..., k]
+            a_emb = self.action_embedding[self._agent_index(a), a]  # embed(a~), (N, 2, E)
+            if straight_through and torch.is_grad_enabled():
+                # forward: the sample's embedding; backward: the gradient through softmax
+                probs = torch.softmax(logits, dim=-1)
+                st = (probs - probs.detach()).transpose(0, 1) @ self.action_embedding
+                a_emb = a_emb + st.transpose(0, 1)
+            z = torch.relu(self.trans(torch.cat((z, a_emb), dim=-1)))
+            plan.append(z)
+            actions.append(a)
+        return torch.stack(plan, dim=2), torch.stack(actions, dim=-1)
+
+
+class MGN(nn.Module):
+    """Self-attention over the plan (one head), mean pooling, two hidden layers and
+    ``N_comp`` linear heads of ``N_sym`` logits."""
+
+    def __init__(self, hidden: int, n_comp: int = 8, n_sym: int = 8):
+        super().__init__()
+        self.n_comp, self.n_sym = n_comp, n_sym
+        self.qkv = AgentLinear(hidden, 3 * hidden)  # W_Q, W_K, W_V side by side
+        self.h1 = AgentLinear(hidden, hidden)
+        self.h2 = AgentLinear(hidden, hidden)
+        self.heads = AgentLinear(hidden, n_comp * n_sym)  # N_comp heads, stacked
+        self.last_attention: torch.Tensor | None = None
+
+    def forward(self, tau: torch.Tensor) -> torch.Tensor:
+        """``tau (N, 2, H, D)`` -> message logits ``(N, 2, N_comp, N_sym)``."""
+        n, a, h, d = tau.shape
+        # Q, K, V = tau W_Q, tau W_K, tau W_V for every plan step, per agent
+        qkv = self.qkv(tau.transpose(1, 2).reshape(n * h, a, d)).view(n, h, a, 3, d)
+        q, k, v = qkv.permute(3, 0, 2, 1, 4)  # each (N, 2, H, D)
+        scores = q @ k.transpose(-1, -2) / math.sqrt(q.shape[-1])  # (N, 2, H, H)
+        attention = torch.softmax(scores, dim=-1)
+        self.last_attention = attention.detach()
+        pooled = (attention @ v).mean(dim=2)  # mean pooling over the plan
+        h = torch.relu(self.h2(torch.relu(self.h1(pooled))))
+        return self.heads(h).view(*h.shape[:-1], self.n_comp, self.n_sym)
+
+
+class IntentionAgent(nn.Module):
+    """The full Intention Communication agent for a team of two."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        frames: int = 4,
+        hidden: int = 64,
+        horizon: int = 3,
+        message_count: int = 8,
+        message_range: int = 8,
+        straight_through: bool = True,
+    ):
+        super().__init__()
+        if horizon < 1 or message_count < 1 or message_range < 2:
+            raise ValueError(
+                f"IntentionAgent needs horizon >= 1, message_count >= 1, message_range >= 2; "
+                f"got {horizon}, {message_count}, {message_range}"
+            )
+        self.obs_dim, self.frames, self.horizon = obs_dim, frames, horizon
+        self.message_count, self.message_range = message_count, message_range
+        self.straight_through = straight_through
+        self.encoder = Encoder(obs_dim * frames, message_count, message_range, hidden)
+        self.policy = PolicyHead(hidden)
+        self.critic = PolicyHead(hidden, out=1)
+        self.itgm = ITGM(hidden, horizon)
+        self.mgn = MGN(hidden, message_count, message_range)
+
+    @classmethod
+    def from_config(cls, cfg) -> IntentionAgent:
+        """Build from a :class:`plancomm.train.Config` (``horizon``, message fields)."""
+        return cls(
+            cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.horizon,
+            cfg.message_count, cfg.message_range, cfg.straight_through,
+        )  # fmt: skip
+
+    def forward(
+        self,
+        obs_stack: torch.Tensor,
+        received: torch.Tensor,
+        imagined: torch.Tensor | None = None,
+        generator: torch.Generator | None = None,
+        greedy: bool = False,
+    ) -> AgentOutput:
+        """Steps 1-6 of the paper's forward pass: encode, act, imagine, summarise."""
+        z = self.encoder(obs_stack, received)
+        action_logits = self.policy(z)
+        tau, actions = self.itgm(z, self.policy, imagined, generator, greedy, self.straight_through)
+        return AgentOutput(
+            action_logits,
+            self.critic(z).squeeze(-1),
+            self.mgn(tau),
+            replay={"imagined": actions},
+        )

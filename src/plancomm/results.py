@@ -1,0 +1,79 @@
+"""Reading finished runs (``result.json`` + ``metrics.csv`` per run folder) into DataFrames
+for the book's tables and figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from .paths import data_dir
+
+
+def paper_results_dir() -> Path:
+    """Where the committed paper-budget results live: ``data/results/paper``."""
+    return data_dir() / "results" / "paper"
+
+
+def load_results(root: Path, experiment: str | None = None) -> list[dict]:
+    """Every finished run under ``root`` (optionally of one experiment), sorted by run id."""
+    root = Path(root)
+    pattern = f"{experiment}/*/*/result.json" if experiment else "*/*/*/result.json"
+    paths = [p for p in sorted(root.glob(pattern)) if not p.parent.name.startswith(".")]
+    found = [json.loads(p.read_text()) for p in paths]  # (".name.*" folders are unfinished)
+    return sorted(found, key=lambda r: r["run_id"])
+
+
+def _spec_columns(result: dict) -> dict:
+    spec = result["spec"]
+    return {
+        "experiment": spec["experiment"],
+        "model": spec["model"],
+        "setting": spec["setting"],
+        "scheme": spec["scheme"],
+        "seed": spec["seed"],
+        "message_range": spec["message_range"],
+        "message_count": spec["message_count"],
+        "run_id": result["run_id"],
+    }
+
+
+def evaluations_frame(results: list[dict]) -> pd.DataFrame:
+    """One row per run and evaluation condition (e.g. ``greedy/zero``)."""
+    rows = []
+    for r in results:
+        for condition, ev in r["evaluations"].items():
+            mode, ablate = condition.split("/")
+            rows.append({
+                **_spec_columns(r), "mode": mode, "ablate": ablate,
+                "success_rate": ev["success_rate"], "avg_steps": ev["avg_steps"],
+                "mean_return": ev["mean_return"], "train_wall_s": r["train_wall_s"],
+            })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def curves_frame(root: Path, results: list[dict]) -> pd.DataFrame:
+    """The learning curves (``metrics.csv``) of ``results``, one row per update."""
+    frames = []
+    for r in results:
+        df = pd.read_csv(Path(root) / r["run_id"] / "metrics.csv")
+        for key, value in _spec_columns(r).items():
+            df[key] = value
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def binned_curves(curves: pd.DataFrame, bins: int = 40, by: tuple[str, ...] = ()) -> pd.DataFrame:
+    """Learning curves averaged within ``bins`` equal env-step bins per run (so runs with
+    different update sizes line up); columns ``env_steps`` (bin centre) and the metrics."""
+    if curves.empty:
+        return curves
+    top = curves["env_steps"].max()
+    edges = pd.interval_range(0, top * (1 + 1e-9), periods=bins)
+    out = curves.assign(bin=pd.cut(curves["env_steps"], edges))
+    keys = ["run_id", *by, "seed", "bin"]
+    agg = out.groupby(keys, observed=True)[["success_rate", "mean_return", "mean_length"]].mean()
+    agg = agg.reset_index()
+    agg["env_steps"] = agg["bin"].map(lambda i: i.mid).astype(float)
+    return agg.drop(columns="bin")
