@@ -113,7 +113,7 @@ def test_smoke_train_then_evaluate(capsys, tmp_path):
     assert cfg["model"] == "ldc"
     assert cfg["total_env_steps"] == smoke.train_env_steps(cfg["grid_size"])
     evaluation = json.loads((out_dir / "eval.json").read_text())
-    assert evaluation["sampled"]["episodes"] == smoke.eval_episodes
+    assert evaluation["sampled"]["episodes"] == smoke.agent_eval_episodes
     assert evaluation["greedy"]["greedy"] is True
     assert str(out_dir) in out
 

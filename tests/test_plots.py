@@ -172,3 +172,264 @@ def test_figure_functions_refuse_empty_data():
         plots.plot_histograms(pd.DataFrame(columns=["x", "c"]), "x", "c")
     with pytest.raises(ValueError):
         plots.episode_animation_html([], 6)
+
+
+# ---------------------------------------------------------------------------- chapter 02
+def _curves_frame() -> pd.DataFrame:
+    """Two settings x two schemes x three seeds; seed s of scheme k at step x has success
+    0.1 s + 0.2 k + 0.05 x / 1000, so the mean over seeds is 0.1 + 0.2 k + 0.05 x / 1000."""
+    rows = [
+        {"setting": setting, "scheme": scheme, "seed": seed, "env_steps": 1000.0 * x,
+         "success_rate": 0.1 * seed + 0.2 * k + 0.05 * x}
+        for setting in ("6x6 FO", "6x6 PO vision 3")
+        for k, scheme in enumerate(("episode", "rolling"))
+        for seed in range(3)
+        for x in range(4)
+    ]  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def _data_lines(ax) -> list:
+    """Lines that carry data: not legend proxies (empty) and not axhline references."""
+    return [line for line in ax.lines if len(line.get_xdata()) > 2]
+
+
+def test_plot_lr_schedules_draws_each_schedule_on_a_log_scale():
+    progress = np.linspace(0, 1, 11)
+    data = pd.concat(
+        pd.DataFrame({"progress": progress, "lr": np.maximum(1e-3 * (1 - progress), floor),
+                      "schedule": f"floor {floor:g}"})
+        for floor in (1e-5, 1e-4)
+    )  # fmt: skip
+    fig = plots.plot_lr_schedules(data)
+    (ax,) = fig.axes
+    assert ax.get_yscale() == "log"
+    assert ax.get_xlabel() and ax.get_ylabel() == "learning rate"
+    lines = _data_lines(ax)
+    assert len(lines) == 2
+    for line, floor in zip(lines, (1e-5, 1e-4), strict=True):
+        np.testing.assert_allclose(line.get_xdata(), progress)
+        np.testing.assert_allclose(line.get_ydata(), np.maximum(1e-3 * (1 - progress), floor))
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["floor 1e-05", "floor 0.0001"]
+
+
+def test_plot_learning_curves_draws_the_seed_mean_with_a_band_per_scheme_and_panel():
+    data = _curves_frame()
+    fig = plots.plot_learning_curves(data)
+    assert [ax.get_title() for ax in fig.axes] == ["6x6 FO", "6x6 PO vision 3"]
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "environment steps"
+        assert ax.get_ylabel() == "training success rate"
+        lines = _data_lines(ax)
+        assert len(lines) == 2  # one per scheme
+        for k, line in enumerate(lines):
+            np.testing.assert_allclose(line.get_xdata(), [0, 1000, 2000, 3000])
+            np.testing.assert_allclose(line.get_ydata(), 0.1 + 0.2 * k + 0.05 * np.arange(4))
+        assert len(ax.collections) == 2  # a CI band per scheme (three seeds)
+        for band, line in zip(ax.collections, lines, strict=True):
+            (path,) = band.get_paths()
+            ys = path.vertices[:, 1]
+            assert ys.min() < line.get_ydata().min() and ys.max() > line.get_ydata().max()
+    legend = fig.axes[-1].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["episode", "rolling"]
+    assert fig.axes[0].get_legend() is None  # one legend for the figure
+
+
+def test_plot_learning_curves_marks_references_only_on_their_panel():
+    fig = plots.plot_learning_curves(
+        _curves_frame(), references={"6x6 PO vision 3": [(0.2, "random"), (1.0, "oracle")]}
+    )
+    left, right = fig.axes
+    assert len(left.texts) == 0
+    refs = [line for line in right.lines if len(line.get_xdata()) == 2]
+    assert sorted(line.get_ydata()[0] for line in refs) == [0.2, 1.0]
+    labels = {t.get_text(): t for t in right.texts}
+    assert set(labels) == {"random", "oracle"}
+    assert labels["random"].get_va() == "bottom"  # above a low line
+    assert labels["oracle"].get_va() == "top"  # below a line at the top of the panel
+
+
+def test_plot_seed_results_one_dot_per_row_and_the_mean_beside_them():
+    data = _curves_frame()
+    final = data[data["env_steps"] == 3000].assign(
+        mode=lambda d: np.where(d["seed"] == 2, "greedy", "sampled")
+    )  # seeds 0-1 "sampled", seed 2 "greedy": panels of different sizes
+    fig = plots.plot_seed_results(final, col="mode", references={"sampled": [(0.2, "random")]})
+    assert [ax.get_title() for ax in fig.axes] == ["sampled", "greedy"]
+    for ax, mode in zip(fig.axes, ("sampled", "greedy"), strict=True):
+        sub = final[final["mode"] == mode]
+        dots = np.concatenate([c.get_offsets() for c in ax.collections])
+        assert len(dots) == len(sub)
+        np.testing.assert_allclose(sorted(dots[:, 1]), sorted(sub["success_rate"]))
+        assert ax.get_xlabel() == "setting" and ax.get_ylabel() == "success rate"
+    sampled = fig.axes[0]
+    means = [line for line in sampled.lines if line.get_marker() == "D" and len(line.get_xdata())]
+    expected = final[final["mode"] == "sampled"].groupby("scheme", sort=False)["success_rate"]
+    for line, (_, values) in zip(means, expected, strict=True):
+        np.testing.assert_allclose(line.get_ydata(), [values.mean()] * 2)  # both settings
+    assert [t.get_text() for t in sampled.texts] == ["random"]
+    assert len(fig.axes[1].texts) == 0
+
+
+def test_plot_seed_results_with_a_single_scheme_keeps_dots_on_the_mean():
+    final = _curves_frame().query("env_steps == 0 and scheme == 'episode'")
+    fig = plots.plot_seed_results(final)
+    (ax,) = fig.axes
+    (mean_line,) = [line for line in ax.lines if line.get_marker() == "D" and len(line.get_xdata())]
+    dots = np.concatenate([c.get_offsets() for c in ax.collections])
+    for x_mean in mean_line.get_xdata():  # the dots of each setting sit around its mean marker
+        near = dots[np.abs(dots[:, 0] - x_mean) < 0.3]
+        assert len(near) == 3
+
+
+def test_chapter_02_figure_functions_refuse_empty_data():
+    empty = pd.DataFrame(columns=["progress", "lr", "schedule", "setting", "scheme",
+                                  "env_steps", "success_rate"])  # fmt: skip
+    for fn in (plots.plot_lr_schedules, plots.plot_learning_curves, plots.plot_seed_results):
+        with pytest.raises(ValueError, match="at least one row"):
+            fn(empty)
+
+
+# ---------------------------------------------------------------------------- chapter 03 (LDC)
+def test_plot_ldc_architecture_draws_both_agents_twice_and_the_delayed_crossing():
+    fig = plots.plot_ldc_architecture()
+    (ax,) = fig.axes
+    assert not ax.axison
+    texts = [t.get_text() for t in ax.texts]
+    assert sum("agent $i$" in t for t in texts) == 2 and sum("agent $j$" in t for t in texts) == 2
+    assert "time step $t$" in texts and "time step $t+1$" in texts
+    assert any("delay" in t for t in texts)
+    # agent i's message at t is heard by agent j at t+1, and the other way round
+    assert any("m_{t}^{(i)}" in t and "heard" in t for t in texts)
+    assert any("m_{t}^{(j)}" in t and "heard" in t for t in texts)
+    assert any("m_{t-1}^{(j)}" in t for t in texts)
+    assert sum("sigmoid" in t for t in texts) == 4 and sum("softmax" in t for t in texts) == 4
+    with pytest.raises(ValueError, match="two agent names"):
+        plots.plot_ldc_architecture(("a",))
+
+
+def _paired_frame() -> pd.DataFrame:
+    rows = []
+    for panel in ("Table 3", "Table 4"):
+        for seed in range(3):
+            for k, condition in enumerate(("messages", "ablated (0)")):
+                rows.append({"panel": panel, "mode": "greedy", "seed": seed,
+                             "condition": condition, "success_rate": 0.5 + 0.1 * seed - 0.05 * k})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_plot_paired_seeds_one_line_per_seed_and_the_mean():
+    data = _paired_frame()
+    fig = plots.plot_paired_seeds(
+        data, "condition", col="panel", row="mode", order=["messages", "ablated (0)"],
+        references={"Table 3": [(0.894, "paper")]}, xlabel="condition",
+    )  # fmt: skip
+    axes = [ax for ax in fig.axes if ax.lines]
+    assert [ax.get_title() for ax in axes] == ["greedy | Table 3", "greedy | Table 4"]
+    first = axes[0]
+    data_lines = [ln for ln in first.lines if ln.get_marker() not in (None, "None", "")]
+    assert len(data_lines) == 4  # three seeds and the mean (the reference line has no marker)
+    np.testing.assert_allclose(data_lines[0].get_ydata(), [0.5, 0.45])
+    np.testing.assert_allclose(data_lines[-1].get_ydata(), [0.6, 0.55])  # mean over seeds
+    assert [t.get_text() for t in first.texts] == ["paper"]
+    assert not axes[1].texts
+    assert [tick.get_text() for tick in first.get_xticklabels()] == ["messages", "ablated (0)"]
+    assert first.get_xlabel() == "condition" and first.get_ylabel() == "success rate"
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()][-1] == "mean over seeds"
+
+
+def test_plot_paired_seeds_skips_missing_conditions_of_a_seed():
+    data = _paired_frame()
+    data = data[~((data["seed"] == 0) & (data["condition"] == "ablated (0)"))]
+    fig = plots.plot_paired_seeds(data, "condition", col="panel")
+    lines = fig.axes[0].lines
+    assert len(lines[0].get_xdata()) == 1  # seed 0 has only the "messages" point
+    with pytest.raises(ValueError):
+        plots.plot_paired_seeds(data.iloc[:0], "condition")
+
+
+def test_plot_against_paper_bars_for_the_paper_and_dots_for_us():
+    actions = list(paper.ACTIONS_IN_PAPER_ORDER)
+    ours = pd.DataFrame([
+        {"table": t, "action": a, "scheme": s, "seed": k, "diff": 0.01 * k}
+        for t in ("Table 1", "Table 2") for a in actions for s in ("episode", "rolling")
+        for k in range(2)
+    ])  # fmt: skip
+    ref = pd.DataFrame(
+        [{"table": t, "action": a, "diff": 0.1 * i} for t in ("Table 1", "Table 2")
+         for i, a in enumerate(actions)]
+    )  # fmt: skip
+    fig = plots.plot_against_paper(ours, ref, "action", "diff", "scheme", "table", order=actions,
+                                   ylabel="difference")  # fmt: skip
+    axes = [ax for ax in fig.axes if ax.patches]
+    assert [ax.get_title() for ax in axes] == ["Table 1", "Table 2"]
+    heights = [bar.get_height() for bar in axes[0].patches]
+    np.testing.assert_allclose(heights, [0.0, 0.1, 0.2, 0.3, 0.4])
+    assert sum(len(c.get_offsets()) for c in axes[0].collections) == len(actions) * 4
+    assert [t.get_text() for t in axes[0].get_xticklabels()] == actions
+    assert axes[0].get_ylabel() == "difference"
+    (legend,) = fig.legends
+    assert {t.get_text() for t in legend.get_texts()} == {"paper", "episode", "rolling"}
+
+
+def _capacity_runs() -> pd.DataFrame:
+    rows = []
+    for k, m, values in ((2, 1, [0.3, 0.5]), (2, 4, [0.0, 0.02]), (10, 1, [0.004, 0.0])):
+        for seed, v in enumerate(values):
+            rows.append({
+                "message_range": k, "message_count": m, "seed": seed, "success_rate": v,
+                "converged": float(v > 0.01), "message_bits": m * np.log2(k),
+            })  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_plot_capacity_grid_annotates_our_cells_and_shows_the_papers_yes_no():
+    paper_grid = {(2, 1): True, (2, 4): False, (3, 1): False}
+    fig = plots.plot_capacity_grid(_capacity_runs(), paper_grid, notes={(3, 1): " *"})
+    ours, theirs = (ax for ax in fig.axes if ax.images)
+    texts = [t.get_text() for t in ours.texts]
+    assert "40.0%\n2/2" in texts and "1.0%\n1/2" in texts and "0.2%\n0/2" in texts
+    assert texts.count("no runs") == 3  # the cells (3, 1), (3, 4), (10, 4) have no runs
+    paper_texts = [t.get_text() for t in theirs.texts]
+    assert paper_texts.count("Yes") == 1 and "No *" in paper_texts
+    assert paper_texts.count("not in paper") == 3
+    for ax in (ours, theirs):
+        assert [t.get_text() for t in ax.get_yticklabels()] == ["0-1", "0-2", "0-9"]
+        assert [t.get_text() for t in ax.get_xticklabels()] == ["1", "4"]
+        assert ax.get_xlabel() and ax.get_ylabel()
+    assert any("success" in ax.get_ylabel() for ax in fig.axes if not ax.images)  # colour bar
+
+
+def test_plot_capacity_scatter_one_dot_per_row_and_one_diamond_per_group():
+    data = _capacity_runs()
+    fig = plots.plot_capacity_scatter(data, references=[(0.01, "1%"), (0.012, "init")])
+    (ax,) = fig.axes
+    dots = sum(len(c.get_offsets()) for c in ax.collections if c.get_label().startswith("_"))
+    diamonds = [c for c in ax.collections if not c.get_label().startswith("_")]
+    assert dots == len(data)
+    assert sum(len(c.get_offsets()) for c in diamonds) == 3
+    assert sorted(c.get_label() for c in diamonds) == ["K = 10", "K = 2"]
+    assert [t.get_text() for t in ax.texts] == ["1%", "init"]
+    assert [t.get_ha() for t in ax.texts] == ["right", "left"]  # close lines: labels apart
+    assert ax.get_xlabel() and ax.get_ylabel()
+
+
+def test_plot_capacity_effects_two_log_panels_with_one_line_per_level():
+    fig = plots.plot_capacity_effects(_capacity_runs())
+    by_m, by_k = fig.axes
+    assert by_m.get_xscale() == by_k.get_xscale() == "log"
+    assert by_m.get_xlabel().startswith("tokens") and by_k.get_xlabel().startswith("symbols")
+    assert [t.get_text() for t in by_m.get_legend().get_texts()] == ["2", "10"]
+    assert [t.get_text() for t in by_k.get_legend().get_texts()] == ["1", "4"]
+    assert by_m.get_ylabel()
+
+
+def test_capacity_figures_refuse_empty_data():
+    empty = pd.DataFrame(columns=["message_range", "message_count", "success_rate", "converged"])
+    with pytest.raises(ValueError):
+        plots.plot_capacity_grid(empty, {})
+    with pytest.raises(ValueError):
+        plots.plot_capacity_scatter(empty.assign(message_bits=[]))
+    with pytest.raises(ValueError):
+        plots.plot_capacity_effects(empty)

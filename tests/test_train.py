@@ -193,8 +193,9 @@ def test_evaluate_protocol_counts_follow_the_ablation():
         counts = torch.tensor(r["protocol_counts"])  # (agent, message, action)
         assert counts.shape == (2, 2, 5)
         assert int(counts[:, empty_row].sum()) == 0
-        # one (message, action) pair per agent per step of every episode
-        total_steps = round(r["mean_length"] * r["episodes"])
+        # one (message, action) pair per agent per step of every episode but its first,
+        # where nothing has been received yet
+        total_steps = round(r["mean_length"] * r["episodes"]) - r["episodes"]
         assert counts[0].sum().item() == counts[1].sum().item() == total_steps
         assert r["ablate"] == ablate
 

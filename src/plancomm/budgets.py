@@ -78,7 +78,7 @@ BUDGETS: dict[str, Budget] = {
         seeds=5,
         train_env_steps_small=3_000_000,
         train_env_steps_large=20_000_000,
-        capacity_env_steps=1_000_000,
+        capacity_env_steps=500_000,
         agent_eval_episodes=2000,
     ),
 }

@@ -70,14 +70,23 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--episodes", type=int, default=1000, help="episodes for the summary")
     train = sub.add_parser("train", parents=[env_args], help="train one agent with A2C")
     train.set_defaults(grid_size=6, vision_range=None)
-    train.add_argument("--model", required=True, choices=("nocomm", "ldc"))
+    train.add_argument("--model", required=True, choices=("nocomm", "ldc", "ic"))
     train.add_argument("--budget", default=None, help="smoke, quick or paper (default quick)")
     train.add_argument("--seed", type=_non_negative_int, default=0)
-    train.add_argument("--num-envs", type=int, default=None, help="B, environments per step")
+    train.add_argument(
+        "--num-envs", type=int, default=None,
+        help="B, environments per step (default: the scheme's setting in the book)",
+    )  # fmt: skip
     train.add_argument("--scheme", choices=("episode", "rolling"), default="rolling")
     train.add_argument("--steps", type=int, default=None, help="env steps (default: budget's)")
-    train.add_argument("--message-range", type=int, default=2, help="K symbols per token")
-    train.add_argument("--message-count", type=int, default=1, help="M tokens per step")
+    train.add_argument(
+        "--message-range", type=int, default=None,
+        help="K symbols per token (default: 2 for ldc, 8 for ic)",
+    )  # fmt: skip
+    train.add_argument(
+        "--message-count", type=int, default=None,
+        help="M tokens per step (default: 1 for ldc, 8 for ic)",
+    )  # fmt: skip
     train.add_argument("--obs-encoding", choices=("relative", "absolute"), default="relative")
     train.add_argument("--no-shuffle-goals", action="store_true", help="fixed goal order")
     train.add_argument("--out", required=True, help="run directory to write")
@@ -99,6 +108,10 @@ def build_parser() -> argparse.ArgumentParser:
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
     repro.add_argument("--out", default=None, help="results folder (default runs/<budget>)")
+    repro.add_argument(
+        "--update-readme", action="store_true",
+        help="write the paper-vs-ours table into README.md between its results markers",
+    )  # fmt: skip
 
     book = sub.add_parser("book", help="re-execute the book's chapters into their notebooks")
     book.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
@@ -134,10 +147,14 @@ def _train(args: argparse.Namespace) -> None:
     import torch
 
     from .budgets import get_budget
+    from .experiments import SCHEME_SETTINGS
     from .train import Config, evaluate, save_run, train
 
     budget = get_budget(args.budget)
     torch.set_num_threads(1)
+    scheme = dict(SCHEME_SETTINGS[args.scheme])  # the book's settings for this scheme
+    if args.num_envs is not None:
+        scheme["num_envs"] = args.num_envs
     cfg = Config(
         model=args.model,
         grid_size=args.grid_size,
@@ -145,14 +162,18 @@ def _train(args: argparse.Namespace) -> None:
         obs_encoding=args.obs_encoding,
         shuffle_goals=not args.no_shuffle_goals,
         scheme=args.scheme,
-        num_envs=args.num_envs if args.num_envs is not None else 64,
         total_env_steps=args.steps
         if args.steps is not None
         else budget.train_env_steps(args.grid_size),
-        message_range=args.message_range,
-        message_count=args.message_count,
+        message_range=(8 if args.model == "ic" else 2)
+        if args.message_range is None
+        else args.message_range,
+        message_count=(8 if args.model == "ic" else 1)
+        if args.message_count is None
+        else args.message_count,
         seed=args.seed,
-        eval_episodes=budget.eval_episodes,
+        eval_episodes=budget.agent_eval_episodes,
+        **scheme,
     )
     result = train(cfg, progress=not args.quiet)
     evaluation = {
@@ -195,7 +216,7 @@ def _reproduce(args: argparse.Namespace) -> None:
 
     from .budgets import get_budget
     from .experiments import registry, run_all
-    from .report import table_rows
+    from .report import markdown_table, table_rows, update_readme
 
     budget = get_budget(args.budget)
     only = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
@@ -207,6 +228,16 @@ def _reproduce(args: argparse.Namespace) -> None:
     results = run_all(specs, budget, root, jobs=args.jobs)
     rows = table_rows(results)
     (root / "rows.json").write_text(json.dumps(rows, indent=2))
+    table = markdown_table(rows)
+    (root / "summary.md").write_text(
+        f"# Paper beside ours ({budget.name} budget, greedy evaluation)\n\n"
+        f"Regenerate: `python -m plancomm reproduce --budget {budget.name} --jobs 2"
+        f" --out {root}`\n\n{table}\n"
+    )
+    if args.update_readme:
+        from .paths import repo_root
+
+        update_readme(repo_root() / "README.md", table)
     print(f"{len(specs)} runs in {root} ({time.perf_counter() - start:.0f} s this call)")
     for r in rows:
         print(

@@ -165,9 +165,13 @@ def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -
 
 
 def load_result(root: Path, spec: RunSpec) -> dict | None:
-    """The result of ``spec`` under ``root``, or None if it has not finished."""
+    """The result of ``spec`` under ``root``, or None if it has not finished (or finished
+    with other settings, e.g. another budget's length: then it is redone)."""
     path = root / spec.run_id / "result.json"
-    return json.loads(path.read_text()) if path.is_file() else None
+    if not path.is_file():
+        return None
+    result = json.loads(path.read_text())
+    return result if result.get("spec") == asdict(spec) else None
 
 
 def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
@@ -180,7 +184,7 @@ def run_all(
 ) -> list[dict]:
     """Run every unfinished spec (``jobs`` processes, one torch thread each) and return all
     results in the order of ``specs``."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars: no widget state saved into the notebooks
 
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")

@@ -118,6 +118,29 @@ ALL_NUMBERS: list[PaperNumber] = TABLE_1 + TABLE_2 + TABLE_3 + TABLE_4 + TABLE_5
 MODEL_NAMES = {"nocomm": "No communication", "ldc": "LDC (1-bit emergent)", "ic": "Intention Comm."}
 
 
+def conditional_table(table: str) -> list[list[float]]:
+    """Table 1 or 2 as ``[message][action]`` probabilities, actions in the paper's order."""
+    rows = {"1": TABLE_1, "2": TABLE_2}[table]
+    out = [[0.0] * 5 for _ in range(2)]
+    for n in rows:
+        message = int(n.condition.split(" receives ")[1].split(",")[0])
+        action = ACTIONS_IN_PAPER_ORDER.index(n.condition.rsplit("action ", 1)[1])
+        out[message][action] = n.value
+    return out
+
+
+def implied_mutual_information(table: str) -> float:
+    """Mutual information (bits) between message and action implied by Table 1 or 2 *if* the
+    two messages were received equally often (the paper does not give their frequencies)."""
+    import math
+
+    cond = conditional_table(table)
+    marginal = [0.5 * (cond[0][a] + cond[1][a]) for a in range(5)]
+    return sum(
+        0.5 * p * math.log2(p / marginal[a]) for row in cond for a, p in enumerate(row) if p > 0
+    )
+
+
 def numbers(table: str | None = None) -> list[PaperNumber]:
     """The paper's numbers, optionally of one table ("1" to "6")."""
     if table is not None and table not in {n.table for n in ALL_NUMBERS}:

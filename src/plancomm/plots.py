@@ -342,11 +342,13 @@ def plot_seed_results(
     for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
         sub = data if col is None else data[data[col] == value]
         sns.stripplot(
-            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order, dodge=True,
+            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            dodge=len(hue_order) > 1,
             jitter=0.12, alpha=0.55, size=6, palette="deep", ax=ax, legend=False,
         )  # fmt: skip
         sns.pointplot(
-            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order, dodge=0.4,
+            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            dodge=0.4 if len(hue_order) > 1 else False,
             errorbar=("ci", 95), seed=0, linestyle="none", marker="D", markersize=7,
             capsize=0.08, palette="deep", ax=ax, legend=k == len(panels) - 1,
         )  # fmt: skip
@@ -360,4 +362,381 @@ def plot_seed_results(
         ax.set_ylabel(ylabel)
     sns.move_legend(axes.flat[len(panels) - 1], "upper left", bbox_to_anchor=(1.0, 1.0),
                     title=hue, frameon=False)  # fmt: skip
+    return fig
+
+
+# ---------------------------------------------------------------------------- chapter 03 (LDC)
+def _box(ax: Axes, x: float, y: float, w: float, h: float, text: str, color: Any,
+         fontsize: str = "small", alpha: float = 0.18) -> None:  # fmt: skip
+    """A rounded box centred at ``(x, y)`` with ``text`` in it."""
+    from matplotlib.patches import FancyBboxPatch
+
+    ax.add_patch(FancyBboxPatch(
+        (x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.02,rounding_size=0.12",
+        facecolor=(*color[:3], alpha), edgecolor=color, lw=1.3,
+    ))  # fmt: skip
+    ax.text(x, y, text, ha="center", va="center", fontsize=fontsize)
+
+
+def _arrow(ax: Axes, start: tuple[float, float], end: tuple[float, float], color: Any = "0.25",
+           lw: float = 1.3, ls: str = "-", rad: float = 0.0) -> None:  # fmt: skip
+    ax.annotate(
+        "", xy=end, xytext=start,
+        arrowprops={"arrowstyle": "-|>", "color": color, "lw": lw, "ls": ls,
+                    "shrinkA": 0, "shrinkB": 0, "connectionstyle": f"arc3,rad={rad}"},
+    )  # fmt: skip
+
+
+def plot_ldc_architecture(names: Sequence[str] = ("i", "j")) -> Figure:
+    """The LDC architecture (the paper's empty Figure 2): each agent's network at steps t and
+    t+1, its observation and its teammate's previous message in, an action, a message and a
+    value out; each message crosses to the teammate and is heard one step later."""
+    from matplotlib.patches import FancyBboxPatch
+
+    if len(names) != 2:
+        raise ValueError(f"plot_ldc_architecture needs two agent names, got {names!r}")
+    fig, ax = plt.subplots(figsize=(12.5, 6.4), layout="constrained")
+    ax.set_xlim(-1.6, 16.6)
+    ax.set_ylim(-0.9, 9.0)
+    ax.set_axis_off()
+    colors = [_rgb(AGENT_COLORS[0]), _rgb(AGENT_COLORS[1])]
+    grey = (0.45, 0.45, 0.45)
+    block_w, gap = 6.4, 2.6
+    lefts = (0.0, block_w + gap)  # x of the left edge of the blocks at t and t+1
+    rows = (6.3, 1.8)  # y of the centre of agent 0's and agent 1's blocks
+    times = ("t", "t+1")
+    msg_in: dict[tuple[int, int], tuple[float, float]] = {}
+    msg_out: dict[tuple[int, int], tuple[float, float]] = {}
+    for k, (left, tau) in enumerate(zip(lefts, times, strict=True)):
+        prev = "t-1" if tau == "t" else "t"
+        ax.text(left + block_w / 2, 8.75, f"time step ${tau}$", ha="center", fontsize="large",
+                weight="bold")  # fmt: skip
+        for a, (y0, color) in enumerate(zip(rows, colors, strict=True)):
+            me, mate = names[a], names[1 - a]
+            s = 1 if a == 0 else -1  # +1: the message side of the block is below (agent 0)
+            ax.add_patch(FancyBboxPatch(
+                (left, y0 - 1.85), block_w, 3.7, boxstyle="round,pad=0.05,rounding_size=0.25",
+                facecolor="none", edgecolor=color, lw=2.0, ls="-",
+            ))  # fmt: skip
+            ax.text(left + 0.12, y0 + s * 1.6, f"agent ${me}$ (its own weights)",
+                    ha="left", va="center", fontsize="small", color=color, weight="bold")  # fmt: skip
+            # inputs: the observation away from the crossing, the received message next to it
+            obs_xy, rin_xy = (left + 0.95, y0 + s * 0.6), (left + 0.95, y0 - s * 0.8)
+            _box(ax, *obs_xy, 1.6, 0.8, f"$o_{{{tau}}}^{{({me})}}$\nlast 4 frames", color)
+            _box(ax, *rin_xy, 1.6, 0.8, f"$m_{{{prev}}}^{{({mate})}}$\nheard bit", grey)
+            trunk_xy = (left + 3.0, y0 - s * 0.1)
+            _box(ax, *trunk_xy, 1.7, 1.9, "trunk\n2 × 64\nReLU", color)
+            for xy in (obs_xy, rin_xy):
+                _arrow(ax, (xy[0] + 0.8, xy[1]), (trunk_xy[0] - 0.85, trunk_xy[1]))
+            heads = (
+                (y0 + s * 0.85, f"softmax (5)\n$\\to a_{{{tau}}}^{{({me})}}$", color),
+                (y0 - s * 0.05, f"critic\nvalue $V_{{{tau}}}^{{({me})}}$", color),
+                (y0 - s * 0.95, f"sigmoid\n$\\to m_{{{tau}}}^{{({me})}} \\in \\{{0,1\\}}$", grey),
+            )
+            for hy, text, hcolor in heads:
+                _box(ax, left + 5.25, hy, 1.95, 0.78, text, hcolor, fontsize="x-small")
+                _arrow(ax, (trunk_xy[0] + 0.85, trunk_xy[1]), (left + 4.27, hy))
+            msg_in[(k, a)] = (rin_xy[0] - 0.8, rin_xy[1])
+            msg_out[(k, a)] = (left + 6.22, y0 - s * 0.95)
+    red = (0.55, 0.0, 0.55)
+    for a in (0, 1):  # the crossing: agent a's message at t is its teammate's input at t+1
+        start, end = msg_out[(0, a)], msg_in[(1, 1 - a)]
+        _arrow(ax, start, (end[0] - 0.05, end[1]), color=red, lw=2.2)
+    mid = ((lefts[0] + block_w + lefts[1]) / 2, (rows[0] + rows[1]) / 2)
+    ax.text(mid[0], mid[1], "one-step\ndelay", ha="center", va="center", fontsize="small",
+            color=red, weight="bold",
+            bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": red})  # fmt: skip
+    for a in (0, 1):  # heard from t-1, and sent on to t+2
+        x_in, y_in = msg_in[(0, a)]
+        _arrow(ax, (x_in - 1.0, y_in), (x_in - 0.05, y_in), color=red, lw=1.6, ls="--")
+        ax.text(x_in - 1.05, y_in + 0.25, "from $t-1$", ha="left", fontsize="x-small", color=red)
+        x_out, y_out = msg_out[(1, a)]
+        _arrow(ax, (x_out, y_out), (x_out + 1.0, y_out), color=red, lw=1.6, ls="--")
+        ax.text(x_out + 1.05, y_out + 0.25, "to $t+2$", ha="right", fontsize="x-small",
+                color=red)  # fmt: skip
+    ax.text(
+        (lefts[0] + lefts[1] + block_w) / 2, -0.65,
+        "both the action and the message are sampled; the critic's value is the baseline of "
+        "the A2C loss", ha="center", fontsize="small", color="0.3",
+    )  # fmt: skip
+    return fig
+
+
+def plot_paired_seeds(
+    data: pd.DataFrame,
+    x: str,
+    y: str = "success_rate",
+    pair: str = "seed",
+    col: str | None = None,
+    row: str | None = None,
+    order: Sequence[Any] | None = None,
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str | None = None,
+    ylabel: str = "success rate",
+    percent: bool = True,
+    panel_inches: float = 3.2,
+) -> Figure:
+    """Paired per-seed values: one line per value of ``pair`` (a seed) across the conditions
+    ``x`` (in ``order``), and their mean in black; panels by ``row`` x ``col``.
+    ``references[col value]`` lists ``(y, label)`` horizontal lines for that column's panels."""
+    if data.empty:
+        raise ValueError("plot_paired_seeds needs at least one row")
+    order = list(order) if order is not None else list(pd.unique(data[x]))
+    cols = list(pd.unique(data[col])) if col is not None else [None]
+    rows = list(pd.unique(data[row])) if row is not None else [None]
+    pairs = sorted(pd.unique(data[pair]))
+    palette = dict(zip(pairs, sns.color_palette("deep", len(pairs)), strict=True))
+    fig, axes = plt.subplots(
+        len(rows), len(cols), figsize=(panel_inches * len(cols) + 1.3, 3.0 * len(rows) + 0.3),
+        squeeze=False, sharey=True, layout="constrained",
+    )  # fmt: skip
+    position = {v: i for i, v in enumerate(order)}
+    for r, row_value in enumerate(rows):
+        for c, col_value in enumerate(cols):
+            ax = axes[r, c]
+            sub = data
+            if row is not None:
+                sub = sub[sub[row] == row_value]
+            if col is not None:
+                sub = sub[sub[col] == col_value]
+            sub = sub[sub[x].isin(order)]
+            for p in pairs:
+                one = sub[sub[pair] == p].assign(_pos=lambda d: d[x].map(position))
+                one = one.sort_values("_pos")
+                if not one.empty:
+                    ax.plot(one["_pos"], one[y], marker="o", ms=5, lw=1.2, alpha=0.75,
+                            color=palette[p], label=f"{pair} {p}")  # fmt: skip
+            means = sub.groupby(x)[y].mean().reindex(order)
+            ax.plot(range(len(order)), means.to_numpy(), marker="D", ms=7, lw=2.4, color="black",
+                    label=f"mean over {pair}s", zorder=5)  # fmt: skip
+            ax.set_xticks(range(len(order)), [str(v) for v in order])
+            ax.set_xlim(-0.4, len(order) - 0.6)
+            if percent:
+                ax.set_ylim(-0.02, 1.08)
+                ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+            _reference_lines(ax, (references or {}).get(col_value, ()))
+            title = " | ".join(str(v) for v in (row_value, col_value) if v is not None)
+            if title:
+                ax.set_title(title, fontsize="medium")
+            ax.set_xlabel(xlabel or x)
+            ax.set_ylabel(ylabel)
+    handles = [Line2D([], [], color=palette[p], marker="o", label=f"{pair} {p}") for p in pairs]
+    handles.append(Line2D([], [], color="black", marker="D", lw=2.4, label=f"mean over {pair}s"))
+    fig.legend(handles=handles, loc="outside right center", frameon=False)
+    return fig
+
+
+def plot_against_paper(
+    data: pd.DataFrame,
+    paper: pd.DataFrame,
+    x: str,
+    y: str,
+    hue: str,
+    col: str,
+    order: Sequence[Any] | None = None,
+    xlabel: str | None = None,
+    ylabel: str | None = None,
+    panel_inches: float = 4.2,
+) -> Figure:
+    """Our per-seed values as dots (coloured by ``hue``) over the paper's values as grey bars,
+    per ``x`` category, one panel per value of ``col``; ``paper`` has the columns ``col``,
+    ``x`` and ``y``."""
+    if data.empty:
+        raise ValueError("plot_against_paper needs at least one row")
+    panels = list(pd.unique(data[col]))
+    order = list(order) if order is not None else list(pd.unique(data[x]))
+    hue_order = list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels) + 1.4, 3.6), squeeze=False,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
+        ref = paper[paper[col] == value].set_index(x)[y].reindex(order)
+        ax.bar(range(len(order)), ref.to_numpy(), width=0.7, color="0.82", edgecolor="0.45",
+               label="paper", zorder=1)  # fmt: skip
+        sns.stripplot(
+            data=data[data[col] == value], x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            dodge=True, jitter=0.08, size=6, alpha=0.8, palette="deep", ax=ax,
+            legend=k == len(panels) - 1, zorder=3,
+        )  # fmt: skip
+        ax.axhline(0, color="0.3", lw=0.8)
+        ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel or x)
+        ax.set_ylabel(ylabel or y)
+    last = axes.flat[len(panels) - 1]
+    handles, labels = last.get_legend_handles_labels()
+    if last.get_legend() is not None:
+        last.get_legend().remove()
+    fig.legend(handles=handles, labels=labels, loc="outside right center", frameon=False,
+               title=hue)  # fmt: skip
+    return fig
+
+
+def _capacity_axes(ax: Axes, ranges: Sequence[int], counts: Sequence[int]) -> None:
+    """Ticks of a K x M grid: rows the message range 0..K-1, columns the tokens per step M."""
+    ax.set_xticks(range(len(counts)), [str(m) for m in counts])
+    ax.set_yticks(range(len(ranges)), [f"0-{k - 1}" for k in ranges])
+    ax.set_xlabel("tokens per step M")
+    ax.set_ylabel("message range (K symbols)")
+    ax.grid(False)
+
+
+def plot_capacity_grid(
+    runs: pd.DataFrame,
+    paper_grid: Mapping[tuple[int, int], bool],
+    value: str = "success_rate",
+    flag: str = "converged",
+    row: str = "message_range",
+    col: str = "message_count",
+    notes: Mapping[tuple[int, int], str] | None = None,
+    value_label: str = "mean greedy success rate",
+    count_label: str = "rows",
+    panel_inches: float = 4.4,
+) -> Figure:
+    """Two K x M grids side by side. Left, ours: each cell is coloured by the mean of ``value``
+    over its rows (e.g. one per seed) and annotated with that mean and with how many of its rows
+    have ``flag`` set ("3/5", rows called ``count_label`` in the title); a cell without rows
+    says "no runs". Right, the paper's Yes/No
+    (``paper_grid[(K, M)]``), "not in paper" where it has no entry; ``notes[(K, M)]`` adds a
+    marker to a paper cell. Rows are K (message range 0..K-1), columns M (tokens per step)."""
+    import numpy as np
+
+    if runs.empty and not paper_grid:
+        raise ValueError("plot_capacity_grid needs runs or a paper grid")
+    cells = {(int(k), int(m)) for k, m in zip(runs[row], runs[col], strict=True)}
+    ranges = sorted({k for k, _ in cells | set(paper_grid)})
+    counts = sorted({m for _, m in cells | set(paper_grid)})
+    stats = runs.groupby([row, col])[[value, flag]].agg(["mean", "sum", "count"])
+    mean = np.full((len(ranges), len(counts)), np.nan)
+    for (k, m), s in stats.iterrows():
+        mean[ranges.index(int(k)), counts.index(int(m))] = s[(value, "mean")]
+    fig, (ours, theirs) = plt.subplots(
+        1, 2, figsize=(2 * panel_inches + 1.2, 0.5 * len(ranges) + 2.0), layout="constrained"
+    )  # fmt: skip
+    top = max(float(np.nanmax(mean)) if np.isfinite(mean).any() else 0.0, 0.01)
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.92")
+    image = ours.imshow(np.ma.masked_invalid(mean), cmap=cmap, vmin=0.0, vmax=top, aspect="auto")
+    for i, k in enumerate(ranges):
+        for j, m in enumerate(counts):
+            if (k, m) not in stats.index:
+                ours.text(j, i, "no runs", ha="center", va="center", fontsize="x-small",
+                          color="0.4")  # fmt: skip
+                continue
+            s = stats.loc[(k, m)]
+            dark = mean[i, j] < 0.6 * top
+            ours.text(
+                j, i, f"{100 * mean[i, j]:.1f}%\n{int(s[(flag, 'sum')])}/{int(s[(flag, 'count')])}",
+                ha="center", va="center", fontsize="x-small", color="white" if dark else "black",
+            )  # fmt: skip
+    bar = fig.colorbar(image, ax=ours, format=PercentFormatter(1.0), shrink=0.9)
+    bar.set_label(value_label)
+    _capacity_axes(ours, ranges, counts)
+    ours.set_title(f"ours: {value_label}\n({flag} {count_label} / {count_label})",
+                   fontsize="medium")  # fmt: skip
+    colours = {True: (0.55, 0.8, 0.55), False: (0.93, 0.75, 0.72), None: (1.0, 1.0, 1.0)}
+    grid = np.array([[colours[paper_grid.get((k, m))] for m in counts] for k in ranges])
+    theirs.imshow(grid, aspect="auto")
+    for i, k in enumerate(ranges):
+        for j, m in enumerate(counts):
+            v = paper_grid.get((k, m))
+            label = "not in paper" if v is None else ("Yes" if v else "No")
+            label += (notes or {}).get((k, m), "")
+            theirs.text(j, i, label, ha="center", va="center",
+                        fontsize="x-small" if v is None else "small")  # fmt: skip
+    _capacity_axes(theirs, ranges, counts)
+    theirs.set_title("paper (Table 6): converged to > 1% success", fontsize="medium")
+    return fig
+
+
+def plot_capacity_scatter(
+    data: pd.DataFrame,
+    x: str = "message_bits",
+    y: str = "success_rate",
+    hue: str = "message_range",
+    group: Sequence[str] = ("message_range", "message_count"),
+    references: Sequence[tuple[float, str]] = (),
+    xlabel: str = "message-space size, log2(K^M) bits",
+    ylabel: str = "greedy success rate",
+    hue_label: str = "K",
+    percent: bool = True,
+    jitter: float = 0.12,
+    seed: int = 0,
+) -> Figure:
+    """``y`` against a numeric ``x``: one small dot per row (e.g. per seed, jittered in x by up
+    to ``jitter``) and one diamond per ``group`` at its mean, coloured by ``hue``.
+    ``references`` lists ``(y, label)`` horizontal lines, labelled alternately at the right and
+    the left end so that close lines stay readable."""
+    if data.empty:
+        raise ValueError("plot_capacity_scatter needs at least one row")
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    fig, ax = plt.subplots(figsize=(7.4, 3.8), layout="constrained")
+    levels = sorted(pd.unique(data[hue]))
+    palette = sns.color_palette("deep", len(levels))
+    for colour, level in zip(palette, levels, strict=True):
+        sub = data[data[hue] == level]
+        ax.scatter(sub[x] + rng.uniform(-jitter, jitter, len(sub)), sub[y], s=16, alpha=0.5,
+                   color=colour, lw=0)  # fmt: skip
+        means = sub.groupby(list(group))[[x, y]].mean()
+        ax.scatter(means[x], means[y], s=60, marker="D", color=colour, edgecolor="0.15",
+                   lw=0.8, label=f"{hue_label} = {level}", zorder=3)  # fmt: skip
+    if percent:
+        ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+    for n, (ref_y, label) in enumerate(references):
+        ax.axhline(ref_y, color="0.35", ls="--" if n % 2 == 0 else ":", lw=1.1, zorder=1)
+        ax.annotate(
+            label, (0.99 if n % 2 == 0 else 0.01, ref_y), xycoords=("axes fraction", "data"),
+            ha="right" if n % 2 == 0 else "left", va="bottom", fontsize="small", color="0.25",
+            xytext=(0, 2), textcoords="offset points",
+        )  # fmt: skip
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False,
+              title="dots: seeds\ndiamonds: means")  # fmt: skip
+    return fig
+
+
+def plot_capacity_effects(
+    data: pd.DataFrame,
+    y: str = "success_rate",
+    k: str = "message_range",
+    m: str = "message_count",
+    references: Sequence[tuple[float, str]] = (),
+    ylabel: str = "greedy success rate",
+    percent: bool = True,
+    panel_inches: float = 4.2,
+) -> Figure:
+    """Two panels: ``y`` against the tokens per step M with one line per K, and against the
+    symbols per token K with one line per M; each line is the mean over rows (seeds) with a 95%
+    bootstrap CI band, and the rows are drawn as dots. Both x axes are logarithmic."""
+    if data.empty:
+        raise ValueError("plot_capacity_effects needs at least one row")
+    fig, axes = plt.subplots(
+        1, 2, figsize=(2 * panel_inches + 1.6, 3.7), sharey=True, layout="constrained"
+    )  # fmt: skip
+    for ax, (x, line, xlabel, line_label) in zip(
+        axes,
+        ((m, k, "tokens per step M", "K"), (k, m, "symbols per token K (range 0..K-1)", "M")),
+        strict=True,
+    ):
+        levels = sorted(pd.unique(data[line]))
+        palette = dict(zip(levels, sns.color_palette("deep", len(levels)), strict=True))
+        sns.lineplot(
+            data=data, x=x, y=y, hue=line, hue_order=levels, palette=palette, marker="o",
+            errorbar=("ci", 95), seed=0, ax=ax,
+        )  # fmt: skip
+        for level in levels:
+            sub = data[data[line] == level]
+            ax.scatter(sub[x], sub[y], s=12, alpha=0.35, color=palette[level], lw=0)
+        ax.set_xscale("log")
+        ticks = sorted(pd.unique(data[x]))
+        ax.set_xticks(ticks, [str(t) for t in ticks])
+        ax.minorticks_off()
+        if percent:
+            ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        _reference_lines(ax, references)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.legend(title=line_label, loc="best", frameon=True, fontsize="small")
     return fig

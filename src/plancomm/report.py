@@ -8,12 +8,13 @@ paper's number with our CI using tolerances fixed here, before any run.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from . import paper
 from .experiments import RunSpec
-from .stats import bootstrap_ci, conditional_distribution, iqm
+from .stats import bootstrap_ci, conditional_distribution, independence, iqm
 
 #: Absolute tolerance around the CI for a "reproduced" verdict, per metric; "partly" when the
 #: paper's number is within twice the tolerance, or the direction of an effect matches.
@@ -22,6 +23,7 @@ TOLERANCE = {
     "avg_steps": 0.5,
     "p_action_given_message": 0.05,
     "converged": 0.2,
+    "mutual_information_bits": 0.02,
 }
 PAPER_ACTION_INDEX = {"stay": 0, "up": 1, "down": 2, "left": 3, "right": 4}
 
@@ -108,6 +110,16 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                         per_seed.append(float(conditional_distribution(counts)[message, action]))
                     rows.append(_row(table, "6x6 FO", "ldc", n.metric, n.condition, scheme,
                                      n.value, per_seed))  # fmt: skip
+                # The labelling-free comparison: how much the action depends on the message.
+                mi = [
+                    independence(
+                        r["evaluations"]["sampled/none"]["protocol_counts"][receiver]
+                    ).mutual_information_bits
+                    for r in runs
+                ]
+                rows.append(_row(table, "6x6 FO", "ldc", "mutual_information_bits",
+                                 f"agent {receiver + 1}: message vs action",
+                                 scheme, paper.implied_mutual_information(table), mi))  # fmt: skip
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment="table6", scheme=scheme)
         for n in paper.TABLE_6:
@@ -124,3 +136,44 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
 
 
 __all__ = ["RunSpec", "table_rows", "verdict"]
+
+
+def _fmt(value: float, metric: str) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if metric in ("success_rate", "p_action_given_message", "converged"):
+        return f"{100 * value:.1f}%"
+    return f"{value:.2f}"
+
+
+def markdown_table(rows: list[dict], tables: tuple[str, ...] = ("3", "4", "6")) -> str:
+    """Paper beside ours as a Markdown table (mean and 95% CI over seeds, per-seed values)."""
+    lines = [
+        "| table | scheme | setting | metric | condition | paper | ours (mean [95% CI]) "
+        "| per seed | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if r["table"] not in tables:
+            continue
+        m = r["metric"]
+        seeds = ", ".join(_fmt(v, m) for v in r["per_seed"])
+        lines.append(
+            f"| {r['table']} | {r['scheme']} | {r['setting']} | {m} | {r['condition']} | "
+            f"{_fmt(r['paper'], m)} | {_fmt(r['mean'], m)} [{_fmt(r['ci_low'], m)}, "
+            f"{_fmt(r['ci_high'], m)}] | {seeds} | {r['verdict']} |"
+        )
+    return "\n".join(lines)
+
+
+README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
+
+
+def update_readme(readme: Path, block: str) -> None:
+    """Replace the text between the results markers of ``readme`` with ``block``."""
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        raise ValueError(f"{readme} has no {README_START} ... {README_END} markers")
+    head, rest = text.split(README_START, 1)
+    _, tail = rest.split(README_END, 1)
+    readme.write_text(f"{head}{README_START}\n{block}\n{README_END}{tail}")

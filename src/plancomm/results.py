@@ -66,14 +66,23 @@ def curves_frame(root: Path, results: list[dict]) -> pd.DataFrame:
 
 def binned_curves(curves: pd.DataFrame, bins: int = 40, by: tuple[str, ...] = ()) -> pd.DataFrame:
     """Learning curves averaged within ``bins`` equal env-step bins per run (so runs with
-    different update sizes line up); columns ``env_steps`` (bin centre) and the metrics."""
+    different update sizes line up), each update weighted by the episodes it finished;
+    columns ``env_steps`` (bin centre) and the metrics."""
     if curves.empty:
         return curves
     top = curves["env_steps"].max()
     edges = pd.interval_range(0, top * (1 + 1e-9), periods=bins)
     out = curves.assign(bin=pd.cut(curves["env_steps"], edges))
+    # Weight each update by the episodes it finished: a rolling update that finished few
+    # (early on, only quick successes can end) must not count as much as one that finished
+    # many, or the first bins read far too high.
+    finished = out.groupby("run_id")["episodes"].diff().fillna(out["episodes"])
+    out = out.assign(_w=finished.clip(lower=0))
+    metrics = ["success_rate", "mean_return", "mean_length"]
+    for m in metrics:
+        out[m] = out[m].fillna(0.0) * out["_w"]
     keys = ["run_id", *by, "seed", "bin"]
-    agg = out.groupby(keys, observed=True)[["success_rate", "mean_return", "mean_length"]].mean()
-    agg = agg.reset_index()
+    sums = out.groupby(keys, observed=True)[[*metrics, "_w"]].sum()
+    agg = sums[metrics].div(sums["_w"].where(sums["_w"] > 0), axis=0).reset_index()
     agg["env_steps"] = agg["bin"].map(lambda i: i.mid).astype(float)
     return agg.drop(columns="bin")

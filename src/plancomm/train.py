@@ -69,8 +69,9 @@ class Config:
     scheme: Literal["episode", "rolling"] = "episode"
     """``episode``: Monte-Carlo returns per finished batch of episodes (the paper's);
     ``rolling``: T-step bootstrapped GAE returns (modern A2C)."""
-    num_envs: int = 64
-    """Environments stepped together (B). With ``episode``, episodes per update."""
+    num_envs: int = 1
+    """Environments stepped together (B). With ``episode``, episodes per update: 1 is the
+    paper's regime (the book uses ``experiments.SCHEME_SETTINGS``: 16, and 64 for rolling)."""
     total_env_steps: int = 2_000_000
     """Training length in environment steps (one step = one joint action in one env)."""
     rollout_steps: int = 20
@@ -396,12 +397,13 @@ class TrainResult:
     wall_s: float
 
 
-def train(cfg: Config, progress: bool = True) -> TrainResult:
-    """Train ``cfg.model`` with A2C for ``cfg.total_env_steps`` environment steps."""
-    from tqdm.auto import tqdm
+def train(cfg: Config, progress: bool = True, agent: nn.Module | None = None) -> TrainResult:
+    """Train ``cfg.model`` with A2C for ``cfg.total_env_steps`` environment steps (or train a
+    given ``agent``, e.g. a modified network for an experiment)."""
+    from tqdm import tqdm  # text bars: no widget state saved into the notebooks
 
     seed_everything(cfg.seed)
-    agent = make_agent(cfg).to(cfg.device)
+    agent = (make_agent(cfg) if agent is None else agent).to(cfg.device)
     optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
     runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed)
     collect = collect_episodes if cfg.scheme == "episode" else collect_rollout
@@ -485,7 +487,8 @@ def evaluate(
     """Success rate and average steps to success over ``episodes`` episodes (one per
     environment, in lockstep), with sampled or greedy actions and messages, and optionally a
     message ablation. With ``record_protocol`` also the counts of (received message, action)
-    per agent, for Tables 1-2."""
+    per agent, for Tables 1-2, over every step but each episode's first (where nothing has
+    been received yet and the input is the all-zero message by construction)."""
     runner = Runner(agent, cfg, episodes, seed=seed, ablate=ablate, greedy=greedy)
     runner.reset()
     alive = torch.ones(episodes, dtype=torch.bool, device=runner.device)
@@ -493,9 +496,9 @@ def evaluate(
     length = torch.zeros(episodes, dtype=torch.long, device=runner.device)
     ret = torch.zeros(episodes, device=runner.device)
     counts = torch.zeros(2, runner.m_range, 5, dtype=torch.long)  # agent, message, action
-    for _ in range(cfg.max_cycles):
+    for t in range(cfg.max_cycles):
         rec = runner.step(autoreset=False)
-        if record_protocol and runner.talks:
+        if record_protocol and runner.talks and t > 0:  # at t = 0 nothing was received yet
             heard = rec["received"][alive][:, :, 0].cpu()  # first token
             acts = rec["actions"][alive].cpu()
             for i in range(2):

@@ -236,6 +236,7 @@ class GridCore:
         self._gather_index = self._order_table[self.swap.long()].contiguous()
         self._refresh_caches()
         self._scale = 1.0 / (x - 1) if cfg.normalize else 1.0
+        self._po_scale = torch.tensor([self._scale] * 8 + [1.0] * 3, device=dev)
         if cfg.forced_communication:
             # goal_a (the teammate's goal) always visible, goal_b (one's own) never.
             self._forced_goal_flags = torch.tensor([1.0, 0.0], device=dev)
@@ -364,12 +365,13 @@ class GridCore:
                 visible = torch.ones(b, 2, 3, dtype=torch.bool, device=self.device)
             else:
                 visible = offsets.abs().amax(-1) <= cfg.vision_range  # Chebyshev window
-            flags = visible.float()
             if cfg.forced_communication:
-                flags[:, :, 1:] = self._forced_goal_flags
-            coords = torch.where(flags.unsqueeze(-1) > 0, coords, 0.0)  # hide unseen entities
-            frame = torch.cat((own.reshape(b, 2, 2), coords.reshape(b, 2, 6)), dim=-1)
-            frame = frame * self._scale
-            return torch.cat((frame, flags), dim=-1)
+                visible = visible.clone()
+                visible[:, :, 1:] = self._forced_goal_flags.bool()
+            coords = torch.where(visible.unsqueeze(-1), coords, 0.0)  # hide unseen entities
+            frame = torch.cat(
+                (own.reshape(b, 2, 2), coords.reshape(b, 2, 6), visible.float()), dim=-1
+            )
+            return frame * self._po_scale  # coordinates scaled, flags left as 0/1
         frame = torch.cat((own, coords), dim=2).view(b, 2, 8)
         return frame * self._scale

@@ -1,0 +1,1136 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Chapter 2. A2C and the no-communication baseline
+#
+# Chapter 1 built the world. This chapter builds the learner that every agent of the paper
+# shares, and trains the simplest agent with it: two actor-critics that see only their own
+# observations and never talk. The paper gives the trainer one short paragraph (Section 3.3)
+# and a table of hyperparameters (Table 7, in the appendix). Reproducing it means reading
+# every sentence closely, finding where it is silent or contradicts itself, and deciding.
+# Each decision is named here, once, so the later chapters can rely on it.
+#
+# The plan of the chapter:
+#
+# 1. the objective and advantage actor-critic, written out next to the code: the network, the
+#    Monte-Carlo return, the advantage, the loss and the optimiser; every setting of a run, and
+#    where its value comes from;
+# 2. the learning-rate schedule, and a contradiction between the paper's text and its Table 7;
+# 3. two ways to turn experience into updates: the paper's "at the end of each episode", and the
+#    modern rolling A2C with generalised advantage estimation, on an example small enough to
+#    check by hand;
+# 4. the baseline trained live, at this run's budget, on the fully and the partially observable
+#    $6 \times 6$ grids, under both update schemes, against the random floor and the oracle
+#    ceiling of Chapter 1;
+# 5. the same experiment at the paper budget, read from the committed results;
+# 6. what we saw, and what it means for the later tables;
+# 7. exercises.
+#
+# The trainer lives in one file, `plancomm.train`; the agents in `plancomm.agents`; the
+# settings of every experiment of the book in `plancomm.experiments`. The chapter reads the
+# compute budget from `PLANCOMM_BUDGET` (default `quick`): it decides how long each agent
+# trains, how many seeds we run and how many episodes we evaluate.
+
+# %%
+import ast
+import dataclasses
+import inspect
+import itertools
+import math
+import textwrap
+
+import numpy as np
+import pandas as pd
+import torch
+from IPython.display import display
+from tqdm.auto import tqdm
+
+from plancomm import paper, plots
+from plancomm.agents.common import AgentLinear, Trunk
+from plancomm.agents.nocomm import NoCommAgent
+from plancomm.budgets import BUDGETS, get_budget
+from plancomm.env import GridConfig
+from plancomm.experiments import SCHEME_SETTINGS, SETTINGS, RunSpec
+from plancomm.results import (
+    binned_curves,
+    curves_frame,
+    evaluations_frame,
+    load_results,
+    paper_results_dir,
+)
+from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.scripted import OraclePolicy
+from plancomm.stats import bootstrap_ci
+from plancomm.train import (
+    Config,
+    a2c_loss,
+    collect_episodes,
+    collect_rollout,
+    discounted_returns,
+    evaluate,
+    gae,
+    linear_lr,
+    make_agent,
+    train,
+)
+
+torch.set_num_threads(1)
+plots.set_style()
+pd.set_option("display.precision", 3)
+
+budget = get_budget()
+print(f"budget: {budget.name} ({budget.summary})")
+print(
+    f"{budget.seeds} seed(s) per experiment, {budget.train_env_steps(6):,} environment steps "
+    f"of training per run on 6x6, {budget.agent_eval_episodes} evaluation episodes per trained "
+    f"agent, {budget.eval_episodes} for the random and scripted policies"
+)
+
+
+def excerpt(obj, first: str, last: str) -> None:
+    """Print the lines of ``obj``'s source from the first containing ``first`` to the next
+    containing ``last``."""
+    lines = textwrap.dedent(inspect.getsource(obj)).splitlines()
+    start = next(i for i, line in enumerate(lines) if first in line)
+    stop = next(i for i, line in enumerate(lines) if i >= start and last in line)
+    print("\n".join(lines[start : stop + 1]))
+
+
+# %% [markdown]
+# ## 1. The objective and advantage actor-critic
+#
+# ### What the agents maximise
+#
+# Section 3.1 of the paper states the objective:
+#
+# > Each agent $i$ learns a policy $\pi_i(a_i | h_i)$ mapping its history $h_i$ to an action
+# > $a_i$ to maximize the expected discounted team reward
+# > $E[\sum_{t=0}^{T} \gamma^t R(s_t, \mathbf{a}_t)]$.
+#
+# Three things in this sentence shape the code. The reward $R$ is the *team's*: both agents
+# maximise the same sum, so the task is fully cooperative. The history $h_i$ is approximated,
+# as Section 3.2 says, by "a stack of the last four observations" (the `FrameStack` of
+# `plancomm.agents.common`). And the horizon $T$ is finite: an episode ends on success or after
+# 200 steps. The discount is Table 7's $\gamma = 0.99$.
+#
+# ### The learner
+#
+# Section 3.3 describes the learner in three sentences:
+#
+# > We use an on-policy Advantage Actor-Critic (A2c) algorithm with a learned baseline ... The
+# > actor and critic are separate neural networks with shared initial layers. Updates are
+# > performed at the end of each episode.
+#
+# Advantage actor-critic keeps two functions of the agent's input: an *actor*, the policy
+# $\pi_\theta(a \mid h)$, and a *critic*, a value estimate $V_\phi(h)$ of the return to come. The
+# actor is pushed towards actions that turned out better than the critic expected, and the
+# critic is regressed on what actually happened. We take the pieces one at a time.
+#
+# ### The network
+#
+# "Separate neural networks with shared initial layers" can be read in more than one way. We
+# read it as one trunk of two hidden layers (Table 7: "Hidden Layers 2", "Hidden Dimension 64",
+# ReLU) shared by the actor and the critic, with a separate linear head for each: five action
+# logits and one value. Each of the two agents has its own copy of all of it: the agents share
+# no weights. Here is the agent without communication, whole:
+
+# %%
+print(inspect.getsource(NoCommAgent))
+
+# %% [markdown]
+# The trunk and the heads are built from `AgentLinear`, a linear layer that stores one weight
+# matrix per agent and applies agent $i$'s matrix to agent $i$'s input, so both agents run in
+# one batched matrix product:
+
+# %%
+print(inspect.getsource(Trunk))
+excerpt(AgentLinear, "def forward", "return")
+
+# %% [markdown]
+# The parameters of the fully observable $6 \times 6$ agent: every tensor has a leading axis of
+# length 2, one slice per agent. The input is 4 frames of 8 numbers (Chapter 1).
+
+# %%
+agent_cfg = Config(model="nocomm", **SETTINGS["6x6 FO"])
+torch.manual_seed(0)
+agent = make_agent(agent_cfg)
+display(
+    pd.DataFrame(
+        [{"parameter": name, "shape": tuple(p.shape), "numbers per agent": p[0].numel()}
+         for name, p in agent.named_parameters()]
+    ).set_index("parameter")
+)  # fmt: skip
+per_agent = sum(p[0].numel() for p in agent.parameters())
+print(
+    f"input: {agent_cfg.frames} frames x {agent_cfg.env_config().obs_dim} entries = "
+    f"{agent_cfg.frames * agent_cfg.env_config().obs_dim}; {per_agent:,} parameters per agent"
+)
+
+# %% [markdown]
+# "Each agent has its own weights" is a property we can test. Change agent 0's input and
+# nothing of agent 1's output moves; back-propagate a loss on agent 0's action logits and agent
+# 1's weights receive no gradient:
+
+# %%
+stack = torch.randn(3, 2, agent_cfg.frames * agent_cfg.env_config().obs_dim)
+changed = stack.clone()
+changed[:, 0] += 1.0
+out, out_changed = agent(stack), agent(changed)
+print(
+    "agent 1's logits and value unchanged:",
+    torch.equal(out.action_logits[:, 1], out_changed.action_logits[:, 1])
+    and torch.equal(out.value[:, 1], out_changed.value[:, 1]),
+)
+agent.zero_grad()
+agent(stack).action_logits[:, 0].sum().backward()
+print(
+    "gradient reaching agent 1's weights:",
+    max(float(p.grad[1].abs().max()) for p in agent.parameters() if p.grad is not None),
+)
+
+# %% [markdown]
+# Note also what the critic sees: only its own agent's stack. The critic is as decentralised as
+# the actor. The paper does not say whether its critic reads more (a centralised critic that
+# sees both agents' observations during training is a common choice in MARL); "separate neural
+# networks" per agent suggests it does not, and that is what we build.
+#
+# ### The return and the advantage
+#
+# At the end of an episode of length $T$ every step $t$ has a Monte-Carlo return, the discounted
+# sum of the rewards that followed it:
+#
+# $$G_t = \sum_{k=0}^{T-1-t} \gamma^k r_{t+k} = r_t + \gamma\, G_{t+1}, \qquad G_T = 0.$$
+#
+# `discounted_returns` runs the recursion backwards over a batch of episodes of different
+# lengths (`valid` marks each episode's steps):
+
+# %%
+print(inspect.getsource(discounted_returns))
+
+# %% [markdown]
+# The critic is the "learned baseline": it estimates $G_t$ from the agent's input, and the
+# *advantage* of the action taken is how much better the return was than expected,
+#
+# $$A_t = G_t - V_\phi(h_t).$$
+#
+# Subtracting a baseline does not change the expected policy gradient, but it can reduce its
+# variance a great deal: with rewards of $-0.01$ per step, almost every return in a failed
+# episode is negative, and without a baseline every action of it would be discouraged alike.
+#
+# ### The loss
+#
+# One update minimises, averaged over every (step, agent) of the batch,
+#
+# $$L = \underbrace{-A_t \log \pi_\theta(a_t \mid h_t)}_{\text{actor}}
+# + c_v \underbrace{\left(G_t - V_\phi(h_t)\right)^2}_{\text{critic}}
+# - c_H \underbrace{H[\pi_\theta(\cdot \mid h_t)]}_{\text{entropy}},$$
+#
+# with the advantage treated as a constant in the actor term (it is `detach`ed), $c_v = 0.5$
+# (Table 7's "Critic Loss Coefficient") and an entropy bonus $c_H$ that the paper does not
+# mention (we come back to it). Agents that talk add one more term,
+# $-\beta A_t \sum_k \log \pi_\theta(m^k_t \mid h_t)$, the policy gradient of the messages they
+# sent, weighted by Table 7's "Message Loss Coefficient" $\beta = 0.1$; Chapter 3 is about it.
+# Here is `a2c_loss`, whole:
+
+# %%
+print(inspect.getsource(a2c_loss))
+
+# %% [markdown]
+# ### The optimiser and one update
+#
+# Table 7 names the optimiser, Adam. `train` creates one Adam optimiser for all the parameters
+# of the team. The two agents' gradients do not mix, because their parameters are disjoint
+# slices and Adam adapts its step element by element; only the gradient-norm clip, computed
+# over all parameters at once, couples them, by scaling both agents' gradients by the same
+# factor. Each update sets the learning rate, collects a batch, and takes one step:
+
+# %%
+excerpt(train, "optimizer = torch.optim.Adam", "optimizer = torch.optim.Adam")
+excerpt(train, "lr = linear_lr", "optimizer.step()")
+
+# %% [markdown]
+# ### Every setting of a run, and where it comes from
+#
+# A run is described completely by one `Config`. Each field carries a docstring, which we read
+# straight from the source with `ast`, so the table below cannot drift from the code. The
+# `source` column says where a value comes from: Table 7, the paper's text, or us (where the
+# paper says nothing). The two "this chapter" columns are the values of the fully observable
+# runs trained in Section 4, built exactly as the reproduction builds them (`RunSpec(...).config(budget)`).
+
+# %%
+TABLE7_KEYS = {  # Config field -> Table 7 entry (plancomm.paper.HYPERPARAMETERS)
+    "lr": "lr_initial", "lr_final": "lr_final", "gamma": "gamma",
+    "critic_coef": "critic_coef", "max_cycles": "max_episode_length", "frames": "frame_stack",
+    "hidden": "hidden_dim", "layers": "hidden_layers", "message_coef": "message_coef",
+    "horizon": "itgm_horizon",
+}  # fmt: skip
+FROM_TEXT = {
+    "model": "text (Sections 4-5)", "grid_size": "text (Section 3.2)",
+    "vision_range": "text (Sections 3.2, 4.4, 6)", "obs_encoding": "text (appendix)",
+    "shuffle_goals": "text (Section 3.2)", "forced_communication": "text (appendix)",
+    "scheme": "text (Section 3.3): 'episode'", "message_range": "text (Section 4), Table 6",
+    "message_count": "text (Section 4), Table 6", "straight_through": "text (Section 5.3)",
+}  # fmt: skip
+FIELDS = {f.name for f in dataclasses.fields(Config)}
+TABLE7_KEYS = {k: v for k, v in TABLE7_KEYS.items() if k in FIELDS}
+
+tree = ast.parse(textwrap.dedent(inspect.getsource(Config)))
+body = tree.body[0].body
+docs = {
+    node.target.id: " ".join(nxt.value.value.split())
+    for node, nxt in itertools.pairwise(body)
+    if isinstance(node, ast.AnnAssign)
+    and isinstance(nxt, ast.Expr)
+    and isinstance(nxt.value, ast.Constant)
+    and isinstance(nxt.value.value, str)
+}
+chapter_specs = {
+    scheme: RunSpec("baseline", "nocomm", "6x6 FO", scheme, 0, budget.train_env_steps(6))
+    for scheme in SCHEME_SETTINGS
+}
+chapter_cfgs = {scheme: spec.config(budget) for scheme, spec in chapter_specs.items()}
+rows = []
+for f in dataclasses.fields(Config):
+    default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+    table7 = paper.HYPERPARAMETERS.get(TABLE7_KEYS.get(f.name, ""), "")
+    if f.name == "lr_final":
+        source = "text (Section 3.3), not Table 7"
+    elif f.name in TABLE7_KEYS:
+        source = "Table 7"
+    elif f.name in FROM_TEXT:
+        source = FROM_TEXT[f.name]
+    elif "Table 7" in docs.get(f.name, ""):  # a field added after this chapter was written
+        source = "Table 7"
+    else:
+        source = "ours (not in the paper)"
+    rows.append({
+        "field": f.name, "default": repr(default),
+        **{f"this chapter ({s})": repr(getattr(c, f.name)) for s, c in chapter_cfgs.items()},
+        "source": source, "Table 7": repr(table7) if table7 != "" else "",
+        "description": docs.get(f.name, ""),
+    })  # fmt: skip
+config_table = pd.DataFrame(rows).set_index("field")
+with pd.option_context("display.max_colwidth", 90):
+    display(config_table)
+
+# %%
+for f in TABLE7_KEYS:
+    t7 = paper.HYPERPARAMETERS[TABLE7_KEYS[f]]
+    for scheme, c in chapter_cfgs.items():
+        if getattr(c, f) != t7:
+            print(f"{f}: Table 7 says {t7!r}; the {scheme} scheme uses {getattr(c, f)!r}")
+ours = config_table.index[config_table["source"] == "ours (not in the paper)"]
+print("settings the paper does not state:", ", ".join(ours))
+
+# %% [markdown]
+# The printed lines are every place where the runs of this book depart from Table 7, and the
+# list of settings the paper leaves open. We explain each in the next two sections.
+#
+# ## 2. The learning-rate schedule
+#
+# Section 3.3 continues:
+#
+# > We use a linear learning rate decay schedule to balance exploration and exploitation. The
+# > learning rate $\text{lr}_e$ for a given episode $e$ is calculated as:
+# > $\text{lr}_{e} = \text{lr}_0 \left(1 - \frac{e}{E_{\text{total}}}\right)$ where
+# > $\text{lr}_0$ is the initial learning rate and $E_{\text{total}}$ is the total number of
+# > training episodes. This schedule, clipped at a minimum value of $1 \times 10^{-5}$, allows
+# > for larger updates early in training and fine-tuning updates later, preventing catastrophic
+# > forgetting.
+#
+# One line implements it:
+
+# %%
+print(inspect.getsource(linear_lr))
+
+# %% [markdown]
+# **A contradiction.** Table 7 lists an "Initial LR ($\text{lr}_0$)" of $10^{-3}$ and a
+# "Final LR ($\text{lr}_f$)" of $10^{-4}$; the text clips at $10^{-5}$. The two cannot both
+# hold: a linear decay from $10^{-3}$ clipped at $10^{-4}$ reaches its floor at 90% of
+# training and stays there, one clipped at $10^{-5}$ only in the last 1%. (A third reading of
+# "final LR", a straight line from $\text{lr}_0$ to $\text{lr}_f$, fits neither the formula
+# nor the clip.) We follow the text, `lr_final = 1e-5`, because it gives a formula and Table 7
+# only a number. The figure draws both, and the schedule our episode scheme actually uses.
+
+# %%
+progress = np.linspace(0.0, 1.0, 401)
+schedules = {
+    "text: lr_0 = 1e-3, clipped at 1e-5 (ours)": Config(lr=1e-3, lr_final=1e-5),
+    "Table 7: lr_0 = 1e-3, final 1e-4": Config(lr=1e-3, lr_final=1e-4),
+    f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at 1e-5": Config(
+        lr=SCHEME_SETTINGS["episode"]["lr"], lr_final=1e-5
+    ),
+}
+lr_frame = pd.concat(
+    pd.DataFrame({"progress": progress, "schedule": name,
+                  "lr": [linear_lr(c, p) for p in progress]})
+    for name, c in schedules.items()
+)  # fmt: skip
+fig = plots.plot_lr_schedules(lr_frame)
+
+# %% [markdown]
+# **Figure 1.** The learning rate over training under three schedules, on a log scale: the
+# paper's text (decay to a floor of $10^{-5}$, our default), the reading of Table 7 as a floor
+# of $10^{-4}$, and the schedule of our `episode` scheme, which starts higher (Section 3). On a
+# log scale a linear decay looks like a slow bend followed by a plunge; the floor is where the
+# curve goes flat.
+
+# %%
+for name, c in schedules.items():
+    floor_at = 1 - c.lr_final / c.lr
+    print(f"{name}: reaches its floor at {floor_at:.2%} of training")
+
+# %% [markdown]
+# **A named deviation: progress is counted in environment steps.** The paper's $e / E_\text{total}$
+# counts episodes, which presumes that the number of training episodes is fixed in advance. We
+# fix the training budget in *environment steps* instead (an episode of a good policy lasts a
+# few steps, of a bad one 200, so a fixed number of episodes would give the better agents far
+# less experience), and then $E_\text{total}$ is not known until training ends. So `train`
+# measures progress as the fraction of the step budget spent:
+
+# %%
+excerpt(train, "while env_steps < cfg.total_env_steps", "lr = linear_lr")
+
+# %% [markdown]
+# ## 3. Two ways to make an update
+#
+# ### The paper's: at the end of each episode
+#
+# "Updates are performed at the end of each episode" is the classic Monte-Carlo actor-critic:
+# play an episode to its end, compute every $G_t$, then update. This is our `episode` scheme.
+# `collect_episodes` plays $B$ episodes in lockstep, one per environment, until every one has
+# ended, and marks which steps belong to a live episode:
+
+# %%
+print(inspect.getsource(collect_episodes))
+
+# %% [markdown]
+# With $B = 1$ this is the paper's regime exactly. With $B > 1$ one update averages the loss over
+# every step of $B$ episodes: a less noisy gradient, at the price of $B$ times fewer updates
+# for the same experience. Because the average is over *steps*, not episodes, a long (failed)
+# episode weighs more in the update than a short (successful) one.
+#
+# ### The modern one: rolling A2C with GAE
+#
+# A2C as most libraries run it today (the synchronous form of Mnih et al.'s 2016 A3C) does not
+# wait for episodes to end.
+# Every $T$ steps (we use 20) it updates on what the $B$ environments did in those steps, and
+# environments that finish an episode are reset at once and carry on. A step near the end of
+# the window has only a few rewards after it, so its return is completed with the critic's own
+# estimate of what comes after (it *bootstraps*), and the advantage is formed with generalised
+# advantage estimation (GAE, Schulman et al. 2016):
+#
+# $$\delta_t = r_t + \gamma (1 - d_t) V(h_{t+1}) - V(h_t), \qquad
+# A^{\text{GAE}(\lambda)}_t = \sum_{k \geq 0} (\gamma\lambda)^k \delta_{t+k}
+# \ \text{(up to the end of the window or of the episode)},$$
+#
+# where $d_t$ marks the step on which an episode ended. The critic's target is
+# $A_t + V(h_t)$. $\lambda$ trades bias (small $\lambda$ leans on the critic) against variance
+# ($\lambda = 1$ sums real rewards as far as it can). This is our `rolling` scheme:
+
+# %%
+print(inspect.getsource(gae))
+print(inspect.getsource(collect_rollout))
+
+# %% [markdown]
+# Truncation at 200 steps is treated like an episode end in both schemes (no bootstrap beyond
+# it), so both learn the same finite-horizon objective as the paper's sum to $T$.
+#
+# ### Both, on an episode you can check by hand
+#
+# Take a successful three-step episode: two ordinary steps ($-0.01$ each) and the success step
+# ($+0.99$), with critic estimates of our choosing, 0.6, 0.7 and 0.9. The table puts what you
+# would write on paper (explicit sums) next to what `discounted_returns` and `gae` compute.
+
+# %%
+gamma = 0.99
+r = [-0.01, -0.01, 0.99]
+v = [0.6, 0.7, 0.9]
+T = len(r)
+rewards = torch.tensor(r).view(T, 1)  # (T, B=1)
+values = torch.tensor(v).view(T, 1, 1)  # (T, B=1, agents=1)
+dones = torch.tensor([False, False, True]).view(T, 1)
+last_value = torch.tensor([[0.5]])  # never used: the episode ends inside the window
+
+G_code = discounted_returns(rewards, torch.ones(T, 1), gamma)[:, 0]
+adv = {lam: gae(rewards, values, dones, last_value, gamma, lam)[:, 0, 0] for lam in (0.95, 1.0)}
+G_hand = [sum(gamma**k * r[t + k] for k in range(T - t)) for t in range(T)]
+delta = [r[t] + (gamma * v[t + 1] if t + 1 < T else 0.0) - v[t] for t in range(T)]
+A_hand = [sum((gamma * 0.95) ** k * delta[t + k] for k in range(T - t)) for t in range(T)]
+hand_table = pd.DataFrame({
+    "r_t": r, "V(h_t)": v,
+    "G_t by hand": G_hand, "G_t discounted_returns": G_code.numpy(),
+    "delta_t by hand": delta,
+    "A_t GAE(0.95) by hand": A_hand, "A_t gae(λ=0.95)": adv[0.95].numpy(),
+    "A_t gae(λ=1)": adv[1.0].numpy(), "G_t − V(h_t)": G_code.numpy() - np.array(v),
+}).rename_axis("t")  # fmt: skip
+display(hand_table.style.format("{:+.6f}"))
+print(
+    "the code agrees with the hand computation:",
+    np.allclose(G_hand, G_code.numpy()) and np.allclose(A_hand, adv[0.95].numpy(), atol=1e-6),
+)
+print(
+    "GAE with λ = 1 equals the Monte-Carlo advantage G_t − V(h_t):",
+    np.allclose(adv[1.0].numpy(), G_code.numpy() - np.array(v), atol=1e-6),
+)
+
+# %% [markdown]
+# Read the columns from the bottom up. The last step's return is its own reward; each earlier
+# return is its reward plus $\gamma$ times the next return. The last two columns agree: when an
+# episode ends inside the window, GAE with $\lambda = 1$ *is* the Monte-Carlo advantage
+# (Exercise 3 asks why), so the two schemes differ in two ways only: $\lambda < 1$, and the
+# windows that cut episodes, where the rolling scheme bootstraps from the critic.
+#
+# ### The settings of the two schemes, and why they depart from the paper
+#
+# Both schemes are used for every model of the book with the same settings, which live in one
+# place, `experiments.SCHEME_SETTINGS`:
+
+# %%
+scheme_table = pd.DataFrame(SCHEME_SETTINGS).T.rename_axis("scheme")
+scheme_table["the paper"] = ["one episode per update, lr_0 = 1e-3", "(not used by the paper)"]
+display(scheme_table.astype(object).fillna(""))
+ep, ro = SCHEME_SETTINGS["episode"], SCHEME_SETTINGS["rolling"]
+print(
+    f"episode: {ep['num_envs']} episodes per update, lr_0 = {ep['lr']:g}; rolling: "
+    f"{ro['num_envs']} environments x {ro['rollout_steps']} steps = "
+    f"{ro['num_envs'] * ro['rollout_steps']:,} steps per update, GAE λ = {ro['gae_lambda']}, "
+    f"lr_0 = {ro['lr']:g}"
+)
+
+# %% [markdown]
+# **The episode scheme (the paper's, with two named deviations).** The paper updates after
+# every single episode with $\text{lr}_0 = 10^{-3}$. We play several episodes per update and
+# raise the initial learning rate (the values are printed above). The reason is wall-clock
+# time. With one episode per update every step of the environment is one Python-level forward
+# pass of the network for a single environment, so the batched core of Chapter 1 cannot help,
+# and the paper-budget runs would take far longer than this book can afford. We measure it on
+# this machine, with short runs of both batch sizes:
+
+# %%
+speed = {}
+for n_envs, steps in ((1, 2_000), (ep["num_envs"], 10_000)):
+    cfg_speed = dataclasses.replace(chapter_cfgs["episode"], num_envs=n_envs, total_env_steps=steps)
+    run = train(cfg_speed, progress=False)
+    speed[n_envs] = run.metrics[-1]["env_steps"] / run.wall_s
+paper_steps = BUDGETS["paper"].train_env_steps(6)
+for n_envs, rate in speed.items():
+    print(
+        f"{n_envs:>2} episode(s) per update: {rate:,.0f} env steps/s, so one paper-budget run "
+        f"({paper_steps:,} steps) would take about {paper_steps / rate / 60:,.0f} min"
+    )
+
+# %% [markdown]
+# A batch of episodes also averages the gradient over several layouts instead of one, and the
+# higher learning rate partly makes up for taking fewer update steps for the same experience.
+# With $B$ episodes per update the loss is the mean over the batch's steps, so the gradient is
+# on the same scale as for one episode; only its noise changes.
+#
+# **The rolling scheme (ours).** Its settings (printed above: dozens of environments, a window
+# of a few tens of steps, GAE $\lambda$ just below 1, and Table 7's $\text{lr}_0$) are the usual
+# ones of synchronous A2C; we add this scheme because it is how A2C is run today, and because a reproduction
+# should know whether a result depends on the update scheme.
+#
+# **Settings the paper does not state, the same for both schemes.** An entropy bonus
+# $c_H = 0.01$ on the action distribution, a global gradient-norm clip at 0.5, and advantages
+# used as they are (no per-batch standardisation). All three are common defaults of A2C
+# implementations; the paper mentions none of them, so each is a choice of ours, listed in the
+# table of Section 1 as "ours (not in the paper)".
+#
+# ## 4. The baseline without communication, trained live
+#
+# The paper's no-communication baseline appears in its Table 5, on the $10 \times 10$ and
+# $15 \times 15$ grids (Chapter 6). On the $6 \times 6$ grid the paper reports only LDC
+# (Tables 3 and 4), but the baseline is the control every LDC number must be read against, so we
+# train it in both $6 \times 6$ settings: fully observable, and partially observable with
+# `vision_range=3` (the setting of Table 4). On a $6 \times 6$ board a radius of 3 is a wide
+# window:
+
+# %%
+cells = np.array([(i, j) for i in range(6) for j in range(6)])
+cheb = np.abs(cells[:, None, :] - cells[None, :, :]).max(-1)
+seen = ((cheb <= 3).sum(1) - 1) / (len(cells) - 1)  # other cells within vision 3
+print(
+    f"with vision_range=3 on 6x6 an agent sees on average {seen.mean():.1%} of the other cells "
+    f"(from a corner {seen.min():.1%}, from the centre {seen.max():.1%})"
+)
+
+# %% [markdown]
+# Every run below is built by the same line the reproduction uses,
+# `RunSpec("baseline", "nocomm", setting, scheme, seed, budget.train_env_steps(6)).config(budget)`,
+# so the chapter's runs and the committed runs of Section 5 differ only in their budget. After
+# training, each agent is evaluated on `budget.agent_eval_episodes` fresh episodes twice: with
+# actions *sampled* from the policy, as in training, and *greedily* (the most probable action).
+# The paper does not say which it reports.
+
+# %%
+SETTINGS_HERE = ("6x6 FO", "6x6 PO vision 3")
+specs = [
+    RunSpec("baseline", "nocomm", setting, scheme, seed, budget.train_env_steps(6))
+    for setting in SETTINGS_HERE
+    for scheme in SCHEME_SETTINGS
+    for seed in range(budget.seeds)
+]
+example = specs[0].config(budget)
+print(
+    f"{len(specs)} runs; what RunSpec sets in {specs[0].run_id}, beside the Config defaults:",
+    {k: v for k, v in example.to_dict().items() if v != getattr(Config(), k)},
+)
+
+live_results, live_curves = [], []
+for spec in tqdm(specs, desc="baseline runs", unit="run"):
+    cfg = spec.config(budget)
+    result = train(cfg)
+    evaluations = {
+        f"{mode}/none": evaluate(result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy")
+        for mode in ("sampled", "greedy")
+    }
+    live_results.append({  # the same fields as a committed result.json
+        "spec": dataclasses.asdict(spec), "run_id": spec.run_id, "budget": budget.name,
+        "train_wall_s": result.wall_s, "env_steps": result.metrics[-1]["env_steps"],
+        "evaluations": evaluations,
+    })  # fmt: skip
+    live_curves.append(
+        pd.DataFrame(result.metrics).assign(
+            run_id=spec.run_id, setting=spec.setting, scheme=spec.scheme, seed=spec.seed
+        )
+    )
+live_curves = pd.concat(live_curves, ignore_index=True)
+print(f"trained {len(live_results)} runs in {sum(r['train_wall_s'] for r in live_results):.0f} s")
+
+# %% [markdown]
+# ### The floor and the ceiling
+#
+# Chapter 1's two yardsticks, on the same two settings: the uniformly random policy, and the
+# oracle that reads the true state and walks both agents to the assignment that finishes
+# soonest.
+
+# %%
+yardsticks = []
+for i, setting in enumerate(SETTINGS_HERE):
+    env_cfg = GridConfig(**SETTINGS[setting])
+    for name, policy in (("random", RandomPolicy(seed=300 + i)), ("oracle", OraclePolicy())):
+        stats = run_episodes(policy, env_cfg, budget.eval_episodes, seed=300 + i)
+        yardsticks.append({
+            "setting": setting, "policy": name, "episodes": budget.eval_episodes,
+            "success rate": stats.success_rate,
+            "avg steps to success": stats.mean_steps_to_success,
+        })  # fmt: skip
+yardsticks = pd.DataFrame(yardsticks).set_index(["setting", "policy"])
+display(yardsticks)
+random_rate = {s: yardsticks.loc[(s, "random"), "success rate"] for s in SETTINGS_HERE}
+oracle_rate = {s: yardsticks.loc[(s, "oracle"), "success rate"] for s in SETTINGS_HERE}
+
+# %% [markdown]
+# ### Learning curves
+#
+# During training `train` logs, after every update, the success rate of the episodes that
+# finished in it. Updates of the two schemes contain different numbers of steps, so we average
+# each run's log within equal bins of environment steps (`results.binned_curves`) and then
+# draw the mean over seeds with a 95% bootstrap band.
+
+# %%
+BINS = 25
+live_binned = binned_curves(live_curves, bins=BINS, by=("setting", "scheme"))
+refs = {s: [(random_rate[s], "random policy"), (oracle_rate[s], "oracle")] for s in SETTINGS_HERE}
+fig = plots.plot_learning_curves(live_binned, references=refs)
+
+# %% [markdown]
+# **Figure 2.** Training success rate of the no-communication baseline against environment
+# steps, on the fully observable $6 \times 6$ grid (left) and with `vision_range=3` (right),
+# under the paper's `episode` scheme and the `rolling` scheme: the mean over this run's seeds,
+# with a 95% bootstrap band over seeds (none with a single seed), at this run's budget. The
+# dashed lines are the random policy and the oracle. The success rate is measured on the
+# episodes the agents played while learning, with sampled actions.
+#
+# One artefact of the rolling scheme's log is worth knowing before reading its first point. All
+# environments start together, so during the first 200 steps the only episodes that can end are
+# successes (a failure needs 200 steps). An update's success rate is taken over the few episodes
+# that ended in it, and the bin averages updates, not episodes, so the first bin is biased
+# upwards. Weighting each update by the number of episodes it finished removes the bias:
+
+# %%
+first = live_curves[live_curves["scheme"] == "rolling"].copy()
+first["finished"] = first.groupby("run_id")["episodes"].diff().fillna(first["episodes"])
+first["successes"] = first["success_rate"].fillna(0.0) * first["finished"]
+first = first[first["env_steps"] <= live_curves["env_steps"].max() / BINS]
+if first.empty:
+    print("at this budget no rolling update falls in the first bin")
+else:
+    per_run = first.groupby("run_id").agg(
+        per_update=("success_rate", "mean"), successes=("successes", "sum"),
+        finished=("finished", "sum"),
+    )  # fmt: skip
+    per_episode = (per_run["successes"] / per_run["finished"].clip(lower=1)).mean()
+    print(
+        f"rolling scheme, first bin: success {per_run['per_update'].mean():.1%} averaged over "
+        f"updates, {per_episode:.1%} over episodes (mean over runs)"
+    )
+
+# %% [markdown]
+# After the first bin the two averages agree closely, because every update then contains a
+# mix of episodes. The final evaluation below does not have the problem at all: it plays
+# exactly one episode in each of a batch of environments.
+#
+# ### Final evaluation
+#
+# Each trained agent, evaluated on fresh layouts: the success rate and the average number of
+# steps of the successful episodes, per seed.
+
+
+# %%
+def seed_table(evals: pd.DataFrame) -> pd.DataFrame:
+    """Success and average steps to success per run, greedy and sampled side by side."""
+    evals = evals.assign(avg_steps=pd.to_numeric(evals["avg_steps"]))
+    wide = evals.pivot_table(
+        index=["setting", "scheme", "seed"], columns="mode",
+        values=["success_rate", "avg_steps"], sort=False,
+    )  # fmt: skip
+    wide.columns = [f"{mode} {metric.replace('_', ' ')}" for metric, mode in wide.columns]
+    return wide[[c for c in ("greedy success rate", "sampled success rate",
+                             "greedy avg steps", "sampled avg steps") if c in wide]]  # fmt: skip
+
+
+def mean_table(evals: pd.DataFrame) -> pd.DataFrame:
+    """Mean success over seeds with a 95% percentile-bootstrap CI over seeds."""
+    out = []
+    evals = evals.assign(avg_steps=pd.to_numeric(evals["avg_steps"]))
+    for (setting, scheme, mode), g in evals.groupby(["setting", "scheme", "mode"], sort=False):
+        ci = bootstrap_ci(g["success_rate"].to_numpy())
+        steps = g["avg_steps"].dropna()
+        out.append({
+            "setting": setting, "scheme": scheme, "mode": mode, "seeds": len(g),
+            "success rate": ci.estimate, "95% CI low": ci.low, "95% CI high": ci.high,
+            "avg steps to success": steps.mean() if len(steps) else math.nan,
+        })  # fmt: skip
+    return pd.DataFrame(out).set_index(["setting", "scheme", "mode"])
+
+
+live_evals = evaluations_frame(live_results)
+display(seed_table(live_evals))
+live_means = mean_table(live_evals)
+display(live_means)
+
+# %% [markdown]
+# With as few seeds as a classroom budget affords, the bootstrap interval over seeds is crude
+# (with two seeds it can only take three values); the per-seed rows are the honest picture.
+# The figure puts both on one page, with the random policy marked.
+
+# %%
+pooled_random = float(np.mean(list(random_rate.values())))
+fig = plots.plot_seed_results(
+    live_evals, col="mode", references={m: [(pooled_random, "random policy")]
+                                        for m in ("sampled", "greedy")},
+    xlabel="setting (6x6 grid)", ylabel="evaluation success rate",
+)  # fmt: skip
+
+# %% [markdown]
+# **Figure 3.** Final evaluation of the baseline at this run's budget: one dot per seed, and
+# the mean over seeds with its 95% bootstrap interval (diamonds), with sampled actions (left)
+# and greedy actions (right), per setting and update scheme. The dashed line is the random
+# policy (the same in both settings, since it never reads its observations).
+
+# %%
+for setting in SETTINGS_HERE:
+    for mode in ("sampled", "greedy"):
+        parts = [f"{scheme} {live_means.loc[(setting, scheme, mode), 'success rate']:.1%}"
+                 for scheme in SCHEME_SETTINGS]  # fmt: skip
+        print(f"{setting}, {mode}: " + ", ".join(parts)
+              + f"; random {random_rate[setting]:.1%}, oracle {oracle_rate[setting]:.0%}")  # fmt: skip
+t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
+t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
+print(
+    f"for orientation, the paper's LDC (Tables 3-4): {t3[('success_rate', 'messages')]:.1%} on "
+    f"6x6 FO, {t4[('success_rate', 'messages')]:.1%} on 6x6 PO vision 3"
+)
+
+# %% [markdown]
+# ## 5. The same experiment at the paper budget
+#
+# The `paper` budget trains the same four configurations (two settings, two schemes) longer
+# and with more seeds. It takes hours on a CPU, so its results are committed to the
+# repository, in `data/results/paper`, by this command:
+#
+# ```bash
+# python -m plancomm reproduce --budget paper --only baseline --jobs 2 --out data/results/paper
+# ```
+#
+# `reproduce` calls `experiments.run_one` for each run, which builds its `Config` with the
+# same `RunSpec(...).config(budget)` as Section 4, trains it with `train`, evaluates it with
+# `evaluate` and writes `result.json` and `metrics.csv`. The runs are written one by one as
+# they finish, so the folder may hold only some of them; the cells below use whatever is there.
+
+# %%
+paper_budget = BUDGETS["paper"]
+paper_root = paper_results_dir()
+paper_runs = load_results(paper_root, "baseline")
+expected = len(SETTINGS_HERE) * len(SCHEME_SETTINGS) * paper_budget.seeds
+print(
+    f"{len(paper_runs)} of the {expected} expected runs ({len(SETTINGS_HERE)} settings x "
+    f"{len(SCHEME_SETTINGS)} schemes x {paper_budget.seeds} seeds, "
+    f"{paper_budget.train_env_steps(6):,} env steps each) are present in {paper_root.name}/"
+)
+if paper_runs:
+    present = pd.DataFrame([r["spec"] for r in paper_runs])
+    display(present.groupby(["setting", "scheme"]).size().rename("runs present").to_frame())
+else:
+    print("none yet: run the command above to produce them; the figures below are skipped")
+
+# %%
+if paper_runs:
+    paper_curves = curves_frame(paper_root, paper_runs)
+    paper_binned = binned_curves(paper_curves, bins=40, by=("setting", "scheme"))
+    fig = plots.plot_learning_curves(
+        paper_binned, references={s: refs[s] for s in pd.unique(paper_binned["setting"])}
+    )
+else:
+    print("no committed paper-budget runs: Figure 4 is skipped")
+
+# %% [markdown]
+# **Figure 4.** As Figure 2, for the committed paper-budget runs (when present): training
+# success rate against environment steps, mean over the seeds present with a 95% bootstrap
+# band over seeds, per setting and update scheme; dashed lines the random policy and the oracle.
+
+# %%
+if paper_runs:
+    paper_evals = evaluations_frame(paper_runs)
+    display(seed_table(paper_evals))
+    paper_means = mean_table(paper_evals)
+    display(paper_means)
+    fig = plots.plot_seed_results(
+        paper_evals, col="mode", references={m: [(pooled_random, "random policy")]
+                                             for m in ("sampled", "greedy")},
+        xlabel="setting (6x6 grid)", ylabel="evaluation success rate",
+    )  # fmt: skip
+else:
+    paper_evals = paper_means = None
+    print("no committed paper-budget runs: the tables and Figure 5 are skipped")
+
+# %% [markdown]
+# **Figure 5.** As Figure 3, for the committed paper-budget runs (when present): one dot per
+# seed and the mean with its 95% bootstrap interval, sampled (left) and greedy (right).
+#
+# How long did the runs take? `result.json` records each run's training wall-clock time
+# (`train_wall_s`, evaluation excluded). The committed runs were produced two at a time on a
+# shared machine, so read the times as rough.
+
+# %%
+if paper_runs:
+    wall = pd.DataFrame([
+        {"setting": r["spec"]["setting"], "scheme": r["spec"]["scheme"],
+         "seed": r["spec"]["seed"], "train wall-clock (min)": r["train_wall_s"] / 60,
+         "env steps": r["env_steps"], "env steps/s": r["env_steps"] / r["train_wall_s"]}
+        for r in paper_runs
+    ])  # fmt: skip
+    display(wall.set_index(["setting", "scheme", "seed"]))
+    print(
+        f"{len(wall)} runs, {wall['train wall-clock (min)'].sum() / 60:.1f} h of training in "
+        f"all; mean per run: "
+        + ", ".join(f"{s} {m:.1f} min" for s, m in
+                    wall.groupby("scheme")["train wall-clock (min)"].mean().items())
+    )  # fmt: skip
+else:
+    print("no committed paper-budget runs: no wall-clock times to report")
+
+# %% [markdown]
+# ## 6. What we saw
+#
+# The two update schemes see the same number of environment steps, the same network, the same
+# loss and the same evaluation. What differs is how the steps become updates. The lines below
+# put the two schemes side by side, for this run's budget and, where present, for the
+# committed paper-budget runs.
+
+# %%
+updates = live_curves.groupby(["scheme", "run_id"])["update"].max().groupby("scheme").mean()
+wall_live = (
+    pd.Series(
+        [r["train_wall_s"] for r in live_results], index=[r["spec"]["scheme"] for r in live_results]
+    )
+    .groupby(level=0)
+    .mean()
+)
+print(
+    f"at this run's budget ({budget.name}, {budget.train_env_steps(6):,} env steps per run): "
+    + "; ".join(f"{s} {updates[s]:.0f} updates in {wall_live[s]:.0f} s" for s in SCHEME_SETTINGS)
+)
+
+
+def compare(means: pd.DataFrame, label: str) -> None:
+    """Print, per setting and evaluation mode, the rolling minus episode success gap."""
+    for setting, mode in itertools.product(pd.unique(means.index.get_level_values(0)),
+                                           ("sampled", "greedy")):  # fmt: skip
+        try:
+            e = means.loc[(setting, "episode", mode)]
+            r = means.loc[(setting, "rolling", mode)]
+        except KeyError:
+            print(f"{label}, {setting}, {mode}: only one scheme present")
+            continue
+        gap = r["success rate"] - e["success rate"]
+        separated = r["95% CI low"] > e["95% CI high"] or e["95% CI low"] > r["95% CI high"]
+        lead = "level" if abs(gap) < 5e-4 else f"{'rolling' if gap > 0 else 'episode'} ahead"
+        by = "" if lead == "level" else f" by {abs(gap):.1%}"
+        print(
+            f"{label}, {setting}, {mode}: episode {e['success rate']:.1%}, rolling "
+            f"{r['success rate']:.1%} ({lead}{by}; the CIs over seeds "
+            f"{'do not overlap' if separated else 'overlap'})"
+        )
+
+
+compare(live_means, f"{budget.name} budget")
+if paper_means is not None:
+    compare(paper_means, "paper budget")
+
+# %% [markdown]
+# Is a longer run simply the short run continued? No: the learning rate decays over the whole
+# budget, so at the same number of steps a paper-budget run still learns at a higher rate than
+# a `quick` run near its end. The next lines compare the training success of the two over the
+# same stretch of experience, the last tenth of this run's budget.
+
+# %%
+lo, hi = 0.9 * budget.train_env_steps(6), budget.train_env_steps(6)
+
+
+def window_success(curves: pd.DataFrame) -> pd.Series:
+    """Mean training success over the updates in (lo, hi], per run, then over runs."""
+    w = curves[(curves["env_steps"] > lo) & (curves["env_steps"] <= hi)]
+    per_run = w.groupby(["setting", "scheme", "run_id"])["success_rate"].mean()
+    return per_run.groupby(["setting", "scheme"]).mean()
+
+
+print(
+    f"learning rate at {hi:,.0f} steps (episode scheme): "
+    f"{linear_lr(chapter_cfgs['episode'], 1.0):.1e} in a {budget.name} run, "
+    f"{linear_lr(chapter_cfgs['episode'], hi / paper_budget.train_env_steps(6)):.1e} in a "
+    f"paper-budget run"
+)
+window = {f"{budget.name} runs": window_success(live_curves)}
+if paper_runs:
+    window["paper-budget runs"] = window_success(paper_curves)
+display(
+    pd.DataFrame(window)
+    .rename_axis(["setting", "scheme"])
+    .rename(columns=lambda c: f"{c}: training success over steps {lo:,.0f}-{hi:,.0f}")
+)
+
+
+# %%
+def read_out(evals: pd.DataFrame, label: str) -> None:
+    """Print how often greedy beats sampled, and full beats partial observation, per run."""
+    wide = evals.pivot_table(
+        index=["setting", "scheme", "seed"], columns="mode", values="success_rate"
+    )
+    diff = wide["greedy"] - wide["sampled"]
+    print(
+        f"{label}: greedy success below sampled in {int((diff < 0).sum())} of {len(wide)} runs, "
+        f"equal in {int((diff == 0).sum())}, above in {int((diff > 0).sum())}"
+    )
+    means = evals.groupby(["scheme", "mode", "setting"])["success_rate"].mean().unstack()
+    if set(SETTINGS_HERE) <= set(means.columns):
+        diff = (means[SETTINGS_HERE[0]] - means[SETTINGS_HERE[1]]).dropna()
+        print(
+            f"{label}: full view ahead of vision 3 in {int((diff > 0).sum())} of {len(diff)} "
+            f"(scheme, mode) pairs, by "
+            + ", ".join(f"{d:+.1%} ({sc}, {m})" for (sc, m), d in diff.items())
+        )
+    for mode in ("sampled", "greedy"):
+        rates = evals[evals["mode"] == mode]["success_rate"]
+        print(
+            f"{label}, {mode} actions: {int((rates > pooled_random).sum())} of {len(rates)} "
+            f"trained agents beat the random policy ({pooled_random:.1%})"
+        )
+
+
+read_out(live_evals, f"{budget.name} budget")
+if paper_runs:
+    read_out(paper_evals, "paper budget")
+    for setting, table in (("6x6 FO", t3), ("6x6 PO vision 3", t4)):
+        for scheme in SCHEME_SETTINGS:
+            if (setting, scheme, "sampled") in paper_means.index:
+                print(
+                    f"paper budget, {setting}, {scheme}: our baseline without messages "
+                    f"{paper_means.loc[(setting, scheme, 'sampled'), 'success rate']:.1%} "
+                    f"sampled, {paper_means.loc[(setting, scheme, 'greedy'), 'success rate']:.1%}"
+                    f" greedy; the paper's LDC {table[('success_rate', 'messages')]:.1%}"
+                )
+
+# %% [markdown]
+# The committed outputs of this notebook come from the `quick` budget; a `smoke` run is too
+# short to show anything, and the paper-budget lines depend on which committed runs exist.
+# Here is what the lines say.
+#
+# **At equal experience, the rolling scheme learns much faster.** For the same number of
+# environment steps the rolling scheme makes more updates (each covers a fixed window of
+# steps, while a batch of mostly failed episodes covers several thousand), each update uses
+# bootstrapped, lower-variance targets, and each step costs less wall-clock time, because no
+# environment idles while it waits for the longest episode of its batch. In the `quick` run the
+# rolling scheme ends far ahead of the paper's episode scheme in both settings, with intervals
+# over seeds that do not overlap, while the episode scheme is barely above the random policy
+# with sampled actions and below it with greedy ones.
+# That is not a verdict on the paper's method. It says that at this budget the paper's regime
+# learns slowly.
+#
+# **A longer budget is not the same run continued.** The paper never says how long its agents
+# trained. Our paper budget is three times the `quick` one, and because the schedule stretches
+# with the budget, a paper-budget run is still learning at a high rate where a `quick` run has
+# almost stopped. Compare the two columns of the table above. In the committed outputs the
+# paper-budget episode runs go on to come close to the oracle on the fully observable grid
+# (Figure 4), so the episode scheme is slow, not broken; the rolling curves of Figure 4, where
+# present, rise well before the episode curves. A reproduction that fixed a budget without
+# saying so would be measuring its budget.
+#
+# **Greedy is not better than sampled.** One might expect the most probable action to be the
+# best one. The counts above show how rarely, if ever, it is. The greedy policy is
+# deterministic, and a deterministic policy that reads only four frames of coordinates can walk
+# into a loop or stand still for the rest of the episode; a sampled one eventually wanders out.
+# Greedy successes are fast (look at the average steps to success) but rarer, except where a
+# policy is so good that both modes succeed every time. Greedy
+# evaluation can even put a trained agent below the random policy (the counts above), which is
+# one possible answer to the question left open in Chapter 1, why the paper's trained baseline
+# could score below chance. The paper does not say how it evaluates, so the book reports both.
+#
+# **Vision 3 costs something, even on $6 	imes 6$.** The window covers two thirds of the
+# board on average but less than half from a corner (Section 4), and an agent that cannot see a
+# goal has to find it first. The counts above show in how many configurations the fully
+# observable agents are ahead.
+#
+# **The paper's 6x6 numbers.** The paper reports no baseline on $6 	imes 6$, only LDC
+# (89.4% fully observable, 31.89% with vision 3, Tables 3 and 4). The last printed lines put
+# our baseline without messages beside those numbers. Where a baseline that cannot communicate
+# matches or beats LDC, LDC's success rate alone says nothing about the value of its messages;
+# what matters is the gap between LDC and this baseline under the same trainer and budget, and
+# that is what Chapter 3 measures.
+#
+# **What it means for the later tables.** Because the update scheme alone moves the baseline
+# this much, every later table of the book (the paper's Tables 1 to 6) is reported under both
+# schemes. The paper's `episode` scheme is faithful to its text. The `rolling` scheme shows the
+# effect of communication when the learner itself is not the bottleneck. A claim that holds
+# under only one of them is a claim about the trainer as much as about communication.
+#
+# ## Summary
+#
+# * A2C, as the paper describes it, is an actor and a critic per agent on a shared two-layer
+#   trunk, trained on the loss $-A \log \pi + c_v (G - V)^2 - c_H H$, with Monte-Carlo returns,
+#   Adam and a linear learning-rate decay; `plancomm.train` implements it in one file.
+# * The paper's text and Table 7 disagree on the final learning rate; we follow the text.
+#   Progress is counted in environment steps, not episodes.
+# * We run two update schemes: the paper's (whole episodes, with a batch of episodes per update
+#   and a higher learning rate, both named deviations) and modern rolling A2C with GAE. The
+#   entropy bonus, the gradient clip and raw advantages are our choices; the paper states none.
+# * Trained on $6 \times 6$ at the `quick` budget, the no-communication baseline learns much
+#   faster under the rolling scheme, and sampled actions beat greedy ones; with a longer
+#   budget the paper's episode scheme, too, comes close to the oracle on the fully observable
+#   grid. The tables above give the numbers.
+#
+# Next, Chapter 3 gives the agents a one-bit channel and asks what, if anything, they say.
+#
+# ## Exercises
+#
+# **Exercise 1 (by hand, then in code).** An episode succeeds on its fifth step without any
+# collision. Write down its five rewards, its undiscounted return and its discounted return
+# $G_0$ with $\gamma = 0.99$. Then do the same for an episode that fails (truncated after 200
+# steps without a collision). What range of values must the critic learn to predict? Check with
+# `discounted_returns`.
+#
+# <details><summary>Solution</summary>
+#
+# The rewards are $-0.01$ four times and then $0.99$ (the success bonus plus that step's
+# penalty). The undiscounted return is $0.99 - 4 \times 0.01 = 0.95$. Discounted,
+# $G_0 = -0.01\,(1 + \gamma + \gamma^2 + \gamma^3) + 0.99\,\gamma^4 \approx 0.9116$. A failed
+# episode pays $-0.01$ at each of 200 steps: undiscounted $-2$, discounted
+# $-0.01\,(1 - \gamma^{200}) / (1 - \gamma) \approx -0.866$. So returns lie roughly between
+# $-0.87$ (plus collision penalties) and $0.99$, and a critic that predicts "about $-0.87$"
+# everywhere is nearly right for a policy that almost always fails, which is one reason
+# learning from a sparse success signal is slow.
+#
+# ```python
+# r5 = torch.tensor([-0.01] * 4 + [0.99]).view(5, 1)
+# print(discounted_returns(r5, torch.ones(5, 1), 0.99)[0].item(), r5.sum().item())
+# r200 = torch.full((200, 1), -0.01)
+# print(discounted_returns(r200, torch.ones(200, 1), 0.99)[0].item(), r200.sum().item())
+# print(-0.01 * (1 - 0.99**200) / (1 - 0.99))
+# ```
+#
+# </details>
+#
+# **Exercise 2 (a measurement).** Set `entropy_coef=0` and train the rolling baseline for the
+# `smoke` budget's number of steps, next to the default $c_H$. Before you run the cell below,
+# predict how the policy's entropy (logged per update; the maximum is $\ln 5$) and the success
+# rate will differ. Then compute the gradient of the entropy bonus at the uniform policy.
+
+# %%
+smoke_steps = BUDGETS["smoke"].train_env_steps(6)
+for coef in (0.0, chapter_cfgs["rolling"].entropy_coef):
+    cfg_ent = dataclasses.replace(
+        chapter_cfgs["rolling"], entropy_coef=coef, total_env_steps=smoke_steps
+    )
+    run = train(cfg_ent, progress=False)
+    sampled = evaluate(run.agent, cfg_ent, cfg_ent.eval_episodes)
+    print(
+        f"entropy_coef={coef}: entropy {run.metrics[0]['entropy']:.4f} at the first update, "
+        f"{run.metrics[-1]['entropy']:.4f} at the last (ln 5 = {math.log(5):.4f}); "
+        f"sampled success {sampled['success_rate']:.1%} over {sampled['episodes']} episodes"
+    )
+
+# %% [markdown]
+# <details><summary>Solution</summary>
+#
+# At this scale the two runs are practically indistinguishable: the entropy stays within a
+# hair of $\ln 5$ with or without the bonus, and the success rates differ by no more than
+# evaluation noise. The reason is in the gradient. The entropy $H(p) = -\sum_a p_a \log p_a$ is
+# maximal at the uniform distribution, so its gradient with respect to the logits is exactly
+# zero there: $\partial H / \partial z_a = -p_a(\log p_a + H)$, and with $p_a = 1/5$,
+# $\log p_a = -\ln 5 = -H$. Near the uniform policy the bonus pulls back only in proportion to
+# how far the policy has moved. It starts to matter once the policy concentrates (long
+# training, or states where one action is clearly best) and prevents it from becoming
+# deterministic too early; with $c_H = 0$ the longer runs of Section 4 would be the place to
+# look for earlier collapse.
+#
+# ```python
+# z = torch.zeros(5, requires_grad=True)
+# p = torch.softmax(z, -1)
+# (-(p * p.log()).sum()).backward()
+# print(z.grad)  # all zeros
+# ```
+#
+# </details>
+#
+# **Exercise 3 (a derivation).** Show that GAE with $\lambda = 1$ gives the Monte-Carlo
+# advantage $G_t - V(h_t)$ whenever the episode ends inside the window, whatever the critic
+# says. What does it give when the window ends before the episode does?
+#
+# <details><summary>Solution</summary>
+#
+# With $\lambda = 1$ the sum telescopes. Writing $V_t = V(h_t)$ and letting the episode end at
+# step $T - 1$ (so $d_{T-1} = 1$ and nothing is bootstrapped beyond it),
+#
+# $$\sum_{k=0}^{T-1-t} \gamma^k \delta_{t+k}
+# = \sum_{k} \gamma^k r_{t+k} + \sum_{k=0}^{T-2-t} \gamma^{k+1} V_{t+k+1} - \sum_{k=0}^{T-1-t}
+# \gamma^k V_{t+k} = G_t - V_t:$$
+#
+# every $V_{t+j}$ with $j \geq 1$ appears once with $+\gamma^j$ and once with $-\gamma^j$, and
+# only $-V_t$ survives. That is the last two columns of the table in Section 3. If the window
+# ends at step $t + n$ before the episode does, the same telescoping leaves
+# $\sum_{k<n} \gamma^k r_{t+k} + \gamma^n V_{t+n} - V_t$: the $n$-step bootstrapped
+# advantage, with the critic standing in for the rewards the window did not see.
+#
+# ```python
+# no_done = torch.zeros(3, 1, dtype=torch.bool)
+# a = gae(rewards, values, no_done, last_value, gamma, 1.0)[:, 0, 0]
+# target = [sum(gamma**k * r[t + k] for k in range(3 - t)) + gamma ** (3 - t) * 0.5 - v[t]
+#           for t in range(3)]
+# print(a.numpy(), np.array(target))
+# ```
+#
+# </details>

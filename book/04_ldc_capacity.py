@@ -1,0 +1,994 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Chapter 4. Is one bit too little? The message-capacity study (Table 6)
+#
+# The LDC agent of Chapter 3 talks through the narrowest channel there is: one binary symbol
+# per agent per step. The obvious objection is that this is simply too little to say anything
+# useful, and the paper's appendix tests it:
+#
+# > We hypothesized that the limited bandwidth of a single binary message might be the
+# > bottleneck for LDC. We expanded the message capacity by increasing the range of a single
+# > token and by allowing multiple tokens per timestep. Surprisingly, as shown in Table 6, only
+# > configurations with a very low-dimensional message space (a single token with a range of
+# > 0-1 or 0-2) reliably converged to a success rate >1%.
+#
+# and offers an explanation:
+#
+# > We theorize that a larger message space dramatically increases the dimensionality of the
+# > joint action-observation space. This adds noise to the learning signal and exacerbates the
+# > credit assignment problem, making convergence on a coherent protocol from a sparse reward
+# > nearly impossible.
+#
+# This chapter reproduces that table and then asks the question the paper leaves open: *if*
+# performance falls with capacity, which part of the agent is to blame? The plan:
+#
+# 1. how the LDC agent generalises from one bit to $M$ tokens of $K$ symbols, and what that
+#    does to the network's input and to its loss;
+# 2. Table 6 as printed, its two inconsistencies, and the criterion "converged to >1%", which
+#    we must make precise before we can test it;
+# 3. a small sweep trained live, at the chapter's budget, and the measurement behind the
+#    choice of the update scheme for the sweep;
+# 4. the full sweep at the paper budget (20 message spaces, several seeds each), read from
+#    the committed results: heat maps beside the paper's Yes/No grid, the Table 6 rows with
+#    verdicts, learning curves and success against the size of the message space;
+# 5. why: the input, the output, or nothing at all;
+# 6. exercises.
+
+# %%
+import contextlib
+import math
+from collections import Counter
+from dataclasses import asdict
+from unittest import mock
+
+import numpy as np
+import pandas as pd
+import torch
+from IPython.display import display
+
+import plancomm.train as train_module
+from plancomm import paper, plots
+from plancomm.agents.common import Trunk, log_prob_entropy
+from plancomm.agents.ldc import LDCAgent, message_features, message_input_dim
+from plancomm.budgets import get_budget
+from plancomm.env import GridConfig
+from plancomm.experiments import (
+    CAPACITY_COUNTS,
+    CAPACITY_RANGES,
+    TABLE6_SCHEMES,
+    RunSpec,
+    registry,
+)
+from plancomm.paths import repo_root
+from plancomm.report import table_rows
+from plancomm.results import (
+    binned_curves,
+    curves_frame,
+    evaluations_frame,
+    load_results,
+    paper_results_dir,
+)
+from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.stats import bootstrap_ci
+from plancomm.train import Runner, collect_rollout, evaluate, make_agent, seed_everything, train
+
+torch.set_num_threads(1)
+plots.set_style()
+pd.set_option("display.precision", 3)
+
+budget = get_budget()
+print(f"budget: {budget.name} ({budget.summary})")
+print(
+    f"live runs: {budget.seeds} seed(s) x {budget.capacity_env_steps:,} environment steps "
+    f"each, evaluated on {budget.agent_eval_episodes} episodes"
+)
+
+# %% [markdown]
+# ## 1. From one bit to $M$ tokens of $K$ symbols
+#
+# Section 4 of the paper defines the message as "a single binary value, $m_t^{(i)} \in
+# \{0, 1\}$", produced by a logit "passed through sigmoid". The appendix varies two things:
+# the *range* of a token (0-1, 0-2, 0-4, 0-9, 0-99, that is $K = 2, 3, 5, 10, 100$ symbols) and
+# the *count* of tokens per step ($M = 1, 2, 4, 10$). It does not say how the wider message
+# is produced or read, so we take the simplest generalisation (`plancomm.agents.ldc`):
+#
+# * **output**: $M$ independent categorical heads of $K$ logits each. With $K=2, M=1$ the head
+#   is the paper's single sigmoid logit $l$, stored as the categorical logits $(0, l)$, which is
+#   exactly the Bernoulli with $P(m=1) = \sigma(l)$;
+# * **input**: the teammate's last message, one-hot per token and concatenated, $M \cdot K$
+#   numbers; the single bit enters as the bit itself (one number);
+# * **loss**: one log-probability per token, summed, in the message policy-gradient term
+#   $-\beta A_t \sum_{k=1}^{M} \log \pi_\text{msg}(m_t^k)$ (Chapter 3).
+#
+# Here is the input encoding, on two received messages of $M = 2$ tokens with $K = 3$:
+
+# %%
+received = torch.tensor([[[0, 2], [1, 1]]])  # (environments, agents, M tokens)
+print("received tokens:", received.tolist())
+print("network input:  ", message_features(received, 3).tolist())
+print("a single bit:   ", message_features(torch.tensor([[[1], [0]]]), 2).tolist())
+
+# %% [markdown]
+# The message space has $K^M$ elements, $M \log_2 K$ bits. The sweep covers all $5 \times 4 =
+# 20$ combinations; the paper's table has only 17 of them (it has no 10-token rows for the
+# ranges 0-4, 0-9 and 0-99). For each one we print what changes in the network: the width of
+# the input (the 4 stacked observation frames plus the message), the number of message logits
+# the speaker head outputs, the number of log-probability terms in the message loss, and the
+# parameters of one agent (actor, critic and speaker share the two hidden layers of 64).
+
+# %%
+OBS_WIDTH = GridConfig(grid_size=6).obs_dim * paper.HYPERPARAMETERS["frame_stack"]
+
+
+def space_label(k: int, m: int) -> str:
+    """A message space as the paper writes it: the token range and the tokens per step."""
+    return f"0-{k - 1}, {m}"
+
+
+def size_text(n: int) -> str:
+    return f"{n:,}" if n < 10**7 else f"{n:.1e}"
+
+
+rows = []
+for k in CAPACITY_RANGES:
+    for m in CAPACITY_COUNTS:
+        agent = LDCAgent(GridConfig(grid_size=6).obs_dim, message_range=k, message_count=m)
+        rows.append({
+            "message range": f"0-{k - 1}", "K": k, "M": m, "|space| = K^M": size_text(k**m),
+            "bits = M log2 K": m * math.log2(k),
+            "input width": OBS_WIDTH + message_input_dim(m, k),
+            "speaker outputs": 1 if agent.binary else m * k,
+            "log-prob terms": m,
+            "parameters per agent": sum(p.numel() for p in agent.parameters()) // 2,
+            "in the paper's Table 6": (k, m) in paper.TABLE_6_CONVERGED,
+        })  # fmt: skip
+spaces = pd.DataFrame(rows)
+spaces.style.format({"bits = M log2 K": "{:.2f}", "parameters per agent": "{:,}"}).hide()
+
+# %%
+widest = spaces.iloc[-1]
+print(
+    f"the observation stack is {OBS_WIDTH} numbers; the widest message space adds "
+    f"{widest['input width'] - OBS_WIDTH}, so its input is {widest['input width']} wide and its "
+    f"agent has {widest['parameters per agent'] / spaces.iloc[0]['parameters per agent']:.1f} "
+    f"times the parameters of the 1-bit agent"
+)
+
+# %% [markdown]
+# Two things grow with capacity, and they grow differently. The **input** grows with $M \cdot
+# K$: a message of ten tokens from a hundred symbols is a thousand numbers, thirty times the
+# observation itself. The **output** grows with $M$ in the number of terms of the message loss
+# (and with $\log K$ in the entropy of each term). Section 5 uses that difference to ask which
+# of the two, if either, hurts.
+#
+# ## 2. Table 6 as printed, and what we must decide
+#
+# `plancomm.paper.TABLE_6_CONVERGED` holds the table as data. We print it in the paper's row
+# order with the paper's labels:
+
+# %%
+printed = pd.DataFrame([
+    {"Message Range": "0-1" if (k, m) == (3, 10) else f"0-{k - 1}",
+     "Message Count Per Step": m, "Converged to >1% Success Rate": "Yes" if v else "No",
+     "our reading (K, M)": f"({k}, {m})"}
+    for (k, m), v in paper.TABLE_6_CONVERGED.items()
+])  # fmt: skip
+display(printed.style.hide())
+print(paper.TABLE_6_NOTES)
+
+# %% [markdown]
+# Three things in this table need a decision before it can be tested.
+#
+# **A duplicated row.** "0-1, 10" appears twice, the second time as the last row of the 0-2
+# block, where every other block lists its own range. We read the second one as "0-2, 10"
+# (the value is "No" either way, so the reading changes no verdict).
+#
+# **Text against table.** The text says that "a single token with a range of 0-1 or 0-2
+# reliably converged", but the table's row "0-2, 1" says No. We test the table (0-2, 1: No)
+# and report the text's version beside it: if our 0-2 single-token runs converge, the text is
+# right and the table wrong.
+#
+# **What is "converged to >1% success"?** The paper does not say in which environment, with
+# which evaluation, or how many seeds "reliably" needs. We take the setting of Section 4, the
+# fully observable $6 \times 6$ grid (the only one in which the paper's LDC reaches a high
+# success rate), and *greedy* evaluation (the most likely action and the most likely message at
+# every step). The choice of evaluation is not a detail. A policy that has learnt nothing still
+# *samples* close-to-uniform random actions, and on $6 \times 6$ random actions reach the goals
+# by accident in a large fraction of episodes (Chapter 1), far above 1%: under sampled
+# evaluation every configuration would "converge" before training starts. An untrained *greedy*
+# policy is deterministic and mostly fails, but it too can succeed now and then, on the layouts
+# where its fixed habits happen to bring both agents onto different goals at once. So
+# every run of our sweep is also evaluated *before* training ("greedy/init"), and we report
+# the fraction of seeds above 1% ("converged", the paper's Yes = 1, No = 0) next to the
+# continuous success rates, greedy and sampled.
+#
+# How weak is the criterion? We measure the untrained policies of all 20 message spaces
+# now, with the seeds and episodes of the chapter's budget, and the random policy for
+# comparison:
+
+# %%
+random_rate = run_episodes(
+    RandomPolicy(seed=0), GridConfig(grid_size=6), budget.eval_episodes, seed=0
+).success_rate
+init_rows = []
+for k in CAPACITY_RANGES:
+    for m in CAPACITY_COUNTS:
+        for seed in range(budget.seeds):
+            cfg = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed,
+                          budget.capacity_env_steps, k, m).config(budget)  # fmt: skip
+            seed_everything(cfg.seed)  # the weights a run of this seed starts from
+            untrained = make_agent(cfg)
+            greedy = evaluate(untrained, cfg, cfg.eval_episodes, greedy=True)["success_rate"]
+            sampled = (  # one seed is enough to make the point, and saves minutes
+                evaluate(untrained, cfg, cfg.eval_episodes)["success_rate"] if seed == 0 else np.nan
+            )
+            init_rows.append({"K": k, "M": m, "seed": seed, "greedy": greedy, "sampled": sampled})
+init = pd.DataFrame(init_rows)
+init_summary = init.groupby(["K", "M"])[["greedy", "sampled"]].mean()
+init_summary = init_summary.rename(columns={"sampled": "sampled (seed 0)"})
+init_summary["greedy > 1% (fraction of seeds)"] = init.groupby(["K", "M"])["greedy"].apply(
+    lambda s: (s > 0.01).mean()
+)
+init_summary.unstack("M").style.format("{:.1%}")
+
+# %%
+n_eval = budget.agent_eval_episodes
+se_at_1 = math.sqrt(0.01 * 0.99 / n_eval)
+print(f"a uniformly random policy on 6x6 succeeds in {random_rate:.1%} of episodes")
+print(
+    f"untrained LDC policies ({len(init)} = 20 message spaces x {budget.seeds} seed(s), "
+    f"{n_eval} episodes each): sampled success (seed 0) {init['sampled'].min():.1%} to "
+    f"{init['sampled'].max():.1%}; greedy success {init['greedy'].min():.1%} to "
+    f"{init['greedy'].max():.1%}, above 1% in {(init['greedy'] > 0.01).mean():.0%} of them"
+)
+print(
+    f"with {n_eval} evaluation episodes a success rate of exactly 1% is measured with a "
+    f"standard error of {se_at_1:.2%}"
+)
+
+# %% [markdown]
+# The sampled column confirms that the criterion cannot mean sampled evaluation: untrained
+# policies sample nearly uniform actions, so they succeed at a rate comparable to the random
+# policy's. Under greedy evaluation they succeed far less often, but the printed fraction of
+# untrained policies above 1% is the criterion's false-positive rate before any learning: a
+# "Yes" from one seed is weak evidence. We therefore report the greedy success rate itself,
+# averaged over seeds, and its untrained level beside every Yes/No.
+#
+# ## 3. A small sweep, live
+#
+# The full sweep (Section 4) is 20 message spaces times several seeds, each run as long as the
+# paper budget's `capacity_env_steps` (printed there): far too long for a notebook. Here we train four cells of it, $K \in
+# \{2, 10\}$ by $M \in \{1, 4\}$, with exactly the runs' configuration
+# (`RunSpec(...).config(budget)`, the rolling A2C scheme of Chapter 2, fully observable
+# $6 \times 6$) but the chapter's budget. Each run is evaluated as the sweep's runs are: greedy
+# and sampled after training, greedy before.
+
+# %%
+LIVE = [(2, 1), (2, 4), (10, 1), (10, 4)]
+
+
+def run_live(k, m, seed, scheme="rolling", label=None, plain=True):
+    """Train one run of the capacity sweep at the chapter's budget; returns (row, curve).
+    ``plain=False`` for a modified agent, whose untrained level is measured afresh."""
+    spec = RunSpec("table6", "ldc", "6x6 FO", scheme, seed, budget.capacity_env_steps, k, m)
+    cfg = spec.config(budget)
+    if plain and scheme == "rolling":  # the same weights as in the table of Section 2
+        before = init.set_index(["K", "M", "seed"]).loc[(k, m, seed), "greedy"]
+    else:
+        seed_everything(cfg.seed)
+        untrained = train_module.make_agent(cfg)  # (what `train` builds, patched or not)
+        before = evaluate(untrained, cfg, cfg.eval_episodes, greedy=True)["success_rate"]
+    result = train(cfg, progress=False)
+    label = label or f"K={k}, M={m}" + ("" if scheme == "rolling" else f", {scheme} scheme")
+    row = {
+        "run": label, "K": k, "M": m, "scheme": scheme, "seed": seed,
+        "greedy": evaluate(result.agent, cfg, cfg.eval_episodes, greedy=True)["success_rate"],
+        "sampled": evaluate(result.agent, cfg, cfg.eval_episodes)["success_rate"],
+        "greedy/init": before, "train s": result.wall_s, "agent": type(result.agent).__name__,
+    }  # fmt: skip
+    curve = pd.DataFrame(result.metrics).assign(run_id=f"{label}/seed{seed}", seed=seed,
+                                                run=label)  # fmt: skip
+    return row, curve
+
+
+live_rows, live_curves = [], []
+for k, m in LIVE:
+    for seed in range(budget.seeds):
+        row, curve = run_live(k, m, seed)
+        live_rows.append(row)
+        live_curves.append(curve)
+live = pd.DataFrame(live_rows)
+live["converged"] = live["greedy"] > 0.01
+live.set_index(["run", "seed"]).drop(columns=["K", "M", "scheme", "agent"])
+
+# %% [markdown]
+# ### Why the full sweep uses the rolling scheme only
+#
+# The paper updates "at the end of each episode" (our `episode` scheme); the book's sweep
+# runs only the `rolling` scheme (`plancomm.experiments.TABLE6_SCHEMES`). The reason recorded
+# there is that the episode scheme did not train even the 1-bit agent within the sweep's
+# budget. Here is that measurement repeated at this chapter's budget: the 1-bit agent trained
+# with the episode scheme, with the same seeds and steps as above.
+
+# %%
+print("the sweep's schemes:", TABLE6_SCHEMES)
+episode_rows = []
+for seed in range(budget.seeds):
+    row, curve = run_live(2, 1, seed, scheme="episode")
+    episode_rows.append(row)
+    live_curves.append(curve)
+episode = pd.DataFrame(episode_rows)
+scheme_table = pd.concat([live[(live["K"] == 2) & (live["M"] == 1)], episode])
+display(scheme_table.groupby("scheme")[["greedy", "sampled", "greedy/init", "train s"]].mean())
+for scheme, sub in scheme_table.groupby("scheme"):
+    print(f"{scheme}: greedy success per seed {', '.join(f'{v:.1%}' for v in sub['greedy'])}")
+
+# %%
+rates = scheme_table.groupby("scheme")["greedy"].mean()
+if rates["rolling"] == rates["episode"]:
+    print(f"at {budget.capacity_env_steps:,} steps both schemes give {rates['rolling']:.1%}")
+else:
+    better = "rolling" if rates["rolling"] > rates["episode"] else "episode"
+    print(
+        f"at {budget.capacity_env_steps:,} steps the {better} scheme gives the higher mean "
+        f"greedy success ({rates[better]:.1%} against {rates.drop(better).iloc[0]:.1%}), from "
+        f"{budget.seeds} seed(s) each"
+    )
+
+# %% [markdown]
+# A sweep whose reference cell, the 1-bit agent, does not learn would print "No" everywhere
+# and test nothing; that is the reason for the choice. With few seeds and short runs the
+# comparison above is itself noisy (at the smoke budget it is pure noise), so read it with the
+# per-seed values printed above it.
+#
+# The learning curves of the live runs: the training success rate of the *sampled* policy,
+# averaged in bins of environment steps, with the random policy's level for reference.
+
+# %%
+live_binned = binned_curves(pd.concat(live_curves, ignore_index=True), bins=20, by=("run",))
+run_order = list(dict.fromkeys(c["run"].iloc[0] for c in live_curves))  # order of training
+live_binned = live_binned.sort_values(["run", "env_steps"], key=lambda col: col.map(
+    {name: i for i, name in enumerate(run_order)}) if col.name == "run" else col)  # fmt: skip
+fig = plots.plot_learning_curves(
+    live_binned.assign(panel=f"6x6 fully observable, {budget.name} budget"),
+    col="panel", hue="run", panel_inches=6.5,
+    references={f"6x6 fully observable, {budget.name} budget":
+                [(random_rate, "uniformly random policy")]},
+)  # fmt: skip
+
+# %% [markdown]
+# **Figure 1.** Training success rate (sampled actions and messages) of the live runs against
+# environment steps, mean over seeds with a 95% bootstrap band (with a single seed, no band);
+# the dashed line is a uniformly random policy. An untrained network samples nearly uniform
+# actions, so learning shows as a rise above that line. (While no environment has yet run for
+# 200 steps, only successful episodes can end, so the first bin of a `rolling` run reads
+# high.)
+
+# %%
+live_summary = live.groupby("run", sort=False)[["greedy", "sampled", "greedy/init"]].mean()
+live_summary["converged seeds"] = live.groupby("run", sort=False)["converged"].sum()
+display(live_summary)
+print(
+    f"live sweep: {len(live)} runs of {budget.capacity_env_steps:,} steps in "
+    f"{live['train s'].sum():.0f} s of training; greedy success ranges from "
+    f"{live_summary['greedy'].min():.1%} to {live_summary['greedy'].max():.1%} across the "
+    f"four message spaces"
+)
+
+# %% [markdown]
+# With a handful of seeds and a fraction of the paper's steps, these four cells cannot decide
+# anything; they show what one run of the sweep is. The decision is for the full sweep.
+#
+# ## 4. The full sweep at the paper budget
+#
+# The sweep of `plancomm.experiments.registry(budget, only=["table6"])` at the paper budget
+# is committed in `data/results/paper/table6`. It is regenerated (resumably, skipping
+# finished runs) by
+#
+# ```
+# python -m plancomm reproduce --budget paper --only table6 --jobs 2 --out data/results/paper
+# ```
+#
+# The cell below reads whatever is there; while the sweep is still running it shows the
+# finished runs, and without any it skips the figures.
+
+# %%
+paper_budget = get_budget("paper")
+expected = registry(paper_budget, only=["table6"])
+expected_specs = {spec.run_id: asdict(spec) for spec in expected}
+root = paper_results_dir()
+on_disk = load_results(root, "table6")
+# a run counts only if it has exactly the expected settings (the same test as `reproduce`)
+found = [r for r in on_disk if expected_specs.get(r["run_id"]) == r["spec"]]
+shown = root.relative_to(repo_root()) if root.is_relative_to(repo_root()) else root
+print(f"{len(found)} of {len(expected)} expected runs present in {shown}")
+if len(on_disk) > len(found):
+    print(f"({len(on_disk) - len(found)} finished runs with other settings ignored)")
+print(
+    f"expected: {len(CAPACITY_RANGES) * len(CAPACITY_COUNTS)} message spaces x "
+    f"{paper_budget.seeds} seeds, {paper_budget.capacity_env_steps:,} environment steps each, "
+    f"scheme {', '.join(TABLE6_SCHEMES)}, {paper_budget.agent_eval_episodes} evaluation episodes"
+)
+if found:
+    print("budgets of the runs found:", dict(Counter(r["budget"] for r in found)))
+    print("environment steps trained:", sorted({r["env_steps"] for r in found}))
+have_runs = bool(found)
+
+# %%
+if have_runs:
+    ev = evaluations_frame(found)
+    ev = ev[ev["ablate"].isin(["none", "init"])]
+    ev["condition"] = ev["mode"] + "/" + ev["ablate"]
+    runs = ev.pivot_table(
+        index=["run_id", "message_range", "message_count", "seed"], columns="condition",
+        values="success_rate",
+    ).reset_index()  # fmt: skip
+    runs = runs.rename(columns={"greedy/none": "greedy", "sampled/none": "sampled"})
+    runs["converged"] = (runs["greedy"] > 0.01).astype(float)
+    runs["message_bits"] = runs["message_count"] * np.log2(runs["message_range"])
+    runs["input_width"] = [OBS_WIDTH + message_input_dim(m, k) for k, m in
+                           zip(runs["message_range"], runs["message_count"], strict=True)]  # fmt: skip
+    cells = runs.groupby(["message_range", "message_count"])
+    per_cell = cells[["greedy", "sampled", "greedy/init", "converged"]].mean()
+    per_cell["seeds"] = cells.size()
+    per_cell["paper"] = [
+        {True: "Yes", False: "No"}.get(paper.TABLE_6_CONVERGED.get(key), "not in paper")
+        for key in per_cell.index
+    ]
+    display(per_cell.style.format({c: "{:.1%}" for c in ("greedy", "sampled", "greedy/init")}
+                                  | {"converged": "{:.2f}"}))  # fmt: skip
+else:
+    print("no table6 runs yet: the figures and tables of Sections 4 and 5 are skipped")
+
+# %%
+if have_runs:
+    fig = plots.plot_capacity_grid(
+        runs, paper.TABLE_6_CONVERGED, value="greedy",
+        notes={(3, 1): " *", (3, 10): " †"}, count_label="seeds",
+    )  # fmt: skip
+
+# %% [markdown]
+# **Figure 2.** Left: our paper-budget sweep, one cell per message space (rows: the token's
+# range, $K$ symbols; columns: tokens per step $M$), coloured by the mean greedy success rate
+# over seeds and annotated with it and with the number of seeds whose greedy success exceeds
+# 1% out of the seeds present ("no runs" where none has finished). Right: the paper's Table 6
+# on the same grid; \* marks "0-2, 1", which the paper's text calls converged; † marks the row
+# printed as "0-1, 10", read as "0-2, 10".
+#
+# `plancomm.report.table_rows` turns the same runs into one row per number of the paper: the
+# fraction of converged seeds (the paper's Yes = 1, No = 0) with a bootstrap CI over seeds
+# and a verdict ("reproduced" when the paper's 0 or 1 lies within our CI widened by 0.2,
+# "partly" within twice that). The three message spaces the paper does not list have no row.
+
+# %%
+if have_runs:
+    t6 = pd.DataFrame([r for r in table_rows(found) if r["table"] == "6"])
+    shown_cols = ["condition", "paper", "mean", "ci_low", "ci_high", "n_seeds", "verdict"]
+    display(t6[shown_cols].style.format(precision=2).hide())
+    counts = t6["verdict"].value_counts()
+    print(", ".join(f"{v}: {n}" for v, n in counts.items()), f"(of {len(t6)} rows)")
+    k3m1 = per_cell.loc[(3, 1)] if (3, 1) in per_cell.index else None
+    if k3m1 is not None:
+        side = "the text's (converged)" if k3m1["converged"] >= 0.5 else "the table's (No)"
+        print(
+            f"0-2, 1 token: {k3m1['converged']:.0%} of {int(k3m1['seeds'])} seeds converged, "
+            f"mean greedy success {k3m1['greedy']:.1%}: on our runs {side} version holds"
+        )
+
+# %% [markdown]
+# ### Learning curves by the size of the message space
+#
+# To see *when* capacity matters, if it does, we group the 20 message spaces by their size in
+# bits, $\log_2 K^M = M \log_2 K$, into five groups, and average the training curves of every
+# run in a group (so a group's band covers both seeds and message spaces).
+
+# %%
+SIZE_GROUPS = [(0.0, 1.0, "1 bit"), (1.0, 4.0, "1.6-4 bits"), (4.0, 10.0, "4.6-10 bits"),
+               (10.0, 30.0, "13-27 bits"), (30.0, 70.0, "33-66 bits")]  # fmt: skip
+
+
+def size_group(bits: float) -> str:
+    """The label of the size group a message space of ``bits`` bits falls in."""
+    return next(label for lo, hi, label in SIZE_GROUPS if lo < bits <= hi + 1e-9)
+
+
+if have_runs:
+    curves = curves_frame(root, found)
+    curves["size"] = [size_group(m * math.log2(k)) for k, m in
+                      zip(curves["message_range"], curves["message_count"], strict=True)]  # fmt: skip
+    binned = binned_curves(curves, bins=40, by=("size",))
+    order = [label for *_, label in SIZE_GROUPS if label in set(binned["size"])]
+    binned["size"] = pd.Categorical(binned["size"], order, ordered=True)
+    binned = binned.sort_values(["size", "env_steps"])
+    panel = "6x6 fully observable, paper budget"
+    fig = plots.plot_learning_curves(
+        binned.assign(panel=panel, size=binned["size"].astype(str)), col="panel", hue="size",
+        panel_inches=6.5,
+        references={panel: [(random_rate, "uniformly random policy")]},
+    )  # fmt: skip
+
+# %% [markdown]
+# **Figure 3.** Training success rate (sampled policy) of the paper-budget sweep, grouped by
+# the size of the message space in bits: the mean over every run in the group with a 95%
+# bootstrap band; the dashed line is a uniformly random policy. The "1 bit" group is the
+# paper's LDC alone; the first bin reads high for the reason given under Figure 1.
+
+# %%
+if have_runs:
+    init_level = runs["greedy/init"].mean()
+    fig = plots.plot_capacity_scatter(
+        runs, x="message_bits", y="greedy",
+        references=[(0.01, "the paper's 1% criterion"),
+                    (init_level, "mean greedy success before training")],
+    )  # fmt: skip
+
+# %% [markdown]
+# **Figure 4.** Greedy success rate after training against the size of the message space
+# ($M \log_2 K$ bits): one dot per seed, one diamond per message space at its mean, coloured by
+# the number of symbols $K$. The dashed line is the paper's 1% threshold, the dotted line the
+# mean greedy success of the same networks before training.
+#
+# ## 5. Why? The input, the output, or nothing at all
+#
+# The paper's explanation, "a larger message space dramatically increases the dimensionality of
+# the joint action-observation space", can mean two different mechanisms in our agent:
+#
+# * **the input**: the receiver's first layer gets $M \cdot K$ more inputs. At the start of
+#   training messages carry no information, so this is pure noise added to the observation,
+#   and it is the same noise in the critic, which shares the hidden layers;
+# * **the output**: the message loss has $M$ score-function terms $A_t \nabla \log
+#   \pi(m^k_t)$, each a sampled, advantage-weighted term like the action's, so the message
+#   term's share of the gradient that reaches the shared hidden layers grows with $M$.
+#
+# Both can be measured on the untrained networks, without training anything: the fraction of the
+# first layer's pre-activation variance that comes from (uniformly random) received messages,
+# and the ratio of the gradient norms, at the shared layers, of the message term
+# ($\beta = 0.1$ included) and of the action term, on one rollout of each network.
+
+# %%
+structure_rows = []
+for k in CAPACITY_RANGES:
+    for m in CAPACITY_COUNTS:
+        for seed in range(budget.seeds):
+            cfg = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed, 1, k, m).config(budget)
+            seed_everything(cfg.seed)
+            agent = make_agent(cfg)
+            runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed)
+            runner.reset()
+            batch = collect_rollout(runner)
+            flat = {key: batch[key].flatten(0, 1) for key in
+                    ("stack", "received", "returns", "actions", "messages")}  # fmt: skip
+            out = agent(flat["stack"], flat["received"])
+            advantage = (flat["returns"] - out.value).detach()
+            logp, _ = log_prob_entropy(out.action_logits, flat["actions"])
+            m_logp, _ = log_prob_entropy(out.message_logits, flat["messages"])
+            shared = list(agent.trunk.parameters())
+            norms = []
+            for term in (-(advantage * logp).mean(),
+                         -cfg.message_coef * (advantage * m_logp.sum(-1)).mean()):  # fmt: skip
+                grads = torch.autograd.grad(term, shared, retain_graph=True)
+                norms.append(float(torch.sqrt(sum((g**2).sum() for g in grads))))
+            with torch.no_grad():  # first layer: observation part and message part
+                weight = agent.trunk.layers[0].weight  # (agents, inputs, units)
+                from_obs = torch.einsum("nai,aio->nao", flat["stack"], weight[:, :OBS_WIDTH])
+                noise = torch.randint(0, k, flat["received"].shape)
+                from_msg = torch.einsum("nai,aio->nao", message_features(noise, k),
+                                        weight[:, OBS_WIDTH:])  # fmt: skip
+                var_obs, var_msg = from_obs.var(0).mean(), from_msg.var(0).mean()
+            structure_rows.append({
+                "K": k, "M": m, "seed": seed,
+                "message share of first-layer variance": float(var_msg / (var_obs + var_msg)),
+                "message / action gradient norm": norms[1] / norms[0],
+            })  # fmt: skip
+structure = pd.DataFrame(structure_rows).groupby(["K", "M"]).mean().drop(columns="seed")
+structure.unstack("M").style.format("{:.2f}")
+
+# %%
+by_m = structure.groupby("M").mean()
+by_k = structure.groupby("K").mean()
+for name in structure.columns:
+    print(
+        f"{name}: from {by_m[name].iloc[0]:.2f} (M=1) to {by_m[name].iloc[-1]:.2f} (M=10) "
+        f"averaged over K; from {by_k[name].iloc[0]:.2f} (K=2) to {by_k[name].iloc[-1]:.2f} "
+        f"(K=100) averaged over M"
+    )
+
+# %% [markdown]
+# Both structural quantities grow mainly with the number of tokens $M$, and much less with the
+# number of symbols $K$. The reason for the input is that a one-hot token has exactly one
+# non-zero entry whatever $K$ is, so $M$ tokens add $M$ random weights to each unit's input
+# (the layer's initialisation scales all its weights, observation and message alike, by the
+# same $1/\sqrt{\text{width}}$, so the width cancels in the share). For the output, each token
+# adds one score-function term, whose size barely depends on $K$. So if capacity hurts through
+# either mechanism, success should fall with $M$ at fixed $K$ much more than with $K$ at fixed
+# $M$. A fall with $K$ at fixed $M$ would point to neither mechanism, but to the width of the
+# input or the vocabulary of each token; the $M$ direction tells those two apart, since the
+# width grows with $M$ as much as with $K$.
+#
+# ### What the sweep shows
+
+# %%
+if have_runs:
+    fig = plots.plot_capacity_effects(runs, y="greedy",
+                                      references=[(0.01, "1% criterion")])  # fmt: skip
+
+# %% [markdown]
+# **Figure 5.** Greedy success rate of the paper-budget sweep. Left: against the tokens per
+# step $M$, one line per number of symbols $K$; right: against $K$, one line per $M$. Lines are
+# means over seeds with 95% bootstrap bands, dots single seeds; both x axes are logarithmic.
+#
+# To put numbers on the two directions we fit, to the per-seed greedy success rates,
+#
+# $$\text{success} \approx a + b_K \log_2 K + b_M \log_2 M,$$
+#
+# and resample the seeds within each message space (a stratified bootstrap) to get 95%
+# intervals for the slopes. The finished sweep is a full factorial ($5 \times 4$ cells), so
+# the two slopes are estimated independently of each other. A straight line in $\log_2$ is a
+# summary, not a model: Figure 5 shows whether it is a fair one. The same fit is made to the
+# converged indicator.
+
+
+# %%
+def capacity_slopes(data: pd.DataFrame, y: str, resamples: int = 2000, seed: int = 0):
+    """OLS slopes of ``y`` on log2 K and log2 M with a stratified bootstrap over seeds (the
+    seeds of each message space are resampled within it)."""
+    X = np.column_stack([np.ones(len(data)), np.log2(data["message_range"]),
+                         np.log2(data["message_count"])])  # fmt: skip
+    values = data[y].to_numpy(dtype=float)
+    groups = [
+        np.asarray(ix) for ix in data.groupby(["message_range", "message_count"]).indices.values()
+    ]
+    rng = np.random.default_rng(seed)
+
+    def fit(rows: np.ndarray) -> np.ndarray:
+        return np.linalg.lstsq(X[rows], values[rows], rcond=None)[0][1:]
+
+    draws = np.array([
+        fit(np.concatenate([g[rng.integers(0, g.size, g.size)] for g in groups]))
+        for _ in range(resamples)
+    ])  # fmt: skip
+    estimate = fit(np.arange(len(data)))
+    low, high = np.quantile(draws, [0.025, 0.975], axis=0)
+    return {name: (estimate[i], low[i], high[i]) for i, name in enumerate(("b_K", "b_M"))}
+
+
+def describe(name: str, est: float, low: float, high: float, unit: str) -> str:
+    sign = "negative" if high < 0 else "positive" if low > 0 else "indistinguishable from 0"
+    return f"{name} = {est:+.3f} {unit} [95% CI {low:+.3f}, {high:+.3f}]: {sign}"
+
+
+seeds_per_cell = (
+    runs.groupby(["message_range", "message_count"]).size() if have_runs else pd.Series()
+)
+enough = (
+    have_runs
+    and runs["message_range"].nunique() > 1
+    and runs["message_count"].nunique() > 1
+    and seeds_per_cell.min() >= 2
+)
+slopes = {}
+if enough:
+    print(
+        f"{len(runs)} runs in {len(seeds_per_cell)} message spaces, "
+        f"{seeds_per_cell.min()} to {seeds_per_cell.max()} seeds each"
+    )
+    for y, unit in (("greedy", "success per doubling"), ("converged", "P(converged) per doubling")):
+        slopes[y] = capacity_slopes(runs, y)
+        for name, (est, low, high) in slopes[y].items():
+            print(f"{y}: " + describe(name, est, low, high, unit))
+elif have_runs:
+    print(
+        "not enough runs for the slopes: they need two or more values of K and of M and at "
+        f"least 2 seeds in every message space present (now {seeds_per_cell.min()} to "
+        f"{seeds_per_cell.max()})"
+    )
+else:
+    print("no runs: no slopes")
+
+# %% [markdown]
+# A second, model-free look at the input: some message spaces have the *same* input width but
+# different numbers of tokens. Their messages enter the network through equally many numbers,
+# so any difference among them is not the width of the input:
+
+# %%
+if have_runs:
+    same_width = runs[runs["input_width"].isin([OBS_WIDTH + 10, OBS_WIDTH + 20, OBS_WIDTH + 100])]
+    rows = []
+    for (width, k, m), g in same_width.groupby(["input_width", "message_range", "message_count"]):
+        ci = bootstrap_ci(g["greedy"].to_numpy())
+        rows.append({"message width": width - OBS_WIDTH, "K": k, "M": m, "seeds": len(g),
+                     "greedy": ci.estimate, "ci low": ci.low, "ci high": ci.high,
+                     "converged": g["converged"].mean()})  # fmt: skip
+    if rows:
+        display(pd.DataFrame(rows).style.format(
+            {"greedy": "{:.1%}", "ci low": "{:.1%}", "ci high": "{:.1%}", "converged": "{:.2f}"}
+        ).hide())  # fmt: skip
+
+# %% [markdown]
+# ### Separating input from output: a live intervention
+#
+# The structural measurements showed that the input noise and the loss terms both grow with
+# $M$, so the sweep alone cannot tell them apart. An intervention can. Take $K = 10, M = 4$ and
+# build two half-way agents:
+#
+# * **hears all, learns one**: the receiver hears all four tokens, but only the first is
+#   produced by the network; the other three are drawn uniformly at random at every step
+#   (constant logits, so they add no term to the gradient). The input is the full model's; the
+#   loss is the one-token model's.
+# * **learns all, hears one**: the speaker produces and is trained on all four tokens, but the
+#   receiver hears only the first. The loss is the full model's; the input is the one-token
+#   model's.
+#
+# `train` builds its agent with `plancomm.train.make_agent(cfg)`; for these runs we swap that
+# function for one that builds the variant (with `unittest.mock.patch`, only for the call).
+
+
+# %%
+class HearsAllLearnsOne(LDCAgent):
+    """Tokens 2..M are uniform noise drawn at every step: heard, but never learnt."""
+
+    def forward(self, obs_stack, received, generator=None, **_):
+        out = super().forward(obs_stack, received)
+        logits = out.message_logits.clone()
+        if torch.is_grad_enabled():  # the update: constant logits, no gradient
+            logits[..., 1:, :] = 0.0
+        else:  # acting (sampled or greedy): a random symbol, certain under either rule
+            shape = logits[..., 1:, :].shape
+            pick = torch.randint(0, self.message_range, shape[:-1], generator=generator)
+            logits[..., 1:, :] = 30.0 * torch.nn.functional.one_hot(pick, self.message_range)
+        out.message_logits = logits
+        return out
+
+
+class LearnsAllHearsOne(LDCAgent):
+    """All M tokens are produced and trained; the receiver's input is the first token only."""
+
+    def __init__(self, obs_dim, frames, hidden, layers, message_range, message_count):
+        super().__init__(obs_dim, frames, hidden, layers, message_range, message_count)
+        self.trunk = Trunk(obs_dim * frames + message_input_dim(1, message_range), hidden, layers)
+
+    def forward(self, obs_stack, received, **_):
+        return super().forward(obs_stack, received[..., :1])
+
+
+@contextlib.contextmanager
+def agent_class(cls):
+    """Make ``train`` build ``cls`` instead of the standard agent."""
+
+    def build(cfg):
+        return cls(cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.layers,
+                   cfg.message_range, cfg.message_count)  # fmt: skip
+
+    with mock.patch.object(train_module, "make_agent", build):
+        yield
+
+
+intervention_rows = []
+for cls in (HearsAllLearnsOne, LearnsAllHearsOne):
+    for seed in range(budget.seeds):
+        with agent_class(cls):
+            row, _ = run_live(10, 4, seed, label=f"K=10, M=4, {cls.__name__}", plain=False)
+        intervention_rows.append(row)
+intervention = pd.concat([live[live["K"] == 10], pd.DataFrame(intervention_rows)])
+order = ["K=10, M=1", "K=10, M=4", "K=10, M=4, HearsAllLearnsOne", "K=10, M=4, LearnsAllHearsOne"]
+summary = intervention.groupby("run")[["greedy", "sampled"]].agg(["mean", "min", "max"]).loc[order]
+summary
+
+# %%
+spread = live.groupby("run")["greedy"].agg(lambda s: s.max() - s.min()).mean()
+means = intervention.groupby("run")["greedy"].mean().loc[order]
+trained = intervention.groupby("run")["agent"].first().loc[order]
+print("classes trained:", "; ".join(f"{run}: {cls}" for run, cls in trained.items()))
+print(
+    f"greedy success, mean over {budget.seeds} seed(s) at {budget.capacity_env_steps:,} steps: "
+    + "; ".join(f"{name}: {value:.1%}" for name, value in means.items())
+)
+print(
+    f"the mean seed-to-seed spread (max - min) of greedy success within a live message space "
+    f"is {spread:.1%}; the interventions differ from the full model by "
+    f"{means.iloc[2] - means.iloc[1]:+.1%} (hears all, learns one) and "
+    f"{means.iloc[3] - means.iloc[1]:+.1%} (learns all, hears one)"
+)
+
+# %% [markdown]
+# If the input noise were the culprit, "hears all, learns one" would do as badly as the full
+# model and "learns all, hears one" as well as the one-token model; if the loss were, the
+# other way round. At this chapter's budget the runs are short and the seeds few, so compare
+# the differences with the printed seed-to-seed spread before reading anything into them;
+# Exercise 2 runs the intervention at the paper budget.
+#
+# ### The answer
+#
+# The cell below states what the paper-budget sweep supports, from the numbers above.
+
+
+# %%
+def ci_text(triple: tuple[float, float, float]) -> str:
+    est, low, high = triple
+    return f"{est:+.3f} per doubling [95% CI {low:+.3f}, {high:+.3f}]"
+
+
+if enough:
+    # 1. Does the paper's Yes/No pattern hold? "Larger" = anything beyond 0-1 or 0-2, 1 token.
+    larger = per_cell.drop([(2, 1), (3, 1)], errors="ignore")
+    majority = int((larger["converged"] > 0.5).sum())
+    k2m1 = per_cell.loc[(2, 1)] if (2, 1) in per_cell.index else None
+    if k2m1 is not None:
+        print(
+            f"1 bit (0-1, 1 token): {k2m1['converged']:.0%} of {int(k2m1['seeds'])} seeds "
+            f"converged, mean greedy success {k2m1['greedy']:.1%}"
+        )
+    print(
+        f"larger message spaces: {majority} of {len(larger)} converge (> 1% greedy) in a "
+        f"majority of their seeds; mean greedy success {larger['greedy'].mean():.1%}"
+    )
+    if majority > len(larger) / 2:
+        print(
+            "-> the paper's Yes/No pattern (only the smallest spaces converge) is NOT "
+            "reproduced: by its own criterion most larger spaces converge on our runs."
+        )
+    elif majority == 0:
+        print("-> the paper's Yes/No pattern is reproduced: no larger space converges.")
+    else:
+        print("-> the paper's Yes/No pattern is reproduced only in part (see the verdicts).")
+    # 2. Does success fall with capacity, and along which direction?
+    b_k, b_m = slopes["greedy"]["b_K"], slopes["greedy"]["b_M"]
+    falls_m, falls_k = b_m[2] < 0, b_k[2] < 0
+    print(f"greedy success against log2 M: {ci_text(b_m)}; against log2 K: {ci_text(b_k)}")
+    if not (falls_m or falls_k):
+        print(
+            "-> no degradation with capacity is resolved: neither slope is below 0 at 95%. "
+            "The paper's claim that capacity hurts is not reproduced on our runs."
+        )
+    elif falls_m and not falls_k:
+        print(
+            "-> success falls with the number of tokens M, not (resolvably) with the number of "
+            "symbols K. The input width M*K grows with both, so the width alone is not the "
+            "cause; what grows with M only is the message noise in the first layer and the "
+            "number of message terms in the loss."
+        )
+    elif falls_k and not falls_m:
+        print(
+            "-> success falls with K but not (resolvably) with M. The input width grows with "
+            "both, and the first-layer noise and the loss terms with M; what grows with K "
+            "only is each token's vocabulary (the entropy of each message head)."
+        )
+    else:
+        ratio = b_m[0] / b_k[0] if b_k[0] != 0 else float("inf")
+        print(
+            f"-> success falls with both; a doubling of M costs {ratio:.1f} times as much as a "
+            "doubling of K (were the input width M*K the only cause, the two would cost the "
+            "same)."
+        )
+    if len(found) < len(expected):
+        print(f"(from {len(found)} of {len(expected)} runs: the sweep is not finished)")
+else:
+    print("the paper-budget sweep is not (sufficiently) present: no answer from it yet")
+# 3. Input or output? Only the intervention separates them.
+gap = max(abs(means.iloc[2] - means.iloc[1]), abs(means.iloc[3] - means.iloc[1]))
+if budget.seeds < 2:
+    print(f"input or output: not decided at the {budget.name} budget, one seed (Exercise 2)")
+elif gap <= spread:
+    print(
+        f"input or output: not decided at the {budget.name} budget; the intervention's "
+        f"differences ({gap:.1%} at most) are not larger than the seed-to-seed spread "
+        f"({spread:.1%}) (Exercise 2)"
+    )
+else:
+    culprit = "the input" if means.iloc[2] < means.iloc[3] else "the output (the loss)"
+    print(
+        f"input or output: at the {budget.name} budget the intervention points to {culprit}, "
+        f"by {gap:.1%}, against a seed-to-seed spread of {spread:.1%} ({budget.seeds} seeds)"
+    )
+
+# %% [markdown]
+# ## Summary
+#
+# * The LDC agent generalises from one sigmoid bit to $M$ categorical heads of $K$ symbols,
+#   read back as one-hot tokens. Capacity enlarges the input by $M \cdot K$ numbers and the
+#   message loss by $M$ terms.
+# * Table 6 prints one row twice and contradicts its own text for "0-2, 1"; its criterion
+#   ">1% success" must be read as greedy evaluation, since sampled untrained policies already
+#   pass it, and even greedy untrained policies sometimes do. We report the continuous success
+#   rates and the untrained level beside every Yes/No.
+# * At initialisation, both the message noise in the first layer and the message term's share
+#   of the gradient grow with the number of tokens, hardly with the number of symbols. The
+#   printed answer of Section 5 says whether the paper-budget sweep shows a degradation with
+#   capacity, and along which of the two directions.
+#
+# ## Exercises
+#
+# **Exercise 1.** Make the criterion honest: call a run converged only if its greedy success
+# after training exceeds both 1% and its own untrained level by more than two binomial standard
+# errors. Recompute the converged fraction per message space from `runs` and compare with the
+# paper's criterion. Which cells change?
+#
+# <details><summary>Solution</summary>
+#
+# The standard error of a rate $p$ from $n$ episodes is $\sqrt{p(1-p)/n}$; the difference of
+# two independent rates has the square root of the sum of the two variances. Cells whose
+# "converged" seeds only just pass 1%, or whose untrained policy was already near 1%, lose
+# them; cells that learnt something keep them.
+#
+# ```python
+# n = paper_budget.agent_eval_episodes
+# p1, p0 = runs["greedy"], runs["greedy/init"]
+# se = np.sqrt(p1 * (1 - p1) / n + p0 * (1 - p0) / n)
+# runs["honest"] = ((p1 > 0.01) & (p1 - p0 > 2 * se)).astype(float)
+# compare = runs.groupby(["message_range", "message_count"])[["converged", "honest"]].mean()
+# compare[compare["converged"] != compare["honest"]]
+# ```
+#
+# </details>
+#
+# **Exercise 2.** Run the intervention of Section 5 at the paper budget, with its number of
+# seeds, and decide between the two mechanisms. How long does it take on your machine?
+#
+# <details><summary>Solution</summary>
+#
+# `run_live` reads the global `budget`, so switching it is enough (the standard agent goes
+# through `agent_class` too, which builds it exactly as `make_agent` does). There are four
+# variants times `budget.seeds` runs, each `budget.capacity_env_steps /
+# get_budget("quick").capacity_env_steps` times as long as a quick-budget run of this chapter
+# ("train s" above). The decision needs the full
+# model to be worse than $K=10, M=1$ first: if it is not, there is no degradation to explain.
+# If it is, and "hears all, learns one" does as badly as the full model while "learns all,
+# hears one" does as well as $M = 1$, the input noise is the culprit; the other way round, the
+# loss is. Judge "as badly" and "as well" by the bootstrap CIs, not the means.
+#
+# ```python
+# budget = get_budget("paper")
+# variants = [(1, LDCAgent), (4, LDCAgent), (4, HearsAllLearnsOne), (4, LearnsAllHearsOne)]
+# rows = []
+# for seed in range(budget.seeds):
+#     for m, cls in variants:
+#         with agent_class(cls):
+#             row, _ = run_live(10, m, seed, label=f"M={m}, {cls.__name__}", plain=False)
+#         rows.append(row)
+# paper_runs = pd.DataFrame(rows)
+# for run, g in paper_runs.groupby("run"):
+#     ci = bootstrap_ci(g["greedy"].to_numpy())
+#     print(f"{run}: {ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}], {g['train s'].sum():.0f} s")
+# ```
+#
+# </details>
+#
+# **Exercise 3.** The message entropy bonus `message_entropy_coef` is 0 in all runs (the paper
+# mentions none). Predict how a positive bonus would change the structural measurement of
+# Section 5 and the 1-bit agent's greedy success, then train `K=2, M=1` and `K=10, M=4` with
+# `message_entropy_coef=0.01` at the chapter's budget and check.
+#
+# <details><summary>Solution</summary>
+#
+# At initialisation nothing changes: the messages are already close to uniform, and the
+# structural measurement does not involve the bonus. During training a bonus keeps the messages
+# random for longer, which for the receiver is noise for longer; with more tokens there is
+# more of it. The greedy evaluation takes the most likely symbol, so a higher-entropy speaker
+# can still send a consistent greedy message. Whether the bonus helps or hurts at this budget
+# is an empirical question; the code:
+#
+# ```python
+# for k, m in [(2, 1), (10, 4)]:
+#     for seed in range(budget.seeds):
+#         spec = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed, budget.capacity_env_steps,
+#                        k, m)
+#         cfg = spec.config(budget)
+#         cfg.message_entropy_coef = 0.01
+#         result = train(cfg, progress=False)
+#         print(k, m, seed, evaluate(result.agent, cfg, cfg.eval_episodes, greedy=True))
+# ```
+#
+# </details>
