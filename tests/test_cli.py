@@ -161,3 +161,14 @@ def test_version(capsys):
     code, out, _ = run(["--version"], capsys)
     assert code == 0
     assert out.startswith("plancomm ")
+
+
+def test_each_command_keeps_its_own_environment_defaults():
+    # argparse shares a parent parser's actions; one command's defaults must not leak.
+    from plancomm.cli import build_parser
+
+    parser = build_parser()
+    bench = parser.parse_args(["bench"])
+    train = parser.parse_args(["train", "--model", "ldc", "--out", "x"])
+    assert (bench.grid_size, bench.vision_range) == (10, 2)
+    assert (train.grid_size, train.vision_range) == (6, None)

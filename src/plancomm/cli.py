@@ -50,13 +50,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"plancomm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    env_args = _Parser(add_help=False)
-    env_args.add_argument("--grid-size", type=int, default=10, help="X of the X x X grid")
-    env_args.add_argument(
-        "--vision-range", type=_vision, default=2, help="int >= 0, or 'none' for full view"
-    )
+    def env_args(grid_size: int, vision_range: int | None) -> argparse.ArgumentParser:
+        # A fresh parent per command: argparse shares a parent's actions between the
+        # commands that use it, so one command's defaults would leak into another's.
+        parent = _Parser(add_help=False)
+        parent.add_argument("--grid-size", type=int, default=grid_size, help="X of the X x X grid")
+        parent.add_argument(
+            "--vision-range", type=_vision, default=vision_range,
+            help="int >= 0, or 'none' for full view",
+        )  # fmt: skip
+        return parent
 
-    bench = sub.add_parser("bench", parents=[env_args], help="measure environment throughput")
+    bench = sub.add_parser(
+        "bench", parents=[env_args(10, 2)], help="measure environment throughput"
+    )
     bench.add_argument("--json", action="store_true", help="end with one JSON line")
     bench.add_argument(
         "--seconds", type=_positive_float, default=None,
@@ -64,12 +71,11 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     bench.add_argument("--budget", default=None, help="smoke, quick or paper")
 
-    demo = sub.add_parser("demo", parents=[env_args], help="play and print one episode")
+    demo = sub.add_parser("demo", parents=[env_args(10, 2)], help="play and print one episode")
     demo.add_argument("--policy", choices=("random", "oracle"), default="oracle")
     demo.add_argument("--seed", type=_non_negative_int, default=0)
     demo.add_argument("--episodes", type=int, default=1000, help="episodes for the summary")
-    train = sub.add_parser("train", parents=[env_args], help="train one agent with A2C")
-    train.set_defaults(grid_size=6, vision_range=None)
+    train = sub.add_parser("train", parents=[env_args(6, None)], help="train one agent with A2C")
     train.add_argument("--model", required=True, choices=("nocomm", "ldc", "ic"))
     train.add_argument("--budget", default=None, help="smoke, quick or paper (default quick)")
     train.add_argument("--seed", type=_non_negative_int, default=0)

@@ -544,7 +544,10 @@ def save_run(result: TrainResult, out_dir: Path, evaluation: dict | None = None)
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(result.metrics[0]))
         writer.writeheader()
-        writer.writerows(result.metrics)
+        writer.writerows(  # 6 significant digits: plenty for curves, a third of the size
+            {k: f"{v:.6g}" if isinstance(v, float) else v for k, v in row.items()}
+            for row in result.metrics
+        )
         _atomic_write(out_dir / "metrics.csv", buf.getvalue())
     fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".checkpoint.pt.")
     os.close(fd)
