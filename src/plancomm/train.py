@@ -415,6 +415,7 @@ def train(cfg: Config, progress: bool = True, agent: nn.Module | None = None) ->
     bar = tqdm(
         total=cfg.total_env_steps, disable=not progress, unit="step", unit_scale=True,
         desc=f"{cfg.model} {cfg.grid_size}x{cfg.grid_size} seed {cfg.seed}", leave=False,
+        mininterval=2.0,  # few refreshes: notebooks store every one of them
     )  # fmt: skip
     ep_return = torch.zeros(cfg.num_envs, device=runner.device)
     ep_length = torch.zeros(cfg.num_envs, device=runner.device)
