@@ -609,8 +609,8 @@ if cmp_rows:
 # > are clearly distinct. For example, Agent 1 is almost three times more likely to move `Up`
 # > when receiving message `0` (13.54%) compared to message `1` (4.53%).
 #
-# `evaluate(..., record_protocol=True)` counts, for every step of every (sampled) evaluation
-# episode, the pair (message received, action taken), per agent: the `protocol_counts` of
+# `evaluate(..., record_protocol=True)` counts, for every step but the first of every (sampled)
+# evaluation episode, the pair (message received, action taken), per agent: the `protocol_counts` of
 # each committed Table 3 run. The paper's agents 1 and 2 are our agents 0 and 1. Its tables list
 # the actions in the order stay, left, right, up, down; our action indices are stay, up,
 # down, left, right, so the columns are reordered by name.
@@ -896,12 +896,12 @@ print(f"first message of each episode vs the goal slot (one sample per episode):
       f"{len(fs)} senders")  # fmt: skip
 
 # %% [markdown]
-# **The first step.** The `protocol_counts` behind Tables 1 and 2 count every step, including
-# each episode's first, where nothing has been received and the input is 0 by construction. On
-# the $6 \times 6$ grid episodes are short, so these first steps are a sizeable share of the
-# "heard 0" row, and an agent's first move differs from its later ones (at step 0 it has not
-# yet reached a goal). That alone can make the action depend on the "message" with no
-# communication at all. The traces let us recount without the first step:
+# **The first step.** At each episode's first step nothing has been received and the input is
+# 0 by construction. On the $6 \times 6$ grid episodes are short, so such steps would be a
+# sizeable share of the "heard 0" row, and an agent's first move differs from its later ones (at
+# step 0 it has not yet reached a goal): that alone can make the action depend on the "message"
+# with no communication at all. The `protocol_counts` behind our Tables 1 and 2 therefore skip
+# the first step (the paper does not say what it counted). The traces show how much it matters:
 
 # %%
 first_step_rows = []

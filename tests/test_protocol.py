@@ -155,13 +155,16 @@ def test_contingency_counts_pairs():
 
 
 def test_action_given_received_matches_evaluate():
-    """The trace's (received, action) counts are evaluate()'s protocol_counts (same seed)."""
+    """The trace's (received, action) counts without each episode's first step are
+    evaluate()'s protocol_counts (same seed)."""
     cfg = config()
     agent = GoalAnnouncer(GRID, False)
     trace = record_episodes(agent, cfg, episodes=50, seed=3)
     counts = evaluate(agent, cfg, episodes=50, seed=3, record_protocol=True)["protocol_counts"]
     for receiver in (0, 1):
-        np.testing.assert_array_equal(action_given_received(trace, receiver), counts[receiver])
+        np.testing.assert_array_equal(
+            action_given_received(trace, receiver, skip_first=True), counts[receiver]
+        )
     skipped = action_given_received(trace, 0, skip_first=True)
     assert skipped.sum() == action_given_received(trace, 0).sum() - trace.episodes
 

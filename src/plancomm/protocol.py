@@ -258,8 +258,8 @@ def action_given_received(
     trace: EpisodeTrace, receiver: int, skip_first: bool = False
 ) -> np.ndarray:
     """Counts of (message received, action) of agent ``receiver``, rows message 0..K-1 and
-    columns our action order, like ``evaluate(..., record_protocol=True)``; ``skip_first`` drops
-    each episode's first step, where nothing has been received yet and the input is 0."""
+    columns our action order; ``skip_first`` drops each episode's first step, where nothing has
+    been received yet and the input is 0 (``evaluate(..., record_protocol=True)`` does)."""
     start = 1 if skip_first else 0
     heard = trace.received[:, start:, receiver]
     acts = trace.actions[:, start:, receiver]
