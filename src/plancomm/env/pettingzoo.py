@@ -71,7 +71,6 @@ class GridWorldParallelEnv(ParallelEnv):
         self.action_spaces = {a: gymnasium.spaces.Discrete(NUM_ACTIONS) for a in AGENTS}
         x = self.config.grid_size
         self.state_space = gymnasium.spaces.Box(low=0, high=x - 1, shape=(8,), dtype=np.int64)
-        self._action_buf = torch.zeros(1, 2, dtype=torch.long)
         self._last_obs: np.ndarray | None = None
 
     # PettingZoo asks for the very same space object on every call.
@@ -102,7 +101,7 @@ class GridWorldParallelEnv(ParallelEnv):
             raise ValueError(
                 f"actions must name exactly the agents {self.agents}, got {sorted(actions)}"
             )
-        buf = self._action_buf
+        joint = [0, 0]
         for i, agent in enumerate(AGENTS):
             a = actions[agent]
             try:
@@ -117,13 +116,13 @@ class GridWorldParallelEnv(ParallelEnv):
                 raise ValueError(
                     f"action of {agent} must be an int in 0..{NUM_ACTIONS - 1}, got {a}"
                 )
-            buf[0, i] = a
-        with torch.inference_mode():
-            reward_t, term_t, trunc_t = self.core.step(buf)
-            obs = self.core.observe().numpy()[0]
-        reward = float(reward_t)
-        term = bool(term_t)
-        trunc = bool(trunc_t)
+            joint[i] = a
+        # No autograd context needed: the core's tensors never require grad.
+        reward_t, term_t, trunc_t = self.core.step(torch.tensor([joint]))
+        obs = self.core.observe().numpy()[0]
+        reward = reward_t.item()
+        term = term_t.item()
+        trunc = trunc_t.item()
         self._last_obs = obs
         self.agents = [] if (term or trunc) else self.agents
         info = {"success": term}
