@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from . import paper
-from .experiments import RunSpec
 from .stats import bootstrap_ci, conditional_distribution, independence, iqm
 
 #: Absolute tolerance around the CI for a "reproduced" verdict, per metric; "partly" when the
@@ -133,9 +132,6 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
             rows.append(_row("6", "6x6 FO", "ldc", "converged", n.condition, scheme, n.value,
                              per_seed))  # fmt: skip
     return rows
-
-
-__all__ = ["RunSpec", "table_rows", "verdict"]
 
 
 def _fmt(value: float, metric: str) -> str:

@@ -239,7 +239,7 @@ class GridCore:
         self._po_scale = torch.tensor([self._scale] * 8 + [1.0] * 3, device=dev)
         if cfg.forced_communication:
             # goal_a (the teammate's goal) always visible, goal_b (one's own) never.
-            self._forced_goal_flags = torch.tensor([1.0, 0.0], device=dev)
+            self._forced_goal_flags = torch.tensor([True, False], device=dev)
 
     # ------------------------------------------------------------------ state
     def state(self) -> torch.Tensor:
@@ -367,7 +367,7 @@ class GridCore:
                 visible = offsets.abs().amax(-1) <= cfg.vision_range  # Chebyshev window
             if cfg.forced_communication:
                 visible = visible.clone()
-                visible[:, :, 1:] = self._forced_goal_flags.bool()
+                visible[:, :, 1:] = self._forced_goal_flags
             coords = torch.where(visible.unsqueeze(-1), coords, 0.0)  # hide unseen entities
             frame = torch.cat(
                 (own.reshape(b, 2, 2), coords.reshape(b, 2, 6), visible.float()), dim=-1

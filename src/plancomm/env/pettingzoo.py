@@ -71,7 +71,6 @@ class GridWorldParallelEnv(ParallelEnv):
         self.action_spaces = {a: gymnasium.spaces.Discrete(NUM_ACTIONS) for a in AGENTS}
         x = self.config.grid_size
         self.state_space = gymnasium.spaces.Box(low=0, high=x - 1, shape=(8,), dtype=np.int64)
-        self._last_obs: np.ndarray | None = None
 
     # PettingZoo asks for the very same space object on every call.
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
@@ -87,10 +86,8 @@ class GridWorldParallelEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict]]:
         """Start an episode; ``options={"layout": {...}}`` places given cells."""
         layout = (options or {}).get("layout")
-        with torch.inference_mode():
-            obs = self.core.reset(seed=seed, layout=layout).numpy()[0]
+        obs = self.core.reset(seed=seed, layout=layout).numpy()[0]
         self.agents = list(AGENTS)
-        self._last_obs = obs
         return {"agent_0": obs[0], "agent_1": obs[1]}, {"agent_0": {}, "agent_1": {}}
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -123,7 +120,6 @@ class GridWorldParallelEnv(ParallelEnv):
         reward = reward_t.item()
         term = term_t.item()
         trunc = trunc_t.item()
-        self._last_obs = obs
         self.agents = [] if (term or trunc) else self.agents
         info = {"success": term}
         return (
