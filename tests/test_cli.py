@@ -145,6 +145,12 @@ def test_bench_json_last_line(capsys):
     assert isinstance(result["cpu_count"], int)
     assert result["torch_threads"] == 1
     assert result["env"]["grid_size"] == 3
+    assert result["train_batched_agent_steps_per_s_ic"] > 0
+    assert result["train_batched_ldc_over_ic"] == pytest.approx(
+        result["train_batched_agent_steps_per_s"] / result["train_batched_agent_steps_per_s_ic"],
+        rel=0.05,
+    )
+    assert "IC training" in out
 
 
 def test_demo_runs(capsys):

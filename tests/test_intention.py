@@ -22,17 +22,23 @@ def inputs(n=6, comp=8, sym=8):
     return torch.randn(n, 2, 44, generator=g), torch.randint(0, sym, (n, 2, comp), generator=g)
 
 
+def major(*xs):
+    """The modules work agent-major, (2, N, ...)."""
+    return [x.transpose(0, 1) for x in xs]
+
+
 def test_shapes_of_every_module():
     a = agent(horizon=3, message_count=8, message_range=8)
-    x, m = inputs()
+    x, m = major(*inputs())
     z = a.encoder(x, m)
-    assert z.shape == (6, 2, 64)
+    assert z.shape == (2, 6, 64)
     assert (z >= 0).all()  # ReLU
     tau, imagined = a.itgm(z, a.policy)
-    assert tau.shape == (6, 2, 3, 64) and imagined.shape == (6, 2, 3)
-    assert a.mgn(tau).shape == (6, 2, 8, 8)
-    assert a.mgn.last_attention.shape == (6, 2, 3, 3)
-    torch.testing.assert_close(a.mgn.last_attention.sum(-1), torch.ones(6, 2, 3))
+    assert tau.shape == (2, 6, 3, 64) and imagined.shape == (2, 6, 3)
+    assert a.mgn(tau).shape == (2, 6, 8, 8)
+    assert a.mgn.last_attention.shape == (2, 6, 3, 3)
+    torch.testing.assert_close(a.mgn.last_attention.sum(-1), torch.ones(2, 6, 3))
+    x, m = inputs()
     out = a(x, m)
     assert out.action_logits.shape == (6, 2, 5)
     assert out.value.shape == (6, 2)
@@ -44,7 +50,7 @@ def test_rollout_reuses_the_one_policy_head():
     a = agent()
     # One set of policy weights: the module holds a single PolicyHead and the ITGM has none.
     assert not any("policy" in n for n, _ in a.itgm.named_parameters())
-    x, m = inputs()
+    x, m = major(*inputs())
     z = a.encoder(x, m)
     # With greedy imagination, the first imagined action is the argmax of the real policy.
     _, imagined = a.itgm(z, a.policy, greedy=True)
@@ -52,10 +58,68 @@ def test_rollout_reuses_the_one_policy_head():
     # Changing the policy head changes the plan: the rollout depends on it.
     tau_before, _ = a.itgm(z, a.policy, imagined=imagined)
     with torch.no_grad():
-        a.policy.out.bias.add_(torch.tensor([[10.0, 0, 0, 0, 0]] * 2))
+        a.policy.out.bias.add_(torch.tensor([[10.0, 0, 0, 0, 0]] * 2))  # stay, both agents
     tau_after, imagined_after = a.itgm(z, a.policy, greedy=True)
     assert (imagined_after == 0).all()
     assert not torch.allclose(tau_before, tau_after)
+
+
+def reference_forward(a: IntentionAgent, x, m, imagined):
+    """Section 5's equations written out per agent with plain tensor ops (no batching over
+    agents, no straight-through): the layout tricks of the module must not change a number."""
+    logits_all, values, messages = [], [], []
+    for i in range(2):
+
+        def lin(layer, v, i=i):
+            return v @ layer.weight[i] + layer.bias[i]
+
+        emb = a.encoder.embedding[i][m[:, i]].flatten(-2)
+        z = torch.relu(lin(a.encoder.linear, torch.cat((x[:, i], emb), -1)))
+        pi = lambda v: lin(a.policy.out, torch.relu(lin(a.policy.hidden, v)))  # noqa: E731
+        logits_all.append(pi(z))
+        values.append(lin(a.critic.out, torch.relu(lin(a.critic.hidden, z))).squeeze(-1))
+        plan, zk = [], z
+        for k in range(a.horizon):
+            e = a.itgm.action_embedding[i][imagined[:, i, k]]
+            zk = torch.relu(lin(a.itgm.trans, torch.cat((zk, e), -1)))
+            plan.append(zk)
+        tau = torch.stack(plan, 1)  # (N, H, D)
+        d = tau.shape[-1]
+        w, b = a.mgn.qkv.weight[i], a.mgn.qkv.bias[i]
+        q, kk, v = (
+            tau @ w[:, :d] + b[:d],
+            tau @ w[:, d : 2 * d] + b[d : 2 * d],
+            tau @ w[:, 2 * d :] + b[2 * d :],
+        )
+        att = torch.softmax(q @ kk.transpose(1, 2) / d**0.5, -1)
+        pooled = (att @ v).mean(1)
+        h = torch.relu(lin(a.mgn.h2, torch.relu(lin(a.mgn.h1, pooled))))
+        messages.append(lin(a.mgn.heads, h).view(-1, a.message_count, a.message_range))
+    return torch.stack(logits_all, 1), torch.stack(values, 1), torch.stack(messages, 1)
+
+
+def test_the_batched_model_equals_the_equations_written_out_per_agent():
+    a = agent()
+    x, m = inputs()
+    imagined = torch.randint(0, 5, (6, 2, 3), generator=torch.Generator().manual_seed(4))
+    with torch.no_grad():
+        out = a(x, m, imagined=imagined)
+        logits, values, messages = reference_forward(a, x, m, imagined)
+    torch.testing.assert_close(out.action_logits, logits)
+    torch.testing.assert_close(out.value, values)
+    torch.testing.assert_close(out.message_logits, messages)
+
+
+def test_straight_through_changes_gradients_not_values():
+    x, m = inputs()
+    imagined = torch.randint(0, 5, (6, 2, 3), generator=torch.Generator().manual_seed(4))
+    a, b = agent(straight_through=True), agent(straight_through=False)
+    oa, ob = a(x, m, imagined=imagined), b(x, m, imagined=imagined)
+    torch.testing.assert_close(oa.message_logits, ob.message_logits)  # forward: the one-hot
+    oa.message_logits.sum().backward()
+    ob.message_logits.sum().backward()
+    assert a.policy.hidden.weight.grad.abs().sum() > 0
+    assert b.policy.hidden.weight.grad is None  # no path from messages to pi_act without it
 
 
 def test_replaying_imagined_actions_reproduces_the_message_logits():

@@ -74,6 +74,7 @@ def run_benchmarks(
     torch.set_num_threads(1)
     loop = bench_train_loop(config, seconds)
     batched = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH)
+    batched_ic = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH, model="ic")
     return {
         "env_pettingzoo_steps_per_s": round(bench_pettingzoo(config, seconds)),
         "env_batched_steps_per_s": {
@@ -84,6 +85,8 @@ def run_benchmarks(
         "train_batched_agent_steps_per_s": round(2 * batched),
         "train_batched_over_loop": round(batched / loop, 1),
         "train_batched_num_envs": TRAIN_BATCH,
+        "train_batched_agent_steps_per_s_ic": round(2 * batched_ic),
+        "train_batched_ldc_over_ic": round(batched / batched_ic, 2),
         "env": {
             "grid_size": config.grid_size,
             "vision_range": config.vision_range,
@@ -118,18 +121,22 @@ def format_table(result: dict) -> str:
         f"{result['train_loop_agent_steps_per_s']:>14,}",
         f"{'LDC training, batched core, B = ' + str(result['train_batched_num_envs']):<44}"
         f"{result['train_batched_agent_steps_per_s']:>14,}",
+        f"{'IC training, batched core, B = ' + str(result['train_batched_num_envs']):<44}"
+        f"{result['train_batched_agent_steps_per_s_ic']:>14,}",
         f"batched trainer / loop trainer: {result['train_batched_over_loop']}x",
+        f"LDC / IC training throughput: {result['train_batched_ldc_over_ic']}x",
     ]
     return "\n".join(lines)
 
 
-def _ldc_config(config: GridConfig, num_envs: int):
+def _ldc_config(config: GridConfig, num_envs: int, model: str = "ldc"):
     from .train import Config
 
+    k, m = (8, 8) if model == "ic" else (2, 1)  # the paper's message spaces
     return Config(
-        model="ldc", grid_size=config.grid_size, vision_range=config.vision_range,
+        model=model, grid_size=config.grid_size, vision_range=config.vision_range,
         max_cycles=config.max_cycles, obs_encoding=config.obs_encoding, scheme="episode",
-        num_envs=num_envs,
+        num_envs=num_envs, message_range=k, message_count=m,
     )  # fmt: skip
 
 
@@ -186,13 +193,14 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
 
 
 def bench_train_batched(
-    config: GridConfig, seconds: float, num_envs: int = 4096, seed: int = 0
+    config: GridConfig, seconds: float, num_envs: int = 4096, seed: int = 0, model: str = "ldc"
 ) -> float:
-    """Agent-steps per second of the same agent and update on the batched core: ``num_envs``
-    episodes in lockstep per update (the ``episode`` scheme), updates included."""
+    """Env-steps per second of the same agent and update on the batched core: ``num_envs``
+    episodes in lockstep per update (the ``episode`` scheme), updates included. ``model``
+    is ``ldc`` (1 bit) or ``ic`` (Intention Communication, 8 x 8 symbols)."""
     from .train import Runner, a2c_loss, collect_episodes, make_agent
 
-    cfg = _ldc_config(config, num_envs)
+    cfg = _ldc_config(config, num_envs, model)
     torch.manual_seed(seed)
     agent = make_agent(cfg)
     opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)

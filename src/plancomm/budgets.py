@@ -36,6 +36,8 @@ class Budget:
     """Training length, in environment steps, on the 10 x 10 and 15 x 15 grids."""
     capacity_env_steps: int
     """Training length of each run of the message-capacity sweep (Table 6)."""
+    long_env_steps: int
+    """Training length of the long runs beyond Table 5 (10 x 10, rolling scheme)."""
     agent_eval_episodes: int
     """Evaluation episodes per trained agent and evaluation condition."""
 
@@ -55,6 +57,7 @@ BUDGETS: dict[str, Budget] = {
         train_env_steps_small=20_000,
         train_env_steps_large=20_000,
         capacity_env_steps=10_000,
+        long_env_steps=20_000,
         agent_eval_episodes=64,
     ),
     "quick": Budget(
@@ -65,8 +68,9 @@ BUDGETS: dict[str, Budget] = {
         bench_seconds=1.5,
         seeds=2,
         train_env_steps_small=1_000_000,
-        train_env_steps_large=5_000_000,
+        train_env_steps_large=300_000,
         capacity_env_steps=300_000,
+        long_env_steps=600_000,
         agent_eval_episodes=500,
     ),
     "paper": Budget(
@@ -77,8 +81,9 @@ BUDGETS: dict[str, Budget] = {
         bench_seconds=3.0,
         seeds=5,
         train_env_steps_small=3_000_000,
-        train_env_steps_large=20_000_000,
+        train_env_steps_large=3_000_000,
         capacity_env_steps=500_000,
+        long_env_steps=12_000_000,
         agent_eval_episodes=2000,
     ),
 }

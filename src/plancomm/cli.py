@@ -109,7 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     repro.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
     repro.add_argument(
         "--only", default=None,
-        help="comma-separated experiments: baseline, table3 (also Tables 1-2), table4, table6",
+        help="comma-separated tables: table1, ..., table6 (tables 1-2 come from table3's "
+        "runs) and baseline (default: all)",
     )  # fmt: skip
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
@@ -217,39 +218,60 @@ def _evaluate(args: argparse.Namespace) -> None:
 
 
 def _reproduce(args: argparse.Namespace) -> None:
+    import os
+    import platform
     import time
     from pathlib import Path
 
     from .budgets import get_budget
-    from .experiments import registry, run_all
-    from .report import markdown_table, table_rows, update_readme
+    from .experiments import (
+        DEFAULT_EXPERIMENTS,
+        experiments_for,
+        prune_checkpoints,
+        registry,
+        run_all,
+    )
+    from .report import headline_table, summary, update_readme, write_summary
 
     budget = get_budget(args.budget)
-    only = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
-    specs = registry(budget, only, args.seeds)
+    names = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
+    chosen = experiments_for(names) if names else list(DEFAULT_EXPERIMENTS)
+    if args.seeds is not None and args.seeds < 1:
+        raise ValueError(f"--seeds must be >= 1, got {args.seeds}")
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    specs = registry(budget, chosen, args.seeds)
     root = Path(args.out) if args.out else Path("runs") / budget.name
     start = time.perf_counter()
     results = run_all(specs, budget, root, jobs=args.jobs)
-    rows = table_rows(results)
-    (root / "rows.json").write_text(json.dumps(rows, indent=2))
-    table = markdown_table(rows)
-    (root / "summary.md").write_text(
-        f"# Paper beside ours ({budget.name} budget, greedy evaluation)\n\n"
-        f"Regenerate: `python -m plancomm reproduce --budget {budget.name} --jobs 2"
-        f" --out {root}`\n\n{table}\n"
-    )
+    prune_checkpoints(root, specs)
+    references = {}
+    if "table5" in chosen:
+        from .experiments import scripted_reference_table
+
+        references = scripted_reference_table(budget)
+    compute = {
+        "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
+        "this_call_wall_s": round(time.perf_counter() - start, 1),
+        "runs": len(specs),
+        "jobs": args.jobs,
+        "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
+        "torch_threads_per_run": 1,
+    }
+    seeds = sorted({s.seed for s in specs})
+    report = summary(results, budget.name, seeds, compute, references)
+    write_summary(root, report, budget.name, " ".join(f"--only {','.join(names)}".split())
+                  if names else "")  # fmt: skip
     if args.update_readme:
         from .paths import repo_root
 
-        update_readme(repo_root() / "README.md", table)
-    print(f"{len(specs)} runs in {root} ({time.perf_counter() - start:.0f} s this call)")
-    for r in rows:
+        update_readme(repo_root() / "README.md", headline_table(report))
+    print(f"{len(specs)} runs in {root} ({compute['this_call_wall_s']:.0f} s this call)")
+    for r in report["rows"]:
         print(
-            f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<16} {r['metric']:<24}"
-            f" {r['condition']:<34} paper {r['paper']:7.3f}  ours {r['mean']:7.3f} "
-            f"[{r['ci_low']:.3f}, {r['ci_high']:.3f}]  {r['verdict']}"
+            f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<17} {r['model']:<6} "
+            f"{r['metric']:<24} {r['condition']:<30} paper {r['paper']:7.3f}  ours "
+            f"{r['mean']:7.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}]  {r['verdict']}"
         )
 
 

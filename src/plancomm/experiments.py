@@ -13,6 +13,7 @@ import multiprocessing
 import os
 import shutil
 import tempfile
+import time
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
@@ -34,7 +35,26 @@ SETTINGS: dict[str, dict] = {
 #: Table 6's grid: symbols per token K (message range 0..K-1) x tokens per step M.
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
-EXPERIMENTS = ("baseline", "table3", "table4", "table6")
+EXPERIMENTS = ("baseline", "table3", "table4", "table5", "table6", "long", "tuning")
+#: What ``reproduce`` runs without ``--only``: every table and the long runs (the tuning
+#: probe is asked for by name).
+DEFAULT_EXPERIMENTS = ("baseline", "table3", "table4", "table5", "table6", "long")
+#: A learning-rate probe for Table 5's episode scheme, the same for every model (one seed,
+#: 10 x 10, the paper budget's length): the paper's lr_0 = 1e-3 beside the scheme's 3e-3
+#: (Table 5's seed 0). A wider search did not fit this book's compute (see chapter 06).
+TUNING_LRS: dict[str, tuple[float, ...]] = {"episode": (1e-3,)}
+#: Table 5, the scaling showdown: every model on both partially observable large grids.
+TABLE5_MODELS = ("nocomm", "ldc", "ic")
+TABLE5_SETTINGS = ("10x10 PO vision 2", "15x15 PO vision 2")
+#: Beyond Table 5: longer runs (``Budget.long_env_steps``) on the 10 x 10 grid under the
+#: rolling scheme, every model with the paper's goal-order shuffle and no-comm and IC also
+#: without it (agent i could then take goal i by convention).
+LONG_RUNS = (
+    ("nocomm", True), ("ldc", True), ("ic", True), ("nocomm", False), ("ic", False),
+)  # fmt: skip
+LONG_SEEDS = 1
+#: Message spaces: LDC's single bit (Table 7) and Intention Communication's 8 x 8 symbols.
+MESSAGE_SPACE = {"nocomm": (2, 1), "ldc": (2, 1), "ic": (8, 8)}
 #: The capacity sweep runs under the rolling scheme only: 20 message spaces x seeds is the
 #: largest sweep of the book, and the episode scheme does not train even the 1-bit model
 #: within the sweep's budget (book chapter 04 shows the measurement behind this choice).
@@ -43,6 +63,11 @@ TABLE6_SCHEMES = ("rolling",)
 EVAL_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "zero"), ("greedy", "zero"),
     ("sampled", "one"), ("sampled", "shuffle"), ("sampled", "random"),
+)  # fmt: skip
+#: Table 5's shorter list (its evaluations are 10-15x longer): the plain modes and the
+#: shuffle ablation, which asks whether the messages carry anything about *this* episode.
+TABLE5_CONDITIONS = (
+    ("sampled", "none"), ("greedy", "none"), ("sampled", "shuffle"), ("greedy", "shuffle"),
 )  # fmt: skip
 
 
@@ -58,18 +83,27 @@ class RunSpec:
     env_steps: int
     message_range: int = 2
     message_count: int = 1
+    shuffle_goals: bool = True
+    lr: float | None = None
+    """None: the scheme's learning rate (``SCHEME_SETTINGS``); set by the tuning sweep."""
 
     @property
     def run_id(self) -> str:
         """A folder name unique to the run, e.g. ``table3/ldc_6x6-FO_rolling_K2M1/seed0``."""
         setting = self.setting.replace(" ", "-")
         msg = f"_K{self.message_range}M{self.message_count}" if self.model == "ldc" else ""
-        return f"{self.experiment}/{self.model}_{setting}_{self.scheme}{msg}/seed{self.seed}"
+        order = "" if self.shuffle_goals else "_fixed-order"
+        lr = "" if self.lr is None else f"_lr{self.lr:g}"
+        name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}"
+        return f"{self.experiment}/{name}/seed{self.seed}"
 
     def config(self, budget: Budget):
         """The training :class:`~plancomm.train.Config` of this run."""
         from .train import Config
 
+        scheme = dict(SCHEME_SETTINGS[self.scheme])
+        if self.lr is not None:
+            scheme["lr"] = self.lr
         return Config(
             model=self.model,
             scheme=self.scheme,
@@ -77,18 +111,42 @@ class RunSpec:
             message_range=self.message_range,
             message_count=self.message_count,
             seed=self.seed,
+            shuffle_goals=self.shuffle_goals,
             eval_episodes=budget.agent_eval_episodes,
             **SETTINGS[self.setting],
-            **SCHEME_SETTINGS[self.scheme],
+            **scheme,
         )
 
 
+#: What ``reproduce --only`` accepts: the paper's tables (Tables 1-2 come from Table 3's runs)
+#: and the no-communication baseline of the 6 x 6 chapters.
+TABLE_EXPERIMENTS = {
+    "table1": "table3", "table2": "table3", "table3": "table3", "table4": "table4",
+    "table5": "table5", "table6": "table6", "baseline": "baseline", "long": "long",
+    "tuning": "tuning",
+}  # fmt: skip
+
+
+def experiments_for(names: Iterable[str]) -> list[str]:
+    """The experiments behind table names such as ``table1`` or ``table5`` (ValueError for an
+    unknown name, listing the known ones)."""
+    names = list(names)
+    unknown = [n for n in names if n not in TABLE_EXPERIMENTS]
+    if unknown:
+        raise ValueError(f"unknown tables {unknown}: choose from {', '.join(TABLE_EXPERIMENTS)}")
+    return sorted({TABLE_EXPERIMENTS[n] for n in names}, key=EXPERIMENTS.index)
+
+
 def registry(budget: Budget, only: Iterable[str] | None = None, seeds: int | None = None):
-    """Every run of the experiments named in ``only`` (default all) at ``budget``."""
-    chosen = list(only) if only is not None else list(EXPERIMENTS)
+    """Every run of the experiments named in ``only`` (default all) at ``budget``; table
+    names (``table1`` ... ``table6``) are accepted too."""
+    chosen = list(only) if only is not None else list(DEFAULT_EXPERIMENTS)
+    chosen = [TABLE_EXPERIMENTS.get(e, e) for e in chosen]
     unknown = [e for e in chosen if e not in EXPERIMENTS]
     if unknown:
-        raise ValueError(f"unknown experiments {unknown}: choose from {', '.join(EXPERIMENTS)}")
+        raise ValueError(
+            f"unknown experiments {unknown}: choose from {', '.join(TABLE_EXPERIMENTS)}"
+        )
     n_seeds = budget.seeds if seeds is None else seeds
     if n_seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {n_seeds}")
@@ -96,6 +154,15 @@ def registry(budget: Budget, only: Iterable[str] | None = None, seeds: int | Non
     steps = budget.train_env_steps(6)
     for experiment in EXPERIMENTS:  # registry order: experiment, scheme, seed
         if experiment not in chosen:
+            continue
+        if experiment == "table5":
+            specs += _table5(budget, n_seeds)
+            continue
+        if experiment == "tuning":
+            specs += _tuning(budget)
+            continue
+        if experiment == "long":
+            specs += _long(budget)
             continue
         schemes = TABLE6_SCHEMES if experiment == "table6" else tuple(SCHEME_SETTINGS)
         for scheme in schemes:
@@ -119,6 +186,80 @@ def registry(budget: Budget, only: Iterable[str] | None = None, seeds: int | Non
     return specs
 
 
+def _table5(budget: Budget, n_seeds: int) -> list[RunSpec]:
+    """Table 5: the three models on both large grids under both schemes, with the paper's
+    goal-order shuffle."""
+    specs = []
+    for scheme in SCHEME_SETTINGS:
+        for seed in range(n_seeds):
+            for setting in TABLE5_SETTINGS:
+                for model in TABLE5_MODELS:
+                    k, m = MESSAGE_SPACE[model]
+                    steps = budget.train_env_steps(SETTINGS[setting]["grid_size"])
+                    specs.append(RunSpec("table5", model, setting, scheme, seed, steps, k, m))
+    return specs
+
+
+def _long(budget: Budget) -> list[RunSpec]:
+    """The long runs: rolling scheme, 10 x 10, ``Budget.long_env_steps`` each."""
+    setting = TABLE5_SETTINGS[0]
+    specs = []
+    for seed in range(LONG_SEEDS):
+        for model, shuffle in LONG_RUNS:
+            k, m = MESSAGE_SPACE[model]
+            specs.append(RunSpec("long", model, setting, "rolling", seed, budget.long_env_steps,
+                                 k, m, shuffle))  # fmt: skip
+    return specs
+
+
+def _tuning(budget: Budget) -> list[RunSpec]:
+    """The learning-rate sweep: every model, both schemes, 10 x 10, seed 0 (one seed: a
+    search, not a result)."""
+    setting = TABLE5_SETTINGS[0]
+    steps = budget.train_env_steps(SETTINGS[setting]["grid_size"])
+    specs = []
+    for scheme, lrs in TUNING_LRS.items():
+        for lr in lrs:
+            for model in TABLE5_MODELS:
+                k, m = MESSAGE_SPACE[model]
+                specs.append(RunSpec("tuning", model, setting, scheme, 0, steps, k, m, True, lr))
+    return specs
+
+
+def keeps_checkpoint(spec: RunSpec) -> bool:
+    """Which runs keep their weights: every Table 3-4 run (chapter 03 reads their protocols)
+    and seed 0 of every other group (the figures of chapters 05-06); the rest keep only their
+    curves and evaluations, so the committed results stay small."""
+    return spec.experiment in ("table3", "table4") or (
+        spec.seed == 0 and spec.experiment != "tuning"
+    )
+
+
+def prune_checkpoints(root: Path, specs: Iterable[RunSpec]) -> int:
+    """Delete the weights of finished runs that :func:`keeps_checkpoint` does not keep (runs
+    written before the rule existed kept all); returns how many were deleted."""
+    removed = 0
+    for spec in specs:
+        path = Path(root) / spec.run_id / "checkpoint.pt"
+        if not keeps_checkpoint(spec) and path.is_file() and load_result(root, spec) is not None:
+            path.unlink()
+            removed += 1
+    return removed
+
+
+def scripted_reference_table(budget: Budget, seed: int = 0) -> dict[str, dict]:
+    """Table 5's floor and ceiling: the scripted no-communication and perfect-communication
+    policies (and the all-seeing oracle) on both large grids, ``budget.eval_episodes`` each."""
+    from .env.core import GridConfig
+    from .scripted import scripted_references
+
+    out = {}
+    for setting in TABLE5_SETTINGS:
+        config = GridConfig(**SETTINGS[setting])
+        out[setting] = scripted_references(config, budget.eval_episodes, seed=seed)
+    return out
+
+
 def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -> dict:
     """Train and evaluate one run and write its folder atomically; returns its result."""
     import torch
@@ -133,10 +274,13 @@ def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -
 
         seed_everything(cfg.seed)
         init_eval = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
+    start = time.perf_counter()
     result = train(cfg, progress=progress)
     talks = spec.model != "nocomm"
     plain = (("sampled", "none"), ("greedy", "none"))
     conditions = EVAL_CONDITIONS if talks and spec.experiment != "table6" else plain
+    if talks and spec.experiment in ("table5", "long", "tuning"):
+        conditions = TABLE5_CONDITIONS
     evaluations = {}
     for mode, ablate in conditions:
         evaluations[f"{mode}/{ablate}"] = evaluate(
@@ -150,13 +294,14 @@ def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -
         "run_id": spec.run_id,
         "budget": budget.name,
         "train_wall_s": result.wall_s,
+        "run_wall_s": time.perf_counter() - start,
         "env_steps": result.metrics[-1]["env_steps"],
         "evaluations": evaluations,
     }
     final = root / spec.run_id
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}."))
-    save_run(result, tmp, evaluations)
+    save_run(result, tmp, evaluations, checkpoint=keeps_checkpoint(spec))
     (tmp / "result.json").write_text(json.dumps(summary, indent=2))
     if final.exists():  # a stale folder without result.json from an interrupted run
         shutil.rmtree(final)
@@ -171,7 +316,11 @@ def load_result(root: Path, spec: RunSpec) -> dict | None:
     if not path.is_file():
         return None
     result = json.loads(path.read_text())
-    return result if result.get("spec") == asdict(spec) else None
+    try:  # fields added later take their defaults, so older finished runs still count
+        stored = RunSpec(**result.get("spec", {}))
+    except TypeError:
+        return None
+    return result if stored == spec else None
 
 
 def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
@@ -190,6 +339,10 @@ def run_all(
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     root = Path(root)
     todo = [s for s in specs if load_result(root, s) is None]
+    for spec in todo:  # what a killed run left behind: its temporary folder
+        final = root / spec.run_id
+        for stale in final.parent.glob(f".{final.name}.*"):
+            shutil.rmtree(stale, ignore_errors=True)
     bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
                disable=not progress)  # fmt: skip
     if jobs == 1:

@@ -740,3 +740,251 @@ def plot_capacity_effects(
         ax.set_ylabel(ylabel)
         ax.legend(title=line_label, loc="best", frameon=True, fontsize="small")
     return fig
+
+
+# ---------------------------------------------------------------------------- chapter 05 (IC)
+def plot_ic_architecture(horizon: int = 3, n_comp: int = 8, n_sym: int = 8) -> Figure:
+    """The Intention Communication architecture (Section 5), drawn like the LDC figure: agent
+    i's observation and received message enter the encoder; ``z_t`` feeds the real action, the
+    critic and the ITGM's latent rollout (which reuses ``pi_act``); the MGN's attention summarises
+    the plan into ``n_comp`` symbols of ``n_sym`` that the teammate hears at ``t+1``."""
+    from matplotlib.patches import FancyBboxPatch
+
+    if horizon < 1 or n_comp < 1 or n_sym < 2:
+        raise ValueError(
+            f"plot_ic_architecture needs horizon >= 1, n_comp >= 1, n_sym >= 2; got {horizon}, "
+            f"{n_comp}, {n_sym}"
+        )
+    fig, ax = plt.subplots(figsize=(13.5, 7.2), layout="constrained")
+    ax.set_xlim(-1.4, 17.0)
+    ax.set_ylim(-0.5, 9.6)
+    ax.set_axis_off()
+    blue, red = _rgb(AGENT_COLORS[0]), _rgb(AGENT_COLORS[1])
+    grey, purple, green = (0.45, 0.45, 0.45), (0.55, 0.0, 0.55), _rgb(GOAL_COLOR)
+    ax.add_patch(FancyBboxPatch(
+        (-0.2, 2.35), 16.9, 6.85, boxstyle="round,pad=0.05,rounding_size=0.25",
+        facecolor="none", edgecolor=blue, lw=2.0,
+    ))  # fmt: skip
+    ax.text(-0.05, 8.95, "agent $i$ at time step $t$ (its own weights)", ha="left", va="center",
+            fontsize="small", color=blue, weight="bold")  # fmt: skip
+    # inputs and encoder
+    _box(ax, 1.1, 7.3, 2.1, 0.95, "$o_t^{(i)}$\nlast 4 frames", blue)
+    _box(ax, 1.1, 4.7, 2.1, 0.95, f"$m_{{t-1}}^{{(j)}}$\n{n_comp} heard symbols", grey)
+    _box(ax, 3.4, 4.7, 1.7, 0.95, f"embed(·)\n{n_comp} × 8", grey, fontsize="x-small")
+    _arrow(ax, (2.15, 4.7), (2.55, 4.7))
+    _box(ax, 5.0, 6.0, 2.0, 1.25, "encoder\n$W_{enc}$, ReLU\n$o_t \\oplus$ embed", blue)
+    _arrow(ax, (2.15, 7.3), (4.0, 6.3))
+    _arrow(ax, (4.25, 4.7), (4.3, 5.37))
+    _box(ax, 7.1, 6.0, 1.2, 0.8, "$z_t^{(i)}$\n64", blue)
+    _arrow(ax, (6.0, 6.0), (6.5, 6.0))
+    # the action branch and the critic
+    _box(ax, 5.0, 8.2, 1.7, 0.8, "critic\n$V(z_t)$", blue, fontsize="x-small")
+    _arrow(ax, (6.8, 6.4), (5.6, 7.8))
+    _box(ax, 9.6, 8.2, 2.6, 0.9, "$\\pi_{act}$ (one head, shared)\n64 → 64 → 5 logits", blue)
+    _arrow(ax, (7.4, 6.4), (8.5, 7.75))
+    _box(ax, 13.6, 8.2, 2.6, 0.9, "$a_t^{(i)} \\sim \\pi_{act}(\\cdot | z_t)$\nreal action", green)
+    _arrow(ax, (10.9, 8.2), (12.3, 8.2))
+    # the ITGM rollout
+    xs = [9.4 + 2.3 * k for k in range(horizon)]
+    ax.add_patch(FancyBboxPatch(
+        (xs[0] - 1.45, 5.25), xs[-1] - xs[0] + 2.7, 1.5,
+        boxstyle="round,pad=0.03,rounding_size=0.15", facecolor="none", edgecolor=blue,
+        lw=1.2, ls="--",
+    ))  # fmt: skip
+    ax.text(xs[-1] + 1.25, 5.15, f"ITGM: latent rollout, $H = {horizon}$", ha="right",
+            va="top", fontsize="x-small", color=blue)  # fmt: skip
+    prev = 7.7
+    for k, x in enumerate(xs, start=1):
+        _box(ax, x, 6.0, 1.3, 0.8, f"$z_{{t+{k}}}^{{(i)}}$", blue)
+        _arrow(ax, (prev, 6.0), (x - 0.65, 6.0))
+        mid = (prev + x - 0.65) / 2
+        ax.text(mid, 5.72, "$W_{trans}$", ha="center", va="top", fontsize="x-small")
+        _arrow(ax, (9.6, 7.75), (mid, 6.12), color=grey, ls="--", lw=1.0)
+        prev = x + 0.65
+    ax.text(xs[-1] + 0.9, 7.1, "$\\tilde a_{t+k} \\sim \\pi_{act}(\\cdot | z_{t+k})$,\n"
+            "straight-through one-hot, embedded", ha="center", va="center", fontsize="x-small",
+            color="0.3")  # fmt: skip
+    # the MGN
+    mgn = ((8.4, f"self-attention, 1 head\n$Q, K, V = \\tau W$\n{horizon} × {horizon} weights"),
+           (10.9, "mean pool\n$v_{pooled}$"), (12.9, "$h_1, h_2$\n2 × 64, ReLU"),
+           (15.1, f"{n_comp} heads\n{n_comp} × {n_sym} logits"))  # fmt: skip
+    ax.add_patch(FancyBboxPatch(
+        (6.9, 2.75), 9.6, 1.5, boxstyle="round,pad=0.03,rounding_size=0.15", facecolor="none",
+        edgecolor=grey, lw=1.2, ls="--",
+    ))  # fmt: skip
+    ax.text(7.0, 4.15, "MGN", ha="left", va="top", fontsize="x-small", color="0.3")
+    for n, (x, text) in enumerate(mgn):
+        _box(ax, x, 3.45, 2.2 if n == 0 else 1.7, 1.1, text, grey, fontsize="x-small")
+        if n:
+            _arrow(ax, (mgn[n - 1][0] + (1.1 if n == 1 else 0.85), 3.45), (x - 0.85, 3.45))
+    _arrow(ax, (xs[len(xs) // 2], 5.25), (8.9, 4.0))
+    ax.text((xs[len(xs) // 2] + 8.9) / 2 + 0.15, 4.75,
+            f"plan $\\tau = \\langle z_{{t+1}}, \\dots, z_{{t+{horizon}}} \\rangle$",
+            ha="left", va="center", fontsize="x-small")  # fmt: skip
+    # the message and the teammate
+    _box(ax, 15.1, 1.3, 2.4, 0.9, f"$m_t^{{(i)}}$: {n_comp} symbols\nof 0..{n_sym - 1}",
+         purple)  # fmt: skip
+    _arrow(ax, (15.1, 2.9), (15.1, 1.75), color=purple, lw=1.8)
+    ax.text(15.25, 2.3, "sample", ha="left", va="center", fontsize="x-small", color=purple)
+    _box(ax, 10.3, 1.3, 4.2, 0.9, "teammate $j$ at step $t+1$\nhears $m_t^{(i)}$ in its encoder",
+         red)  # fmt: skip
+    _arrow(ax, (13.9, 1.3), (12.4, 1.3), color=purple, lw=2.2)
+    ax.text(13.15, 1.45, "one-step\ndelay", ha="center", va="bottom", fontsize="x-small",
+            color=purple)  # fmt: skip
+    _arrow(ax, (-1.3, 4.7), (0.05, 4.7), color=purple, lw=1.6, ls="--")
+    ax.text(-1.35, 4.85, "from $j$\nat $t-1$", ha="left", va="bottom", fontsize="x-small",
+            color=purple)  # fmt: skip
+    ax.text(
+        8.0, -0.2,
+        "actions and message symbols are sampled; the message term $A_t \\sum_k \\log "
+        "\\pi_{msg}^{(k)}(m_t^{(k)})$ of the A2C loss reaches the MGN, $W_{trans}$, $W_{enc}$ "
+        "and, through the imagined actions, $\\pi_{act}$",
+        ha="center", fontsize="small", color="0.3",
+    )  # fmt: skip
+    return fig
+
+
+def plot_attention_maps(
+    maps: Sequence[Any], titles: Sequence[str], ncols: int | None = None
+) -> Figure:
+    """One heatmap per ``H x H`` attention matrix (row i: how plan step ``z_{t+i}`` attends over
+    the steps ``z_{t+j}``), each cell annotated with its weight, on a shared 0..1 colour scale."""
+    import numpy as np
+
+    arrays = [np.asarray(m, dtype=float) for m in maps]
+    if not arrays or len(arrays) != len(titles):
+        raise ValueError(
+            f"plot_attention_maps needs one title per map and at least one map, got "
+            f"{len(arrays)} maps and {len(titles)} titles"
+        )
+    if any(a.ndim != 2 or a.shape[0] != a.shape[1] for a in arrays):
+        raise ValueError(f"attention maps must be square, got {[a.shape for a in arrays]}")
+    ncols = ncols or len(arrays)
+    nrows = -(-len(arrays) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(2.9 * ncols + 1.0, 2.8 * nrows + 0.4),
+                             squeeze=False, layout="constrained")  # fmt: skip
+    image = None
+    for ax, a, title in zip(axes.flat, arrays, titles, strict=False):
+        h = a.shape[0]
+        image = ax.imshow(a, cmap="viridis", vmin=0.0, vmax=1.0)
+        for i in range(h):
+            for j in range(h):
+                ax.text(j, i, f"{a[i, j]:.2f}", ha="center", va="center", fontsize="small",
+                        color="white" if a[i, j] < 0.6 else "black")  # fmt: skip
+        labels = [f"$z_{{t+{k + 1}}}$" for k in range(h)]
+        ax.set_xticks(range(h), labels)
+        ax.set_yticks(range(h), labels)
+        ax.set_xlabel("key: plan step attended to")
+        ax.set_ylabel("query: plan step")
+        ax.set_title(title, fontsize="medium")
+        ax.grid(False)
+    for ax in list(axes.flat)[len(arrays) :]:
+        ax.set_axis_off()
+    bar = fig.colorbar(image, ax=axes, shrink=0.85)
+    bar.set_label("attention weight")
+    return fig
+
+
+def plot_message_usage(
+    frequencies: Any, entropy: pd.DataFrame, senders: Sequence[str] = ("agent 0", "agent 1")
+) -> Figure:
+    """How the channel is used. Left, one heatmap per sender of how often each symbol is sent
+    in each message component (``frequencies[sender, component, symbol]``, fractions of steps);
+    right, per component and sender the entropy of the sent symbol ``H(M)`` and the mean entropy
+    of the message policy at a step ``H(M | plan)`` (``entropy`` has columns ``sender``,
+    ``component``, ``H(M) bits`` and ``H(M | plan) bits``), with the channel's maximum."""
+    import numpy as np
+
+    freq = np.asarray(frequencies, dtype=float)
+    if freq.ndim != 3 or freq.shape[0] != len(senders):
+        raise ValueError(
+            f"frequencies must be (senders, components, symbols) with {len(senders)} senders, "
+            f"got shape {freq.shape}"
+        )
+    needed = {"sender", "component", "H(M) bits", "H(M | plan) bits"}
+    if not needed <= set(entropy.columns):
+        raise ValueError(f"entropy needs the columns {sorted(needed)}, got {list(entropy.columns)}")
+    n_send, n_comp, n_sym = freq.shape
+    fig, axes = plt.subplots(
+        1, n_send + 1, figsize=(4.0 * n_send + 5.6, 3.9), layout="constrained",
+        gridspec_kw={"width_ratios": [1.0] * n_send + [1.5]},
+    )  # fmt: skip
+    top = max(float(freq.max()), 1e-9)
+    image = None
+    for ax, f, name in zip(axes[:n_send], freq, senders, strict=True):
+        image = ax.imshow(f, cmap="magma", vmin=0.0, vmax=top, aspect="auto")
+        for c in range(n_comp):
+            for s in range(n_sym):
+                ax.text(s, c, f"{100 * f[c, s]:.0f}", ha="center", va="center",
+                        fontsize="xx-small", color="white" if f[c, s] < 0.6 * top else "black")  # fmt: skip
+        ax.set_xticks(range(n_sym))
+        ax.set_yticks(range(n_comp))
+        ax.set_xlabel("symbol")
+        ax.set_ylabel("message component $k$")
+        ax.set_title(f"{name}: symbols sent (%)", fontsize="medium")
+        ax.grid(False)
+    bar = fig.colorbar(image, ax=axes[:n_send], shrink=0.85, format=PercentFormatter(1.0))
+    bar.set_label("share of steps")
+    ax = axes[-1]
+    palette = sns.color_palette("deep", n_send)
+    width = 0.8 / n_send
+    for n, (colour, name) in enumerate(zip(palette, senders, strict=True)):
+        sub = entropy[entropy["sender"] == n].sort_values("component")
+        x = sub["component"].to_numpy() + (n - (n_send - 1) / 2) * width
+        ax.bar(x, sub["H(M) bits"], width=width, color=colour, alpha=0.35,
+               label=f"{name}: $H(M^{{(k)}})$")  # fmt: skip
+        ax.bar(x, sub["H(M | plan) bits"], width=width * 0.55, color=colour,
+               label=f"{name}: $H(M^{{(k)}} \\mid \\tau)$")  # fmt: skip
+    ax.axhline(np.log2(n_sym), color="0.3", ls="--", lw=1.1)
+    ax.annotate(f"log2 {n_sym} = {np.log2(n_sym):.0f} bits", (0.99, np.log2(n_sym)),
+                xycoords=("axes fraction", "data"), ha="right", va="bottom", fontsize="small",
+                xytext=(0, 2), textcoords="offset points")  # fmt: skip
+    ax.set_ylim(0, np.log2(n_sym) * 1.18)
+    ax.set_xticks(range(n_comp))
+    ax.set_xlabel("message component $k$")
+    ax.set_ylabel("entropy (bits)")
+    ax.set_title("entropy per component", fontsize="medium")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False, fontsize="small")
+    return fig
+
+
+def plot_probe_bars(
+    data: pd.DataFrame,
+    x: str,
+    hue: str,
+    y: str = "accuracy",
+    col: str | None = None,
+    xlabel: str | None = None,
+    ylabel: str = "held-out accuracy",
+    percent: bool = True,
+    panel_inches: float = 5.2,
+) -> Figure:
+    """Grouped bars of a probe score (one bar per ``hue`` within each ``x``), one panel per
+    value of ``col``, each bar labelled with its value."""
+    if data.empty:
+        raise ValueError("plot_probe_bars needs at least one row")
+    panels = list(pd.unique(data[col])) if col is not None else [None]
+    hue_order = list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(panel_inches * len(panels) + 2.2, 3.9),
+                             squeeze=False, sharey=True, layout="constrained")  # fmt: skip
+    low = min(0.0, float(data[y].min()))
+    for ax, value in zip(axes.flat, panels, strict=True):
+        sub = data if value is None else data[data[col] == value]
+        sns.barplot(data=sub, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None,
+                    palette="deep")  # fmt: skip
+        for container in ax.containers:
+            ax.bar_label(container, fontsize="xx-small", padding=1, rotation=90,
+                         fmt=(lambda v: f"{100 * v:.0f}%") if percent else "%.2f")  # fmt: skip
+        ax.set_ylim(low * 1.1, 1.18)
+        if percent:
+            ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        ax.set_xlabel(xlabel or x)
+        ax.set_ylabel(ylabel)
+        if value is not None:
+            ax.set_title(str(value), fontsize="medium")
+        ax.tick_params(axis="x", labelsize="small")
+        if ax is not axes.flat[-1]:
+            ax.get_legend().remove()
+    sns.move_legend(axes.flat[-1], "upper left", bbox_to_anchor=(1.0, 1.0), title=None,
+                    frameon=False)  # fmt: skip
+    return fig

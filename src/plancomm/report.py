@@ -13,7 +13,14 @@ from pathlib import Path
 import numpy as np
 
 from . import paper
-from .stats import bootstrap_ci, conditional_distribution, independence, iqm
+from .experiments import SCHEME_SETTINGS
+from .stats import (
+    bootstrap_ci,
+    conditional_distribution,
+    independence,
+    iqm,
+    stratified_bootstrap_ci,
+)
 
 #: Absolute tolerance around the CI for a "reproduced" verdict, per metric; "partly" when the
 #: paper's number is within twice the tolerance, or the direction of an effect matches.
@@ -25,6 +32,15 @@ TOLERANCE = {
     "mutual_information_bits": 0.02,
 }
 PAPER_ACTION_INDEX = {"stay": 0, "up": 1, "down": 2, "left": 3, "right": 4}
+#: A seed "formed a protocol" when hearing another episode's messages (the shuffle ablation)
+#: costs it at least this much sampled success: the messages carry something about *this*
+#: episode that the policy uses. Fixed here before the runs.
+PROTOCOL_DROP = 0.02
+#: The columns of every row of the summary, in order.
+ROW_KEYS = (
+    "table", "setting", "model", "metric", "condition", "scheme", "paper", "mean", "ci_low",
+    "ci_high", "iqm", "iqm_ci_low", "iqm_ci_high", "n_seeds", "per_seed", "verdict",
+)  # fmt: skip
 
 
 def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
@@ -44,9 +60,11 @@ def _row(table, setting, model, metric, condition, scheme, paper_value, per_seed
     values = [v for v in per_seed if v is not None and not math.isnan(v)]
     if values:
         ci = bootstrap_ci(values)
-        mean, low, high, q = ci.estimate, ci.low, ci.high, iqm(values)
+        mean, low, high = ci.estimate, ci.low, ci.high
+        q_ci = stratified_bootstrap_ci([values], statistic=iqm)
+        q, q_low, q_high = q_ci.estimate, q_ci.low, q_ci.high
     else:
-        mean = low = high = q = float("nan")
+        mean = low = high = q = q_low = q_high = float("nan")
     return {
         "table": table,
         "setting": setting,
@@ -56,12 +74,14 @@ def _row(table, setting, model, metric, condition, scheme, paper_value, per_seed
         "scheme": scheme,
         "paper": paper_value,
         "mean": mean,
-        "iqm": q,
         "ci_low": low,
         "ci_high": high,
+        "iqm": q,
+        "iqm_ci_low": q_low,
+        "iqm_ci_high": q_high,
         "n_seeds": len(values),
         "per_seed": [None if v is None else float(v) for v in per_seed],
-        "verdict": verdict(metric, paper_value, low, high),
+        "verdict": None if paper_value is None else verdict(metric, paper_value, low, high),
     }
 
 
@@ -119,6 +139,14 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                 rows.append(_row(table, "6x6 FO", "ldc", "mutual_information_bits",
                                  f"agent {receiver + 1}: message vs action",
                                  scheme, paper.implied_mutual_information(table), mi))  # fmt: skip
+        # Table 5: success of each model on the large partially observable grids.
+        for n in paper.TABLE_5:
+            runs = _by(results, experiment="table5", scheme=scheme, model=n.model,
+                       setting=n.setting, shuffle_goals=True)  # fmt: skip
+            if runs:
+                per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
+                rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, n.value,
+                                 per_seed))  # fmt: skip
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment="table6", scheme=scheme)
         for n in paper.TABLE_6:
@@ -134,15 +162,114 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     return rows
 
 
+def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, paper_number):
+    """The extras of one Table 5 cell (or one long-run cell)."""
+    order = "goal order shuffled" if shuffle else "goal order fixed"
+    plain = [r["evaluations"][f"{mode}/none"] for r in runs]
+    if not paper_number:  # Table 5's own success rows are paper numbers, in ``table_rows``
+        add(label, setting, model, "success_rate", order, scheme,
+            [e["success_rate"] for e in plain])  # fmt: skip
+        sampled = [r["evaluations"]["sampled/none"]["success_rate"] for r in runs]
+        add(label, setting, model, "success_rate", f"{order}, sampled actions", scheme, sampled)
+    add(label, setting, model, "avg_steps", order, scheme, [e["avg_steps"] for e in plain])
+    if model == "nocomm":
+        return
+    heard = [r["evaluations"][f"{mode}/shuffle"]["success_rate"] for r in runs]
+    add(label, setting, model, "success_rate", f"{order}, messages shuffled", scheme, heard)
+    formed = [
+        float(
+            r["evaluations"]["sampled/none"]["success_rate"]
+            - r["evaluations"]["sampled/shuffle"]["success_rate"]
+            >= PROTOCOL_DROP
+        )
+        for r in runs
+    ]
+    add(label, setting, model, "formed_protocol", order, scheme, formed)
+
+
+def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
+    """Measurements beyond the paper's numbers, in the rows' format with ``paper`` None:
+    Table 5's steps to success and shuffle ablation, the long runs (with the goal-order
+    shuffle on and off), the learning-rate probe, and the fraction of seeds of each talking
+    model that formed a protocol."""
+    rows: list[dict] = []
+
+    def add(table, setting, model, metric, condition, scheme, per_seed):
+        rows.append(_row(table, setting, model, metric, condition, scheme, None, per_seed))
+
+    for scheme in ("episode", "rolling"):
+        for experiment, label in (("table5", "5"), ("long", "long")):
+            for setting in ("10x10 PO vision 2", "15x15 PO vision 2"):
+                for model in ("nocomm", "ldc", "ic"):
+                    for shuffle in (True, False):
+                        runs = _by(results, experiment=experiment, scheme=scheme, model=model,
+                                   setting=setting, shuffle_goals=shuffle)  # fmt: skip
+                        if runs:
+                            _table5_extras(add, runs, label, setting, model, scheme, shuffle,
+                                           mode, paper_number=experiment == "table5")  # fmt: skip
+        # The learning-rate search (one seed): the tuning runs and Table 5's seed 0.
+        for model in ("nocomm", "ldc", "ic"):
+            runs = _by(results, experiment="tuning", scheme=scheme, model=model)
+            base = _by(results, experiment="table5", scheme=scheme, model=model,
+                       setting="10x10 PO vision 2", shuffle_goals=True, seed=0)  # fmt: skip
+            if not runs:
+                continue
+            scheme_lr = SCHEME_SETTINGS[scheme]["lr"]
+            for r in sorted(runs + base, key=lambda r: r["spec"].get("lr") or scheme_lr):
+                lr = r["spec"].get("lr")
+                label = f"lr {scheme_lr:g} (Table 5)" if lr is None else f"lr {lr:g}"
+                add("tuning", r["spec"]["setting"], model, "success_rate",
+                    f"{label}, seed 0", scheme,
+                    [r["evaluations"][f"{mode}/none"]["success_rate"]])  # fmt: skip
+        for table, setting in (("3", "6x6 FO"), ("4", "6x6 PO vision 3")):
+            runs = _by(results, experiment=f"table{table}", scheme=scheme)
+            if runs:
+                formed = [
+                    float(
+                        r["evaluations"]["sampled/none"]["success_rate"]
+                        - r["evaluations"]["sampled/shuffle"]["success_rate"]
+                        >= PROTOCOL_DROP
+                    )
+                    for r in runs
+                ]
+                add(table, setting, "ldc", "formed_protocol", "messages", scheme, formed)
+    return rows
+
+
+def summary(
+    results: list[dict],
+    budget: str,
+    seeds: list[int],
+    compute: dict,
+    references: dict | None = None,
+    mode: str = "greedy",
+) -> dict:
+    """The reproduction's summary: one row per paper number (``rows``), measurements beyond
+    the paper (``extras``), the scripted references, the tolerances and the compute."""
+    return {
+        "budget": budget,
+        "seeds": list(seeds),
+        "evaluation": mode,
+        "compute": compute,
+        "tolerances": dict(TOLERANCE),
+        "protocol_drop": PROTOCOL_DROP,
+        "rows": table_rows(results, mode),
+        "extras": extra_rows(results, mode),
+        "references": references or {},
+    }
+
+
 def _fmt(value: float, metric: str) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "–"
-    if metric in ("success_rate", "p_action_given_message", "converged"):
+    if metric in ("success_rate", "p_action_given_message", "converged", "formed_protocol"):
         return f"{100 * value:.1f}%"
+    if metric == "mutual_information_bits":
+        return f"{value:.4f}"
     return f"{value:.2f}"
 
 
-def markdown_table(rows: list[dict], tables: tuple[str, ...] = ("3", "4", "6")) -> str:
+def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4", "6")) -> str:
     """Paper beside ours as a Markdown table (mean and 95% CI over seeds, per-seed values)."""
     lines = [
         "| table | scheme | setting | metric | condition | paper | ours (mean [95% CI]) "
@@ -150,14 +277,108 @@ def markdown_table(rows: list[dict], tables: tuple[str, ...] = ("3", "4", "6")) 
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        if r["table"] not in tables:
+        if tables is not None and r["table"] not in tables:
             continue
         m = r["metric"]
         seeds = ", ".join(_fmt(v, m) for v in r["per_seed"])
         lines.append(
             f"| {r['table']} | {r['scheme']} | {r['setting']} | {m} | {r['condition']} | "
             f"{_fmt(r['paper'], m)} | {_fmt(r['mean'], m)} [{_fmt(r['ci_low'], m)}, "
-            f"{_fmt(r['ci_high'], m)}] | {seeds} | {r['verdict']} |"
+            f"{_fmt(r['ci_high'], m)}] | {seeds} | {r['verdict'] or '–'} |"
+        )
+    return "\n".join(lines)
+
+
+def _clean(value):
+    """JSON-ready: NaN becomes null (strict JSON has no NaN)."""
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    return value
+
+
+def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -> None:
+    """Write ``summary.json`` and ``summary.md`` into ``root``, each atomically."""
+    import json
+
+    from .train import _atomic_write
+
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    _atomic_write(root / "summary.json", json.dumps(_clean(report), indent=1) + "\n")
+    command = f"python -m plancomm reproduce --budget {budget} --jobs 2 {extra_args}".strip()
+    tol = ", ".join(f"{k} ±{v:g}" for k, v in report["tolerances"].items())
+    parts = [
+        f"# Paper beside ours ({budget} budget, {report['evaluation']} evaluation)",
+        f"Regenerate: `{command} --out {root}`",
+        f"Seeds: {report['seeds']}. Mean over seeds with a bootstrap 95% CI; a verdict is "
+        f"*reproduced* when the paper's number lies within our CI widened by the tolerance "
+        f"({tol}), *partly* within twice that.",
+        markdown_table(report["rows"], tables=("1", "2", "3", "4", "5", "6")),
+    ]
+    if report["extras"]:
+        parts += ["## Beyond the paper's numbers", markdown_table(report["extras"], tables=None)]
+    if report["references"]:
+        lines = ["## Scripted references", "", "| setting | policy | success | avg steps |",
+                 "|---|---|---|---|"]  # fmt: skip
+        for setting, refs in report["references"].items():
+            for name, r in refs.items():
+                lines.append(f"| {setting} | {name} | {_fmt(r['success_rate'], 'success_rate')}"
+                             f" | {_fmt(r['avg_steps'], 'avg_steps')} |")  # fmt: skip
+        parts.append("\n".join(lines))
+    c = report["compute"]
+    if c:
+        parts.append(f"Compute: {c.get('runs')} runs, {c.get('wall_s', 0) / 3600:.2f} h of "
+                     f"single-thread run time in all ({c.get('cpu')}).")  # fmt: skip
+    _atomic_write(root / "summary.md", "\n\n".join(parts) + "\n")
+
+
+def headline_table(report: dict) -> str:
+    """The README's headline: each paper number of Tables 1-5 that is not a single protocol
+    cell, with ours under both update schemes side by side, and Table 6 as one line (how many
+    of its Yes/No cells our seeds agree with)."""
+    rows = report["rows"]
+    keyed: dict[tuple, dict[str, dict]] = {}
+    for r in rows:
+        if r["metric"] == "p_action_given_message" or r["table"] == "6":
+            continue
+        key = (r["table"], r["setting"], r["model"], r["metric"], r["condition"])
+        keyed.setdefault(key, {})[r["scheme"]] = r
+    lines = [
+        "| table | setting | model | metric | condition | paper | ours, episode scheme "
+        "| ours, rolling scheme |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for (table, setting, model, metric, condition), by_scheme in sorted(
+        keyed.items(), key=lambda kv: kv[0][0]
+    ):
+        cells = []
+        for scheme in ("episode", "rolling"):
+            r = by_scheme.get(scheme)
+            if r is None:
+                cells.append("–")
+                continue
+            cells.append(
+                f"{_fmt(r['mean'], metric)} [{_fmt(r['ci_low'], metric)}, "
+                f"{_fmt(r['ci_high'], metric)}] *{r['verdict']}*"
+            )
+        paper_value = next(iter(by_scheme.values()))["paper"]
+        lines.append(
+            f"| {table} | {setting} | {paper.MODEL_NAMES.get(model, model)} | {metric} | "
+            f"{condition or '–'} | {_fmt(paper_value, metric)} | {cells[0]} | {cells[1]} |"
+        )
+    t6 = [r for r in rows if r["table"] == "6" and r["n_seeds"]]
+    if t6:
+        agree = sum((r["mean"] >= 0.5) == (r["paper"] >= 0.5) for r in t6)
+        schemes = sorted({r["scheme"] for r in t6})
+        lines.append(
+            f"| 6 | 6x6 FO | {paper.MODEL_NAMES['ldc']} | converged (> 1% greedy success) | "
+            f"{len(t6)} message spaces | {sum(r['paper'] >= 0.5 for r in t6)} of {len(t6)} "
+            f"converge | – | most seeds agree with the paper on {agree} of {len(t6)} "
+            f"({', '.join(schemes)} only) |"
         )
     return "\n".join(lines)
 

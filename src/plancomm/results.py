@@ -35,6 +35,7 @@ def _spec_columns(result: dict) -> dict:
         "seed": spec["seed"],
         "message_range": spec["message_range"],
         "message_count": spec["message_count"],
+        "shuffle_goals": spec.get("shuffle_goals", True),
         "run_id": result["run_id"],
     }
 

@@ -378,7 +378,9 @@ def a2c_loss(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config):
     loss = actor + cfg.critic_coef * critic - cfg.entropy_coef * entropy.mean()
     parts = {"actor_loss": actor, "critic_loss": critic, "entropy": entropy.mean()}
     if out.message_logits is not None:
-        m_logp, m_entropy = log_prob_entropy(out.message_logits, flat("messages"))
+        m_logp, m_entropy = log_prob_entropy(
+            out.message_logits, flat("messages"), via_logsumexp=cfg.model == "ic"
+        )
         message = -(advantage * m_logp.sum(-1)).mean()
         loss = loss + cfg.message_coef * message - cfg.message_entropy_coef * m_entropy.mean()
         parts |= {"message_loss": message, "message_entropy": m_entropy.mean()}
@@ -534,9 +536,11 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def save_run(result: TrainResult, out_dir: Path, evaluation: dict | None = None) -> None:
-    """Write ``config.json``, ``metrics.csv``, ``checkpoint.pt`` (and ``eval.json``) into
-    ``out_dir``, each atomically."""
+def save_run(
+    result: TrainResult, out_dir: Path, evaluation: dict | None = None, checkpoint: bool = True
+) -> None:
+    """Write ``config.json``, ``metrics.csv``, ``checkpoint.pt`` (unless ``checkpoint`` is
+    False) and ``eval.json`` into ``out_dir``, each atomically."""
     out_dir.mkdir(parents=True, exist_ok=True)
     _atomic_write(out_dir / "config.json", json.dumps(result.config.to_dict(), indent=2))
     if result.metrics:
@@ -550,10 +554,12 @@ def save_run(result: TrainResult, out_dir: Path, evaluation: dict | None = None)
             for row in result.metrics
         )
         _atomic_write(out_dir / "metrics.csv", buf.getvalue())
-    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".checkpoint.pt.")
-    os.close(fd)
-    torch.save({"state_dict": result.agent.state_dict(), "config": result.config.to_dict()}, tmp)
-    os.replace(tmp, out_dir / "checkpoint.pt")
+    if checkpoint:
+        fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".checkpoint.pt.")
+        os.close(fd)
+        blob = {"state_dict": result.agent.state_dict(), "config": result.config.to_dict()}
+        torch.save(blob, tmp)
+        os.replace(tmp, out_dir / "checkpoint.pt")
     if evaluation is not None:
         _atomic_write(out_dir / "eval.json", json.dumps(evaluation, indent=2))
 

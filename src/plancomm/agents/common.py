@@ -35,6 +35,13 @@ class AgentLinear(nn.Module):
         """``(N, agents, in) -> (N, agents, out)``."""
         return torch.baddbmm(self.bias.unsqueeze(1), x.transpose(0, 1), self.weight).transpose(0, 1)
 
+    def major(self, x: torch.Tensor) -> torch.Tensor:
+        """The same layer on agent-major inputs ``(agents, ..., in) -> (agents, ..., out)``: no
+        transposes, so a deep model that keeps its activations agent-major pays none."""
+        flat = x.reshape(x.shape[0], -1, x.shape[-1])
+        y = torch.baddbmm(self.bias.unsqueeze(1), flat, self.weight)
+        return y.view(*x.shape[:-1], self.out_features)
+
 
 class Trunk(nn.Module):
     """The paper's "two hidden layers of 64 with ReLU", one copy per agent."""
@@ -103,10 +110,17 @@ def sample_categorical(
 
 
 def log_prob_entropy(
-    logits: torch.Tensor, choice: torch.Tensor
+    logits: torch.Tensor, choice: torch.Tensor, via_logsumexp: bool = False
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Log-probability of ``choice`` and entropy under the categorical ``logits``."""
-    logp_all = torch.log_softmax(logits, dim=-1)
+    """Log-probability of ``choice`` and entropy under the categorical ``logits``.
+
+    ``via_logsumexp`` normalises as ``logits - logsumexp(logits)``: the same function, ~5x
+    faster than torch's CPU ``log_softmax`` on many short rows (Intention Communication's
+    8 x 8 message logits); off by default so the committed LDC runs stay bit-identical."""
+    if via_logsumexp:
+        logp_all = logits - logits.logsumexp(-1, keepdim=True)
+    else:
+        logp_all = torch.log_softmax(logits, dim=-1)
     logp = logp_all.gather(-1, choice.unsqueeze(-1)).squeeze(-1)
     entropy = -(logp_all.exp() * logp_all).sum(-1)
     return logp, entropy

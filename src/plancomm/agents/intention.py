@@ -10,7 +10,11 @@ Generation Module (ITGM) and the Message Generation Network (MGN), one small cla
     logits^(k) = W_head^(k) h_2 + b_head^(k), k = 1..N_comp                       (MGN)
 
 The real action comes from ``pi_act(. | z_t)``, the same head the rollout reuses. Every layer
-has one weight matrix per agent (``AgentLinear``), as in the other models.
+has one weight matrix per agent (``AgentLinear``), as in the other models. Inside the model the
+activations are *agent-major*, ``(2, N, ...)``: agent first, so each of the ~20 layers of one
+forward pass is a single batched matrix product with no transposes (the team-of-two layout
+``(N, 2, ...)`` of the other models costs two copies per layer). ``IntentionAgent.forward``
+takes and returns the usual ``(N, 2, ...)`` layout.
 
 Decisions where the paper is silent:
 
@@ -34,6 +38,7 @@ import math
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from ..env.core import NUM_ACTIONS
 from .common import AgentLinear, AgentOutput, sample_categorical
@@ -50,13 +55,13 @@ class Encoder(nn.Module):
         self.linear = AgentLinear(obs_in + n_comp * d_embed, hidden)
 
     def embed(self, received: torch.Tensor) -> torch.Tensor:
-        """``received (N, 2, N_comp)`` symbols -> ``(N, 2, N_comp * d_embed)``."""
-        agent = torch.arange(2, device=received.device).view(1, 2, 1)
+        """``received (2, N, N_comp)`` symbols -> ``(2, N, N_comp * d_embed)``."""
+        agent = torch.arange(2, device=received.device).view(2, 1, 1)
         return self.embedding[agent, received].flatten(-2)  # agent i's table, row = symbol
 
     def forward(self, obs_stack: torch.Tensor, received: torch.Tensor) -> torch.Tensor:
-        """``(N, 2, F*D)``, ``(N, 2, N_comp)`` -> ``z_t (N, 2, D_hidden)``."""
-        return torch.relu(self.linear(torch.cat((obs_stack, self.embed(received)), dim=-1)))
+        """``(2, N, F*D)``, ``(2, N, N_comp)`` -> ``z_t (2, N, D_hidden)``."""
+        return torch.relu(self.linear.major(torch.cat((obs_stack, self.embed(received)), -1)))
 
 
 class PolicyHead(nn.Module):
@@ -69,8 +74,8 @@ class PolicyHead(nn.Module):
         self.out = AgentLinear(hidden, out)
 
     def forward(self, z: torch.Tensor) -> torch.Tensor:
-        """``(N, 2, D) -> (N, 2, out)``."""
-        return self.out(torch.relu(self.hidden(z)))
+        """``(2, N, D) -> (2, N, out)``."""
+        return self.out.major(torch.relu(self.hidden.major(z)))
 
 
 class ITGM(nn.Module):
@@ -84,10 +89,6 @@ class ITGM(nn.Module):
         )
         self.trans = AgentLinear(hidden + d_action, hidden)
 
-    @staticmethod
-    def _agent_index(a: torch.Tensor) -> torch.Tensor:
-        return torch.arange(2, device=a.device).view(1, 2)
-
     def forward(
         self,
         z: torch.Tensor,
@@ -97,22 +98,23 @@ class ITGM(nn.Module):
         greedy: bool = False,
         straight_through: bool = True,
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Roll out from ``z_t (N, 2, D)``; returns the plan ``tau (N, 2, H, D)`` and the
-        imagined actions ``(N, 2, H)`` (sampled unless ``imagined`` replays given ones)."""
+        """Roll out from ``z_t (2, N, D)``; returns the plan ``tau (2, N, H, D)`` and the
+        imagined actions ``(2, N, H)`` (sampled unless ``imagined`` replays given ones)."""
         plan, actions = [], []
+        straight = straight_through and torch.is_grad_enabled()
         for k in range(self.horizon):
-            logits = policy(z)
+            logits = policy(z)  # pi_act(. | z_{t+k}): the real action's head
             if imagined is None:
                 a = sample_categorical(logits.detach(), generator, greedy)
             else:
                 a = imagined[..., k]
-            a_emb = self.action_embedding[self._agent_index(a), a]  # embed(a~), (N, 2, E)
-            if straight_through and torch.is_grad_enabled():
-                # forward: the sample's embedding; backward: the gradient through softmax
+            choice = F.one_hot(a, NUM_ACTIONS).to(z.dtype)  # (2, N, 5)
+            if straight:
+                # straight-through: forward the sample's one-hot, backward through softmax
                 probs = torch.softmax(logits, dim=-1)
-                st = (probs - probs.detach()).transpose(0, 1) @ self.action_embedding
-                a_emb = a_emb + st.transpose(0, 1)
-            z = torch.relu(self.trans(torch.cat((z, a_emb), dim=-1)))
+                choice = choice + (probs - probs.detach())
+            a_emb = torch.bmm(choice, self.action_embedding)  # embed(a~_{t+k}), (2, N, E)
+            z = torch.relu(self.trans.major(torch.cat((z, a_emb), dim=-1)))  # z_{t+k+1}
             plan.append(z)
             actions.append(a)
         return torch.stack(plan, dim=2), torch.stack(actions, dim=-1)
@@ -132,17 +134,14 @@ class MGN(nn.Module):
         self.last_attention: torch.Tensor | None = None
 
     def forward(self, tau: torch.Tensor) -> torch.Tensor:
-        """``tau (N, 2, H, D)`` -> message logits ``(N, 2, N_comp, N_sym)``."""
-        n, a, h, d = tau.shape
-        # Q, K, V = tau W_Q, tau W_K, tau W_V for every plan step, per agent
-        qkv = self.qkv(tau.transpose(1, 2).reshape(n * h, a, d)).view(n, h, a, 3, d)
-        q, k, v = qkv.permute(3, 0, 2, 1, 4)  # each (N, 2, H, D)
-        scores = q @ k.transpose(-1, -2) / math.sqrt(q.shape[-1])  # (N, 2, H, H)
-        attention = torch.softmax(scores, dim=-1)
+        """``tau (2, N, H, D)`` -> message logits ``(2, N, N_comp, N_sym)``."""
+        q, k, v = self.qkv.major(tau).chunk(3, dim=-1)  # tau W_Q, tau W_K, tau W_V
+        scores = q @ k.transpose(-1, -2) / math.sqrt(q.shape[-1])  # (2, N, H, H)
+        attention = torch.softmax(scores, dim=-1)  # row i: how plan step i attends over j
         self.last_attention = attention.detach()
-        pooled = (attention @ v).mean(dim=2)  # mean pooling over the plan
-        h = torch.relu(self.h2(torch.relu(self.h1(pooled))))
-        return self.heads(h).view(*h.shape[:-1], self.n_comp, self.n_sym)
+        pooled = (attention @ v).mean(dim=2)  # mean pooling over the plan, (2, N, D)
+        h = torch.relu(self.h2.major(torch.relu(self.h1.major(pooled))))
+        return self.heads.major(h).view(*h.shape[:-1], self.n_comp, self.n_sym)
 
 
 class IntentionAgent(nn.Module):
@@ -189,13 +188,15 @@ class IntentionAgent(nn.Module):
         generator: torch.Generator | None = None,
         greedy: bool = False,
     ) -> AgentOutput:
-        """Steps 1-6 of the paper's forward pass: encode, act, imagine, summarise."""
-        z = self.encoder(obs_stack, received)
+        """Steps 1-6 of the paper's forward pass: encode, act, imagine, summarise. Takes
+        ``(N, 2, ...)`` inputs (and imagined actions) and returns ``(N, 2, ...)`` outputs."""
+        z = self.encoder(obs_stack.transpose(0, 1), received.transpose(0, 1))
         action_logits = self.policy(z)
-        tau, actions = self.itgm(z, self.policy, imagined, generator, greedy, self.straight_through)
+        replayed = None if imagined is None else imagined.transpose(0, 1)
+        tau, actions = self.itgm(z, self.policy, replayed, generator, greedy, self.straight_through)
         return AgentOutput(
-            action_logits,
-            self.critic(z).squeeze(-1),
-            self.mgn(tau),
-            replay={"imagined": actions},
+            action_logits.transpose(0, 1),
+            self.critic(z).squeeze(-1).transpose(0, 1),
+            self.mgn(tau).transpose(0, 1),
+            replay={"imagined": actions.transpose(0, 1)},
         )

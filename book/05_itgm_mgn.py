@@ -1,0 +1,934 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Chapter 5. Intention Communication: imagined trajectories and attention, equation by equation
+#
+# Chapters 3 and 4 let a message mean whatever the reward made of it. The paper's second
+# approach, *Intention Communication* (its Section 5), builds the meaning in: before it speaks,
+# an agent imagines its next few steps with a learned model, and the message is a summary of
+# that imagined plan. The paper credits this design with its headline result (Table 5, the
+# partially observable grids):
+#
+# > LDC achieves a 30.8% success rate in the $10 \times 10$ grid [...] In contrast, Intention
+# > Communication achieves near-perfect success rates in both environments
+#
+# and explains it with three claims about what the parts do:
+#
+# > The ITGM serves as a compact, learned module to generate a plan. It combines a learned
+# > latent world model with the agent's own policy to generate a short-term forecast.
+#
+# > This process allows the network to learn which future steps in its imagined plan are most
+# > important for coordination (e.g., the final destination, a potential point of conflict).
+#
+# > The MGN's vector message, grounded in a trajectory, encodes richer information like
+# > direction and destination.
+#
+# This chapter builds the agent from the paper's equations, line by line, and then tests those
+# three claims on a trained agent. Chapter 6 compares the models on Table 5; here we open one
+# agent up. The plan:
+#
+# 1. the architecture in one picture (the paper draws none);
+# 2. the agent we look at: the committed paper-budget checkpoint, or one trained live;
+# 3. one real observation through the model, equation by equation, with every shape;
+# 4. the message term of the loss, and where its gradient goes;
+# 5. is the ITGM a world model? Linear probes of the imagined states;
+# 6. what the attention attends to;
+# 7. how the channel is used: symbol frequencies and entropies;
+# 8. what the messages say, and whether the teammate needs them;
+# 9. what we saw, and what it means for Table 5; exercises.
+#
+# The model is `plancomm.agents.IntentionAgent` (`plancomm/agents/intention.py`); the analysis
+# tools of Sections 5 to 8 live in `plancomm.probes`. The chapter reads the compute budget from
+# `PLANCOMM_BUDGET` (default `quick`).
+
+# %%
+import dataclasses
+import inspect
+import json
+
+import numpy as np
+import pandas as pd
+import torch
+from IPython.display import display
+from torch.nn import functional as F
+
+from plancomm import paper, plots, probes
+from plancomm.agents.common import sample_categorical
+from plancomm.budgets import get_budget
+from plancomm.env import ACTION_NAMES
+from plancomm.experiments import RunSpec
+from plancomm.results import binned_curves, paper_results_dir
+from plancomm.train import Runner, a2c_loss, collect_rollout, evaluate, load_run, train
+
+torch.set_num_threads(1)
+plots.set_style()
+pd.set_option("display.precision", 3)
+
+budget = get_budget()
+print(f"budget: {budget.name} ({budget.summary})")
+print(f"live training if needed: {budget.train_env_steps(10):,} env steps; "
+      f"{budget.agent_eval_episodes} episodes per evaluation and per recording")  # fmt: skip
+
+# %% [markdown]
+# ## 1. The architecture in one picture
+#
+# Section 5 describes the agent in prose and equations but has no figure (the paper's one
+# architecture figure, Figure 2, is LDC's, and its `\includegraphics` is empty). We draw it in
+# the style of Chapter 3's LDC figure, from the paper's seven-step "full forward pass":
+#
+# > 1. The agent receives its observation $o_t^{(i)}$ and the previous message from its
+# >    teammate, $m_{t-1}^{(j)}$.
+# > 2. These inputs are encoded to produce the initial latent state $z_t^{(i)}$.
+# > 3. (Action Branch) The agent's policy head computes the real action distribution using
+# >    this initial state: $\pi_{act}(a_t^{(i)} | z_t^{(i)})$. An action $a_t^{(i)}$ is sampled.
+# > 4. (Plan/Message Branch) In parallel, the ITGM uses $z_t^{(i)}$ as its starting point to
+# >    generate the plan $\tau^{(i)} = \langle z_{t+1}^{(i)}, \dots, z_{t+H}^{(i)} \rangle$. This
+# >    rollout process re-uses the same policy head $\pi_{act}$ to sample hypothetical future
+# >    actions $\tilde{a}_{t+k}$ at each step of the simulation.
+# > 5. The MGN processes the resulting plan $\tau^{(i)}$ to output the $N_{comp} \times
+# >    N_{sym}$ logits for the $N_{comp}$ message distributions $\pi_{msg}^{(k)}$.
+# > 6. A message $m_t^{(i)} = \langle m_t^{(1)}, \dots, m_t^{(N_{comp})} \rangle$ is sampled by
+# >    taking one symbol from each of the $N_{comp}$ categorical distributions. This composite
+# >    message vector is broadcast to its teammate for use at step $t+1$.
+# > 7. The entire model is trained end-to-end using the A2C loss function. [...]
+
+# %%
+fig = plots.plot_ic_architecture(horizon=paper.HYPERPARAMETERS["itgm_horizon"],
+                                 n_comp=paper.HYPERPARAMETERS["message_components"],
+                                 n_sym=paper.HYPERPARAMETERS["symbol_vocabulary"])  # fmt: skip
+
+# %% [markdown]
+# **Figure 1.** Our drawing of Intention Communication for agent $i$ at step $t$ (Section 5 of
+# the paper; it has no figure of its own). The last four observation frames and the embedded
+# symbols heard from teammate $j$ (sent at $t-1$) enter a linear encoder with a ReLU, giving
+# $z_t$. From $z_t$ the policy head $\pi_{act}$ picks the real action and the critic estimates
+# the value. The ITGM unrolls $H = 3$ imagined steps with its transition layer $W_{trans}$,
+# each fed an action sampled from the *same* $\pi_{act}$ (grey dashed arrows). The MGN attends
+# over the plan $\tau$, pools it, and its eight heads give eight categorical distributions over
+# eight symbols; the sampled message reaches the teammate's encoder one step later (purple).
+#
+# The drawing makes one thing plain that the prose does not: the message at step $t$ comes from
+# the same $z_t$ as the action, so the teammate learns what agent $i$ *intended* at $t$ only
+# at $t+1$, after the move was made. What the message can add is what $i$ will do *next*,
+# which is exactly what the plan is supposed to be.
+#
+# Table 7's architectural settings, as the package stores them:
+
+# %%
+print({k: paper.HYPERPARAMETERS[k] for k in ("hidden_dim", "frame_stack", "itgm_horizon",
+       "attention_heads", "message_components", "symbol_vocabulary", "message_coef")})  # fmt: skip
+
+# %% [markdown]
+# ## 2. The agent we look at
+#
+# The reproduction trains Intention Communication for Table 5 at the paper budget (3 million
+# environment steps, five seeds, both update schemes), and once more for four times as long
+# (the `long` runs of Chapter 6), and keeps the weights of seed 0. This chapter opens the
+# $10 \times 10$, `rolling`-scheme, seed-0 agent of the long run if its checkpoint is
+# committed, else Table 5's; otherwise it trains the same configuration live, at this run's
+# budget. Either way the configuration is the registry's:
+# `RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0, steps, 8, 8)`.
+
+# %%
+paper_budget = get_budget("paper")
+candidates = [
+    RunSpec("long", "ic", "10x10 PO vision 2", "rolling", 0, paper_budget.long_env_steps, 8, 8),
+    RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0,
+            paper_budget.train_env_steps(10), 8, 8),
+]  # fmt: skip
+paper_spec = next(
+    (c for c in candidates if (paper_results_dir() / c.run_id / "checkpoint.pt").is_file()),
+    candidates[-1],
+)
+run_dir = paper_results_dir() / paper_spec.run_id
+committed = (run_dir / "checkpoint.pt").is_file()
+if committed:
+    agent, cfg = load_run(run_dir)
+    curves = pd.read_csv(run_dir / "metrics.csv")
+    result_json = run_dir / "result.json"
+    committed_evals = json.loads(result_json.read_text())["evaluations"] if (
+        result_json.is_file()) else {}  # fmt: skip
+    SOURCE = (f"the committed paper-budget checkpoint {paper_spec.run_id} "
+              f"({int(curves['env_steps'].iloc[-1]):,} env steps)")  # fmt: skip
+else:
+    live_spec = RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0,
+                        budget.train_env_steps(10), 8, 8)  # fmt: skip
+    trained = train(live_spec.config(budget))
+    agent, cfg = trained.agent, trained.config
+    curves = pd.DataFrame(trained.metrics)
+    committed_evals = {}
+    SOURCE = (f"an agent trained live at the {budget.name} budget "
+              f"({cfg.total_env_steps:,} env steps, {trained.wall_s:.0f} s), because "
+              f"{paper_spec.run_id} has no committed checkpoint yet")  # fmt: skip
+agent.eval()
+print("this chapter looks at", SOURCE)
+print(f"grid {cfg.grid_size}x{cfg.grid_size}, vision {cfg.vision_range}, scheme {cfg.scheme}, "
+      f"{cfg.num_envs} environments, lr {cfg.lr:g}, straight-through {cfg.straight_through}")  # fmt: skip
+per_agent = sum(p[0].numel() for p in agent.parameters())
+print(f"parameters per agent: {per_agent:,}")
+
+# %%
+curves = curves.assign(run_id="ic", seed=0, setting=f"{cfg.grid_size}x{cfg.grid_size} PO vision "
+                       f"{cfg.vision_range}", scheme=cfg.scheme)  # fmt: skip
+binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
+paper_ic = paper.table5()[("10x10 PO vision 2", "ic")]
+fig = plots.plot_learning_curves(
+    binned, references={binned["setting"].iloc[0]: [(paper_ic, "paper, Table 5")]}
+)
+
+# %% [markdown]
+# **Figure 2.** Training success rate of the agent this chapter looks at, against environment
+# steps (episodes finished during training, with sampled actions and messages, averaged in 25
+# bins). The dashed line is the paper's Table 5 success rate for Intention Communication on the
+# partially observable $10 \times 10$ grid.
+#
+# Before looking inside, how good is it? We evaluate it on fresh layouts, with actions and
+# messages sampled (as in training) and greedy (the most likely of each), with its messages and
+# with three ablations that Section 8 explains.
+
+# %%
+n_eval = budget.agent_eval_episodes
+CONDITIONS = [("sampled", "none"), ("greedy", "none"), ("sampled", "shuffle"),
+              ("greedy", "shuffle"), ("sampled", "zero"), ("sampled", "random")]  # fmt: skip
+evals = {
+    (mode, ablate): evaluate(agent, cfg, n_eval, greedy=mode == "greedy", ablate=ablate)
+    for mode, ablate in CONDITIONS
+}
+success = {key: ev["success_rate"] for key, ev in evals.items()}
+print(f"success over {n_eval} episodes: sampled {success[('sampled', 'none')]:.1%}, greedy "
+      f"{success[('greedy', 'none')]:.1%}; the paper reports {paper_ic:.1%}")  # fmt: skip
+if committed_evals:
+    print("the run's own evaluations at the paper budget:",
+          {k: f"{v['success_rate']:.1%} of {v['episodes']}" for k, v in committed_evals.items()})  # fmt: skip
+
+# %% [markdown]
+# Keep this number in mind through the rest of the chapter: the probes below describe *this*
+# agent. If it solves the task, they say how; if it does not, they say which of the paper's
+# three claims already fail inside it.
+#
+# ## 3. One observation through the model, equation by equation
+#
+# We play a few steps of one episode so that something has been heard, and then push that
+# moment's input through the modules by hand, each line beside the paper's equation, printing
+# the shapes. Inside the model every tensor is *agent-major*, `(2, N, ...)`: both agents are
+# evaluated together, agent first, each with its own weights (`AgentLinear` holds one matrix
+# per agent). Here $N = 1$ environment.
+
+# %%
+WALK_SEED, WALK_STEPS = 5, 3
+runner = Runner(agent, cfg, num_envs=1, seed=WALK_SEED)
+runner.reset()
+for _ in range(WALK_STEPS):
+    runner.step(autoreset=False)
+stack, heard = runner.stack.buffer.clone(), runner.received()  # (N, 2, F*D), (N, 2, N_comp)
+state = runner.core.state()[0].tolist()
+env_cfg = cfg.env_config()
+newest = stack[0, :, -env_cfg.obs_dim :] * torch.tensor([cfg.grid_size - 1.0] * 8 + [1.0] * 3)
+frame = pd.DataFrame(newest.numpy().T, index=env_cfg.obs_fields, columns=["agent 0", "agent 1"])
+print(f"step t = {WALK_STEPS}; true state (agent 0, agent 1, goal 0, goal 1): {state}")
+print("heard:", heard[0].tolist())
+display(frame.round(2).T)
+
+# %%
+fig = plots.plot_boards([state], cfg.grid_size, [cfg.vision_range],
+                        titles=[f"the walk-through's state at t = {WALK_STEPS}"])  # fmt: skip
+
+# %% [markdown]
+# **Figure 3.** The state whose observations we follow: agents blue (0) and red (1), goals
+# green, each agent's vision window (Chebyshev radius 2) tinted in its colour. The table above
+# is the newest of the four stacked frames, unscaled: the agent's own position (absolute), the
+# teammate and the two goals as offsets from it (zero when unseen), and the three visibility
+# flags.
+#
+# **Step 1 and 2: the encoder.** "$z_{t}^{(i)} = \text{ReLU}(\mathbf{W}_{enc}[o_t^{(i)} \oplus
+# \text{embed}(m_{t-1}^{(j)})] + \mathbf{b}_{enc})$", where "this message $m_{t-1}^{(j)}$ is
+# first embedded and flattened into a fixed-length vector". The paper does not say how; each
+# agent has a table of 8 symbols $\times$ 8 numbers, used for all eight components.
+
+# %%
+enc, pi_act, itgm, mgn = agent.encoder, agent.policy, agent.itgm, agent.mgn
+g = torch.Generator().manual_seed(0)
+
+
+def show(symbol: str, x: torch.Tensor, equation: str) -> None:
+    """One line of the walk-through: the tensor's name, its shape and the paper's equation."""
+    print(f"{symbol:<16} {tuple(x.shape)!s:<16} {equation}")
+
+
+with torch.no_grad():
+    o = stack.transpose(0, 1)  # (2, N, F*D): agent-major
+    m_prev = heard.transpose(0, 1)  # (2, N, N_comp)
+    show("o_t", o, "4 stacked frames of 11")
+    show("m_{t-1}", m_prev, "8 symbols heard from the teammate")
+    e_m = enc.embed(m_prev)  # embed(m_{t-1}^{(j)}), flattened
+    show("embed(m)", e_m, "embed(m_{t-1}^(j)): 8 components x 8 numbers")
+    x = torch.cat((o, e_m), dim=-1)  # o_t (+) embed(m_{t-1})
+    show("o (+) embed(m)", x, "[o_t (+) embed(m_{t-1}^(j))]")
+    z = torch.relu(enc.linear.major(x))  # z_t = ReLU(W_enc [...] + b_enc)
+    show("z_t", z, "z_t = ReLU(W_enc [o_t (+) embed(m_{t-1}^(j))] + b_enc)")
+print(f"W_enc per agent: {tuple(enc.linear.weight.shape[1:])}; z_t has "
+      f"{int((z == 0).sum())} of {z.numel()} units at zero (the ReLU)")  # fmt: skip
+
+# %% [markdown]
+# **Step 3: the real action.** "$\pi_{act}(a_t^{(i)} | z_t^{(i)})$. An action $a_t^{(i)}$ is
+# sampled." The paper does not say what $\pi_{act}$ is beyond a "policy head"; ours is one
+# hidden layer of 64 and a linear layer to the five action logits (so the action path has
+# Table 7's two hidden layers: the encoder and this one).
+
+# %%
+with torch.no_grad():
+    logits_a = pi_act(z)  # pi_act(. | z_t)
+    show("pi_act logits", logits_a, "pi_act(a_t | z_t), 5 actions")
+    a_t = sample_categorical(logits_a, g)  # a_t ~ pi_act(. | z_t)
+    show("a_t", a_t, "a_t ~ pi_act(. | z_t)")
+probs = torch.softmax(logits_a, -1)
+for i in (0, 1):
+    print(f"agent {i}: " + ", ".join(f"{n} {p:.2f}" for n, p in zip(ACTION_NAMES, probs[i, 0],
+          strict=True)) + f"  -> sampled {ACTION_NAMES[int(a_t[i, 0])]}")  # fmt: skip
+
+# %% [markdown]
+# **Step 4: the ITGM's latent rollout.** For $k = 0, \dots, H-1$:
+#
+# $$\tilde{a}_{t+k} \sim \pi_{act}(\cdot | z_{t+k}^{(i)}), \qquad
+# z_{t+k+1}^{(i)} = \text{ReLU}(\mathbf{W}_{trans}[z_{t+k}^{(i)} \oplus
+# \text{embed}(\tilde{a}_{t+k})] + \mathbf{b}_{trans}),$$
+#
+# and the plan is $\tau^{(i)} = \langle z_{t+1}^{(i)}, \dots, z_{t+H}^{(i)} \rangle$. The
+# imagined action is sampled, a discrete choice. To let the message loss reach $\pi_{act}$, as
+# the paper's step 7 says it does, the action is embedded through a *straight-through* one-hot:
+# forwards the sampled one-hot, backwards the gradient of the softmax (Section 4 checks it).
+
+# %%
+with torch.no_grad():
+    plan, imagined, zk = [], [], z
+    for k in range(itgm.horizon):
+        logits_k = pi_act(zk)  # pi_act(. | z_{t+k}): the same head as the real action's
+        a_k = sample_categorical(logits_k, g)  # a~_{t+k} ~ pi_act(. | z_{t+k})
+        choice = F.one_hot(a_k, 5).float()  # (straight-through only matters for gradients)
+        emb_a = torch.bmm(choice, itgm.action_embedding)  # embed(a~_{t+k})
+        zk = torch.relu(itgm.trans.major(torch.cat((zk, emb_a), -1)))  # z_{t+k+1}
+        show(f"a~_(t+{k})", a_k, f"a~_(t+{k}) ~ pi_act(. | z_(t+{k}))")
+        show(f"embed(a~_(t+{k}))", emb_a, "an 8-number row of the action table")
+        show(f"z_(t+{k + 1})", zk,
+             f"z_(t+{k + 1}) = ReLU(W_trans [z_(t+{k}) (+) embed(a~_(t+{k}))] + b_trans)")  # fmt: skip
+        plan.append(zk)
+        imagined.append(a_k)
+    tau = torch.stack(plan, dim=2)  # tau = <z_{t+1}, ..., z_{t+H}>
+    imagined = torch.stack(imagined, dim=-1)
+    show("tau", tau, "tau = <z_(t+1), z_(t+2), z_(t+3)>")
+for i in (0, 1):
+    print(f"agent {i} imagines: " + " -> ".join(ACTION_NAMES[int(a)] for a in imagined[i, 0]))
+
+# %% [markdown]
+# **Step 5: the MGN.** "The sequence $\tau^{(i)}$ serves as the query, key, and value inputs:
+# $\mathbf{Q} = \tau^{(i)}\mathbf{W}_Q, \mathbf{K} = \tau^{(i)}\mathbf{W}_K, \mathbf{V} =
+# \tau^{(i)}\mathbf{W}_V$", with one head (Table 7) and scaled dot-product weights
+# $\text{softmax}(QK^\top / \sqrt{D})$ (Vaswani et al., which the paper cites). "This
+# attention output is aggregated via mean pooling to produce a single vector $v_{pooled}$.
+# This vector is then passed through two hidden layers, $h_1 = \text{ReLU}(\mathbf{W}_1
+# v_{pooled} + b_1)$ and $h_2 = \text{ReLU}(\mathbf{W}_2 h_1 + b_2)$", and "$\text{logits}^{(k)}
+# = \mathbf{W}_{head}^{(k)} h_2 + b_{head}^{(k)}$" for $k = 1, \dots, N_{comp}$.
+
+# %%
+with torch.no_grad():
+    q, k_, v = mgn.qkv.major(tau).chunk(3, dim=-1)  # Q = tau W_Q, K = tau W_K, V = tau W_V
+    show("Q, K, V", q, "Q = tau W_Q (K, V alike)")
+    weights = torch.softmax(q @ k_.transpose(-1, -2) / q.shape[-1] ** 0.5, -1)
+    show("attention", weights, "softmax(Q K^T / sqrt(D)): row i attends over plan steps j")
+    pooled = (weights @ v).mean(dim=2)  # mean pooling over the plan
+    show("v_pooled", pooled, "v_pooled = mean_i (softmax(Q K^T / sqrt(D)) V)_i")
+    h1 = torch.relu(mgn.h1.major(pooled))  # h_1 = ReLU(W_1 v_pooled + b_1)
+    h2 = torch.relu(mgn.h2.major(h1))  # h_2 = ReLU(W_2 h_1 + b_2)
+    show("h_1, h_2", h2, "h_1 = ReLU(W_1 v_pooled + b_1), h_2 = ReLU(W_2 h_1 + b_2)")
+    logits_m = mgn.heads.major(h2).view(2, 1, mgn.n_comp, mgn.n_sym)  # logits^(k)
+    show("logits^(k)", logits_m, "logits^(k) = W_head^(k) h_2 + b_head^(k), k = 1..8")
+    pi_msg = torch.softmax(logits_m, dim=-1)  # pi_msg^(k) = Softmax(logits^(k))
+    m_t = sample_categorical(logits_m, g)  # one symbol per component
+    show("m_t", m_t, "m_t^(k) ~ pi_msg^(k), heard by the teammate at t+1")
+print("agent 0's attention weights:\n", weights[0, 0].numpy().round(3))
+print("agent 0's message:", m_t[0, 0].tolist(), "| agent 1's:", m_t[1, 0].tolist())
+
+# %% [markdown]
+# The hand-written lines are the module's. Replaying the same imagined actions through
+# `IntentionAgent.forward` (which takes and returns the team layout `(N, 2, ...)`) must give the
+# same action logits, message logits and attention weights:
+
+# %%
+with torch.no_grad():
+    out = agent(stack, heard, imagined=imagined.transpose(0, 1))
+same = {
+    "action logits": torch.allclose(out.action_logits, logits_a.transpose(0, 1), atol=1e-6),
+    "message logits": torch.allclose(out.message_logits, logits_m.transpose(0, 1), atol=1e-6),
+    "attention": torch.allclose(mgn.last_attention, weights, atol=1e-6),
+}
+print(same)
+assert all(same.values())
+
+# %% [markdown]
+# ## 4. The message term of the loss, and where its gradient goes
+#
+# The paper's step 7:
+#
+# > Gradients from the $L_{\text{actor}}$ term (specifically the $A_t \sum_k \log
+# > \pi_{msg}^{(k)}(m_t^{(k)})$ component) flow back to update the weights of the MGN, its
+# > hidden layers, the ITGM's transition model ($\mathbf{W}_{trans}$), and the initial encoder
+# > ($\mathbf{W}_{enc}$). The gradients from both the action ($A_t \log \pi_{act}(a_t)$) and
+# > message terms also update the shared policy head $\pi_{act}$.
+#
+# In `a2c_loss` the message term is weighted by Table 7's message loss coefficient
+# $\beta = 0.1$, as for LDC (Chapter 3):
+
+# %%
+source = inspect.getsource(a2c_loss).splitlines()
+start = next(i for i, line in enumerate(source) if "out.message_logits is not None" in line)
+print("\n".join(source[start : start + 6]))
+
+# %% [markdown]
+# One real batch of experience (16 environments, 20 steps, the agent playing) lets autograd
+# answer the question directly. `probes.message_term` recomputes
+# $-\overline{A_t \sum_k \log \pi_{msg}^{(k)}(m_t^{(k)})}$ exactly as `a2c_loss` does (a test
+# keeps the two equal), and we take its gradient with respect to each weight the paper names,
+# with the straight-through estimator on (our default) and off (a plain sampled action, which
+# passes no gradient). For scale, the last column is the gradient of the whole A2C loss.
+
+# %%
+grad_runner = Runner(agent, cfg, num_envs=16, seed=1)
+grad_runner.reset()
+batch = collect_rollout(grad_runner)
+loss, parts, _ = a2c_loss(agent, batch, cfg)
+term = probes.message_term(agent, batch, cfg)
+print(f"message term: a2c_loss {parts['message_loss']:+.6f}, probes.message_term "
+      f"{float(term.detach()):+.6f}")  # fmt: skip
+params = dict(agent.named_parameters())
+whole = torch.autograd.grad(loss, [params[p] for p in probes.GRADIENT_TARGETS.values()],
+                            allow_unused=True)  # fmt: skip
+grad_table = pd.DataFrame({
+    "message term, straight-through": probes.message_gradient_norms(agent, batch, cfg, True),
+    "message term, no straight-through": probes.message_gradient_norms(agent, batch, cfg, False),
+    "whole A2C loss": {n: 0.0 if w is None else float(w.norm())
+                       for n, w in zip(probes.GRADIENT_TARGETS, whole, strict=True)},
+})  # fmt: skip
+grad_table.index.name = "gradient norm of"
+display(grad_table.style.format("{:.2e}"))
+
+# %%
+st, plain = grad_table.columns[:2]
+reached = [n for n in grad_table.index if grad_table.loc[n, st] > 0]
+print("the message term's gradient reaches: " + ", ".join(reached))
+print("it does not reach: " + ", ".join(n for n in grad_table.index if n not in reached))
+pol = "pi_act output layer"
+share = cfg.message_coef * grad_table.loc[pol, st] / grad_table.loc[pol, "whole A2C loss"]
+print(f"pi_act output layer: {grad_table.loc[pol, st]:.2e} with straight-through, "
+      f"{grad_table.loc[pol, plain]:.2e} without; beta x the message term's gradient is "
+      f"{100 * share:.2g}% of the whole loss's on this batch")  # fmt: skip
+only_message = ["W_trans (ITGM)", "W_Q, W_K, W_V (MGN)", "W_head (MGN)"]
+ratios = grad_table.loc[only_message, "whole A2C loss"] / grad_table.loc[only_message, st]
+print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in ratios.items())
+      + f" (beta = {cfg.message_coef}): "
+      + ("these weights learn from the message term alone"
+         if np.allclose(ratios, cfg.message_coef, rtol=1e-3) else "other terms reach them too"))  # fmt: skip
+
+# %% [markdown]
+# So the paper's sentence holds in our implementation, with one condition it does not state:
+# the gradient reaches $\pi_{act}$ only because the imagined actions are embedded with the
+# straight-through estimator. With a plain sampled action (`straight_through=False`) the message
+# term still trains the encoder, the transition layer and the MGN, but the shared policy head
+# learns only from the action term. The critic gets nothing from the message term either way.
+#
+# Note also what is *not* in the loss: nothing asks $z_{t+1}$ to resemble the state the agent
+# actually reaches. The transition layer is trained only through the message term, that is, to
+# make messages that go with high advantages. Whether that makes it a world model is an
+# empirical question, and the next section asks it.
+#
+# ## 5. Is the ITGM a world model?
+#
+# The paper calls the ITGM "a learned latent world model" whose rollout is "a short-term
+# forecast", and its discussion says that "the ITGM learns a simple forward-dynamics model". A
+# latent state is not a position, so we ask the question with a *linear probe*: record many
+# steps of play, fit a ridge regression (closed form, `probes.fit_ridge`) from a latent vector to
+# something in the world, and score it on *held-out episodes* (`probes.episode_split`: no probe
+# is scored on an episode it was fitted on). A position probe is scored two ways: its R$^2$, and
+# its accuracy, the share of steps whose prediction, rounded to the nearest cell, is exactly the
+# right cell.
+#
+# For each agent and each horizon $k = 1, \dots, H$ we predict the agent's **actual** position
+# $k$ steps later from four sources:
+#
+# * **imagined $z_{t+k}$**: the plan's $k$-th state. If the ITGM forecasts, this is where the
+#   forecast lives;
+# * **current $z_t$**: the same probe from the present state (a forecast must beat it: the
+#   present already says a lot about where one will be soon);
+# * **imagined actions walked**: the plan's imagined actions $\tilde a_t, \dots,
+#   \tilde a_{t+k-1}$ applied to the true position on the real grid. This uses the plan's
+#   *actions*, not its latent states: it separates "the policy knows where it goes" from "the
+#   transition model knows";
+# * **has not moved**: the position at $t$.
+#
+# The recording plays the agent with the training code's `Runner`; forward hooks on the encoder,
+# the ITGM and the MGN keep their outputs (`probes.record_ic_episodes`), and the core gives the
+# true positions.
+
+# %%
+trace = probes.record_ic_episodes(agent, cfg, n_eval, seed=2024)
+test = probes.episode_split(trace.episode, test_fraction=0.3, seed=0)
+print(f"{trace.episodes} episodes ({trace.success.mean():.1%} successful), {trace.rows:,} steps; "
+      f"{len(np.unique(trace.episode[test]))} episodes ({int(test.sum()):,} steps) held out")  # fmt: skip
+plan_probe = probes.plan_position_probes(trace, test)
+plan_wide = plan_probe.pivot_table(index=["k", "source"], columns="agent",
+                                   values=["accuracy", "R2"], sort=False)  # fmt: skip
+display(plan_wide.style.format("{:.3f}"))
+
+# %%
+SOURCES = ["imagined z_(t+k)", "current z_t", "imagined actions walked", "has not moved"]
+bars = plan_probe[plan_probe["k"] > 0].assign(agent=lambda d: "agent " + d["agent"].astype(str))
+fig = plots.plot_probe_bars(bars, x="k", hue="source", col="agent",
+                            xlabel="steps ahead k (position at t + k)")  # fmt: skip
+
+# %% [markdown]
+# **Figure 4.** Held-out accuracy of predicting each agent's real cell $k$ steps ahead, from the
+# imagined state $z_{t+k}$ (a linear probe), from the present $z_t$ (the same probe), by walking
+# the imagined actions on the real grid, and by assuming the agent stays put. One panel per
+# agent; probes fitted on 70% of the recorded episodes and scored on the other 30%.
+
+# %%
+mean = plan_probe.groupby(["k", "source"])[["accuracy", "R2"]].mean()
+horizons = range(1, trace.horizon + 1)
+acc = {s: [mean.loc[(k, s), "accuracy"] for k in horizons] for s in SOURCES}
+r2 = {s: [mean.loc[(k, s), "R2"] for k in horizons] for s in SOURCES}
+imagined_beats_now = sum(a > b for a, b in zip(acc[SOURCES[0]], acc[SOURCES[1]], strict=True))
+best = [max(SOURCES, key=lambda s, i=i: acc[s][i]) for i in range(trace.horizon)]
+print(f"present position from z_t (k = 0): accuracy {mean.loc[(0, 'current z_t'), 'accuracy']:.1%},"
+      f" R2 {mean.loc[(0, 'current z_t'), 'R2']:.3f} (mean of the two agents)")  # fmt: skip
+for i, k in enumerate(horizons):
+    print(f"k = {k}: " + "; ".join(f"{s} {acc[s][i]:.1%} (R2 {r2[s][i]:.2f})" for s in SOURCES)
+          + f"  -> best: {best[i]}")  # fmt: skip
+print(f"the imagined z_(t+k) beats the present z_t at {imagined_beats_now} of {trace.horizon} "
+      f"horizons")  # fmt: skip
+
+# %% [markdown]
+# Is the probe able to see a forecast at all? A control: copy the true future positions into
+# two of the 64 coordinates of every imagined state (a "plan" that is a perfect forecast, and
+# noise otherwise) and rerun the same probes. They must find it, at every $k$.
+
+# %%
+planted = dataclasses.replace(trace, plan=trace.plan.copy())
+for k in horizons:
+    future, _ = probes.future_positions(trace, k)
+    planted.plan[:, :, k - 1, :2] = future
+control = probes.plan_position_probes(planted, test)
+control = control[control["source"] == "imagined z_(t+k)"]
+print(f"planted forecast: held-out accuracy {control['accuracy'].min():.1%} to "
+      f"{control['accuracy'].max():.1%} over agents and k")  # fmt: skip
+
+# %% [markdown]
+# **A counterfactual test.** The probes above compare forecasts on the plans the agent made.
+# A sharper question is whether the transition layer responds to the action at all: a world
+# model must put "up" above "down". For each held-out step we feed the agent's own ITGM the
+# present $z_t$ with a fixed imagined action repeated $k$ times (`probes.imagine_each_action`),
+# decode the resulting $z_{t+k}$ with the probe fitted on real plans, and compare the decoded
+# displacement with the one the same actions make on the grid. A world model gives a slope
+# near 1 between the two; a transition that ignores its action gives 0.
+
+# %%
+moves = probes.counterfactual_moves(agent, trace, test)
+display(moves[moves["k"] == 1].set_index(["agent", "action"]).drop(columns="k").round(2))
+slopes = {}
+for a, sub in moves.groupby("agent"):
+    real = np.r_[sub["real d_row"], sub["real d_col"]]
+    decoded = np.r_[sub["decoded d_row"], sub["decoded d_col"]]
+    slopes[a] = float(np.polyfit(real, decoded, 1)[0])
+print("slope of decoded on real displacement (all k and actions): "
+      + ", ".join(f"agent {a} {s:+.3f}" for a, s in slopes.items()))  # fmt: skip
+if imagined_beats_now == trace.horizon and min(slopes.values()) > 0.5:
+    VERDICT = ("the imagined states forecast the agent's position better than the present "
+               "state, and the transition moves it as the action says: a world model")  # fmt: skip
+elif imagined_beats_now == 0 and max(abs(v) for v in slopes.values()) < 0.2:
+    VERDICT = ("the imagined states know less about the agent's future position than the "
+               "present state does, and the transition ignores its action: not a world model")  # fmt: skip
+else:
+    VERDICT = (f"mixed: the imagined states beat the present one at {imagined_beats_now} of "
+               f"{trace.horizon} horizons, with counterfactual slopes "
+               + ", ".join(f"{v:+.2f}" for v in slopes.values()))  # fmt: skip
+print(f"verdict on this agent's ITGM: {VERDICT}")
+
+# %% [markdown]
+# "Has not moved" uses the true present position, so it is not limited by how well a linear
+# probe reads a position out of a latent vector; the like-for-like comparison for the imagined
+# states is the probe from the present $z_t$.
+#
+# What the numbers say, read off the printed values rather than assumed: the probe can find a
+# forecast where there is one (the planted control), so where the probe from the imagined
+# $z_{t+k}$ does *worse* than the same probe from $z_t$, the rollout loses information about
+# where the agent will be instead of adding it, and where the counterfactual slope is near zero
+# the transition layer does not move the agent when told to move. A plan that is "a
+# policy-conditioned simulation" would show the opposite: imagined states ahead of the present
+# one, and a slope near 1. The comparison with "imagined actions walked" separates the two
+# halves of the ITGM: the imagined actions come from the real policy and carry what the policy
+# intends; the question is whether $W_{trans}$ turns them into a forecast.
+#
+# ## 6. What the attention attends to
+#
+# "This process allows the network to learn which future steps in its imagined plan are most
+# important for coordination (e.g., the final destination, a potential point of conflict)." The
+# MGN stores the weights of its last call (`MGN.last_attention`), and the recorder kept them
+# for every step: a $3 \times 3$ matrix per agent and step, row $i$ the weights with which plan
+# step $z_{t+i}$ attends over the steps $z_{t+j}$.
+
+# %%
+att_mean = probes.mean_attention(trace)
+rng = np.random.default_rng(0)
+picked = rng.choice(trace.rows, size=3, replace=False)
+maps = [*att_mean, *(trace.attention[r, 0] for r in picked)]
+titles = ["agent 0, mean over steps", "agent 1, mean over steps",
+          *(f"agent 0, episode {trace.episode[r]}, t = {trace.step[r]}" for r in picked)]  # fmt: skip
+fig = plots.plot_attention_maps(maps, titles, ncols=5)
+
+# %% [markdown]
+# **Figure 5.** The MGN's attention weights over the plan $\langle z_{t+1}, z_{t+2}, z_{t+3}
+# \rangle$: the mean over every recorded step for each agent (left) and three single steps of
+# agent 0 drawn at random. Rows: the query (the plan step doing the attending); columns: the
+# key (the plan step attended to). Uniform attention is $1/3$ everywhere.
+
+# %%
+h = trace.horizon
+w = trace.attention  # (N, 2, H, H)
+row_entropy = -(w * np.log2(np.clip(w, 1e-12, 1))).sum(-1)  # (N, 2, H)
+key_share = w.mean(2)  # (N, 2, H): how much each plan step is attended to, per step
+for a in (0, 1):
+    favourite = key_share[:, a].mean(0)
+    print(f"agent {a}: mean entropy of an attention row {row_entropy[:, a].mean():.3f} bits "
+          f"(uniform: {np.log2(h):.3f}); mean weight on z_(t+1..t+{h}): "
+          + ", ".join(f"{v:.3f}" for v in favourite)
+          + f"; largest single weight seen {w[:, a].max():.3f}; std of a weight over steps "
+          f"{w[:, a].std(0).mean():.3f}")  # fmt: skip
+
+
+def cosine(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Cosine similarity of matching rows."""
+    return (u * v).sum(-1) / (np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1) + 1e-12)
+
+
+steps = [trace.z] + [trace.plan[:, :, j] for j in range(h)]  # z_t, z_(t+1), ..., z_(t+H)
+names = ["z_t"] + [f"z_(t+{j + 1})" for j in range(h)]
+sim = pd.DataFrame([[cosine(a_, b_).mean() for b_ in steps] for a_ in steps], index=names,
+                   columns=names)  # fmt: skip
+print("mean cosine similarity between the present state and the plan's states (both agents):")
+display(sim.round(3))
+sample = torch.as_tensor(trace.plan[rng.choice(trace.rows, size=min(2000, trace.rows))])
+with torch.no_grad():  # the pre-softmax scores Q K^T / sqrt(D) of the recorded plans
+    q_s, k_s, _ = agent.mgn.qkv.major(sample.transpose(0, 1)).chunk(3, dim=-1)
+    scores = q_s @ k_s.transpose(-1, -2) / q_s.shape[-1] ** 0.5  # (2, n, H, H)
+score_spread = float((scores.amax(-1) - scores.amin(-1)).mean())
+print(f"within an attention row, the largest and smallest score differ by {score_spread:.3f} on "
+      f"average: the weights they give differ by a factor of {np.exp(score_spread):.3f}")  # fmt: skip
+
+# %% [markdown]
+# Attention can only single out a plan step that differs from the others. Read the entropies
+# against the uniform $\log_2 3$ bits and the spread of the weights over steps: attention near
+# uniform, with little variation from step to step, means mean pooling of the values, and
+# the MGN reads the plan as a bag of three similar vectors; it says nothing about a
+# destination. Two numbers say why it would stay uniform. The cosine similarities tell
+# whether the plan's states differ from each other at all (if all were close to 1, no query
+# could tell them apart); the spread of the pre-softmax scores $QK^\top / \sqrt{D}$ within a
+# row tells whether $\mathbf{W}_Q$ and $\mathbf{W}_K$ have learnt to tell them apart. A
+# softmax turns a score difference $d$ into a weight ratio $e^d$: a spread of a few
+# hundredths leaves the weights within a few percent of each other, however different the
+# states are.
+#
+# ## 7. How the channel is used
+#
+# A message is eight symbols from eight, 24 bits at most. How much of that is used? For each
+# sender and component we count the symbols sent, and compute two entropies from the message
+# policy: $H(M^{(k)})$, the entropy of the symbol sent over all recorded steps, and
+# $H(M^{(k)} \mid \tau)$, the mean entropy of the policy at a step. Their difference,
+# $I(M^{(k)}; \tau)$, is how much the component tells about the plan it summarises, and, since
+# the message depends on the world only through the plan, an upper bound on what any probe of
+# Section 8 can find in that component.
+
+# %%
+freq, channel = probes.message_statistics(trace)
+fig = plots.plot_message_usage(freq, channel)
+
+# %% [markdown]
+# **Figure 6.** Left: how often each symbol (columns) is sent in each of the eight message
+# components (rows), per sender, in percent of the recorded steps. Right: per component, the
+# entropy of the sent symbol $H(M^{(k)})$ (light bars) and the mean entropy of the message
+# policy at a step $H(M^{(k)} \mid \tau)$ (dark bars), for each sender; the dashed line is
+# the maximum, $\log_2 8 = 3$ bits. The gap between a light bar and its dark bar is the
+# information the component carries about the plan.
+
+# %%
+totals = channel.groupby("sender")[["H(M) bits", "H(M | plan) bits", "I(M; plan) bits"]].sum()
+channel_wide = channel.pivot(index="component", columns="sender",
+                             values=["H(M) bits", "H(M | plan) bits", "I(M; plan) bits"])  # fmt: skip
+display(channel_wide.style.format("{:.4f}"))
+for a, row in totals.iterrows():
+    top = channel[channel["sender"] == a].sort_values("I(M; plan) bits").iloc[-1]
+    print(f"sender {a}: H(M) summed over components {row['H(M) bits']:.2f} of 24 bits; "
+          f"I(M; plan) summed {row['I(M; plan) bits']:.4f} bits; the most informative component"
+          f" ({int(top['component'])}) carries {top['I(M; plan) bits']:.4f} bits; its most "
+          f"frequent symbol takes {top['most frequent symbol share']:.1%} of steps")  # fmt: skip
+
+# %% [markdown]
+# (The sum over components counts each component's information separately; the components of
+# one message may repeat each other, so the message as a whole carries at most the sum.) A high
+# $H(M)$ with an equally high $H(M \mid \tau)$ is a channel full of noise: symbols that vary
+# a lot but are drawn afresh, almost independently of the plan, at every step. The paper gives
+# the message policy no entropy bonus, so nothing but the reward pushes it away from its
+# uniform start, and the message term, scaled by $\beta = 0.1$, pushes slowly.
+#
+# ## 8. What the messages say, and whether the teammate needs them
+#
+# "The MGN's vector message, grounded in a trajectory, encodes richer information like
+# direction and destination." We probe the sent message (one-hot, 8 components $\times$ 8
+# symbols = 64 inputs) for what a teammate would want to know, per sender:
+#
+# * the position of each goal, on the steps where the sender sees it (**destination**);
+# * the sender's own position now and at the end of the plan ($t+3$);
+# * the sender's action at $t$ (chosen with the message) and at $t+1$ (**direction**).
+#
+# Two references for each. The *best constant answer*, which any probe should beat if the
+# message says something: the most frequent cell or action of the training rows ("majority")
+# or, for cells, the training rows' mean cell rounded ("mean cell", what a regression probe from
+# uninformative inputs predicts), whichever scores higher. And the same probe from the sender's
+# own $z_t$: what a message *could* have said. Position probes are regressions whose rounded
+# output can fall below a constant answer even with some signal (least squares predicts the
+# conditional mean, which rounds towards central cells), so their R$^2$ is printed too: above
+# 0 means the probe explains something on held-out episodes, at or below 0 that it explains
+# nothing.
+
+# %%
+said = probes.message_probes(trace, test)
+said["best constant"] = said[["majority", "mean cell"]].max(axis=1)
+display(said.set_index(["sender", "target"]).drop(columns="kind").style.format(
+    {c: "{:.3f}" for c in said.columns if c not in ("sender", "target", "kind", "n_test")}
+    | {"n_test": "{:,}"}, na_rep="-"))  # fmt: skip
+
+# %%
+SHORT = {"goal_a position (when seen)": "goal_a cell", "goal_b position (when seen)":
+         "goal_b cell", "own position at t": "own cell t", f"own position at t+{h}":
+         f"own cell t+{h}", "own action at t": "action t", "own action at t+1": "action t+1"}  # fmt: skip
+long = said.melt(id_vars=["sender", "target"], value_vars=["from message", "from z_t",
+                 "best constant"], var_name="source", value_name="accuracy")  # fmt: skip
+long = long.assign(target=long["target"].map(SHORT),
+                   sender="sender: agent " + long["sender"].astype(str))  # fmt: skip
+fig = plots.plot_probe_bars(long, x="target", hue="source", col="sender",
+                            xlabel="what is predicted", panel_inches=6.0)  # fmt: skip
+
+# %% [markdown]
+# **Figure 7.** Held-out accuracy of linear probes from the sent message (one-hot of its eight
+# components) and from the sender's own $z_t$, against the best constant answer (the most
+# frequent training value or the rounded mean cell), for the goals the sender sees, its own cell
+# at $t$ and $t+3$, and its action at $t$ and $t+1$. One panel per sender.
+
+# %%
+over_constant = said["from message"] - said["best constant"]
+z_over_message = said["from z_t"] - said["from message"]
+cells = said[said["kind"] == "cell"]
+print(f"probes from the message: largest gain over the best constant answer "
+      f"{over_constant.max():+.1%} ({said.loc[over_constant.idxmax(), 'target']}, sender "
+      f"{said.loc[over_constant.idxmax(), 'sender']}); median {over_constant.median():+.1%}")  # fmt: skip
+print(f"R2 of the position probes from the message: {cells['R2 from message'].min():.3f} to "
+      f"{cells['R2 from message'].max():.3f}; from z_t: {cells['R2 from z_t'].min():.3f} to "
+      f"{cells['R2 from z_t'].max():.3f}")  # fmt: skip
+print(f"the sender's z_t beats its message on {int((z_over_message > 0).sum())} of "
+      f"{len(said)} targets")  # fmt: skip
+print(f"uniform chance, for reference: 1 cell in {cfg.grid_size**2} = {1 / cfg.grid_size**2:.0%}, "
+      f"1 action in {len(ACTION_NAMES)} = {1 / len(ACTION_NAMES):.0%}")  # fmt: skip
+
+# %% [markdown]
+# **Does the teammate need them?** A probe says what a message *contains*; only an
+# intervention says whether the receiver *uses* it. The `shuffle` ablation (`evaluate(...,
+# ablate="shuffle")`) gives each agent the message sent at the same step in *another* episode:
+# real messages, with their real statistics, about the wrong situation. If the receiver relied
+# on what the message says about this episode, success would fall. The constant `zero` and the
+# uniformly `random` symbols are there for comparison (Chapter 3 explains all four). All
+# conditions are played on the same layouts.
+
+# %%
+abl = pd.DataFrame([
+    {"mode": mode, "ablation": ablate, "success": success[(mode, ablate)],
+     "minus no ablation": success[(mode, ablate)] - success[(mode, "none")],
+     "avg steps (successes)": evals[(mode, ablate)]["avg_steps"]}
+    for mode, ablate in CONDITIONS
+]).set_index(["mode", "ablation"])  # fmt: skip
+display(abl.style.format({"success": "{:.1%}", "minus no ablation": "{:+.1%}",
+                          "avg steps (successes)": "{:.1f}"}, na_rep="-"))  # fmt: skip
+p = success[("sampled", "none")]
+se = np.sqrt(max(p * (1 - p), 1e-12) / n_eval)
+shuffle_gap = success[("sampled", "shuffle")] - success[("sampled", "none")]
+print(f"shuffle changes sampled success by {shuffle_gap:+.1%} (standard error of one rate "
+      f"here: {se:.1%}); greedy by "
+      f"{success[('greedy', 'shuffle')] - success[('greedy', 'none')]:+.1%}")  # fmt: skip
+if committed_evals and "sampled/shuffle" in committed_evals:
+    c_gap = (committed_evals["sampled/shuffle"]["success_rate"]
+             - committed_evals["sampled/none"]["success_rate"])  # fmt: skip
+    print(f"at the paper budget's {committed_evals['sampled/none']['episodes']} evaluation "
+          f"episodes, the committed run's shuffle gap is {c_gap:+.1%}")  # fmt: skip
+
+# %% [markdown]
+# A gap within a couple of standard errors of zero says the receiver does as well with another
+# episode's messages as with its teammate's: whatever the messages carry, the team's success
+# does not depend on it.
+#
+# ## 9. What we saw, and what it means for Table 5
+#
+# The same summary, computed from this run's numbers:
+
+# %%
+print(f"* The agent: {SOURCE}; it succeeds in {success[('sampled', 'none')]:.1%} of episodes "
+      f"(sampled) and {success[('greedy', 'none')]:.1%} (greedy), against the paper's "
+      f"{paper_ic:.1%}.")  # fmt: skip
+print(f"* The ITGM: {VERDICT}.")
+print(f"* Forecasts: the probe from the imagined z_(t+k) beats the probe from the present z_t "
+      f"at {imagined_beats_now} of {h} horizons; at k = {h} their accuracies are "
+      f"{acc[SOURCES[0]][-1]:.1%} and {acc[SOURCES[1]][-1]:.1%} (R2 {r2[SOURCES[0]][-1]:.2f} "
+      f"and {r2[SOURCES[1]][-1]:.2f}); the counterfactual slope is "
+      + " and ".join(f"{s:+.2f}" for s in slopes.values()) + " (a world model: about 1).")  # fmt: skip
+print(f"* Attention: mean row entropy {row_entropy.mean():.3f} bits of a possible "
+      f"{np.log2(h):.3f}.")  # fmt: skip
+print("* The channel: I(M; plan) summed over the 8 components is "
+      + " and ".join(f"{v:.4f}" for v in totals["I(M; plan) bits"]) + " bits for the two "
+      "senders, of at most 24.")  # fmt: skip
+print(f"* Content: the best probe from a message beats the best constant answer by "
+      f"{over_constant.max():+.1%}; the R2 of the position probes from a message is at most "
+      f"{cells['R2 from message'].max():.3f}"
+      + (" (they explain nothing on held-out episodes)" if cells["R2 from message"].max() <= 0
+         else "") + f"; shuffling the messages changes success by {shuffle_gap:+.1%}, "
+      + ("within" if abs(shuffle_gap) <= 2 * se else "outside") + " two standard errors "
+      f"({2 * se:.1%}) of zero.")  # fmt: skip
+
+# %% [markdown]
+# How to read this against the paper. Section 5 of the paper describes a mechanism, and Table
+# 5's 99.9% is offered as its consequence; the paper shows no measurement of the mechanism
+# itself. The probes above are such a measurement, and each of the three claims can fail on
+# its own:
+#
+# * **"a learned latent world model"**: nothing in the loss asks the imagined states to
+#   forecast (Section 4); the probes and the counterfactual test of Section 5 say whether they
+#   do anyway. If the imagined $z_{t+k}$ knows less about the future than the present $z_t$,
+#   and moving "up" in imagination does not move the decoded position, the ITGM is a learned
+#   feature extractor that happens to be unrolled, not a model of the world;
+# * **"which future steps ... are most important"**: attention that stays near uniform does
+#   not pick out a destination or a conflict; it averages;
+# * **"encodes richer information like direction and destination"**: the bits of Section 7 bound
+#   what a message can say; the probes of Section 8 say what it does say, and the shuffle
+#   ablation whether the teammate listens.
+#
+# If the agent in this chapter fails the task, these results are not evidence against the
+# mechanism *working*, only against it having been learned under this training; if it
+# succeeds, they say whether it succeeds *by* the mechanism the paper describes or by other
+# means (for instance, by the policy alone, which the no-communication baseline tests).
+# Chapter 6 puts the three models side by side on both grids of Table 5, with all seeds and
+# both update schemes, and with the scripted no-communication and perfect-communication teams
+# as floor and ceiling: that is where the 99.9% is tested.
+#
+# ## Exercises
+#
+# **Exercise 1 (the straight-through estimator).** Section 4 showed that without the
+# straight-through estimator the message term does not reach $\pi_{act}$. Does it matter for
+# learning? Train the live configuration of Section 2 with `straight_through=False` and
+# compare the success rates and the channel's information $I(M; \tau)$ with the default.
+#
+# <details><summary>Solution</summary>
+#
+# The message term is scaled by $\beta = 0.1$; Section 4 printed its share of the policy
+# head's gradient on one batch, and the smaller that share, the less difference to expect. Any
+# difference larger than the evaluation's standard error at this budget would say that the
+# message loss shapes the policy noticeably. With one seed, treat the comparison as a glimpse: the seed-to-seed spread
+# of Chapter 6 is the yardstick.
+#
+# ```python
+# base = RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0,
+#                budget.train_env_steps(10), 8, 8).config(budget)
+# for st in (True, False):
+#     c = dataclasses.replace(base, straight_through=st)
+#     res = train(c, progress=False)
+#     tr = probes.record_ic_episodes(res.agent, c, n_eval, seed=2024)
+#     _, ch = probes.message_statistics(tr)
+#     print(st, evaluate(res.agent, c, n_eval)["success_rate"],
+#           ch.groupby("sender")["I(M; plan) bits"].sum().round(4).tolist())
+# ```
+#
+# </details>
+#
+# **Exercise 2 (the latent against its input).** The encoder is one linear layer and a ReLU of
+# the stacked observations. Fit the position probe of Section 5 from the newest observation
+# frame (`trace.obs`, 11 numbers) instead of $z_t$, for $k = 0$ and $k = 1$. Does the latent
+# state know more about the present position than the observation it was computed from? What
+# does the ReLU cost?
+#
+# <details><summary>Solution</summary>
+#
+# The observation holds the agent's own position exactly (scaled by $1/(X-1)$), so the probe
+# from it is exact at $k = 0$; any shortfall of the probe from $z_t$ is information the
+# encoder's ReLU discarded or mixed non-linearly. At $k = 1$ neither source knows the action
+# about to be taken, and both probes fall towards "has not moved".
+#
+# ```python
+# for k in (0, 1):
+#     target, valid = probes.future_positions(trace, k)
+#     for a in (0, 1):
+#         for name, x in (("observation", trace.obs[:, a]), ("z_t", trace.z[:, a])):
+#             s = probes.probe_cells(x[valid], target[valid, a], test[valid], cfg.grid_size)
+#             print(k, a, name, round(s["accuracy"], 3), round(s["R2"], 3))
+# ```
+#
+# </details>
+#
+# **Exercise 3 (the receiver's side).** Section 8 probed what the sender puts into a message.
+# Now probe the other end: from the message an agent *receives* (`trace.received`, one-hot) to
+# its own action at the same step, against the majority answer and against the same probe from
+# its own $z_t$. If the receiver's action can be read from what it hears, the message
+# influences behaviour (the question of the paper's Tables 1 and 2 for LDC); compare with the
+# shuffle ablation of Section 8.
+#
+# <details><summary>Solution</summary>
+#
+# A probe from the received message that beats the majority answer shows a statistical
+# dependence between what an agent hears and what it does; it can come from the situation both
+# agents share (both see the same goal, so the sender's message and the receiver's action
+# correlate without any influence), which is why the shuffle ablation, an intervention, is the
+# test of influence. Skip each episode's first step, where nothing has been heard yet.
+#
+# ```python
+# heard_rows = trace.step > 0
+# for a in (0, 1):
+#     x = probes.one_hot(trace.received[heard_rows, a], 8)
+#     s = probes.probe_classes(x, trace.actions[heard_rows, a], test[heard_rows], 5)
+#     z = probes.probe_classes(trace.z[heard_rows, a], trace.actions[heard_rows, a],
+#                              test[heard_rows], 5)
+#     print(a, round(s["accuracy"], 3), round(s["majority"], 3), round(z["accuracy"], 3))
+# ```
+#
+# </details>
+#
+# **Exercise 4 (what would make it a world model?).** Propose one extra loss term that would
+# make the ITGM forecast, using only quantities the training batch already has, and say what
+# the probes of Section 5 should then show.
+#
+# <details><summary>Solution</summary>
+#
+# Replay the *real* action $a_t$ through the transition layer, $\hat z_{t+1} =
+# \text{ReLU}(\mathbf{W}_{trans}[z_t \oplus \text{embed}(a_t)] + \mathbf{b}_{trans})$, and ask
+# it to match the encoder's state at the next step, with the target's gradient stopped:
+# $L_{wm} = \lVert \hat z_{t+1} - \text{sg}(z_{t+1}) \rVert^2$ (the latent self-prediction
+# losses of SPR or of Dreamer's representation learning, applied to one step). With it, the
+# probe from the imagined $z_{t+1}$ should approach the probe from the real $z_{t+1}$, that is,
+# beat the present $z_t$, and the counterfactual slope should rise towards 1. The paper's
+# Section 5 has no such term; its Section 6.2 says the ITGM "learns a simple forward-dynamics
+# model" without one.
+#
+# </details>

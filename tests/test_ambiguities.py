@@ -1,0 +1,51 @@
+"""The ambiguity log: every entry names a setting that exists, keys are unique, and the
+chapters it points to exist."""
+
+import dataclasses
+import importlib
+
+import pytest
+
+from plancomm import paths
+from plancomm.ambiguities import AMBIGUITIES, by_key
+from plancomm.env.core import GridConfig
+from plancomm.train import Config
+
+
+def _resolves(setting: str) -> bool:
+    head, _, tail = setting.partition(".")
+    name = tail.split("(")[0].split("[")[0]
+    if head == "Config":
+        return name in {f.name for f in dataclasses.fields(Config)}
+    if head == "GridConfig":
+        return name in {f.name for f in dataclasses.fields(GridConfig)}
+    module = importlib.import_module(f"plancomm.{head}") if head != "agents" else None
+    if head == "agents":
+        mod, _, attr = tail.rpartition(".")
+        return hasattr(importlib.import_module(f"plancomm.agents.{mod}"), attr)
+    return hasattr(module, name)
+
+
+@pytest.mark.parametrize("entry", AMBIGUITIES, ids=lambda a: a.key)
+def test_every_setting_exists(entry):
+    assert _resolves(entry.setting), entry.setting
+
+
+def test_resolver_rejects_a_made_up_setting():
+    assert not _resolves("Config.no_such_field")
+    assert not _resolves("experiments.NO_SUCH_NAME")
+
+
+def test_keys_are_unique_and_chapters_exist():
+    keys = [a.key for a in AMBIGUITIES]
+    assert len(keys) == len(set(keys))
+    chapters = {p.name[:2] for p in (paths.repo_root() / "book").glob("*.py")}
+    for a in AMBIGUITIES:
+        assert a.chapter in chapters, (a.key, a.chapter)
+        assert a.reading and a.paper and a.effect
+
+
+def test_by_key():
+    assert by_key("goal-order shuffle").setting == "GridConfig.shuffle_goals"
+    with pytest.raises(ValueError, match="unknown ambiguity 'nope'"):
+        by_key("nope")

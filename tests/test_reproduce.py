@@ -1,0 +1,198 @@
+"""``python -m plancomm reproduce``: the summary's schema, resuming after SIGKILL, and results
+that do not depend on ``--jobs``."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from plancomm import paper
+from plancomm.budgets import get_budget
+from plancomm.cli import main
+from plancomm.experiments import RunSpec, experiments_for, registry
+from plancomm.report import ROW_KEYS, TOLERANCE, verdict
+
+ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "2"]
+VERDICTS = {"reproduced", "partly", "not reproduced"}
+
+
+def _run(out: Path, jobs: int) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    return subprocess.Popen(
+        [sys.executable, "-m", "plancomm", *ARGS, "--jobs", str(jobs), "--out", str(out)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True,
+    )  # fmt: skip
+
+
+def _finished(out: Path) -> list[Path]:
+    return sorted(out.glob("table4/*/seed*/result.json"))
+
+
+def _without_compute(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k != "compute"}
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> dict:
+    """An uninterrupted run with two processes."""
+    out = tmp_path_factory.mktemp("reference")
+    proc = _run(out, jobs=2)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_summary_schema(reference):
+    assert {"budget", "seeds", "compute", "rows"} <= set(reference)
+    assert reference["budget"] == "smoke" and reference["seeds"] == [0, 1]
+    assert {"wall_s", "cpu"} <= set(reference["compute"])
+    assert reference["compute"]["wall_s"] > 0
+    assert reference["tolerances"] == TOLERANCE  # the tolerances are printed with the results
+    rows = reference["rows"]
+    # one row per number of Table 4, for each update scheme
+    assert len(rows) == 2 * len(paper.TABLE_4)
+    for row in rows:
+        assert list(row) == list(ROW_KEYS)
+        assert row["table"] == "4" and row["model"] == "ldc"
+        assert row["n_seeds"] == 2 and len(row["per_seed"]) == 2
+        assert row["verdict"] in VERDICTS
+        assert row["ci_low"] <= row["mean"] <= row["ci_high"]
+        assert row["paper"] in {n.value for n in paper.TABLE_4}
+    # the protocol row of every talking model is an extra, not a paper number
+    extras = reference["extras"]
+    assert {e["metric"] for e in extras} == {"formed_protocol"}
+    assert all(e["paper"] is None and e["verdict"] is None for e in extras)
+
+
+def test_killed_reproduce_resumes_and_ends_with_the_same_summary(tmp_path, reference):
+    out = tmp_path / "killed"
+    proc = _run(out, jobs=1)
+    deadline = time.monotonic() + 300
+    while not _finished(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = _finished(out)
+    assert 1 <= len(done) < 4, "the kill should land mid-way"
+    assert not (out / "summary.json").exists()
+    # every run folder that exists is complete: finished runs have all their files
+    for result in done:
+        assert {"config.json", "metrics.csv", "eval.json"} <= {
+            p.name for p in result.parent.iterdir()
+        }
+    stamps = {p: p.stat().st_mtime_ns for p in done}
+    proc = _run(out, jobs=1)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    for p, stamp in stamps.items():  # finished runs were skipped, not redone
+        assert p.stat().st_mtime_ns == stamp
+    assert len(_finished(out)) == 4
+    assert not list(out.glob("table4/*/.seed*")), "no temporary folder is left behind"
+    summary = json.loads((out / "summary.json").read_text())
+    # jobs 1 (interrupted) and jobs 2 (uninterrupted): the same summary
+    assert _without_compute(summary) == _without_compute(reference)
+
+
+def test_jobs_do_not_change_the_results(tmp_path, reference, capsys):
+    assert main([*ARGS, "--jobs", "1", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert _without_compute(summary) == _without_compute(reference)
+    md = (tmp_path / "summary.md").read_text()
+    assert "±0.05" in md and "reproduce --budget smoke" in md
+
+
+def test_table_names_map_to_experiments():
+    assert experiments_for(["table1", "table2", "table3"]) == ["table3"]
+    assert experiments_for(["table6", "table5", "baseline"]) == ["baseline", "table5", "table6"]
+    with pytest.raises(ValueError, match="table7"):
+        experiments_for(["table7"])
+    smoke = get_budget("smoke")
+    assert registry(smoke, ["table1"]) == registry(smoke, ["table3"])
+
+
+def test_unknown_table_is_status_2(capsys, tmp_path):
+    assert main(["reproduce", "--budget", "smoke", "--only", "table9", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "table9" in err and "table5" in err and len(err.strip().splitlines()) == 1
+    assert not any(tmp_path.iterdir())  # nothing was started
+
+
+def test_table5_registry_covers_the_showdown():
+    specs = registry(get_budget("paper"), ["table5"])
+    assert len(specs) == 3 * 2 * 2 * 5  # models x grids x schemes x seeds
+    assert all(s.shuffle_goals for s in specs)  # the paper's setting
+    assert {(s.model, s.message_range, s.message_count) for s in specs} == {
+        ("nocomm", 2, 1), ("ldc", 2, 1), ("ic", 8, 8),
+    }  # fmt: skip
+    assert len({s.run_id for s in specs}) == len(specs)
+    long = registry(get_budget("paper"), ["long"])
+    fixed = [s for s in long if not s.shuffle_goals]
+    assert {s.model for s in fixed} == {"nocomm", "ic"}
+    assert all(s.config(get_budget("paper")).shuffle_goals is False for s in fixed)
+    assert all(s.env_steps == get_budget("paper").long_env_steps for s in long)
+    assert {s.run_id for s in long}.isdisjoint({s.run_id for s in specs})
+
+
+def test_tuning_is_only_run_when_asked():
+    paper_budget = get_budget("paper")
+    default = {s.experiment for s in registry(paper_budget)}
+    assert "tuning" not in default and "long" in default
+    tuning = registry(paper_budget, ["tuning"])
+    assert tuning and all(s.lr is not None for s in tuning)
+    assert all(s.config(paper_budget).lr == s.lr for s in tuning)
+    assert len({s.model for s in tuning}) == 3  # the same search for every model
+
+
+@pytest.mark.parametrize(
+    "paper_value, low, high, expected",
+    [
+        (0.50, 0.44, 0.46, "reproduced"),  # within the CI widened by 0.05
+        (0.40, 0.44, 0.46, "reproduced"),
+        (0.54, 0.44, 0.46, "partly"),  # within twice the tolerance
+        (0.57, 0.44, 0.46, "not reproduced"),
+        (0.50, math.nan, math.nan, "not reproduced"),
+    ],
+)
+def test_verdict_logic(paper_value, low, high, expected):
+    assert verdict("success_rate", paper_value, low, high) == expected
+
+
+def test_verdict_tolerance_is_per_metric():
+    assert verdict("avg_steps", 4.39, 4.9, 5.0) == "partly"  # 0.51 off, tolerance 0.5
+    assert verdict("avg_steps", 4.39, 4.85, 5.0) == "reproduced"
+
+
+def test_every_run_of_the_registry_has_its_own_folder():
+    from plancomm.experiments import EXPERIMENTS
+
+    for name in ("smoke", "paper"):
+        specs = registry(get_budget(name), list(EXPERIMENTS))
+        assert len({s.run_id for s in specs}) == len(specs) == len(set(specs))
+    a = RunSpec("tuning", "ldc", "10x10 PO vision 2", "episode", 0, 10, lr=1e-3)
+    assert (
+        a.run_id
+        != RunSpec(**{**a.__dict__, "lr": 1e-2}).run_id
+        != RunSpec(**{**a.__dict__, "lr": None}).run_id
+    )
+
+
+def test_checkpoints_are_kept_for_seed_0_only(tmp_path):
+    assert main([*ARGS, "--jobs", "1", "--out", str(tmp_path), "--only", "baseline"]) == 0
+    kept = sorted(p.parent.name for p in tmp_path.glob("baseline/*/*/checkpoint.pt"))
+    results = sorted(tmp_path.glob("baseline/*/*/result.json"))
+    assert len(results) == 8 and kept == ["seed0"] * 4  # 2 settings x 2 schemes x 2 seeds
+    # a run written before the rule (all seeds kept weights) is pruned on the next reproduce
+    from plancomm.experiments import prune_checkpoints
+
+    specs = registry(get_budget("smoke"), ["baseline"], seeds=2)
+    stale = tmp_path / specs[2].run_id / "checkpoint.pt"
+    assert specs[2].seed == 1
+    stale.write_bytes(b"old weights")
+    assert prune_checkpoints(tmp_path, specs) == 1 and not stale.exists()
+    assert len(list(tmp_path.glob("baseline/*/seed0/checkpoint.pt"))) == 4
