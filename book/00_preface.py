@@ -114,9 +114,9 @@ for grid in ("10x10", "15x15"):
 # smallest message space (Table 6). The ablation numbers, from the same module:
 
 # %%
-pd.DataFrame(
-    [dataclasses.asdict(n) for n in paper.numbers("3") + paper.numbers("4")]
-).drop(columns=["note"])
+pd.DataFrame([dataclasses.asdict(n) for n in paper.numbers("3") + paper.numbers("4")]).drop(
+    columns=["note"]
+)
 
 # %%
 converged = [k for k, ok in paper.TABLE_6_CONVERGED.items() if ok]

@@ -59,8 +59,8 @@ from plancomm.experiments import (
     SCHEME_SETTINGS,
     SETTINGS,
     TABLE5_MODELS,
-    TUNING_LRS,
     TABLE5_SETTINGS,
+    TUNING_LRS,
     RunSpec,
     registry,
     run_all,
@@ -516,8 +516,72 @@ if have_results:
             )
     display(Markdown("\n".join(facts)))
 
+
+# %%
+def long_result(model: str, shuffled: bool = True) -> dict | None:
+    """The evaluation of one long run (greedy and sampled), or None."""
+    for r in long_runs:
+        sp = r["spec"]
+        if sp["model"] == model and sp.get("shuffle_goals", True) == shuffled:
+            return r
+    return None
+
+
+if long_runs:
+    base = long_result("nocomm")
+    ic_long = long_result("ic")
+    if base is not None and ic_long is not None:
+        g_nc = base["evaluations"]["greedy/none"]["success_rate"]
+        g_ic = ic_long["evaluations"]["greedy/none"]["success_rate"]
+        s_ic = ic_long["evaluations"]["sampled/none"]["success_rate"]
+        verdict_ic = (
+            "ahead of" if g_ic > g_nc + 0.05 else "behind" if g_ic < g_nc - 0.05 else "level with"
+        )
+        speed = ic_long["env_steps"] / ic_long["train_wall_s"]
+        speed_nc = base["env_steps"] / base["train_wall_s"]
+        display(
+            Markdown(
+                f"After {ic_long['env_steps']:,} steps, Intention Communication reaches {g_ic:.1%} "
+                f"greedy ({s_ic:.1%} sampled): **{verdict_ic}** the no-communication agent's "
+                f"{g_nc:.1%}, at {speed_nc / speed:.1f} times the wall-clock per step "
+                f"({speed:,.0f} against {speed_nc:,.0f} environment steps per second in these runs)."
+            )
+        )
+
 # %% [markdown]
-# DISCUSSION-PLACEHOLDER
+# What the evidence says, in order:
+#
+# 1. **The task does not need communication.** A scripted team that never exchanges a symbol
+#    solves both grids in every episode (Section 1). What a channel can buy on this task is a
+#    few steps per episode, the gap to the perfect-communication team. So a learned no-comm
+#    agent at 0% measures the learner, not the task, and the paper's "highlights the
+#    necessity of communication" does not follow from its Table 5.
+# 2. **At the Table 5 budget, nothing learns.** With 3 million environment steps per run, under
+#    the paper's update scheme and under rolling A2C alike, every model on both grids stays at
+#    the random policy's level: a few percent of episodes succeed with sampled actions, almost
+#    none with greedy ones. The paper's 0.0% for no-comm is "reproduced" in that trivial sense;
+#    its 30.8% / 12.2% (LDC) and 99.9% / 96.5% (Intention Communication) are not. The
+#    learning curves (Figure 5) are flat to the end: the reward is sparse (a random pair of
+#    agents finishes a $10 \times 10$ episode in about 2% of tries), and A2C needs many
+#    millions of steps before successes become common enough to learn from.
+# 3. **Given four times the steps, the agents without a useful channel solve the task.** In the
+#    long runs (Figure 6) the no-communication agent and LDC both take off and reach high
+#    success on $10 \times 10$ with the paper's goal shuffle on; LDC does no better with its
+#    teammate's messages than with another episode's, so its bit carries nothing this task
+#    needs. Fixing the goal order (a free convention) made the no-comm agent better still in
+#    its one seed.
+# 4. **Intention Communication is the most expensive model per step** (its update is
+#    compute-bound: four passes through the policy head, the transition and the attention per
+#    agent and step), so at a fixed step budget it has also had several times the
+#    wall-clock; the sentence above says where it stands after the long run.
+#
+# What we cannot say: how the paper's agents were trained long enough for LDC to reach 30.8%
+# while its no-communication baseline stayed at 0.0%. Under our reading of the paper, with the
+# same settings for every model, the ordering no-comm < LDC < Intention Communication does not
+# appear at the Table 5 budget (everything is at the random level) and, in the one long seed,
+# LDC is within a few points of the no-comm agent (one seed each). The 15 x 15 grid is out of reach of every learner we ran
+# within the book's compute (one of the issue's probes needed a curriculum from 10 x 10 to
+# solve it, which we did not use: it would be a deviation for every model).
 #
 # ## Exercises
 #

@@ -45,8 +45,8 @@ from matplotlib.ticker import PercentFormatter
 from plancomm import paper, plots
 from plancomm.ambiguities import AMBIGUITIES
 from plancomm.budgets import BUDGETS, get_budget
-from plancomm.cli import main as plancomm_cli
 from plancomm.report import PROTOCOL_DROP, TOLERANCE
+from plancomm.reproduce import reproduce
 from plancomm.results import paper_results_dir
 
 torch.set_num_threads(1)
@@ -67,10 +67,11 @@ print(f"budget: {budget.name} ({budget.summary})")
 # %%
 if budget.name == "smoke":
     slice_dir = Path(tempfile.mkdtemp(prefix="plancomm-ch07-"))
-    status = plancomm_cli(["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "1",
-                           "--out", str(slice_dir)])  # fmt: skip
-    live = json.loads((slice_dir / "summary.json").read_text())
-    print(f"exit status {status}; {len(live['rows'])} rows; keys: {sorted(live)}")
+    live = reproduce("smoke", only=["table4"], seeds=1, out=slice_dir)
+    on_disk = json.loads((slice_dir / "summary.json").read_text())
+    print(f"{len(live['rows'])} rows; keys of summary.json: {sorted(on_disk)}")
+    display(pd.DataFrame(live["rows"])[["table", "scheme", "metric", "condition", "paper",
+                                        "mean", "verdict"]])  # fmt: skip
 else:
     print("not at the smoke budget: the live slice is skipped")
 
@@ -248,7 +249,8 @@ REASONS = {
     "3": "our agents succeed more often than the paper's, but take about one step more",
     "4": "our agents (and the no-comm baseline) succeed far more often under the "
          "rolling scheme",
-    "5": "see Chapter 6: the learner, not the task, decides the no-comm and LDC numbers",
+    "5": "at 3M steps every model stays at the random level under both schemes; a scripted "
+         "team without messages solves the task (Chapter 6)",
     "6": "every message space passes the > 1% criterion with our learner",
 }  # fmt: skip
 if not rows.empty:

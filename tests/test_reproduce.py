@@ -139,10 +139,12 @@ def test_table5_registry_covers_the_showdown():
     assert {s.run_id for s in long}.isdisjoint({s.run_id for s in specs})
 
 
-def test_tuning_is_only_run_when_asked():
+def test_the_default_registry_runs_everything():
+    from plancomm.experiments import EXPERIMENTS
+
     paper_budget = get_budget("paper")
     default = {s.experiment for s in registry(paper_budget)}
-    assert "tuning" not in default and "long" in default
+    assert default == set(EXPERIMENTS)
     tuning = registry(paper_budget, ["tuning"])
     assert tuning and all(s.lr is not None for s in tuning)
     assert all(s.config(paper_budget).lr == s.lr for s in tuning)

@@ -71,8 +71,8 @@ AMBIGUITIES: list[Ambiguity] = [
         "observation modes",
         "GridConfig.shuffle_goals",
         "no shuffle: 'agent i takes goal i' becomes a free convention",
-        "measured for Table 5 (no-comm and IC, rolling, 10 x 10): see the extras rows "
-        "'goal order fixed' of summary.json",
+        "measured in the long runs (no-comm and IC, rolling, 10 x 10, one seed each): the "
+        "extras rows of table 'long' in summary.json, chapter 06",
         "06",
     ),
     Ambiguity(
@@ -107,8 +107,9 @@ AMBIGUITIES: list[Ambiguity] = [
         "a step budget per grid size (budgets.BUDGETS['paper']), the same for every model",
         "budgets.BUDGETS",
         "longer training",
-        "Table 5 at 3M steps per run is a budget choice (the 45-minute target on 2 cores); "
-        "the learning curves of chapter 06 show whether the runs had flattened",
+        "at Table 5's 3M steps per run every model stays at the random policy's level; the "
+        "long runs (12M steps, 10 x 10, rolling, one seed) show what four times the steps "
+        "change (chapter 06)",
         "06",
     ),
     Ambiguity(

@@ -218,55 +218,18 @@ def _evaluate(args: argparse.Namespace) -> None:
 
 
 def _reproduce(args: argparse.Namespace) -> None:
-    import os
-    import platform
-    import time
-    from pathlib import Path
+    from .reproduce import reproduce
 
-    from .budgets import get_budget
-    from .experiments import (
-        DEFAULT_EXPERIMENTS,
-        experiments_for,
-        prune_checkpoints,
-        registry,
-        run_all,
-    )
-    from .report import headline_table, summary, update_readme, write_summary
-
-    budget = get_budget(args.budget)
     names = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
-    chosen = experiments_for(names) if names else list(DEFAULT_EXPERIMENTS)
-    if args.seeds is not None and args.seeds < 1:
-        raise ValueError(f"--seeds must be >= 1, got {args.seeds}")
-    if args.jobs < 1:
-        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-    specs = registry(budget, chosen, args.seeds)
-    root = Path(args.out) if args.out else Path("runs") / budget.name
-    start = time.perf_counter()
-    results = run_all(specs, budget, root, jobs=args.jobs)
-    prune_checkpoints(root, specs)
-    references = {}
-    if "table5" in chosen:
-        from .experiments import scripted_reference_table
-
-        references = scripted_reference_table(budget)
-    compute = {
-        "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
-        "this_call_wall_s": round(time.perf_counter() - start, 1),
-        "runs": len(specs),
-        "jobs": args.jobs,
-        "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
-        "torch_threads_per_run": 1,
-    }
-    seeds = sorted({s.seed for s in specs})
-    report = summary(results, budget.name, seeds, compute, references)
-    write_summary(root, report, budget.name, " ".join(f"--only {','.join(names)}".split())
-                  if names else "")  # fmt: skip
+    readme = None
     if args.update_readme:
         from .paths import repo_root
 
-        update_readme(repo_root() / "README.md", headline_table(report))
-    print(f"{len(specs)} runs in {root} ({compute['this_call_wall_s']:.0f} s this call)")
+        readme = repo_root() / "README.md"
+    report = reproduce(args.budget, names, args.seeds, args.jobs, args.out, readme)
+    c = report["compute"]
+    print(f"{c['runs']} runs in {args.out or 'runs/' + report['budget']} "
+          f"({c['this_call_wall_s']:.0f} s this call)")  # fmt: skip
     for r in report["rows"]:
         print(
             f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<17} {r['model']:<6} "

@@ -36,9 +36,8 @@ SETTINGS: dict[str, dict] = {
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
 EXPERIMENTS = ("baseline", "table3", "table4", "table5", "table6", "long", "tuning")
-#: What ``reproduce`` runs without ``--only``: every table and the long runs (the tuning
-#: probe is asked for by name).
-DEFAULT_EXPERIMENTS = ("baseline", "table3", "table4", "table5", "table6", "long")
+#: What ``reproduce`` runs without ``--only``: everything.
+DEFAULT_EXPERIMENTS = EXPERIMENTS
 #: A learning-rate probe for Table 5's episode scheme, the same for every model (one seed,
 #: 10 x 10, the paper budget's length): the paper's lr_0 = 1e-3 beside the scheme's 3e-3
 #: (Table 5's seed 0). A wider search did not fit this book's compute (see chapter 06).

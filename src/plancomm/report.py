@@ -380,6 +380,17 @@ def headline_table(report: dict) -> str:
             f"converge | – | most seeds agree with the paper on {agree} of {len(t6)} "
             f"({', '.join(schemes)} only) |"
         )
+    long_rows = [
+        e for e in report.get("extras", [])
+        if e["table"] == "long" and e["metric"] == "success_rate"
+        and e["condition"] in ("goal order shuffled", "goal order fixed")
+    ]  # fmt: skip
+    for e in long_rows:
+        lines.append(
+            f"| beyond: long run ({e['n_seeds']} seed) | {e['setting']} | "
+            f"{paper.MODEL_NAMES.get(e['model'], e['model'])} | success_rate | "
+            f"{e['condition']} | – | – | {_fmt(e['mean'], 'success_rate')} |"
+        )
     return "\n".join(lines)
 
 

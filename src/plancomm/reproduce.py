@@ -1,0 +1,62 @@
+"""One call reproduces the paper: run the registry resumably, then write ``summary.json`` and
+``summary.md`` (and optionally the README's headline table). The command line and chapter 07
+both call :func:`reproduce`."""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from .budgets import get_budget
+from .experiments import (
+    DEFAULT_EXPERIMENTS,
+    experiments_for,
+    prune_checkpoints,
+    registry,
+    run_all,
+    scripted_reference_table,
+)
+from .report import headline_table, summary, update_readme, write_summary
+
+
+def reproduce(
+    budget: str | None = "quick",
+    only: Sequence[str] | None = None,
+    seeds: int | None = None,
+    jobs: int = 1,
+    out: Path | str | None = None,
+    readme: Path | None = None,
+    progress: bool = True,
+) -> dict:
+    """Train every unfinished run of the tables named in ``only`` (default: all), evaluate the
+    scripted references when Table 5 is among them, write the summary files into ``out``
+    (default ``runs/<budget>``) and, if ``readme`` is given, its headline table; returns the
+    summary. Finished runs are reused, so a killed call resumes where it stopped."""
+    plan = get_budget(budget)
+    chosen = experiments_for(only) if only else list(DEFAULT_EXPERIMENTS)
+    if seeds is not None and seeds < 1:
+        raise ValueError(f"seeds must be >= 1, got {seeds}")
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    specs = registry(plan, chosen, seeds)
+    root = Path(out) if out is not None else Path("runs") / plan.name
+    start = time.perf_counter()
+    results = run_all(specs, plan, root, jobs=jobs, progress=progress)
+    prune_checkpoints(root, specs)
+    references = scripted_reference_table(plan) if "table5" in chosen else {}
+    compute = {
+        "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
+        "this_call_wall_s": round(time.perf_counter() - start, 1),
+        "runs": len(specs),
+        "jobs": jobs,
+        "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
+        "torch_threads_per_run": 1,
+    }
+    report = summary(results, plan.name, sorted({s.seed for s in specs}), compute, references)
+    write_summary(root, report, plan.name, f"--only {','.join(only)}" if only else "")
+    if readme is not None:
+        update_readme(Path(readme), headline_table(report))
+    return report
