@@ -279,6 +279,7 @@ if have_results:
         ax.axhline(ref(setting, "scripted_nocomm"), color="0.35", ls="--", lw=1)
         ax.text(2.45, ref(setting, "scripted_nocomm"), "scripted no-comm", ha="right",
                 va="bottom", fontsize="x-small", color="0.35")  # fmt: skip
+    plots.wrap_xticklabels(fig)
     plt.show()
 
 # %% [markdown]
@@ -294,6 +295,7 @@ if have_results:
         references={s: [(ref(s, "scripted_nocomm"), "scripted no-comm")] for s in TABLE5_SETTINGS},
         xlabel="model", ylabel="greedy success rate",
     )  # fmt: skip
+    plots.wrap_xticklabels(fig)
     plt.show()
 
 # %% [markdown]
@@ -389,6 +391,11 @@ if long_runs:
         for m, i in zip(long_curves["model"], long_curves["run_id"], strict=True)
     ]
     long_curves["setting"] = f"{s10}, rolling, one seed"
+    takeoff = (
+        long_curves[long_curves["success_rate"] > 0.5].groupby("run")["env_steps"].min()
+        .rename("first bin above 50% training success (env steps)")
+    )  # fmt: skip
+    display(takeoff.map("{:,.0f}".format).to_frame())
     fig = plots.plot_learning_curves(
         long_curves, col="setting", hue="run", panel_inches=7.0,
         references={long_curves["setting"].iloc[0]:
@@ -562,8 +569,10 @@ if long_runs:
 #    none with greedy ones. The paper's 0.0% for no-comm is "reproduced" in that trivial sense;
 #    its 30.8% / 12.2% (LDC) and 99.9% / 96.5% (Intention Communication) are not. The
 #    learning curves (Figure 5) are flat to the end: the reward is sparse (a random pair of
-#    agents finishes a $10 \times 10$ episode in about 2% of tries), and A2C needs many
-#    millions of steps before successes become common enough to learn from.
+#    agents finishes a $10 \times 10$ episode in a few percent of tries), and A2C needs
+#    millions of steps before successes become common enough to learn from. The long runs
+#    (Figure 6 and the table above it) show how close the budget came: every curve leaves the
+#    random level just after 3 million steps, the point where Table 5's runs stop.
 # 3. **Given four times the steps, the agents without a useful channel solve the task.** In the
 #    long runs (Figure 6) the no-communication agent and LDC both take off and reach high
 #    success on $10 \times 10$ with the paper's goal shuffle on; LDC does no better with its

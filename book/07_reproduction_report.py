@@ -231,6 +231,7 @@ if not rows.empty and (rows["table"] == "5").any():
         ax.set_ylabel("greedy success rate")
         ax.yaxis.set_major_formatter(PercentFormatter(1.0))
     axes.flat[-1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    plots.wrap_xticklabels(fig)
     plt.show()
 
 # %% [markdown]

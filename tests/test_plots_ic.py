@@ -97,3 +97,17 @@ def test_probe_bars_one_panel_per_column_value_with_the_data():
         assert ax.get_xlabel() == "steps ahead k" and ax.get_ylabel() == "held-out accuracy"
     with pytest.raises(ValueError, match="at least one row"):
         plots.plot_probe_bars(data.iloc[:0], x="k", hue="source")
+
+
+def test_wrap_xticklabels_breaks_long_names():
+    import matplotlib.pyplot as plt
+
+    from plancomm.plots import wrap_xticklabels
+
+    fig, ax = plt.subplots()
+    ax.bar([0, 1], [1, 2])
+    ax.set_xticks([0, 1], ["LDC (1-bit emergent)", "IC"])
+    wrap_xticklabels(fig, width=10)
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    assert labels == ["LDC (1-bit\nemergent)", "IC"]
+    plt.close(fig)

@@ -988,3 +988,15 @@ def plot_probe_bars(
     sns.move_legend(axes.flat[-1], "upper left", bbox_to_anchor=(1.0, 1.0), title=None,
                     frameon=False)  # fmt: skip
     return fig
+
+
+def wrap_xticklabels(fig: Figure, width: int = 16) -> Figure:
+    """Break long category labels on the x axes of ``fig`` into lines of at most ``width``
+    characters, so neighbouring labels (e.g. model names) do not overlap."""
+    import textwrap
+
+    for ax in fig.axes:
+        labels = [t.get_text() for t in ax.get_xticklabels()]
+        if any(labels):
+            ax.set_xticks(ax.get_xticks(), [textwrap.fill(t, width) for t in labels])
+    return fig
