@@ -65,6 +65,7 @@ from plancomm.train import (
     ABLATIONS,
     Runner,
     a2c_loss,
+    a2c_terms,
     collect_rollout,
     evaluate,
     load_run,
@@ -210,14 +211,18 @@ fig = plots.plot_ldc_architecture()
 # $$L = -A_t \log \pi(a_t) \;-\; \beta\, A_t \log \pi_\text{msg}(m_t) \;+\; c_v (G_t - V)^2
 # \;-\; c_H H[\pi].$$
 #
-# These are the lines of `a2c_loss` that add it:
+# `a2c_terms` computes the term and `a2c_loss` weights it; these are the lines:
 
 # %%
 print("Table 7:", paper.HYPERPARAMETERS["message_coef"], "| Config().message_coef:",
       cfg0.message_coef, "| Config().message_entropy_coef:", cfg0.message_entropy_coef)  # fmt: skip
-source = inspect.getsource(a2c_loss).splitlines()
-start = next(i for i, line in enumerate(source) if "out.message_logits is not None" in line)
-print("\n".join(source[start : start + 5]))
+for function, marker, length in (
+    (a2c_terms, "out.message_logits is not None", 6),
+    (a2c_loss, '"message_loss" in parts', 5),
+):
+    source = inspect.getsource(function).splitlines()
+    start = next(i for i, line in enumerate(source) if marker in line)
+    print(f"# {function.__name__}:", "\n".join(source[start : start + length]), sep="\n")
 
 # %% [markdown]
 # A numerical check of the reading: on one batch of experience, raising $\beta$ from 0.1 to 0.2

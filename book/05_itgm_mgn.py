@@ -70,7 +70,7 @@ from plancomm.budgets import get_budget
 from plancomm.env import ACTION_NAMES
 from plancomm.experiments import RunSpec
 from plancomm.results import binned_curves, paper_results_dir
-from plancomm.train import Runner, a2c_loss, collect_rollout, evaluate, load_run, train
+from plancomm.train import Runner, a2c_loss, a2c_terms, collect_rollout, evaluate, load_run, train
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -387,19 +387,23 @@ assert all(same.values())
 # > ($\mathbf{W}_{enc}$). The gradients from both the action ($A_t \log \pi_{act}(a_t)$) and
 # > message terms also update the shared policy head $\pi_{act}$.
 #
-# In `a2c_loss` the message term is weighted by Table 7's message loss coefficient
-# $\beta = 0.1$, as for LDC (Chapter 3):
+# `a2c_terms` computes the message term and `a2c_loss` weights it by Table 7's message loss
+# coefficient $\beta = 0.1$, as for LDC (Chapter 3):
 
 # %%
-source = inspect.getsource(a2c_loss).splitlines()
-start = next(i for i, line in enumerate(source) if "out.message_logits is not None" in line)
-print("\n".join(source[start : start + 6]))
+for function, marker, length in (
+    (a2c_terms, "out.message_logits is not None", 6),
+    (a2c_loss, '"message_loss" in parts', 5),
+):
+    source = inspect.getsource(function).splitlines()
+    start = next(i for i, line in enumerate(source) if marker in line)
+    print(f"# {function.__name__}:", "\n".join(source[start : start + length]), sep="\n")
 
 # %% [markdown]
 # One real batch of experience (16 environments, 20 steps, the agent playing) lets autograd
-# answer the question directly. `probes.message_term` recomputes
-# $-\overline{A_t \sum_k \log \pi_{msg}^{(k)}(m_t^{(k)})}$ exactly as `a2c_loss` does (a test
-# keeps the two equal), and we take its gradient with respect to each weight the paper names,
+# answer the question directly. `probes.message_term` takes
+# $-\overline{A_t \sum_k \log \pi_{msg}^{(k)}(m_t^{(k)})}$ from `a2c_terms`, the same tensor
+# `a2c_loss` uses (a test keeps the two equal), and we take its gradient with respect to each weight the paper names,
 # with the straight-through estimator on (our default) and off (a plain sampled action, which
 # passes no gradient). For scale, the last column is the gradient of the whole A2C loss.
 

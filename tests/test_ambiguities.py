@@ -13,17 +13,14 @@ from plancomm.train import Config
 
 
 def _resolves(setting: str) -> bool:
+    """Whether ``Config.field``, ``GridConfig.field`` or ``module[.sub].NAME`` exists."""
     head, _, tail = setting.partition(".")
     name = tail.split("(")[0].split("[")[0]
-    if head == "Config":
-        return name in {f.name for f in dataclasses.fields(Config)}
-    if head == "GridConfig":
-        return name in {f.name for f in dataclasses.fields(GridConfig)}
-    module = importlib.import_module(f"plancomm.{head}") if head != "agents" else None
-    if head == "agents":
-        mod, _, attr = tail.rpartition(".")
-        return hasattr(importlib.import_module(f"plancomm.agents.{mod}"), attr)
-    return hasattr(module, name)
+    if head in ("Config", "GridConfig"):
+        cls = Config if head == "Config" else GridConfig
+        return name in {f.name for f in dataclasses.fields(cls)}
+    module, _, attr = f"{head}.{name}".rpartition(".")
+    return hasattr(importlib.import_module(f"plancomm.{module}"), attr)
 
 
 @pytest.mark.parametrize("entry", AMBIGUITIES, ids=lambda a: a.key)

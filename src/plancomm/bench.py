@@ -129,7 +129,7 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _ldc_config(config: GridConfig, num_envs: int, model: str = "ldc"):
+def _train_config(config: GridConfig, num_envs: int, model: str = "ldc"):
     from .train import Config
 
     k, m = (8, 8) if model == "ic" else (2, 1)  # the paper's message spaces
@@ -147,7 +147,7 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
     from .agents.common import FrameStack, sample_categorical
     from .train import a2c_loss, discounted_returns, make_agent
 
-    cfg = _ldc_config(config, 1)
+    cfg = _train_config(config, 1)
     torch.manual_seed(seed)
     agent = make_agent(cfg)
     opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
@@ -200,7 +200,7 @@ def bench_train_batched(
     is ``ldc`` (1 bit) or ``ic`` (Intention Communication, 8 x 8 symbols)."""
     from .train import Runner, a2c_loss, collect_episodes, make_agent
 
-    cfg = _ldc_config(config, num_envs, model)
+    cfg = _train_config(config, num_envs, model)
     torch.manual_seed(seed)
     agent = make_agent(cfg)
     opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)

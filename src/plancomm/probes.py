@@ -26,7 +26,6 @@ import pandas as pd
 import torch
 from torch import nn
 
-from .agents.common import log_prob_entropy
 from .env.core import ACTION_NAMES, MOVES, NUM_ACTIONS
 
 if TYPE_CHECKING:
@@ -546,22 +545,13 @@ def mean_attention(trace: ICTrace) -> np.ndarray:
 # ---------------------------------------------------------------------------- gradients
 def message_term(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config) -> torch.Tensor:
     """The message term of the A2C loss on ``batch``, ``-mean(A_t sum_k log pi_msg^(k)(m_t^(k)))``
-    with ``A_t = G_t - V(s_t)`` (detached), recomputed through the agent exactly as
-    ``train.a2c_loss`` does (a test keeps the two equal)."""
-    valid = batch["valid"].reshape(-1)
-    idx = valid.nonzero().squeeze(1)
+    with ``A_t = G_t - V(s_t)`` (detached): ``train.a2c_terms``'s, with its gradient."""
+    from .train import a2c_terms
 
-    def flat(name: str) -> torch.Tensor:
-        x = batch[name]
-        return x.reshape(-1, *x.shape[2:]).index_select(0, idx)
-
-    replay = {k[len("replay_") :]: flat(k) for k in batch if k.startswith("replay_")}
-    out = agent(flat("stack"), flat("received"), **replay)
-    advantage = flat("returns") - out.value.detach()
-    if cfg.normalize_advantages and advantage.numel() > 1:
-        advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
-    m_logp, _ = log_prob_entropy(out.message_logits, flat("messages"), via_logsumexp=True)
-    return -(advantage * m_logp.sum(-1)).mean()
+    terms, _ = a2c_terms(agent, batch, cfg)
+    if "message_loss" not in terms:
+        raise ValueError(f"message_term needs an agent that sends messages, got {cfg.model!r}")
+    return terms["message_loss"]
 
 
 @contextlib.contextmanager

@@ -162,6 +162,19 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     return rows
 
 
+def _formed_protocol(runs: list[dict]) -> list[float]:
+    """Per seed, 1.0 if hearing another episode's messages cost at least ``PROTOCOL_DROP``
+    of sampled success, else 0.0."""
+    return [
+        float(
+            r["evaluations"]["sampled/none"]["success_rate"]
+            - r["evaluations"]["sampled/shuffle"]["success_rate"]
+            >= PROTOCOL_DROP
+        )
+        for r in runs
+    ]
+
+
 def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, paper_number):
     """The extras of one Table 5 cell (or one long-run cell)."""
     order = "goal order shuffled" if shuffle else "goal order fixed"
@@ -176,15 +189,7 @@ def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, pape
         return
     heard = [r["evaluations"][f"{mode}/shuffle"]["success_rate"] for r in runs]
     add(label, setting, model, "success_rate", f"{order}, messages shuffled", scheme, heard)
-    formed = [
-        float(
-            r["evaluations"]["sampled/none"]["success_rate"]
-            - r["evaluations"]["sampled/shuffle"]["success_rate"]
-            >= PROTOCOL_DROP
-        )
-        for r in runs
-    ]
-    add(label, setting, model, "formed_protocol", order, scheme, formed)
+    add(label, setting, model, "formed_protocol", order, scheme, _formed_protocol(runs))
 
 
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
@@ -224,15 +229,8 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
         for table, setting in (("3", "6x6 FO"), ("4", "6x6 PO vision 3")):
             runs = _by(results, experiment=f"table{table}", scheme=scheme)
             if runs:
-                formed = [
-                    float(
-                        r["evaluations"]["sampled/none"]["success_rate"]
-                        - r["evaluations"]["sampled/shuffle"]["success_rate"]
-                        >= PROTOCOL_DROP
-                    )
-                    for r in runs
-                ]
-                add(table, setting, "ldc", "formed_protocol", "messages", scheme, formed)
+                add(table, setting, "ldc", "formed_protocol", "messages", scheme,
+                    _formed_protocol(runs))  # fmt: skip
     return rows
 
 

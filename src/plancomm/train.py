@@ -357,8 +357,9 @@ def collect_rollout(runner: Runner) -> dict[str, torch.Tensor]:
     return batch
 
 
-def a2c_loss(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config):
-    """The A2C loss of one batch and its parts (for logging)."""
+def a2c_terms(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config):
+    """The terms of the A2C loss of one batch, as tensors that keep their gradients (the
+    actor, critic, entropy and, for agents that talk, message terms), and the entries used."""
     valid = batch["valid"].reshape(-1)
     idx = valid.nonzero().squeeze(1)
 
@@ -373,19 +374,34 @@ def a2c_loss(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config):
     advantage = returns - out.value.detach()
     if cfg.normalize_advantages and advantage.numel() > 1:
         advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
-    actor = -(advantage * logp).mean()
-    critic = (returns - out.value).pow(2).mean()
-    loss = actor + cfg.critic_coef * critic - cfg.entropy_coef * entropy.mean()
-    parts = {"actor_loss": actor, "critic_loss": critic, "entropy": entropy.mean()}
+    terms = {
+        "actor_loss": -(advantage * logp).mean(),
+        "critic_loss": (returns - out.value).pow(2).mean(),
+        "entropy": entropy.mean(),
+    }
     if out.message_logits is not None:
         m_logp, m_entropy = log_prob_entropy(
             out.message_logits, flat("messages"), via_logsumexp=cfg.model == "ic"
         )
-        message = -(advantage * m_logp.sum(-1)).mean()
-        loss = loss + cfg.message_coef * message - cfg.message_entropy_coef * m_entropy.mean()
-        parts |= {"message_loss": message, "message_entropy": m_entropy.mean()}
+        terms["message_loss"] = -(advantage * m_logp.sum(-1)).mean()
+        terms["message_entropy"] = m_entropy.mean()
+    return terms, int(idx.numel())
+
+
+def a2c_loss(agent: nn.Module, batch: dict[str, torch.Tensor], cfg: Config):
+    """The A2C loss of one batch and its parts (for logging)."""
+    parts, used = a2c_terms(agent, batch, cfg)
+    loss = (
+        parts["actor_loss"] + cfg.critic_coef * parts["critic_loss"]
+        - cfg.entropy_coef * parts["entropy"]
+    )  # fmt: skip
+    if "message_loss" in parts:
+        loss = (
+            loss + cfg.message_coef * parts["message_loss"]
+            - cfg.message_entropy_coef * parts["message_entropy"]
+        )  # fmt: skip
     parts["loss"] = loss
-    return loss, {k: float(v.detach()) for k, v in parts.items()}, int(idx.numel())
+    return loss, {k: float(v.detach()) for k, v in parts.items()}, used
 
 
 # ---------------------------------------------------------------------------- the loop
