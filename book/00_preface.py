@@ -46,7 +46,7 @@ from plancomm.book import chapters
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
-from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.rollout import RandomPolicy, play_episodes
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -285,7 +285,7 @@ print("exit status:", status)
 # baseline.
 
 # %%
-random_stats = run_episodes(
+random_stats = play_episodes(
     RandomPolicy(seed=0), GridConfig(grid_size=10, vision_range=2), budget.eval_episodes, seed=0
 )
 print(

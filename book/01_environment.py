@@ -61,7 +61,7 @@ from plancomm.env import (
     parallel_env,
     render_ansi,
 )
-from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.rollout import RandomPolicy, play_episodes
 from plancomm.scripted import OraclePolicy, optimal_steps
 
 torch.set_num_threads(1)
@@ -539,7 +539,7 @@ HTML(
 # ## 6. The floor: a random policy
 #
 # How often does the task succeed by accident? `RandomPolicy` draws both agents' actions
-# uniformly, and `run_episodes` plays exactly one episode in each of `budget.eval_episodes`
+# uniformly, and `play_episodes` plays exactly one episode in each of `budget.eval_episodes`
 # copies of the environment (so short episodes are not over-represented). We measure it on the
 # paper's three grid sizes, fully and partially observable (vision 2), with a different seed for
 # every setting.
@@ -552,7 +552,7 @@ random_rows, random_lengths = [], []
 for i, x in enumerate(GRIDS):
     for j, (view, vision) in enumerate(VIEWS.items()):
         setting_seed = 100 + 10 * i + j
-        stats = run_episodes(
+        stats = play_episodes(
             RandomPolicy(seed=setting_seed), GridConfig(grid_size=x, vision_range=vision),
             budget.eval_episodes, seed=setting_seed,
         )  # fmt: skip
@@ -562,7 +562,7 @@ for i, x in enumerate(GRIDS):
             "success rate": p, "std. error": np.sqrt(p * (1 - p) / len(stats.success)),
             "truncated": float((stats.length >= T_MAX).mean()),
             "mean length": float(stats.length.mean()),
-            "mean steps to success": stats.mean_steps_to_success,
+            "mean steps to success": stats.avg_steps,
             "stationary estimate": 1 - (1 - 2 / x**4) ** T_MAX,
         })  # fmt: skip
         random_lengths.append(pd.DataFrame({"grid": f"{x}x{x}", "view": view,
@@ -639,7 +639,7 @@ print(
 oracle_rows, optimum = [], []
 for x in GRIDS:
     cfg = GridConfig(grid_size=x)
-    stats = run_episodes(OraclePolicy(), cfg, budget.eval_episodes, seed=200 + x)
+    stats = play_episodes(OraclePolicy(), cfg, budget.eval_episodes, seed=200 + x)
     layouts = GridCore(cfg, num_envs=budget.eval_episodes, seed=200 + x)
     layouts.reset()
     best = optimal_steps(layouts.agents, layouts.goals).numpy()
@@ -832,8 +832,8 @@ print(
 #
 # ```python
 # for vision in (None, 0, 1, 2, 3, 5):
-#     stats = run_episodes(RandomPolicy(seed=0), GridConfig(grid_size=10, vision_range=vision),
-#                          budget.eval_episodes, seed=0)
+#     stats = play_episodes(RandomPolicy(seed=0), GridConfig(grid_size=10, vision_range=vision),
+#                           budget.eval_episodes, seed=0)
 #     print(vision, stats.success_rate)
 # ```
 #
@@ -865,8 +865,8 @@ print(
 #
 #
 # for shuffle in (False, True):
-#     stats = run_episodes(ListOrderPolicy(), GridConfig(grid_size=6, shuffle_goals=shuffle),
-#                          budget.eval_episodes, seed=0)
+#     stats = play_episodes(ListOrderPolicy(), GridConfig(grid_size=6, shuffle_goals=shuffle),
+#                           budget.eval_episodes, seed=0)
 #     print(f"shuffle_goals={shuffle}: success {stats.success_rate:.1%}")
 # ```
 #

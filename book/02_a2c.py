@@ -38,13 +38,13 @@
 # 6. what we saw, and what it means for the later tables;
 # 7. exercises.
 #
-# The trainer lives in one file, `plancomm.train`; the agents in `plancomm.agents`; the
-# settings of every experiment of the book in `plancomm.experiments`. The chapter reads the
+# The trainer lives in one file, `plancomm.a2c`; every setting of a run in `plancomm.config`;
+# the agents in `plancomm.agents`; the settings of every experiment of the book in
+# `plancomm.experiments`. The chapter reads the
 # compute budget from `PLANCOMM_BUDGET` (default `quick`): it decides how long each agent
 # trains, how many seeds we run and how many episodes we evaluate.
 
 # %%
-import ast
 import dataclasses
 import inspect
 import itertools
@@ -57,12 +57,14 @@ import torch
 from IPython.display import display
 from tqdm.auto import tqdm
 
-from plancomm import paper, plots
+from plancomm import paper, plots, source
+from plancomm.a2c import a2c_loss, a2c_terms, discounted_returns, gae, linear_lr, train
 from plancomm.agents.common import AgentLinear, Trunk
 from plancomm.agents.nocomm import NoCommAgent
 from plancomm.budgets import BUDGETS, get_budget
+from plancomm.config import SCHEME_SETTINGS, Config, field_docs, make_agent
 from plancomm.env import GridConfig
-from plancomm.experiments import SCHEME_SETTINGS, SETTINGS, RunSpec
+from plancomm.experiments import SETTINGS, RunSpec
 from plancomm.results import (
     binned_curves,
     curves_frame,
@@ -70,21 +72,9 @@ from plancomm.results import (
     load_results,
     paper_results_dir,
 )
-from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.rollout import RandomPolicy, evaluate, play_episodes
 from plancomm.scripted import OraclePolicy
 from plancomm.stats import bootstrap_ci
-from plancomm.train import (
-    Config,
-    a2c_loss,
-    collect_episodes,
-    collect_rollout,
-    discounted_returns,
-    evaluate,
-    gae,
-    linear_lr,
-    make_agent,
-    train,
-)
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -97,15 +87,6 @@ print(
     f"of training per run on 6x6, {budget.agent_eval_episodes} evaluation episodes per trained "
     f"agent, {budget.eval_episodes} for the random and scripted policies"
 )
-
-
-def excerpt(obj, first: str, last: str) -> None:
-    """Print the lines of ``obj``'s source from the first containing ``first`` to the next
-    containing ``last``."""
-    lines = textwrap.dedent(inspect.getsource(obj)).splitlines()
-    start = next(i for i, line in enumerate(lines) if first in line)
-    stop = next(i for i, line in enumerate(lines) if i >= start and last in line)
-    print("\n".join(lines[start : stop + 1]))
 
 
 # %% [markdown]
@@ -156,7 +137,7 @@ print(inspect.getsource(NoCommAgent))
 
 # %%
 print(inspect.getsource(Trunk))
-excerpt(AgentLinear, "def forward", "return")
+print(textwrap.dedent(inspect.getsource(AgentLinear.forward)))
 
 # %% [markdown]
 # The parameters of the fully observable $6 \times 6$ agent: every tensor has a leading axis of
@@ -217,7 +198,7 @@ print(
 # lengths (`valid` marks each episode's steps):
 
 # %%
-print(inspect.getsource(discounted_returns))
+source.show("returns")
 
 # %% [markdown]
 # The critic is the "learned baseline": it estimates $G_t$ from the agent's input, and the
@@ -242,9 +223,12 @@ print(inspect.getsource(discounted_returns))
 # mention (we come back to it). Agents that talk add one more term,
 # $-\beta A_t \sum_k \log \pi_\theta(m^k_t \mid h_t)$, the policy gradient of the messages they
 # sent, weighted by Table 7's "Message Loss Coefficient" $\beta = 0.1$; Chapter 3 is about it.
-# Here is `a2c_loss`, whole:
+# `a2c_terms` computes the terms on a batch (the agent's `evaluate_actions` recomputes the
+# forward pass on the stored inputs and scores the stored actions), and `a2c_loss` weights
+# them. Here are both, whole:
 
 # %%
+print(inspect.getsource(a2c_terms))
 print(inspect.getsource(a2c_loss))
 
 # %% [markdown]
@@ -257,14 +241,17 @@ print(inspect.getsource(a2c_loss))
 # factor. Each update sets the learning rate, collects a batch, and takes one step:
 
 # %%
-excerpt(train, "optimizer = torch.optim.Adam", "optimizer = torch.optim.Adam")
-excerpt(train, "lr = linear_lr", "optimizer.step()")
+source.show("train-optimizer")
+source.show("train-schedule")
+source.show("train-update")
 
 # %% [markdown]
 # ### Every setting of a run, and where it comes from
 #
-# A run is described completely by one `Config`. Each field carries a docstring, which we read
-# straight from the source with `ast`, so the table below cannot drift from the code. The
+# A run is described completely by one `Config`: the environment's fields, which it inherits
+# from Chapter 1's `GridConfig`, and the learner's. Each field carries a docstring, which
+# `config.field_docs` reads straight from the source, so the table below cannot drift from the
+# code (the command line's help is the same text). The
 # `source` column says where a value comes from: Table 7, the paper's text, or us (where the
 # paper says nothing). The two "this chapter" columns are the values of the fully observable
 # runs trained in Section 4, built exactly as the reproduction builds them (`RunSpec(...).config(budget)`).
@@ -286,16 +273,7 @@ FROM_TEXT = {
 FIELDS = {f.name for f in dataclasses.fields(Config)}
 TABLE7_KEYS = {k: v for k, v in TABLE7_KEYS.items() if k in FIELDS}
 
-tree = ast.parse(textwrap.dedent(inspect.getsource(Config)))
-body = tree.body[0].body
-docs = {
-    node.target.id: " ".join(nxt.value.value.split())
-    for node, nxt in itertools.pairwise(body)
-    if isinstance(node, ast.AnnAssign)
-    and isinstance(nxt, ast.Expr)
-    and isinstance(nxt.value, ast.Constant)
-    and isinstance(nxt.value.value, str)
-}
+docs = field_docs(Config)
 chapter_specs = {
     scheme: RunSpec("baseline", "nocomm", "6x6 FO", scheme, 0, budget.train_env_steps(6))
     for scheme in SCHEME_SETTINGS
@@ -306,19 +284,19 @@ for f in dataclasses.fields(Config):
     default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
     table7 = paper.HYPERPARAMETERS.get(TABLE7_KEYS.get(f.name, ""), "")
     if f.name == "lr_final":
-        source = "text (Section 3.3), not Table 7"
+        origin = "text (Section 3.3), not Table 7"
     elif f.name in TABLE7_KEYS:
-        source = "Table 7"
+        origin = "Table 7"
     elif f.name in FROM_TEXT:
-        source = FROM_TEXT[f.name]
+        origin = FROM_TEXT[f.name]
     elif "Table 7" in docs.get(f.name, ""):  # a field added after this chapter was written
-        source = "Table 7"
+        origin = "Table 7"
     else:
-        source = "ours (not in the paper)"
+        origin = "ours (not in the paper)"
     rows.append({
         "field": f.name, "default": repr(default),
         **{f"this chapter ({s})": repr(getattr(c, f.name)) for s, c in chapter_cfgs.items()},
-        "source": source, "Table 7": repr(table7) if table7 != "" else "",
+        "source": origin, "Table 7": repr(table7) if table7 != "" else "",
         "description": docs.get(f.name, ""),
     })  # fmt: skip
 config_table = pd.DataFrame(rows).set_index("field")
@@ -401,7 +379,7 @@ for name, c in schedules.items():
 # measures progress as the fraction of the step budget spent:
 
 # %%
-excerpt(train, "while env_steps < cfg.total_env_steps", "lr = linear_lr")
+source.show("train-schedule")
 
 # %% [markdown]
 # ## 3. Two ways to make an update
@@ -414,7 +392,7 @@ excerpt(train, "while env_steps < cfg.total_env_steps", "lr = linear_lr")
 # ended, and marks which steps belong to a live episode:
 
 # %%
-print(inspect.getsource(collect_episodes))
+source.show("collect-episodes")
 
 # %% [markdown]
 # With $B = 1$ this is the paper's regime exactly. With $B > 1$ one update averages the loss over
@@ -441,8 +419,8 @@ print(inspect.getsource(collect_episodes))
 # ($\lambda = 1$ sums real rewards as far as it can). This is our `rolling` scheme:
 
 # %%
-print(inspect.getsource(gae))
-print(inspect.getsource(collect_rollout))
+source.show("gae")
+source.show("collect-rollout")
 
 # %% [markdown]
 # Truncation at 200 steps is treated like an episode end in both schemes (no bootstrap beyond
@@ -496,13 +474,19 @@ print(
 # ### The settings of the two schemes, and why they depart from the paper
 #
 # Both schemes are used for every model of the book with the same settings, which live in one
-# place, `experiments.SCHEME_SETTINGS`:
+# place, `config.SCHEME_SETTINGS` (a `Config` whose `num_envs` or `lr` is left at None takes its
+# scheme's value); the rolling scheme's window and GAE $\lambda$ are the `Config` defaults
+# `rollout_steps` and `gae_lambda`, which only that scheme reads:
 
 # %%
-scheme_table = pd.DataFrame(SCHEME_SETTINGS).T.rename_axis("scheme")
+scheme_values = {scheme: dict(values) for scheme, values in SCHEME_SETTINGS.items()}
+rolling_cfg = Config(scheme="rolling")
+for name in ("rollout_steps", "gae_lambda"):  # Config defaults that only rolling reads
+    scheme_values["rolling"][name] = getattr(rolling_cfg, name)
+scheme_table = pd.DataFrame.from_dict(scheme_values, orient="index").rename_axis("scheme")
 scheme_table["the paper"] = ["one episode per update, lr_0 = 1e-3", "(not used by the paper)"]
 display(scheme_table.astype(object).fillna(""))
-ep, ro = SCHEME_SETTINGS["episode"], SCHEME_SETTINGS["rolling"]
+ep, ro = scheme_values["episode"], scheme_values["rolling"]
 print(
     f"episode: {ep['num_envs']} episodes per update, lr_0 = {ep['lr']:g}; rolling: "
     f"{ro['num_envs']} environments x {ro['rollout_steps']} steps = "
@@ -622,11 +606,11 @@ yardsticks = []
 for i, setting in enumerate(SETTINGS_HERE):
     env_cfg = GridConfig(**SETTINGS[setting])
     for name, policy in (("random", RandomPolicy(seed=300 + i)), ("oracle", OraclePolicy())):
-        stats = run_episodes(policy, env_cfg, budget.eval_episodes, seed=300 + i)
+        stats = play_episodes(policy, env_cfg, budget.eval_episodes, seed=300 + i)
         yardsticks.append({
             "setting": setting, "policy": name, "episodes": budget.eval_episodes,
             "success rate": stats.success_rate,
-            "avg steps to success": stats.mean_steps_to_success,
+            "avg steps to success": stats.avg_steps,
         })  # fmt: skip
 yardsticks = pd.DataFrame(yardsticks).set_index(["setting", "policy"])
 display(yardsticks)
@@ -1000,12 +984,12 @@ if paper_runs:
 # one possible answer to the question left open in Chapter 1, why the paper's trained baseline
 # could score below chance. The paper does not say how it evaluates, so the book reports both.
 #
-# **Vision 3 costs something, even on $6 	imes 6$.** The window covers two thirds of the
+# **Vision 3 costs something, even on $6 \times 6$.** The window covers two thirds of the
 # board on average but less than half from a corner (Section 4), and an agent that cannot see a
 # goal has to find it first. The counts above show in how many configurations the fully
 # observable agents are ahead.
 #
-# **The paper's 6x6 numbers.** The paper reports no baseline on $6 	imes 6$, only LDC
+# **The paper's 6x6 numbers.** The paper reports no baseline on $6 \times 6$, only LDC
 # (89.4% fully observable, 31.89% with vision 3, Tables 3 and 4). The last printed lines put
 # our baseline without messages beside those numbers. Where a baseline that cannot communicate
 # matches or beats LDC, LDC's success rate alone says nothing about the value of its messages;
@@ -1022,7 +1006,7 @@ if paper_runs:
 #
 # * A2C, as the paper describes it, is an actor and a critic per agent on a shared two-layer
 #   trunk, trained on the loss $-A \log \pi + c_v (G - V)^2 - c_H H$, with Monte-Carlo returns,
-#   Adam and a linear learning-rate decay; `plancomm.train` implements it in one file.
+#   Adam and a linear learning-rate decay; `plancomm.a2c` implements it in one file.
 # * The paper's text and Table 7 disagree on the final learning rate; we follow the text.
 #   Progress is counted in environment steps, not episodes.
 # * We run two update schemes: the paper's (whole episodes, with a batch of episodes per update

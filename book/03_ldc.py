@@ -39,8 +39,8 @@
 # 7. what the messages mean: how much a message tells about the sender's goal and actions;
 # 8. exercises.
 #
-# The agent is `plancomm.agents.LDCAgent`, trained by the A2C of Chapter 2 (`plancomm.train`);
-# the protocol analysis of Section 7 lives in `plancomm.protocol`. The chapter reads the compute
+# The agent is `plancomm.agents.LDCAgent`, trained by the A2C of Chapter 2 (`plancomm.a2c`);
+# the protocol analysis of Section 7 lives in `plancomm.analysis.protocol`. The chapter reads the compute
 # budget from `PLANCOMM_BUDGET` (default `quick`).
 
 # %%
@@ -52,26 +52,20 @@ import pandas as pd
 import torch
 from IPython.display import display
 
-from plancomm import paper, plots, protocol
+from plancomm import experiments, paper, plots, source
+from plancomm.a2c import a2c_loss, collect_rollout, train
 from plancomm.agents import LDCAgent
 from plancomm.agents.ldc import message_features, message_input_dim
+from plancomm.analysis import protocol
 from plancomm.budgets import get_budget
-from plancomm.env import ACTION_NAMES
-from plancomm.experiments import EVAL_CONDITIONS, RunSpec, registry
+from plancomm.config import make_agent
+from plancomm.experiments import EVAL_CONDITIONS, registry
+from plancomm.names import ABLATIONS, ACTION_NAMES
 from plancomm.report import TOLERANCE, table_rows
 from plancomm.results import binned_curves, evaluations_frame, load_results, paper_results_dir
+from plancomm.rollout import Runner, evaluate
+from plancomm.runio import load_run
 from plancomm.stats import bootstrap_ci, conditional_distribution, independence
-from plancomm.train import (
-    ABLATIONS,
-    Runner,
-    a2c_loss,
-    a2c_terms,
-    collect_rollout,
-    evaluate,
-    load_run,
-    make_agent,
-    train,
-)
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -124,7 +118,7 @@ print("softmax((0, l))[1] == sigmoid(l) for l in -4..4:",
 # Table 3 runs:
 
 # %%
-spec0 = RunSpec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
+spec0 = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
 cfg0 = spec0.config(budget)
 demo_agent = make_agent(cfg0)
 obs_dim = cfg0.env_config().obs_dim
@@ -156,12 +150,12 @@ for t in range(8):
     row = {"t": t}
     for i in (0, 1):
         row |= {
-            f"agent {i} hears": int(rec["received"][0, i, 0]),
-            f"agent {i} sends": int(rec["messages"][0, i, 0]),
-            f"agent {i} acts": ACTION_NAMES[int(rec["actions"][0, i])],
+            f"agent {i} hears": int(rec.received[0, i, 0]),
+            f"agent {i} sends": int(rec.messages[0, i, 0]),
+            f"agent {i} acts": ACTION_NAMES[int(rec.actions[0, i])],
         }
     steps.append(row)
-    if bool(rec["done"][0]):
+    if bool(rec.done[0]):
         break
 timing = pd.DataFrame(steps).set_index("t")
 display(timing)
@@ -216,13 +210,8 @@ fig = plots.plot_ldc_architecture()
 # %%
 print("Table 7:", paper.HYPERPARAMETERS["message_coef"], "| Config().message_coef:",
       cfg0.message_coef, "| Config().message_entropy_coef:", cfg0.message_entropy_coef)  # fmt: skip
-for function, marker, length in (
-    (a2c_terms, "out.message_logits is not None", 6),
-    (a2c_loss, '"message_loss" in parts', 5),
-):
-    source = inspect.getsource(function).splitlines()
-    start = next(i for i, line in enumerate(source) if marker in line)
-    print(f"# {function.__name__}:", "\n".join(source[start : start + length]), sep="\n")
+source.show("message-terms")  # in a2c_terms
+source.show("message-loss")  # in a2c_loss
 
 # %% [markdown]
 # A numerical check of the reading: on one batch of experience, raising $\beta$ from 0.1 to 0.2
@@ -252,7 +241,7 @@ print(
 #
 # We train LDC on the fully observable $6 \times 6$ grid, the setting of Tables 1 to 3, with
 # the same line the reproduction uses,
-# `RunSpec("table3", "ldc", "6x6 FO", "rolling", seed, budget.train_env_steps(6)).config(budget)`,
+# `experiments.spec("table3", "ldc", "6x6 FO", "rolling", seed, budget.train_env_steps(6)).config(budget)`,
 # under the `rolling` scheme only (Chapter 2 explains the two schemes; the committed runs of
 # Section 4 have both). Then each agent is evaluated on fresh layouts with and without its
 # messages ("ablated": every received bit replaced by 0, the paper's ablation), and in both
@@ -262,7 +251,7 @@ print(
 # %%
 live = []
 for seed in range(budget.seeds):
-    spec = RunSpec("table3", "ldc", "6x6 FO", "rolling", seed, budget.train_env_steps(6))
+    spec = experiments.spec("table3", "ldc", "6x6 FO", "rolling", seed, budget.train_env_steps(6))
     result = train(spec.config(budget))
     live.append((spec, result))
     print(f"seed {seed}: {result.metrics[-1]['env_steps']:,} env steps in {result.wall_s:.1f} s")
@@ -637,10 +626,10 @@ for name, (numbers, receiver) in TABLES.items():
         counts = np.asarray(r["evaluations"]["sampled/none"]["protocol_counts"][receiver])
         sources.append((f"{r['spec']['scheme']} seed {r['spec']['seed']}",
                         conditional_distribution(counts)[:, PAPER_COLS]))  # fmt: skip
-    for source, cond in sources:
+    for origin, cond in sources:
         for m in range(2):
             cells = dict(zip(paper.ACTIONS_IN_PAPER_ORDER, cond[m], strict=True))
-            cond_rows.append({"table": name, "source": source, "message": m, **cells})
+            cond_rows.append({"table": name, "source": origin, "message": m, **cells})
     for r in runs["table3"]:
         counts = np.asarray(r["evaluations"]["sampled/none"]["protocol_counts"][receiver])
         test = independence(counts)
@@ -704,14 +693,14 @@ else:
 # %%
 if runs["table3"]:
     diff_rows, paper_rows = [], []
-    for (name, source), g in conditional.groupby(level=["table", "source"]):
+    for (name, origin), g in conditional.groupby(level=["table", "source"]):
         d = g.xs(1, level="message").iloc[0] - g.xs(0, level="message").iloc[0]
         for action, v in d.items():
-            if source == "paper":
+            if origin == "paper":
                 paper_rows.append({"table": name, "action": action, "difference": v})
             else:
                 diff_rows.append({"table": name, "action": action, "difference": v,
-                                  "scheme": source.split(" ")[0]})  # fmt: skip
+                                  "scheme": origin.split(" ")[0]})  # fmt: skip
     fig = plots.plot_against_paper(
         pd.DataFrame(diff_rows), pd.DataFrame(paper_rows), "action", "difference", "scheme",
         "table", order=list(paper.ACTIONS_IN_PAPER_ORDER), xlabel="receiver's action",
@@ -789,7 +778,7 @@ if not dependence.empty:
 # or flips a coin.
 
 # %%
-calib_cfg = RunSpec("table3", "ldc", "6x6 FO", "rolling", 0, 1).config(budget)
+calib_cfg = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, 1).config(budget)
 calib = {}
 for announce in (True, False):
     trace = protocol.record_episodes(protocol.GoalAnnouncer(6, announce), calib_cfg,
@@ -1004,7 +993,7 @@ print("median over runs: MI {:.4f} bits with the first step, {:.4f} without; fir
 #
 # ```python
 # for beta in (0.0, 0.1):
-#     spec = RunSpec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
+#     spec = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
 #     cfg = dataclasses.replace(spec.config(budget), message_coef=beta)
 #     agent = train(cfg, progress=False).agent
 #     rates = {a: evaluate(agent, cfg, 500, ablate=a)["success_rate"] for a in ("none", "zero")}

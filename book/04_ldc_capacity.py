@@ -51,7 +51,6 @@
 import contextlib
 import math
 from collections import Counter
-from dataclasses import asdict
 from unittest import mock
 
 import numpy as np
@@ -59,17 +58,20 @@ import pandas as pd
 import torch
 from IPython.display import display
 
-import plancomm.train as train_module
+import plancomm.a2c as a2c_module
 from plancomm import paper, plots
+from plancomm.a2c import collect_rollout, train
 from plancomm.agents.common import Trunk, log_prob_entropy
 from plancomm.agents.ldc import LDCAgent, message_features, message_input_dim
 from plancomm.budgets import get_budget
+from plancomm.config import make_agent, seed_everything
 from plancomm.env import GridConfig
 from plancomm.experiments import (
     CAPACITY_COUNTS,
     CAPACITY_RANGES,
     TABLE6_SCHEMES,
     RunSpec,
+    load_result,
     registry,
 )
 from plancomm.paths import repo_root
@@ -81,9 +83,8 @@ from plancomm.results import (
     load_results,
     paper_results_dir,
 )
-from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.stats import bootstrap_ci
-from plancomm.train import Runner, collect_rollout, evaluate, make_agent, seed_everything, train
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -220,7 +221,7 @@ print(paper.TABLE_6_NOTES)
 # comparison:
 
 # %%
-random_rate = run_episodes(
+random_rate = play_episodes(
     RandomPolicy(seed=0), GridConfig(grid_size=6), budget.eval_episodes, seed=0
 ).success_rate
 init_rows = []
@@ -289,7 +290,7 @@ def run_live(k, m, seed, scheme="rolling", label=None, plain=True):
         before = init.set_index(["K", "M", "seed"]).loc[(k, m, seed), "greedy"]
     else:
         seed_everything(cfg.seed)
-        untrained = train_module.make_agent(cfg)  # (what `train` builds, patched or not)
+        untrained = a2c_module.make_agent(cfg)  # (what `train` builds, patched or not)
         before = evaluate(untrained, cfg, cfg.eval_episodes, greedy=True)["success_rate"]
     result = train(cfg, progress=False)
     label = label or f"K={k}, M={m}" + ("" if scheme == "rolling" else f", {scheme} scheme")
@@ -408,11 +409,10 @@ print(
 # %%
 paper_budget = get_budget("paper")
 expected = registry(paper_budget, only=["table6"])
-expected_specs = {spec.run_id: asdict(spec) for spec in expected}
 root = paper_results_dir()
 on_disk = load_results(root, "table6")
 # a run counts only if it has exactly the expected settings (the same test as `reproduce`)
-found = [r for r in on_disk if expected_specs.get(r["run_id"]) == r["spec"]]
+found = [r for spec in expected if (r := load_result(root, spec)) is not None]
 shown = root.relative_to(repo_root()) if root.is_relative_to(repo_root()) else root
 print(f"{len(found)} of {len(expected)} expected runs present in {shown}")
 if len(on_disk) > len(found):
@@ -569,8 +569,9 @@ for k in CAPACITY_RANGES:
             runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed)
             runner.reset()
             batch = collect_rollout(runner)
-            flat = {key: batch[key].flatten(0, 1) for key in
-                    ("stack", "received", "returns", "actions", "messages")}  # fmt: skip
+            flat = {key: getattr(batch.steps, key).flatten(0, 1)
+                    for key in ("stack", "received", "actions", "messages")}  # fmt: skip
+            flat["returns"] = batch.returns.flatten(0, 1)
             out = agent(flat["stack"], flat["received"])
             advantage = (flat["returns"] - out.value).detach()
             logp, _ = log_prob_entropy(out.action_logits, flat["actions"])
@@ -732,8 +733,9 @@ if have_runs:
 #   receiver hears only the first. The loss is the full model's; the input is the one-token
 #   model's.
 #
-# `train` builds its agent with `plancomm.train.make_agent(cfg)`; for these runs we swap that
-# function for one that builds the variant (with `unittest.mock.patch`, only for the call).
+# `train` builds its agent with `make_agent(cfg)` (the name `plancomm.a2c` imports from
+# `plancomm.config`); for these runs we swap that function for one that builds the variant
+# (with `unittest.mock.patch`, only for the call).
 
 
 # %%
@@ -768,11 +770,7 @@ class LearnsAllHearsOne(LDCAgent):
 def agent_class(cls):
     """Make ``train`` build ``cls`` instead of the standard agent."""
 
-    def build(cfg):
-        return cls(cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.layers,
-                   cfg.message_range, cfg.message_count)  # fmt: skip
-
-    with mock.patch.object(train_module, "make_agent", build):
+    with mock.patch.object(a2c_module, "make_agent", cls.from_config):
         yield
 
 
@@ -981,12 +979,13 @@ else:
 # is an empirical question; the code:
 #
 # ```python
+# import dataclasses
+#
 # for k, m in [(2, 1), (10, 4)]:
 #     for seed in range(budget.seeds):
 #         spec = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed, budget.capacity_env_steps,
 #                        k, m)
-#         cfg = spec.config(budget)
-#         cfg.message_entropy_coef = 0.01
+#         cfg = dataclasses.replace(spec.config(budget), message_entropy_coef=0.01)
 #         result = train(cfg, progress=False)
 #         print(k, m, seed, evaluate(result.agent, cfg, cfg.eval_episodes, greedy=True))
 # ```

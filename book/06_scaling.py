@@ -54,17 +54,17 @@ from matplotlib.ticker import PercentFormatter
 
 from plancomm import paper, plots
 from plancomm.budgets import BUDGETS, get_budget
+from plancomm.config import SCHEME_SETTINGS
 from plancomm.env import GridConfig
 from plancomm.experiments import (
-    SCHEME_SETTINGS,
     SETTINGS,
     TABLE5_MODELS,
     TABLE5_SETTINGS,
     TUNING_LRS,
-    RunSpec,
     registry,
     run_all,
     scripted_reference_table,
+    spec,
 )
 from plancomm.report import extra_rows, table_rows
 from plancomm.results import (
@@ -74,7 +74,7 @@ from plancomm.results import (
     load_results,
     paper_results_dir,
 )
-from plancomm.rollout import RandomPolicy, run_episodes
+from plancomm.rollout import RandomPolicy, play_episodes
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -108,9 +108,9 @@ references = scripted_reference_table(budget)
 rows = []
 for setting, refs in references.items():
     config = GridConfig(**SETTINGS[setting])
-    rnd = run_episodes(RandomPolicy(0), config, budget.eval_episodes, seed=0)
+    rnd = play_episodes(RandomPolicy(0), config, budget.eval_episodes, seed=0)
     rows.append({"setting": setting, "policy": "random", "success_rate": rnd.success_rate,
-                 "avg_steps": rnd.mean_steps_to_success})  # fmt: skip
+                 "avg_steps": rnd.avg_steps})  # fmt: skip
     for name, r in refs.items():
         rows.append({"setting": setting, "policy": name.replace("_", " "),
                      "success_rate": r["success_rate"], "avg_steps": r["avg_steps"]})  # fmt: skip
@@ -170,7 +170,7 @@ display(
 # ## 2. The experiment, live
 #
 # Each Table 5 run is one `RunSpec` of the registry: model x grid x update scheme x seed,
-# the same settings for every model (`experiments.SCHEME_SETTINGS`: the paper's end-of-episode
+# the same settings for every model (`config.SCHEME_SETTINGS`: the paper's end-of-episode
 # updates with 16 episodes per update and lr 3e-3, or rolling 20-step GAE updates over 64
 # environments with lr 1e-3, as chosen in Chapter 2). LDC sends one bit, Intention
 # Communication 8 symbols of 8 (Table 7). Here we train the three models on the $10 \times
@@ -178,12 +178,9 @@ display(
 
 # %%
 live_steps = budget.train_env_steps(10)
-live_specs = [
-    RunSpec("table5", model, s10, "rolling", 0, live_steps, *((8, 8) if model == "ic" else (2, 1)))
-    for model in TABLE5_MODELS
-]
+live_specs = [spec("table5", model, s10, "rolling", 0, live_steps) for model in TABLE5_MODELS]
 live_root = Path(tempfile.mkdtemp(prefix="plancomm-ch06-"))
-live = run_all(live_specs, budget, live_root, jobs=1)
+live = run_all(live_specs, budget, live_root, jobs=1).results
 live_eval = evaluations_frame(live)
 live_eval["model"] = live_eval["model"].map(NAMES)
 display(
@@ -589,8 +586,8 @@ if long_runs:
 # same settings for every model, the ordering no-comm < LDC < Intention Communication does not
 # appear at the Table 5 budget (everything is at the random level) and, in the one long seed,
 # LDC is within a few points of the no-comm agent (one seed each). The 15 x 15 grid is out of reach of every learner we ran
-# within the book's compute (one of the issue's probes needed a curriculum from 10 x 10 to
-# solve it, which we did not use: it would be a deviation for every model).
+# within the book's compute (one of our exploratory probes needed a curriculum from 10 x 10
+# to solve it, which we did not use: it would be a deviation for every model).
 #
 # ## Exercises
 #
@@ -603,7 +600,9 @@ if long_runs:
 # <details><summary>Solution</summary>
 #
 # ```python
-# from plancomm.train import load_run, Runner
+# from plancomm.rollout import Runner
+# from plancomm.runio import load_run
+#
 # agent, cfg = load_run(root / "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
 # runner = Runner(agent, cfg, 2000, seed=1, greedy=True)
 # runner.reset()
@@ -617,7 +616,7 @@ if long_runs:
 #     a, g = runner.core.agents, runner.core.goals
 #     on = (a.unsqueeze(2) == g.unsqueeze(1)).all(-1)   # (B, agent, goal)
 #     same_goal |= alive & (on[:, 0] & on[:, 1]).any(-1)
-#     alive &= ~rec["done"]
+#     alive &= ~rec.done
 # print("episodes with both agents on one goal at some step:", same_goal.float().mean().item())
 # print("agents that never saw a goal:", (~saw).float().mean().item())
 # ```
@@ -626,19 +625,18 @@ if long_runs:
 #
 # **Exercise 2.** The long runs of Figure 6 are one seed on the $10 \times 10$ grid. Are
 # they typical? Run two more seeds of each, and the same five runs on the $15 \times 15$
-# grid (the issue's probe found a no-comm learner stuck at the random level there through
-# 60M steps), and compare the curves with Figure 6.
+# grid (an exploratory probe of ours found a no-comm learner stuck at the random level there
+# through 60M steps), and compare the curves with Figure 6.
 #
 # <details><summary>Solution</summary>
 #
 # ```python
-# from plancomm.experiments import LONG_RUNS, MESSAGE_SPACE
+# from plancomm.experiments import LONG_RUNS
 # pb = BUDGETS["paper"]
-# specs = [RunSpec("long", m, setting, "rolling", seed, pb.long_env_steps, *MESSAGE_SPACE[m],
-#                  shuffle)
+# specs = [spec("long", m, setting, "rolling", seed, pb.long_env_steps, shuffle_goals=shuffle)
 #          for setting in TABLE5_SETTINGS for seed in (0, 1, 2) for m, shuffle in LONG_RUNS
 #          if (setting, seed) != (s10, 0)]   # that one is committed
-# more = run_all(specs, pb, Path("runs/long"), jobs=2)   # hours on 2 cores: IC dominates
+# more = run_all(specs, pb, Path("runs/long"), jobs=2).results   # hours on 2 cores: IC dominates
 # c = binned_curves(curves_frame(Path("runs/long"), more), by=("model", "setting"))
 # plots.plot_learning_curves(c, col="setting", hue="model")
 # ```
@@ -655,7 +653,7 @@ if long_runs:
 # Subclass `IntentionAgent` so its forward also returns a position head's output on the plan,
 # store the positions of the next $H$ steps with each transition (they are known at the end
 # of a rollout), and add `0.1 * mse` to `a2c_loss`'s loss; pass the agent to
-# `train.train(cfg, agent=MyAgent(...))`. Compare the greedy success with Figure 3's rolling
+# `a2c.train(cfg, agent=MyAgent(...))`. Compare the greedy success with Figure 3's rolling
 # dots. (We have not run this at the paper budget; it is an open question of this book.)
 #
 # </details>

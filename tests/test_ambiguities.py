@@ -8,8 +8,8 @@ import pytest
 
 from plancomm import paths
 from plancomm.ambiguities import AMBIGUITIES, by_key
+from plancomm.config import Config
 from plancomm.env.core import GridConfig
-from plancomm.train import Config
 
 
 def _resolves(setting: str) -> bool:

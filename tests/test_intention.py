@@ -5,9 +5,11 @@ import json
 import pytest
 import torch
 
+from plancomm.a2c import train
 from plancomm.agents.common import log_prob_entropy
 from plancomm.agents.intention import IntentionAgent
-from plancomm.train import Config, Runner, evaluate, make_agent, train
+from plancomm.config import Config, make_agent
+from plancomm.rollout import Runner, evaluate
 
 torch.set_num_threads(1)
 
@@ -43,7 +45,7 @@ def test_shapes_of_every_module():
     assert out.action_logits.shape == (6, 2, 5)
     assert out.value.shape == (6, 2)
     assert out.message_logits.shape == (6, 2, 8, 8)
-    assert out.replay["imagined"].shape == (6, 2, 3)
+    assert out.replay.shape == (6, 2, 3)
 
 
 def test_rollout_reuses_the_one_policy_head():
@@ -103,7 +105,7 @@ def test_the_batched_model_equals_the_equations_written_out_per_agent():
     x, m = inputs()
     imagined = torch.randint(0, 5, (6, 2, 3), generator=torch.Generator().manual_seed(4))
     with torch.no_grad():
-        out = a(x, m, imagined=imagined)
+        out = a(x, m, replay=imagined)
         logits, values, messages = reference_forward(a, x, m, imagined)
     torch.testing.assert_close(out.action_logits, logits)
     torch.testing.assert_close(out.value, values)
@@ -114,7 +116,7 @@ def test_straight_through_changes_gradients_not_values():
     x, m = inputs()
     imagined = torch.randint(0, 5, (6, 2, 3), generator=torch.Generator().manual_seed(4))
     a, b = agent(straight_through=True), agent(straight_through=False)
-    oa, ob = a(x, m, imagined=imagined), b(x, m, imagined=imagined)
+    oa, ob = a(x, m, replay=imagined), b(x, m, replay=imagined)
     torch.testing.assert_close(oa.message_logits, ob.message_logits)  # forward: the one-hot
     oa.message_logits.sum().backward()
     ob.message_logits.sum().backward()
@@ -127,7 +129,7 @@ def test_replaying_imagined_actions_reproduces_the_message_logits():
     x, m = inputs()
     g = torch.Generator().manual_seed(3)
     out = a(x, m, generator=g)
-    again = a(x, m, imagined=out.replay["imagined"])
+    again = a(x, m, replay=out.replay)
     torch.testing.assert_close(out.message_logits, again.message_logits)
 
 
@@ -153,10 +155,10 @@ def test_message_gradient_reaches_encoder_transition_and_policy(straight_through
 def test_agents_have_independent_weights():
     a = agent()
     x, m = inputs()
-    before = a(x, m, imagined=torch.zeros(6, 2, 3, dtype=torch.long))
+    before = a(x, m, replay=torch.zeros(6, 2, 3, dtype=torch.long))
     with torch.no_grad():
         a.encoder.linear.weight[0].add_(1.0)  # agent 0's encoder only
-    after = a(x, m, imagined=torch.zeros(6, 2, 3, dtype=torch.long))
+    after = a(x, m, replay=torch.zeros(6, 2, 3, dtype=torch.long))
     assert not torch.allclose(before.action_logits[:, 0], after.action_logits[:, 0])
     torch.testing.assert_close(before.action_logits[:, 1], after.action_logits[:, 1])
 
@@ -166,9 +168,9 @@ def test_message_timing_in_the_runner():
     runner = Runner(make_agent(cfg), cfg, 4, seed=0)
     runner.reset()
     records = [runner.step(autoreset=False) for _ in range(4)]
-    assert (records[0]["received"] == 0).all()
+    assert (records[0].received == 0).all()
     for t in range(3):
-        sent, heard = records[t]["messages"], records[t + 1]["received"]
+        sent, heard = records[t].messages, records[t + 1].received
         assert torch.equal(heard[:, 1], sent[:, 0]) and torch.equal(heard[:, 0], sent[:, 1])
 
 

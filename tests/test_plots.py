@@ -433,3 +433,60 @@ def test_capacity_figures_refuse_empty_data():
         plots.plot_capacity_scatter(empty.assign(message_bits=[]))
     with pytest.raises(ValueError):
         plots.plot_capacity_effects(empty)
+
+
+# ---------------------------------------------------------------------------- diagrams and style
+def _all_text(fig) -> str:
+    """Every text artist of ``fig`` (axes texts, titles, labels), joined."""
+    from matplotlib.text import Text
+
+    return "\n".join(t.get_text() for t in fig.findobj(Text))
+
+
+def _shape(**changes):
+    from types import SimpleNamespace
+
+    from plancomm.config import Config
+
+    fields = ("hidden", "layers", "frames", "horizon", "message_count", "message_range")
+    base = {f: getattr(Config(), f) for f in fields}
+    return SimpleNamespace(**(base | changes))
+
+
+def test_ldc_architecture_labels_follow_the_config():
+    default = _all_text(plots.plot_ldc_architecture())
+    assert "128" not in default and "last 4 frames" in default and "2 × 64" in default
+    wide = _all_text(plots.plot_ldc_architecture(cfg=_shape(hidden=128, layers=3, frames=6)))
+    assert "3 × 128" in wide and "last 6 frames" in wide and "last 4 frames" not in wide
+    assert "64" not in wide
+    tokens = _all_text(plots.plot_ldc_architecture(cfg=_shape(message_range=4, message_count=3)))
+    assert "sigmoid" not in tokens and "3 × softmax (4)" in tokens and "heard 3 tokens" in tokens
+    assert "sigmoid" in default and "heard bit" in default
+
+
+def test_ic_architecture_labels_follow_the_config_and_keywords_override_it():
+    from plancomm.config import Config
+
+    default = _all_text(plots.plot_ic_architecture())
+    assert "128" not in default and "$H = 3$" in default and "last 4 frames" in default
+    assert "8 × 8 logits" in default  # IC's own message space, not Config's single bit
+    cfg = _shape(hidden=128, frames=6, horizon=2, message_count=4, message_range=5)
+    text = _all_text(plots.plot_ic_architecture(cfg=cfg))
+    assert "128 → 128 → 5 logits" in text and "2 × 128" in text and "64" not in text
+    assert "last 6 frames" in text and "$H = 2$" in text and "$z_{t+3}^{(i)}$" not in text
+    assert "4 × 5 logits" in text and "of 0..4" in text
+    mixed = _all_text(plots.plot_ic_architecture(horizon=4, n_sym=3, cfg=cfg))
+    assert "$H = 4$" in mixed and "4 × 3 logits" in mixed and "128" in mixed
+    real = Config(model="ic", hidden=32, horizon=5)
+    assert "$H = 5$" in _all_text(plots.plot_ic_architecture(cfg=real))
+
+
+def test_model_order_and_colours_cover_every_model():
+    from plancomm.names import MODELS
+
+    assert set(plots.MODEL_ORDER) == set(MODELS) and len(plots.MODEL_ORDER) == len(MODELS)
+    assert set(plots.MODEL_COLORS) == set(MODELS)
+    assert len(set(plots.MODEL_COLORS.values())) == len(MODELS)  # distinguishable
+    by_name = plots.model_palette(paper.MODEL_NAMES)
+    assert list(by_name) == [paper.MODEL_NAMES[m] for m in plots.MODEL_ORDER]
+    assert list(by_name.values()) == [plots.MODEL_COLORS[m] for m in plots.MODEL_ORDER]

@@ -83,7 +83,7 @@ def test_killed_reproduce_resumes_and_ends_with_the_same_summary(tmp_path, refer
     assert not (out / "summary.json").exists()
     # every run folder that exists is complete: finished runs have all their files
     for result in done:
-        assert {"config.json", "metrics.csv", "eval.json"} <= {
+        assert {"config.json", "metrics.csv", "result.json"} <= {
             p.name for p in result.parent.iterdir()
         }
     stamps = {p: p.stat().st_mtime_ns for p in done}
@@ -128,7 +128,7 @@ def test_table5_registry_covers_the_showdown():
     assert len(specs) == 3 * 2 * 2 * 5  # models x grids x schemes x seeds
     assert all(s.shuffle_goals for s in specs)  # the paper's setting
     assert {(s.model, s.message_range, s.message_count) for s in specs} == {
-        ("nocomm", 2, 1), ("ldc", 2, 1), ("ic", 8, 8),
+        ("nocomm", None, None), ("ldc", 2, 1), ("ic", 8, 8),
     }  # fmt: skip
     assert len({s.run_id for s in specs}) == len(specs)
     long = registry(get_budget("paper"), ["long"])

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from plancomm.env import GridConfig, GridCore
-from plancomm.rollout import run_episodes
+from plancomm.rollout import play_episodes
 from plancomm.scripted import (
     OraclePolicy,
     ScriptedNoCommPolicy,
@@ -248,9 +248,9 @@ def test_same_seed_same_numbers():
 def test_a_reused_policy_forgets_the_last_episode(make):
     config = GridConfig(grid_size=10, vision_range=2)
     policy = make()
-    run_episodes(policy, config, 128, seed=1)
-    again = run_episodes(policy, config, 128, seed=2)
-    fresh = run_episodes(make(), config, 128, seed=2)
+    play_episodes(policy, config, 128, seed=1)
+    again = play_episodes(policy, config, 128, seed=2)
+    fresh = play_episodes(make(), config, 128, seed=2)
     assert (again.length == fresh.length).all() and (again.success == fresh.success).all()
 
 

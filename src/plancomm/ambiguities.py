@@ -92,7 +92,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "lr 1e-3 (Table 7)",
         "both: `episode` (Monte-Carlo returns, 16 episodes per update, lr 3e-3) and "
         "`rolling` (64 envs x 20-step GAE(0.95), lr 1e-3), the same for every model",
-        "experiments.SCHEME_SETTINGS",
+        "config.SCHEME_SETTINGS",
         "the literal one episode per update with lr 1e-3",
         "the literal reading barely moves the policy at our budgets: 27.5% sampled success "
         "after 300k steps on 6x6 (one seed); 16 episodes with lr 1e-3 gave 31% / 9.9% "
@@ -127,7 +127,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "Sec. 3.3",
         "lr = lr_0 (1 - e / E_total), e counted in episodes",
         "progress counted in environment steps (the budget is fixed in steps)",
-        "train.linear_lr",
+        "a2c.linear_lr",
         "episodes",
         "not measured",
         "02",

@@ -11,7 +11,8 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from .env.core import NUM_ACTIONS, GridConfig, GridCore
+from .env.core import GridConfig, GridCore
+from .names import NUM_ACTIONS
 from .env.pettingzoo import GridWorldParallelEnv
 
 BATCH_SIZES = (1, 64, 1024, 8192)
@@ -130,22 +131,19 @@ def format_table(result: dict) -> str:
 
 
 def _train_config(config: GridConfig, num_envs: int, model: str = "ldc"):
-    from .train import Config
+    from .config import Config
 
-    k, m = (8, 8) if model == "ic" else (2, 1)  # the paper's message spaces
-    return Config(
-        model=model, grid_size=config.grid_size, vision_range=config.vision_range,
-        max_cycles=config.max_cycles, obs_encoding=config.obs_encoding, scheme="episode",
-        num_envs=num_envs, message_range=k, message_count=m,
-    )  # fmt: skip
+    return Config(**dataclasses.asdict(config), model=model, scheme="episode", num_envs=num_envs)
 
 
 def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float:
     """Agent-steps per second of LDC trained the way a PettingZoo tutorial would: the
     ParallelEnv stepped one environment at a time, batch-1 forward passes, and the paper's
     update at the end of every episode (the same loss as the batched trainer)."""
+    from .a2c import Batch, a2c_loss, discounted_returns
     from .agents.common import FrameStack, sample_categorical
-    from .train import a2c_loss, discounted_returns, make_agent
+    from .config import make_agent
+    from .rollout import Transition, stack_transitions
 
     cfg = _train_config(config, 1)
     torch.manual_seed(seed)
@@ -162,7 +160,7 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
         stack = FrameStack(1, config.obs_dim, cfg.frames, torch.device("cpu"))
         stack.reset(torch.as_tensor(np.stack([obs["agent_0"], obs["agent_1"]]))[None])
         heard = torch.zeros(1, 2, 1, dtype=torch.long)
-        records: list[dict] = []
+        records: list[Transition] = []
         while env.agents:
             with torch.no_grad():
                 out = agent(stack.buffer, heard)
@@ -171,18 +169,17 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
             obs, rewards, _, _, _ = env.step(
                 {"agent_0": int(actions[0, 0]), "agent_1": int(actions[0, 1])}
             )
-            records.append({
-                "stack": stack.buffer, "received": heard, "actions": actions,
-                "messages": messages, "reward": torch.tensor([rewards["agent_0"]]),
-            })  # fmt: skip
+            records.append(Transition(
+                stack.buffer, heard, actions, messages, None, out.value,
+                torch.tensor([rewards["agent_0"]]), torch.zeros(1, dtype=torch.bool),
+                torch.zeros(1, dtype=torch.bool),
+            ))  # fmt: skip
             stack.push(torch.as_tensor(np.stack([obs["agent_0"], obs["agent_1"]]))[None])
             heard = messages.flip(1)
-        batch = {k: torch.stack([r[k] for r in records]) for k in records[0]}
-        batch["valid"] = torch.ones(len(records), 1, dtype=torch.bool)
-        batch["returns"] = (
-            discounted_returns(batch["reward"], batch["valid"].float(), cfg.gamma)
-            .unsqueeze(-1).expand(-1, -1, 2)
-        )  # fmt: skip
+        steps = stack_transitions(records)
+        valid = torch.ones(len(records), 1, dtype=torch.bool)
+        returns = discounted_returns(steps.reward, valid.float(), cfg.gamma)
+        batch = Batch(steps, valid, returns.unsqueeze(-1).expand(-1, -1, 2))
         loss, _, _ = a2c_loss(agent, batch, cfg)
         opt.zero_grad()
         loss.backward()
@@ -198,7 +195,9 @@ def bench_train_batched(
     """Env-steps per second of the same agent and update on the batched core: ``num_envs``
     episodes in lockstep per update (the ``episode`` scheme), updates included. ``model``
     is ``ldc`` (1 bit) or ``ic`` (Intention Communication, 8 x 8 symbols)."""
-    from .train import Runner, a2c_loss, collect_episodes, make_agent
+    from .a2c import a2c_loss, collect_episodes
+    from .config import make_agent
+    from .rollout import Runner
 
     cfg = _train_config(config, num_envs, model)
     torch.manual_seed(seed)
@@ -212,6 +211,6 @@ def bench_train_batched(
         opt.zero_grad()
         loss.backward()
         opt.step()
-        return int(batch["valid"].sum())
+        return int(batch.valid.sum())
 
     return _timed(one_update, seconds, warmup=1)

@@ -4,11 +4,17 @@ functions the notebooks call too."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
+import types
+import typing
 from collections.abc import Sequence
 
 from . import __version__
+
+#: The settings a ``--budget`` preset fills in for ``train`` (the defaults stay Config's).
+BUDGET_PRESET = ("total_env_steps", "eval_episodes")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,17 +32,6 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
-def _vision(text: str) -> int | None:
-    if text.lower() in ("none", "full"):
-        return None
-    try:
-        return _non_negative_int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"must be an int >= 0 or 'none' (fully observable), got {text!r}"
-        ) from None
-
-
 def _positive_float(text: str) -> float:
     value = float(text)
     if not 0 < value < float("inf"):
@@ -44,26 +39,68 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The command line: ``train``, ``evaluate``, ``bench``, ``demo`` and ``book``."""
+def _value_parser(kind: type, optional: bool):
+    """A parser of one flag's text: ``kind`` (int, float or str), and ``none`` (or ``full``,
+    for a vision range) for None where the field allows it."""
+
+    def parse(text: str):
+        if optional and text.lower() in ("none", "full"):
+            return None
+        try:
+            return kind(text)
+        except ValueError:
+            extra = " or 'none'" if optional else ""
+            raise argparse.ArgumentTypeError(
+                f"must be {'an int' if kind is int else 'a number'}{extra}, got {text!r}"
+            ) from None
+
+    parse.__name__ = kind.__name__  # argparse names the type in its messages
+    return parse
+
+
+def add_dataclass_arguments(
+    parser: argparse.ArgumentParser, cls: type, defaults: dict | None = None
+) -> None:
+    """One flag per field of the dataclass ``cls`` (``--grid-size`` for ``grid_size``), with the
+    field's type, choices, default (or ``defaults``' override) and docstring as its help; a
+    bool field is a ``--x / --no-x`` pair. Generated, so the flags cannot drift from ``cls``."""
+    from .config import CHOICES, field_docs
+
+    docs, hints = field_docs(cls), typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        default = (defaults or {}).get(f.name, f.default)
+        hint = hints[f.name]
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        optional = typing.get_origin(hint) in (typing.Union, types.UnionType)
+        kind = args[0] if optional else hint
+        choices = CHOICES.get(f.name)
+        if typing.get_origin(kind) is typing.Literal:
+            choices, kind = typing.get_args(kind), str
+        flag = "--" + f.name.replace("_", "-")
+        text = f"{docs.get(f.name, '')} (default: {default})".replace("%", "%%")
+        if kind is bool:
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default,
+                                help=text)  # fmt: skip
+        else:
+            parser.add_argument(flag, type=_value_parser(kind, optional), default=default,
+                                choices=choices, help=text)  # fmt: skip
+
+
+def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
+    """The command line: ``train``, ``evaluate``, ``bench``, ``demo``, ``reproduce`` and
+    ``book``; ``train``'s flags are generated from :class:`~plancomm.config.Config`."""
+    from .config import Config
+    from .env.core import GridConfig
+    from .names import ABLATIONS
+    from .rollout import EVAL_SEED
+
     parser = _Parser(prog="plancomm", description=__doc__)
     parser.add_argument("--version", action="version", version=f"plancomm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    board = {"grid_size": 10, "vision_range": 2}  # bench and demo: Table 5's 10 x 10 grid
 
-    def env_args(grid_size: int, vision_range: int | None) -> argparse.ArgumentParser:
-        # A fresh parent per command: argparse shares a parent's actions between the
-        # commands that use it, so one command's defaults would leak into another's.
-        parent = _Parser(add_help=False)
-        parent.add_argument("--grid-size", type=int, default=grid_size, help="X of the X x X grid")
-        parent.add_argument(
-            "--vision-range", type=_vision, default=vision_range,
-            help="int >= 0, or 'none' for full view",
-        )  # fmt: skip
-        return parent
-
-    bench = sub.add_parser(
-        "bench", parents=[env_args(10, 2)], help="measure environment throughput"
-    )
+    bench = sub.add_parser("bench", help="measure environment and training throughput")
+    add_dataclass_arguments(bench, GridConfig, board)
     bench.add_argument("--json", action="store_true", help="end with one JSON line")
     bench.add_argument(
         "--seconds", type=_positive_float, default=None,
@@ -71,50 +108,42 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     bench.add_argument("--budget", default=None, help="smoke, quick or paper")
 
-    demo = sub.add_parser("demo", parents=[env_args(10, 2)], help="play and print one episode")
+    demo = sub.add_parser("demo", help="play and print one episode")
+    add_dataclass_arguments(demo, GridConfig, board)
     demo.add_argument("--policy", choices=("random", "oracle"), default="oracle")
     demo.add_argument("--seed", type=_non_negative_int, default=0)
     demo.add_argument("--episodes", type=int, default=1000, help="episodes for the summary")
-    train = sub.add_parser("train", parents=[env_args(6, None)], help="train one agent with A2C")
-    train.add_argument("--model", required=True, choices=("nocomm", "ldc", "ic"))
-    train.add_argument("--budget", default=None, help="smoke, quick or paper (default quick)")
-    train.add_argument("--seed", type=_non_negative_int, default=0)
+
+    train = sub.add_parser("train", help="train one agent with A2C (flags: every Config field)")
+    add_dataclass_arguments(train, Config, train_defaults)
     train.add_argument(
-        "--num-envs", type=int, default=None,
-        help="B, environments per step (default: the scheme's setting in the book)",
+        "--budget", default=None,
+        help=f"smoke, quick or paper: take {' and '.join(BUDGET_PRESET)} from that budget "
+        "(default: Config's)",
     )  # fmt: skip
-    train.add_argument("--scheme", choices=("episode", "rolling"), default="rolling")
-    train.add_argument("--steps", type=int, default=None, help="env steps (default: budget's)")
-    train.add_argument(
-        "--message-range", type=int, default=None,
-        help="K symbols per token (default: 2 for ldc, 8 for ic)",
-    )  # fmt: skip
-    train.add_argument(
-        "--message-count", type=int, default=None,
-        help="M tokens per step (default: 1 for ldc, 8 for ic)",
-    )  # fmt: skip
-    train.add_argument("--obs-encoding", choices=("relative", "absolute"), default="relative")
-    train.add_argument("--no-shuffle-goals", action="store_true", help="fixed goal order")
     train.add_argument("--out", required=True, help="run directory to write")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
 
     evaluate = sub.add_parser("evaluate", help="evaluate a trained run")
     evaluate.add_argument("--run", required=True, help="run directory written by train")
     evaluate.add_argument("--episodes", type=int, default=1000)
-    evaluate.add_argument("--ablate", choices=("none", "zero", "one", "shuffle", "random"),
-                          default="none")  # fmt: skip
-    evaluate.add_argument("--seed", type=_non_negative_int, default=12345)
+    evaluate.add_argument("--ablate", choices=ABLATIONS, default="none")
+    evaluate.add_argument("--seed", type=_non_negative_int, default=EVAL_SEED)
 
     repro = sub.add_parser("reproduce", help="run the paper's experiments, resumably")
     repro.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
     repro.add_argument(
         "--only", default=None,
         help="comma-separated tables: table1, ..., table6 (tables 1-2 come from table3's "
-        "runs) and baseline (default: all)",
+        "runs), baseline, long, tuning (default: all)",
     )  # fmt: skip
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
     repro.add_argument("--out", default=None, help="results folder (default runs/<budget>)")
+    repro.add_argument(
+        "--wait", action="store_true",
+        help="if another reproduce holds --out, wait for it instead of exiting",
+    )  # fmt: skip
     repro.add_argument(
         "--update-readme", action="store_true",
         help="write the paper-vs-ours table into README.md between its results markers",
@@ -126,6 +155,26 @@ def build_parser() -> argparse.ArgumentParser:
         "--only", default=None, help="comma-separated chapter numbers, e.g. 00,01 (default all)"
     )
     return parser
+
+
+def _budget_preset(argv: Sequence[str]) -> dict:
+    """``train --budget NAME``'s defaults: the budget's training length (for the grid given)
+    and evaluation episodes; without ``--budget``, none (Config's defaults stand)."""
+    if not argv or argv[0] != "train":
+        return {}
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--budget", default=None)
+    pre.add_argument("--grid-size", type=int, default=None)
+    known, _ = pre.parse_known_args(argv[1:])
+    if known.budget is None:
+        return {}
+    from .budgets import get_budget
+    from .config import Config
+
+    budget = get_budget(known.budget)
+    grid = known.grid_size if known.grid_size is not None else Config.grid_size
+    return {"total_env_steps": budget.train_env_steps(grid),
+            "eval_episodes": budget.agent_eval_episodes}  # fmt: skip
 
 
 def _book(args: argparse.Namespace) -> None:
@@ -153,35 +202,13 @@ def _train(args: argparse.Namespace) -> None:
 
     import torch
 
-    from .budgets import get_budget
-    from .experiments import SCHEME_SETTINGS
-    from .train import Config, evaluate, save_run, train
+    from .a2c import train
+    from .config import Config
+    from .rollout import evaluate
+    from .runio import save_run
 
-    budget = get_budget(args.budget)
     torch.set_num_threads(1)
-    scheme = dict(SCHEME_SETTINGS[args.scheme])  # the book's settings for this scheme
-    if args.num_envs is not None:
-        scheme["num_envs"] = args.num_envs
-    cfg = Config(
-        model=args.model,
-        grid_size=args.grid_size,
-        vision_range=args.vision_range,
-        obs_encoding=args.obs_encoding,
-        shuffle_goals=not args.no_shuffle_goals,
-        scheme=args.scheme,
-        total_env_steps=args.steps
-        if args.steps is not None
-        else budget.train_env_steps(args.grid_size),
-        message_range=(8 if args.model == "ic" else 2)
-        if args.message_range is None
-        else args.message_range,
-        message_count=(8 if args.model == "ic" else 1)
-        if args.message_count is None
-        else args.message_count,
-        seed=args.seed,
-        eval_episodes=budget.agent_eval_episodes,
-        **scheme,
-    )
+    cfg = Config(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Config)})
     result = train(cfg, progress=not args.quiet)
     evaluation = {
         "sampled": evaluate(result.agent, cfg, cfg.eval_episodes),
@@ -198,7 +225,8 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _evaluate(args: argparse.Namespace) -> None:
-    from .train import evaluate, load_run
+    from .rollout import evaluate
+    from .runio import load_run
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
@@ -226,10 +254,12 @@ def _reproduce(args: argparse.Namespace) -> None:
         from .paths import repo_root
 
         readme = repo_root() / "README.md"
-    report = reproduce(args.budget, names, args.seeds, args.jobs, args.out, readme)
+    report = reproduce(args.budget, names, args.seeds, args.jobs, args.out, readme,
+                       wait=args.wait)  # fmt: skip
     c = report["compute"]
     print(f"{c['runs']} runs in {args.out or 'runs/' + report['budget']} "
-          f"({c['this_call_wall_s']:.0f} s this call)")  # fmt: skip
+          f"({c['this_call_wall_s']:.0f} s this call, {c['damaged_runs_redone']} damaged runs "
+          "redone)")  # fmt: skip
     for r in report["rows"]:
         print(
             f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<17} {r['model']:<6} "
@@ -243,7 +273,7 @@ def _bench(args: argparse.Namespace) -> None:
     from .budgets import get_budget
     from .env.core import GridConfig
 
-    config = GridConfig(grid_size=args.grid_size, vision_range=args.vision_range)
+    config = GridConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(GridConfig)})
     seconds = args.seconds if args.seconds is not None else get_budget(args.budget).bench_seconds
     result = run_benchmarks(config, seconds=seconds)
     print(format_table(result))
@@ -254,14 +284,14 @@ def _bench(args: argparse.Namespace) -> None:
 def _demo(args: argparse.Namespace) -> None:
     from .env import parallel_env
     from .env.core import GridConfig
-    from .rollout import RandomPolicy, run_episodes
+    from .rollout import RandomPolicy, play_episodes
     from .scripted import OraclePolicy
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
-    config = GridConfig(grid_size=args.grid_size, vision_range=args.vision_range)
+    config = GridConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(GridConfig)})
     make_policy = {"random": lambda: RandomPolicy(args.seed), "oracle": OraclePolicy}[args.policy]
-    env = parallel_env(grid_size=args.grid_size, vision_range=args.vision_range, render_mode="ansi")
+    env = parallel_env(**dataclasses.asdict(config), render_mode="ansi")
     env.reset(seed=args.seed)
     policy = make_policy()
     print(f"step 0\n{env.render()}\n")
@@ -273,18 +303,23 @@ def _demo(args: argparse.Namespace) -> None:
         reward += rewards["agent_0"]
         if step <= 30 or not env.agents:
             print(f"step {step}, reward {rewards['agent_0']:+.2f}\n{env.render()}\n")
-    stats = run_episodes(make_policy(), config, args.episodes, seed=args.seed)
+    trace = play_episodes(make_policy(), config, args.episodes, seed=args.seed)
     print(
         f"{args.policy} policy over {args.episodes} episodes: success rate "
-        f"{stats.success_rate:.1%}, mean steps to success {stats.mean_steps_to_success:.2f}, "
-        f"mean return {stats.ret.mean():+.3f}"
+        f"{trace.success_rate:.1%}, mean steps to success {trace.avg_steps:.2f}, "
+        f"mean return {trace.ret.mean():+.3f}"
     )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (2 for bad input)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        preset = _budget_preset(argv)
+    except ValueError as err:
+        print(f"plancomm {argv[0]}: error: {err}", file=sys.stderr)
+        return 2
+    args = build_parser(preset).parse_args(argv)
     try:
         {
             "bench": _bench,
@@ -296,6 +331,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         }[args.command](args)
     except ValueError as err:
         print(f"plancomm {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:  # a write that failed mid-way: finished runs are kept
+        where = f" ({err.filename})" if err.filename else ""
+        print(f"plancomm {args.command}: error: {err.strerror or err}{where}; finished runs "
+              "are kept, run the same command again to resume", file=sys.stderr)  # fmt: skip
         return 2
     return 0
 

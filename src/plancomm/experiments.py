@@ -1,8 +1,10 @@
-"""The registry of the paper's experiments and a resumable runner for them.
+"""The registry of the paper's experiments, as data, and a resumable runner for them.
 
-Each experiment is a list of :class:`RunSpec` (one model x setting x scheme x seed). A run
-trains one agent, evaluates it under every condition the tables need, and writes its folder
-``ROOT/<run_id>/`` atomically (written under a temporary name, then renamed), so an
+Each experiment is an :class:`Experiment` record: the run specs it trains at a budget (one
+:class:`RunSpec` per model x setting x scheme x seed), the evaluations each run needs, which
+runs keep their weights, and the table names ``reproduce --only`` accepts for it. The runner
+reads the record and never asks which experiment it runs. A run trains one agent, evaluates it
+under every condition of its record, and writes its folder ``ROOT/<run_id>/`` atomically, so an
 interrupted sweep resumes by skipping finished folders and results never depend on ``--jobs``.
 """
 
@@ -10,22 +12,17 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import os
 import shutil
-import tempfile
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .budgets import Budget
+from .names import MESSAGE_SPACE, MODELS, SCHEMES, talks
 
-#: Settings of the two update schemes, the same for every model (see book chapter 02).
-SCHEME_SETTINGS: dict[str, dict] = {
-    "episode": {"num_envs": 16, "lr": 3e-3},
-    "rolling": {"num_envs": 64, "rollout_steps": 20, "gae_lambda": 0.95, "lr": 1e-3},
-}
+#: The grids of the paper's experiments.
 SETTINGS: dict[str, dict] = {
     "6x6 FO": {"grid_size": 6, "vision_range": None},
     "6x6 PO vision 3": {"grid_size": 6, "vision_range": 3},
@@ -35,15 +32,12 @@ SETTINGS: dict[str, dict] = {
 #: Table 6's grid: symbols per token K (message range 0..K-1) x tokens per step M.
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
-EXPERIMENTS = ("baseline", "table3", "table4", "table5", "table6", "long", "tuning")
-#: What ``reproduce`` runs without ``--only``: everything.
-DEFAULT_EXPERIMENTS = EXPERIMENTS
 #: A learning-rate probe for Table 5's episode scheme, the same for every model (one seed,
 #: 10 x 10, the paper budget's length): the paper's lr_0 = 1e-3 beside the scheme's 3e-3
-#: (Table 5's seed 0). A wider search did not fit this book's compute (see chapter 06).
+#: (Table 5's seed 0).
 TUNING_LRS: dict[str, tuple[float, ...]] = {"episode": (1e-3,)}
 #: Table 5, the scaling showdown: every model on both partially observable large grids.
-TABLE5_MODELS = ("nocomm", "ldc", "ic")
+TABLE5_MODELS = MODELS
 TABLE5_SETTINGS = ("10x10 PO vision 2", "15x15 PO vision 2")
 #: Beyond Table 5: longer runs (``Budget.long_env_steps``) on the 10 x 10 grid under the
 #: rolling scheme, every model with the paper's goal-order shuffle and no-comm and IC also
@@ -52,13 +46,13 @@ LONG_RUNS = (
     ("nocomm", True), ("ldc", True), ("ic", True), ("nocomm", False), ("ic", False),
 )  # fmt: skip
 LONG_SEEDS = 1
-#: Message spaces: LDC's single bit (Table 7) and Intention Communication's 8 x 8 symbols.
-MESSAGE_SPACE = {"nocomm": (2, 1), "ldc": (2, 1), "ic": (8, 8)}
 #: The capacity sweep runs under the rolling scheme only: 20 message spaces x seeds is the
 #: largest sweep of the book, and the episode scheme does not train even the 1-bit model
 #: within the sweep's budget (book chapter 04 shows the measurement behind this choice).
 TABLE6_SCHEMES = ("rolling",)
-#: (mode, ablation) pairs evaluated for every run that talks; no-comm runs need only "none".
+#: (mode, ablation) pairs evaluated for every run: a silent team needs only the plain modes.
+PLAIN_CONDITIONS = (("sampled", "none"), ("greedy", "none"))
+#: ... a talking team of Tables 3-4 also every ablation.
 EVAL_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "zero"), ("greedy", "zero"),
     ("sampled", "one"), ("sampled", "shuffle"), ("sampled", "random"),
@@ -80,167 +74,169 @@ class RunSpec:
     scheme: str
     seed: int
     env_steps: int
-    message_range: int = 2
-    message_count: int = 1
+    message_range: int | None = None
+    """K; None for a model that does not talk."""
+    message_count: int | None = None
+    """M; None for a model that does not talk."""
     shuffle_goals: bool = True
     lr: float | None = None
-    """None: the scheme's learning rate (``SCHEME_SETTINGS``); set by the tuning sweep."""
+    """None: the scheme's learning rate (``config.SCHEME_SETTINGS``); set by the tuning sweep."""
 
     @property
     def run_id(self) -> str:
         """A folder name unique to the run, e.g. ``table3/ldc_6x6-FO_rolling_K2M1/seed0``."""
         setting = self.setting.replace(" ", "-")
-        msg = f"_K{self.message_range}M{self.message_count}" if self.model == "ldc" else ""
+        msg = "" if self.message_range is None else f"_K{self.message_range}M{self.message_count}"
         order = "" if self.shuffle_goals else "_fixed-order"
         lr = "" if self.lr is None else f"_lr{self.lr:g}"
         name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}"
         return f"{self.experiment}/{name}/seed{self.seed}"
 
     def config(self, budget: Budget):
-        """The training :class:`~plancomm.train.Config` of this run."""
-        from .train import Config
+        """The training :class:`~plancomm.config.Config` of this run."""
+        from .config import Config
 
-        scheme = dict(SCHEME_SETTINGS[self.scheme])
-        if self.lr is not None:
-            scheme["lr"] = self.lr
         return Config(
-            model=self.model,
-            scheme=self.scheme,
-            total_env_steps=self.env_steps,
-            message_range=self.message_range,
-            message_count=self.message_count,
-            seed=self.seed,
-            shuffle_goals=self.shuffle_goals,
-            eval_episodes=budget.agent_eval_episodes,
-            **SETTINGS[self.setting],
-            **scheme,
-        )
+            model=self.model, scheme=self.scheme, total_env_steps=self.env_steps,
+            message_range=self.message_range, message_count=self.message_count,
+            seed=self.seed, shuffle_goals=self.shuffle_goals, lr=self.lr,
+            eval_episodes=budget.agent_eval_episodes, **SETTINGS[self.setting],
+        )  # fmt: skip
 
 
-#: What ``reproduce --only`` accepts: the paper's tables (Tables 1-2 come from Table 3's runs)
-#: and the no-communication baseline of the 6 x 6 chapters.
-TABLE_EXPERIMENTS = {
-    "table1": "table3", "table2": "table3", "table3": "table3", "table4": "table4",
-    "table5": "table5", "table6": "table6", "baseline": "baseline", "long": "long",
-    "tuning": "tuning",
+def spec(experiment: str, model: str, setting: str, scheme: str, seed: int, steps: int,
+         space: tuple[int, int] | None = None, **kw) -> RunSpec:  # fmt: skip
+    """A :class:`RunSpec` with the model's default message space unless ``space`` is given."""
+    k, m = space or MESSAGE_SPACE[model] or (None, None)
+    return RunSpec(experiment, model, setting, scheme, seed, steps, k, m, **kw)
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment of the registry, as data: what it trains and how the runner treats it."""
+
+    name: str
+    """The folder under the results root and the key of :data:`EXPERIMENTS`."""
+    summary: str
+    """What it measures, in a line."""
+    runs: Callable[[Budget, int], list[RunSpec]]
+    """Its run specs at a budget with a number of seeds."""
+    conditions: tuple[tuple[str, str], ...] = EVAL_CONDITIONS
+    """(mode, ablation) evaluations of a talking run (a silent one gets the plain modes)."""
+    keep_checkpoint: Callable[[RunSpec], bool] = lambda s: s.seed == 0
+    """Which runs keep their weights (the rest keep curves and evaluations only, so the
+    committed results stay small)."""
+    evaluate_untrained: bool = False
+    """Also evaluate the untrained policy (greedy): Table 6's "> 1%" criterion needs it."""
+    tables: tuple[str, ...] = ()
+    """Names ``reproduce --only`` accepts for it (the paper's tables it feeds)."""
+    scripted_references: bool = False
+    """Whether its summary needs the scripted floor and ceiling (Table 5's settings)."""
+
+
+def _simple(name: str, model: str, settings: tuple[str, ...]):
+    def runs(budget: Budget, seeds: int) -> list[RunSpec]:
+        steps = budget.train_env_steps(6)
+        return [spec(name, model, setting, scheme, seed, steps)
+                for scheme in SCHEMES for seed in range(seeds) for setting in settings]  # fmt: skip
+
+    return runs
+
+
+def _table5(budget: Budget, seeds: int) -> list[RunSpec]:
+    return [
+        spec("table5", model, setting, scheme, seed,
+             budget.train_env_steps(SETTINGS[setting]["grid_size"]))
+        for scheme in SCHEMES for seed in range(seeds) for setting in TABLE5_SETTINGS
+        for model in TABLE5_MODELS
+    ]  # fmt: skip
+
+
+def _table6(budget: Budget, seeds: int) -> list[RunSpec]:
+    return [
+        spec("table6", "ldc", "6x6 FO", scheme, seed, budget.capacity_env_steps, (k, m))
+        for scheme in TABLE6_SCHEMES for seed in range(seeds)
+        for k in CAPACITY_RANGES for m in CAPACITY_COUNTS
+    ]  # fmt: skip
+
+
+def _long(budget: Budget, seeds: int) -> list[RunSpec]:
+    return [
+        spec("long", model, TABLE5_SETTINGS[0], "rolling", seed, budget.long_env_steps,
+             shuffle_goals=shuffle)
+        for seed in range(LONG_SEEDS) for model, shuffle in LONG_RUNS
+    ]  # fmt: skip
+
+
+def _tuning(budget: Budget, seeds: int) -> list[RunSpec]:
+    steps = budget.train_env_steps(SETTINGS[TABLE5_SETTINGS[0]]["grid_size"])
+    return [
+        spec("tuning", model, TABLE5_SETTINGS[0], scheme, 0, steps, lr=lr)
+        for scheme, lrs in TUNING_LRS.items() for lr in lrs for model in TABLE5_MODELS
+    ]  # fmt: skip
+
+
+# region: registry
+EXPERIMENTS: dict[str, Experiment] = {
+    e.name: e
+    for e in (
+        Experiment("baseline", "no-communication baseline of the 6 x 6 chapters",
+                   _simple("baseline", "nocomm", ("6x6 FO", "6x6 PO vision 3")),
+                   tables=("baseline",)),
+        Experiment("table3", "LDC on 6 x 6 fully observable: Tables 1-3",
+                   _simple("table3", "ldc", ("6x6 FO",)),
+                   keep_checkpoint=lambda s: True, tables=("table1", "table2", "table3")),
+        Experiment("table4", "LDC on 6 x 6 vision 3: Table 4",
+                   _simple("table4", "ldc", ("6x6 PO vision 3",)),
+                   keep_checkpoint=lambda s: True, tables=("table4",)),
+        Experiment("table5", "the scaling showdown: every model on 10 x 10 and 15 x 15",
+                   _table5, TABLE5_CONDITIONS, tables=("table5",), scripted_references=True),
+        Experiment("table6", "LDC's message capacity: 20 message spaces", _table6,
+                   PLAIN_CONDITIONS, evaluate_untrained=True, tables=("table6",)),
+        Experiment("long", "beyond Table 5: four times the steps, 10 x 10, one seed", _long,
+                   TABLE5_CONDITIONS, tables=("long",)),
+        Experiment("tuning", "the learning-rate probe of Table 5's episode scheme", _tuning,
+                   TABLE5_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),
+    )
 }  # fmt: skip
+# endregion
+#: What ``reproduce --only`` accepts, and the experiment behind each name.
+TABLE_EXPERIMENTS = {t: e.name for e in EXPERIMENTS.values() for t in e.tables}
 
 
 def experiments_for(names: Iterable[str]) -> list[str]:
     """The experiments behind table names such as ``table1`` or ``table5`` (ValueError for an
-    unknown name, listing the known ones)."""
+    unknown name, listing the known ones), in registry order."""
     names = list(names)
-    unknown = [n for n in names if n not in TABLE_EXPERIMENTS]
+    unknown = [n for n in names if n not in TABLE_EXPERIMENTS and n not in EXPERIMENTS]
     if unknown:
         raise ValueError(f"unknown tables {unknown}: choose from {', '.join(TABLE_EXPERIMENTS)}")
-    return sorted({TABLE_EXPERIMENTS[n] for n in names}, key=EXPERIMENTS.index)
+    chosen = {TABLE_EXPERIMENTS.get(n, n) for n in names}
+    return [e for e in EXPERIMENTS if e in chosen]
 
 
 def registry(budget: Budget, only: Iterable[str] | None = None, seeds: int | None = None):
     """Every run of the experiments named in ``only`` (default all) at ``budget``; table
     names (``table1`` ... ``table6``) are accepted too."""
-    chosen = list(only) if only is not None else list(DEFAULT_EXPERIMENTS)
-    chosen = [TABLE_EXPERIMENTS.get(e, e) for e in chosen]
-    unknown = [e for e in chosen if e not in EXPERIMENTS]
-    if unknown:
-        raise ValueError(
-            f"unknown experiments {unknown}: choose from {', '.join(TABLE_EXPERIMENTS)}"
-        )
+    chosen = experiments_for(only) if only is not None else list(EXPERIMENTS)
     n_seeds = budget.seeds if seeds is None else seeds
     if n_seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {n_seeds}")
-    specs: list[RunSpec] = []
-    steps = budget.train_env_steps(6)
-    for experiment in EXPERIMENTS:  # registry order: experiment, scheme, seed
-        if experiment not in chosen:
-            continue
-        if experiment == "table5":
-            specs += _table5(budget, n_seeds)
-            continue
-        if experiment == "tuning":
-            specs += _tuning(budget)
-            continue
-        if experiment == "long":
-            specs += _long(budget)
-            continue
-        schemes = TABLE6_SCHEMES if experiment == "table6" else tuple(SCHEME_SETTINGS)
-        for scheme in schemes:
-            for seed in range(n_seeds):
-                if experiment == "baseline":
-                    for setting in ("6x6 FO", "6x6 PO vision 3"):
-                        specs.append(RunSpec("baseline", "nocomm", setting, scheme, seed, steps))
-                elif experiment == "table3":
-                    specs.append(RunSpec("table3", "ldc", "6x6 FO", scheme, seed, steps))
-                elif experiment == "table4":
-                    specs.append(RunSpec("table4", "ldc", "6x6 PO vision 3", scheme, seed, steps))
-                else:
-                    for k in CAPACITY_RANGES:
-                        for m in CAPACITY_COUNTS:
-                            specs.append(
-                                RunSpec(
-                                    "table6", "ldc", "6x6 FO", scheme, seed,
-                                    budget.capacity_env_steps, k, m,
-                                )
-                            )  # fmt: skip
-    return specs
-
-
-def _table5(budget: Budget, n_seeds: int) -> list[RunSpec]:
-    """Table 5: the three models on both large grids under both schemes, with the paper's
-    goal-order shuffle."""
-    specs = []
-    for scheme in SCHEME_SETTINGS:
-        for seed in range(n_seeds):
-            for setting in TABLE5_SETTINGS:
-                for model in TABLE5_MODELS:
-                    k, m = MESSAGE_SPACE[model]
-                    steps = budget.train_env_steps(SETTINGS[setting]["grid_size"])
-                    specs.append(RunSpec("table5", model, setting, scheme, seed, steps, k, m))
-    return specs
-
-
-def _long(budget: Budget) -> list[RunSpec]:
-    """The long runs: rolling scheme, 10 x 10, ``Budget.long_env_steps`` each."""
-    setting = TABLE5_SETTINGS[0]
-    specs = []
-    for seed in range(LONG_SEEDS):
-        for model, shuffle in LONG_RUNS:
-            k, m = MESSAGE_SPACE[model]
-            specs.append(RunSpec("long", model, setting, "rolling", seed, budget.long_env_steps,
-                                 k, m, shuffle))  # fmt: skip
-    return specs
-
-
-def _tuning(budget: Budget) -> list[RunSpec]:
-    """The learning-rate sweep: every model, both schemes, 10 x 10, seed 0 (one seed: a
-    search, not a result)."""
-    setting = TABLE5_SETTINGS[0]
-    steps = budget.train_env_steps(SETTINGS[setting]["grid_size"])
-    specs = []
-    for scheme, lrs in TUNING_LRS.items():
-        for lr in lrs:
-            for model in TABLE5_MODELS:
-                k, m = MESSAGE_SPACE[model]
-                specs.append(RunSpec("tuning", model, setting, scheme, 0, steps, k, m, True, lr))
-    return specs
+    return [s for name in chosen for s in EXPERIMENTS[name].runs(budget, n_seeds)]
 
 
 def keeps_checkpoint(spec: RunSpec) -> bool:
-    """Which runs keep their weights: every Table 3-4 run (chapter 03 reads their protocols)
-    and seed 0 of every other group (the figures of chapters 05-06); the rest keep only their
-    curves and evaluations, so the committed results stay small."""
-    return spec.experiment in ("table3", "table4") or (
-        spec.seed == 0 and spec.experiment != "tuning"
-    )
+    """Whether ``spec``'s run keeps its weights (its experiment's rule)."""
+    return EXPERIMENTS[spec.experiment].keep_checkpoint(spec)
 
 
 def prune_checkpoints(root: Path, specs: Iterable[RunSpec]) -> int:
     """Delete the weights of finished runs that :func:`keeps_checkpoint` does not keep (runs
     written before the rule existed kept all); returns how many were deleted."""
     removed = 0
-    for spec in specs:
-        path = Path(root) / spec.run_id / "checkpoint.pt"
-        if not keeps_checkpoint(spec) and path.is_file() and load_result(root, spec) is not None:
+    for s in specs:
+        path = Path(root) / s.run_id / "checkpoint.pt"
+        if not keeps_checkpoint(s) and path.is_file() and load_result(root, s) is not None:
             path.unlink()
             removed += 1
     return removed
@@ -252,42 +248,37 @@ def scripted_reference_table(budget: Budget, seed: int = 0) -> dict[str, dict]:
     from .env.core import GridConfig
     from .scripted import scripted_references
 
-    out = {}
-    for setting in TABLE5_SETTINGS:
-        config = GridConfig(**SETTINGS[setting])
-        out[setting] = scripted_references(config, budget.eval_episodes, seed=seed)
-    return out
+    return {
+        setting: scripted_references(GridConfig(**SETTINGS[setting]), budget.eval_episodes, seed)
+        for setting in TABLE5_SETTINGS
+    }
 
 
+# region: run-one
 def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -> dict:
     """Train and evaluate one run and write its folder atomically; returns its result."""
     import torch
 
-    from .train import evaluate, save_run, train
+    from .a2c import train
+    from .config import make_agent, seed_everything
+    from .rollout import evaluate
+    from .runio import atomic_dir, save_run, write_json
 
     torch.set_num_threads(1)
+    experiment = EXPERIMENTS[spec.experiment]
     cfg = spec.config(budget)
-    init_eval = None
-    if spec.experiment == "table6":  # the untrained policy's level, for the >1% criterion
-        from .train import make_agent, seed_everything
-
+    evaluations = {}
+    if experiment.evaluate_untrained:
         seed_everything(cfg.seed)
-        init_eval = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
+        evaluations["greedy/init"] = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
     start = time.perf_counter()
     result = train(cfg, progress=progress)
-    talks = spec.model != "nocomm"
-    plain = (("sampled", "none"), ("greedy", "none"))
-    conditions = EVAL_CONDITIONS if talks and spec.experiment != "table6" else plain
-    if talks and spec.experiment in ("table5", "long", "tuning"):
-        conditions = TABLE5_CONDITIONS
-    evaluations = {}
+    conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     for mode, ablate in conditions:
         evaluations[f"{mode}/{ablate}"] = evaluate(
             result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy", ablate=ablate,
-            record_protocol=talks and ablate == "none",
+            record_protocol=ablate == "none",
         )  # fmt: skip
-    if init_eval is not None:
-        evaluations["greedy/init"] = init_eval
     summary = {
         "spec": asdict(spec),
         "run_id": spec.run_id,
@@ -297,29 +288,83 @@ def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -
         "env_steps": result.metrics[-1]["env_steps"],
         "evaluations": evaluations,
     }
-    final = root / spec.run_id
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}."))
-    save_run(result, tmp, evaluations, checkpoint=keeps_checkpoint(spec))
-    (tmp / "result.json").write_text(json.dumps(summary, indent=2))
-    if final.exists():  # a stale folder without result.json from an interrupted run
-        shutil.rmtree(final)
-    os.replace(tmp, final)
+    with atomic_dir(Path(root) / spec.run_id) as tmp:
+        save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
+        write_json(tmp / "result.json", summary)  # the record: spec, evaluations, compute
     return summary
 
 
+# endregion
+
+
 def load_result(root: Path, spec: RunSpec) -> dict | None:
-    """The result of ``spec`` under ``root``, or None if it has not finished (or finished
-    with other settings, e.g. another budget's length: then it is redone)."""
-    path = root / spec.run_id / "result.json"
-    if not path.is_file():
+    """The record (``result.json``) of ``spec``'s finished run under ``root``, or None if it has
+    not finished (no folder: an interrupted run leaves only a temporary one); a folder without
+    its record, a record that does not parse, or one that belongs to other settings (another
+    budget's length) is a :class:`~plancomm.runio.RunFileError` naming the file."""
+    from .results import RESULT_KEYS
+    from .runio import RunFileError, read_json
+
+    path = Path(root) / spec.run_id / "result.json"
+    if not path.parent.exists():
         return None
-    result = json.loads(path.read_text())
-    try:  # fields added later take their defaults, so older finished runs still count
-        stored = RunSpec(**result.get("spec", {}))
-    except TypeError:
+    result = read_json(path, RESULT_KEYS)
+    try:
+        stored = RunSpec(**result["spec"])
+    except TypeError as err:
+        raise RunFileError(path, f"its spec is not a RunSpec: {err}") from None
+    if stored != spec:
+        changed = [k for k, v in asdict(spec).items() if asdict(stored).get(k) != v]
+        raise RunFileError(path, "finished with other settings: " + ", ".join(
+            f"{k} {asdict(stored)[k]!r} (wanted {asdict(spec)[k]!r})" for k in changed))
+    return result
+
+
+def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
+    """Every file ``reproduce`` needs of ``spec``'s run, checked: the record, the config (equal
+    to the spec's), the learning curve (ending at the recorded step count), the evaluations the
+    experiment asks for and, where kept, the checkpoint (loads and fits). Returns the record,
+    None if the run has not finished, and raises RunFileError for the first damaged file."""
+    from .runio import RunFileError, read_checkpoint, read_config, read_metrics
+
+    result = load_result(root, spec)
+    if result is None:
         return None
-    return result if stored == spec else None
+    folder = Path(root) / spec.run_id
+    experiment = EXPERIMENTS[spec.experiment]
+    conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
+    missing = [f"{m}/{a}" for m, a in conditions if f"{m}/{a}" not in result["evaluations"]]
+    bad = [k for k, v in result["evaluations"].items()
+           if not isinstance(v, dict) or not isinstance(v.get("success_rate"), int | float)]
+    if missing or bad:
+        raise RunFileError(folder / "result.json",
+                           f"evaluations missing or malformed: {', '.join(missing + bad)}")
+    cfg = spec.config(budget)
+    if read_config(folder / "config.json") != cfg:
+        raise RunFileError(folder / "config.json", "disagrees with the run's spec")
+    read_metrics(folder / "metrics.csv", result["env_steps"])
+    if experiment.keep_checkpoint(spec):
+        _, stored = read_checkpoint(folder / "checkpoint.pt")
+        if stored != cfg:
+            raise RunFileError(folder / "checkpoint.pt", "its config disagrees with the spec")
+    return result  # fmt: skip
+
+
+#: Where ``reproduce`` moves a damaged run folder (kept, never deleted): ``ROOT/damaged/``.
+DAMAGED_DIR = "damaged"
+
+
+def set_aside(root: Path, spec: RunSpec, problem: str) -> Path:
+    """Move ``spec``'s run folder to ``ROOT/damaged/<run_id>__<why>__<time>`` and return the
+    new path; the name says which file was damaged and when it was found."""
+    import re
+
+    why = re.sub(r"[^A-Za-z0-9.]+", "-", problem)[:60].strip("-")
+    stamp = time.strftime("%Y%m%dT%H%M%S")
+    target = Path(root) / DAMAGED_DIR / f"{spec.run_id}__{why}__{stamp}"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    shutil.move(str(Path(root) / spec.run_id), str(target))
+    return target
 
 
 def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
@@ -327,31 +372,55 @@ def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
     return run_one(spec, budget, Path(root))
 
 
+@dataclass
+class Sweep:
+    """What :func:`run_all` did: every spec's record, in order, and the damaged run folders
+    it moved aside (and redid)."""
+
+    results: list[dict]
+    set_aside: list[Path]
+
+
 def run_all(
-    specs: list[RunSpec], budget: Budget, root: Path, jobs: int = 1, progress: bool = True
-) -> list[dict]:
+    specs: list[RunSpec], budget: Budget, root: Path, jobs: int = 1, progress: bool = True,
+    report: Callable[[str], None] | None = None,
+) -> Sweep:
     """Run every unfinished spec (``jobs`` processes, one torch thread each) and return all
-    results in the order of ``specs``."""
+    records in the order of ``specs``. A finished run whose files are damaged (see
+    :func:`check_run`) is moved aside under ``ROOT/damaged/`` and redone; ``report`` (default
+    a progress-bar line) is told about each in one line."""
     from tqdm import tqdm  # text bars: no widget state saved into the notebooks
+
+    from .runio import RunFileError
 
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     root = Path(root)
-    todo = [s for s in specs if load_result(root, s) is None]
-    for spec in todo:  # what a killed run left behind: its temporary folder
-        final = root / spec.run_id
+    say = report or tqdm.write
+    todo, moved = [], []
+    for s in specs:
+        try:
+            if check_run(root, s, budget) is not None:
+                continue
+        except RunFileError as err:
+            where = set_aside(root, s, f"{err.path.name} {err.problem}")
+            moved.append(where)
+            say(f"damaged run {s.run_id} ({err.path.name}: {err.problem}): moved to {where}, "
+                "redoing it")  # fmt: skip
+        todo.append(s)
+    for s in todo:  # what a killed run left behind: its temporary folder
+        final = root / s.run_id
         for stale in final.parent.glob(f".{final.name}.*"):
             shutil.rmtree(stale, ignore_errors=True)
-    bar = tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
-               disable=not progress)  # fmt: skip
-    if jobs == 1:
-        for spec in todo:
-            run_one(spec, budget, root)
-            bar.update()
-    elif todo:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            for _ in pool.map(_worker, [(s, budget, str(root)) for s in todo]):
+    with tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
+              disable=not progress) as bar:  # fmt: skip
+        if jobs == 1:
+            for s in todo:
+                run_one(s, budget, root)
                 bar.update()
-    bar.close()
-    return [load_result(root, s) for s in specs]
+        elif todo:
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+                for _ in pool.map(_worker, [(s, budget, str(root)) for s in todo]):
+                    bar.update()
+    return Sweep([load_result(root, s) for s in specs], moved)

@@ -13,7 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from . import paper
-from .experiments import SCHEME_SETTINGS
+from .config import SCHEME_SETTINGS
+from .experiments import TABLE5_SETTINGS, TABLE_EXPERIMENTS
+from .names import MODELS, SCHEMES, talks
+from .runio import atomic_write, clean_json
 from .stats import (
     bootstrap_ci,
     conditional_distribution,
@@ -99,23 +102,23 @@ def _by(results: list[dict], **match) -> list[dict]:
 def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     """Rows for Tables 1-4 and 6 from run results (``mode``: evaluate greedy or sampled)."""
     rows: list[dict] = []
-    for scheme in ("episode", "rolling"):
+    for scheme in SCHEMES:
         # Tables 3 and 4: success rate (and steps) with messages and with messages set to 0.
         for table, setting, numbers in (
             ("3", "6x6 FO", paper.TABLE_3),
             ("4", "6x6 PO vision 3", paper.TABLE_4),
         ):
-            runs = _by(results, experiment=f"table{table}", scheme=scheme)
+            runs = _by(results, experiment=TABLE_EXPERIMENTS[f"table{table}"], scheme=scheme)
             if not runs:
                 continue
             for n in numbers:
                 ablate = "none" if n.condition == "messages" else "zero"
                 key = f"{mode}/{ablate}"
                 per_seed = [r["evaluations"][key][n.metric] for r in runs]
-                rows.append(_row(table, setting, "ldc", n.metric, n.condition, scheme,
+                rows.append(_row(table, setting, n.model, n.metric, n.condition, scheme,
                                  n.value, per_seed))  # fmt: skip
         # Tables 1-2: P(action | message received), from the sampled evaluation.
-        runs = _by(results, experiment="table3", scheme=scheme)
+        runs = _by(results, experiment=TABLE_EXPERIMENTS["table1"], scheme=scheme)
         if runs:
             for table, numbers, receiver in (("1", paper.TABLE_1, 0), ("2", paper.TABLE_2, 1)):
                 for n in numbers:
@@ -127,7 +130,7 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                             r["evaluations"]["sampled/none"]["protocol_counts"][receiver]
                         )
                         per_seed.append(float(conditional_distribution(counts)[message, action]))
-                    rows.append(_row(table, "6x6 FO", "ldc", n.metric, n.condition, scheme,
+                    rows.append(_row(table, n.setting, n.model, n.metric, n.condition, scheme,
                                      n.value, per_seed))  # fmt: skip
                 # The labelling-free comparison: how much the action depends on the message.
                 mi = [
@@ -136,19 +139,20 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                     ).mutual_information_bits
                     for r in runs
                 ]
-                rows.append(_row(table, "6x6 FO", "ldc", "mutual_information_bits",
+                rows.append(_row(table, numbers[0].setting, numbers[0].model,
+                                 "mutual_information_bits",
                                  f"agent {receiver + 1}: message vs action",
                                  scheme, paper.implied_mutual_information(table), mi))  # fmt: skip
         # Table 5: success of each model on the large partially observable grids.
         for n in paper.TABLE_5:
-            runs = _by(results, experiment="table5", scheme=scheme, model=n.model,
+            runs = _by(results, experiment=TABLE_EXPERIMENTS["table5"], scheme=scheme, model=n.model,
                        setting=n.setting, shuffle_goals=True)  # fmt: skip
             if runs:
                 per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
                 rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, n.value,
                                  per_seed))  # fmt: skip
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
-        runs = _by(results, experiment="table6", scheme=scheme)
+        runs = _by(results, experiment=TABLE_EXPERIMENTS["table6"], scheme=scheme)
         for n in paper.TABLE_6:
             k = int(n.condition.split("0-")[1].split(",")[0]) + 1
             m = int(n.condition.split(", ")[1].split(" ")[0])
@@ -157,7 +161,7 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
             if not cell:
                 continue
             per_seed = [float(r["evaluations"]["greedy/none"]["success_rate"] > 0.01) for r in cell]
-            rows.append(_row("6", "6x6 FO", "ldc", "converged", n.condition, scheme, n.value,
+            rows.append(_row("6", n.setting, n.model, "converged", n.condition, scheme, n.value,
                              per_seed))  # fmt: skip
     return rows
 
@@ -185,7 +189,7 @@ def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, pape
         sampled = [r["evaluations"]["sampled/none"]["success_rate"] for r in runs]
         add(label, setting, model, "success_rate", f"{order}, sampled actions", scheme, sampled)
     add(label, setting, model, "avg_steps", order, scheme, [e["avg_steps"] for e in plain])
-    if model == "nocomm":
+    if not talks(model):
         return
     heard = [r["evaluations"][f"{mode}/shuffle"]["success_rate"] for r in runs]
     add(label, setting, model, "success_rate", f"{order}, messages shuffled", scheme, heard)
@@ -202,21 +206,22 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     def add(table, setting, model, metric, condition, scheme, per_seed):
         rows.append(_row(table, setting, model, metric, condition, scheme, None, per_seed))
 
-    for scheme in ("episode", "rolling"):
-        for experiment, label in (("table5", "5"), ("long", "long")):
-            for setting in ("10x10 PO vision 2", "15x15 PO vision 2"):
-                for model in ("nocomm", "ldc", "ic"):
+    table5, long = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["long"]
+    for scheme in SCHEMES:
+        for experiment, label in ((table5, "5"), (long, "long")):
+            for setting in TABLE5_SETTINGS:
+                for model in MODELS:
                     for shuffle in (True, False):
                         runs = _by(results, experiment=experiment, scheme=scheme, model=model,
                                    setting=setting, shuffle_goals=shuffle)  # fmt: skip
                         if runs:
                             _table5_extras(add, runs, label, setting, model, scheme, shuffle,
-                                           mode, paper_number=experiment == "table5")  # fmt: skip
+                                           mode, paper_number=experiment == table5)  # fmt: skip
         # The learning-rate search (one seed): the tuning runs and Table 5's seed 0.
-        for model in ("nocomm", "ldc", "ic"):
-            runs = _by(results, experiment="tuning", scheme=scheme, model=model)
-            base = _by(results, experiment="table5", scheme=scheme, model=model,
-                       setting="10x10 PO vision 2", shuffle_goals=True, seed=0)  # fmt: skip
+        for model in MODELS:
+            runs = _by(results, experiment=TABLE_EXPERIMENTS["tuning"], scheme=scheme, model=model)
+            base = _by(results, experiment=table5, scheme=scheme, model=model,
+                       setting=TABLE5_SETTINGS[0], shuffle_goals=True, seed=0)  # fmt: skip
             if not runs:
                 continue
             scheme_lr = SCHEME_SETTINGS[scheme]["lr"]
@@ -227,9 +232,9 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                     f"{label}, seed 0", scheme,
                     [r["evaluations"][f"{mode}/none"]["success_rate"]])  # fmt: skip
         for table, setting in (("3", "6x6 FO"), ("4", "6x6 PO vision 3")):
-            runs = _by(results, experiment=f"table{table}", scheme=scheme)
+            runs = _by(results, experiment=TABLE_EXPERIMENTS[f"table{table}"], scheme=scheme)
             if runs:
-                add(table, setting, "ldc", "formed_protocol", "messages", scheme,
+                add(table, setting, runs[0]["spec"]["model"], "formed_protocol", "messages", scheme,
                     _formed_protocol(runs))  # fmt: skip
     return rows
 
@@ -287,26 +292,13 @@ def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4",
     return "\n".join(lines)
 
 
-def _clean(value):
-    """JSON-ready: NaN becomes null (strict JSON has no NaN)."""
-    if isinstance(value, float) and math.isnan(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    return value
-
-
 def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -> None:
     """Write ``summary.json`` and ``summary.md`` into ``root``, each atomically."""
     import json
 
-    from .train import _atomic_write
-
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    _atomic_write(root / "summary.json", json.dumps(_clean(report), indent=1) + "\n")
+    atomic_write(root / "summary.json", json.dumps(clean_json(report), indent=1) + "\n")
     command = f"python -m plancomm reproduce --budget {budget} --jobs 2 {extra_args}".strip()
     tol = ", ".join(f"{k} ±{v:g}" for k, v in report["tolerances"].items())
     parts = [
@@ -331,7 +323,7 @@ def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -
     if c:
         parts.append(f"Compute: {c.get('runs')} runs, {c.get('wall_s', 0) / 3600:.2f} h of "
                      f"single-thread run time in all ({c.get('cpu')}).")  # fmt: skip
-    _atomic_write(root / "summary.md", "\n\n".join(parts) + "\n")
+    atomic_write(root / "summary.md", "\n\n".join(parts) + "\n")
 
 
 def headline_table(report: dict) -> str:
@@ -354,7 +346,7 @@ def headline_table(report: dict) -> str:
         keyed.items(), key=lambda kv: kv[0][0]
     ):
         cells = []
-        for scheme in ("episode", "rolling"):
+        for scheme in SCHEMES:
             r = by_scheme.get(scheme)
             if r is None:
                 cells.append("–")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .budgets import get_budget
 from .experiments import (
-    DEFAULT_EXPERIMENTS,
+    EXPERIMENTS,
     experiments_for,
     prune_checkpoints,
     registry,
@@ -20,6 +20,7 @@ from .experiments import (
     scripted_reference_table,
 )
 from .report import headline_table, summary, update_readme, write_summary
+from .runio import check_writable, folder_lock
 
 
 def reproduce(
@@ -30,23 +31,34 @@ def reproduce(
     out: Path | str | None = None,
     readme: Path | None = None,
     progress: bool = True,
+    wait: bool = False,
 ) -> dict:
     """Train every unfinished run of the tables named in ``only`` (default: all), evaluate the
     scripted references when Table 5 is among them, write the summary files into ``out``
     (default ``runs/<budget>``) and, if ``readme`` is given, its headline table; returns the
-    summary. Finished runs are reused, so a killed call resumes where it stopped."""
+    summary. Finished runs are reused, so a killed call resumes where it stopped; damaged ones
+    are moved aside and redone. The folder is checked writable before any training and locked
+    while the sweep writes (a second sweep on it fails, or waits with ``wait``)."""
     plan = get_budget(budget)
-    chosen = experiments_for(only) if only else list(DEFAULT_EXPERIMENTS)
+    chosen = experiments_for(only) if only else list(EXPERIMENTS)
     if seeds is not None and seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     specs = registry(plan, chosen, seeds)
     root = Path(out) if out is not None else Path("runs") / plan.name
+    check_writable(root)
+    with folder_lock(root, wait=wait):
+        return _sweep(plan, specs, chosen, root, jobs, progress, only, readme)
+
+
+def _sweep(plan, specs, chosen, root, jobs, progress, only, readme) -> dict:
     start = time.perf_counter()
-    results = run_all(specs, plan, root, jobs=jobs, progress=progress)
+    sweep = run_all(specs, plan, root, jobs=jobs, progress=progress)
+    results = sweep.results
     prune_checkpoints(root, specs)
-    references = scripted_reference_table(plan) if "table5" in chosen else {}
+    needs_references = any(EXPERIMENTS[name].scripted_references for name in chosen)
+    references = scripted_reference_table(plan) if needs_references else {}
     compute = {
         "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
         "this_call_wall_s": round(time.perf_counter() - start, 1),
@@ -54,6 +66,7 @@ def reproduce(
         "jobs": jobs,
         "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
         "torch_threads_per_run": 1,
+        "damaged_runs_redone": len(sweep.set_aside),
     }
     report = summary(results, plan.name, sorted({s.seed for s in specs}), compute, references)
     write_summary(root, report, plan.name, f"--only {','.join(only)}" if only else "")

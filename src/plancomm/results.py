@@ -3,12 +3,15 @@ for the book's tables and figures."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pandas as pd
 
 from .paths import data_dir
+from .runio import read_json, read_metrics
+
+#: What every run record (``result.json``) has.
+RESULT_KEYS = ("spec", "run_id", "evaluations", "env_steps")
 
 
 def paper_results_dir() -> Path:
@@ -17,11 +20,12 @@ def paper_results_dir() -> Path:
 
 
 def load_results(root: Path, experiment: str | None = None) -> list[dict]:
-    """Every finished run under ``root`` (optionally of one experiment), sorted by run id."""
+    """Every finished run under ``root`` (optionally of one experiment), sorted by run id; a
+    damaged record is a ValueError naming its file (``reproduce`` moves such a run aside)."""
     root = Path(root)
     pattern = f"{experiment}/*/*/result.json" if experiment else "*/*/*/result.json"
     paths = [p for p in sorted(root.glob(pattern)) if not p.parent.name.startswith(".")]
-    found = [json.loads(p.read_text()) for p in paths]  # (".name.*" folders are unfinished)
+    found = [read_json(p, RESULT_KEYS) for p in paths]  # (".name.*" folders are unfinished)
     return sorted(found, key=lambda r: r["run_id"])
 
 
@@ -58,7 +62,7 @@ def curves_frame(root: Path, results: list[dict]) -> pd.DataFrame:
     """The learning curves (``metrics.csv``) of ``results``, one row per update."""
     frames = []
     for r in results:
-        df = pd.read_csv(Path(root) / r["run_id"] / "metrics.csv")
+        df = read_metrics(Path(root) / r["run_id"] / "metrics.csv", r["env_steps"])
         for key, value in _spec_columns(r).items():
             df[key] = value
         frames.append(df)

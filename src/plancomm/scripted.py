@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 
 from .env.core import GridConfig, GridCore
-from .rollout import run_episodes
+from .rollout import play_episodes
 
 
 def _step_towards(pos: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -319,10 +319,6 @@ def scripted_references(config: GridConfig, episodes: int, seed: int = 0) -> dic
     }
     out: dict[str, dict] = {}
     for name, policy in policies.items():
-        stats = run_episodes(policy, config, episodes, seed=seed)
-        out[name] = {
-            "success_rate": stats.success_rate,
-            "avg_steps": stats.mean_steps_to_success if stats.success.any() else None,
-            "episodes": episodes,
-        }
+        summary = play_episodes(policy, config, episodes, seed=seed).summary()
+        out[name] = {k: summary[k] for k in ("success_rate", "avg_steps", "episodes")}
     return out

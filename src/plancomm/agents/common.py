@@ -1,5 +1,6 @@
-"""Parts every agent shares: per-agent linear layers, the MLP trunk, frame stacking and the
-categorical sampling helpers.
+"""Parts every agent shares: the :class:`TeamAgent` interface (what an agent can do, asked by
+the trainer, the runner and the report instead of checking which model it is), per-agent linear
+layers, the MLP trunk, frame stacking and the categorical sampling helpers.
 
 Each of the two agents has its own weights (the paper's LDC agents have "unique weights"). To
 run both at once, a layer stores one weight matrix per agent and applies agent ``i``'s matrix to
@@ -11,11 +12,12 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 from torch import nn
 
-NUM_AGENTS = 2
+from ..names import NUM_AGENTS
 
 
 class AgentLinear(nn.Module):
@@ -63,14 +65,71 @@ class AgentOutput:
     """What one forward pass of a team of two agents produces."""
 
     action_logits: torch.Tensor
-    """``(N, 2, 5)``: logits of each agent's action distribution."""
+    """``(N, 2, NUM_ACTIONS)``: logits of each agent's action distribution."""
     value: torch.Tensor
     """``(N, 2)``: each agent's critic estimate of the team return."""
     message_logits: torch.Tensor | None = None
     """``(N, 2, M, K)``: logits of each agent's M message tokens (None without messages)."""
-    replay: dict[str, torch.Tensor] | None = None
+    replay: torch.Tensor | None = None
     """Samples drawn inside the forward pass (Intention Communication's imagined actions),
     stored with the transition and passed back so the update recomputes the same output."""
+
+
+class Evaluation(NamedTuple):
+    """An agent's verdict on stored actions and messages (what the A2C loss needs)."""
+
+    log_prob: torch.Tensor
+    """``(N, 2)``: log pi(a_t) of the stored actions."""
+    entropy: torch.Tensor
+    """``(N, 2)``: entropy of the action distribution."""
+    value: torch.Tensor
+    """``(N, 2)``: the critic's V(s_t), with its gradient."""
+    message_log_prob: torch.Tensor | None
+    """``(N, 2)``: sum over tokens of log pi_msg(m_t^k); None for an agent that does not talk."""
+    message_entropy: torch.Tensor | None
+    """``(N, 2, M)``: entropy of each token's distribution; None without messages."""
+
+
+class TeamAgent(nn.Module):
+    """The interface every agent of the book implements: a team of two that maps stacked
+    observations and received messages to action (and message) distributions. The trainer,
+    the runner and the report ask it what it can do (``talks``, ``message_range``,
+    ``message_count``, :meth:`evaluate_actions`), never which model it is."""
+
+    talks: bool = False
+    """Whether the agent sends messages."""
+    message_range: int = 0
+    """K, symbols per message token (0 for an agent that does not talk)."""
+    message_count: int = 0
+    """M, tokens per message (0 for an agent that does not talk)."""
+
+    @classmethod
+    def from_config(cls, cfg) -> TeamAgent:
+        """Build the agent that ``cfg`` (a :class:`plancomm.config.Config`) describes."""
+        raise NotImplementedError
+
+    def silence(self, num_envs: int, device: torch.device | str = "cpu") -> torch.Tensor:
+        """What each agent hears before any message was sent: symbol 0 in every token,
+        ``(num_envs, 2, max(M, 1))`` (an agent that does not talk ignores it)."""
+        return torch.zeros(num_envs, NUM_AGENTS, max(self.message_count, 1), dtype=torch.long,
+                           device=device)  # fmt: skip
+
+    def evaluate_actions(
+        self,
+        obs_stack: torch.Tensor,
+        received: torch.Tensor,
+        actions: torch.Tensor,
+        messages: torch.Tensor | None = None,
+        replay: torch.Tensor | None = None,
+    ) -> Evaluation:
+        """Recompute the forward pass on stored inputs (and internal samples ``replay``) and
+        score the stored ``actions`` and ``messages``: the terms of the A2C loss."""
+        out = self(obs_stack, received, replay=replay)
+        logp, entropy = log_prob_entropy(out.action_logits, actions)
+        if out.message_logits is None:
+            return Evaluation(logp, entropy, out.value, None, None)
+        m_logp, m_entropy = log_prob_entropy(out.message_logits, messages)
+        return Evaluation(logp, entropy, out.value, m_logp.sum(-1), m_entropy)
 
 
 class FrameStack:
@@ -109,18 +168,12 @@ def sample_categorical(
     return (logits - torch.log(-torch.log(u.clamp_min(1e-20)))).argmax(-1)
 
 
-def log_prob_entropy(
-    logits: torch.Tensor, choice: torch.Tensor, via_logsumexp: bool = False
-) -> tuple[torch.Tensor, torch.Tensor]:
+def log_prob_entropy(logits: torch.Tensor, choice: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Log-probability of ``choice`` and entropy under the categorical ``logits``.
 
-    ``via_logsumexp`` normalises as ``logits - logsumexp(logits)``: the same function, ~5x
-    faster than torch's CPU ``log_softmax`` on many short rows (Intention Communication's
-    8 x 8 message logits); off by default so the committed LDC runs stay bit-identical."""
-    if via_logsumexp:
-        logp_all = logits - logits.logsumexp(-1, keepdim=True)
-    else:
-        logp_all = torch.log_softmax(logits, dim=-1)
+    Normalised as ``logits - logsumexp(logits)``: the same function as ``log_softmax``, and
+    ~5x faster on CPU for many short rows (Intention Communication's 8 x 8 message logits)."""
+    logp_all = logits - logits.logsumexp(-1, keepdim=True)
     logp = logp_all.gather(-1, choice.unsqueeze(-1)).squeeze(-1)
     entropy = -(logp_all.exp() * logp_all).sum(-1)
     return logp, entropy

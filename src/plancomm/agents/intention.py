@@ -40,8 +40,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from ..env.core import NUM_ACTIONS
-from .common import AgentLinear, AgentOutput, sample_categorical
+from ..names import NUM_ACTIONS, NUM_AGENTS
+from .common import AgentLinear, AgentOutput, TeamAgent, sample_categorical
 
 
 class Encoder(nn.Module):
@@ -51,12 +51,12 @@ class Encoder(nn.Module):
         super().__init__()
         self.n_comp, self.n_sym = n_comp, n_sym
         # embed(m): one table per agent, rows = symbols (the same table for every component)
-        self.embedding = nn.Parameter(torch.randn(2, n_sym, d_embed) / math.sqrt(d_embed))
+        self.embedding = nn.Parameter(torch.randn(NUM_AGENTS, n_sym, d_embed) / math.sqrt(d_embed))
         self.linear = AgentLinear(obs_in + n_comp * d_embed, hidden)
 
     def embed(self, received: torch.Tensor) -> torch.Tensor:
         """``received (2, N, N_comp)`` symbols -> ``(2, N, N_comp * d_embed)``."""
-        agent = torch.arange(2, device=received.device).view(2, 1, 1)
+        agent = torch.arange(NUM_AGENTS, device=received.device).view(-1, 1, 1)
         return self.embedding[agent, received].flatten(-2)  # agent i's table, row = symbol
 
     def forward(self, obs_stack: torch.Tensor, received: torch.Tensor) -> torch.Tensor:
@@ -85,7 +85,7 @@ class ITGM(nn.Module):
         super().__init__()
         self.horizon = horizon
         self.action_embedding = nn.Parameter(
-            torch.randn(2, NUM_ACTIONS, d_action) / math.sqrt(d_action)
+            torch.randn(NUM_AGENTS, NUM_ACTIONS, d_action) / math.sqrt(d_action)
         )
         self.trans = AgentLinear(hidden + d_action, hidden)
 
@@ -144,8 +144,10 @@ class MGN(nn.Module):
         return self.heads.major(h).view(*h.shape[:-1], self.n_comp, self.n_sym)
 
 
-class IntentionAgent(nn.Module):
+class IntentionAgent(TeamAgent):
     """The full Intention Communication agent for a team of two."""
+
+    talks = True
 
     def __init__(
         self,
@@ -174,7 +176,7 @@ class IntentionAgent(nn.Module):
 
     @classmethod
     def from_config(cls, cfg) -> IntentionAgent:
-        """Build from a :class:`plancomm.train.Config` (``horizon``, message fields)."""
+        """Build from a :class:`plancomm.config.Config` (``horizon``, message fields)."""
         return cls(
             cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.horizon,
             cfg.message_count, cfg.message_range, cfg.straight_through,
@@ -184,19 +186,20 @@ class IntentionAgent(nn.Module):
         self,
         obs_stack: torch.Tensor,
         received: torch.Tensor,
-        imagined: torch.Tensor | None = None,
+        replay: torch.Tensor | None = None,
         generator: torch.Generator | None = None,
         greedy: bool = False,
     ) -> AgentOutput:
         """Steps 1-6 of the paper's forward pass: encode, act, imagine, summarise. Takes
-        ``(N, 2, ...)`` inputs (and imagined actions) and returns ``(N, 2, ...)`` outputs."""
+        ``(N, 2, ...)`` inputs (and, in ``replay``, imagined actions ``(N, 2, H)`` to reuse)
+        and returns ``(N, 2, ...)`` outputs."""
         z = self.encoder(obs_stack.transpose(0, 1), received.transpose(0, 1))
         action_logits = self.policy(z)
-        replayed = None if imagined is None else imagined.transpose(0, 1)
+        replayed = None if replay is None else replay.transpose(0, 1)
         tau, actions = self.itgm(z, self.policy, replayed, generator, greedy, self.straight_through)
         return AgentOutput(
             action_logits.transpose(0, 1),
             self.critic(z).squeeze(-1).transpose(0, 1),
             self.mgn(tau).transpose(0, 1),
-            replay={"imagined": actions.transpose(0, 1)},
+            replay=actions.transpose(0, 1),
         )

@@ -15,10 +15,9 @@ has been received yet: the input is the all-zero message.
 from __future__ import annotations
 
 import torch
-from torch import nn
 
-from ..env.core import NUM_ACTIONS
-from .common import AgentLinear, AgentOutput, Trunk
+from ..names import NUM_ACTIONS
+from .common import AgentLinear, AgentOutput, TeamAgent, Trunk
 
 
 def message_features(received: torch.Tensor, message_range: int) -> torch.Tensor:
@@ -35,9 +34,11 @@ def message_input_dim(message_count: int, message_range: int) -> int:
     return 1 if (message_range == 2 and message_count == 1) else message_count * message_range
 
 
-class LDCAgent(nn.Module):
+class LDCAgent(TeamAgent):
     """Actor-critics whose input includes the teammate's last message and whose output
     includes a message of ``message_count`` tokens in ``0..message_range-1``."""
+
+    talks = True
 
     def __init__(
         self,
@@ -63,6 +64,12 @@ class LDCAgent(nn.Module):
         self.binary = message_range == 2 and message_count == 1
         out = 1 if self.binary else message_count * message_range
         self.speaker = AgentLinear(hidden, out)
+
+    @classmethod
+    def from_config(cls, cfg) -> LDCAgent:
+        """Build from a :class:`plancomm.config.Config` (trunk and message fields)."""
+        return cls(cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.layers,
+                   cfg.message_range, cfg.message_count)  # fmt: skip
 
     def forward(self, obs_stack: torch.Tensor, received: torch.Tensor, **_: object) -> AgentOutput:
         """``obs_stack (N, 2, F*D)``, ``received (N, 2, M)`` -> actions, values, messages."""

@@ -8,17 +8,13 @@ linear heads on them (per agent; the agents share nothing).
 from __future__ import annotations
 
 import torch
-from torch import nn
 
-from ..env.core import NUM_ACTIONS
-from .common import AgentLinear, AgentOutput, Trunk
+from ..names import NUM_ACTIONS
+from .common import AgentLinear, AgentOutput, TeamAgent, Trunk
 
 
-class NoCommAgent(nn.Module):
+class NoCommAgent(TeamAgent):
     """Two independent actor-critics that see only their own stacked observations."""
-
-    message_count = 0
-    message_range = 0
 
     def __init__(self, obs_dim: int, frames: int = 4, hidden: int = 64, layers: int = 2):
         super().__init__()
@@ -26,6 +22,11 @@ class NoCommAgent(nn.Module):
         self.trunk = Trunk(obs_dim * frames, hidden, layers)
         self.actor = AgentLinear(hidden, NUM_ACTIONS)
         self.critic = AgentLinear(hidden, 1)
+
+    @classmethod
+    def from_config(cls, cfg) -> NoCommAgent:
+        """Build from a :class:`plancomm.config.Config` (``frames``, ``hidden``, ``layers``)."""
+        return cls(cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.layers)
 
     def forward(
         self, obs_stack: torch.Tensor, received: torch.Tensor | None = None, **_: object

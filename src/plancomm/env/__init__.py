@@ -44,10 +44,9 @@ places a given layout. The rules are implemented once, in :mod:`plancomm.env.cor
 (``GridCore``, B environments stepped at once on torch tensors); the classes here wrap it.
 """
 
+from ..names import ACTION_NAMES, NUM_ACTIONS
 from .core import (
-    ACTION_NAMES,
     MOVES,
-    NUM_ACTIONS,
     REWARD_COLLISION,
     REWARD_SUCCESS,
     STEP_PENALTY,

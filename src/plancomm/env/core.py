@@ -24,13 +24,12 @@ from typing import Literal
 
 import torch
 
+from ..names import OBS_ENCODINGS
+
 ObsEncoding = Literal["relative", "absolute"]
 
 #: Action index -> (d_row, d_col): 0 stay, 1 up (row-1), 2 down (row+1), 3 left (col-1), 4 right.
 MOVES = ((0, 0), (-1, 0), (1, 0), (0, -1), (0, 1))
-ACTION_NAMES = ("stay", "up", "down", "left", "right")
-NUM_ACTIONS = len(MOVES)
-NUM_AGENTS = 2
 
 #: The team reward's three terms (Section 3.2 of the paper).
 STEP_PENALTY = -0.01
@@ -93,9 +92,10 @@ class GridConfig:
             or self.max_cycles < 1
         ):
             raise ValueError(f"max_cycles must be an int >= 1, got {self.max_cycles!r}")
-        if self.obs_encoding not in ("relative", "absolute"):
+        if self.obs_encoding not in OBS_ENCODINGS:
             raise ValueError(
-                f"obs_encoding must be 'relative' or 'absolute', got {self.obs_encoding!r}"
+                f"obs_encoding must be one of {', '.join(OBS_ENCODINGS)}, "
+                f"got {self.obs_encoding!r}"
             )
 
     @property

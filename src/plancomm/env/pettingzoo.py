@@ -11,7 +11,8 @@ import torch
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
-from .core import NUM_ACTIONS, GridConfig, GridCore, ObsEncoding
+from ..names import NUM_ACTIONS
+from .core import GridConfig, GridCore, ObsEncoding
 from .render import RENDER_MODES, render_ansi, render_rgb
 
 AGENTS = ("agent_0", "agent_1")

@@ -1,0 +1,284 @@
+"""The paper's A2C (Section 3.3 and Table 7), on the batched core, readable top to bottom:
+returns, the two collectors, the loss, the training loop.
+
+Two update schemes share everything but how returns are formed:
+
+* ``episode`` (the paper's: "Updates are performed at the end of each episode"): ``num_envs``
+  episodes are played to their end in lockstep; Monte-Carlo discounted returns
+  ``G_t = r_t + gamma G_{t+1}``; one update averages every step of every episode of the batch.
+  With ``num_envs = 1`` this is the paper's one-episode-per-update regime exactly.
+* ``rolling`` (the usual modern A2C): every ``rollout_steps`` steps, ``T``-step bootstrapped
+  returns with GAE(lambda); episodes reset as they end.
+
+The loss of one update, averaged over the valid (step, agent) entries of the batch:
+
+    L = - A_t log pi(a_t)  - beta A_t sum_k log pi_msg(m_t^k)  + c_v (G_t - V(s_t))^2  - c_H H[pi]
+
+with ``A_t = G_t - V(s_t)`` (detached in the actor terms), ``c_v = 0.5`` (Table 7), ``beta = 0.1``
+(Table 7's "message loss coefficient": we read it as multiplying the message policy-gradient
+term) and the entropy bonus ``c_H`` a named setting (the paper does not mention one).
+Truncation at ``max_cycles`` is treated like an episode end in both schemes (no bootstrap
+beyond it), so both learn the same finite-horizon objective.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import torch
+from torch import nn
+
+from .agents.common import TeamAgent
+from .config import Config, make_agent, seed_everything
+from .rollout import Runner, Transition, stack_transitions
+
+
+# region: linear-lr
+def linear_lr(cfg: Config, progress: float) -> float:
+    """The paper's schedule ``lr_0 (1 - progress)`` clipped below at ``lr_final``; progress is
+    the fraction of the training budget (env steps) spent."""
+    return max(cfg.lr * (1.0 - progress), cfg.lr_final)
+
+
+# endregion
+
+
+# region: returns
+def discounted_returns(rewards: torch.Tensor, valid: torch.Tensor, gamma: float) -> torch.Tensor:
+    """Monte-Carlo returns ``G_t = r_t + gamma G_{t+1}`` for ``(T, B)`` rewards of whole
+    episodes; ``valid`` marks the steps of each episode (a prefix of each column)."""
+    returns = torch.zeros_like(rewards)
+    running = torch.zeros_like(rewards[0])
+    for t in range(rewards.shape[0] - 1, -1, -1):
+        running = (rewards[t] + gamma * running) * valid[t]
+        returns[t] = running
+    return returns
+
+
+# endregion
+
+
+# region: gae
+def gae(
+    rewards: torch.Tensor,
+    values: torch.Tensor,
+    dones: torch.Tensor,
+    last_value: torch.Tensor,
+    gamma: float,
+    lam: float,
+) -> torch.Tensor:
+    """Generalised advantage estimates for ``(T, B, agents)`` values and ``(T, B)`` rewards and
+    dones (an episode ending at step t does not bootstrap beyond it)."""
+    adv = torch.zeros_like(values)
+    running = torch.zeros_like(values[0])
+    next_value = last_value
+    for t in range(rewards.shape[0] - 1, -1, -1):
+        cont = (1.0 - dones[t].float()).unsqueeze(-1)
+        delta = rewards[t].unsqueeze(-1) + gamma * next_value * cont - values[t]
+        running = delta + gamma * lam * cont * running
+        adv[t] = running
+        next_value = values[t]
+    return adv
+
+
+# endregion
+
+
+class Batch(NamedTuple):
+    """One update's data: the stacked transitions ``(T, B, ...)``, which of their entries
+    count, and the return targets ``G_t`` per agent."""
+
+    steps: Transition
+    """The transitions, ``(T, B, ...)``."""
+    valid: torch.Tensor
+    """``(T, B)``: the entries that belong to an episode (all of them under ``rolling``)."""
+    returns: torch.Tensor
+    """``(T, B, 2)``: the return each agent's critic regresses on and its advantage uses."""
+
+
+# region: collect-episodes
+def collect_episodes(runner: Runner) -> Batch:
+    """``episode`` scheme: play one episode in every environment, in lockstep, to its end;
+    Monte-Carlo returns over each episode's steps."""
+    runner.reset()
+    steps, valid = [], []
+    alive = torch.ones(runner.num_envs, dtype=torch.bool, device=runner.device)
+    for _ in range(runner.cfg.max_cycles):
+        tr = runner.step(autoreset=False)
+        steps.append(tr)
+        valid.append(alive.clone())
+        alive &= ~tr.done
+        if not bool(alive.any()):
+            break
+    batch, mask = stack_transitions(steps), torch.stack(valid)
+    returns = discounted_returns(batch.reward, mask.float(), runner.cfg.gamma)
+    return Batch(batch, mask, returns.unsqueeze(-1).expand_as(batch.value))
+
+
+# endregion
+
+
+# region: collect-rollout
+def collect_rollout(runner: Runner) -> Batch:
+    """``rolling`` scheme: ``rollout_steps`` steps in every environment (auto-reset), with
+    GAE advantages bootstrapped from the value of the state after the last step."""
+    batch = stack_transitions([runner.step(autoreset=True) for _ in range(runner.cfg.rollout_steps)])
+    with torch.no_grad():
+        last_value = runner.agent(
+            runner.stack.buffer, runner.received(), generator=runner.generator
+        ).value
+    adv = gae(
+        batch.reward, batch.value, batch.done, last_value,
+        runner.cfg.gamma, runner.cfg.gae_lambda,
+    )  # fmt: skip
+    return Batch(batch, torch.ones_like(batch.done), adv + batch.value)
+
+
+# endregion
+
+
+def a2c_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, torch.Tensor], int]:
+    """The terms of the A2C loss of one batch, as tensors that keep their gradients (the
+    actor, critic, entropy and, for agents that talk, message terms), and the entries used."""
+    idx = batch.valid.reshape(-1).nonzero().squeeze(1)
+
+    def flat(x: torch.Tensor | None) -> torch.Tensor | None:
+        return None if x is None else x.reshape(-1, *x.shape[2:]).index_select(0, idx)
+
+    s = batch.steps
+    ev = agent.evaluate_actions(
+        flat(s.stack), flat(s.received), flat(s.actions), flat(s.messages), flat(s.replay)
+    )
+    returns = flat(batch.returns)
+    advantage = returns - ev.value.detach()
+    if cfg.normalize_advantages and advantage.numel() > 1:
+        advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8)
+    terms = {
+        "actor_loss": -(advantage * ev.log_prob).mean(),
+        "critic_loss": (returns - ev.value).pow(2).mean(),
+        "entropy": ev.entropy.mean(),
+    }
+    # region: message-terms
+    if ev.message_log_prob is not None:
+        terms["message_loss"] = -(advantage * ev.message_log_prob).mean()
+        terms["message_entropy"] = ev.message_entropy.mean()
+    # endregion
+    return terms, int(idx.numel())
+
+
+def a2c_loss(
+    agent: TeamAgent, batch: Batch, cfg: Config
+) -> tuple[torch.Tensor, dict[str, float], int]:
+    """The A2C loss of one batch, its parts (for logging) and the entries used."""
+    parts, used = a2c_terms(agent, batch, cfg)
+    loss = (
+        parts["actor_loss"] + cfg.critic_coef * parts["critic_loss"]
+        - cfg.entropy_coef * parts["entropy"]
+    )  # fmt: skip
+    # region: message-loss
+    if "message_loss" in parts:
+        loss = (
+            loss + cfg.message_coef * parts["message_loss"]
+            - cfg.message_entropy_coef * parts["message_entropy"]
+        )  # fmt: skip
+    # endregion
+    parts["loss"] = loss
+    return loss, {k: float(v.detach()) for k, v in parts.items()}, used
+
+
+@dataclass
+class TrainResult:
+    """A trained agent and its learning curve (one dict per update)."""
+
+    agent: TeamAgent
+    metrics: list[dict]
+    config: Config
+    wall_s: float
+
+
+class _EpisodeTally:
+    """Success, return and length of the episodes each update finished (``rolling`` episodes
+    span updates, so their running sums are kept across batches)."""
+
+    def __init__(self, num_envs: int, device: torch.device) -> None:
+        self.ret = torch.zeros(num_envs, device=device)
+        self.length = torch.zeros(num_envs, device=device)
+
+    def finished(self, batch: Batch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """``(success, return, length)`` of every episode that ended in ``batch``."""
+        s = batch.steps
+        valid = batch.valid.float()
+        succ, rets, lens = [], [], []
+        for t in range(s.reward.shape[0]):
+            self.ret += s.reward[t] * valid[t]
+            self.length += valid[t]
+            done = s.done[t] & batch.valid[t]
+            if bool(done.any()):
+                succ.append(s.terminated[t][done].float())
+                rets.append(self.ret[done].clone())
+                lens.append(self.length[done].clone())
+                self.ret[done] = 0.0
+                self.length[done] = 0.0
+        cat = lambda xs: torch.cat(xs) if xs else torch.zeros(0)  # noqa: E731
+        return cat(succ), cat(rets), cat(lens)
+
+
+def train(cfg: Config, progress: bool = True, agent: TeamAgent | None = None) -> TrainResult:
+    """Train ``cfg.model`` with A2C for ``cfg.total_env_steps`` environment steps (or train a
+    given ``agent``, e.g. a modified network for an experiment)."""
+    from tqdm import tqdm  # text bars: no widget state saved into the notebooks
+
+    seed_everything(cfg.seed)
+    agent = (make_agent(cfg) if agent is None else agent).to(cfg.device)
+    # region: train-optimizer
+    optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
+    # endregion
+    runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed)
+    collect = {"episode": collect_episodes, "rolling": collect_rollout}[cfg.scheme]
+    runner.reset()
+    tally = _EpisodeTally(cfg.num_envs, runner.device)
+    metrics: list[dict] = []
+    env_steps = episodes = 0
+    start = time.perf_counter()
+    bar = tqdm(
+        total=cfg.total_env_steps, disable=not progress, unit="step", unit_scale=True,
+        desc=f"{cfg.model} {cfg.grid_size}x{cfg.grid_size} seed {cfg.seed}", leave=False,
+        mininterval=2.0,  # few refreshes: notebooks store every one of them
+    )  # fmt: skip
+    # region: train-schedule
+    while env_steps < cfg.total_env_steps:
+        lr = linear_lr(cfg, env_steps / cfg.total_env_steps)
+        for group in optimizer.param_groups:
+            group["lr"] = lr
+        # endregion
+        # region: train-update
+        batch = collect(runner)
+        loss, parts, new_steps = a2c_loss(agent, batch, cfg)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.max_grad_norm is not None:
+            nn.utils.clip_grad_norm_(agent.parameters(), cfg.max_grad_norm)
+        optimizer.step()
+        # endregion
+        successes, rets, lens = tally.finished(batch)
+        env_steps += new_steps
+        episodes += int(successes.numel())
+        row = {
+            "update": len(metrics) + 1,
+            "env_steps": env_steps,
+            "episodes": episodes,
+            "success_rate": float(successes.mean()) if successes.numel() else float("nan"),
+            "mean_return": float(rets.mean()) if rets.numel() else float("nan"),
+            "mean_length": float(lens.mean()) if lens.numel() else float("nan"),
+            "lr": lr,
+            "wall_s": round(time.perf_counter() - start, 3),
+            **parts,
+        }
+        metrics.append(row)
+        bar.update(new_steps)
+        if len(metrics) % 20 == 0:
+            bar.set_postfix(success=f"{row['success_rate']:.2f}")
+    bar.close()
+    return TrainResult(agent, metrics, cfg, time.perf_counter() - start)

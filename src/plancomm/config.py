@@ -1,0 +1,207 @@
+"""Every setting of a training run, in one frozen dataclass that also drives the command line.
+
+``Config`` extends the environment's :class:`~plancomm.env.core.GridConfig` with the learner's
+settings, so each environment argument is defined (and documented) once. A field whose default
+is ``None`` takes the model's or the update scheme's setting (``MESSAGE_SPACE``,
+``SCHEME_SETTINGS``) when the config is built: ``Config(model="ic", scheme="rolling")`` is the
+book's Intention Communication under the rolling scheme, and ``plancomm train --model ic
+--scheme rolling`` builds exactly that config, because the command line's flags and defaults
+are generated from these fields (:func:`field_docs` gives their help).
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import inspect
+import itertools
+import random
+import textwrap
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from .env.core import GridConfig
+from .names import MESSAGE_SPACE, MODELS, SCHEMES
+
+#: The settings each update scheme fills in where a field is left at None: the same for every
+#: model (book chapter 02 measures why these and not the paper's one episode per update).
+SCHEME_SETTINGS: dict[str, dict[str, float | int]] = {
+    "episode": {"num_envs": 16, "lr": 3e-3},
+    "rolling": {"num_envs": 64, "lr": 1e-3},
+}
+#: Fields that take one of a fixed list of values (the command line offers them as choices).
+CHOICES: dict[str, tuple[str, ...]] = {"model": MODELS, "scheme": SCHEMES}
+
+
+# region: config
+@dataclass(frozen=True)
+class Config(GridConfig):
+    """Every setting of a training run: the environment's (inherited) and the learner's.
+    Defaults are the paper's where it states one; None means the model's or scheme's setting."""
+
+    model: str = "ldc"
+    """Which agent: ``nocomm``, ``ldc`` (emergent messages) or ``ic`` (Intention Comm.)."""
+    scheme: str = "episode"
+    """``episode``: Monte-Carlo returns per finished batch of episodes (the paper's);
+    ``rolling``: T-step bootstrapped GAE returns (modern A2C)."""
+    num_envs: int | None = None
+    """Environments stepped together (B); with ``episode``, episodes per update (1 is the
+    paper's regime). None: the scheme's setting (``SCHEME_SETTINGS``: 16 or 64)."""
+    total_env_steps: int = 2_000_000
+    """Training length in environment steps (one step = one joint action in one env)."""
+    rollout_steps: int = 20
+    """T, steps per update of the ``rolling`` scheme."""
+    gae_lambda: float = 0.95
+    """GAE's lambda (``rolling`` only)."""
+    gamma: float = 0.99
+    """Discount factor (Table 7)."""
+    lr: float | None = None
+    """Initial learning rate lr_0. None: the scheme's setting (1e-3 rolling, the paper's
+    Table 7 value; 3e-3 episode)."""
+    lr_final: float = 1e-5
+    """Floor of the linear decay: the text's clip at 1e-5 (Table 7 prints 1e-4 as final)."""
+    critic_coef: float = 0.5
+    """c_v, critic loss coefficient (Table 7)."""
+    message_coef: float = 0.1
+    """beta, multiplies the message policy-gradient term (Table 7)."""
+    entropy_coef: float = 0.01
+    """c_H, entropy bonus on the action policy (not stated in the paper)."""
+    message_entropy_coef: float = 0.0
+    """Entropy bonus on the message policy (not stated in the paper)."""
+    max_grad_norm: float | None = 0.5
+    """Global gradient-norm clip; None disables it (not stated in the paper)."""
+    normalize_advantages: bool = False
+    """Standardise advantages per batch (not stated in the paper)."""
+    frames: int = 4
+    """F, observations stacked as the policy input (Table 7)."""
+    hidden: int = 64
+    """Width of the hidden layers (Table 7)."""
+    layers: int = 2
+    """Number of hidden layers (Table 7)."""
+    message_range: int | None = None
+    """K, symbols per message token. None: the model's (LDC 2, a single bit; IC 8)."""
+    message_count: int | None = None
+    """M, message tokens per step. None: the model's (LDC 1; IC 8)."""
+    horizon: int = 3
+    """H, the ITGM's imagined steps (Intention Communication only; Table 7)."""
+    straight_through: bool = True
+    """Intention Communication: let the message loss reach pi_act through the imagined
+    actions (straight-through estimator), as the paper's step 7 says."""
+    seed: int = 0
+    """Seeds the weights, the environments and every sample."""
+    eval_episodes: int = 1000
+    """Episodes of each final evaluation (``train``'s eval.json, ``reproduce``'s result.json)."""
+    device: str = "cpu"
+    """Torch device for the environments and the networks."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()  # the environment's arguments
+        for name, allowed in CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"{name} must be one of {', '.join(allowed)}, got {getattr(self, name)!r}"
+                )
+        for name, value in SCHEME_SETTINGS[self.scheme].items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
+        space = MESSAGE_SPACE[self.model]
+        for name, value in zip(("message_range", "message_count"), space or (None, None),
+                               strict=True):  # fmt: skip
+            if space is None and getattr(self, name) is not None:
+                raise ValueError(
+                    f"{name}={getattr(self, name)!r} is set, but model {self.model!r} sends no "
+                    "messages: leave it unset (None)"
+                )
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
+        talking = space is not None
+        checks = {
+            "horizon": (self.horizon >= 1, ">= 1"),
+            "num_envs": (_is_int(self.num_envs) and self.num_envs >= 1, "an int >= 1"),
+            "total_env_steps": (
+                _is_int(self.total_env_steps) and self.total_env_steps >= 1, "an int >= 1"
+            ),
+            "rollout_steps": (self.rollout_steps >= 1, ">= 1"),
+            "gamma": (0.0 <= self.gamma <= 1.0, "in [0, 1]"),
+            "gae_lambda": (0.0 <= self.gae_lambda <= 1.0, "in [0, 1]"),
+            "lr": (self.lr > 0, "> 0"),
+            "lr_final": (0 <= self.lr_final <= self.lr, "in [0, lr]"),
+            "frames": (self.frames >= 1, ">= 1"),
+            "hidden": (self.hidden >= 1, ">= 1"),
+            "layers": (self.layers >= 1, ">= 1"),
+            "max_grad_norm": (self.max_grad_norm is None or self.max_grad_norm > 0, "None or > 0"),
+            "message_range": (not talking or self.message_range >= 2, ">= 2"),
+            "message_count": (not talking or self.message_count >= 1, ">= 1"),
+            "eval_episodes": (self.eval_episodes >= 1, ">= 1"),
+        }
+        for name, (ok, allowed) in checks.items():
+            if not ok:
+                raise ValueError(f"{name} must be {allowed}, got {getattr(self, name)!r}")
+
+    @property
+    def talks(self) -> bool:
+        """Whether this run's agents send messages."""
+        return MESSAGE_SPACE[self.model] is not None
+
+    def env_config(self) -> GridConfig:
+        """The environment this run trains on (the inherited fields, as a ``GridConfig``)."""
+        names = [f.name for f in dataclasses.fields(GridConfig)]
+        return GridConfig(**{name: getattr(self, name) for name in names})
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict of every field."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Config:
+        """Inverse of :meth:`to_dict`; unknown keys are a ValueError that names them."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown config keys {sorted(unknown)}: known are {sorted(known)}")
+        return cls(**data)
+
+
+# endregion
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def field_docs(cls: type = Config) -> dict[str, str]:
+    """Each dataclass field's docstring (the string literal under it), read from the source of
+    ``cls`` and its bases, so the command line's help and the book quote the same text."""
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass):
+            continue
+        body = ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body
+        for node, after in itertools.pairwise(body):
+            if (
+                isinstance(node, ast.AnnAssign)
+                and isinstance(node.target, ast.Name)
+                and isinstance(after, ast.Expr)
+                and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)
+            ):
+                docs[node.target.id] = " ".join(after.value.value.split())
+    return docs
+
+
+def seed_everything(seed: int) -> None:
+    """The one seeding function: Python, NumPy and torch's global generators."""
+    random.seed(seed)
+    np.random.seed(seed % (2**32))  # noqa: NPY002 - seeds legacy global users too
+    torch.manual_seed(seed)
+
+
+def make_agent(cfg: Config) -> nn.Module:
+    """The agent ``cfg.model`` names, sized for ``cfg``'s environment (each agent class builds
+    itself from the config)."""
+    from .agents import AGENT_CLASSES
+
+    return AGENT_CLASSES[cfg.model].from_config(cfg)

@@ -1,0 +1,74 @@
+"""The figures the book shows. Each function takes data (states, a DataFrame, a table of the
+paper's numbers, a config) and returns a matplotlib Figure, or HTML for an animation; none of
+them trains or simulates anything.
+
+Figures are made with pyplot, so a notebook shows them when the cell ends (do not also end the
+cell with the figure, or it is drawn twice); the animation's figure is kept out of pyplot so
+that only the player is shown.
+
+The modules, by job (every name is re-exported here, so ``plots.<name>`` is the way to call it):
+
+* :mod:`.style`: ``set_style``, the one model order and colours (``MODEL_ORDER``,
+  ``MODEL_COLORS``, ``model_palette``) and shared helpers such as ``wrap_xticklabels``.
+* :mod:`.boards`: boards as the environment renders them, panels of them and an episode's
+  animation (chapter 01 and after).
+* :mod:`.figures`: statistics figures: success bars, histograms, learning-rate schedules,
+  learning curves, per-seed results, paired seeds, our values against the paper's.
+* :mod:`.capacity`: the capacity study (chapter 04): the K x M grid, scatter and effects.
+* :mod:`.ic`: Intention Communication's analysis (chapter 05): attention maps, message usage,
+  probe bars.
+* :mod:`.diagrams`: the LDC and IC architecture diagrams, their sizes read from a config.
+"""
+
+from __future__ import annotations
+
+from .boards import board_legend_handles, draw_board, episode_animation_html, plot_boards
+from .capacity import plot_capacity_effects, plot_capacity_grid, plot_capacity_scatter
+from .diagrams import ArchitectureConfig, plot_ic_architecture, plot_ldc_architecture
+from .figures import (
+    plot_against_paper,
+    plot_histograms,
+    plot_learning_curves,
+    plot_lr_schedules,
+    plot_paired_seeds,
+    plot_seed_results,
+    plot_success_bars,
+)
+from .ic import plot_attention_maps, plot_message_usage, plot_probe_bars
+from .style import (
+    MODEL_COLORS,
+    MODEL_ORDER,
+    VisionRange,
+    model_palette,
+    set_style,
+    wrap_xticklabels,
+)
+
+__all__ = [
+    "MODEL_COLORS",
+    "MODEL_ORDER",
+    "ArchitectureConfig",
+    "VisionRange",
+    "board_legend_handles",
+    "draw_board",
+    "episode_animation_html",
+    "model_palette",
+    "plot_against_paper",
+    "plot_attention_maps",
+    "plot_boards",
+    "plot_capacity_effects",
+    "plot_capacity_grid",
+    "plot_capacity_scatter",
+    "plot_histograms",
+    "plot_ic_architecture",
+    "plot_ldc_architecture",
+    "plot_learning_curves",
+    "plot_lr_schedules",
+    "plot_message_usage",
+    "plot_paired_seeds",
+    "plot_probe_bars",
+    "plot_seed_results",
+    "plot_success_bars",
+    "set_style",
+    "wrap_xticklabels",
+]

@@ -1,0 +1,322 @@
+"""Statistics figures: success bars, histograms, learning-rate schedules, learning curves,
+per-seed results, paired seeds and our values against the paper's."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import matplotlib.pyplot as plt
+import pandas as pd
+import seaborn as sns
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.ticker import EngFormatter, PercentFormatter
+
+from .style import _reference_lines
+
+
+def plot_success_bars(
+    data: pd.DataFrame,
+    x: str = "setting",
+    hue: str = "model",
+    y: str = "success_rate",
+    xlabel: str = "environment",
+    ylabel: str = "success rate",
+    title: str | None = None,
+) -> Figure:
+    """Grouped bars of success rates (fractions in [0, 1]), each bar labelled with its value."""
+    if data.empty:
+        raise ValueError("plot_success_bars needs at least one row")
+    fig, ax = plt.subplots(figsize=(7.0, 3.8), layout="constrained")
+    sns.barplot(data=data, x=x, y=y, hue=hue, ax=ax, errorbar=None, palette="deep")
+    for container in ax.containers:
+        ax.bar_label(container, fmt=lambda v: f"{100 * v:.1f}%", fontsize="small", padding=2)
+    ax.set_ylim(0, 1.12)
+    ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    sns.move_legend(ax, "upper left", bbox_to_anchor=(1.0, 1.0), title=None, frameon=False)
+    if title is not None:
+        ax.set_title(title)
+    return fig
+
+
+def plot_histograms(
+    data: pd.DataFrame,
+    x: str,
+    col: str,
+    hue: str | None = None,
+    binwidth: float = 1.0,
+    discrete: bool = False,
+    log_y: bool = False,
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str | None = None,
+    ylabel: str = "fraction of episodes",
+    panel_inches: float = 3.6,
+) -> Figure:
+    """One histogram panel per value of ``col`` (in order of appearance), split by ``hue``;
+    ``references[value]`` lists ``(x, label)`` vertical lines to mark on that panel.
+    ``discrete`` centres one bar on each integer (for counts such as steps)."""
+    if data.empty:
+        raise ValueError("plot_histograms needs at least one row")
+    panels = list(pd.unique(data[col]))
+    hue_order = list(pd.unique(data[hue])) if hue is not None else None
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels), 3.4), squeeze=False,
+        layout="constrained",
+    )  # fmt: skip
+    for ax, value in zip(axes.flat, panels, strict=True):
+        sub = data[data[col] == value]
+        sns.histplot(
+            data=sub, x=x, hue=hue, hue_order=hue_order, stat="probability", common_norm=False,
+            binwidth=None if discrete else binwidth, discrete=discrete, element="step",
+            alpha=0.25, ax=ax, palette="deep" if hue is not None else None,
+        )  # fmt: skip
+        if log_y:
+            ax.set_yscale("log")
+        refs = (references or {}).get(value, ())
+        if refs:  # head room above the bars for the labels
+            bottom, top = ax.get_ylim()
+            ax.set_ylim(bottom, top * (6.0 if log_y else 1.25))
+        x_lo, x_hi = ax.get_xlim()
+        for k, (ref_x, label) in enumerate(refs):
+            ax.axvline(ref_x, color="0.2", ls="--", lw=1.2)
+            right_half = ref_x > (x_lo + x_hi) / 2  # label on the side with more room
+            ax.annotate(  # labels stacked downwards so that close lines stay readable
+                label, (ref_x, 0.97 - 0.09 * k), xycoords=("data", "axes fraction"),
+                ha="right" if right_half else "left", va="top", fontsize="small",
+                xytext=(-4 if right_half else 4, 0), textcoords="offset points",
+                bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8},
+            )  # fmt: skip
+        ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel or x)
+        ax.set_ylabel(ylabel)
+    return fig
+
+
+def plot_lr_schedules(
+    data: pd.DataFrame,
+    x: str = "progress",
+    y: str = "lr",
+    hue: str = "schedule",
+    log_y: bool = True,
+    xlabel: str = "training progress (fraction of the env-step budget)",
+    ylabel: str = "learning rate",
+) -> Figure:
+    """Learning rate against training progress, one line per value of ``hue`` (in order of
+    appearance), on a log scale by default so that the floors can be read."""
+    if data.empty:
+        raise ValueError("plot_lr_schedules needs at least one row")
+    fig, ax = plt.subplots(figsize=(7.0, 3.6), layout="constrained")
+    order = list(pd.unique(data[hue]))
+    sns.lineplot(data=data, x=x, y=y, hue=hue, hue_order=order, style=hue, style_order=order,
+                 ax=ax, palette="deep", errorbar=None, lw=2)  # fmt: skip
+    if log_y:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    sns.move_legend(ax, "lower left", title=None, frameon=True)
+    return fig
+
+
+def plot_learning_curves(
+    data: pd.DataFrame,
+    x: str = "env_steps",
+    y: str = "success_rate",
+    col: str = "setting",
+    hue: str = "scheme",
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str = "environment steps",
+    ylabel: str = "training success rate",
+    percent: bool = True,
+    panel_inches: float = 4.2,
+) -> Figure:
+    """Learning curves, one panel per value of ``col`` and one line per value of ``hue``: the
+    mean over the rows at each ``x`` (e.g. one per seed) with a 95% bootstrap CI band.
+    ``references[value]`` lists ``(y, label)`` horizontal lines for that panel."""
+    if data.empty:
+        raise ValueError("plot_learning_curves needs at least one row")
+    panels = list(pd.unique(data[col]))
+    hue_order = list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
+        sub = data[data[col] == value]
+        sns.lineplot(
+            data=sub, x=x, y=y, hue=hue, hue_order=hue_order, errorbar=("ci", 95), seed=0,
+            ax=ax, palette="deep", legend=k == len(panels) - 1,
+        )  # fmt: skip
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+        if percent:
+            ax.set_ylim(-0.02, 1.05)
+            ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        _reference_lines(ax, (references or {}).get(value, ()))
+        ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+    legend_ax = axes.flat[len(panels) - 1]
+    sns.move_legend(legend_ax, "upper left", bbox_to_anchor=(1.0, 1.0), title=hue,
+                    frameon=False)  # fmt: skip
+    return fig
+
+
+def plot_seed_results(
+    data: pd.DataFrame,
+    x: str = "setting",
+    y: str = "success_rate",
+    hue: str = "scheme",
+    col: str | None = None,
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str = "setting",
+    ylabel: str = "success rate",
+    percent: bool = True,
+    panel_inches: float = 4.0,
+) -> Figure:
+    """One dot per row (e.g. per seed) and, beside the dots, the mean with its 95% bootstrap
+    CI, grouped by ``x`` and coloured by ``hue``; one panel per value of ``col`` (if given).
+    ``references[panel]`` (``None`` without ``col``) lists ``(y, label)`` horizontal lines."""
+    if data.empty:
+        raise ValueError("plot_seed_results needs at least one row")
+    panels = list(pd.unique(data[col])) if col is not None else [None]
+    order, hue_order = list(pd.unique(data[x])), list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
+        sub = data if col is None else data[data[col] == value]
+        sns.stripplot(
+            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            dodge=len(hue_order) > 1,
+            jitter=0.12, alpha=0.55, size=6, palette="deep", ax=ax, legend=False,
+        )  # fmt: skip
+        sns.pointplot(
+            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            dodge=0.4 if len(hue_order) > 1 else False,
+            errorbar=("ci", 95), seed=0, linestyle="none", marker="D", markersize=7,
+            capsize=0.08, palette="deep", ax=ax, legend=k == len(panels) - 1,
+        )  # fmt: skip
+        if percent:
+            ax.set_ylim(-0.02, 1.08)
+            ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        _reference_lines(ax, (references or {}).get(value, ()))
+        if value is not None:
+            ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+    sns.move_legend(axes.flat[len(panels) - 1], "upper left", bbox_to_anchor=(1.0, 1.0),
+                    title=hue, frameon=False)  # fmt: skip
+    return fig
+
+
+def plot_paired_seeds(
+    data: pd.DataFrame,
+    x: str,
+    y: str = "success_rate",
+    pair: str = "seed",
+    col: str | None = None,
+    row: str | None = None,
+    order: Sequence[Any] | None = None,
+    references: Mapping[Any, Sequence[tuple[float, str]]] | None = None,
+    xlabel: str | None = None,
+    ylabel: str = "success rate",
+    percent: bool = True,
+    panel_inches: float = 3.2,
+) -> Figure:
+    """Paired per-seed values: one line per value of ``pair`` (a seed) across the conditions
+    ``x`` (in ``order``), and their mean in black; panels by ``row`` x ``col``.
+    ``references[col value]`` lists ``(y, label)`` horizontal lines for that column's panels."""
+    if data.empty:
+        raise ValueError("plot_paired_seeds needs at least one row")
+    order = list(order) if order is not None else list(pd.unique(data[x]))
+    cols = list(pd.unique(data[col])) if col is not None else [None]
+    rows = list(pd.unique(data[row])) if row is not None else [None]
+    pairs = sorted(pd.unique(data[pair]))
+    palette = dict(zip(pairs, sns.color_palette("deep", len(pairs)), strict=True))
+    fig, axes = plt.subplots(
+        len(rows), len(cols), figsize=(panel_inches * len(cols) + 1.3, 3.0 * len(rows) + 0.3),
+        squeeze=False, sharey=True, layout="constrained",
+    )  # fmt: skip
+    position = {v: i for i, v in enumerate(order)}
+    for r, row_value in enumerate(rows):
+        for c, col_value in enumerate(cols):
+            ax = axes[r, c]
+            sub = data
+            if row is not None:
+                sub = sub[sub[row] == row_value]
+            if col is not None:
+                sub = sub[sub[col] == col_value]
+            sub = sub[sub[x].isin(order)]
+            for p in pairs:
+                one = sub[sub[pair] == p].assign(_pos=lambda d: d[x].map(position))
+                one = one.sort_values("_pos")
+                if not one.empty:
+                    ax.plot(one["_pos"], one[y], marker="o", ms=5, lw=1.2, alpha=0.75,
+                            color=palette[p], label=f"{pair} {p}")  # fmt: skip
+            means = sub.groupby(x)[y].mean().reindex(order)
+            ax.plot(range(len(order)), means.to_numpy(), marker="D", ms=7, lw=2.4, color="black",
+                    label=f"mean over {pair}s", zorder=5)  # fmt: skip
+            ax.set_xticks(range(len(order)), [str(v) for v in order])
+            ax.set_xlim(-0.4, len(order) - 0.6)
+            if percent:
+                ax.set_ylim(-0.02, 1.08)
+                ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+            _reference_lines(ax, (references or {}).get(col_value, ()))
+            title = " | ".join(str(v) for v in (row_value, col_value) if v is not None)
+            if title:
+                ax.set_title(title, fontsize="medium")
+            ax.set_xlabel(xlabel or x)
+            ax.set_ylabel(ylabel)
+    handles = [Line2D([], [], color=palette[p], marker="o", label=f"{pair} {p}") for p in pairs]
+    handles.append(Line2D([], [], color="black", marker="D", lw=2.4, label=f"mean over {pair}s"))
+    fig.legend(handles=handles, loc="outside right center", frameon=False)
+    return fig
+
+
+def plot_against_paper(
+    data: pd.DataFrame,
+    paper: pd.DataFrame,
+    x: str,
+    y: str,
+    hue: str,
+    col: str,
+    order: Sequence[Any] | None = None,
+    xlabel: str | None = None,
+    ylabel: str | None = None,
+    panel_inches: float = 4.2,
+) -> Figure:
+    """Our per-seed values as dots (coloured by ``hue``) over the paper's values as grey bars,
+    per ``x`` category, one panel per value of ``col``; ``paper`` has the columns ``col``,
+    ``x`` and ``y``."""
+    if data.empty:
+        raise ValueError("plot_against_paper needs at least one row")
+    panels = list(pd.unique(data[col]))
+    order = list(order) if order is not None else list(pd.unique(data[x]))
+    hue_order = list(pd.unique(data[hue]))
+    fig, axes = plt.subplots(
+        1, len(panels), figsize=(panel_inches * len(panels) + 1.4, 3.6), squeeze=False,
+        sharey=True, layout="constrained",
+    )  # fmt: skip
+    for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
+        ref = paper[paper[col] == value].set_index(x)[y].reindex(order)
+        ax.bar(range(len(order)), ref.to_numpy(), width=0.7, color="0.82", edgecolor="0.45",
+               label="paper", zorder=1)  # fmt: skip
+        sns.stripplot(
+            data=data[data[col] == value], x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            dodge=True, jitter=0.08, size=6, alpha=0.8, palette="deep", ax=ax,
+            legend=k == len(panels) - 1, zorder=3,
+        )  # fmt: skip
+        ax.axhline(0, color="0.3", lw=0.8)
+        ax.set_title(str(value), fontsize="medium")
+        ax.set_xlabel(xlabel or x)
+        ax.set_ylabel(ylabel or y)
+    last = axes.flat[len(panels) - 1]
+    handles, labels = last.get_legend_handles_labels()
+    if last.get_legend() is not None:
+        last.get_legend().remove()
+    fig.legend(handles=handles, labels=labels, loc="outside right center", frameon=False,
+               title=hue)  # fmt: skip
+    return fig

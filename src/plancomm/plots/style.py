@@ -1,0 +1,66 @@
+"""The look every figure shares: the seaborn theme, the one model order and model colours, and
+small helpers (colour conversion, labelled reference lines, wrapped tick labels)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import seaborn as sns
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from ..names import MODELS
+
+VisionRange = int | None
+Colour = tuple[float, float, float]
+
+#: The three agents of the paper, in the order every table and figure shows them.
+MODEL_ORDER: tuple[str, ...] = MODELS
+#: One colour per model: seaborn's "deep" palette in ``MODEL_ORDER``, which is what the figures
+#: give the models when they appear in that order.
+MODEL_COLORS: dict[str, Colour] = dict(
+    zip(MODEL_ORDER, (tuple(c) for c in sns.color_palette("deep", len(MODEL_ORDER))), strict=True)
+)
+
+
+def set_style() -> None:
+    """The book's look: seaborn's whitegrid theme at notebook scale."""
+    sns.set_theme(context="notebook", style="whitegrid")
+
+
+def model_palette(names: Mapping[str, str] | None = None) -> dict[str, Colour]:
+    """``MODEL_COLORS`` keyed by model id or, with ``names`` (e.g. ``paper.MODEL_NAMES``), by
+    each model's display name, in ``MODEL_ORDER``: pass it as a seaborn ``palette``."""
+    if names is None:
+        return dict(MODEL_COLORS)
+    return {names[m]: MODEL_COLORS[m] for m in MODEL_ORDER if m in names}
+
+
+def _rgb(color: Sequence[int]) -> tuple[float, ...]:
+    return tuple(c / 255 for c in color)
+
+
+def _reference_lines(ax: Axes, refs: Sequence[tuple[float, str]]) -> None:
+    """Dashed horizontal lines at ``y`` with their labels at the right end of the panel,
+    above the line or, near the top of the panel, below it."""
+    bottom, top = ax.get_ylim()
+    for ref_y, label in refs:
+        ax.axhline(ref_y, color="0.35", ls="--", lw=1.1, zorder=1)
+        below = ref_y > bottom + 0.9 * (top - bottom)
+        ax.annotate(
+            label, (0.99, ref_y), xycoords=("axes fraction", "data"), ha="right",
+            va="top" if below else "bottom", fontsize="small", color="0.25",
+            xytext=(0, -2 if below else 2), textcoords="offset points",
+        )  # fmt: skip
+
+
+def wrap_xticklabels(fig: Figure, width: int = 16) -> Figure:
+    """Break long category labels on the x axes of ``fig`` into lines of at most ``width``
+    characters, so neighbouring labels (e.g. model names) do not overlap."""
+    import textwrap
+
+    for ax in fig.axes:
+        labels = [t.get_text() for t in ax.get_xticklabels()]
+        if any(labels):
+            ax.set_xticks(ax.get_xticks(), [textwrap.fill(t, width) for t in labels])
+    return fig

@@ -1,0 +1,305 @@
+"""Run folders on disk: one way to write atomically, saving a trained run, and reading one back
+with every file checked, so a damaged folder is named, never a traceback.
+
+A run folder holds ``config.json`` (the :class:`~plancomm.config.Config`), ``metrics.csv`` (the
+learning curve, one row per update) and, where kept, ``checkpoint.pt`` (the weights and the
+config, read with ``torch.load(weights_only=True)``). Its *record* (what says the run finished,
+and with which results) is ``eval.json`` for a run of ``plancomm train`` and ``result.json``
+(spec, evaluations, compute) for a run of ``reproduce``; everything else is what the record
+was made from. Every file is written under a temporary name in the same folder and renamed into
+place, so a reader never sees half a file; a whole folder is published the same way
+(:func:`atomic_dir`). Each reader (:func:`read_json`, :func:`read_config`,
+:func:`read_metrics`, :func:`read_checkpoint`) raises a :class:`RunFileError` (a ValueError)
+that names the file and what is wrong with it: missing, empty, truncated, or foreign.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import torch
+
+from .a2c import TrainResult
+from .agents.common import TeamAgent
+from .config import Config, make_agent
+
+
+# region: atomic-write
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` atomically: a temporary file in the same folder, flushed to
+    disk, then renamed over ``path``."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data.encode() if isinstance(data, str) else data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+# endregion
+
+
+def clean_json(value):
+    """JSON-ready: NaN becomes null (strict JSON has no NaN), tuples become lists."""
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: clean_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [clean_json(v) for v in value]
+    return value
+
+
+def write_json(path: Path, value: object, indent: int = 2) -> None:
+    """``value`` as strict JSON (NaN as null) at ``path``, atomically."""
+    atomic_write(path, json.dumps(clean_json(value), indent=indent) + "\n")
+
+
+@contextlib.contextmanager
+def atomic_dir(final: Path) -> Iterator[Path]:
+    """Build a folder under a temporary name beside ``final`` and rename it into place when
+    the block ends without an error (replacing a stale ``final``); on an error it is removed."""
+    final = Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=final.parent, prefix=f".{final.name}."))
+    try:
+        yield tmp
+        if final.exists():  # a stale folder left by an interrupted or damaged run
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def metrics_csv(metrics: list[dict]) -> str:
+    """The learning curve as CSV text, floats to 6 significant digits (plenty for curves, a
+    third of the size)."""
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(metrics[0]))
+    writer.writeheader()
+    writer.writerows(
+        {k: f"{v:.6g}" if isinstance(v, float) else v for k, v in row.items()} for row in metrics
+    )
+    return buf.getvalue()
+
+
+def save_run(
+    result: TrainResult, out_dir: Path, evaluation: dict | None = None, checkpoint: bool = True
+) -> None:
+    """Write ``config.json``, ``metrics.csv``, ``checkpoint.pt`` (unless ``checkpoint`` is
+    False) and ``eval.json`` into ``out_dir``, each atomically."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_json(out_dir / "config.json", result.config.to_dict())
+    if result.metrics:
+        atomic_write(out_dir / "metrics.csv", metrics_csv(result.metrics))
+    if checkpoint:
+        buf = io.BytesIO()
+        torch.save({"state_dict": result.agent.state_dict(), "config": result.config.to_dict()},
+                   buf)  # fmt: skip
+        atomic_write(out_dir / "checkpoint.pt", buf.getvalue())
+    if evaluation is not None:
+        write_json(out_dir / "eval.json", evaluation)
+
+
+# ---------------------------------------------------------------------------- reading back
+#: The columns every ``metrics.csv`` has (the learning curve's spine).
+METRICS_COLUMNS = ("update", "env_steps", "episodes", "success_rate", "lr", "loss")
+
+
+class RunFileError(ValueError):
+    """A file of a run folder that is missing, empty, truncated or foreign; the message names
+    the file and the problem in one line."""
+
+    def __init__(self, path: Path, problem: str) -> None:
+        self.path, self.problem = Path(path), problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+def _first_line(err: BaseException) -> str:
+    text = str(err).strip().splitlines()
+    return text[0] if text else type(err).__name__
+
+
+def read_json(path: Path, keys: tuple[str, ...] = ()) -> dict:
+    """The JSON object in ``path``, which must have ``keys`` (RunFileError otherwise)."""
+    path = Path(path)
+    if not path.is_file():
+        raise RunFileError(path, "missing")
+    text = path.read_text(errors="replace")
+    if not text.strip():
+        raise RunFileError(path, "empty")
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise RunFileError(path, f"not valid JSON (truncated or edited?): {err}") from None
+    if not isinstance(value, dict):
+        raise RunFileError(path, f"expected a JSON object, found a {type(value).__name__}")
+    missing = [k for k in keys if k not in value]
+    if missing:
+        raise RunFileError(path, f"not a plancomm file of this kind: no {', '.join(missing)}")
+    return value
+
+
+def read_config(path: Path) -> Config:
+    """The :class:`Config` in a ``config.json`` (RunFileError naming the file and the bad or
+    unknown setting)."""
+    data = read_json(path, ("model",))
+    try:
+        return Config.from_dict(data)
+    except (TypeError, ValueError) as err:
+        raise RunFileError(path, f"not a valid config: {_first_line(err)}") from None
+
+
+def read_metrics(path: Path, final_env_steps: int | None = None):
+    """The learning curve in a ``metrics.csv`` as a DataFrame, checked: the spine columns
+    present, at least one row, ``env_steps`` increasing and, if given, ending at
+    ``final_env_steps`` (the run's record says where it ended; RunFileError otherwise)."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise RunFileError(path, "missing")
+    try:
+        df = pd.read_csv(path)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as err:
+        raise RunFileError(path, f"not a readable CSV: {_first_line(err)}") from None
+    missing = [c for c in METRICS_COLUMNS if c not in df.columns]
+    if missing:
+        raise RunFileError(path, f"not a learning curve: no column {', '.join(missing)}")
+    steps = pd.to_numeric(df["env_steps"], errors="coerce")
+    if df.empty or steps.isna().any() or not steps.is_monotonic_increasing:
+        raise RunFileError(path, "truncated or edited: env_steps missing or not increasing")
+    if final_env_steps is not None and int(steps.iloc[-1]) != int(final_env_steps):
+        raise RunFileError(path, f"ends at {int(steps.iloc[-1])} env steps, the run's record "
+                                 f"says {int(final_env_steps)} (truncated?)")  # fmt: skip
+    return df
+
+
+def read_checkpoint(path: Path) -> tuple[TeamAgent, Config]:
+    """The agent and config in a ``checkpoint.pt`` (``torch.load`` with ``weights_only=True``);
+    RunFileError for a missing, truncated or foreign file, or tensors that do not fit the
+    config."""
+    path = Path(path)
+    if not path.is_file():
+        raise RunFileError(path, "missing")
+    try:
+        blob = torch.load(path, weights_only=True, map_location="cpu")
+    except Exception as err:  # torch raises RuntimeError, UnpicklingError, EOFError, ...
+        raise RunFileError(
+            path, f"not a readable checkpoint (truncated or foreign): {_first_line(err)}"
+        ) from None
+    if not isinstance(blob, dict) or not {"state_dict", "config"} <= set(blob):
+        raise RunFileError(path, "not a plancomm checkpoint: no state_dict and config")
+    try:
+        cfg = Config.from_dict(blob["config"])
+    except (TypeError, ValueError) as err:
+        raise RunFileError(path, f"its config is not valid: {_first_line(err)}") from None
+    agent = make_agent(cfg)
+    try:
+        agent.load_state_dict(blob["state_dict"])
+    except (RuntimeError, TypeError, AttributeError) as err:
+        raise RunFileError(
+            path, f"its tensors do not fit its config ({cfg.model}): {_first_line(err)}"
+        ) from None
+    return agent, cfg
+
+
+def load_run(run_dir: Path) -> tuple[TeamAgent, Config]:
+    """The agent and config saved in ``run_dir``, checked: the checkpoint loads and fits its
+    config, and ``config.json``, where present, agrees with it (RunFileError otherwise)."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise RunFileError(run_dir, "no such run folder")
+    agent, cfg = read_checkpoint(run_dir / "checkpoint.pt")
+    if (run_dir / "config.json").exists() and read_config(run_dir / "config.json") != cfg:
+        raise RunFileError(run_dir / "config.json", "disagrees with the config in checkpoint.pt")
+    return agent, cfg
+
+
+# ---------------------------------------------------------------------------- the results folder
+#: Free space a sweep needs before it starts: a run folder is up to a few MB.
+MIN_FREE_BYTES = 64 * 2**20
+LOCK_NAME = ".reproduce.lock"
+
+
+def check_writable(root: Path) -> None:
+    """Fail early, before any training: ``root`` can be created, written and has room (a
+    ValueError naming the folder and the reason)."""
+    root = Path(root)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=root, prefix=".write-test."):
+            pass
+    except OSError as err:
+        raise ValueError(f"results folder {str(root)!r} is not writable: {err.strerror or err}")
+    free = shutil.disk_usage(root).free
+    if free < MIN_FREE_BYTES:
+        raise ValueError(
+            f"results folder {str(root)!r} has only {free / 2**20:.0f} MB free; a sweep needs "
+            f"at least {MIN_FREE_BYTES / 2**20:.0f} MB"
+        )
+
+
+def _holder(path: Path) -> dict:
+    try:
+        value = json.loads(path.read_text())
+        return value if isinstance(value, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
+@contextlib.contextmanager
+def folder_lock(root: Path, wait: bool = False, report=print) -> Iterator[None]:
+    """Hold ``root``'s lock while a sweep writes into it: a second sweep on the same folder
+    waits (``wait``) or is a ValueError naming who holds it (pid, start time). The lock is an
+    OS file lock, released by the kernel when its holder dies, so a lock left by a killed
+    process is taken over (and ``report`` says so)."""
+    import fcntl
+    import socket
+
+    path = Path(root) / LOCK_NAME
+    fh = open(path, "a+")  # noqa: SIM115 - held open for the whole block
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
+        except BlockingIOError:
+            who = _holder(path)
+            raise ValueError(
+                f"results folder {str(root)!r} is in use by another reproduce (pid "
+                f"{who.get('pid', '?')} on {who.get('host', '?')}, started "
+                f"{who.get('started', '?')}): wait for it (--wait) or choose another --out"
+            ) from None
+        stale = _holder(path)
+        if stale.get("pid"):
+            report(f"took over the lock of {root} left by pid {stale['pid']} (started "
+                   f"{stale.get('started', '?')}), which is no longer running")  # fmt: skip
+        me = {"pid": os.getpid(), "host": socket.gethostname(),
+              "started": time.strftime("%Y-%m-%d %H:%M:%S")}  # fmt: skip
+        fh.seek(0)
+        fh.truncate()
+        fh.write(json.dumps(me))
+        fh.flush()
+        yield
+        fh.seek(0)
+        fh.truncate()  # a clean release leaves an empty lock: nothing to take over
+        fh.flush()
+    finally:
+        fh.close()  # closing releases the lock

@@ -1,0 +1,29 @@
+"""Helpers shared by the unit tests: small, fast configurations and runners."""
+
+from __future__ import annotations
+
+import torch
+
+from plancomm.config import Config, make_agent
+from plancomm.rollout import Runner, Transition
+
+
+def tiny(**kw) -> Config:
+    """A small, fast configuration."""
+    base = dict(
+        model="ldc", grid_size=4, max_cycles=20, num_envs=8, total_env_steps=1000,
+        frames=2, hidden=16, eval_episodes=16,
+    )  # fmt: skip
+    base.update(kw)
+    return Config(**base)
+
+
+def make_runner(ablate="none", num_envs=16, seed=0, **kw) -> Runner:
+    cfg = tiny(num_envs=num_envs, **kw)
+    torch.manual_seed(seed)
+    return Runner(make_agent(cfg), cfg, num_envs, seed=seed, ablate=ablate)
+
+
+def play(runner: Runner, steps: int, autoreset: bool = False) -> list[Transition]:
+    runner.reset()
+    return [runner.step(autoreset=autoreset) for _ in range(steps)]

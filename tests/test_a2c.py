@@ -1,0 +1,311 @@
+"""Unit tests of the A2C code (:mod:`plancomm.a2c`): returns, GAE and the loss against hand
+computations, the collectors, the learning-rate schedule, determinism, and one learning test
+that could fail.
+
+Expected values are worked out by hand from the paper (Sections 3.3 and 4, Table 7) and the
+documented rules, never copied from a run of the code.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import pytest
+import torch
+from _helpers import make_runner, tiny
+
+from plancomm.a2c import (
+    Batch,
+    a2c_loss,
+    collect_episodes,
+    collect_rollout,
+    discounted_returns,
+    gae,
+    linear_lr,
+    train,
+)
+from plancomm.config import Config, make_agent
+from plancomm.env.core import GridConfig
+from plancomm.rollout import RandomPolicy, Transition, evaluate, play_episodes
+
+torch.set_num_threads(1)
+
+
+# ---------------------------------------------------------------------------- returns
+def test_discounted_returns_by_hand():
+    g = 0.99
+    rewards = torch.tensor([[-0.01, -0.01], [-0.01, 0.99], [0.99, 5.0]])  # (T, B)
+    valid = torch.tensor([[1.0, 1.0], [1.0, 1.0], [1.0, 0.0]])  # env 1 ended at t = 1
+    got = discounted_returns(rewards, valid, g)
+    e0_2 = 0.99
+    e0_1 = -0.01 + g * e0_2
+    e0_0 = -0.01 + g * e0_1
+    e1_1 = 0.99
+    e1_0 = -0.01 + g * e1_1
+    expected = torch.tensor([[e0_0, e1_0], [e0_1, e1_1], [e0_2, 0.0]])
+    torch.testing.assert_close(got, expected)
+    assert abs(e0_0 - 0.950399) < 1e-9  # -0.01 + 0.99 (-0.01 + 0.99 * 0.99)
+
+
+def test_discounted_returns_gamma_one_sums_rewards():
+    rewards = torch.tensor([[1.0], [2.0], [3.0], [4.0]])
+    valid = torch.tensor([[1.0], [1.0], [1.0], [0.0]])
+    torch.testing.assert_close(
+        discounted_returns(rewards, valid, 1.0), torch.tensor([[6.0], [5.0], [3.0], [0.0]])
+    )
+
+
+def test_gae_by_hand_with_a_done_in_the_middle():
+    gamma, lam = 0.9, 0.5
+    rewards = torch.tensor([[1.0], [2.0], [3.0]])  # (T=3, B=1)
+    values = torch.tensor([[[0.5]], [[1.0]], [[2.0]]])  # (T, B, agents=1)
+    dones = torch.tensor([[False], [True], [False]])
+    last = torch.tensor([[4.0]])
+    # t=2: delta = 3 + 0.9 * 4 - 2 = 4.6;             A2 = 4.6
+    # t=1: done, no bootstrap: delta = 2 - 1 = 1;      A1 = 1 (nothing from t=2)
+    # t=0: delta = 1 + 0.9 * 1 - 0.5 = 1.4;            A0 = 1.4 + 0.9 * 0.5 * 1 = 1.85
+    got = gae(rewards, values, dones, last, gamma, lam)
+    torch.testing.assert_close(got, torch.tensor([[[1.85]], [[1.0]], [[4.6]]]))
+    # lambda = 1: A + V is the discounted return, bootstrapped with last_value after the end
+    # G2 = 3 + 0.9 * 4 = 6.6; G1 = 2 (episode ended); G0 = 1 + 0.9 * 2 = 2.8
+    got1 = gae(rewards, values, dones, last, gamma, 1.0) + values
+    torch.testing.assert_close(got1, torch.tensor([[[2.8]], [[2.0]], [[6.6]]]))
+    # lambda = 0: one-step TD errors
+    got0 = gae(rewards, values, dones, last, gamma, 0.0)
+    torch.testing.assert_close(got0, torch.tensor([[[1.4]], [[1.0]], [[4.6]]]))
+
+
+def test_gae_lambda_one_is_bootstrapped_discounted_return_per_agent():
+    gamma = 0.99
+    T, B = 4, 3
+    gen = torch.Generator().manual_seed(0)
+    rewards = torch.randn(T, B, generator=gen)
+    values = torch.randn(T, B, 2, generator=gen)
+    last = torch.randn(B, 2, generator=gen)
+    dones = torch.zeros(T, B, dtype=torch.bool)
+    got = gae(rewards, values, dones, last, gamma, 1.0) + values
+    for b in range(B):
+        for a in range(2):
+            for t in range(T):
+                g = sum(gamma**k * float(rewards[t + k, b]) for k in range(T - t))
+                g += gamma ** (T - t) * float(last[b, a])
+                assert abs(float(got[t, b, a]) - g) < 1e-5
+
+
+# ---------------------------------------------------------------------------- the loss
+def _loss_batch(m_count=2, k=3, seed=0, talks=True):
+    gen = torch.Generator().manual_seed(seed)
+    T, B, D = 3, 2, 8
+    valid = torch.tensor([[True, True], [True, False], [False, False]])
+    stack = torch.randn(T, B, 2, D, generator=gen)
+    received = torch.randint(0, k, (T, B, 2, m_count), generator=gen)
+    actions = torch.randint(0, 5, (T, B, 2), generator=gen)
+    messages = torch.randint(0, k, (T, B, 2, m_count), generator=gen)
+    returns = torch.randn(T, B, 2, generator=gen)
+    # poison the invalid steps: they must not enter the loss
+    returns[~valid] = 1e6
+    stack[~valid] = 1e3
+    zeros = torch.zeros(T, B)
+    steps = Transition(stack, received if talks else None, actions, messages if talks else None,
+                       None, zeros.unsqueeze(-1).expand(T, B, 2), zeros, zeros.bool(),
+                       zeros.bool())  # fmt: skip
+    return Batch(steps, valid, returns)
+
+
+def _pick(batch, name, rows):
+    source = batch.returns if name == "returns" else getattr(batch.steps, name)
+    return torch.stack([source[t, b] for t, b in rows])
+
+
+def _log_softmax(logits):
+    return logits - logits.logsumexp(-1, keepdim=True)
+
+
+def _grads(agent):
+    return [p.grad.clone() for p in agent.parameters()]
+
+
+def test_a2c_loss_matches_the_formula_for_ldc():
+    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, message_range=3, message_count=2,
+                 critic_coef=0.5, message_coef=0.1, entropy_coef=0.01,
+                 message_entropy_coef=0.02)  # fmt: skip
+    torch.manual_seed(0)
+    agent = make_agent(cfg)
+    batch = _loss_batch()
+    loss, parts, count = a2c_loss(agent, batch, cfg)
+    assert count == 3  # three valid (step, env) entries
+    agent.zero_grad()
+    loss.backward()
+    got_grads = _grads(agent)
+
+    rows = [(0, 0), (0, 1), (1, 0)]
+    pick = lambda name: _pick(batch, name, rows)  # noqa: E731
+    out = agent(pick("stack"), pick("received"))
+    g, v = pick("returns"), out.value
+    adv = g - v.detach()
+    lp_all = _log_softmax(out.action_logits)
+    lp = lp_all.gather(-1, pick("actions").unsqueeze(-1)).squeeze(-1)
+    ent = -(lp_all.exp() * lp_all).sum(-1)
+    mlp_all = _log_softmax(out.message_logits)
+    mlp = mlp_all.gather(-1, pick("messages").unsqueeze(-1)).squeeze(-1).sum(-1)  # sum over k
+    ment = -(mlp_all.exp() * mlp_all).sum(-1)
+    actor = -(adv * lp).mean()
+    critic = ((g - v) ** 2).mean()
+    message = -(adv * mlp).mean()
+    expected = actor + 0.5 * critic - 0.01 * ent.mean() + 0.1 * message - 0.02 * ment.mean()
+    torch.testing.assert_close(loss, expected)
+    assert parts["actor_loss"] == pytest.approx(actor.item(), rel=1e-5)
+    assert parts["critic_loss"] == pytest.approx(critic.item(), rel=1e-5)
+    assert parts["message_loss"] == pytest.approx(message.item(), rel=1e-5)
+    assert parts["entropy"] == pytest.approx(ent.mean().item(), rel=1e-5)
+    assert parts["loss"] == pytest.approx(expected.item(), rel=1e-5)
+    agent.zero_grad()
+    expected.backward()  # same gradients: in particular the advantage is detached
+    for a, b in zip(got_grads, _grads(agent), strict=True):
+        torch.testing.assert_close(a, b)
+
+
+def test_a2c_loss_matches_the_formula_for_nocomm():
+    cfg = Config(model="nocomm", grid_size=3, frames=1, hidden=8, critic_coef=0.5,
+                 entropy_coef=0.0)  # fmt: skip
+    torch.manual_seed(1)
+    agent = make_agent(cfg)
+    batch = _loss_batch(m_count=1, k=2, seed=3, talks=False)
+    loss, parts, count = a2c_loss(agent, batch, cfg)
+    assert count == 3
+    assert "message_loss" not in parts
+    rows = [(0, 0), (0, 1), (1, 0)]
+    pick = lambda name: _pick(batch, name, rows)  # noqa: E731
+    out = agent(pick("stack"))
+    g, v = pick("returns"), out.value
+    lp = _log_softmax(out.action_logits).gather(-1, pick("actions").unsqueeze(-1)).squeeze(-1)
+    expected = -((g - v.detach()) * lp).mean() + 0.5 * ((g - v) ** 2).mean()
+    torch.testing.assert_close(loss, expected)
+
+
+def test_a2c_loss_advantage_is_detached_from_the_critic():
+    # without the critic and entropy terms the critic head gets no gradient at all
+    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, critic_coef=0.0,
+                 entropy_coef=0.0)  # fmt: skip
+    torch.manual_seed(0)
+    agent = make_agent(cfg)
+    loss, _, _ = a2c_loss(agent, _loss_batch(m_count=1, k=2), cfg)
+    loss.backward()
+    assert float(agent.critic.weight.grad.abs().max()) == 0.0
+    assert float(agent.actor.weight.grad.abs().max()) > 0.0
+    assert float(agent.speaker.weight.grad.abs().max()) > 0.0
+
+
+# ---------------------------------------------------------------------------- collection
+def test_collect_episodes_marks_each_episode_and_its_returns():
+    runner = make_runner(num_envs=10, max_cycles=12)
+    batch = collect_episodes(runner)
+    valid, done, reward = batch.valid, batch.steps.done, batch.steps.reward
+    T = valid.shape[0]
+    assert T <= 12
+    for b in range(10):
+        steps = int(valid[:, b].sum())
+        assert bool(valid[:steps, b].all())
+        assert not bool(valid[steps:, b].any())  # a prefix
+        assert bool(done[steps - 1, b])  # ends with its done step
+        assert not bool(done[: steps - 1, b].any())
+        g = 0.0
+        for t in range(steps - 1, -1, -1):
+            g = float(reward[t, b]) + 0.99 * g
+            for a in range(2):
+                assert abs(float(batch.returns[t, b, a]) - g) < 1e-5
+    assert int(valid.sum(0).max()) == T  # stops when the last episode ends
+
+
+def test_collect_rollout_returns_are_the_reward_at_an_episode_end():
+    runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling")
+    runner.reset()
+    batch = collect_rollout(runner)
+    assert batch.steps.reward.shape == (10, 8)
+    assert batch.returns.shape == (10, 8, 2)
+    assert bool(batch.valid.all())
+    done = batch.steps.done
+    assert int(done.sum()) >= 16  # max_cycles 4 in 10 steps: every env ended twice
+    ret_at_end = batch.returns[done]  # no bootstrap beyond an episode's end: G = r
+    torch.testing.assert_close(ret_at_end, batch.steps.reward[done].unsqueeze(-1).expand(-1, 2))
+
+
+# ---------------------------------------------------------------------------- schedule
+def test_linear_lr_schedule():
+    cfg = Config(lr=1e-3, lr_final=1e-5)
+    assert linear_lr(cfg, 0.0) == pytest.approx(1e-3)
+    assert linear_lr(cfg, 0.25) == pytest.approx(7.5e-4)
+    assert linear_lr(cfg, 0.5) == pytest.approx(5e-4)
+    assert linear_lr(cfg, 0.995) == pytest.approx(1e-5)  # 5e-6 clipped to the floor
+    assert linear_lr(cfg, 1.0) == pytest.approx(1e-5)
+    a, b, c = linear_lr(cfg, 0.1), linear_lr(cfg, 0.2), linear_lr(cfg, 0.3)
+    assert a - b == pytest.approx(b - c)  # linear in between
+    floor = Config(lr=1e-3, lr_final=4e-4)
+    assert linear_lr(floor, 0.5) == pytest.approx(5e-4)
+    assert linear_lr(floor, 0.7) == pytest.approx(4e-4)
+
+
+
+# ---------------------------------------------------------------------------- the loop
+def _metrics_json(metrics):
+    return json.dumps([{k: v for k, v in row.items() if k != "wall_s"} for row in metrics])
+
+
+@pytest.mark.parametrize("scheme", ["episode", "rolling"])
+@pytest.mark.parametrize("model", ["ldc", "nocomm"])
+def test_train_is_deterministic_given_the_seed(scheme, model):
+    cfg = tiny(model=model, scheme=scheme, grid_size=3, max_cycles=10, num_envs=8,
+               rollout_steps=10, total_env_steps=2000)  # fmt: skip
+    a, b = train(cfg, progress=False), train(cfg, progress=False)
+    assert _metrics_json(a.metrics) == _metrics_json(b.metrics)
+    sa, sb = a.agent.state_dict(), b.agent.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    c = train(dataclasses.replace(cfg, seed=1), progress=False)
+    sc = c.agent.state_dict()
+    assert not all(torch.equal(sa[k], sc[k]) for k in sa)
+
+
+def test_train_metrics_follow_the_schedule_and_count_steps():
+    cfg = tiny(scheme="rolling", grid_size=3, max_cycles=10, num_envs=8, rollout_steps=5,
+               total_env_steps=1000)  # fmt: skip
+    result = train(cfg, progress=False)
+    rows = result.metrics
+    assert len(rows) == 1000 // 40  # 40 env steps per update
+    before = 0
+    for k, row in enumerate(rows):
+        assert row["env_steps"] == 40 * (k + 1)
+        assert row["lr"] == pytest.approx(max(cfg.lr * (1 - before / 1000), 1e-5))
+        before = row["env_steps"]
+        for key in ("actor_loss", "critic_loss", "entropy", "message_loss", "loss"):
+            assert math.isfinite(row[key])
+    assert rows[-1]["lr"] < rows[0]["lr"]
+    ep = train(dataclasses.replace(cfg, scheme="episode", num_envs=4), progress=False).metrics
+    for k, row in enumerate(ep):
+        assert row["episodes"] == 4 * (k + 1)  # one episode per env per update
+        assert 1 <= row["mean_length"] <= 10
+        assert 0.0 <= row["success_rate"] <= 1.0
+    assert ep[-1]["env_steps"] >= 1000
+
+
+
+# ---------------------------------------------------------------------------- learning
+def test_rolling_a2c_nocomm_learns_a_3x3_grid():
+    """A2C on the 3x3 fully observable grid beats the random policy clearly in 60k steps."""
+    env = GridConfig(grid_size=3, max_cycles=50)
+    rand = play_episodes(RandomPolicy(0), env, 1000, seed=100)
+    assert 0.3 < rand.success_rate < 0.8  # the random baseline leaves room above it
+    for seed in range(3):
+        cfg = Config(model="nocomm", grid_size=3, max_cycles=50, scheme="rolling", num_envs=32,
+                     rollout_steps=5, lr=3e-3, gamma=0.9, max_grad_norm=None,
+                     total_env_steps=60_000, seed=seed, eval_episodes=1000)  # fmt: skip
+        agent = train(cfg, progress=False).agent
+        sampled = evaluate(agent, cfg, 1000, seed=100)
+        greedy = evaluate(agent, cfg, 1000, seed=100, greedy=True)
+        assert sampled["success_rate"] > rand.success_rate + 0.25, (seed, sampled)
+        assert greedy["success_rate"] > rand.success_rate + 0.15, (seed, greedy)
+        assert sampled["mean_return"] > rand.ret.mean() + 0.4, (seed, sampled)
+        assert sampled["avg_steps"] < rand.avg_steps - 5, (seed, sampled)
+
+

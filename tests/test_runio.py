@@ -1,0 +1,87 @@
+"""Unit tests of run folders (:mod:`plancomm.runio`): the save/load round trip, atomic writes and
+``torch.load(weights_only=True)`` everywhere."""
+
+from __future__ import annotations
+
+import ast
+import csv
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from _helpers import tiny
+
+from plancomm.a2c import train
+from plancomm.agents import LDCAgent
+from plancomm.rollout import evaluate
+from plancomm.runio import load_run, save_run
+
+torch.set_num_threads(1)
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "plancomm"
+
+
+def test_save_and_load_run_round_trip(tmp_path):
+    cfg = tiny(scheme="rolling", grid_size=3, max_cycles=10, rollout_steps=5, message_range=3,
+               message_count=2, total_env_steps=400)  # fmt: skip
+    result = train(cfg, progress=False)
+    evaluation = {"sampled": evaluate(result.agent, cfg, 32, seed=9)}
+    run = tmp_path / "run"
+    save_run(result, run, evaluation)
+    assert sorted(p.name for p in run.iterdir()) == [
+        "checkpoint.pt",
+        "config.json",
+        "eval.json",
+        "metrics.csv",
+    ]  # atomic writes leave no temporary files behind
+    assert json.loads((run / "config.json").read_text()) == cfg.to_dict()
+    assert json.loads((run / "eval.json").read_text()) == evaluation
+    with (run / "metrics.csv").open() as fh:
+        reader = csv.DictReader(fh)
+        header = reader.fieldnames
+        rows = list(reader)
+    for col in ("env_steps", "episodes", "success_rate", "mean_return", "mean_length", "lr",
+                "actor_loss", "critic_loss", "entropy", "loss", "message_loss"):  # fmt: skip
+        assert col in header
+    assert len(rows) == len(result.metrics)
+    assert int(rows[-1]["env_steps"]) == result.metrics[-1]["env_steps"]
+
+    agent, loaded_cfg = load_run(run)
+    assert loaded_cfg == cfg
+    assert isinstance(agent, LDCAgent)
+    assert (agent.message_range, agent.message_count) == (3, 2)
+    sa, sb = result.agent.state_dict(), agent.state_dict()
+    assert sa.keys() == sb.keys()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    for kw in ({"seed": 9}, {"seed": 2, "greedy": True}, {"seed": 2, "ablate": "shuffle"}):
+        assert evaluate(agent, loaded_cfg, 32, **kw) == evaluate(result.agent, cfg, 32, **kw)
+
+
+def test_load_run_needs_a_checkpoint(tmp_path):
+    with pytest.raises(ValueError, match=r"checkpoint\.pt"):
+        load_run(tmp_path)
+    with pytest.raises(ValueError, match=r"checkpoint\.pt"):
+        load_run(tmp_path / "missing")
+
+
+def test_every_torch_load_passes_weights_only_true():
+    calls = []
+    for path in sorted(SRC.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            if (
+                isinstance(node, ast.Call)
+                and isinstance(node.func, ast.Attribute)
+                and node.func.attr == "load"
+                and isinstance(node.func.value, ast.Name)
+                and node.func.value.id == "torch"
+            ):
+                kw = {k.arg: k.value for k in node.keywords}
+                ok = (
+                    isinstance(kw.get("weights_only"), ast.Constant)
+                    and kw["weights_only"].value is True
+                )
+                calls.append((f"{path.name}:{node.lineno}", ok))
+    assert calls, "expected at least the torch.load of load_run"
+    assert all(ok for _, ok in calls), calls
+
