@@ -50,12 +50,12 @@
 # 9. what we saw, and what it means for Table 5; exercises.
 #
 # The model is `plancomm.agents.IntentionAgent` (`plancomm/agents/intention.py`); the analysis
-# tools of Sections 5 to 8 live in `plancomm.probes`. The chapter reads the compute budget from
+# tools of Sections 5 to 8 live in `plancomm.analysis.probes`, the generic ridge probes they use
+# in `plancomm.regression`. The chapter reads the compute budget from
 # `PLANCOMM_BUDGET` (default `quick`).
 
 # %%
 import dataclasses
-import inspect
 import json
 
 import numpy as np
@@ -64,13 +64,16 @@ import torch
 from IPython.display import display
 from torch.nn import functional as F
 
-from plancomm import paper, plots, probes
+from plancomm import paper, plots, regression, source
+from plancomm.a2c import a2c_loss, collect_rollout, train
 from plancomm.agents.common import sample_categorical
+from plancomm.analysis import probes
 from plancomm.budgets import get_budget
-from plancomm.env import ACTION_NAMES
 from plancomm.experiments import RunSpec
+from plancomm.names import ACTION_NAMES
 from plancomm.results import binned_curves, paper_results_dir
-from plancomm.train import Runner, a2c_loss, a2c_terms, collect_rollout, evaluate, load_run, train
+from plancomm.rollout import Runner, evaluate
+from plancomm.runio import load_run
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -367,7 +370,7 @@ print("agent 0's message:", m_t[0, 0].tolist(), "| agent 1's:", m_t[1, 0].tolist
 
 # %%
 with torch.no_grad():
-    out = agent(stack, heard, imagined=imagined.transpose(0, 1))
+    out = agent(stack, heard, replay=imagined.transpose(0, 1))
 same = {
     "action logits": torch.allclose(out.action_logits, logits_a.transpose(0, 1), atol=1e-6),
     "message logits": torch.allclose(out.message_logits, logits_m.transpose(0, 1), atol=1e-6),
@@ -391,13 +394,8 @@ assert all(same.values())
 # coefficient $\beta = 0.1$, as for LDC (Chapter 3):
 
 # %%
-for function, marker, length in (
-    (a2c_terms, "out.message_logits is not None", 6),
-    (a2c_loss, '"message_loss" in parts', 5),
-):
-    source = inspect.getsource(function).splitlines()
-    start = next(i for i, line in enumerate(source) if marker in line)
-    print(f"# {function.__name__}:", "\n".join(source[start : start + length]), sep="\n")
+source.show("message-terms")  # in a2c_terms
+source.show("message-loss")  # in a2c_loss
 
 # %% [markdown]
 # One real batch of experience (16 environments, 20 steps, the agent playing) lets autograd
@@ -461,8 +459,8 @@ print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in 
 # The paper calls the ITGM "a learned latent world model" whose rollout is "a short-term
 # forecast", and its discussion says that "the ITGM learns a simple forward-dynamics model". A
 # latent state is not a position, so we ask the question with a *linear probe*: record many
-# steps of play, fit a ridge regression (closed form, `probes.fit_ridge`) from a latent vector to
-# something in the world, and score it on *held-out episodes* (`probes.episode_split`: no probe
+# steps of play, fit a ridge regression (closed form, `regression.fit_ridge`) from a latent vector to
+# something in the world, and score it on *held-out episodes* (`regression.episode_split`: no probe
 # is scored on an episode it was fitted on). A position probe is scored two ways: its R$^2$, and
 # its accuracy, the share of steps whose prediction, rounded to the nearest cell, is exactly the
 # right cell.
@@ -486,7 +484,7 @@ print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in 
 
 # %%
 trace = probes.record_ic_episodes(agent, cfg, n_eval, seed=2024)
-test = probes.episode_split(trace.episode, test_fraction=0.3, seed=0)
+test = regression.episode_split(trace.episode, test_fraction=0.3, seed=0)
 print(f"{trace.episodes} episodes ({trace.success.mean():.1%} successful), {trace.rows:,} steps; "
       f"{len(np.unique(trace.episode[test]))} episodes ({int(test.sum()):,} steps) held out")  # fmt: skip
 plan_probe = probes.plan_position_probes(trace, test)
@@ -508,17 +506,18 @@ fig = plots.plot_probe_bars(bars, x="k", hue="source", col="agent",
 
 # %%
 mean = plan_probe.groupby(["k", "source"])[["accuracy", "R2"]].mean()
-horizons = range(1, trace.horizon + 1)
+plan_steps = probes.plan_horizon(trace)  # H
+horizons = range(1, plan_steps + 1)
 acc = {s: [mean.loc[(k, s), "accuracy"] for k in horizons] for s in SOURCES}
 r2 = {s: [mean.loc[(k, s), "R2"] for k in horizons] for s in SOURCES}
 imagined_beats_now = sum(a > b for a, b in zip(acc[SOURCES[0]], acc[SOURCES[1]], strict=True))
-best = [max(SOURCES, key=lambda s, i=i: acc[s][i]) for i in range(trace.horizon)]
+best = [max(SOURCES, key=lambda s, i=i: acc[s][i]) for i in range(plan_steps)]
 print(f"present position from z_t (k = 0): accuracy {mean.loc[(0, 'current z_t'), 'accuracy']:.1%},"
       f" R2 {mean.loc[(0, 'current z_t'), 'R2']:.3f} (mean of the two agents)")  # fmt: skip
 for i, k in enumerate(horizons):
     print(f"k = {k}: " + "; ".join(f"{s} {acc[s][i]:.1%} (R2 {r2[s][i]:.2f})" for s in SOURCES)
           + f"  -> best: {best[i]}")  # fmt: skip
-print(f"the imagined z_(t+k) beats the present z_t at {imagined_beats_now} of {trace.horizon} "
+print(f"the imagined z_(t+k) beats the present z_t at {imagined_beats_now} of {plan_steps} "
       f"horizons")  # fmt: skip
 
 # %% [markdown]
@@ -527,7 +526,7 @@ print(f"the imagined z_(t+k) beats the present z_t at {imagined_beats_now} of {t
 # noise otherwise) and rerun the same probes. They must find it, at every $k$.
 
 # %%
-planted = dataclasses.replace(trace, plan=trace.plan.copy())
+planted = dataclasses.replace(trace, steps={**trace.steps, "plan": trace.plan.copy()})
 for k in horizons:
     future, _ = probes.future_positions(trace, k)
     planted.plan[:, :, k - 1, :2] = future
@@ -555,7 +554,7 @@ for a, sub in moves.groupby("agent"):
     slopes[a] = float(np.polyfit(real, decoded, 1)[0])
 print("slope of decoded on real displacement (all k and actions): "
       + ", ".join(f"agent {a} {s:+.3f}" for a, s in slopes.items()))  # fmt: skip
-if imagined_beats_now == trace.horizon and min(slopes.values()) > 0.5:
+if imagined_beats_now == plan_steps and min(slopes.values()) > 0.5:
     VERDICT = ("the imagined states forecast the agent's position better than the present "
                "state, and the transition moves it as the action says: a world model")  # fmt: skip
 elif imagined_beats_now == 0 and max(abs(v) for v in slopes.values()) < 0.2:
@@ -563,7 +562,7 @@ elif imagined_beats_now == 0 and max(abs(v) for v in slopes.values()) < 0.2:
                "present state does, and the transition ignores its action: not a world model")  # fmt: skip
 else:
     VERDICT = (f"mixed: the imagined states beat the present one at {imagined_beats_now} of "
-               f"{trace.horizon} horizons, with counterfactual slopes "
+               f"{plan_steps} horizons, with counterfactual slopes "
                + ", ".join(f"{v:+.2f}" for v in slopes.values()))  # fmt: skip
 print(f"verdict on this agent's ITGM: {VERDICT}")
 
@@ -606,7 +605,7 @@ fig = plots.plot_attention_maps(maps, titles, ncols=5)
 # key (the plan step attended to). Uniform attention is $1/3$ everywhere.
 
 # %%
-h = trace.horizon
+h = plan_steps
 w = trace.attention  # (N, 2, H, H)
 row_entropy = -(w * np.log2(np.clip(w, 1e-12, 1))).sum(-1)  # (N, 2, H)
 key_share = w.mean(2)  # (N, 2, H): how much each plan step is attended to, per step
@@ -886,7 +885,7 @@ print(f"* Content: the best probe from a message beats the best constant answer 
 #     target, valid = probes.future_positions(trace, k)
 #     for a in (0, 1):
 #         for name, x in (("observation", trace.obs[:, a]), ("z_t", trace.z[:, a])):
-#             s = probes.probe_cells(x[valid], target[valid, a], test[valid], cfg.grid_size)
+#             s = regression.probe_cells(x[valid], target[valid, a], test[valid], cfg.grid_size)
 #             print(k, a, name, round(s["accuracy"], 3), round(s["R2"], 3))
 # ```
 #
@@ -910,10 +909,10 @@ print(f"* Content: the best probe from a message beats the best constant answer 
 # ```python
 # heard_rows = trace.step > 0
 # for a in (0, 1):
-#     x = probes.one_hot(trace.received[heard_rows, a], 8)
-#     s = probes.probe_classes(x, trace.actions[heard_rows, a], test[heard_rows], 5)
-#     z = probes.probe_classes(trace.z[heard_rows, a], trace.actions[heard_rows, a],
-#                              test[heard_rows], 5)
+#     x = regression.one_hot(trace.received[heard_rows, a], 8)
+#     s = regression.probe_classes(x, trace.actions[heard_rows, a], test[heard_rows], 5)
+#     z = regression.probe_classes(trace.z[heard_rows, a], trace.actions[heard_rows, a],
+#                                  test[heard_rows], 5)
 #     print(a, round(s["accuracy"], 3), round(s["majority"], 3), round(z["accuracy"], 3))
 # ```
 #

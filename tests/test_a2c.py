@@ -28,7 +28,7 @@ from plancomm.a2c import (
 )
 from plancomm.config import Config, make_agent
 from plancomm.env.core import GridConfig
-from plancomm.rollout import RandomPolicy, Transition, evaluate, play_episodes
+from plancomm.rollout import RandomPolicy, Transition, evaluate, play_episodes, stack_transitions
 
 torch.set_num_threads(1)
 
@@ -220,16 +220,102 @@ def test_collect_episodes_marks_each_episode_and_its_returns():
 
 
 def test_collect_rollout_returns_are_the_reward_at_an_episode_end():
-    runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling")
+    runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling",
+                         bootstrap_truncation=False)  # fmt: skip
     runner.reset()
     batch = collect_rollout(runner)
     assert batch.steps.reward.shape == (10, 8)
     assert batch.returns.shape == (10, 8, 2)
     assert bool(batch.valid.all())
+    assert batch.steps.bootstrap is None
     done = batch.steps.done
     assert int(done.sum()) >= 16  # max_cycles 4 in 10 steps: every env ended twice
-    ret_at_end = batch.returns[done]  # no bootstrap beyond an episode's end: G = r
+    ret_at_end = batch.returns[done]  # time-outs scored as terminal: G = r at every end
     torch.testing.assert_close(ret_at_end, batch.steps.reward[done].unsqueeze(-1).expand(-1, 2))
+
+
+def test_collect_rollout_bootstraps_a_time_out_from_the_last_states_value():
+    runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling",
+                         bootstrap_truncation=True, gae_lambda=1.0)  # fmt: skip
+    runner.reset()
+    s = [runner.step(autoreset=True) for _ in range(10)]  # collect_rollout's steps
+    trunc = torch.stack([t.truncated for t in s])
+    term = torch.stack([t.terminated for t in s])
+    assert bool(trunc.any()), "max_cycles 4 in 10 steps: time-outs happen"
+    boot = torch.stack([t.bootstrap for t in s])
+    assert bool((boot[~trunc] == 0).all()) and bool((boot[trunc] != 0).any())
+    # at a terminated step the return is the reward; at a truncated one r + gamma V(s_T)
+    batch = stack_transitions(s)
+    last = runner.agent(runner.stack.buffer, runner.received()).value.detach()
+    adv = gae(batch.reward, batch.value, batch.done, last, 0.99, 1.0, batch.bootstrap)
+    ret = adv + batch.value
+    r = batch.reward.unsqueeze(-1).expand(-1, -1, 2)
+    torch.testing.assert_close(ret[term], r[term])
+    torch.testing.assert_close(ret[trunc], r[trunc] + 0.99 * boot[trunc])
+
+
+def test_truncation_value_is_the_critics_value_of_the_cut_off_state():
+    runner = make_runner(num_envs=6, max_cycles=3, bootstrap_truncation=True)
+    runner.reset()
+    for _ in range(2):
+        runner.step(autoreset=False)
+    before = runner.stack.buffer.clone()
+    tr = runner.step(autoreset=False)  # t = 3 = max_cycles: every unfinished episode times out
+    assert bool(tr.truncated.any())
+    final_stack = runner.stack.buffer  # s_T: the last frame pushed, no reset without autoreset
+    assert not torch.equal(final_stack, before)
+    value = runner.agent(final_stack, runner.sent.flip(1)).value
+    idx = tr.truncated
+    torch.testing.assert_close(tr.bootstrap[idx], value[idx])
+
+
+def test_gae_by_hand_with_a_truncated_and_a_terminated_episode():
+    gamma, lam = 0.9, 0.5
+    # env 0 times out at t = 1 (V(s_T) = 3), env 1 terminates at t = 1 (success)
+    rewards = torch.tensor([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0]])  # (T=3, B=2)
+    values = torch.tensor([[0.5, 0.5], [1.0, 1.0], [2.0, 2.0]]).unsqueeze(-1)  # one agent
+    dones = torch.tensor([[False, False], [True, True], [False, False]])
+    boot = torch.zeros(3, 2, 1)
+    boot[1, 0] = 3.0  # V(s_T) of env 0's truncated episode
+    last = torch.tensor([[4.0], [4.0]])
+    got = gae(rewards, values, dones, last, gamma, lam, boot)
+    # t=2 (both): delta = 3 + 0.9 * 4 - 2 = 4.6
+    # t=1 env 0: delta = 2 + 0.9 * 3 - 1 = 3.7 (bootstrapped from V(s_T), not from t=2's state)
+    # t=1 env 1: delta = 2 - 1 = 1 (terminated: nothing beyond)
+    # t=0 env 0: delta = 1 + 0.9 * 1 - 0.5 = 1.4; A0 = 1.4 + 0.9 * 0.5 * 3.7 = 3.065
+    # t=0 env 1: A0 = 1.4 + 0.45 * 1 = 1.85
+    expected = torch.tensor([[3.065, 1.85], [3.7, 1.0], [4.6, 4.6]]).unsqueeze(-1)
+    torch.testing.assert_close(got, expected)
+    torch.testing.assert_close(gae(rewards, values, dones, last, gamma, lam)[1, 0],
+                               torch.tensor([1.0]))  # without it: the time-out scored as an end
+
+
+def test_discounted_returns_bootstrap_a_truncated_episode_by_hand():
+    g = 0.9
+    rewards = torch.tensor([[1.0, 1.0], [2.0, 2.0]])  # env 0 truncated at t = 1, env 1 ended
+    valid = torch.ones(2, 2)
+    boot = torch.zeros(2, 2, 2)
+    boot[1, 0] = torch.tensor([5.0, 6.0])  # V(s_T) per agent
+    got = discounted_returns(rewards, valid, g, boot)
+    expected = torch.tensor([
+        [[1 + g * (2 + g * 5.0), 1 + g * (2 + g * 6.0)], [1 + g * 2, 1 + g * 2]],
+        [[2 + g * 5.0, 2 + g * 6.0], [2.0, 2.0]],
+    ])  # fmt: skip
+    torch.testing.assert_close(got, expected)
+
+
+def test_collect_episodes_bootstraps_only_time_outs():
+    runner = make_runner(num_envs=10, max_cycles=5, bootstrap_truncation=True)
+    batch = collect_episodes(runner)
+    s = batch.steps
+    assert batch.returns.shape == (*s.reward.shape, 2)
+    for b in range(10):
+        end = int(batch.valid[:, b].sum()) - 1
+        r = float(s.reward[end, b])
+        if bool(s.truncated[end, b]):
+            torch.testing.assert_close(batch.returns[end, b], r + 0.99 * s.bootstrap[end, b])
+        else:
+            torch.testing.assert_close(batch.returns[end, b], torch.full((2,), r))
 
 
 # ---------------------------------------------------------------------------- schedule
@@ -269,7 +355,7 @@ def test_train_is_deterministic_given_the_seed(scheme, model):
 
 def test_train_metrics_follow_the_schedule_and_count_steps():
     cfg = tiny(scheme="rolling", grid_size=3, max_cycles=10, num_envs=8, rollout_steps=5,
-               total_env_steps=1000)  # fmt: skip
+               total_env_steps=1000, lr_schedule="linear")  # fmt: skip
     result = train(cfg, progress=False)
     rows = result.metrics
     assert len(rows) == 1000 // 40  # 40 env steps per update
@@ -309,3 +395,25 @@ def test_rolling_a2c_nocomm_learns_a_3x3_grid():
         assert sampled["avg_steps"] < rand.avg_steps - 5, (seed, sampled)
 
 
+
+
+def test_learning_rate_schedules():
+    from plancomm.a2c import learning_rate
+
+    const = Config(lr=2e-3, lr_schedule="constant", total_env_steps=1000)
+    assert {learning_rate(const, n) for n in (0, 500, 999)} == {2e-3}
+    run = Config(lr=1e-3, lr_schedule="linear", total_env_steps=1000)
+    assert learning_rate(run, 500) == pytest.approx(5e-4)  # decays over the run
+    longer = dataclasses.replace(run, total_env_steps=4000)
+    assert learning_rate(longer, 500) == pytest.approx(8.75e-4)  # a longer run decays slower
+    fixed = dataclasses.replace(run, lr_decay_env_steps=1000)
+    fixed_long = dataclasses.replace(fixed, total_env_steps=4000)
+    for n in (0, 250, 500, 999, 3000):  # with a horizon the shape ignores the budget
+        assert learning_rate(fixed, n) == learning_rate(fixed_long, n)
+    assert learning_rate(fixed_long, 3000) == pytest.approx(1e-5)  # the floor, held
+    assert Config(scheme="rolling").lr_schedule == "constant"
+    assert Config(scheme="episode").lr_schedule == "linear"  # the paper's
+    with pytest.raises(ValueError, match="lr_schedule"):
+        Config(lr_schedule="cosine")
+    with pytest.raises(ValueError, match="lr_decay_env_steps"):
+        Config(lr_decay_env_steps=0)

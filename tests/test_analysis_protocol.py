@@ -23,6 +23,7 @@ from plancomm.analysis.protocol import (
 )
 from plancomm.config import Config
 from plancomm.env.core import MOVES
+from plancomm.names import SILENCE
 from plancomm.rollout import evaluate, protocol_counts
 
 torch.set_num_threads(1)
@@ -67,7 +68,7 @@ def test_scripted_team_succeeds_and_the_trace_is_consistent(traces):
     assert (sent[alive] >= 0).all() and (actions[alive] >= 0).all()
     # message timing: what agent i sends at t, agent j receives at t + 1 (nothing at t = 0)
     both = alive[:, 1:]
-    assert (received[:, 0] == 0).all()
+    assert (received[:, 0] == SILENCE).all()  # nothing heard at the first step
     for i, j in ((0, 1), (1, 0)):
         assert (sent[:, :-1, i][both] == received[:, 1:, j][both]).all()
     # positions: each agent stands on the grid, and where its moves took it
@@ -186,11 +187,15 @@ def test_record_episodes_and_evaluate_count_p_action_given_message_alike():
         np.testing.assert_array_equal(
             action_given_received(trace, receiver, skip_first=True), counts[receiver]
         )
-    # with the first steps: one more count per episode, and each is the silent message 0
+    # the first steps hear SILENCE, no message, so counting them adds nothing; under the
+    # zero ablation they hear symbol 0, and each episode adds one count to that row
+    zeroed = record_episodes(agent, cfg, episodes=50, seed=3, ablate="zero")
     for receiver in (0, 1):
         every = action_given_received(trace, receiver)
-        skipped = action_given_received(trace, receiver, skip_first=True)
-        assert skipped.sum() == every.sum() - trace.episodes
+        np.testing.assert_array_equal(every, action_given_received(trace, receiver, True))
+        every = action_given_received(zeroed, receiver)
+        skipped = action_given_received(zeroed, receiver, skip_first=True)
+        assert skipped.sum() == every.sum() - zeroed.episodes
         assert (every[1:] == skipped[1:]).all() and every[0].sum() > skipped[0].sum()
     # the counts are contingency's table of the dense first tokens (independent check)
     heard, acts = first_tokens(trace, "received")[:, 1:, 0], trace.dense("actions")[:, 1:, 0]

@@ -9,6 +9,7 @@ from plancomm.a2c import train
 from plancomm.agents.common import log_prob_entropy
 from plancomm.agents.intention import IntentionAgent
 from plancomm.config import Config, make_agent
+from plancomm.names import SILENCE
 from plancomm.rollout import Runner, evaluate
 
 torch.set_num_threads(1)
@@ -168,7 +169,7 @@ def test_message_timing_in_the_runner():
     runner = Runner(make_agent(cfg), cfg, 4, seed=0)
     runner.reset()
     records = [runner.step(autoreset=False) for _ in range(4)]
-    assert (records[0].received == 0).all()
+    assert (records[0].received == SILENCE).all()
     for t in range(3):
         sent, heard = records[t].messages, records[t + 1].received
         assert torch.equal(heard[:, 1], sent[:, 0]) and torch.equal(heard[:, 0], sent[:, 1])

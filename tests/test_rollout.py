@@ -12,6 +12,7 @@ import torch
 from _helpers import make_runner, play, tiny
 
 from plancomm.config import Config, make_agent
+from plancomm.names import SILENCE
 from plancomm.rollout import Runner, evaluate
 
 torch.set_num_threads(1)
@@ -38,15 +39,15 @@ def test_message_sent_at_t_is_received_by_the_teammate_at_t_plus_1(k, m):
 def test_nothing_is_received_at_an_episodes_first_step():
     runner = make_runner(max_cycles=50)
     recs = play(runner, 4)
-    assert int(recs[0].received.abs().sum()) == 0
+    assert bool((recs[0].received == SILENCE).all())  # nothing heard: no message at all
     assert int(sum(int(r.messages.sum()) for r in recs)) > 0  # ones were sent meanwhile
     runner.reset()  # a new batch of episodes: nothing received, frame stacks restarted
-    assert int(runner.received().abs().sum()) == 0
+    assert bool((runner.received() == SILENCE).all())
     d = runner.core.config.obs_dim
     torch.testing.assert_close(runner.stack.buffer[..., -d:], runner.core.observe())
     assert float(runner.stack.buffer[..., :-d].abs().sum()) == 0.0
     rec = runner.step(autoreset=False)
-    assert int(rec.received.abs().sum()) == 0
+    assert bool((rec.received == SILENCE).all())
 
 
 def test_autoreset_clears_messages_and_restarts_frame_stacks():
@@ -64,7 +65,7 @@ def test_autoreset_clears_messages_and_restarts_frame_stacks():
             resets += int(done.sum())
             ones_at_reset += int(prev.messages[done].sum())
             # the finished episodes' successors: nothing heard, stack = zeros + first frame
-            assert int(rec.received[done].abs().sum()) == 0
+            assert bool((rec.received[done] == SILENCE).all())
             assert float(rec.stack[done][..., :-d].abs().sum()) == 0.0
             torch.testing.assert_close(rec.stack[done][..., -d:], obs_now[done])
             torch.testing.assert_close(buf[done], rec.stack[done])
@@ -199,3 +200,18 @@ def test_play_episodes_records_rows_that_match_the_summary():
         play_episodes(RandomPolicy(1), cfg, 4, record=("sent",))
     with pytest.raises(ValueError, match="nothing"):
         play_episodes(make_agent(cfg), cfg, 4, record=("nothing",))
+
+
+def test_nothing_received_is_a_zero_input_for_every_talking_agent():
+    """At an episode's first step the teammate has said nothing: the network input of the
+    message is the zero vector, not the embedding or one-hot of symbol 0."""
+    from plancomm.agents.ldc import message_features
+
+    silent = torch.full((3, 2, 4), SILENCE)
+    assert float(message_features(silent, 5).abs().sum()) == 0.0
+    assert float(message_features(torch.zeros(3, 2, 4, dtype=torch.long), 5).sum()) == 24.0
+    cfg = Config(model="ic", grid_size=4)
+    agent = make_agent(cfg)
+    emb = agent.encoder.embed(torch.full((2, 3, 8), SILENCE))
+    assert emb.shape == (2, 3, 64) and float(emb.abs().sum()) == 0.0
+    assert float(agent.encoder.embed(torch.zeros(2, 3, 8, dtype=torch.long)).abs().sum()) > 0

@@ -65,15 +65,17 @@ def _truncate(path: Path) -> None:
     path.write_bytes(data[: min(200, len(data) // 2)])
 
 
+WRONG_SCHEMA = {
+    "result.json": '{"hello": 1}',
+    "config.json": '{"model": "ldc", "learning_rate": 1}',
+    "metrics.csv": "a,b\n1,2\n",
+}
 FAULTS = {
     "truncated": _truncate,
     "empty": lambda p: p.write_bytes(b""),
     "missing": lambda p: p.unlink(),
     "foreign": lambda p: p.write_bytes(b"\x89PNG\r\n\x1a\n not a run file"),
-    "wrong schema": lambda p: p.write_text(
-        {"result.json": '{"hello": 1}', "config.json": '{"model": "ldc", "learning_rate": 1}',
-         "metrics.csv": "a,b\n1,2\n"}.get(p.name, "")  # fmt: skip
-    ),
+    "wrong schema": lambda p: p.write_text(WRONG_SCHEMA.get(p.name, "")),
 }
 FILES = ("result.json", "metrics.csv", "config.json", "checkpoint.pt")
 TABLE = [(f, n) for f in FILES for n in FAULTS if (f, n) != ("checkpoint.pt", "wrong schema")] + [
@@ -106,7 +108,7 @@ def test_reproduce_moves_a_damaged_run_aside_and_redoes_it(store, file, fault, c
     assert {p.name: p.read_bytes() for p in kept[0].iterdir()} == damaged_bytes  # nothing lost
     summary = json.loads((store / "summary.json").read_text())
     assert summary["compute"]["damaged_runs_redone"] == 1
-    assert "1 damaged runs redone" in out
+    assert "redone: 1 damaged" in out
     load_run(store / VICTIM)  # the redone run is whole again
     assert (store / OTHER / "result.json").stat().st_mtime_ns == other_stamp  # not redone
 
@@ -134,7 +136,7 @@ def test_book_loaders_name_the_damaged_file(store, fault):
     if fault == "missing":  # a folder without its record is not a finished run
         assert [r["run_id"] for r in load_results(store, "table4")] == [OTHER]
         return
-    with pytest.raises(ValueError, match="result.json"):
+    with pytest.raises(ValueError, match=r"result\.json"):
         load_results(store, "table4")
 
 
@@ -142,7 +144,7 @@ def test_book_loaders_name_the_damaged_file(store, fault):
 def test_curves_loader_names_a_damaged_learning_curve(store, fault):
     results = load_results(store, "table4")
     _damage(store, "metrics.csv", fault)
-    with pytest.raises(ValueError, match="metrics.csv"):
+    with pytest.raises(ValueError, match=r"metrics\.csv"):
         curves_frame(store, results)
 
 
@@ -157,7 +159,7 @@ def test_a_stale_lock_is_taken_over(store, capsys):
 def test_a_held_lock_is_one_line_naming_its_holder(store, capsys):
     with folder_lock(store):
         stamp = (store / VICTIM / "result.json").stat().st_mtime_ns
-        code, out, err = run_cli([*ARGS, "--out", store], capsys)
+        code, _, err = run_cli([*ARGS, "--out", store], capsys)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "in use by another reproduce" in lines[0]
@@ -212,3 +214,20 @@ def test_a_write_that_fails_mid_sweep_loses_no_finished_run(tmp_path, capsys, mo
     assert code == 0, err
     assert finished[0].stat().st_mtime_ns == stamp  # resumed: the finished run was kept
     assert len(sorted(out.glob("table4/*/seed0/result.json"))) == 2
+
+
+def test_a_run_made_with_other_settings_is_superseded_not_damaged(store, capsys):
+    """A whole run whose config differs from what the registry now asks (an older learner) is
+    moved under superseded/, kept whole, and redone."""
+    path = store / VICTIM / "config.json"
+    cfg = json.loads(path.read_text()) | {"entropy_coef": 0.5}
+    path.write_text(json.dumps(cfg))
+    code, out, err = run_cli([*ARGS, "--out", store], capsys)
+    assert code == 0, err
+    line = next(ln for ln in out.splitlines() if ln.startswith("superseded run "))
+    assert "entropy_coef 0.5 (wanted 0.01)" in line
+    kept = list((store / "superseded").glob(f"{VICTIM}__*"))
+    assert len(kept) == 1 and json.loads((kept[0] / "config.json").read_text()) == cfg
+    summary = json.loads((store / "summary.json").read_text())
+    assert summary["compute"]["superseded_runs_redone"] == 1
+    assert summary["compute"]["damaged_runs_redone"] == 0

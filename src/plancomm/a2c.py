@@ -17,8 +17,12 @@ The loss of one update, averaged over the valid (step, agent) entries of the bat
 with ``A_t = G_t - V(s_t)`` (detached in the actor terms), ``c_v = 0.5`` (Table 7), ``beta = 0.1``
 (Table 7's "message loss coefficient": we read it as multiplying the message policy-gradient
 term) and the entropy bonus ``c_H`` a named setting (the paper does not mention one).
-Truncation at ``max_cycles`` is treated like an episode end in both schemes (no bootstrap
-beyond it), so both learn the same finite-horizon objective.
+A time-out at ``max_cycles`` is not a terminal state: with ``Config.bootstrap_truncation`` (the
+``rolling`` scheme's default) the return of a truncated episode adds ``gamma V(s_T)``, the
+critic's value of the state the time-out cut off (Pardo et al. 2018, "Time Limits in
+Reinforcement Learning"); without it (the ``episode`` scheme's default, the paper's reading) a
+time-out is scored like an episode end, and the critic, which cannot see the step count, must
+explain a return that drops to nothing at an invisible deadline.
 """
 
 from __future__ import annotations
@@ -42,17 +46,35 @@ def linear_lr(cfg: Config, progress: float) -> float:
     return max(cfg.lr * (1.0 - progress), cfg.lr_final)
 
 
+def learning_rate(cfg: Config, env_steps: int) -> float:
+    """The learning rate after ``env_steps``: constant, or the linear decay over the run or
+    over ``cfg.lr_decay_env_steps`` (a shape that does not depend on the budget)."""
+    if cfg.lr_schedule == "constant":
+        return cfg.lr
+    horizon = cfg.lr_decay_env_steps or cfg.total_env_steps
+    return linear_lr(cfg, min(env_steps / horizon, 1.0))
+
+
 # endregion
 
 
 # region: returns
-def discounted_returns(rewards: torch.Tensor, valid: torch.Tensor, gamma: float) -> torch.Tensor:
+def discounted_returns(
+    rewards: torch.Tensor, valid: torch.Tensor, gamma: float,
+    bootstrap: torch.Tensor | None = None,
+) -> torch.Tensor:
     """Monte-Carlo returns ``G_t = r_t + gamma G_{t+1}`` for ``(T, B)`` rewards of whole
-    episodes; ``valid`` marks the steps of each episode (a prefix of each column)."""
-    returns = torch.zeros_like(rewards)
-    running = torch.zeros_like(rewards[0])
+    episodes; ``valid`` marks the steps of each episode (a prefix of each column). With
+    ``bootstrap`` (``(T, B, ...)``, V(s_T) at a truncated episode's last step, else 0) the
+    return there is ``r_T + gamma V(s_T)`` and the result takes its trailing shape."""
+    shape = rewards.shape if bootstrap is None else bootstrap.shape
+    extra = (1,) * (len(shape) - rewards.dim())
+    r, v = rewards.view(*rewards.shape, *extra), valid.view(*valid.shape, *extra)
+    returns = torch.zeros(shape, dtype=rewards.dtype, device=rewards.device)
+    running = torch.zeros(shape[1:], dtype=rewards.dtype, device=rewards.device)
     for t in range(rewards.shape[0] - 1, -1, -1):
-        running = (rewards[t] + gamma * running) * valid[t]
+        tail = running if bootstrap is None else running + bootstrap[t]
+        running = (r[t] + gamma * tail) * v[t]
         returns[t] = running
     return returns
 
@@ -68,15 +90,19 @@ def gae(
     last_value: torch.Tensor,
     gamma: float,
     lam: float,
+    bootstrap: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Generalised advantage estimates for ``(T, B, agents)`` values and ``(T, B)`` rewards and
-    dones (an episode ending at step t does not bootstrap beyond it)."""
+    dones: an episode ending at step t does not bootstrap from the next state (another
+    episode's), but a truncated one adds ``gamma V(s_T)`` from ``bootstrap`` ``(T, B,
+    agents)``, the value of the state the time-out cut off (0 elsewhere)."""
     adv = torch.zeros_like(values)
     running = torch.zeros_like(values[0])
     next_value = last_value
     for t in range(rewards.shape[0] - 1, -1, -1):
         cont = (1.0 - dones[t].float()).unsqueeze(-1)
-        delta = rewards[t].unsqueeze(-1) + gamma * next_value * cont - values[t]
+        ahead = next_value * cont if bootstrap is None else next_value * cont + bootstrap[t]
+        delta = rewards[t].unsqueeze(-1) + gamma * ahead - values[t]
         running = delta + gamma * lam * cont * running
         adv[t] = running
         next_value = values[t]
@@ -113,8 +139,11 @@ def collect_episodes(runner: Runner) -> Batch:
         if not bool(alive.any()):
             break
     batch, mask = stack_transitions(steps), torch.stack(valid)
-    returns = discounted_returns(batch.reward, mask.float(), runner.cfg.gamma)
-    return Batch(batch, mask, returns.unsqueeze(-1).expand_as(batch.value))
+    if batch.bootstrap is None:
+        returns = discounted_returns(batch.reward, mask.float(), runner.cfg.gamma)
+        return Batch(batch, mask, returns.unsqueeze(-1).expand_as(batch.value))
+    returns = discounted_returns(batch.reward, mask.float(), runner.cfg.gamma, batch.bootstrap)
+    return Batch(batch, mask, returns)
 
 
 # endregion
@@ -131,7 +160,7 @@ def collect_rollout(runner: Runner) -> Batch:
         ).value
     adv = gae(
         batch.reward, batch.value, batch.done, last_value,
-        runner.cfg.gamma, runner.cfg.gae_lambda,
+        runner.cfg.gamma, runner.cfg.gae_lambda, batch.bootstrap,
     )  # fmt: skip
     return Batch(batch, torch.ones_like(batch.done), adv + batch.value)
 
@@ -249,7 +278,7 @@ def train(cfg: Config, progress: bool = True, agent: TeamAgent | None = None) ->
     )  # fmt: skip
     # region: train-schedule
     while env_steps < cfg.total_env_steps:
-        lr = linear_lr(cfg, env_steps / cfg.total_env_steps)
+        lr = learning_rate(cfg, env_steps)
         for group in optimizer.param_groups:
             group["lr"] = lr
         # endregion

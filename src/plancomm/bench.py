@@ -12,8 +12,8 @@ import numpy as np
 import torch
 
 from .env.core import GridConfig, GridCore
-from .names import NUM_ACTIONS
 from .env.pettingzoo import GridWorldParallelEnv
+from .names import NUM_ACTIONS
 
 BATCH_SIZES = (1, 64, 1024, 8192)
 TRAIN_BATCH = 256  # episodes per update of the batched-trainer benchmark

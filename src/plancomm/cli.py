@@ -225,20 +225,22 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _evaluate(args: argparse.Namespace) -> None:
+    from .names import EVAL_MODE_FLAGS, EVAL_MODES
     from .rollout import evaluate
     from .runio import load_run
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
     agent, cfg = load_run(args.run)
-    out = {
-        mode: evaluate(agent, cfg, args.episodes, seed=args.seed, greedy=mode == "greedy",
-                       ablate=args.ablate)
-        for mode in ("sampled", "greedy")
-    }  # fmt: skip
+    modes = EVAL_MODES if agent.talks else ("sampled", "greedy")  # a silent team: two modes
+    out = {}
+    for mode in modes:
+        greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
+        out[mode] = evaluate(agent, cfg, args.episodes, seed=args.seed, greedy=greedy,
+                             ablate=args.ablate, greedy_messages=greedy_messages)  # fmt: skip
     for mode, r in out.items():
         print(
-            f"{mode:>8}: success {r['success_rate']:.1%}, average steps to success "
+            f"{mode:>14}: success {r['success_rate']:.1%}, average steps to success "
             f"{r['avg_steps'] or float('nan'):.2f}, mean return {r['mean_return']:+.3f} "
             f"({r['episodes']} episodes, ablate={r['ablate']})"
         )
@@ -258,8 +260,8 @@ def _reproduce(args: argparse.Namespace) -> None:
                        wait=args.wait)  # fmt: skip
     c = report["compute"]
     print(f"{c['runs']} runs in {args.out or 'runs/' + report['budget']} "
-          f"({c['this_call_wall_s']:.0f} s this call, {c['damaged_runs_redone']} damaged runs "
-          "redone)")  # fmt: skip
+          f"({c['this_call_wall_s']:.0f} s this call; redone: {c['damaged_runs_redone']} "
+          f"damaged, {c['superseded_runs_redone']} made with other settings)")  # fmt: skip
     for r in report["rows"]:
         print(
             f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<17} {r['model']:<6} "

@@ -28,12 +28,19 @@ from .names import MESSAGE_SPACE, MODELS, SCHEMES
 
 #: The settings each update scheme fills in where a field is left at None: the same for every
 #: model (book chapter 02 measures why these and not the paper's one episode per update).
-SCHEME_SETTINGS: dict[str, dict[str, float | int]] = {
-    "episode": {"num_envs": 16, "lr": 3e-3},
-    "rolling": {"num_envs": 64, "lr": 1e-3},
-}
+#: ``episode`` keeps the paper's reading of time-outs and of the schedule; ``rolling`` is the
+#: corrected learner: a time-out bootstrapped with V(s_T) and a constant learning rate.
+SCHEME_SETTINGS: dict[str, dict[str, float | int | bool | str]] = {
+    "episode": {"num_envs": 16, "lr": 3e-3, "bootstrap_truncation": False,
+                "lr_schedule": "linear"},
+    "rolling": {"num_envs": 64, "lr": 1e-3, "bootstrap_truncation": True,
+                "lr_schedule": "constant"},
+}  # fmt: skip
+#: Learning-rate schedules: the paper's linear decay, or none.
+LR_SCHEDULES = ("linear", "constant")
 #: Fields that take one of a fixed list of values (the command line offers them as choices).
-CHOICES: dict[str, tuple[str, ...]] = {"model": MODELS, "scheme": SCHEMES}
+CHOICES: dict[str, tuple[str, ...]] = {"model": MODELS, "scheme": SCHEMES,
+                                       "lr_schedule": LR_SCHEDULES}  # fmt: skip
 
 
 # region: config
@@ -63,6 +70,17 @@ class Config(GridConfig):
     Table 7 value; 3e-3 episode)."""
     lr_final: float = 1e-5
     """Floor of the linear decay: the text's clip at 1e-5 (Table 7 prints 1e-4 as final)."""
+    lr_schedule: str | None = None
+    """``linear``: the paper's ``lr_0 (1 - e / E_total)`` decay to ``lr_final``; ``constant``:
+    lr_0 throughout. None: the scheme's (episode linear, rolling constant)."""
+    lr_decay_env_steps: int | None = None
+    """Horizon of the linear decay in env steps. None: the whole run (the paper's, so a longer
+    budget also slows the early learning); an int: a shape that does not depend on the budget
+    (the floor is held after it)."""
+    bootstrap_truncation: bool | None = None
+    """A time-out is not a terminal state: at a truncation add gamma V(s_T) to the return
+    (Pardo et al. 2018). None: the scheme's (rolling True; episode False, the paper's reading,
+    which scores a time-out like an episode end)."""
     critic_coef: float = 0.5
     """c_v, critic loss coefficient (Table 7)."""
     message_coef: float = 0.1
@@ -99,14 +117,15 @@ class Config(GridConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()  # the environment's arguments
-        for name, allowed in CHOICES.items():
+        for name, allowed in CHOICES.items():  # the scheme before the fields it fills in
             if getattr(self, name) not in allowed:
                 raise ValueError(
                     f"{name} must be one of {', '.join(allowed)}, got {getattr(self, name)!r}"
                 )
-        for name, value in SCHEME_SETTINGS[self.scheme].items():
-            if getattr(self, name) is None:
-                object.__setattr__(self, name, value)
+            if name == "scheme":
+                for field_name, value in SCHEME_SETTINGS[self.scheme].items():
+                    if getattr(self, field_name) is None:
+                        object.__setattr__(self, field_name, value)
         space = MESSAGE_SPACE[self.model]
         for name, value in zip(("message_range", "message_count"), space or (None, None),
                                strict=True):  # fmt: skip
@@ -129,6 +148,9 @@ class Config(GridConfig):
             "gae_lambda": (0.0 <= self.gae_lambda <= 1.0, "in [0, 1]"),
             "lr": (self.lr > 0, "> 0"),
             "lr_final": (0 <= self.lr_final <= self.lr, "in [0, lr]"),
+            "lr_decay_env_steps": (self.lr_decay_env_steps is None
+                                   or (_is_int(self.lr_decay_env_steps)
+                                       and self.lr_decay_env_steps >= 1), "None or an int >= 1"),
             "frames": (self.frames >= 1, ">= 1"),
             "hidden": (self.hidden >= 1, ">= 1"),
             "layers": (self.layers >= 1, ">= 1"),

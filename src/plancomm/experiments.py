@@ -10,7 +10,6 @@ interrupted sweep resumes by skipping finished folders and results never depend 
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import shutil
 import time
@@ -20,7 +19,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .budgets import Budget
-from .names import MESSAGE_SPACE, MODELS, SCHEMES, talks
+from .names import EVAL_MODE_FLAGS, MESSAGE_SPACE, MODELS, SCHEMES, talks
 
 #: The grids of the paper's experiments.
 SETTINGS: dict[str, dict] = {
@@ -81,6 +80,13 @@ class RunSpec:
     shuffle_goals: bool = True
     lr: float | None = None
     """None: the scheme's learning rate (``config.SCHEME_SETTINGS``); set by the tuning sweep."""
+    settings: tuple[tuple[str, object], ...] = ()
+    """Any other :class:`~plancomm.config.Config` fields this run sets, as (name, value) pairs
+    (e.g. the time-limit study's ``("bootstrap_truncation", False)``)."""
+
+    def __post_init__(self) -> None:
+        # JSON gives lists back: store pairs as tuples, so a reloaded spec equals the registry's
+        object.__setattr__(self, "settings", tuple((str(k), v) for k, v in self.settings))
 
     @property
     def run_id(self) -> str:
@@ -89,7 +95,9 @@ class RunSpec:
         msg = "" if self.message_range is None else f"_K{self.message_range}M{self.message_count}"
         order = "" if self.shuffle_goals else "_fixed-order"
         lr = "" if self.lr is None else f"_lr{self.lr:g}"
-        name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}"
+        extra = "".join(f"_{k}={v:g}" if isinstance(v, float) else f"_{k}={v}"
+                        for k, v in self.settings)  # fmt: skip
+        name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}{extra}"
         return f"{self.experiment}/{name}/seed{self.seed}"
 
     def config(self, budget: Budget):
@@ -101,6 +109,7 @@ class RunSpec:
             message_range=self.message_range, message_count=self.message_count,
             seed=self.seed, shuffle_goals=self.shuffle_goals, lr=self.lr,
             eval_episodes=budget.agent_eval_episodes, **SETTINGS[self.setting],
+            **dict(self.settings),
         )  # fmt: skip
 
 
@@ -176,6 +185,21 @@ def _tuning(budget: Budget, seeds: int) -> list[RunSpec]:
     ]  # fmt: skip
 
 
+#: The time-limit study: no-comm on 10 x 10 vision 2 under the rolling scheme, each of the two
+#: corrections of the learner on and off (a 2 x 2 table, the budget's seeds per cell).
+TIMELIMIT_CELLS = tuple(
+    (("bootstrap_truncation", boot), ("lr_schedule", schedule))
+    for boot in (False, True) for schedule in ("linear", "constant")
+)  # fmt: skip
+
+
+def _timelimits(budget: Budget, seeds: int) -> list[RunSpec]:
+    setting = TABLE5_SETTINGS[0]
+    steps = budget.train_env_steps(SETTINGS[setting]["grid_size"])
+    return [spec("timelimits", "nocomm", setting, "rolling", seed, steps, settings=cell)
+            for cell in TIMELIMIT_CELLS for seed in range(seeds)]  # fmt: skip
+
+
 # region: registry
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
@@ -197,6 +221,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                    TABLE5_CONDITIONS, tables=("long",)),
         Experiment("tuning", "the learning-rate probe of Table 5's episode scheme", _tuning,
                    TABLE5_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),
+        Experiment("timelimits", "time-outs bootstrapped or not x lr decayed or constant",
+                   _timelimits, PLAIN_CONDITIONS, keep_checkpoint=lambda s: False,
+                   tables=("timelimits",)),
     )
 }  # fmt: skip
 # endregion
@@ -275,9 +302,10 @@ def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -
     result = train(cfg, progress=progress)
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     for mode, ablate in conditions:
+        greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
         evaluations[f"{mode}/{ablate}"] = evaluate(
-            result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy", ablate=ablate,
-            record_protocol=ablate == "none",
+            result.agent, cfg, cfg.eval_episodes, greedy=greedy, ablate=ablate,
+            record_protocol=ablate == "none", greedy_messages=greedy_messages,
         )  # fmt: skip
     summary = {
         "spec": asdict(spec),
@@ -303,7 +331,7 @@ def load_result(root: Path, spec: RunSpec) -> dict | None:
     its record, a record that does not parse, or one that belongs to other settings (another
     budget's length) is a :class:`~plancomm.runio.RunFileError` naming the file."""
     from .results import RESULT_KEYS
-    from .runio import RunFileError, read_json
+    from .runio import RunFileError, StaleRunError, read_json
 
     path = Path(root) / spec.run_id / "result.json"
     if not path.parent.exists():
@@ -315,7 +343,7 @@ def load_result(root: Path, spec: RunSpec) -> dict | None:
         raise RunFileError(path, f"its spec is not a RunSpec: {err}") from None
     if stored != spec:
         changed = [k for k, v in asdict(spec).items() if asdict(stored).get(k) != v]
-        raise RunFileError(path, "finished with other settings: " + ", ".join(
+        raise StaleRunError(path, "finished with other settings: " + ", ".join(
             f"{k} {asdict(stored)[k]!r} (wanted {asdict(spec)[k]!r})" for k in changed))
     return result
 
@@ -325,7 +353,7 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
     to the spec's), the learning curve (ending at the recorded step count), the evaluations the
     experiment asks for and, where kept, the checkpoint (loads and fits). Returns the record,
     None if the run has not finished, and raises RunFileError for the first damaged file."""
-    from .runio import RunFileError, read_checkpoint, read_config, read_metrics
+    from .runio import RunFileError, StaleRunError, read_checkpoint, read_config, read_metrics
 
     result = load_result(root, spec)
     if result is None:
@@ -339,9 +367,12 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
     if missing or bad:
         raise RunFileError(folder / "result.json",
                            f"evaluations missing or malformed: {', '.join(missing + bad)}")
-    cfg = spec.config(budget)
-    if read_config(folder / "config.json") != cfg:
-        raise RunFileError(folder / "config.json", "disagrees with the run's spec")
+    cfg, stored = spec.config(budget), read_config(folder / "config.json")
+    if stored != cfg:
+        changed = [f"{k} {v!r} (wanted {getattr(cfg, k)!r})"
+                   for k, v in stored.to_dict().items() if getattr(cfg, k) != v]  # fmt: skip
+        raise StaleRunError(folder / "config.json", "made with other settings: "
+                            + ", ".join(changed))  # fmt: skip
     read_metrics(folder / "metrics.csv", result["env_steps"])
     if experiment.keep_checkpoint(spec):
         _, stored = read_checkpoint(folder / "checkpoint.pt")
@@ -350,18 +381,19 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
     return result  # fmt: skip
 
 
-#: Where ``reproduce`` moves a damaged run folder (kept, never deleted): ``ROOT/damaged/``.
-DAMAGED_DIR = "damaged"
+#: Where ``reproduce`` moves a run folder it must redo (kept, never deleted): damaged files
+#: under ``ROOT/damaged/``, a whole run made with other settings under ``ROOT/superseded/``.
+DAMAGED_DIR, SUPERSEDED_DIR = "damaged", "superseded"
 
 
-def set_aside(root: Path, spec: RunSpec, problem: str) -> Path:
-    """Move ``spec``'s run folder to ``ROOT/damaged/<run_id>__<why>__<time>`` and return the
-    new path; the name says which file was damaged and when it was found."""
+def set_aside(root: Path, spec: RunSpec, problem: str, kind: str = DAMAGED_DIR) -> Path:
+    """Move ``spec``'s run folder to ``ROOT/<kind>/<run_id>__<why>__<time>`` and return the
+    new path; the name says which file was the problem and when it was found."""
     import re
 
     why = re.sub(r"[^A-Za-z0-9.]+", "-", problem)[:60].strip("-")
     stamp = time.strftime("%Y%m%dT%H%M%S")
-    target = Path(root) / DAMAGED_DIR / f"{spec.run_id}__{why}__{stamp}"
+    target = Path(root) / kind / f"{spec.run_id}__{why}__{stamp}"
     target.parent.mkdir(parents=True, exist_ok=True)
     shutil.move(str(Path(root) / spec.run_id), str(target))
     return target
@@ -374,11 +406,12 @@ def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
 
 @dataclass
 class Sweep:
-    """What :func:`run_all` did: every spec's record, in order, and the damaged run folders
-    it moved aside (and redid)."""
+    """What :func:`run_all` did: every spec's record, in order, and the run folders it moved
+    aside (and redid): damaged ones, and whole ones made with other settings."""
 
     results: list[dict]
-    set_aside: list[Path]
+    damaged: list[Path]
+    superseded: list[Path]
 
 
 def run_all(
@@ -388,25 +421,28 @@ def run_all(
     """Run every unfinished spec (``jobs`` processes, one torch thread each) and return all
     records in the order of ``specs``. A finished run whose files are damaged (see
     :func:`check_run`) is moved aside under ``ROOT/damaged/`` and redone; ``report`` (default
-    a progress-bar line) is told about each in one line."""
+    a progress-bar line) is told about each in one line; so is a whole run made with other
+    settings (moved under ``ROOT/superseded/``)."""
     from tqdm import tqdm  # text bars: no widget state saved into the notebooks
 
-    from .runio import RunFileError
+    from .runio import RunFileError, StaleRunError
 
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     root = Path(root)
     say = report or tqdm.write
-    todo, moved = [], []
+    todo, moved = [], {DAMAGED_DIR: [], SUPERSEDED_DIR: []}
     for s in specs:
         try:
             if check_run(root, s, budget) is not None:
                 continue
         except RunFileError as err:
-            where = set_aside(root, s, f"{err.path.name} {err.problem}")
-            moved.append(where)
-            say(f"damaged run {s.run_id} ({err.path.name}: {err.problem}): moved to {where}, "
-                "redoing it")  # fmt: skip
+            stale = isinstance(err, StaleRunError)
+            kind = SUPERSEDED_DIR if stale else DAMAGED_DIR
+            where = set_aside(root, s, f"{err.path.name} {err.problem}", kind)
+            moved[kind].append(where)
+            say(f"{'superseded' if stale else 'damaged'} run {s.run_id} ({err.path.name}: "
+                f"{err.problem}): moved to {where}, redoing it")  # fmt: skip
         todo.append(s)
     for s in todo:  # what a killed run left behind: its temporary folder
         final = root / s.run_id
@@ -423,4 +459,5 @@ def run_all(
             with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
                 for _ in pool.map(_worker, [(s, budget, str(root)) for s in todo]):
                     bar.update()
-    return Sweep([load_result(root, s) for s in specs], moved)
+    return Sweep([load_result(root, s) for s in specs], moved[DAMAGED_DIR],
+                 moved[SUPERSEDED_DIR])  # fmt: skip

@@ -19,10 +19,21 @@ MESSAGE_SPACE: dict[str, tuple[int, int] | None] = {"nocomm": None, "ldc": (2, 1
 SCHEMES = ("episode", "rolling")
 #: Observation coordinates of the environment.
 OBS_ENCODINGS = ("relative", "absolute")
+#: The symbol of a token not received (an episode's first step): every agent turns it into a
+#: zero input, so "nothing heard" is no message at all rather than symbol 0.
+SILENCE = -1
 #: What a receiver hears in evaluation: the real messages or one of the ablations.
 ABLATIONS = ("none", "zero", "one", "shuffle", "random")
-#: How an evaluation picks actions and messages.
-EVAL_MODES = ("sampled", "greedy")
+#: How an evaluation picks actions and messages: ``sampled`` draws both from the policy (what
+#: training does); ``greedy`` takes the argmax of both (and of Intention Communication's
+#: imagined actions), which makes a sender's message a function of its input: messages that
+#: are constant in practice cannot be tested by an ablation; ``greedy-actions`` takes the
+#: argmax action but samples the messages, so an ablation still has something to remove.
+EVAL_MODES = ("sampled", "greedy", "greedy-actions")
+#: Each mode's (argmax actions, argmax messages).
+EVAL_MODE_FLAGS: dict[str, tuple[bool, bool]] = {
+    "sampled": (False, False), "greedy": (True, True), "greedy-actions": (True, False),
+}  # fmt: skip
 
 
 def talks(model: str) -> bool:

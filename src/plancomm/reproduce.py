@@ -66,7 +66,8 @@ def _sweep(plan, specs, chosen, root, jobs, progress, only, readme) -> dict:
         "jobs": jobs,
         "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
         "torch_threads_per_run": 1,
-        "damaged_runs_redone": len(sweep.set_aside),
+        "damaged_runs_redone": len(sweep.damaged),
+        "superseded_runs_redone": len(sweep.superseded),
     }
     report = summary(results, plan.name, sorted({s.seed for s in specs}), compute, references)
     write_summary(root, report, plan.name, f"--only {','.join(only)}" if only else "")

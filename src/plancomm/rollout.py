@@ -26,7 +26,7 @@ import torch
 from .agents.common import FrameStack, TeamAgent, sample_categorical
 from .config import Config
 from .env.core import GridConfig, GridCore
-from .names import ABLATIONS, NUM_ACTIONS, NUM_AGENTS
+from .names import ABLATIONS, NUM_ACTIONS, NUM_AGENTS, SILENCE
 
 Policy = Callable[[torch.Tensor, GridCore], torch.Tensor]
 #: The default seed of evaluation episodes: apart from every training seed (0, 1, ...), so an
@@ -59,6 +59,9 @@ class Transition(NamedTuple):
     """``(B,)``: the episode ended in success (a true terminal state)."""
     truncated: torch.Tensor
     """``(B,)``: the episode hit ``max_cycles`` (a time-out, not a terminal state)."""
+    bootstrap: torch.Tensor | None = None
+    """``(B, 2)``: V(s_T), the critic's value of the state a time-out cut off, where
+    ``truncated`` (0 elsewhere); None unless the config bootstraps truncations."""
 
     @property
     def done(self) -> torch.Tensor:
@@ -87,6 +90,7 @@ class Runner:
         seed: int,
         ablate: str = "none",
         greedy: bool = False,
+        greedy_messages: bool | None = None,
     ) -> None:
         if ablate not in ABLATIONS:
             raise ValueError(f"ablate must be one of {', '.join(ABLATIONS)}, got {ablate!r}")
@@ -96,6 +100,7 @@ class Runner:
                 f"environments (episodes), got {num_envs}"
             )
         self.agent, self.cfg, self.ablate, self.greedy = agent, cfg, ablate, greedy
+        self.greedy_messages = greedy if greedy_messages is None else greedy_messages
         self.device = torch.device(cfg.device)
         self.core = GridCore(cfg.env_config(), num_envs=num_envs, device=self.device, seed=seed)
         self.generator = torch.Generator(device=self.device).manual_seed(
@@ -132,28 +137,38 @@ class Runner:
     def step(self, autoreset: bool) -> Transition:
         """One joint step in every environment; returns the transition."""
         stack, heard = self.stack.buffer, self.received()
-        out = self.agent(stack, heard, generator=self.generator, greedy=self.greedy)
+        out = self.agent(stack, heard, generator=self.generator, greedy=self.greedy_messages)
         actions = sample_categorical(out.action_logits, self.generator, self.greedy)
         messages = None
         if out.message_logits is not None:
-            messages = sample_categorical(out.message_logits, self.generator, self.greedy)
+            messages = sample_categorical(out.message_logits, self.generator, self.greedy_messages)
             self.sent = messages
         reward, terminated, truncated = self.core.step(actions)
         done = terminated | truncated
-        obs = self.core.observe()
+        self.stack.push(self.core.observe())  # s_{t+1}: for a finished episode, its last state
+        bootstrap = self._truncation_values(truncated) if self.cfg.bootstrap_truncation else None
         if autoreset and bool(done.any()):
             self.core.reset_envs(done)
-            obs = self.core.observe()  # the new episodes' first frames where done
-            self.stack.push(obs)
-            self.stack.reset(obs, done)
-            self.sent = torch.where(done.view(-1, 1, 1), 0, self.sent)
-        else:
-            self.stack.push(obs)
+            self.stack.reset(self.core.observe(), done)  # the new episodes' first frames
+            self.sent = torch.where(done.view(-1, 1, 1), SILENCE, self.sent)
         talks = self.agent.talks
         return Transition(
             stack, heard if talks else None, actions, messages, out.replay, out.value,
-            reward, terminated, truncated,
+            reward, terminated, truncated, bootstrap,
         )  # fmt: skip
+
+    # endregion
+
+    # region: truncation-values
+    def _truncation_values(self, truncated: torch.Tensor) -> torch.Tensor:
+        """V(s_T) of every truncated episode's last state (what it would have heard next
+        included), ``(B, 2)``, 0 elsewhere: a time-out bootstraps from it."""
+        values = torch.zeros(self.num_envs, NUM_AGENTS, device=self.device)
+        idx = truncated.nonzero().squeeze(1)
+        if idx.numel():
+            stack, heard = self.stack.buffer[idx], self.sent.flip(1)[idx]
+            values[idx] = self.agent(stack, heard, greedy=True).value  # greedy: no draws
+        return values
 
     # endregion
 
@@ -303,11 +318,13 @@ def play_episodes(
     ablate: str = "none",
     record: Sequence[str] = (),
     observe: Callable[[], dict[str, torch.Tensor]] | None = None,
+    greedy_messages: bool | None = None,
 ) -> Trace:
     """Play one episode in each of ``episodes`` environments of ``config`` with ``team`` (a
     learned agent, which needs a :class:`Config`, or a policy) and return the :class:`Trace`,
     with the per-step ``record`` fields and whatever ``observe()`` returns after each step
-    (``(B, ...)`` tensors, e.g. a model's internals caught by forward hooks). Same team,
+    (``(B, ...)`` tensors, e.g. a model's internals caught by forward hooks). ``greedy`` takes
+    the argmax action, ``greedy_messages`` (default: the same) the argmax message. Same team,
     config, episodes and seed: the same numbers."""
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"episodes must be an int >= 1, got {episodes!r}")
@@ -317,7 +334,8 @@ def play_episodes(
     if isinstance(team, TeamAgent):
         if not isinstance(config, Config):
             raise ValueError("a learned agent plays under a Config (it sets the frame stack)")
-        runner: Runner | PolicyRunner = Runner(team, config, episodes, seed, ablate, greedy)
+        runner: Runner | PolicyRunner = Runner(team, config, episodes, seed, ablate, greedy,
+                                               greedy_messages)  # fmt: skip
         talks = team.talks
     else:
         if ablate != "none" or greedy:
@@ -390,7 +408,8 @@ def protocol_counts(trace: Trace, skip_first: bool = True) -> np.ndarray:
     k = max(int(heard.max()) + 1 if heard.size else 2, 2)
     counts = np.zeros((NUM_AGENTS, k, NUM_ACTIONS), dtype=np.int64)
     for i in range(NUM_AGENTS):
-        np.add.at(counts[i], (heard[:, i], acts[:, i]), 1)
+        said = heard[:, i] != SILENCE  # nothing heard yet: no message to count
+        np.add.at(counts[i], (heard[said, i], acts[said, i]), 1)
     return counts
 
 
@@ -403,14 +422,19 @@ def evaluate(
     greedy: bool = False,
     ablate: str = "none",
     record_protocol: bool = False,
+    greedy_messages: bool | None = None,
 ) -> dict:
     """Success rate and average steps to success over ``episodes`` episodes, with sampled or
-    greedy actions and messages, and optionally a message ablation; with ``record_protocol``
-    (and an agent that talks) also :func:`protocol_counts`, for Tables 1-2."""
+    greedy actions and messages (``greedy_messages``, default: as ``greedy``; see
+    ``names.EVAL_MODES``), and optionally a message ablation; with ``record_protocol`` (and an
+    agent that talks) also :func:`protocol_counts`, for Tables 1-2."""
     protocol = record_protocol and agent.talks
     record = ("received", "actions") if protocol else ()
-    trace = play_episodes(agent, cfg, episodes, seed, greedy, ablate, record)
-    out = {"greedy": greedy, "ablate": ablate, **trace.summary()}
+    greedy_messages = greedy if greedy_messages is None else greedy_messages
+    trace = play_episodes(agent, cfg, episodes, seed, greedy, ablate, record,
+                          greedy_messages=greedy_messages)  # fmt: skip
+    out = {"greedy": greedy, "greedy_messages": greedy_messages, "ablate": ablate,
+           **trace.summary()}  # fmt: skip
     if protocol:
         counts = protocol_counts(trace)
         k = max(agent.message_range, 2)

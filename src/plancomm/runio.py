@@ -133,6 +133,11 @@ class RunFileError(ValueError):
         super().__init__(f"{self.path}: {problem}")
 
 
+class StaleRunError(RunFileError):
+    """A whole, readable run folder that was made with other settings than the ones asked for
+    (another budget, an older learner): not damage, but not this run either."""
+
+
 def _first_line(err: BaseException) -> str:
     text = str(err).strip().splitlines()
     return text[0] if text else type(err).__name__
@@ -249,7 +254,9 @@ def check_writable(root: Path) -> None:
         with tempfile.NamedTemporaryFile(dir=root, prefix=".write-test."):
             pass
     except OSError as err:
-        raise ValueError(f"results folder {str(root)!r} is not writable: {err.strerror or err}")
+        raise ValueError(
+            f"results folder {str(root)!r} is not writable: {err.strerror or err}"
+        ) from None
     free = shutil.disk_usage(root).free
     if free < MIN_FREE_BYTES:
         raise ValueError(
@@ -276,7 +283,7 @@ def folder_lock(root: Path, wait: bool = False, report=print) -> Iterator[None]:
     import socket
 
     path = Path(root) / LOCK_NAME
-    fh = open(path, "a+")  # noqa: SIM115 - held open for the whole block
+    fh = open(path, "a+")
     try:
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))

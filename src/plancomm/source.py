@@ -17,11 +17,22 @@ _START = re.compile(r"^\s*# region: ([\w.-]+)\s*$")
 _END = re.compile(r"^\s*# endregion\s*$")
 
 
+def regions(root: Path | None = None) -> dict[str, tuple[str, str]]:
+    """Every named region of the package (or of the ``*.py`` files under ``root``): name ->
+    (module path relative to the folder, the region's dedented source). A name used twice, a
+    region opened inside another, or a region left open, is a ValueError. The package's own
+    regions are read once and cached."""
+    if root is None:
+        return _package_regions()
+    return _scan(Path(root))
+
+
 @cache
-def regions() -> dict[str, tuple[str, str]]:
-    """Every named region of the package: name -> (module path relative to the package,
-    the region's dedented source). A name used twice, or a region left open, is a ValueError."""
-    root = Path(__file__).resolve().parent
+def _package_regions() -> dict[str, tuple[str, str]]:
+    return _scan(Path(__file__).resolve().parent)
+
+
+def _scan(root: Path) -> dict[str, tuple[str, str]]:
     found: dict[str, tuple[str, str]] = {}
     for path in sorted(root.rglob("*.py")):
         rel = path.relative_to(root).as_posix()

@@ -17,7 +17,7 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from ..names import NUM_AGENTS
+from ..names import NUM_AGENTS, SILENCE
 
 
 class AgentLinear(nn.Module):
@@ -109,10 +109,11 @@ class TeamAgent(nn.Module):
         raise NotImplementedError
 
     def silence(self, num_envs: int, device: torch.device | str = "cpu") -> torch.Tensor:
-        """What each agent hears before any message was sent: symbol 0 in every token,
-        ``(num_envs, 2, max(M, 1))`` (an agent that does not talk ignores it)."""
-        return torch.zeros(num_envs, NUM_AGENTS, max(self.message_count, 1), dtype=torch.long,
-                           device=device)  # fmt: skip
+        """What each agent hears before any message was sent: ``SILENCE`` in every token,
+        ``(num_envs, 2, max(M, 1))``, which the agents read as a zero input (an agent that does
+        not talk ignores it)."""
+        return torch.full((num_envs, NUM_AGENTS, max(self.message_count, 1)), SILENCE,
+                          dtype=torch.long, device=device)  # fmt: skip
 
     def evaluate_actions(
         self,

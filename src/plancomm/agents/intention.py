@@ -55,9 +55,11 @@ class Encoder(nn.Module):
         self.linear = AgentLinear(obs_in + n_comp * d_embed, hidden)
 
     def embed(self, received: torch.Tensor) -> torch.Tensor:
-        """``received (2, N, N_comp)`` symbols -> ``(2, N, N_comp * d_embed)``."""
+        """``received (2, N, N_comp)`` symbols -> ``(2, N, N_comp * d_embed)``; a ``SILENCE``
+        token (nothing received yet) embeds as the zero vector."""
         agent = torch.arange(NUM_AGENTS, device=received.device).view(-1, 1, 1)
-        return self.embedding[agent, received].flatten(-2)  # agent i's table, row = symbol
+        rows = self.embedding[agent, received.clamp_min(0)]  # agent i's table, row = symbol
+        return (rows * (received >= 0).unsqueeze(-1)).flatten(-2)
 
     def forward(self, obs_stack: torch.Tensor, received: torch.Tensor) -> torch.Tensor:
         """``(2, N, F*D)``, ``(2, N, N_comp)`` -> ``z_t (2, N, D_hidden)``."""

@@ -9,7 +9,8 @@ Generalised to M tokens of K symbols for the capacity study (Table 6). With K = 
 message head outputs one logit l and P(m = 1) = sigmoid(l): we store it as the two categorical
 logits (0, l), which is exactly that Bernoulli. The received binary message enters the network as
 the bit itself; a received K-ary token as a one-hot vector. At an episode's first step nothing
-has been received yet: the input is the all-zero message.
+has been received yet (``names.SILENCE``): the input is the all-zero vector (for the single bit
+that is the same input as bit 0, as the paper's network has no other way to say "nothing").
 """
 
 from __future__ import annotations
@@ -21,12 +22,14 @@ from .common import AgentLinear, AgentOutput, TeamAgent, Trunk
 
 
 def message_features(received: torch.Tensor, message_range: int) -> torch.Tensor:
-    """Network input for received messages ``(N, 2, M)`` of symbols in ``0..K-1``: the bit for
-    binary single tokens, else one-hot per token, flattened to ``(N, 2, M*K)``."""
+    """Network input for received messages ``(N, 2, M)`` of symbols in ``0..K-1`` (or
+    ``SILENCE``, a zero input): the bit for binary single tokens, else one-hot per token,
+    flattened to ``(N, 2, M*K)``."""
+    heard = received >= 0
     if message_range == 2 and received.shape[-1] == 1:
-        return received.float()
-    onehot = torch.nn.functional.one_hot(received, message_range).float()
-    return onehot.flatten(-2)
+        return received.clamp_min(0).float()
+    onehot = torch.nn.functional.one_hot(received.clamp_min(0), message_range).float()
+    return (onehot * heard.unsqueeze(-1)).flatten(-2)
 
 
 def message_input_dim(message_count: int, message_range: int) -> int:
