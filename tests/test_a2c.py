@@ -19,6 +19,7 @@ from _helpers import make_runner, tiny
 from plancomm.a2c import (
     Batch,
     a2c_loss,
+    a2c_terms,
     collect_episodes,
     collect_rollout,
     discounted_returns,
@@ -417,3 +418,66 @@ def test_learning_rate_schedules():
         Config(lr_schedule="cosine")
     with pytest.raises(ValueError, match="lr_decay_env_steps"):
         Config(lr_decay_env_steps=0)
+
+
+# ---------------------------------------------------------------------------- ingredients
+def _ingredient_grads(**coefs):
+    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, message_range=3, message_count=2,
+                 critic_coef=0.0, entropy_coef=0.0, message_coef=0.0, **coefs)  # fmt: skip
+    torch.manual_seed(0)
+    agent = make_agent(cfg)
+    batch = _loss_batch()
+    parts, _ = a2c_terms(agent, batch, cfg)
+    name = {"signalling_coef": "signalling", "listening_coef": "listening",
+            "autoencoder_coef": "autoencoder"}[next(iter(coefs))]  # fmt: skip
+    agent.zero_grad()
+    parts[name].backward()
+    grads = {n: (p.grad is not None and float(p.grad.abs().sum()) > 0)
+             for n, p in agent.named_parameters()}  # fmt: skip
+    return parts, grads
+
+
+def test_signalling_gradient_reaches_the_speaker_only():
+    parts, grads = _ingredient_grads(signalling_coef=0.1)
+    assert grads["speaker.weight"] and grads["trunk.layers.0.weight"]
+    assert not grads["actor.weight"] and not grads["critic.weight"]
+    assert float(parts["signalling"]) >= -1e-6  # a mutual information estimate
+
+
+def test_listening_gradient_reaches_the_actor_through_the_heard_message():
+    parts, grads = _ingredient_grads(listening_coef=0.1)
+    assert grads["actor.weight"] and grads["trunk.layers.0.weight"]
+    assert not grads["speaker.weight"] and not grads["critic.weight"]
+    assert 0.0 <= float(parts["listening"]) <= 2.0  # an L1 distance of distributions
+
+
+def test_autoencoder_gradient_reaches_the_decoder_and_the_speaker():
+    parts, grads = _ingredient_grads(autoencoder_coef=1.0)
+    assert grads["decoder.hidden.weight"] and grads["decoder.out.weight"]
+    assert grads["speaker.weight"] and not grads["actor.weight"]
+    assert float(parts["autoencoder"]) > 0
+
+
+def test_ingredients_join_the_loss_with_their_signs():
+    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, message_range=3, message_count=2,
+                 signalling_coef=0.3, listening_coef=0.2, autoencoder_coef=0.5)  # fmt: skip
+    torch.manual_seed(0)
+    agent = make_agent(cfg)
+    batch = _loss_batch()
+    loss, parts, _ = a2c_loss(agent, batch, cfg)
+    plain = dataclasses.replace(cfg, signalling_coef=0.0, listening_coef=0.0,
+                                autoencoder_coef=0.0)  # fmt: skip
+    torch.manual_seed(0)
+    base, _, _ = a2c_loss(make_agent(plain), batch, plain)
+    expected = base - 0.3 * parts["signalling"] - 0.2 * parts["listening"]
+    expected = expected + 0.5 * parts["autoencoder"]
+    assert float(loss) == pytest.approx(float(expected), rel=1e-5)
+
+
+@pytest.mark.parametrize("name", ["signalling_coef", "listening_coef", "autoencoder_coef",
+                                  "message_entropy_coef"])  # fmt: skip
+def test_an_ingredient_on_a_silent_model_is_an_error(name):
+    with pytest.raises(ValueError, match=f"{name}=0.1 needs a model that talks"):
+        Config(model="nocomm", **{name: 0.1})
+    with pytest.raises(ValueError, match=f"{name} must be >= 0"):
+        Config(model="ldc", **{name: -0.1})

@@ -34,9 +34,10 @@ from typing import NamedTuple
 import torch
 from torch import nn
 
-from .agents.common import TeamAgent
+from .agents.common import TeamAgent, log_prob_entropy
 from .config import Config, make_agent, seed_everything
-from .rollout import Runner, Transition, stack_transitions
+from .names import SILENCE
+from .rollout import Runner, Transition, dial_bits, stack_transitions
 
 
 # region: linear-lr
@@ -171,6 +172,8 @@ def collect_rollout(runner: Runner) -> Batch:
 def a2c_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, torch.Tensor], int]:
     """The terms of the A2C loss of one batch, as tensors that keep their gradients (the
     actor, critic, entropy and, for agents that talk, message terms), and the entries used."""
+    if cfg.channel == "dial":
+        return dial_terms(agent, batch, cfg)
     idx = batch.valid.reshape(-1).nonzero().squeeze(1)
 
     def flat(x: torch.Tensor | None) -> torch.Tensor | None:
@@ -194,7 +197,63 @@ def a2c_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, to
         terms["message_loss"] = -(advantage * ev.message_log_prob).mean()
         terms["message_entropy"] = ev.message_entropy.mean()
     # endregion
+    if ev.message_log_prob is not None:
+        terms |= ingredient_terms(agent, cfg, ev, flat(s.stack), flat(s.actions),
+                                  flat(s.messages), flat(s.replay))  # fmt: skip
     return terms, int(idx.numel())
+
+
+# region: dial
+def dial_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, torch.Tensor], int]:
+    """DIAL's update (the differentiable-channel reference): the rollout is replayed step by
+    step, each agent hearing the soft bits its teammate's network sends *now*, so the
+    receiver's actor and critic losses reach the sender through the channel (back-propagation
+    through the rollout's T steps; the message has no policy-gradient term of its own)."""
+    s = batch.steps
+    heard = s.received[0]  # what the first step heard: sent in the previous rollout (fixed)
+    logits, values = [], []
+    for t in range(s.reward.shape[0]):
+        out = agent(s.stack[t], heard)
+        _, sent = dial_bits(out.message_logits, cfg.channel_noise, noise=s.messages[t])
+        heard = torch.where(s.done[t].view(-1, 1, 1), SILENCE, sent.flip(1))  # a new episode
+        logits.append(out.action_logits)
+        values.append(out.value)
+    action_logits, value = torch.stack(logits), torch.stack(values)
+    logp, entropy = log_prob_entropy(action_logits, s.actions)
+    advantage = batch.returns - value.detach()
+    terms = {
+        "actor_loss": -(advantage * logp).mean(),
+        "critic_loss": (batch.returns - value).pow(2).mean(),
+        "entropy": entropy.mean(),
+    }
+    return terms, int(batch.valid.sum())
+
+
+# endregion
+
+
+# region: ingredients
+def ingredient_terms(agent: TeamAgent, cfg: Config, ev, stack, actions, messages, replay):
+    """The communication ingredients' terms (only those switched on): positive signalling and
+    positive listening (Eccles et al. 2019), and grounding by autoencoding (Lin et al. 2021)."""
+    terms: dict[str, torch.Tensor] = {}
+    probs = torch.softmax(ev.message_logits, dim=-1)  # (N, 2, M, K)
+    if cfg.signalling_coef > 0:  # I(m; input) ~ H(mean pi_msg) - mean H(pi_msg), per token
+        mean = probs.mean(0)
+        h_mean = -(mean * mean.clamp_min(1e-12).log()).sum(-1)
+        terms["signalling"] = h_mean.mean() - ev.message_entropy.mean()
+    if cfg.listening_coef > 0:  # how far hearing the message moves the action distribution
+        silent = agent.silence(stack.shape[0], stack.device)
+        alone = agent.evaluate_actions(stack, silent, actions, messages, replay).action_logits
+        moved = torch.softmax(ev.action_logits, -1) - torch.softmax(alone, -1).detach()
+        terms["listening"] = moved.abs().sum(-1).mean()
+    if cfg.autoencoder_coef > 0:  # the message must say what the sender sees
+        frame = stack[..., -agent.decoder.out.out_features :]
+        terms["autoencoder"] = (agent.decoder(probs.flatten(-2)) - frame).pow(2).mean()
+    return terms
+
+
+# endregion
 
 
 def a2c_loss(
@@ -213,6 +272,11 @@ def a2c_loss(
             - cfg.message_entropy_coef * parts["message_entropy"]
         )  # fmt: skip
     # endregion
+    for name, sign, coef in (("signalling", -1, cfg.signalling_coef),
+                             ("listening", -1, cfg.listening_coef),
+                             ("autoencoder", 1, cfg.autoencoder_coef)):  # fmt: skip
+        if name in parts:  # the communication ingredients that are switched on
+            loss = loss + sign * coef * parts[name]
     parts["loss"] = loss
     return loss, {k: float(v.detach()) for k, v in parts.items()}, used
 
@@ -264,7 +328,7 @@ def train(cfg: Config, progress: bool = True, agent: TeamAgent | None = None) ->
     # region: train-optimizer
     optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
     # endregion
-    runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed)
+    runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed, training=True)
     collect = {"episode": collect_episodes, "rolling": collect_rollout}[cfg.scheme]
     runner.reset()
     tally = _EpisodeTally(cfg.num_envs, runner.device)

@@ -36,11 +36,20 @@ SCHEME_SETTINGS: dict[str, dict[str, float | int | bool | str]] = {
     "rolling": {"num_envs": 64, "lr": 1e-3, "bootstrap_truncation": True,
                 "lr_schedule": "constant"},
 }  # fmt: skip
+#: The communication ingredients: loss terms that help messages mean something and receivers
+#: listen, the same for every model that talks (each 0, off, by default).
+INGREDIENTS = ("signalling_coef", "listening_coef", "autoencoder_coef")
 #: Learning-rate schedules: the paper's linear decay, or none.
 LR_SCHEDULES = ("linear", "constant")
+#: How messages travel while training: ``discrete`` symbols learned by the policy-gradient
+#: message term (the paper's); ``dial``, DIAL's differentiable channel (Foerster et al. 2016):
+#: each bit is sent as sigmoid(l + noise) and the receiver's loss trains the sender through it;
+#: evaluation always sends discrete bits.
+CHANNELS = ("discrete", "dial")
 #: Fields that take one of a fixed list of values (the command line offers them as choices).
 CHOICES: dict[str, tuple[str, ...]] = {"model": MODELS, "scheme": SCHEMES,
-                                       "lr_schedule": LR_SCHEDULES}  # fmt: skip
+                                       "lr_schedule": LR_SCHEDULES,
+                                       "channel": CHANNELS}  # fmt: skip
 
 
 # region: config
@@ -89,6 +98,22 @@ class Config(GridConfig):
     """c_H, entropy bonus on the action policy (not stated in the paper)."""
     message_entropy_coef: float = 0.0
     """Entropy bonus on the message policy (not stated in the paper)."""
+    signalling_coef: float = 0.0
+    """Positive signalling (Eccles et al. 2019): reward the batch estimate of the mutual
+    information between a sender's message and its input, H(mean pi_msg) - mean H(pi_msg)."""
+    listening_coef: float = 0.0
+    """Positive listening (Eccles et al. 2019): reward the L1 distance between a receiver's
+    action distribution given the message it heard and given silence."""
+    autoencoder_coef: float = 0.0
+    """Grounding (Lin et al. 2021): a decoder reconstructs the sender's newest observation frame
+    from its message distribution; the squared error, times this, joins the loss."""
+    channel: str = "discrete"
+    """``discrete``: symbols trained by the message policy gradient (the paper's); ``dial``:
+    DIAL's differentiable channel, the upper reference (LDC with bits, rolling scheme)."""
+    channel_noise: float = 2.0
+    """sigma of DIAL's discretise/regularise unit: a bit is sent as sigmoid(l + N(0, sigma^2))
+    while training; evaluated, bits are discrete: drawn with P(1) = sigmoid(l) (sampled) or
+    1[l > 0] (greedy, DIAL's own test-time rule)."""
     max_grad_norm: float | None = 0.5
     """Global gradient-norm clip; None disables it (not stated in the paper)."""
     normalize_advantages: bool = False
@@ -137,8 +162,24 @@ class Config(GridConfig):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
         talking = space is not None
+        for name in ("message_entropy_coef", *INGREDIENTS):
+            if not talking and getattr(self, name) != 0:
+                raise ValueError(
+                    f"{name}={getattr(self, name)!r} needs a model that talks, but "
+                    f"{self.model!r} sends no messages: leave it at 0"
+                )
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.channel == "dial" and (self.model != "ldc" or self.message_range != 2
+                                       or self.scheme != "rolling"):
+            raise ValueError(
+                f"channel='dial' is the differentiable reference: it needs model 'ldc' with "
+                f"bits (message_range 2) under the rolling scheme, got model {self.model!r}, "
+                f"message_range {self.message_range!r}, scheme {self.scheme!r}"
+            )
         checks = {
             "horizon": (self.horizon >= 1, ">= 1"),
+            "channel_noise": (self.channel_noise >= 0, ">= 0"),
             "num_envs": (_is_int(self.num_envs) and self.num_envs >= 1, "an int >= 1"),
             "total_env_steps": (
                 _is_int(self.total_env_steps) and self.total_env_steps >= 1, "an int >= 1"
@@ -225,5 +266,10 @@ def make_agent(cfg: Config) -> nn.Module:
     """The agent ``cfg.model`` names, sized for ``cfg``'s environment (each agent class builds
     itself from the config)."""
     from .agents import AGENT_CLASSES
+    from .agents.common import MessageDecoder
 
-    return AGENT_CLASSES[cfg.model].from_config(cfg)
+    agent = AGENT_CLASSES[cfg.model].from_config(cfg)
+    if cfg.autoencoder_coef > 0:  # the grounding ingredient's decoder, part of the agent
+        agent.decoder = MessageDecoder(cfg.message_count * cfg.message_range, cfg.hidden,
+                                       cfg.env_config().obs_dim)  # fmt: skip
+    return agent

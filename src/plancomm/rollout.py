@@ -91,6 +91,7 @@ class Runner:
         ablate: str = "none",
         greedy: bool = False,
         greedy_messages: bool | None = None,
+        training: bool = False,
     ) -> None:
         if ablate not in ABLATIONS:
             raise ValueError(f"ablate must be one of {', '.join(ABLATIONS)}, got {ablate!r}")
@@ -101,14 +102,16 @@ class Runner:
             )
         self.agent, self.cfg, self.ablate, self.greedy = agent, cfg, ablate, greedy
         self.greedy_messages = greedy if greedy_messages is None else greedy_messages
+        # DIAL's channel carries soft bits while training; evaluation sends discrete ones
+        self.soft_channel = training and cfg.channel == "dial"
+        self.num_envs = num_envs
         self.device = torch.device(cfg.device)
         self.core = GridCore(cfg.env_config(), num_envs=num_envs, device=self.device, seed=seed)
         self.generator = torch.Generator(device=self.device).manual_seed(
             seed + SAMPLING_SEED_OFFSET
         )
-        self.num_envs = num_envs
         self.stack = FrameStack(num_envs, self.core.config.obs_dim, cfg.frames, self.device)
-        self.sent = agent.silence(num_envs, self.device)
+        self.sent = self._silence()
         # The shuffle ablation hears another environment's (another episode's) message at the
         # same step: a fixed derangement of the environments.
         self._perm = (torch.arange(num_envs, device=self.device) + 1) % num_envs
@@ -116,7 +119,11 @@ class Runner:
     def reset(self) -> None:
         """Start every environment afresh: new stacks, no messages received yet."""
         self.stack.reset(self.core.reset())
-        self.sent = self.agent.silence(self.num_envs, self.device)
+        self.sent = self._silence()
+
+    def _silence(self) -> torch.Tensor:
+        silent = self.agent.silence(self.num_envs, self.device)
+        return silent.float() if self.soft_channel else silent
 
     def received(self) -> torch.Tensor:
         """What each agent hears this step, ``(B, 2, M)``, after the ablation."""
@@ -140,7 +147,10 @@ class Runner:
         out = self.agent(stack, heard, generator=self.generator, greedy=self.greedy_messages)
         actions = sample_categorical(out.action_logits, self.generator, self.greedy)
         messages = None
-        if out.message_logits is not None:
+        if self.soft_channel:  # DIAL: store the noise, send sigmoid(l + noise)
+            messages, self.sent = dial_bits(out.message_logits, self.cfg.channel_noise,
+                                            self.generator)  # fmt: skip
+        elif out.message_logits is not None:
             messages = sample_categorical(out.message_logits, self.generator, self.greedy_messages)
             self.sent = messages
         reward, terminated, truncated = self.core.step(actions)
@@ -171,6 +181,19 @@ class Runner:
         return values
 
     # endregion
+
+
+def dial_bits(
+    logits: torch.Tensor, sigma: float, generator: torch.Generator | None = None,
+    noise: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """DIAL's discretise/regularise unit while training: each bit's logit ``l`` (the two-symbol
+    logits' difference) is sent as ``sigmoid(l + noise)``, ``noise ~ N(0, sigma^2)`` (drawn
+    unless given, e.g. replayed in the update). Returns ``(noise, soft bits)``, ``(N, 2, M)``."""
+    diff = logits[..., 1] - logits[..., 0]
+    if noise is None:
+        noise = sigma * torch.randn(diff.shape, generator=generator, device=diff.device)
+    return noise, torch.sigmoid(diff + noise)
 
 
 class PolicyRunner:

@@ -78,6 +78,10 @@ class AgentOutput:
 class Evaluation(NamedTuple):
     """An agent's verdict on stored actions and messages (what the A2C loss needs)."""
 
+    action_logits: torch.Tensor
+    """``(N, 2, NUM_ACTIONS)``: the action distribution's logits."""
+    message_logits: torch.Tensor | None
+    """``(N, 2, M, K)``: the message distribution's logits (None without messages)."""
     log_prob: torch.Tensor
     """``(N, 2)``: log pi(a_t) of the stored actions."""
     entropy: torch.Tensor
@@ -128,9 +132,25 @@ class TeamAgent(nn.Module):
         out = self(obs_stack, received, replay=replay)
         logp, entropy = log_prob_entropy(out.action_logits, actions)
         if out.message_logits is None:
-            return Evaluation(logp, entropy, out.value, None, None)
+            return Evaluation(out.action_logits, None, logp, entropy, out.value, None, None)
         m_logp, m_entropy = log_prob_entropy(out.message_logits, messages)
-        return Evaluation(logp, entropy, out.value, m_logp.sum(-1), m_entropy)
+        return Evaluation(out.action_logits, out.message_logits, logp, entropy, out.value,
+                          m_logp.sum(-1), m_entropy)  # fmt: skip
+
+
+class MessageDecoder(nn.Module):
+    """The grounding ingredient's decoder (Lin et al. 2021): from a sender's message
+    distribution ``(N, 2, M*K)`` back to its newest observation frame ``(N, 2, obs_dim)``, one
+    hidden layer per agent."""
+
+    def __init__(self, message_dim: int, hidden: int, obs_dim: int) -> None:
+        super().__init__()
+        self.hidden = AgentLinear(message_dim, hidden)
+        self.out = AgentLinear(hidden, obs_dim)
+
+    def forward(self, message_probs: torch.Tensor) -> torch.Tensor:
+        """``(N, 2, M*K) -> (N, 2, obs_dim)``."""
+        return self.out(torch.relu(self.hidden(message_probs)))
 
 
 class FrameStack:

@@ -24,8 +24,14 @@ from .common import AgentLinear, AgentOutput, TeamAgent, Trunk
 def message_features(received: torch.Tensor, message_range: int) -> torch.Tensor:
     """Network input for received messages ``(N, 2, M)`` of symbols in ``0..K-1`` (or
     ``SILENCE``, a zero input): the bit for binary single tokens, else one-hot per token,
-    flattened to ``(N, 2, M*K)``."""
+    flattened to ``(N, 2, M*K)``; float messages are DIAL's soft bits, read as ``(1 - x, x)``."""
     heard = received >= 0
+    if received.is_floating_point():  # DIAL's soft bits x in [0, 1]: the one-hot (1 - x, x)
+        on = heard.to(received.dtype)
+        x = received.clamp(0.0, 1.0) * on
+        if received.shape[-1] == 1 and message_range == 2:
+            return x
+        return torch.stack((on - x, x), dim=-1).flatten(-2)
     if message_range == 2 and received.shape[-1] == 1:
         return received.clamp_min(0).float()
     onehot = torch.nn.functional.one_hot(received.clamp_min(0), message_range).float()
