@@ -31,12 +31,15 @@
 # 3. two ways to turn experience into updates: the paper's "at the end of each episode", and the
 #    modern rolling A2C with generalised advantage estimation, on an example small enough to
 #    check by hand;
-# 4. the baseline trained live, at this run's budget, on the fully and the partially observable
+# 4. time limits and the learning-rate schedule: two readings of the paper that decide whether
+#    the no-communication agent learns the $10 \times 10$ grid at all, measured in a $2 \times 2$
+#    study read from the committed results;
+# 5. the baseline trained live, at this run's budget, on the fully and the partially observable
 #    $6 \times 6$ grids, under both update schemes, against the random floor and the oracle
 #    ceiling of Chapter 1;
-# 5. the same experiment at the paper budget, read from the committed results;
-# 6. what we saw, and what it means for the later tables;
-# 7. exercises.
+# 6. the same experiment at the paper budget, read from the committed results;
+# 7. what we saw, and what it means for the later tables;
+# 8. exercises.
 #
 # The trainer lives in one file, `plancomm.a2c`; every setting of a run in `plancomm.config`;
 # the agents in `plancomm.agents`; the settings of every experiment of the book in
@@ -54,17 +57,25 @@ import textwrap
 import numpy as np
 import pandas as pd
 import torch
-from IPython.display import display
+from IPython.display import Markdown, display
 from tqdm.auto import tqdm
 
 from plancomm import paper, plots, source
-from plancomm.a2c import a2c_loss, a2c_terms, discounted_returns, gae, linear_lr, train
+from plancomm.a2c import (
+    a2c_loss,
+    a2c_terms,
+    discounted_returns,
+    gae,
+    learning_rate,
+    linear_lr,
+    train,
+)
 from plancomm.agents.common import AgentLinear, Trunk
 from plancomm.agents.nocomm import NoCommAgent
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import SCHEME_SETTINGS, Config, field_docs, make_agent
 from plancomm.env import GridConfig
-from plancomm.experiments import SETTINGS, RunSpec
+from plancomm.experiments import SETTINGS, TABLE5_SETTINGS, TIMELIMIT_CELLS, RunSpec
 from plancomm.results import (
     binned_curves,
     curves_frame,
@@ -73,6 +84,7 @@ from plancomm.results import (
     paper_results_dir,
 )
 from plancomm.rollout import RandomPolicy, evaluate, play_episodes
+from plancomm.runio import read_config
 from plancomm.scripted import OraclePolicy
 from plancomm.stats import bootstrap_ci
 
@@ -104,7 +116,9 @@ print(
 # maximise the same sum, so the task is fully cooperative. The history $h_i$ is approximated,
 # as Section 3.2 says, by "a stack of the last four observations" (the `FrameStack` of
 # `plancomm.agents.common`). And the horizon $T$ is finite: an episode ends on success or after
-# 200 steps. The discount is Table 7's $\gamma = 0.99$.
+# 200 steps. The discount is Table 7's $\gamma = 0.99$. The two ends are not alike (success
+# ends the task, the 200th step only ends the experiment's episode), and Section 4 shows that
+# how the learner scores the second one decides whether it learns the large grids at all.
 #
 # ### The learner
 #
@@ -254,7 +268,9 @@ source.show("train-update")
 # code (the command line's help is the same text). The
 # `source` column says where a value comes from: Table 7, the paper's text, or us (where the
 # paper says nothing). The two "this chapter" columns are the values of the fully observable
-# runs trained in Section 4, built exactly as the reproduction builds them (`RunSpec(...).config(budget)`).
+# runs trained in Section 5, built exactly as the reproduction builds them (`RunSpec(...).config(budget)`).
+# A default of None means "the scheme's setting": compare the `default` column with the two
+# "this chapter" columns to see what each scheme fills in.
 
 # %%
 TABLE7_KEYS = {  # Config field -> Table 7 entry (plancomm.paper.HYPERPARAMETERS)
@@ -269,6 +285,7 @@ FROM_TEXT = {
     "shuffle_goals": "text (Section 3.2)", "forced_communication": "text (appendix)",
     "scheme": "text (Section 3.3): 'episode'", "message_range": "text (Section 4), Table 6",
     "message_count": "text (Section 4), Table 6", "straight_through": "text (Section 5.3)",
+    "lr_schedule": "text (Section 3.3): 'linear'",
 }  # fmt: skip
 FIELDS = {f.name for f in dataclasses.fields(Config)}
 TABLE7_KEYS = {k: v for k, v in TABLE7_KEYS.items() if k in FIELDS}
@@ -314,7 +331,9 @@ print("settings the paper does not state:", ", ".join(ours))
 
 # %% [markdown]
 # The printed lines are every place where the runs of this book depart from Table 7, and the
-# list of settings the paper leaves open. We explain each in the next two sections.
+# list of settings the paper leaves open. We explain each in the next three sections. (The
+# rolling scheme's `lr_final` is never reached: that scheme keeps its learning rate constant,
+# Section 4.)
 #
 # ## 2. The learning-rate schedule
 #
@@ -340,7 +359,8 @@ print(inspect.getsource(linear_lr))
 # training and stays there, one clipped at $10^{-5}$ only in the last 1%. (A third reading of
 # "final LR", a straight line from $\text{lr}_0$ to $\text{lr}_f$, fits neither the formula
 # nor the clip.) We follow the text, `lr_final = 1e-5`, because it gives a formula and Table 7
-# only a number. The figure draws both, and the schedule our episode scheme actually uses.
+# only a number. The figure draws both, the schedule our episode scheme actually uses, and
+# the rolling scheme's, which does not decay at all (Section 4 says why).
 
 # %%
 progress = np.linspace(0.0, 1.0, 401)
@@ -348,25 +368,32 @@ schedules = {
     "text: lr_0 = 1e-3, clipped at 1e-5 (ours)": Config(lr=1e-3, lr_final=1e-5),
     "Table 7: lr_0 = 1e-3, final 1e-4": Config(lr=1e-3, lr_final=1e-4),
     f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at 1e-5": Config(
-        lr=SCHEME_SETTINGS["episode"]["lr"], lr_final=1e-5
+        scheme="episode", lr_final=1e-5
+    ),
+    f"rolling scheme: constant lr_0 = {SCHEME_SETTINGS['rolling']['lr']:g}": Config(
+        scheme="rolling"
     ),
 }
 lr_frame = pd.concat(
     pd.DataFrame({"progress": progress, "schedule": name,
-                  "lr": [linear_lr(c, p) for p in progress]})
+                  "lr": [learning_rate(c, p * c.total_env_steps) for p in progress]})
     for name, c in schedules.items()
 )  # fmt: skip
 fig = plots.plot_lr_schedules(lr_frame)
 
 # %% [markdown]
-# **Figure 1.** The learning rate over training under three schedules, on a log scale: the
-# paper's text (decay to a floor of $10^{-5}$, our default), the reading of Table 7 as a floor
-# of $10^{-4}$, and the schedule of our `episode` scheme, which starts higher (Section 3). On a
-# log scale a linear decay looks like a slow bend followed by a plunge; the floor is where the
-# curve goes flat.
+# **Figure 1.** The learning rate over training under four schedules, on a log scale: the
+# paper's text (decay to a floor of $10^{-5}$, the `lr_final` default), the reading of Table 7
+# as a floor of $10^{-4}$, the schedule of our `episode` scheme, which starts higher
+# (Section 3), and the constant rate of our `rolling` scheme (Section 4). On a log scale a
+# linear decay looks like a slow bend followed by a plunge; the floor is where the curve goes
+# flat.
 
 # %%
 for name, c in schedules.items():
+    if c.lr_schedule == "constant":
+        print(f"{name}: stays at lr_0 = {c.lr:g} throughout")
+        continue
     floor_at = 1 - c.lr_final / c.lr
     print(f"{name}: reaches its floor at {floor_at:.2%} of training")
 
@@ -376,7 +403,8 @@ for name, c in schedules.items():
 # fix the training budget in *environment steps* instead (an episode of a good policy lasts a
 # few steps, of a bad one 200, so a fixed number of episodes would give the better agents far
 # less experience), and then $E_\text{total}$ is not known until training ends. So `train`
-# measures progress as the fraction of the step budget spent:
+# asks `learning_rate` (shown in Section 4) for the rate after the steps spent so far, which,
+# under the paper's schedule, is `linear_lr` of the fraction of the step budget spent:
 
 # %%
 source.show("train-schedule")
@@ -423,8 +451,13 @@ source.show("gae")
 source.show("collect-rollout")
 
 # %% [markdown]
-# Truncation at 200 steps is treated like an episode end in both schemes (no bootstrap beyond
-# it), so both learn the same finite-horizon objective as the paper's sum to $T$.
+# The flag $d_t$ marks the step on which an episode ended, by success or by the time-out at 200
+# steps: either way $V(h_{t+1})$ there would be the first state of the *next* episode, so it is
+# dropped. What takes its place after a time-out is a setting, `bootstrap_truncation`, and the
+# subject of Section 4. The rolling scheme adds $\gamma V(s_T)$, the critic's value of the state
+# the time-out cut off (the `bootstrap` argument of `gae` and of `discounted_returns`); the
+# episode scheme keeps the paper's reading and scores a time-out like a success, with nothing
+# after it.
 #
 # ### Both, on an episode you can check by hand
 #
@@ -474,9 +507,10 @@ print(
 # ### The settings of the two schemes, and why they depart from the paper
 #
 # Both schemes are used for every model of the book with the same settings, which live in one
-# place, `config.SCHEME_SETTINGS` (a `Config` whose `num_envs` or `lr` is left at None takes its
-# scheme's value); the rolling scheme's window and GAE $\lambda$ are the `Config` defaults
-# `rollout_steps` and `gae_lambda`, which only that scheme reads:
+# place, `config.SCHEME_SETTINGS` (a `Config` whose `num_envs`, `lr`, `bootstrap_truncation` or
+# `lr_schedule` is left at None takes its scheme's value); the rolling scheme's window and GAE
+# $\lambda$ are the `Config` defaults `rollout_steps` and `gae_lambda`, which only that scheme
+# reads:
 
 # %%
 scheme_values = {scheme: dict(values) for scheme, values in SCHEME_SETTINGS.items()}
@@ -484,20 +518,28 @@ rolling_cfg = Config(scheme="rolling")
 for name in ("rollout_steps", "gae_lambda"):  # Config defaults that only rolling reads
     scheme_values["rolling"][name] = getattr(rolling_cfg, name)
 scheme_table = pd.DataFrame.from_dict(scheme_values, orient="index").rename_axis("scheme")
-scheme_table["the paper"] = ["one episode per update, lr_0 = 1e-3", "(not used by the paper)"]
+scheme_table["the paper"] = [
+    "one episode per update, lr_0 = 1e-3 decayed linearly; time-outs: not discussed",
+    "(not used by the paper)",
+]
 display(scheme_table.astype(object).fillna(""))
 ep, ro = scheme_values["episode"], scheme_values["rolling"]
 print(
-    f"episode: {ep['num_envs']} episodes per update, lr_0 = {ep['lr']:g}; rolling: "
+    f"episode: {ep['num_envs']} episodes per update, lr_0 = {ep['lr']:g} ({ep['lr_schedule']}), "
+    f"bootstrap_truncation={ep['bootstrap_truncation']}; rolling: "
     f"{ro['num_envs']} environments x {ro['rollout_steps']} steps = "
     f"{ro['num_envs'] * ro['rollout_steps']:,} steps per update, GAE λ = {ro['gae_lambda']}, "
-    f"lr_0 = {ro['lr']:g}"
+    f"lr_0 = {ro['lr']:g} ({ro['lr_schedule']}), "
+    f"bootstrap_truncation={ro['bootstrap_truncation']}"
 )
 
 # %% [markdown]
 # **The episode scheme (the paper's, with two named deviations).** The paper updates after
 # every single episode with $\text{lr}_0 = 10^{-3}$. We play several episodes per update and
-# raise the initial learning rate (the values are printed above). The reason is wall-clock
+# raise the initial learning rate (the values are printed above). Everything else follows the
+# paper's reading, including the two points of Section 4: a time-out is scored as the end of
+# the episode, and the learning rate decays linearly over the run. The reason for the two
+# deviations is wall-clock
 # time. With one episode per update every step of the environment is one Python-level forward
 # pass of the network for a single environment, so the batched core of Chapter 1 cannot help,
 # and the paper-budget runs would take far longer than this book can afford. We measure it on
@@ -524,8 +566,10 @@ for n_envs, rate in speed.items():
 #
 # **The rolling scheme (ours).** Its settings (printed above: dozens of environments, a window
 # of a few tens of steps, GAE $\lambda$ just below 1, and Table 7's $\text{lr}_0$) are the usual
-# ones of synchronous A2C; we add this scheme because it is how A2C is run today, and because a reproduction
-# should know whether a result depends on the update scheme.
+# ones of synchronous A2C; we add this scheme because it is how A2C is run today, and because a
+# reproduction should know whether a result depends on the update scheme. It is also the
+# corrected learner: it bootstraps a time-out from $V(s_T)$ and keeps its learning rate
+# constant, the two corrections that the next section explains and measures.
 #
 # **Settings the paper does not state, the same for both schemes.** An entropy bonus
 # $c_H = 0.01$ on the action distribution, a global gradient-norm clip at 0.5, and advantages
@@ -533,7 +577,7 @@ for n_envs, rate in speed.items():
 # implementations; the paper mentions none of them, so each is a choice of ours, listed in the
 # table of Section 1 as "ours (not in the paper)".
 #
-# ## 4. The baseline without communication, trained live
+# ## 5. The baseline without communication, trained live
 #
 # The paper's no-communication baseline appears in its Table 5, on the $10 \times 10$ and
 # $15 \times 15$ grids (Chapter 6). On the $6 \times 6$ grid the paper reports only LDC
@@ -554,7 +598,7 @@ print(
 # %% [markdown]
 # Every run below is built by the same line the reproduction uses,
 # `RunSpec("baseline", "nocomm", setting, scheme, seed, budget.train_env_steps(6)).config(budget)`,
-# so the chapter's runs and the committed runs of Section 5 differ only in their budget. After
+# so the chapter's runs and the committed runs of Section 6 differ only in their budget. After
 # training, each agent is evaluated on `budget.agent_eval_episodes` fresh episodes twice: with
 # actions *sampled* from the policy, as in training, and *greedily* (the most probable action).
 # The paper does not say which it reports.
@@ -632,7 +676,7 @@ refs = {s: [(random_rate[s], "random policy"), (oracle_rate[s], "oracle")] for s
 fig = plots.plot_learning_curves(live_binned, references=refs)
 
 # %% [markdown]
-# **Figure 2.** Training success rate of the no-communication baseline against environment
+# **Figure 3.** Training success rate of the no-communication baseline against environment
 # steps, on the fully observable $6 \times 6$ grid (left) and with `vision_range=3` (right),
 # under the paper's `episode` scheme and the `rolling` scheme: the mean over this run's seeds,
 # with a 95% bootstrap band over seeds (none with a single seed), at this run's budget. The
@@ -721,7 +765,7 @@ fig = plots.plot_seed_results(
 )  # fmt: skip
 
 # %% [markdown]
-# **Figure 3.** Final evaluation of the baseline at this run's budget: one dot per seed, and
+# **Figure 4.** Final evaluation of the baseline at this run's budget: one dot per seed, and
 # the mean over seeds with its 95% bootstrap interval (diamonds), with sampled actions (left)
 # and greedy actions (right), per setting and update scheme. The dashed line is the random
 # policy (the same in both settings, since it never reads its observations).
@@ -741,7 +785,7 @@ print(
 )
 
 # %% [markdown]
-# ## 5. The same experiment at the paper budget
+# ## 6. The same experiment at the paper budget
 #
 # The `paper` budget trains the same four configurations (two settings, two schemes) longer
 # and with more seeds. It takes hours on a CPU, so its results are committed to the
@@ -752,7 +796,7 @@ print(
 # ```
 #
 # `reproduce` calls `experiments.run_one` for each run, which builds its `Config` with the
-# same `RunSpec(...).config(budget)` as Section 4, trains it with `train`, evaluates it with
+# same `RunSpec(...).config(budget)` as Section 5, trains it with `train`, evaluates it with
 # `evaluate` and writes `result.json` and `metrics.csv`. The runs are written one by one as
 # they finish, so the folder may hold only some of them; the cells below use whatever is there.
 
@@ -780,10 +824,10 @@ if paper_runs:
         paper_binned, references={s: refs[s] for s in pd.unique(paper_binned["setting"])}
     )
 else:
-    print("no committed paper-budget runs: Figure 4 is skipped")
+    print("no committed paper-budget runs: Figure 5 is skipped")
 
 # %% [markdown]
-# **Figure 4.** As Figure 2, for the committed paper-budget runs (when present): training
+# **Figure 5.** As Figure 3, for the committed paper-budget runs (when present): training
 # success rate against environment steps, mean over the seeds present with a 95% bootstrap
 # band over seeds, per setting and update scheme; dashed lines the random policy and the oracle.
 
@@ -800,10 +844,10 @@ if paper_runs:
     )  # fmt: skip
 else:
     paper_evals = paper_means = None
-    print("no committed paper-budget runs: the tables and Figure 5 are skipped")
+    print("no committed paper-budget runs: the tables and Figure 6 are skipped")
 
 # %% [markdown]
-# **Figure 5.** As Figure 3, for the committed paper-budget runs (when present): one dot per
+# **Figure 6.** As Figure 4, for the committed paper-budget runs (when present): one dot per
 # seed and the mean with its 95% bootstrap interval, sampled (left) and greedy (right).
 #
 # How long did the runs take? `result.json` records each run's training wall-clock time
@@ -829,7 +873,7 @@ else:
     print("no committed paper-budget runs: no wall-clock times to report")
 
 # %% [markdown]
-# ## 6. What we saw
+# ## 7. What we saw
 #
 # The two update schemes see the same number of environment steps, the same network, the same
 # loss and the same evaluation. What differs is how the steps become updates. The lines below
@@ -970,7 +1014,7 @@ if paper_runs:
 # with the budget, a paper-budget run is still learning at a high rate where a `quick` run has
 # almost stopped. Compare the two columns of the table above. In the committed outputs the
 # paper-budget episode runs go on to come close to the oracle on the fully observable grid
-# (Figure 4), so the episode scheme is slow, not broken; the rolling curves of Figure 4, where
+# (Figure 5), so the episode scheme is slow, not broken; the rolling curves of Figure 5, where
 # present, rise well before the episode curves. A reproduction that fixed a budget without
 # saying so would be measuring its budget.
 #
@@ -985,7 +1029,7 @@ if paper_runs:
 # could score below chance. The paper does not say how it evaluates, so the book reports both.
 #
 # **Vision 3 costs something, even on $6 \times 6$.** The window covers two thirds of the
-# board on average but less than half from a corner (Section 4), and an agent that cannot see a
+# board on average but less than half from a corner (Section 5), and an agent that cannot see a
 # goal has to find it first. The counts above show in how many configurations the fully
 # observable agents are ahead.
 #
@@ -1078,7 +1122,7 @@ for coef in (0.0, chapter_cfgs["rolling"].entropy_coef):
 # $\log p_a = -\ln 5 = -H$. Near the uniform policy the bonus pulls back only in proportion to
 # how far the policy has moved. It starts to matter once the policy concentrates (long
 # training, or states where one action is clearly best) and prevents it from becoming
-# deterministic too early; with $c_H = 0$ the longer runs of Section 4 would be the place to
+# deterministic too early; with $c_H = 0$ the longer runs of Section 5 would be the place to
 # look for earlier collapse.
 #
 # ```python

@@ -441,21 +441,21 @@ def test_signalling_gradient_reaches_the_speaker_only():
     parts, grads = _ingredient_grads(signalling_coef=0.1)
     assert grads["speaker.weight"] and grads["trunk.layers.0.weight"]
     assert not grads["actor.weight"] and not grads["critic.weight"]
-    assert float(parts["signalling"]) >= -1e-6  # a mutual information estimate
+    assert float(parts["signalling"].detach()) >= -1e-6  # a mutual information estimate
 
 
 def test_listening_gradient_reaches_the_actor_through_the_heard_message():
     parts, grads = _ingredient_grads(listening_coef=0.1)
     assert grads["actor.weight"] and grads["trunk.layers.0.weight"]
     assert not grads["speaker.weight"] and not grads["critic.weight"]
-    assert 0.0 <= float(parts["listening"]) <= 2.0  # an L1 distance of distributions
+    assert 0.0 <= float(parts["listening"].detach()) <= 2.0  # an L1 distance of distributions
 
 
 def test_autoencoder_gradient_reaches_the_decoder_and_the_speaker():
     parts, grads = _ingredient_grads(autoencoder_coef=1.0)
     assert grads["decoder.hidden.weight"] and grads["decoder.out.weight"]
     assert grads["speaker.weight"] and not grads["actor.weight"]
-    assert float(parts["autoencoder"]) > 0
+    assert float(parts["autoencoder"].detach()) > 0
 
 
 def test_ingredients_join_the_loss_with_their_signs():
@@ -471,7 +471,7 @@ def test_ingredients_join_the_loss_with_their_signs():
     base, _, _ = a2c_loss(make_agent(plain), batch, plain)
     expected = base - 0.3 * parts["signalling"] - 0.2 * parts["listening"]
     expected = expected + 0.5 * parts["autoencoder"]
-    assert float(loss) == pytest.approx(float(expected), rel=1e-5)
+    assert float(loss.detach()) == pytest.approx(float(expected.detach()), rel=1e-5)
 
 
 @pytest.mark.parametrize("name", ["signalling_coef", "listening_coef", "autoencoder_coef",
@@ -481,3 +481,55 @@ def test_an_ingredient_on_a_silent_model_is_an_error(name):
         Config(model="nocomm", **{name: 0.1})
     with pytest.raises(ValueError, match=f"{name} must be >= 0"):
         Config(model="ldc", **{name: -0.1})
+
+
+# ---------------------------------------------------------------------------- DIAL's channel
+def _dial_runner(channel: str):
+    cfg = Config(model="ldc", grid_size=4, max_cycles=8, frames=2, hidden=16, message_count=3,
+                 scheme="rolling", num_envs=6, rollout_steps=6, channel=channel,
+                 message_coef=0.0, entropy_coef=0.0)  # fmt: skip
+    torch.manual_seed(0)
+    from plancomm.rollout import Runner
+
+    runner = Runner(make_agent(cfg), cfg, 6, seed=0, training=True)
+    runner.reset()
+    return cfg, runner
+
+
+def test_dial_trains_the_sender_through_the_receivers_loss():
+    cfg, runner = _dial_runner("dial")
+    batch = collect_rollout(runner)
+    assert batch.steps.received.is_floating_point()  # soft bits while training
+    loss, parts, _ = a2c_loss(runner.agent, batch, cfg)
+    assert "message_loss" not in parts  # no policy gradient on the message
+    runner.agent.zero_grad()
+    loss.backward()
+    assert float(runner.agent.speaker.weight.grad.abs().sum()) > 0  # reached through the channel
+    cfg, runner = _dial_runner("discrete")  # the same without the channel: nothing reaches it
+    batch = collect_rollout(runner)
+    loss, _, _ = a2c_loss(runner.agent, batch, cfg)
+    runner.agent.zero_grad()
+    loss.backward()
+    assert float(runner.agent.speaker.weight.grad.abs().sum()) == 0
+
+
+def test_dial_replays_the_bits_it_sent():
+    from plancomm.rollout import dial_bits
+
+    cfg, runner = _dial_runner("dial")
+    batch = collect_rollout(runner)
+    s = batch.steps
+    with torch.no_grad():  # the update recomputes exactly what was sent while acting
+        out = runner.agent(s.stack[1], s.received[1])
+        _, sent = dial_bits(out.message_logits, cfg.channel_noise, noise=s.messages[1])
+    keep = ~s.done[1]
+    torch.testing.assert_close(sent.flip(1)[keep], s.received[2][keep])
+
+
+def test_dial_evaluates_with_discrete_bits_and_needs_ldc_rolling():
+    cfg, runner = _dial_runner("dial")
+    trace = play_episodes(runner.agent, cfg, 8, record=("sent",))
+    assert set(trace.sent.ravel().tolist()) <= {0, 1}
+    for bad in ({"model": "ic"}, {"scheme": "episode"}, {"message_range": 3}):
+        with pytest.raises(ValueError, match="channel='dial'"):
+            Config(**({"model": "ldc", "scheme": "rolling", "channel": "dial"} | bad))

@@ -61,7 +61,7 @@ def test_save_and_load_run_round_trip(tmp_path):
 def test_load_run_needs_a_checkpoint(tmp_path):
     with pytest.raises(ValueError, match=r"checkpoint\.pt"):
         load_run(tmp_path)
-    with pytest.raises(ValueError, match=r"checkpoint\.pt"):
+    with pytest.raises(ValueError, match="no such run folder"):
         load_run(tmp_path / "missing")
 
 

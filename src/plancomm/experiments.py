@@ -27,7 +27,11 @@ SETTINGS: dict[str, dict] = {
     "6x6 PO vision 3": {"grid_size": 6, "vision_range": 3},
     "10x10 PO vision 2": {"grid_size": 10, "vision_range": 2},
     "15x15 PO vision 2": {"grid_size": 15, "vision_range": 2},
-}
+    # the positive control: goal i belongs to agent i and each sees only its teammate's goal
+    "6x6 FO forced": {"grid_size": 6, "vision_range": None, "forced_communication": True},
+    "10x10 PO vision 2 forced": {"grid_size": 10, "vision_range": 2,
+                                 "forced_communication": True},
+}  # fmt: skip
 #: Table 6's grid: symbols per token K (message range 0..K-1) x tokens per step M.
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
@@ -200,6 +204,34 @@ def _timelimits(budget: Budget, seeds: int) -> list[RunSpec]:
             for cell in TIMELIMIT_CELLS for seed in range(seeds)]  # fmt: skip
 
 
+#: The positive control, where no message means no success: every model at equal bandwidth
+#: (2 tokens of 6 symbols, about 5.2 bits a step) under the corrected (rolling) learner, and
+#: DIAL's differentiable channel (8 bits) as the upper reference.
+CONTROL_SETTINGS = ("6x6 FO forced", "10x10 PO vision 2 forced")
+CONTROL_SPACE = (6, 2)
+CONTROL_ARMS: tuple[tuple[str, tuple[int, int] | None, tuple[tuple[str, object], ...]], ...] = (
+    ("nocomm", None, ()),
+    ("ldc", CONTROL_SPACE, ()),
+    ("ic", CONTROL_SPACE, ()),
+    ("ldc", (2, 8), (("channel", "dial"),)),
+)
+#: The control's evaluations: the plain modes, greedy actions with sampled messages, and the
+#: ablations that ask whether the receiver uses *this* episode's messages.
+CONTROL_CONDITIONS = (
+    ("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
+    ("sampled", "shuffle"), ("greedy-actions", "shuffle"), ("sampled", "zero"),
+)  # fmt: skip
+
+
+def _control(budget: Budget, seeds: int) -> list[RunSpec]:
+    return [
+        spec("control", model, setting, "rolling", seed,
+             budget.train_env_steps(SETTINGS[setting]["grid_size"]), space, settings=extra)
+        for setting in CONTROL_SETTINGS for model, space, extra in CONTROL_ARMS
+        for seed in range(seeds)
+    ]  # fmt: skip
+
+
 # region: registry
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
@@ -224,6 +256,8 @@ EXPERIMENTS: dict[str, Experiment] = {
         Experiment("timelimits", "time-outs bootstrapped or not x lr decayed or constant",
                    _timelimits, PLAIN_CONDITIONS, keep_checkpoint=lambda s: False,
                    tables=("timelimits",)),
+        Experiment("control", "the positive control: forced communication, every model",
+                   _control, CONTROL_CONDITIONS, tables=("control",)),
     )
 }  # fmt: skip
 # endregion
