@@ -576,7 +576,385 @@ for n_envs, rate in speed.items():
 # used as they are (no per-batch standardisation). All three are common defaults of A2C
 # implementations; the paper mentions none of them, so each is a choice of ours, listed in the
 # table of Section 1 as "ours (not in the paper)".
+
+# %% [markdown]
+# ## 4. Time limits and the learning-rate schedule
 #
+# Two sentences of the paper read like bookkeeping and decide more than any setting so far:
+# an episode "terminates upon success or after 200 timesteps", and the learning rate decays as
+# $\text{lr}_e = \text{lr}_0 (1 - e / E_\text{total})$. This section reads each one closely,
+# names the reading the paper's words suggest and the correction we make, and then measures
+# both on the grid where it matters, the $10 \times 10$ grid of Table 5.
+#
+# ### A time-out is not the end of the task
+#
+# An episode can end in two ways. It *terminates* when the agents occupy both goals: the task
+# is done and nothing follows, so the return after the last step is zero. It is *truncated*
+# (a time-out) when the 200th step has passed: the experiment stops, but the task is not done,
+# and had the clock allowed it the agents would have gone on paying $-0.01$ a step until they
+# finished. The paper does not say how a time-out enters the returns. The reading its
+# Monte-Carlo recursion suggests, and the one its objective $E[\sum_{t=0}^{T} \gamma^t R]$
+# describes, is to score it like a termination: nothing after the last step.
+#
+# That reading has a cost for our agents. The critic estimates the return from the agent's
+# input, the last four observations, and nothing in them says how many steps are left. Under
+# terminal scoring the return of a state depends on exactly that. Pardo et al. (2018, "Time
+# Limits in Reinforcement Learning") make the general point: a time limit that the agent
+# cannot observe makes its value targets depend on something it cannot see, and when the limit
+# is only there to end the experiment, the remedy is to *bootstrap* at a time-out, completing
+# the return of the last step with the critic's value of the state the time-out cut off,
+# $G_{T-1} = r_{T-1} + \gamma V(s_T)$, as if the episode went on, while the environment is reset
+# all the same.
+#
+# A policy that never succeeds makes the difference concrete; early on the $10 \times 10$ grid
+# almost every episode is such a failure. Its rewards are $-0.01$ at each of 200 steps. The cell
+# below computes their returns with `discounted_returns`, once with the time-out scored as
+# terminal and once bootstrapped from the true value of going on for ever at $-0.01$ a step,
+# $V(s_T) = -0.01 / (1 - \gamma)$.
+
+# %%
+fail = torch.full((200, 1), -0.01)  # (T, B=1): a failed episode, no collisions
+in_episode = torch.ones(200, 1)
+v_forever = -0.01 / (1 - gamma)
+v_cut_off = torch.zeros(200, 1)
+v_cut_off[-1] = v_forever  # V(s_T), given at the truncated episode's last step
+G_terminal = discounted_returns(fail, in_episode, gamma)[:, 0]
+G_boot = discounted_returns(fail, in_episode, gamma, bootstrap=v_cut_off)[:, 0]
+at = [0, 50, 100, 150, 190, 199]
+display(
+    pd.DataFrame({"G_t, time-out as terminal": G_terminal[at].numpy(),
+                  "G_t, time-out bootstrapped": G_boot[at].numpy()},
+                 index=pd.Index(at, name="step t")).style.format("{:+.4f}")
+)  # fmt: skip
+print(
+    f"time-out as terminal: targets from {float(G_terminal.min()):+.3f} to "
+    f"{float(G_terminal.max()):+.3f}; bootstrapped: {float(G_boot.min()):+.3f} at every step "
+    f"(V(s_T) = -0.01 / (1 - gamma) = {v_forever:+.3f})"
+)
+
+# %% [markdown]
+# Scored as terminal, the same failure has a target close to $-0.87$ at its first step and
+# $-0.01$ at its last. A critic that cannot see the step count cannot tell these states apart
+# by their step, so it regresses on a mixture and is wrong at both ends; its errors go straight
+# into the advantages $G_t - V(h_t)$, and an action taken near the deadline looks better than
+# the same action early, for a reason the action did not cause. Bootstrapped, every step of the
+# failure has the same target, and a critic that cannot see the clock can learn it. (In
+# training, $V(s_T)$ is the critic's own estimate, not the true value: the targets are then as
+# good as the critic, the usual bargain of bootstrapping.)
+#
+# In the code, the runner computes $V(s_T)$ for every episode that a step truncated, from the
+# frame stack that still holds its last state, before the environment resets it
+# (`Runner.step` calls it when `cfg.bootstrap_truncation` is set). `gae` adds $\gamma V(s_T)$
+# where its `bootstrap` argument gives it, and so does `discounted_returns` (Section 1) for the
+# episode scheme:
+
+# %%
+source.show("truncation-values")
+source.show("gae")
+
+# %% [markdown]
+# ### A schedule tied to the budget
+#
+# The paper's decay ends where training ends, at $E_\text{total}$. So the budget is part of the
+# schedule: a run twice as long learns at a higher rate at every step, and a run stopped early
+# is not the first part of a longer one. On a task with a sparse reward this matters in a
+# particular way. Little is learned until successes are common enough to carry a signal, and
+# on the $10 \times 10$ grid that takes a good part of the budget (the curves below show how
+# much); by then a linear decay has taken away much of the step size, just when the agents
+# need it. The paper's reason for decaying is "fine-tuning updates later, preventing
+# catastrophic forgetting"; a constant rate gives that up in exchange for learning at full
+# speed whenever the signal arrives. `learning_rate`, which `train` calls before every update,
+# offers three schedules:
+
+# %%
+print(inspect.getsource(learning_rate))
+
+# %% [markdown]
+# `lr_schedule="linear"` with `lr_decay_env_steps=None` is the paper's decay over the whole run;
+# an integer `lr_decay_env_steps` fixes the decay's horizon in environment steps, so that its
+# shape no longer depends on the budget (a longer run holds the floor for longer);
+# `lr_schedule="constant"` keeps $\text{lr}_0$ throughout. The study below compares the first
+# and the last.
+#
+# ### The two corrections, as settings
+#
+# Both corrections are fields of `Config`, and both default to None, "the scheme's setting".
+# The episode scheme keeps the paper's reading; the rolling scheme is the corrected learner.
+# Either can be changed for one run, e.g. `Config(scheme="episode", bootstrap_truncation=True)`.
+
+# %%
+CORRECTIONS = ("bootstrap_truncation", "lr_schedule")
+display(
+    pd.DataFrame(
+        {"the paper's reading": {"bootstrap_truncation": False, "lr_schedule": "linear"},
+         **{f"{scheme} scheme": {k: getattr(Config(scheme=scheme), k) for k in CORRECTIONS}
+            for scheme in SCHEME_SETTINGS}}
+    ).T
+)  # fmt: skip
+
+# %% [markdown]
+# ### What each correction does: a $2 \times 2$ study
+#
+# To see what each correction does, and whether either is enough alone, we train the
+# no-communication agent on Table 5's $10 \times 10$ grid with vision 2, the setting where
+# Chapter 6 finds every committed run at the random policy's level, under the rolling scheme,
+# with each correction on and off: four cells (`experiments.TIMELIMIT_CELLS`), 5 seeds each,
+# the paper budget's Table 5 length of training, and 2,000 evaluation episodes per run with
+# sampled and with greedy actions. Everything else is the rolling scheme's. The runs are
+# committed under `data/results/paper/timelimits`, written by
+#
+# ```bash
+# python -m plancomm reproduce --budget paper --only timelimits --out data/results/paper
+# ```
+#
+# and the cells below read the run folders it writes. The random policy, played here on the
+# same grid, is the floor.
+
+# %%
+TL_SETTING = TABLE5_SETTINGS[0]
+CELL_NAMES = {  # (bootstrap_truncation, lr_schedule) -> the cell's name in tables and figures
+    (False, "linear"): "the paper's reading",
+    (True, "linear"): "bootstrap only",
+    (False, "constant"): "constant lr only",
+    (True, "constant"): "both (the rolling scheme)",
+}
+assert set(CELL_NAMES) == {tuple(value for _, value in cell) for cell in TIMELIMIT_CELLS}
+
+
+def tl_cell(result: dict) -> str:
+    """The name of the cell a time-limit run belongs to, from its spec's settings."""
+    settings = dict(map(tuple, result["spec"]["settings"]))
+    return CELL_NAMES[tuple(settings[k] for k in CORRECTIONS)]
+
+
+tl_root = paper_results_dir()
+tl_runs = load_results(tl_root, "timelimits")
+tl_expected = len(TIMELIMIT_CELLS) * BUDGETS["paper"].seeds
+print(
+    f"{len(tl_runs)} of the {tl_expected} expected runs ({len(TIMELIMIT_CELLS)} cells x "
+    f"{BUDGETS['paper'].seeds} seeds, no-comm, {TL_SETTING}, rolling scheme) are present in "
+    f"{tl_root.name}/timelimits/"
+)
+if tl_runs:
+    steps_run = sorted({r["spec"]["env_steps"] for r in tl_runs})
+    episodes_run = sorted({ev["episodes"] for r in tl_runs for ev in r["evaluations"].values()})
+    print(f"env steps per run: {steps_run}; evaluation episodes per run and mode: {episodes_run}")
+else:
+    print("none yet: run the command above to produce them; the table and Figure 2 are skipped")
+tl_random = play_episodes(
+    RandomPolicy(0), GridConfig(**SETTINGS[TL_SETTING]), budget.eval_episodes, seed=400
+).success_rate
+print(
+    f"random policy on {TL_SETTING}: {tl_random:.1%} success over {budget.eval_episodes} episodes"
+)
+
+# %% [markdown]
+# The table gives, per cell and evaluation mode, the mean success over seeds (each seed's
+# 2,000 episodes averaged first), its 95% percentile-bootstrap interval over seeds
+# (`stats.bootstrap_ci`), and every seed's value.
+
+# %%
+if tl_runs:
+    tl_evals = evaluations_frame(tl_runs)
+    tl_evals["cell"] = tl_evals["run_id"].map({r["run_id"]: tl_cell(r) for r in tl_runs})
+    tl_rows = []
+    for (b, schedule), cell in CELL_NAMES.items():
+        for mode in ("sampled", "greedy"):
+            g = tl_evals[(tl_evals["cell"] == cell) & (tl_evals["mode"] == mode)
+                         & (tl_evals["ablate"] == "none")].sort_values("seed")  # fmt: skip
+            if g.empty:
+                continue
+            ci = bootstrap_ci(g["success_rate"].to_numpy())
+            tl_rows.append({
+                "cell": cell, "mode": mode, "bootstrap_truncation": b, "lr_schedule": schedule,
+                "seeds": len(g), "success rate": ci.estimate, "95% CI low": ci.low,
+                "95% CI high": ci.high,
+                "per seed": ", ".join(f"{x:.1%}" for x in g["success_rate"]),
+            })  # fmt: skip
+    tl_table = pd.DataFrame(tl_rows).set_index(["cell", "mode"])
+    display(tl_table)
+else:
+    tl_table = None
+
+# %% [markdown]
+# How much of the way from the paper's reading to both corrections does each one go? The next
+# table gives each correction's gain in success over the paper's reading, alone and when it is
+# added to the other, in percentage points and as a share of the gain of both together; the
+# last row is what the two together add beyond the sum of their separate gains.
+
+# %%
+if tl_table is not None and set(CELL_NAMES.values()) <= set(tl_table.index.get_level_values(0)):
+    m = tl_table["success rate"].unstack("mode")[["sampled", "greedy"]]
+    by_key = {key: m.loc[name] for key, name in CELL_NAMES.items()}
+    paper_cell, both_cell = by_key[(False, "linear")], by_key[(True, "constant")]
+    boot_only, const_only = by_key[(True, "linear")], by_key[(False, "constant")]
+    total_gain = both_cell - paper_cell
+    gains = pd.DataFrame({
+        "bootstrap alone": boot_only - paper_cell,
+        "constant lr alone": const_only - paper_cell,
+        "bootstrap, added to constant lr": both_cell - const_only,
+        "constant lr, added to bootstrap": both_cell - boot_only,
+        "both": total_gain,
+        "interaction (both minus the two alone)":
+            total_gain - (boot_only - paper_cell) - (const_only - paper_cell),
+    }).T  # fmt: skip
+    shares = gains.div(total_gain)
+    display(pd.concat({"gain (points)": gains * 100, "share of both": shares}, axis=1)
+            .style.format("{:+.1f}", subset="gain (points)")
+            .format("{:.0%}", subset="share of both"))  # fmt: skip
+else:
+    gains = None
+    print("not every cell is present: the shares are skipped")
+
+# %% [markdown]
+# The learning curves are the training success rate of the episodes that finished in each
+# update, averaged within 40 equal bins of environment steps per run (`results.binned_curves`,
+# each update weighted by the episodes it finished), then over the seeds of each cell.
+
+# %%
+if tl_runs:
+    tl_curves = curves_frame(tl_root, tl_runs)
+    tl_curves["cell"] = tl_curves["run_id"].map({r["run_id"]: tl_cell(r) for r in tl_runs})
+    tl_binned = binned_curves(tl_curves, bins=40, by=("cell",))
+    order = {name: k for k, name in enumerate(CELL_NAMES.values())}
+    tl_binned = tl_binned.sort_values("cell", key=lambda c: c.map(order), kind="stable")
+    tl_binned["panel"] = f"no-comm, {TL_SETTING}, rolling scheme"
+    fig = plots.plot_learning_curves(
+        tl_binned, col="panel", hue="cell", panel_inches=7.0,
+        references={tl_binned["panel"].iloc[0]: [(tl_random, "random policy")]},
+        xlabel="environment steps", ylabel="training success rate (sampled actions)",
+    )  # fmt: skip
+    fig.suptitle("Time-outs bootstrapped or not, learning rate decayed or constant",
+                 fontsize="medium")  # fmt: skip
+else:
+    print("no committed time-limit runs: Figure 2 is skipped")
+
+# %% [markdown]
+# **Figure 2.** Training success rate against environment steps of the no-communication agent on
+# the $10 \times 10$ grid with vision 2, rolling scheme, in the four cells of the study: the
+# mean over the 5 seeds of each cell with a 95% bootstrap band over seeds. The dashed line is
+# the random policy.
+#
+# When does training take off? For each run, the first bin in which its training success
+# passed 50%, and the learning rate the paper's schedule would have left at that step in a run
+# of this length:
+
+# %%
+if tl_runs:
+    crossed = tl_binned[tl_binned["success_rate"] > 0.5].groupby("run_id")["env_steps"].min()
+    paper_schedule = Config(scheme="rolling", lr_schedule="linear",
+                            total_env_steps=int(tl_curves["env_steps"].max()))  # fmt: skip
+    takeoff = []
+    for cell in CELL_NAMES.values():
+        ids = sorted({i for i, c in zip(tl_binned["run_id"], tl_binned["cell"], strict=True)
+                      if c == cell})  # fmt: skip
+        steps = crossed.reindex(ids).dropna()
+        takeoff.append({
+            "cell": cell, "seeds": len(ids), "seeds above 50%": len(steps),
+            "median step of crossing": steps.median() if len(steps) else math.nan,
+            "linear lr there / lr_0": (learning_rate(paper_schedule, steps.median())
+                                       / paper_schedule.lr) if len(steps) else math.nan,
+        })  # fmt: skip
+    takeoff = pd.DataFrame(takeoff).set_index("cell")
+    display(takeoff.style.format({"median step of crossing": "{:,.0f}",
+                                  "linear lr there / lr_0": "{:.0%}"}, na_rep="never"))  # fmt: skip
+
+# %% [markdown]
+# The committed Table 5 runs of the no-communication agent under the rolling scheme (Chapter 6)
+# were trained on this grid for as long, before the correction. Their stored configs say which
+# learner they are, and their success is the yardstick for the first cell:
+
+# %%
+old_t5 = [r for r in load_results(tl_root, "table5")
+          if (r["spec"]["model"], r["spec"]["setting"], r["spec"]["scheme"])
+          == ("nocomm", TL_SETTING, "rolling")]  # fmt: skip
+if old_t5:
+    learners = {tuple(getattr(read_config(tl_root / r["run_id"] / "config.json"), k)
+                      for k in CORRECTIONS) for r in old_t5}  # fmt: skip
+    old_ev = evaluations_frame(old_t5)
+    old_means = old_ev[old_ev["ablate"] == "none"].groupby("mode")["success_rate"].mean()
+    print(
+        f"committed Table 5, no-comm, {TL_SETTING}, rolling: {len(old_t5)} runs trained with "
+        f"(bootstrap_truncation, lr_schedule) = {', '.join(map(str, sorted(learners)))}; mean "
+        f"success {old_means['sampled']:.1%} sampled, {old_means['greedy']:.1%} greedy"
+    )
+else:
+    print("the committed Table 5 runs are not present: no comparison")
+
+# %% [markdown]
+# ### What we saw
+#
+# The lines below state the study's result from the numbers above.
+
+
+# %%
+def ci_text(cell: str, mode: str) -> str:
+    """A cell's mean success with its 95% CI over seeds, as text."""
+    row = tl_table.loc[(cell, mode)]
+    return f"{row['success rate']:.1%} [{row['95% CI low']:.1%}, {row['95% CI high']:.1%}]"
+
+
+def seed_range(cell: str, mode: str) -> str:
+    """The lowest and highest seed of a cell, as text."""
+    g = tl_evals[(tl_evals["cell"] == cell) & (tl_evals["mode"] == mode)
+                 & (tl_evals["ablate"] == "none")]["success_rate"]  # fmt: skip
+    return f"{g.min():.1%} to {g.max():.1%}"
+
+
+if gains is not None:
+    paper_name, both_name = CELL_NAMES[(False, "linear")], CELL_NAMES[(True, "constant")]
+    singles = [CELL_NAMES[(True, "linear")], CELL_NAMES[(False, "constant")]]
+    inter = gains.loc["interaction (both minus the two alone)", "sampled"]
+    lines = [
+        f"* **The paper's reading** (time-outs terminal, lr decayed over the run): "
+        f"{ci_text(paper_name, 'sampled')} sampled, {ci_text(paper_name, 'greedy')} greedy; "
+        f"the random policy succeeds in {tl_random:.1%}.",
+        *[
+            f"* **{name.capitalize()}**: {ci_text(name, 'sampled')} sampled, "
+            f"{ci_text(name, 'greedy')} greedy, with seeds from {seed_range(name, 'sampled')} "
+            f"(sampled); alone it goes {shares.loc[gain, 'sampled']:.0%} of the way to both "
+            f"corrections (sampled)."
+            for name, gain in zip(singles, ("bootstrap alone", "constant lr alone"), strict=True)
+        ],
+        f"* **Both corrections**: {ci_text(both_name, 'sampled')} sampled, "
+        f"{ci_text(both_name, 'greedy')} greedy, with seeds from "
+        f"{seed_range(both_name, 'sampled')} (sampled); together they add "
+        f"{abs(inter) * 100:.1f} points {'more' if inter > 0 else 'less'} than the sum of "
+        f"their separate gains (sampled).",
+    ]
+    display(Markdown("\n".join(lines)))
+
+# %% [markdown]
+# Read together, the tables, Figure 2 and the lines above say three things.
+#
+# **Under the paper's reading the no-communication agent does not learn this grid at this
+# budget.** Its success stays at the random policy's level, with sampled and with greedy
+# actions, in every seed, and its curve is flat to the end, like the committed Table 5 runs
+# that were trained the same way. The curves show why the two corrections matter together:
+# successes are rare for a long stretch, so the critic spends that stretch on failures, the
+# very returns that terminal scoring makes unpredictable, and the linear schedule keeps
+# shrinking the step size all the while.
+#
+# **Either correction alone helps, but not reliably.** With only one of them some seeds take
+# off late in the run and others stay near the floor: the spread over seeds is most of the
+# range, and the intervals are wide.
+#
+# **With both, every seed learns.** Time-outs bootstrapped and a constant rate take the agent
+# from the random level to high sampled success in every seed, far more than the two gains
+# alone add up to. Greedy evaluation stays well below sampled (Section 7 discusses why a
+# deterministic policy loses to a sampled one here).
+#
+# This is why the rolling scheme is the corrected learner, and why the book keeps the episode
+# scheme at the paper's reading: the one shows what a sound A2C does with the paper's agents,
+# the other what the paper's own recipe does. The committed paper-budget results of the other
+# experiments (Section 6 of this chapter, Chapters 3 to 6) were trained before this correction,
+# with the paper's reading under both schemes (each run's `config.json` says
+# `bootstrap_truncation: false, lr_schedule: "linear"`): their rolling runs are the rolling
+# scheme as it was, not the corrected learner, and `reproduce` now treats them as made with
+# other settings and would train them again. The effect of the correction on those
+# experiments is measured here for one cell only, the no-communication agent on $10 \times 10$.
+
+# %% [markdown]
 # ## 5. The baseline without communication, trained live
 #
 # The paper's no-communication baseline appears in its Table 5, on the $10 \times 10$ and

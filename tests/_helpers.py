@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from plancomm.cli import main
 from plancomm.config import Config, make_agent
 from plancomm.rollout import Runner, Transition
 
@@ -27,3 +28,13 @@ def make_runner(ablate="none", num_envs=16, seed=0, **kw) -> Runner:
 def play(runner: Runner, steps: int, autoreset: bool = False) -> list[Transition]:
     runner.reset()
     return [runner.step(autoreset=autoreset) for _ in range(steps)]
+
+
+def run_cli(argv, capsys) -> tuple[int, str, str]:
+    """``plancomm``'s exit status (argparse errors exit, the others return) and its output."""
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err

@@ -10,22 +10,12 @@ import sys
 
 import pytest
 import torch
+from _helpers import run_cli
 
 from plancomm import bench
 from plancomm.budgets import get_budget
-from plancomm.cli import main
 
 torch.set_num_threads(1)
-
-
-def run(argv, capsys) -> tuple[int, str, str]:
-    """``main(argv)``'s exit status (argparse errors exit, the others return) and output."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize(
@@ -48,7 +38,7 @@ def run(argv, capsys) -> tuple[int, str, str]:
 )  # fmt: skip
 def test_bad_arguments_are_one_line_and_status_2(argv, needle, capsys, tmp_path):
     argv = [str(tmp_path / a) if a == "X" else a for a in argv]
-    code, out, err = run(argv, capsys)
+    code, out, err = run_cli(argv, capsys)
     assert code == 2
     assert out == ""
     lines = err.strip().splitlines()
@@ -61,7 +51,7 @@ def test_bad_arguments_are_one_line_and_status_2(argv, needle, capsys, tmp_path)
 
 def test_evaluate_a_missing_run_folder(capsys, tmp_path):
     missing = tmp_path / "no_such_run"
-    code, _, err = run(["evaluate", "--run", missing], capsys)
+    code, _, err = run_cli(["evaluate", "--run", missing], capsys)
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1
@@ -69,7 +59,7 @@ def test_evaluate_a_missing_run_folder(capsys, tmp_path):
 
 
 def test_evaluate_rejects_zero_episodes(capsys, tmp_path):
-    code, _, err = run(["evaluate", "--run", tmp_path, "--episodes", "0"], capsys)
+    code, _, err = run_cli(["evaluate", "--run", tmp_path, "--episodes", "0"], capsys)
     assert code == 2
     assert len(err.strip().splitlines()) == 1
     assert "--episodes" in err
@@ -79,7 +69,7 @@ def test_bench_rejects_infinite_seconds(capsys, monkeypatch):
     called = []
     monkeypatch.setattr(bench, "run_benchmarks", lambda config, seconds: called.append(seconds))
     monkeypatch.setattr(bench, "format_table", lambda result: "")
-    code, _, err = run(["bench", "--seconds", "inf"], capsys)
+    code, _, err = run_cli(["bench", "--seconds", "inf"], capsys)
     assert not called  # the benchmark must never start
     assert code == 2
     assert "inf" in err
@@ -102,7 +92,7 @@ def test_bad_budget_through_the_real_entry_point(tmp_path):
 
 def test_smoke_train_then_evaluate(capsys, tmp_path):
     out_dir = tmp_path / "run"
-    code, out, err = run(
+    code, out, err = run_cli(
         ["train", "--model", "ldc", "--budget", "smoke", "--out", out_dir, "--quiet"], capsys
     )
     assert code == 0, err
@@ -117,7 +107,7 @@ def test_smoke_train_then_evaluate(capsys, tmp_path):
     assert evaluation["greedy"]["greedy"] is True
     assert str(out_dir) in out
 
-    code, out, err = run(
+    code, out, err = run_cli(
         ["evaluate", "--run", out_dir, "--episodes", "50", "--ablate", "zero"], capsys
     )
     assert code == 0, err
@@ -131,7 +121,7 @@ def test_smoke_train_then_evaluate(capsys, tmp_path):
 
 
 def test_bench_json_last_line(capsys):
-    code, out, err = run(
+    code, out, err = run_cli(
         ["bench", "--json", "--seconds", "0.05", "--grid-size", "3", "--vision-range", "none"],
         capsys,
     )
@@ -154,7 +144,7 @@ def test_bench_json_last_line(capsys):
 
 
 def test_demo_runs(capsys):
-    code, out, err = run(
+    code, out, err = run_cli(
         ["demo", "--policy", "random", "--grid-size", "3", "--vision-range", "none",
          "--episodes", "20"], capsys,
     )  # fmt: skip
@@ -164,7 +154,7 @@ def test_demo_runs(capsys):
 
 
 def test_version(capsys):
-    code, out, _ = run(["--version"], capsys)
+    code, out, _ = run_cli(["--version"], capsys)
     assert code == 0
     assert out.startswith("plancomm ")
 

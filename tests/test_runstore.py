@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from _helpers import run_cli
 
 from plancomm import runio
 from plancomm.cli import main
@@ -23,15 +24,6 @@ torch.set_num_threads(1)
 ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "1"]
 VICTIM = "table4/ldc_6x6-PO-vision-3_episode_K2M1/seed0"  # the run each fault damages
 OTHER = "table4/ldc_6x6-PO-vision-3_rolling_K2M1/seed0"  # must never be touched
-
-
-def run_cli(argv, capsys) -> tuple[int, str, str]:
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.fixture(scope="module")

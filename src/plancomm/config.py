@@ -170,13 +170,17 @@ class Config(GridConfig):
                 )
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        if self.channel == "dial" and (self.model != "ldc" or self.message_range != 2
-                                       or self.scheme != "rolling"):
-            raise ValueError(
-                f"channel='dial' is the differentiable reference: it needs model 'ldc' with "
-                f"bits (message_range 2) under the rolling scheme, got model {self.model!r}, "
-                f"message_range {self.message_range!r}, scheme {self.scheme!r}"
-            )
+        if self.channel == "dial":
+            from .agents import AGENT_CLASSES
+
+            soft = AGENT_CLASSES[self.model].hears_soft_bits
+            if not soft or self.message_range != 2 or self.scheme != "rolling":
+                raise ValueError(
+                    f"channel='dial' is the differentiable reference: it needs a model that "
+                    f"hears soft bits (ldc) with message_range 2 under the rolling scheme, got "
+                    f"model {self.model!r}, message_range {self.message_range!r}, scheme "
+                    f"{self.scheme!r}"
+                )
         checks = {
             "horizon": (self.horizon >= 1, ">= 1"),
             "channel_noise": (self.channel_noise >= 0, ">= 0"),

@@ -106,6 +106,8 @@ class TeamAgent(nn.Module):
     """K, symbols per message token (0 for an agent that does not talk)."""
     message_count: int = 0
     """M, tokens per message (0 for an agent that does not talk)."""
+    hears_soft_bits: bool = False
+    """Whether it can hear DIAL's soft bits (float messages in [0, 1]) as well as symbols."""
 
     @classmethod
     def from_config(cls, cfg) -> TeamAgent:

@@ -48,6 +48,7 @@ class LDCAgent(TeamAgent):
     includes a message of ``message_count`` tokens in ``0..message_range-1``."""
 
     talks = True
+    hears_soft_bits = True
 
     def __init__(
         self,
