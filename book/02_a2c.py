@@ -365,7 +365,7 @@ print(inspect.getsource(linear_lr))
 # %%
 progress = np.linspace(0.0, 1.0, 401)
 schedules = {
-    "text: lr_0 = 1e-3, clipped at 1e-5 (ours)": Config(lr=1e-3, lr_final=1e-5),
+    "text: lr_0 = 1e-3, clipped at 1e-5 (lr_final default)": Config(lr=1e-3, lr_final=1e-5),
     "Table 7: lr_0 = 1e-3, final 1e-4": Config(lr=1e-3, lr_final=1e-4),
     f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at 1e-5": Config(
         scheme="episode", lr_final=1e-5
@@ -500,9 +500,10 @@ print(
 # %% [markdown]
 # Read the columns from the bottom up. The last step's return is its own reward; each earlier
 # return is its reward plus $\gamma$ times the next return. The last two columns agree: when an
-# episode ends inside the window, GAE with $\lambda = 1$ *is* the Monte-Carlo advantage
-# (Exercise 3 asks why), so the two schemes differ in two ways only: $\lambda < 1$, and the
-# windows that cut episodes, where the rolling scheme bootstraps from the critic.
+# episode ends in success inside the window, GAE with $\lambda = 1$ *is* the Monte-Carlo
+# advantage (Exercise 3 asks why), so the two schemes differ in three ways only: $\lambda < 1$,
+# the windows that cut episodes, where the rolling scheme bootstraps from the critic, and the
+# time-outs, which the rolling scheme bootstraps too (Section 4).
 #
 # ### The settings of the two schemes, and why they depart from the paper
 #
@@ -928,21 +929,22 @@ if gains is not None:
 # Read together, the tables, Figure 2 and the lines above say three things.
 #
 # **Under the paper's reading the no-communication agent does not learn this grid at this
-# budget.** Its success stays at the random policy's level, with sampled and with greedy
-# actions, in every seed, and its curve is flat to the end, like the committed Table 5 runs
-# that were trained the same way. The curves show why the two corrections matter together:
-# successes are rare for a long stretch, so the critic spends that stretch on failures, the
-# very returns that terminal scoring makes unpredictable, and the linear schedule keeps
-# shrinking the step size all the while.
+# budget.** In every seed its sampled success stays at the random policy's level and its
+# greedy success below it, and its curve is flat to the end, like those of the committed
+# Table 5 runs that were trained the same way. The curves suggest why the two corrections
+# matter together: successes stay rare for most of the run, so the critic spends that stretch
+# on failures, the very returns that terminal scoring makes unpredictable, while the linear
+# schedule keeps shrinking the step size.
 #
 # **Either correction alone helps, but not reliably.** With only one of them some seeds take
 # off late in the run and others stay near the floor: the spread over seeds is most of the
 # range, and the intervals are wide.
 #
 # **With both, every seed learns.** Time-outs bootstrapped and a constant rate take the agent
-# from the random level to high sampled success in every seed, far more than the two gains
-# alone add up to. Greedy evaluation stays well below sampled (Section 7 discusses why a
-# deterministic policy loses to a sampled one here).
+# from the random level to high sampled success in every seed, much more than the two gains
+# alone add up to: each correction removes an obstacle that the other leaves in place. Greedy
+# evaluation stays well below sampled (Section 7 discusses why a deterministic policy loses to
+# a sampled one).
 #
 # This is why the rolling scheme is the corrected learner, and why the book keeps the episode
 # scheme at the paper's reading: the one shows what a sound A2C does with the paper's agents,
@@ -976,10 +978,12 @@ print(
 # %% [markdown]
 # Every run below is built by the same line the reproduction uses,
 # `RunSpec("baseline", "nocomm", setting, scheme, seed, budget.train_env_steps(6)).config(budget)`,
-# so the chapter's runs and the committed runs of Section 6 differ only in their budget. After
-# training, each agent is evaluated on `budget.agent_eval_episodes` fresh episodes twice: with
-# actions *sampled* from the policy, as in training, and *greedily* (the most probable action).
-# The paper does not say which it reports.
+# so the chapter's runs and the committed runs of Section 6 differ only in their budget, with
+# one exception: the runs below use today's schemes, so their rolling runs are the corrected
+# learner of Section 4, while the committed rolling runs were trained before the correction.
+# After training, each agent is evaluated on `budget.agent_eval_episodes` fresh episodes
+# twice: with actions *sampled* from the policy, as in training, and *greedily* (the most
+# probable action). The paper does not say which it reports.
 
 # %%
 SETTINGS_HERE = ("6x6 FO", "6x6 PO vision 3")
@@ -1175,8 +1179,9 @@ print(
 #
 # `reproduce` calls `experiments.run_one` for each run, which builds its `Config` with the
 # same `RunSpec(...).config(budget)` as Section 5, trains it with `train`, evaluates it with
-# `evaluate` and writes `result.json` and `metrics.csv`. The runs are written one by one as
-# they finish, so the folder may hold only some of them; the cells below use whatever is there.
+# `evaluate` and writes `config.json`, `result.json` and `metrics.csv`. The runs are written
+# one by one as they finish, so the folder may hold only some of them; the cells below use
+# whatever is there.
 
 # %%
 paper_budget = BUDGETS["paper"]
@@ -1194,6 +1199,33 @@ if paper_runs:
 else:
     print("none yet: run the command above to produce them; the figures below are skipped")
 
+# %% [markdown]
+# **These runs predate the time-limit correction.** Each run folder keeps the `config.json`
+# the run was trained with. Set beside the settings each scheme has today, the configs say
+# which learner produced the committed results:
+
+# %%
+if paper_runs:
+    trained_with = pd.DataFrame([
+        {"scheme": r["spec"]["scheme"],
+         **{f"trained with {k}": getattr(read_config(paper_root / r["run_id"] / "config.json"), k)
+            for k in CORRECTIONS},
+         **{f"today's {k}": SCHEME_SETTINGS[r["spec"]["scheme"]][k] for k in CORRECTIONS}}
+        for r in paper_runs
+    ])  # fmt: skip
+    display(trained_with.value_counts(sort=False).rename("runs").to_frame())
+
+# %% [markdown]
+# Both schemes were trained with the paper's reading: time-outs scored as terminal and the
+# learning rate decayed over the run (`bootstrap_truncation: false, lr_schedule: "linear"` in
+# every `config.json`). For the episode scheme that is still its setting. The committed
+# rolling runs, however, are the rolling scheme as it was before the correction, not the
+# corrected learner that Section 5 trains live, and `reproduce` treats them as made with other
+# settings and would train them again. So read their rolling results below, and the
+# paper-budget lines of Section 7, as the old rolling learner's. What the correction changes
+# is measured in Section 4, on the $10 \times 10$ grid; on these $6 \times 6$ grids it has not
+# been measured.
+
 # %%
 if paper_runs:
     paper_curves = curves_frame(paper_root, paper_runs)
@@ -1208,6 +1240,8 @@ else:
 # **Figure 5.** As Figure 3, for the committed paper-budget runs (when present): training
 # success rate against environment steps, mean over the seeds present with a 95% bootstrap
 # band over seeds, per setting and update scheme; dashed lines the random policy and the oracle.
+# Both schemes' runs were trained with the paper's reading of time-outs and of the schedule
+# (the rolling curves are the rolling scheme before the correction).
 
 # %%
 if paper_runs:
@@ -1256,7 +1290,7 @@ else:
 # The two update schemes see the same number of environment steps, the same network, the same
 # loss and the same evaluation. What differs is how the steps become updates. The lines below
 # put the two schemes side by side, for this run's budget and, where present, for the
-# committed paper-budget runs.
+# committed paper-budget runs (whose rolling runs are the old rolling learner, Section 6).
 
 # %%
 updates = live_curves.groupby(["scheme", "run_id"])["update"].max().groupby("scheme").mean()
@@ -1299,10 +1333,13 @@ if paper_means is not None:
     compare(paper_means, "paper budget")
 
 # %% [markdown]
-# Is a longer run simply the short run continued? No: the learning rate decays over the whole
-# budget, so at the same number of steps a paper-budget run still learns at a higher rate than
-# a `quick` run near its end. The next lines compare the training success of the two over the
-# same stretch of experience, the last tenth of this run's budget.
+# Is a longer run simply the short run continued? Under the paper's schedule it is not: the
+# learning rate decays over the whole budget, so at the same number of steps a paper-budget
+# run still learns at a higher rate than a shorter run near its end. That holds for the
+# episode scheme and for the committed rolling runs, which were trained with the same decay;
+# today's rolling scheme keeps its rate constant, so there the schedule no longer depends on
+# the budget. The next lines print the rates and compare the training success of the two
+# budgets over the same stretch of experience, the last tenth of this run's budget.
 
 # %%
 lo, hi = 0.9 * budget.train_env_steps(6), budget.train_env_steps(6)
@@ -1315,11 +1352,19 @@ def window_success(curves: pd.DataFrame) -> pd.Series:
     return per_run.groupby(["setting", "scheme"]).mean()
 
 
+for scheme, cfg_now in chapter_cfgs.items():
+    cfg_paper = dataclasses.replace(cfg_now, total_env_steps=paper_budget.train_env_steps(6))
+    print(
+        f"learning rate at {hi:,.0f} steps ({scheme} scheme, {cfg_now.lr_schedule}): "
+        f"{learning_rate(cfg_now, hi):.1e} in a {budget.name} run, "
+        f"{learning_rate(cfg_paper, hi):.1e} in a paper-budget run"
+    )
+cfg_old = dataclasses.replace(
+    chapter_cfgs["rolling"], total_env_steps=paper_budget.train_env_steps(6), lr_schedule="linear"
+)
 print(
-    f"learning rate at {hi:,.0f} steps (episode scheme): "
-    f"{linear_lr(chapter_cfgs['episode'], 1.0):.1e} in a {budget.name} run, "
-    f"{linear_lr(chapter_cfgs['episode'], hi / paper_budget.train_env_steps(6)):.1e} in a "
-    f"paper-budget run"
+    f"learning rate at {hi:,.0f} steps in a committed paper-budget rolling run (linear, trained "
+    f"before the correction): {learning_rate(cfg_old, hi):.1e}"
 )
 window = {f"{budget.name} runs": window_success(live_curves)}
 if paper_runs:
@@ -1372,29 +1417,31 @@ if paper_runs:
                 )
 
 # %% [markdown]
-# The committed outputs of this notebook come from the `quick` budget; a `smoke` run is too
-# short to show anything, and the paper-budget lines depend on which committed runs exist.
-# Here is what the lines say.
+# The first cell of the chapter prints the budget its outputs were computed at; a `smoke` run
+# is too short to show anything, and the paper-budget lines depend on which committed runs
+# exist. Here is what the lines say.
 #
-# **At equal experience, the rolling scheme learns much faster.** For the same number of
+# **At equal experience, the rolling scheme has the advantage.** For the same number of
 # environment steps the rolling scheme makes more updates (each covers a fixed window of
 # steps, while a batch of mostly failed episodes covers several thousand), each update uses
 # bootstrapped, lower-variance targets, and each step costs less wall-clock time, because no
-# environment idles while it waits for the longest episode of its batch. In the `quick` run the
-# rolling scheme ends far ahead of the paper's episode scheme in both settings, with intervals
-# over seeds that do not overlap, while the episode scheme is barely above the random policy
-# with sampled actions and below it with greedy ones.
-# That is not a verdict on the paper's method. It says that at this budget the paper's regime
-# learns slowly.
+# environment idles while it waits for the longest episode of its batch. The first block of
+# lines says, per setting and evaluation mode, which scheme is ahead at this run's budget and
+# whether the intervals over seeds separate. At the paper budget, with the old rolling learner
+# (Section 6), the two schemes are level on the fully observable grid, where both come close
+# to the oracle, and with vision 3 the rolling scheme is ahead, by most with greedy actions.
+# That is not a verdict on the paper's method. It says that the paper's regime learns more
+# slowly per step.
 #
 # **A longer budget is not the same run continued.** The paper never says how long its agents
-# trained. Our paper budget is three times the `quick` one, and because the schedule stretches
-# with the budget, a paper-budget run is still learning at a high rate where a `quick` run has
-# almost stopped. Compare the two columns of the table above. In the committed outputs the
-# paper-budget episode runs go on to come close to the oracle on the fully observable grid
-# (Figure 5), so the episode scheme is slow, not broken; the rolling curves of Figure 5, where
-# present, rise well before the episode curves. A reproduction that fixed a budget without
-# saying so would be measuring its budget.
+# trained. Our paper budget is three times the `quick` one, and under the paper's schedule,
+# which stretches with the budget, a paper-budget run is still learning at a high rate where a
+# `quick` run has almost stopped: the printed learning rates say by how much, for the episode
+# scheme and for the committed rolling runs. Compare the two columns of the table above. The
+# paper-budget episode runs come close to the oracle on the fully observable grid (Figure 5),
+# so the episode scheme is slow, not broken; the rolling curves of Figure 5, where present,
+# rise well before the episode curves. A reproduction that fixed a budget without saying so
+# would be measuring its budget.
 #
 # **Greedy is not better than sampled.** One might expect the most probable action to be the
 # best one. The counts above show how rarely, if ever, it is. The greedy policy is
@@ -1420,24 +1467,37 @@ if paper_runs:
 #
 # **What it means for the later tables.** Because the update scheme alone moves the baseline
 # this much, every later table of the book (the paper's Tables 1 to 6) is reported under both
-# schemes. The paper's `episode` scheme is faithful to its text. The `rolling` scheme shows the
-# effect of communication when the learner itself is not the bottleneck. A claim that holds
-# under only one of them is a claim about the trainer as much as about communication.
+# schemes. The paper's `episode` scheme is faithful to its text, including its reading of
+# time-outs and of the schedule. The `rolling` scheme, the corrected learner of Section 4,
+# shows the effect of communication when the learner itself is not the bottleneck; on the
+# $10 \times 10$ grid the correction alone decides whether the no-communication agent learns
+# at all. The committed paper-budget results of the later chapters were trained before the
+# correction, with the paper's reading under both schemes, so their rolling runs are the old
+# rolling learner. A claim that holds under only one learner is a claim about the trainer as
+# much as about communication.
 #
 # ## Summary
 #
 # * A2C, as the paper describes it, is an actor and a critic per agent on a shared two-layer
 #   trunk, trained on the loss $-A \log \pi + c_v (G - V)^2 - c_H H$, with Monte-Carlo returns,
-#   Adam and a linear learning-rate decay; `plancomm.a2c` implements it in one file.
+#   Adam and a linear learning-rate decay over the run; `plancomm.a2c` implements it in one
+#   file.
 # * The paper's text and Table 7 disagree on the final learning rate; we follow the text.
 #   Progress is counted in environment steps, not episodes.
 # * We run two update schemes: the paper's (whole episodes, with a batch of episodes per update
 #   and a higher learning rate, both named deviations) and modern rolling A2C with GAE. The
 #   entropy bonus, the gradient clip and raw advantages are our choices; the paper states none.
-# * Trained on $6 \times 6$ at the `quick` budget, the no-communication baseline learns much
-#   faster under the rolling scheme, and sampled actions beat greedy ones; with a longer
-#   budget the paper's episode scheme, too, comes close to the oracle on the fully observable
-#   grid. The tables above give the numbers.
+# * A time-out is not the end of the task, and a critic that cannot see the step count cannot
+#   explain returns that stop at it; the paper's schedule ties the learning rate to the
+#   budget. The rolling scheme is the corrected learner (`bootstrap_truncation=True`, a time-out
+#   bootstrapped from $V(s_T)$; `lr_schedule="constant"`); the episode scheme keeps the paper's
+#   reading. On $10 \times 10$ the paper's reading leaves the no-communication agent at the
+#   random level after 3M steps, either correction alone helps some seeds, and both together
+#   make every seed learn (Section 4 computes the numbers).
+# * On $6 \times 6$ at the paper budget (committed runs, trained before the correction) both
+#   schemes come close to the oracle on the fully observable grid, the rolling scheme is ahead
+#   with vision 3, and greedy actions never beat sampled ones. The tables above give the
+#   numbers.
 #
 # Next, Chapter 3 gives the agents a one-bit channel and asks what, if anything, they say.
 #
@@ -1458,7 +1518,11 @@ if paper_runs:
 # $-0.01\,(1 - \gamma^{200}) / (1 - \gamma) \approx -0.866$. So returns lie roughly between
 # $-0.87$ (plus collision penalties) and $0.99$, and a critic that predicts "about $-0.87$"
 # everywhere is nearly right for a policy that almost always fails, which is one reason
-# learning from a sparse success signal is slow.
+# learning from a sparse success signal is slow. (This counts the time-out as the end of the
+# episode, the episode scheme's reading: the later steps of the same failure have returns
+# closer to zero, down to $-0.01$ at the last, the trouble Section 4 describes. Bootstrapped,
+# as the rolling scheme does it, every step of an endless failure has the target
+# $-0.01 / (1 - \gamma) = -1$.)
 #
 # ```python
 # r5 = torch.tensor([-0.01] * 4 + [0.99]).view(5, 1)
@@ -1513,8 +1577,8 @@ for coef in (0.0, chapter_cfgs["rolling"].entropy_coef):
 # </details>
 #
 # **Exercise 3 (a derivation).** Show that GAE with $\lambda = 1$ gives the Monte-Carlo
-# advantage $G_t - V(h_t)$ whenever the episode ends inside the window, whatever the critic
-# says. What does it give when the window ends before the episode does?
+# advantage $G_t - V(h_t)$ whenever the episode ends in success inside the window, whatever
+# the critic says. What does it give when the window ends before the episode does?
 #
 # <details><summary>Solution</summary>
 #
@@ -1529,7 +1593,9 @@ for coef in (0.0, chapter_cfgs["rolling"].entropy_coef):
 # only $-V_t$ survives. That is the last two columns of the table in Section 3. If the window
 # ends at step $t + n$ before the episode does, the same telescoping leaves
 # $\sum_{k<n} \gamma^k r_{t+k} + \gamma^n V_{t+n} - V_t$: the $n$-step bootstrapped
-# advantage, with the critic standing in for the rewards the window did not see.
+# advantage, with the critic standing in for the rewards the window did not see. A time-out
+# inside the window, with `bootstrap_truncation` on, is this second case: the sum ends with
+# $\gamma^n V(s_T)$, the value of the state the time-out cut off, in place of $\gamma^n V_{t+n}$.
 #
 # ```python
 # no_done = torch.zeros(3, 1, dtype=torch.bool)

@@ -172,9 +172,10 @@ display(
 # Each Table 5 run is one `RunSpec` of the registry: model x grid x update scheme x seed,
 # the same settings for every model (`config.SCHEME_SETTINGS`: the paper's end-of-episode
 # updates with 16 episodes per update and lr 3e-3, or rolling 20-step GAE updates over 64
-# environments with lr 1e-3, as chosen in Chapter 2). LDC sends one bit, Intention
-# Communication 8 symbols of 8 (Table 7). Here we train the three models on the $10 \times
-# 10$ grid with the rolling scheme, one seed, at this chapter's budget.
+# environments with lr 1e-3, as chosen in Chapter 2; the rolling scheme is now Chapter 2's
+# corrected learner, with time-outs bootstrapped and a constant learning rate). LDC sends one
+# bit, Intention Communication 8 symbols of 8 (Table 7). Here we train the three models on the
+# $10 \times 10$ grid with the rolling scheme, one seed, at this chapter's budget.
 
 # %%
 live_steps = budget.train_env_steps(10)
@@ -218,6 +219,12 @@ plt.show()
 # ```
 #
 # (5 seeds per cell, `paper`-budget training length, 2,000 evaluation episodes per condition).
+# These runs predate the time-limit correction of Chapter 2: both schemes were trained with
+# time-outs scored as terminal and the learning rate decayed over the run (each run's
+# `config.json` says `bootstrap_truncation: false, lr_schedule: "linear"`), so the rolling
+# results below are the rolling scheme as it was, not today's corrected learner, and
+# `reproduce` would train them again. Chapter 2 measures what the correction changes for the
+# no-communication agent on the $10 \times 10$ grid.
 
 # %%
 paper_budget = BUDGETS["paper"]
@@ -357,7 +364,7 @@ if have_results:
 # cannot learn. So we trained one seed of each model four times longer
 # (`Budget.long_env_steps`) on the $10 \times 10$ grid with the rolling scheme (the `long`
 # experiment of the registry: `python -m plancomm reproduce --budget paper --only long
-# --out data/results/paper`).
+# --out data/results/paper`; like Table 5's, these runs predate the time-limit correction).
 #
 # The same runs answer a second question. The environment shuffles the order of the two
 # goals in agent 1's observation every episode (the paper's "symmetry-breaking"), so "agent
@@ -561,15 +568,20 @@ if long_runs:
 #    agent at 0% measures the learner, not the task, and the paper's "highlights the
 #    necessity of communication" does not follow from its Table 5.
 # 2. **At the Table 5 budget, nothing learns.** With 3 million environment steps per run, under
-#    the paper's update scheme and under rolling A2C alike, every model on both grids stays at
-#    the random policy's level: a few percent of episodes succeed with sampled actions, almost
+#    the paper's update scheme and under rolling A2C alike (both trained before the time-limit
+#    correction, with time-outs scored as terminal and the learning rate decayed over the run),
+#    every model on both grids stays at the random policy's level: a few percent of episodes
+#    succeed with sampled actions, almost
 #    none with greedy ones. The paper's 0.0% for no-comm is "reproduced" in that trivial sense;
 #    its 30.8% / 12.2% (LDC) and 99.9% / 96.5% (Intention Communication) are not. The
 #    learning curves (Figure 5) are flat to the end: the reward is sparse (a random pair of
 #    agents finishes a $10 \times 10$ episode in a few percent of tries), and A2C needs
 #    millions of steps before successes become common enough to learn from. The long runs
 #    (Figure 6 and the table above it) show how close the budget came: every curve leaves the
-#    random level just after 3 million steps, the point where Table 5's runs stop.
+#    random level just after 3 million steps, the point where Table 5's runs stop. For the
+#    no-communication agent on $10 \times 10$, Chapter 2 shows that this is the learner's limit
+#    rather than the budget's: with time-outs bootstrapped and a constant learning rate it takes
+#    off within the same 3 million steps.
 # 3. **Given four times the steps, the agents without a useful channel solve the task.** In the
 #    long runs (Figure 6) the no-communication agent and LDC both take off and reach high
 #    success on $10 \times 10$ with the paper's goal shuffle on; LDC does no better with its
@@ -584,10 +596,11 @@ if long_runs:
 # What we cannot say: how the paper's agents were trained long enough for LDC to reach 30.8%
 # while its no-communication baseline stayed at 0.0%. Under our reading of the paper, with the
 # same settings for every model, the ordering no-comm < LDC < Intention Communication does not
-# appear at the Table 5 budget (everything is at the random level) and, in the one long seed,
-# LDC is within a few points of the no-comm agent (one seed each). The 15 x 15 grid is out of reach of every learner we ran
-# within the book's compute (one of our exploratory probes needed a curriculum from 10 x 10
-# to solve it, which we did not use: it would be a deviation for every model).
+# appear at the Table 5 budget with the learner of the committed runs (everything is at the
+# random level) and, in the one long seed,
+# LDC is within a few points of the no-comm agent (one seed each). No committed run learns
+# the 15 x 15 grid; whether a longer run or a curriculum (a deviation for every model) would,
+# this book has not measured.
 #
 # ## Exercises
 #
@@ -625,8 +638,7 @@ if long_runs:
 #
 # **Exercise 2.** The long runs of Figure 6 are one seed on the $10 \times 10$ grid. Are
 # they typical? Run two more seeds of each, and the same five runs on the $15 \times 15$
-# grid (an exploratory probe of ours found a no-comm learner stuck at the random level there
-# through 60M steps), and compare the curves with Figure 6.
+# grid, and compare the curves with Figure 6.
 #
 # <details><summary>Solution</summary>
 #

@@ -115,7 +115,8 @@ display(pd.DataFrame({
         "env steps per run, Table 6 sweep": f"{pb.capacity_env_steps:,}",
         "evaluation episodes per condition": pb.agent_eval_episodes,
         "evaluation actions": "greedy (sampled beside it)",
-        "update schemes": "episode (the paper's) and rolling (modern A2C)",
+        "update schemes": "episode (the paper's) and rolling (modern A2C); the committed "
+                          "runs predate the rolling scheme's time-limit correction (chapter 02)",
     },
     "the paper": {
         "seeds per cell": "not stated",
@@ -250,8 +251,9 @@ REASONS = {
     "3": "our agents succeed more often than the paper's, but take about one step more",
     "4": "our agents (and the no-comm baseline) succeed far more often under the "
          "rolling scheme",
-    "5": "at 3M steps every model stays at the random level under both schemes; a scripted "
-         "team without messages solves the task (Chapter 6)",
+    "5": "at 3M steps every model stays at the random level under both schemes, as trained "
+         "before the time-limit correction (Chapter 2 measures it); a scripted team without "
+         "messages solves the task (Chapter 6)",
     "6": "every message space passes the > 1% criterion with our learner",
 }  # fmt: skip
 if not rows.empty:
@@ -297,9 +299,13 @@ display(log[["key", "where", "paper", "reading", "setting", "effect", "chapter"]
 #
 # **Difficult.** Four things the paper does not say decide its results: how long each agent
 # trained, how many seeds, whether evaluation samples or takes the greedy action, and how an
-# update is batched. The literal update rule (one episode, then one gradient step) barely
-# moves a policy within a laptop's budget, which is enough on its own to produce a "0%"
-# baseline; a rolling A2C with the same losses learns far more per step (Chapters 2, 3 and 6).
+# update is batched. The literal update rule (one episode, then one gradient step) is too slow
+# to run at our budgets (Chapter 2 measures its cost per step; its success was not measured);
+# a rolling A2C with the same losses learns far more per step (Chapters 2, 3 and 6). Two more
+# readings inside the learner, how a time-out enters the returns and over what horizon the
+# learning rate decays, decide whether the no-communication agent learns the $10 \times 10$
+# grid at all (Chapter 2 measures both); the committed results predate that correction and
+# were trained with the paper's reading under both schemes.
 # Intention Communication costs several times more compute per step than LDC (its update is
 # compute-bound: about ten times the multiply-adds per step), so every comparison at a fixed
 # step budget is also a comparison at very different wall-clock.

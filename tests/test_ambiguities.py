@@ -3,6 +3,7 @@ chapters it points to exist."""
 
 import dataclasses
 import importlib
+import re
 
 import pytest
 
@@ -46,3 +47,30 @@ def test_by_key():
     assert by_key("goal-order shuffle").setting == "GridConfig.shuffle_goals"
     with pytest.raises(ValueError, match="unknown ambiguity 'nope'"):
         by_key("nope")
+
+
+@pytest.mark.parametrize(
+    ("key", "setting"),
+    [
+        ("time-outs", "Config.bootstrap_truncation"),
+        ("schedule horizon", "Config.lr_schedule"),
+        ("nothing received", "names.SILENCE"),
+        ("greedy messages", "names.EVAL_MODES"),
+        ("plan order", "agents.intention.MGN"),
+    ],
+)
+def test_the_learner_and_message_readings_are_logged(key, setting):
+    assert by_key(key).setting == setting
+
+
+def test_a_measured_effect_names_a_chapter_that_exists():
+    chapters = {p.name[:2] for p in (paths.repo_root() / "book").glob("*.py")}
+    for a in AMBIGUITIES:
+        for cited in re.findall(r"chapters? (\d\d)", a.effect):
+            assert cited in chapters, (a.key, cited)
+
+
+def test_effects_rest_on_the_book_not_on_side_experiments():
+    for a in AMBIGUITIES:
+        text = f"{a.effect} {a.reading}".lower()
+        assert "probe" not in text and "issue" not in text, a.key

@@ -4,6 +4,8 @@ the goal, as much as the goal's entropy) and one that sends coin flips (about 0 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -24,7 +26,7 @@ from plancomm.analysis.protocol import (
 from plancomm.config import Config
 from plancomm.env.core import MOVES
 from plancomm.names import SILENCE
-from plancomm.rollout import evaluate, protocol_counts
+from plancomm.rollout import evaluate, play_episodes, protocol_counts
 
 torch.set_num_threads(1)
 GRID = 6
@@ -213,3 +215,25 @@ def test_record_episodes_refuses_a_silent_agent():
 
     with pytest.raises(ValueError, match="sends messages"):
         record_episodes(NoCommAgent(8, 2, 8, 1), config(), episodes=2)
+
+
+def test_lowe_measures_find_the_announcers_protocol_and_not_a_babbler():
+    """Signalling and listening are measures that can fail: the scripted announcer, whose
+    messages name the teammate's goal cell and whose actions follow them, scores high on
+    both; an untrained LDC team (babble it does not act on) scores near zero."""
+    from plancomm.analysis.protocol import listening_distance, speaker_goal_information
+    from plancomm.config import make_agent
+    from plancomm.scripted import GoalCellAnnouncer
+
+    cfg = Config(model="ldc", grid_size=5, forced_communication=True, message_range=5,
+                 message_count=2, scheme="rolling")  # fmt: skip
+    team = GoalCellAnnouncer(cfg.env_config())
+    trace = play_episodes(team, cfg, 300, seed=1, record=("sent",))
+    info = speaker_goal_information(trace)
+    assert min(info) > 0.8 * math.log2(25 - 2)  # nearly every cell, told exactly (bits)
+    assert listening_distance(team, cfg, episodes=64, steps=10) > 0.5
+    torch.manual_seed(0)
+    babbler = make_agent(cfg)
+    trace = play_episodes(babbler, cfg, 300, seed=1, record=("sent",))
+    assert max(speaker_goal_information(trace)) < 0.3 * min(info)
+    assert listening_distance(babbler, cfg, episodes=64, steps=10) < 0.5

@@ -223,3 +223,24 @@ def test_a_run_made_with_other_settings_is_superseded_not_damaged(store, capsys)
     summary = json.loads((store / "summary.json").read_text())
     assert summary["compute"]["superseded_runs_redone"] == 1
     assert summary["compute"]["damaged_runs_redone"] == 0
+
+
+def test_wait_waits_for_the_holder_then_runs(store, capsys):
+    import threading
+    import time
+
+    released = {}
+
+    def hold() -> None:
+        with folder_lock(store):
+            time.sleep(1.5)
+            released["at"] = time.monotonic()
+
+    holder = threading.Thread(target=hold)
+    holder.start()
+    time.sleep(0.3)  # the holder has the lock
+    code, _, err = run_cli([*ARGS, "--out", store, "--wait"], capsys)
+    finished = time.monotonic()
+    holder.join()
+    assert code == 0, err
+    assert finished >= released["at"]  # it ran only after the holder let go

@@ -259,3 +259,19 @@ def test_avg_steps_is_none_without_successes():
     refs = scripted_references(config, episodes=64, seed=0)
     assert refs["scripted_nocomm"]["success_rate"] == 0.0
     assert refs["scripted_nocomm"]["avg_steps"] is None
+
+
+def test_goal_cell_announcer_needs_its_messages():
+    """The positive control of the message ablations: a team whose success needs messages."""
+    from plancomm.config import Config
+    from plancomm.rollout import evaluate
+    from plancomm.scripted import GoalCellAnnouncer
+
+    cfg = Config(model="ldc", grid_size=5, forced_communication=True, message_range=5,
+                 message_count=2, scheme="rolling")  # fmt: skip
+    team = GoalCellAnnouncer(cfg.env_config())
+    assert evaluate(team, cfg, 300)["success_rate"] == 1.0
+    for ablate in ("shuffle", "zero"):  # another episode's goal, or cell (0, 0): lost
+        assert evaluate(team, cfg, 300, ablate=ablate)["success_rate"] < 0.05, ablate
+    with pytest.raises(ValueError, match="forced-communication"):
+        GoalCellAnnouncer(GridConfig(grid_size=5))

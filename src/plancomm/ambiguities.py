@@ -71,8 +71,9 @@ AMBIGUITIES: list[Ambiguity] = [
         "observation modes",
         "GridConfig.shuffle_goals",
         "no shuffle: 'agent i takes goal i' becomes a free convention",
-        "measured in the long runs (no-comm and IC, rolling, 10 x 10, one seed each): the "
-        "extras rows of table 'long' in summary.json, chapter 06",
+        "measured in the long runs (no-comm and IC, rolling, 10 x 10, one seed each, trained "
+        "before the time-limit correction): the extras rows of table 'long' in summary.json, "
+        "chapter 06",
         "06",
     ),
     Ambiguity(
@@ -94,10 +95,9 @@ AMBIGUITIES: list[Ambiguity] = [
         "`rolling` (64 envs x 20-step GAE(0.95), lr 1e-3), the same for every model",
         "config.SCHEME_SETTINGS",
         "the literal one episode per update with lr 1e-3",
-        "the literal reading barely moves the policy at our budgets: 27.5% sampled success "
-        "after 300k steps on 6x6 (one seed); 16 episodes with lr 1e-3 gave 31% / 9.9% "
-        "(sampled / greedy) at 2M steps against 78% / 54% with lr 3e-3 (one seed each); every "
-        "table is reported under both schemes",
+        "the success of the literal reading is not measured in the book; chapter 02 measures "
+        "its wall-clock cost (one environment per forward pass), the reason for the batch and "
+        "the higher lr_0; every table is reported under both schemes",
         "02",
     ),
     Ambiguity(
@@ -107,9 +107,11 @@ AMBIGUITIES: list[Ambiguity] = [
         "a step budget per grid size (budgets.BUDGETS['paper']), the same for every model",
         "budgets.BUDGETS",
         "longer training",
-        "at Table 5's 3M steps per run every model stays at the random policy's level; the "
-        "long runs (12M steps, 10 x 10, rolling, one seed) show what four times the steps "
-        "change (chapter 06)",
+        "with the learner before the time-limit correction (both schemes), at Table 5's 3M "
+        "steps per run every model stays at the random policy's level, and the long runs (12M "
+        "steps, 10 x 10, rolling, one seed) show what four times the steps change (chapter "
+        "06); with the corrected rolling learner the no-comm agent learns 10 x 10 within 3M "
+        "steps (measured in chapter 02, see 'time-outs')",
         "06",
     ),
     Ambiguity(
@@ -119,7 +121,8 @@ AMBIGUITIES: list[Ambiguity] = [
         "1e-5 (the text)",
         "Config.lr_final",
         "1e-4 (Table 7)",
-        "not measured: the floor is reached only in the last 1-10% of training",
+        "not measured: the floor is reached only in the last 1-10% of a linear decay (the "
+        "episode scheme's; the rolling scheme's rate is constant, see 'schedule horizon')",
         "02",
     ),
     Ambiguity(
@@ -130,6 +133,38 @@ AMBIGUITIES: list[Ambiguity] = [
         "a2c.linear_lr",
         "episodes",
         "not measured",
+        "02",
+    ),
+    Ambiguity(
+        "time-outs",
+        "Sec. 3, Table 7",
+        'an episode "terminates upon success or after 200 timesteps"; nothing is said about '
+        "whether a time-out enters the returns as a terminal state",
+        "per scheme: `rolling` bootstraps a time-out with gamma V(s_T), the critic's value of "
+        "the state it cut off (Pardo et al. 2018: the critic cannot see the step count); "
+        "`episode` keeps the paper's reading, a time-out scored like an episode end",
+        "Config.bootstrap_truncation",
+        "the other reading in either scheme",
+        "measured in chapter 02 (no-comm, 10 x 10 vision 2, rolling scheme, 3M steps, 5 seeds "
+        "per cell, mean sampled / greedy success): time-outs terminal with lr decayed over the "
+        "run (the paper's reading) 3.2% / 0.3%, bootstrapped only 27.1% / 21.3%, constant lr "
+        "only 25.5% / 10.1%, both 91.7% [90.0, 93.3] / 54.3%; the committed paper-budget runs "
+        "of the other experiments were trained with time-outs terminal in both schemes",
+        "02",
+    ),
+    Ambiguity(
+        "schedule horizon",
+        "Sec. 3.3",
+        "lr = lr_0 (1 - e / E_total): the decay ends where training ends, so the (unstated) "
+        "budget shapes the schedule",
+        "per scheme: `episode` the paper's linear decay over the run; `rolling` a constant lr_0",
+        "Config.lr_schedule",
+        "the linear decay in the rolling scheme, or a decay over a fixed number of env steps "
+        "that does not depend on the budget (Config.lr_decay_env_steps)",
+        "measured in chapter 02 with the time-outs (the 2 x 2 of 'time-outs'): a constant lr "
+        "alone 25.5% / 10.1% against 3.2% / 0.3% for the paper's reading, both corrections "
+        "91.7% / 54.3%; a fixed decay horizon not measured; the committed paper-budget runs of "
+        "the other experiments were trained with the linear decay in both schemes",
         "02",
     ),
     Ambiguity(
@@ -149,7 +184,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "entropy 0.01, global grad-norm clip 0.5, no advantage normalisation",
         "Config.entropy_coef",
         "none of them",
-        "not measured systematically; an issue probe found advantage normalisation hurt",
+        "not measured",
         "02",
     ),
     Ambiguity(
@@ -171,6 +206,21 @@ AMBIGUITIES: list[Ambiguity] = [
         "sampled actions",
         "both modes are in the chapters; they differ by up to tens of points early in "
         "training (chapters 03 and 06)",
+        "03",
+    ),
+    Ambiguity(
+        "greedy messages",
+        "Sec. 4, Tables 3-4",
+        "messages are sampled in training; how they are picked in evaluation, where the "
+        "ablation replaces them, is not said",
+        "three modes: `sampled` draws actions and messages, `greedy` takes the argmax of both "
+        "(and of Intention Communication's imagined actions), `greedy-actions` the argmax "
+        "action with sampled messages; under `greedy` a message is a function of the sender's "
+        "input, so a message that is constant in practice leaves an ablation nothing to remove",
+        "names.EVAL_MODES",
+        "greedy messages in every greedy evaluation",
+        "not measured: the committed tables evaluate `sampled` and `greedy`; `greedy-actions` "
+        "is evaluated by the control experiment (experiments.CONTROL_CONDITIONS)",
         "03",
     ),
     Ambiguity(
@@ -227,6 +277,20 @@ AMBIGUITIES: list[Ambiguity] = [
         "05",
     ),
     Ambiguity(
+        "nothing received",
+        "Sec. 4, Sec. 5.1",
+        "an agent hears its teammate's message of the previous step; what it hears at an "
+        "episode's first step, before anything was sent, is not said",
+        "silence: the token names.SILENCE, which every agent turns into a zero input, for "
+        "every agent that talks",
+        "names.SILENCE",
+        "a fixed symbol (the book's earlier reading, symbol 0: Intention Communication heard "
+        "embed(symbol 0) in each of its 8 components, a K-ary LDC the one-hot of symbol 0; "
+        "for LDC's single bit the two readings are the same input)",
+        "not measured",
+        "05",
+    ),
+    Ambiguity(
         "gradient into pi_act",
         "Sec. 5.3, step 7",
         "the message term's gradient also updates the shared policy head",
@@ -255,6 +319,19 @@ AMBIGUITIES: list[Ambiguity] = [
         "recomputes exactly the plan that produced the message",
         "agents.intention.ITGM",
         "resampled at update time",
+        "not measured",
+        "05",
+    ),
+    Ambiguity(
+        "plan order",
+        "Sec. 5.1, step 5",
+        '"the sequence tau serves as the query, key, and value inputs" of the MGN\'s '
+        "self-attention; positional information is not mentioned",
+        "none: self-attention without a positional encoding, then mean pooling over the plan, "
+        "is invariant to the order of the plan's steps, so the message ignores their order "
+        "(not changed: the paper is silent)",
+        "agents.intention.MGN",
+        "a positional encoding of the plan step added to tau before the attention",
         "not measured",
         "05",
     ),

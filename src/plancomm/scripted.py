@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import torch
 
+from .agents.common import AgentOutput, TeamAgent
 from .env.core import GridConfig, GridCore
+from .names import NUM_ACTIONS
 from .rollout import play_episodes
 
 
@@ -322,3 +324,44 @@ def scripted_references(config: GridConfig, episodes: int, seed: int = 0) -> dic
         summary = play_episodes(policy, config, episodes, seed=seed).summary()
         out[name] = {k: summary[k] for k in ("success_rate", "avg_steps", "episodes")}
     return out
+
+
+class GoalCellAnnouncer(TeamAgent):
+    """A scripted talking team for the forced-communication variant (goal i is agent i's, and
+    each agent sees only its teammate's goal), fully observable: every step each agent
+    announces its teammate's goal cell as two tokens, (row, column), and walks (rows first) to
+    the cell its teammate announced; before anything is heard it stays. Success then needs the
+    messages, so the ablations must find them: the positive control of the measurements."""
+
+    talks = True
+
+    def __init__(self, config: GridConfig) -> None:
+        super().__init__()
+        if not config.forced_communication or config.vision_range is not None:
+            raise ValueError("GoalCellAnnouncer plays the fully observable forced-communication "
+                             f"variant, got {config}")  # fmt: skip
+        self.config = config
+        self.message_range, self.message_count = config.grid_size, 2
+        self._unused = torch.nn.Parameter(torch.zeros(()))  # so that .parameters() is not empty
+
+    @classmethod
+    def from_config(cls, cfg) -> GoalCellAnnouncer:
+        """The announcer for ``cfg``'s environment."""
+        return cls(cfg.env_config())
+
+    def forward(self, obs_stack: torch.Tensor, received: torch.Tensor, **_: object) -> AgentOutput:
+        """Deterministic actions and messages from the newest frame and the heard message."""
+        cfg = self.config
+        scale = (cfg.grid_size - 1) if cfg.normalize else 1
+        frame = torch.round(obs_stack[..., -cfg.obs_dim :][..., :8] * scale)
+        own, goal_a = frame[..., 0:2], frame[..., 4:6]  # goal_a: the teammate's goal
+        mate_goal = own + goal_a if cfg.obs_encoding == "relative" else goal_a
+        message = mate_goal.long().clamp(0, cfg.grid_size - 1)  # (N, 2, 2): (row, column)
+        heard = received >= 0
+        target = torch.where(heard, received, own.long())  # nothing heard yet: stay
+        d = target - own.long()
+        action = torch.where(d[..., 1] > 0, 4, torch.where(d[..., 1] < 0, 3, 0))
+        action = torch.where(d[..., 0] > 0, 2, torch.where(d[..., 0] < 0, 1, action))
+        action_logits = 50.0 * torch.nn.functional.one_hot(action, NUM_ACTIONS).float()
+        message_logits = 50.0 * torch.nn.functional.one_hot(message, cfg.grid_size).float()
+        return AgentOutput(action_logits, torch.zeros(action.shape), message_logits)

@@ -24,7 +24,7 @@ from torch import nn
 from ..agents.common import AgentOutput, TeamAgent
 from ..config import Config
 from ..names import NUM_ACTIONS, NUM_AGENTS
-from ..rollout import EVAL_SEED, Trace, play_episodes, protocol_counts
+from ..rollout import EVAL_SEED, Runner, Trace, play_episodes, protocol_counts
 from ..stats import independence
 
 #: What :func:`record_episodes` records at every step.
@@ -254,3 +254,49 @@ class GoalAnnouncer(TeamAgent):
         bit = torch.where(pick.bool(), 50.0, -50.0) if self.announce else zeros
         message_logits = torch.stack((torch.zeros_like(bit), bit), -1).unsqueeze(-2)
         return AgentOutput(action_logits, zeros, message_logits)
+
+
+# region: lowe-measures
+def speaker_goal_information(trace: Trace) -> list[float]:
+    """Signalling, for the forced-communication variant (Lowe et al. 2019's question "does the
+    message say something about what only the speaker sees?"): per speaker, the mutual
+    information in bits between its message (all tokens, as one symbol) and the cell of its
+    teammate's goal, the one thing the teammate cannot see, over every recorded step. Needs
+    ``record=("sent",)``; positive for a protocol, near the plug-in bias for babble."""
+    e, t = trace.episode, trace.sent  # rows
+    cells = trace.goals[:, ::-1]  # agent i's teammate's goal is goal 1 - i (forced variant)
+    k = int(t.max()) + 1 if t.size else 1
+    out = []
+    for speaker in range(NUM_AGENTS):
+        tokens = t[:, speaker]
+        symbol = np.zeros(len(tokens), dtype=np.int64)
+        for j in range(tokens.shape[1]):
+            symbol = symbol * k + tokens[:, j]
+        cell = cells[e, speaker, 0] * trace.grid_size + cells[e, speaker, 1]
+        out.append(mutual_information(symbol, cell))
+    return out
+
+
+@torch.no_grad()
+def listening_distance(agent: TeamAgent, cfg: Config, episodes: int = 256, steps: int = 30,
+                       seed: int = EVAL_SEED) -> float:
+    """Listening (Lowe et al. 2019's causal influence of communication): the mean L1 distance,
+    over the steps of ``episodes`` sampled episodes, between a receiver's action distribution
+    given the message it heard and given silence (0: the message changes nothing it does; at
+    most 2). The runner's own steps give the inputs; episodes restart as they end."""
+    runner = Runner(agent, cfg, episodes, seed)
+    runner.reset()
+    total, count = 0.0, 0
+    for _ in range(steps):
+        stack, heard = runner.stack.buffer, runner.received()
+        said = (heard >= 0).all(-1).all(-1)  # skip the first steps: nothing heard yet
+        if bool(said.any()):
+            real = torch.softmax(agent(stack[said], heard[said]).action_logits, -1)
+            alone = agent(stack[said], agent.silence(int(said.sum()), stack.device))
+            total += float((real - torch.softmax(alone.action_logits, -1)).abs().sum(-1).sum())
+            count += int(said.sum()) * NUM_AGENTS
+        runner.step(autoreset=True)
+    return total / max(count, 1)
+
+
+# endregion

@@ -1,0 +1,359 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Chapter 8. When must agents talk?
+#
+# Every talking agent of the earlier chapters could be replaced by one that hears another
+# episode's messages without losing anything. That is a finding only if the measurement could
+# have found the opposite. So this chapter builds a task where silence fails, checks that the
+# measurements detect communication where it certainly exists, and then asks whether any of
+# our learners learns to talk there:
+#
+# 1. the *forced-communication* variant of the grid world: goal $i$ belongs to agent $i$, and
+#    each agent sees only its teammate's goal. Without a message no agent knows where to go;
+# 2. a *positive control for the measures*: a scripted team that announces what it sees, and
+#    the three measures we use on learned agents (the message ablations; signalling: what a
+#    message says about what only the speaker sees; listening: how much a message moves the
+#    receiver's action distribution, after Lowe et al. 2019, "On the Pitfalls of Measuring
+#    Emergent Communication");
+# 3. the learners at the paper budget, from the committed results: no-communication, LDC and
+#    Intention Communication at equal bandwidth, and DIAL's differentiable channel (Foerster
+#    et al. 2016) as the reference that passes gradients through the message;
+# 4. the communication *ingredients* of the literature, each a setting applied to every model
+#    that talks, trained live at this chapter's budget.
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import seaborn as sns
+import torch
+from IPython.display import Markdown, display
+from matplotlib.ticker import PercentFormatter
+
+from plancomm import paper, plots
+from plancomm.a2c import train
+from plancomm.analysis.protocol import listening_distance, speaker_goal_information
+from plancomm.budgets import get_budget
+from plancomm.config import Config, field_docs
+from plancomm.experiments import CONTROL_CONDITIONS, CONTROL_SPACE, EXPERIMENTS, SETTINGS
+from plancomm.names import EVAL_MODE_FLAGS
+from plancomm.results import (
+    binned_curves,
+    curves_frame,
+    evaluations_frame,
+    load_results,
+    paper_results_dir,
+)
+from plancomm.rollout import RandomPolicy, evaluate, play_episodes
+from plancomm.runio import load_run
+from plancomm.scripted import GoalCellAnnouncer
+from plancomm.stats import bootstrap_ci
+
+torch.set_num_threads(1)
+plots.set_style()
+pd.set_option("display.precision", 3)
+
+budget = get_budget()
+print(f"budget: {budget.name} ({budget.summary})")
+K, M = CONTROL_SPACE
+cfg = Config(model="ldc", **SETTINGS["6x6 FO forced"], scheme="rolling", message_range=K,
+             message_count=M)  # fmt: skip
+env = cfg.env_config()
+print(f"forced communication, {env.grid_size} x {env.grid_size}, fully observable otherwise; "
+      f"message space: {M} tokens of {K} symbols")  # fmt: skip
+
+# %% [markdown]
+# ## 1. A task where silence fails
+#
+# In the forced variant each agent's observation holds its own position, its teammate's, and
+# *its teammate's* goal (`goal_a`); its own goal (`goal_b`) is always hidden. Success still
+# needs both agents on their own goals at once. Here is what agent 0 sees at the first step of
+# one episode, beside the true state:
+
+# %%
+from plancomm.env import GridCore
+
+core = GridCore(env, num_envs=1, seed=3)
+obs = core.reset()[0, 0]
+print("true positions (agent 0, agent 1, goal 0, goal 1):", core.pos[0].long().tolist())
+print("agent 0 sees:", dict(zip(env.obs_fields, np.round(obs.numpy(), 2).tolist(), strict=True)))
+
+# %% [markdown]
+# A team that cannot talk can only guess, so the random policy's level is the floor every
+# silent learner should sit on. We measure it on this budget's evaluation episodes:
+
+# %%
+random_rate = play_episodes(RandomPolicy(0), env, budget.eval_episodes, seed=0).success_rate
+print(f"random policy: {random_rate:.1%} success over {budget.eval_episodes} episodes")
+
+# %% [markdown]
+# ## 2. A positive control for the measures
+#
+# `scripted.GoalCellAnnouncer` is a team that talks by construction: every step each agent
+# announces its teammate's goal cell as two tokens, (row, column), and walks to the cell its
+# teammate announced. We evaluate it under the same conditions as the learned agents, with
+# the same code: the real messages; another episode's messages at the same step
+# (`shuffle`); every token set to symbol 0 (`zero`); random symbols (`random`).
+
+# %%
+announcer = GoalCellAnnouncer(env)
+rows = []
+for ablate in ("none", "shuffle", "zero", "random"):
+    r = evaluate(announcer, cfg, budget.eval_episodes, ablate=ablate)
+    rows.append({"messages": ablate, "success_rate": r["success_rate"],
+                 "avg_steps": r["avg_steps"]})  # fmt: skip
+control_table = pd.DataFrame(rows).set_index("messages")
+display(control_table)
+trace = play_episodes(announcer, cfg, budget.eval_episodes, seed=1, record=("sent",))
+announcer_bits = speaker_goal_information(trace)
+announcer_listening = listening_distance(announcer, cfg, episodes=128, steps=10)
+print(f"signalling: I(message; teammate's goal cell) = {announcer_bits[0]:.2f} and "
+      f"{announcer_bits[1]:.2f} bits (the cell is one of {env.grid_size ** 2 - 2} or so); "
+      f"listening: mean L1 distance of the action distribution, heard vs silence = "
+      f"{announcer_listening:.2f} (at most 2)")  # fmt: skip
+
+# %%
+display(Markdown(
+    f"All three measures see the protocol: the announcer succeeds in "
+    f"{control_table.loc['none', 'success_rate']:.1%} of the episodes with its messages and in "
+    f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's (the random "
+    f"policy: {random_rate:.1%}); a message carries {min(announcer_bits):.2f} bits or more about "
+    f"the teammate's goal cell, and hearing it moves the receiver's action distribution by "
+    f"{announcer_listening:.2f} in L1. The next sections read the same measures off learned "
+    f"agents."
+))  # fmt: skip
+
+# %% [markdown]
+# ## 3. The learners at the paper budget
+#
+# The registry's `control` experiment trains every model on this task with the corrected
+# learner (the rolling scheme: time-outs bootstrapped, constant learning rate; chapter 02)
+# for the paper budget's 3M environment steps, 5 seeds each: no-communication; LDC and
+# Intention Communication with the same message space (2 tokens of 6 symbols, about 5.2 bits
+# a step, enough for a cell of the grid); and LDC with DIAL's differentiable channel (8 bits
+# sent as soft values while training, so the receiver's loss trains the sender through them;
+# evaluated with discrete bits). The committed runs cover the 6 x 6 grid; regenerate with
+# `python -m plancomm reproduce --budget paper --only control --out data/results/paper`
+# (the same command runs the 10 x 10 vision 2 half of the experiment).
+#
+# Each run is evaluated in three modes (`names.EVAL_MODES`): `sampled` draws actions and
+# messages from the policy, as in training; `greedy` takes the argmax of both, which makes
+# every message a function of its input; `greedy-actions` takes the argmax action but samples
+# the messages, so that an ablation still has something to remove.
+
+# %%
+root = paper_results_dir()
+runs = [r for r in load_results(root, "control") if r["spec"]["setting"] == "6x6 FO forced"]
+
+
+def arm(spec: dict) -> str:
+    """A run's arm of the control: its model, with DIAL's channel named."""
+    dial = dict(map(tuple, spec.get("settings", []))).get("channel") == "dial"
+    return "LDC, DIAL channel" if dial else paper.MODEL_NAMES[spec["model"]]
+
+
+ev = evaluations_frame(runs)
+ev["arm"] = [arm(r["spec"]) for r in runs for _ in r["evaluations"]]
+ev["condition"] = ev["mode"] + " / " + ev["ablate"]
+ARMS = [a for a in ("No communication", paper.MODEL_NAMES["ldc"], paper.MODEL_NAMES["ic"],
+                    "LDC, DIAL channel") if a in set(ev["arm"])]  # fmt: skip
+print(f"{len(runs)} committed control runs on the 6 x 6 grid: "
+      + ", ".join(f"{a} ({(ev.drop_duplicates('run_id')['arm'] == a).sum()} seeds)"
+                  for a in ARMS))  # fmt: skip
+
+
+def ci_cell(values) -> str:
+    ci = bootstrap_ci(list(values))
+    return f"{ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}]"
+
+
+table = ev.pivot_table(index="arm", columns="condition", values="success_rate",
+                       aggfunc=ci_cell).reindex(ARMS)  # fmt: skip
+display(table)
+
+# %%
+conds = [f"{m} / {a}" for m, a in CONTROL_CONDITIONS]
+fig, ax = plt.subplots(figsize=(9.5, 3.8), layout="constrained")
+sns.barplot(data=ev, x="arm", y="success_rate", hue="condition", order=ARMS, hue_order=conds,
+            palette="deep", errorbar=("ci", 95), ax=ax)  # fmt: skip
+ax.axhline(random_rate, color="0.3", ls="--", lw=1)
+ax.text(len(ARMS) - 0.5, random_rate, " random policy", va="bottom", ha="right", fontsize="small")
+ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+ax.set_xlabel("model (5 seeds, 3M env steps)")
+ax.set_ylabel("success rate")
+ax.set_title("Figure 1. The positive control at the paper budget: success by evaluation "
+             "condition", fontsize="medium")  # fmt: skip
+ax.legend(title="mode / messages", bbox_to_anchor=(1.01, 1), loc="upper left", fontsize="small")
+plots.wrap_xticklabels(fig)
+plt.show()
+
+# %% [markdown]
+# *Figure 1.* Mean success over seeds (bars: 95% CI) under each evaluation condition; the
+# dashed line is the random policy's level measured above.
+
+# %%
+curves = curves_frame(root, runs)
+curves["arm"] = curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in runs})
+binned = binned_curves(curves, bins=30, by=("arm",))
+fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
+sns.lineplot(data=binned, x="env_steps", y="success_rate", hue="arm", hue_order=ARMS,
+             palette="deep", errorbar=("ci", 95), ax=ax)  # fmt: skip
+ax.axhline(random_rate, color="0.3", ls="--", lw=1, label="random policy")
+ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+ax.set_xlabel("environment steps")
+ax.set_ylabel("training success (sampled)")
+ax.set_title("Figure 2. Learning curves on the forced 6 x 6 grid", fontsize="medium")
+ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left")
+plt.show()
+
+# %% [markdown]
+# *Figure 2.* Training success per environment-step bin, mean over seeds (band: 95% CI).
+#
+# ## 4. What the learned messages carry, and whether anyone listens
+#
+# The same two measures as for the announcer, on the seed-0 agent of each talking arm (the
+# one whose weights the results keep):
+
+# %%
+rows = []
+for r in runs:
+    spec = r["spec"]
+    if spec["seed"] != 0 or spec["model"] == "nocomm":
+        continue
+    agent, run_cfg = load_run(root / r["run_id"])
+    tr = play_episodes(agent, run_cfg, budget.eval_episodes, seed=1, record=("sent",))
+    bits = speaker_goal_information(tr)
+    rows.append({"arm": arm(spec), "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
+                 "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10)})  # fmt: skip
+learned_bits = max((float(b) for row in rows for b in row["signalling bits (agent 0, 1)"].split(", ")),
+                   default=float("nan"))  # fmt: skip
+learned_listening = max((row["listening L1"] for row in rows), default=float("nan"))
+rows.append({"arm": "scripted announcer",
+             "signalling bits (agent 0, 1)": f"{announcer_bits[0]:.3f}, {announcer_bits[1]:.3f}",
+             "listening L1": announcer_listening})  # fmt: skip
+measures = pd.DataFrame(rows).set_index("arm")
+display(measures)
+
+# %% [markdown]
+# ## 5. The ingredients, trained live
+#
+# The literature offers loss terms that help a protocol start. Each is a `Config` setting,
+# applied the same way to every model that talks (`a2c.ingredient_terms`):
+
+# %%
+docs = field_docs(Config)
+for name in ("message_entropy_coef", "signalling_coef", "listening_coef", "autoencoder_coef",
+             "channel"):  # fmt: skip
+    print(f"{name}: {docs[name]}")
+
+# %% [markdown]
+# We train LDC (2 tokens of 6 symbols) with each ingredient on its own, for this budget's
+# training length on the 6 x 6 grid, one seed, and evaluate sampled success with the real
+# messages and with another episode's. At the `quick` budget each run is 1M steps, a third of
+# the paper budget's; at `smoke` the runs are too short to mean anything.
+
+# %%
+arms = {
+    "plain": {},
+    "message entropy 0.01": {"message_entropy_coef": 0.01},
+    "positive signalling 0.1": {"signalling_coef": 0.1},
+    "positive listening 0.1": {"listening_coef": 0.1},
+    "autoencoder 1.0": {"autoencoder_coef": 1.0},
+}
+steps = budget.train_env_steps(env.grid_size)
+live = []
+for name, extra in arms.items():
+    run_cfg = Config(**{**cfg.to_dict(), "total_env_steps": steps, **extra})
+    agent = train(run_cfg, progress=False).agent
+    for ablate in ("none", "shuffle"):
+        live.append({"ingredient": name, "messages": ablate, "success_rate": evaluate(
+            agent, run_cfg, budget.agent_eval_episodes, ablate=ablate)["success_rate"]})  # fmt: skip
+live = pd.DataFrame(live).pivot(index="ingredient", columns="messages", values="success_rate")
+display(live.reindex(arms))
+print(f"trained {steps:,} env steps each; the random policy: {random_rate:.1%}")
+
+# %% [markdown]
+# ## What we found
+
+# %%
+plain = ev[ev["condition"] == "sampled / none"].groupby("arm")["success_rate"].mean()
+heard = ev[ev["condition"] == "greedy-actions / none"].groupby("arm")["success_rate"].mean()
+best = plain.idxmax()
+shuffled = ev[(ev["condition"] == "sampled / shuffle") & (ev["arm"] == best)]["success_rate"]
+silent = plain.get("No communication", float("nan"))
+display(Markdown(
+    f"The measures can fail and do not: the scripted announcer succeeds in "
+    f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "
+    f"{control_table.loc['shuffle', 'success_rate']:.1%} when it hears another episode's "
+    f"messages (Section 2). Against that control, the best learned arm on the forced 6 x 6 "
+    f"grid after the paper budget's 3M steps is {best}, at {plain[best]:.1%} sampled success "
+    f"({shuffled.mean():.1%} with shuffled messages), beside {silent:.1%} for no "
+    f"communication and {random_rate:.1%} for the random policy; with greedy actions the arms "
+    f"reach {heard.min():.1%} to {heard.max():.1%}. The learned agents' messages carry at most "
+    f"{learned_bits:.3f} bits about the teammate's goal (the announcer's: "
+    f"{min(announcer_bits):.2f}) and move the receiver's actions by at most "
+    f"{learned_listening:.3f} in L1 (the announcer's: {announcer_listening:.2f}). The "
+    f"ingredients trained live in Section 5 reach "
+    f"{live['none'].min():.1%} to {live['none'].max():.1%} sampled success at this budget. "
+    f"What makes a protocol emerge here (longer training, a gentler one-way variant of the "
+    f"task, other ingredients) is the question this chapter leaves open; until it is answered, "
+    f"the book's findings that messages carry nothing are statements about these learners at "
+    f"these budgets, not about communication."
+))  # fmt: skip
+
+# %% [markdown]
+#
+# ## Exercises
+#
+# **Exercise 1.** Why does the `zero` ablation hurt the announcer as much as `shuffle`, while
+# `random` leaves it slightly above the random policy?
+#
+# <details><summary>Solution</summary>
+#
+# Under `zero` every agent hears the cell (0, 0) and walks there: success only where both goals
+# happen to be reachable that way, almost never. Under `random` each step names a fresh random
+# cell, so the agents wander like a random policy with a drift, and a wandering team sometimes
+# lands on both goals by chance, as the random policy does.
+#
+# </details>
+#
+# **Exercise 2.** Evaluate the committed LDC agent of Section 4 with `greedy` and with
+# `greedy-actions`. Which of the two can an ablation test, and why?
+#
+# <details><summary>Solution</summary>
+#
+# ```python
+# ldc = next(r for r in runs if r["spec"]["model"] == "ldc" and r["spec"]["seed"] == 0
+#            and not r["spec"]["settings"])
+# agent, run_cfg = load_run(root / ldc["run_id"])
+# for mode in ("greedy", "greedy-actions"):
+#     g, gm = EVAL_MODE_FLAGS[mode]
+#     for ablate in ("none", "shuffle"):
+#         print(mode, ablate, evaluate(agent, run_cfg, 500, greedy=g, greedy_messages=gm,
+#                                      ablate=ablate)["success_rate"])
+# ```
+#
+# Under `greedy` a message is the argmax of its distribution, a fixed function of the sender's
+# input; if that function is constant (as it is for an agent whose message policy is nearly
+# uniform but tilted), every agent always sends the same symbol, and shuffling identical
+# messages changes nothing whatever the receiver does with them. `greedy-actions` keeps the
+# messages sampled, so the shuffle does replace them.
+#
+# </details>
+
+# %%
+print("evaluation modes:", EVAL_MODE_FLAGS)
+print("control experiment:", EXPERIMENTS["control"].summary)
