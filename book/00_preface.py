@@ -187,6 +187,7 @@ PLAN = [
     ("05", "Intention Communication: the ITGM and the MGN", "Section 5"),
     ("06", "Scaling to 10x10 and 15x15", "Section 6, Table 5"),
     ("07", "The reproduction report", "all tables"),
+    ("08", "When must agents talk? The positive control", "beyond the paper"),
 ]
 written = {path.name[:2]: path.name for path in chapters()}
 pd.DataFrame(
@@ -262,7 +263,7 @@ print("exit status:", status)
 # | 2 | 02 | Actor-critic, the learning-rate schedule, the baseline | Train the baseline at `quick`; why does it fail? |
 # | 3 | 03, 04 | Emergent communication; reading a protocol; ablations | Compare conditional tables with the paper's |
 # | 4 | 05 | World models: the ITGM and the MGN, equation by equation | Trace one forward pass by hand |
-# | 5 | 06, 07 | Scaling; what a reproduction can and cannot show | Discuss the report; plan a follow-up experiment |
+# | 5 | 06, 07, 08 | Scaling; what a reproduction can and cannot show; a task where silence fails | Discuss the report; plan a follow-up experiment |
 #
 # **Exercises.** Every chapter ends with two or three exercises. Each has a solution folded
 # under a "Solution" marker; ask students to commit to an answer before they unfold it. The

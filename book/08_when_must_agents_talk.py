@@ -121,7 +121,8 @@ trace = play_episodes(announcer, cfg, budget.eval_episodes, seed=1, record=("sen
 announcer_bits = speaker_goal_information(trace)
 announcer_listening = listening_distance(announcer, cfg, episodes=128, steps=10)
 print(f"signalling: I(message; teammate's goal cell) = {announcer_bits[0]:.2f} and "
-      f"{announcer_bits[1]:.2f} bits (the cell is one of {env.grid_size ** 2 - 2} or so); "
+      f"{announcer_bits[1]:.2f} bits (naming one of {env.grid_size ** 2} cells uniformly takes "
+      f"{np.log2(env.grid_size ** 2):.2f}); "
       f"listening: mean L1 distance of the action distribution, heard vs silence = "
       f"{announcer_listening:.2f} (at most 2)")  # fmt: skip
 

@@ -212,6 +212,7 @@ def test_nothing_received_is_a_zero_input_for_every_talking_agent():
     assert float(message_features(torch.zeros(3, 2, 4, dtype=torch.long), 5).sum()) == 24.0
     cfg = Config(model="ic", grid_size=4)
     agent = make_agent(cfg)
-    emb = agent.encoder.embed(torch.full((2, 3, 8), SILENCE))
+    with torch.no_grad():
+        emb = agent.encoder.embed(torch.full((2, 3, 8), SILENCE))
     assert emb.shape == (2, 3, 64) and float(emb.abs().sum()) == 0.0
-    assert float(agent.encoder.embed(torch.zeros(2, 3, 8, dtype=torch.long)).abs().sum()) > 0
+    assert float(agent.encoder.embed(torch.zeros(2, 3, 8, dtype=torch.long)).detach().abs().sum()) > 0

@@ -154,6 +154,10 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     book.add_argument(
         "--only", default=None, help="comma-separated chapter numbers, e.g. 00,01 (default all)"
     )
+    book.add_argument(
+        "--check", action="store_true",
+        help="execute nothing: list the notebooks whose outputs are not from today's sources",
+    )  # fmt: skip
     return parser
 
 
@@ -180,9 +184,17 @@ def _budget_preset(argv: Sequence[str]) -> dict:
 def _book(args: argparse.Namespace) -> None:
     from tqdm import tqdm
 
-    from .book import chapters, execute_chapter
+    from .book import chapters, execute_chapter, stale_chapters
     from .budgets import get_budget
 
+    if args.check:
+        problems = stale_chapters()
+        for line in problems:
+            print(line)
+        if problems:
+            raise ValueError(f"{len(problems)} notebooks are stale (listed above)")
+        print("every notebook comes from today's sources")
+        return
     get_budget(args.budget)
     selected = chapters()
     if args.only:

@@ -1,0 +1,40 @@
+"""The committed notebooks come from today's sources: each one's stamped digest equals the
+digest of its chapter and the package now; a changed chapter or module is caught."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from plancomm.book import chapters, source_digest, stale_chapters
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_committed_notebook_comes_from_todays_sources():
+    problems = stale_chapters()
+    assert not problems, "\n".join(problems)
+
+
+def test_a_changed_chapter_or_module_makes_its_notebook_stale(tmp_path):
+    book, package = tmp_path / "book", tmp_path / "plancomm"
+    shutil.copytree(ROOT / "src" / "plancomm", package,
+                    ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    book.mkdir()
+    first = chapters()[0]
+    for suffix in (".py", ".ipynb"):
+        shutil.copy(first.with_suffix(suffix), book / first.with_suffix(suffix).name)
+    chapter, notebook = book / first.name, book / first.with_suffix(".ipynb").name
+    stamped = json.loads(notebook.read_text())
+    stamped["metadata"]["plancomm"] = {"source_digest": source_digest(chapter, package)}
+    notebook.write_text(json.dumps(stamped))
+    assert stale_chapters(book, package) == []
+    chapter.write_text(chapter.read_text() + "\n# %%\nprint('one more cell')\n")
+    (problem,) = stale_chapters(book, package)
+    assert notebook.name in problem and f"--only {first.name[:2]}" in problem
+    chapter.write_text((ROOT / "book" / first.name).read_text())  # back as it was
+    assert stale_chapters(book, package) == []
+    module = package / "names.py"
+    module.write_text(module.read_text() + "\n# a comment is a change too\n")
+    assert len(stale_chapters(book, package)) == 1
