@@ -1177,7 +1177,7 @@ print(
 # python -m plancomm reproduce --budget paper --only baseline --jobs 2 --out data/results/paper
 # ```
 #
-# `reproduce` calls `experiments.run_one` for each run, which builds its `Config` with the
+# `reproduce` calls `sweep.run_one` for each run, which builds its `Config` with the
 # same `RunSpec(...).config(budget)` as Section 5, trains it with `train`, evaluates it with
 # `evaluate` and writes `config.json`, `result.json` and `metrics.csv`. The runs are written
 # one by one as they finish, so the folder may hold only some of them; the cells below use

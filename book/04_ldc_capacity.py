@@ -71,7 +71,6 @@ from plancomm.experiments import (
     CAPACITY_RANGES,
     TABLE6_SCHEMES,
     RunSpec,
-    load_result,
     registry,
 )
 from plancomm.paths import repo_root
@@ -85,6 +84,7 @@ from plancomm.results import (
 )
 from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.stats import bootstrap_ci
+from plancomm.sweep import load_result
 
 torch.set_num_threads(1)
 plots.set_style()

@@ -62,7 +62,6 @@ from plancomm.experiments import (
     TABLE5_SETTINGS,
     TUNING_LRS,
     registry,
-    run_all,
     scripted_reference_table,
     spec,
 )
@@ -75,6 +74,7 @@ from plancomm.results import (
     paper_results_dir,
 )
 from plancomm.rollout import RandomPolicy, play_episodes
+from plancomm.sweep import run_all
 
 torch.set_num_threads(1)
 plots.set_style()

@@ -164,7 +164,7 @@ def test_an_unwritable_folder_fails_before_any_training(tmp_path, where, capsys,
     (tmp_path / "file").write_text("x")
     out = tmp_path / "file" / "runs" if where == "under a file" else Path("/proc/plancomm-x")
     trained = []
-    monkeypatch.setattr("plancomm.experiments.run_one", lambda *a, **k: trained.append(a))
+    monkeypatch.setattr("plancomm.sweep.run_one", lambda *a, **k: trained.append(a))
     code, _, err = run_cli([*ARGS, "--out", out], capsys)
     assert code == 2 and not trained
     assert len(err.strip().splitlines()) == 1 and "not writable" in err and str(out) in err
@@ -174,7 +174,7 @@ def test_a_full_disk_fails_before_any_training(tmp_path, capsys, monkeypatch):
     usage = shutil.disk_usage(tmp_path)
     monkeypatch.setattr(runio.shutil, "disk_usage", lambda p: usage._replace(free=1024))
     trained = []
-    monkeypatch.setattr("plancomm.experiments.run_one", lambda *a, **k: trained.append(a))
+    monkeypatch.setattr("plancomm.sweep.run_one", lambda *a, **k: trained.append(a))
     code, _, err = run_cli([*ARGS, "--out", tmp_path / "runs"], capsys)
     assert code == 2 and not trained
     assert len(err.strip().splitlines()) == 1 and "MB free" in err

@@ -1,25 +1,18 @@
-"""The registry of the paper's experiments, as data, and a resumable runner for them.
+"""The registry of the paper's experiments, as data.
 
 Each experiment is an :class:`Experiment` record: the run specs it trains at a budget (one
 :class:`RunSpec` per model x setting x scheme x seed), the evaluations each run needs, which
 runs keep their weights, and the table names ``reproduce --only`` accepts for it. The runner
-reads the record and never asks which experiment it runs. A run trains one agent, evaluates it
-under every condition of its record, and writes its folder ``ROOT/<run_id>/`` atomically, so an
-interrupted sweep resumes by skipping finished folders and results never depend on ``--jobs``.
+(:mod:`plancomm.sweep`) reads the record and never asks which experiment it runs.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import shutil
-import time
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 from .budgets import Budget
-from .names import EVAL_MODE_FLAGS, MESSAGE_SPACE, MODELS, SCHEMES, talks
+from .names import MESSAGE_SPACE, MODELS, SCHEMES
 
 #: The grids of the paper's experiments.
 SETTINGS: dict[str, dict] = {
@@ -291,18 +284,6 @@ def keeps_checkpoint(spec: RunSpec) -> bool:
     return EXPERIMENTS[spec.experiment].keep_checkpoint(spec)
 
 
-def prune_checkpoints(root: Path, specs: Iterable[RunSpec]) -> int:
-    """Delete the weights of finished runs that :func:`keeps_checkpoint` does not keep (runs
-    written before the rule existed kept all); returns how many were deleted."""
-    removed = 0
-    for s in specs:
-        path = Path(root) / s.run_id / "checkpoint.pt"
-        if not keeps_checkpoint(s) and path.is_file() and load_result(root, s) is not None:
-            path.unlink()
-            removed += 1
-    return removed
-
-
 def scripted_reference_table(budget: Budget, seed: int = 0) -> dict[str, dict]:
     """Table 5's floor and ceiling: the scripted no-communication and perfect-communication
     policies (and the all-seeing oracle) on both large grids, ``budget.eval_episodes`` each."""
@@ -313,185 +294,3 @@ def scripted_reference_table(budget: Budget, seed: int = 0) -> dict[str, dict]:
         setting: scripted_references(GridConfig(**SETTINGS[setting]), budget.eval_episodes, seed)
         for setting in TABLE5_SETTINGS
     }
-
-
-# region: run-one
-def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -> dict:
-    """Train and evaluate one run and write its folder atomically; returns its result."""
-    import torch
-
-    from .a2c import train
-    from .config import make_agent, seed_everything
-    from .rollout import evaluate
-    from .runio import atomic_dir, save_run, write_json
-
-    torch.set_num_threads(1)
-    experiment = EXPERIMENTS[spec.experiment]
-    cfg = spec.config(budget)
-    evaluations = {}
-    if experiment.evaluate_untrained:
-        seed_everything(cfg.seed)
-        evaluations["greedy/init"] = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
-    start = time.perf_counter()
-    result = train(cfg, progress=progress)
-    conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
-    for mode, ablate in conditions:
-        greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
-        evaluations[f"{mode}/{ablate}"] = evaluate(
-            result.agent, cfg, cfg.eval_episodes, greedy=greedy, ablate=ablate,
-            record_protocol=ablate == "none", greedy_messages=greedy_messages,
-        )  # fmt: skip
-    summary = {
-        "spec": asdict(spec),
-        "run_id": spec.run_id,
-        "budget": budget.name,
-        "train_wall_s": result.wall_s,
-        "run_wall_s": time.perf_counter() - start,
-        "env_steps": result.metrics[-1]["env_steps"],
-        "evaluations": evaluations,
-    }
-    with atomic_dir(Path(root) / spec.run_id) as tmp:
-        save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
-        write_json(tmp / "result.json", summary)  # the record: spec, evaluations, compute
-    return summary
-
-
-# endregion
-
-
-def load_result(root: Path, spec: RunSpec) -> dict | None:
-    """The record (``result.json``) of ``spec``'s finished run under ``root``, or None if it has
-    not finished (no folder: an interrupted run leaves only a temporary one); a folder without
-    its record, a record that does not parse, or one that belongs to other settings (another
-    budget's length) is a :class:`~plancomm.runio.RunFileError` naming the file."""
-    from .results import RESULT_KEYS
-    from .runio import RunFileError, StaleRunError, read_json
-
-    path = Path(root) / spec.run_id / "result.json"
-    if not path.parent.exists():
-        return None
-    result = read_json(path, RESULT_KEYS)
-    try:
-        stored = RunSpec(**result["spec"])
-    except TypeError as err:
-        raise RunFileError(path, f"its spec is not a RunSpec: {err}") from None
-    if stored != spec:
-        changed = [k for k, v in asdict(spec).items() if asdict(stored).get(k) != v]
-        raise StaleRunError(path, "finished with other settings: " + ", ".join(
-            f"{k} {asdict(stored)[k]!r} (wanted {asdict(spec)[k]!r})" for k in changed))
-    return result
-
-
-def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
-    """Every file ``reproduce`` needs of ``spec``'s run, checked: the record, the config (equal
-    to the spec's), the learning curve (ending at the recorded step count), the evaluations the
-    experiment asks for and, where kept, the checkpoint (loads and fits). Returns the record,
-    None if the run has not finished, and raises RunFileError for the first damaged file."""
-    from .runio import RunFileError, StaleRunError, read_checkpoint, read_config, read_metrics
-
-    result = load_result(root, spec)
-    if result is None:
-        return None
-    folder = Path(root) / spec.run_id
-    experiment = EXPERIMENTS[spec.experiment]
-    conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
-    missing = [f"{m}/{a}" for m, a in conditions if f"{m}/{a}" not in result["evaluations"]]
-    bad = [k for k, v in result["evaluations"].items()
-           if not isinstance(v, dict) or not isinstance(v.get("success_rate"), int | float)]
-    if missing or bad:
-        raise RunFileError(folder / "result.json",
-                           f"evaluations missing or malformed: {', '.join(missing + bad)}")
-    cfg, stored = spec.config(budget), read_config(folder / "config.json")
-    if stored != cfg:
-        changed = [f"{k} {v!r} (wanted {getattr(cfg, k)!r})"
-                   for k, v in stored.to_dict().items() if getattr(cfg, k) != v]  # fmt: skip
-        raise StaleRunError(folder / "config.json", "made with other settings: "
-                            + ", ".join(changed))  # fmt: skip
-    read_metrics(folder / "metrics.csv", result["env_steps"])
-    if experiment.keep_checkpoint(spec):
-        _, stored = read_checkpoint(folder / "checkpoint.pt")
-        if stored != cfg:
-            raise RunFileError(folder / "checkpoint.pt", "its config disagrees with the spec")
-    return result  # fmt: skip
-
-
-#: Where ``reproduce`` moves a run folder it must redo (kept, never deleted): damaged files
-#: under ``ROOT/damaged/``, a whole run made with other settings under ``ROOT/superseded/``.
-DAMAGED_DIR, SUPERSEDED_DIR = "damaged", "superseded"
-
-
-def set_aside(root: Path, spec: RunSpec, problem: str, kind: str = DAMAGED_DIR) -> Path:
-    """Move ``spec``'s run folder to ``ROOT/<kind>/<run_id>__<why>__<time>`` and return the
-    new path; the name says which file was the problem and when it was found."""
-    import re
-
-    why = re.sub(r"[^A-Za-z0-9.]+", "-", problem)[:60].strip("-")
-    stamp = time.strftime("%Y%m%dT%H%M%S")
-    target = Path(root) / kind / f"{spec.run_id}__{why}__{stamp}"
-    target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.move(str(Path(root) / spec.run_id), str(target))
-    return target
-
-
-def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
-    spec, budget, root = args
-    return run_one(spec, budget, Path(root))
-
-
-@dataclass
-class Sweep:
-    """What :func:`run_all` did: every spec's record, in order, and the run folders it moved
-    aside (and redid): damaged ones, and whole ones made with other settings."""
-
-    results: list[dict]
-    damaged: list[Path]
-    superseded: list[Path]
-
-
-def run_all(
-    specs: list[RunSpec], budget: Budget, root: Path, jobs: int = 1, progress: bool = True,
-    report: Callable[[str], None] | None = None,
-) -> Sweep:
-    """Run every unfinished spec (``jobs`` processes, one torch thread each) and return all
-    records in the order of ``specs``. A finished run whose files are damaged (see
-    :func:`check_run`) is moved aside under ``ROOT/damaged/`` and redone; ``report`` (default
-    a progress-bar line) is told about each in one line; so is a whole run made with other
-    settings (moved under ``ROOT/superseded/``)."""
-    from tqdm import tqdm  # text bars: no widget state saved into the notebooks
-
-    from .runio import RunFileError, StaleRunError
-
-    if jobs < 1:
-        raise ValueError(f"jobs must be >= 1, got {jobs}")
-    root = Path(root)
-    say = report or tqdm.write
-    todo, moved = [], {DAMAGED_DIR: [], SUPERSEDED_DIR: []}
-    for s in specs:
-        try:
-            if check_run(root, s, budget) is not None:
-                continue
-        except RunFileError as err:
-            stale = isinstance(err, StaleRunError)
-            kind = SUPERSEDED_DIR if stale else DAMAGED_DIR
-            where = set_aside(root, s, f"{err.path.name} {err.problem}", kind)
-            moved[kind].append(where)
-            say(f"{'superseded' if stale else 'damaged'} run {s.run_id} ({err.path.name}: "
-                f"{err.problem}): moved to {where}, redoing it")  # fmt: skip
-        todo.append(s)
-    for s in todo:  # what a killed run left behind: its temporary folder
-        final = root / s.run_id
-        for stale in final.parent.glob(f".{final.name}.*"):
-            shutil.rmtree(stale, ignore_errors=True)
-    with tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
-              disable=not progress) as bar:  # fmt: skip
-        if jobs == 1:
-            for s in todo:
-                run_one(s, budget, root)
-                bar.update()
-        elif todo:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-                for _ in pool.map(_worker, [(s, budget, str(root)) for s in todo]):
-                    bar.update()
-    return Sweep([load_result(root, s) for s in specs], moved[DAMAGED_DIR],
-                 moved[SUPERSEDED_DIR])  # fmt: skip

@@ -11,16 +11,10 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .budgets import get_budget
-from .experiments import (
-    EXPERIMENTS,
-    experiments_for,
-    prune_checkpoints,
-    registry,
-    run_all,
-    scripted_reference_table,
-)
+from .experiments import EXPERIMENTS, experiments_for, registry, scripted_reference_table
 from .report import headline_table, summary, update_readme, write_summary
 from .runio import check_writable, folder_lock
+from .sweep import prune_checkpoints, run_all
 
 
 def reproduce(

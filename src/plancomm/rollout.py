@@ -11,7 +11,7 @@ have a ``reset(num_envs)`` method, called before the first step (:class:`PolicyR
 :func:`play_episodes` plays exactly one episode in each of ``episodes`` copies, in lockstep, so
 short episodes are not over-represented (stopping at the first N finished episodes would be
 biased), and returns a :class:`Trace`. (The runners, the recorder and the evaluation built on
-it stay in one module, a little over 400 lines, because each reads as the next one's input.)
+it stay in one module, about 470 lines, because each reads as the next one's input.)
 """
 
 from __future__ import annotations
