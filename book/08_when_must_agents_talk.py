@@ -43,10 +43,10 @@ import torch
 from IPython.display import Markdown, display
 from matplotlib.ticker import PercentFormatter
 
-from plancomm import paper, plots
+from plancomm import plots
 from plancomm.a2c import train
 from plancomm.analysis.protocol import listening_distance, speaker_goal_information
-from plancomm.budgets import get_budget
+from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import Config, field_docs
 from plancomm.experiments import CONTROL_CONDITIONS, CONTROL_SPACE, EXPERIMENTS, SETTINGS
 from plancomm.names import EVAL_MODE_FLAGS
@@ -157,20 +157,33 @@ display(Markdown(
 
 # %%
 root = paper_results_dir()
-runs = [r for r in load_results(root, "control") if r["spec"]["setting"] == "6x6 FO forced"]
+LDC_ARM, IC_ARM = f"LDC, {M} x {K} symbols", f"Intention Comm., {M} x {K} symbols"
+ALL_ARMS = ("No communication", LDC_ARM, IC_ARM, "LDC, DIAL channel (8 bits)",
+            "LDC, DIAL channel (8 bits), no noise")  # fmt: skip
 
 
 def arm(spec: dict) -> str:
-    """A run's arm of the control: its model, with DIAL's channel named."""
-    dial = dict(map(tuple, spec.get("settings", []))).get("channel") == "dial"
-    return "LDC, DIAL channel" if dial else paper.MODEL_NAMES[spec["model"]]
+    """A run's arm of the control: its model and message space, with DIAL's channel (and its
+    noise) named."""
+    settings = dict(map(tuple, spec.get("settings", [])))
+    if settings.get("channel") == "dial":
+        noise = ", no noise" if settings.get("channel_noise") == 0 else ""
+        return f"LDC, DIAL channel ({spec['message_count']} bits){noise}"
+    return {"nocomm": "No communication", "ldc": LDC_ARM, "ic": IC_ARM}[spec["model"]]
 
 
-ev = evaluations_frame(runs)
-ev["arm"] = [arm(r["spec"]) for r in runs for _ in r["evaluations"]]
-ev["condition"] = ev["mode"] + " / " + ev["ablate"]
-ARMS = [a for a in ("No communication", paper.MODEL_NAMES["ldc"], paper.MODEL_NAMES["ic"],
-                    "LDC, DIAL channel") if a in set(ev["arm"])]  # fmt: skip
+def control_runs(experiment: str) -> tuple[list[dict], pd.DataFrame, list[str]]:
+    """The committed 6 x 6 runs of a control experiment, their evaluations with each run's
+    arm and condition, and the arms present (in the book's order)."""
+    found = [r for r in load_results(root, experiment)
+             if r["spec"]["setting"] == "6x6 FO forced"]  # fmt: skip
+    frame = evaluations_frame(found)
+    frame["arm"] = [arm(r["spec"]) for r in found for _ in r["evaluations"]]
+    frame["condition"] = frame["mode"] + " / " + frame["ablate"]
+    return found, frame, [a for a in ALL_ARMS if a in set(frame["arm"])]
+
+
+runs, ev, ARMS = control_runs("control")
 print(f"{len(runs)} committed control runs on the 6 x 6 grid: "
       + ", ".join(f"{a} ({(ev.drop_duplicates('run_id')['arm'] == a).sum()} seeds)"
                   for a in ARMS))  # fmt: skip
@@ -223,25 +236,76 @@ plt.show()
 # %% [markdown]
 # *Figure 2.* Training success per environment-step bin, mean over seeds (band: 95% CI).
 #
-# ## 4. What the learned messages carry, and whether anyone listens
+# ## 4. Four times longer
+#
+# A curve that has not left the floor when the budget ends answers nothing, so the registry
+# has the same control at the long runs' length, 12M environment steps
+# (`python -m plancomm reproduce --budget paper --only control_long --out data/results/paper`),
+# for the talking arms on the 6 x 6 grid, 5 seeds each: LDC, LDC with DIAL's channel as DIAL
+# sends it while training (each bit as sigmoid(l + N(0, 2^2)), the noise that makes it robust
+# to being made discrete), and the same channel without the noise (sigma = 0). Every arm is
+# evaluated with discrete messages. (No-communication's level is the 3M control's: it cannot
+# succeed without a message. Intention Communication is not among these arms yet: at 12M steps
+# it costs about twenty CPU-minutes a run.)
+
+# %%
+long_runs, long_ev, LONG_ARMS = control_runs("control_long")
+print(f"{len(long_runs)} committed runs at {long_runs[0]['env_steps'] if long_runs else 0:,} "
+      f"env steps: " + ", ".join(f"{a} ({(long_ev.drop_duplicates('run_id')['arm'] == a).sum()})"
+                                for a in LONG_ARMS))  # fmt: skip
+display(long_ev.pivot_table(index="arm", columns="condition", values="success_rate",
+                            aggfunc=ci_cell).reindex(LONG_ARMS))  # fmt: skip
+
+# %%
+long_curves = curves_frame(root, long_runs)
+long_curves["arm"] = long_curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in long_runs})
+fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
+sns.lineplot(data=binned_curves(long_curves, bins=40, by=("arm",)), x="env_steps",
+             y="success_rate", hue="arm", hue_order=LONG_ARMS, palette="deep",
+             errorbar=("ci", 95), ax=ax)  # fmt: skip
+ax.axhline(random_rate, color="0.3", ls="--", lw=1, label="random policy")
+paper_steps = BUDGETS["paper"].train_env_steps(env.grid_size)
+ax.axvline(paper_steps, color="0.5", ls=":", lw=1.2, label="the paper budget ends")
+ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+ax.set_xlabel("environment steps")
+ax.set_ylabel("training success (sampled)")
+ax.set_title("Figure 3. The control at 12M steps", fontsize="medium")
+ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left")
+plt.show()
+
+# %%
+per_run = binned_curves(long_curves, bins=40, by=("arm",))
+take_off = (per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min()
+            .unstack("seed"))  # fmt: skip
+display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]))
+print("first 12M/40-step bin above 50% training success, per seed (no row: never)")
+
+# %% [markdown]
+# *Figure 3.* As Figure 2, for 12M steps; the dotted line marks where the paper budget's
+# 3M steps end. The table gives each seed's take-off: the first bin whose training success
+# passes 50%.
+#
+# ## 5. What the learned messages carry, and whether anyone listens
 #
 # The same two measures as for the announcer, on the seed-0 agent of each talking arm (the
-# one whose weights the results keep):
+# one whose weights the results keep), at both lengths:
 
 # %%
 rows = []
-for r in runs:
+for r in runs + long_runs:
     spec = r["spec"]
     if spec["seed"] != 0 or spec["model"] == "nocomm":
         continue
     agent, run_cfg = load_run(root / r["run_id"])
     tr = play_episodes(agent, run_cfg, budget.eval_episodes, seed=1, record=("sent",))
     bits = speaker_goal_information(tr)
-    rows.append({"arm": arm(spec), "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
+    rows.append({"arm": f"{arm(spec)}, {r['env_steps'] / 1e6:.0f}M steps",
+                 "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
                  "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10)})  # fmt: skip
-learned_bits = max((float(b) for row in rows for b in row["signalling bits (agent 0, 1)"].split(", ")),
+short = [row for row in rows if row["arm"].endswith(" 3M steps")]
+learned_bits = max((float(b) for row in short for b in row["signalling bits (agent 0, 1)"].split(", ")),
                    default=float("nan"))  # fmt: skip
-learned_listening = max((row["listening L1"] for row in rows), default=float("nan"))
+learned_listening = max((row["listening L1"] for row in short), default=float("nan"))
 rows.append({"arm": "scripted announcer",
              "signalling bits (agent 0, 1)": f"{announcer_bits[0]:.3f}, {announcer_bits[1]:.3f}",
              "listening L1": announcer_listening})  # fmt: skip
@@ -249,7 +313,7 @@ measures = pd.DataFrame(rows).set_index("arm")
 display(measures)
 
 # %% [markdown]
-# ## 5. The ingredients, trained live
+# ## 6. The ingredients, trained live
 #
 # The literature offers loss terms that help a protocol start. Each is a `Config` setting,
 # applied the same way to every model that talks (`a2c.ingredient_terms`):
@@ -290,29 +354,38 @@ print(f"trained {steps:,} env steps each; the random policy: {random_rate:.1%}")
 # ## What we found
 
 # %%
-plain = ev[ev["condition"] == "sampled / none"].groupby("arm")["success_rate"].mean()
-heard = ev[ev["condition"] == "greedy-actions / none"].groupby("arm")["success_rate"].mean()
+def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
+    """Mean success over seeds per arm under one evaluation condition."""
+    return frame[frame["condition"] == condition].groupby("arm")["success_rate"].mean()
+
+
+plain, shuffled = mean_success(ev, "sampled / none"), mean_success(ev, "sampled / shuffle")
 best = plain.idxmax()
-shuffled = ev[(ev["condition"] == "sampled / shuffle") & (ev["arm"] == best)]["success_rate"]
-silent = plain.get("No communication", float("nan"))
+long_plain, long_greedy = mean_success(long_ev, "sampled / none"), mean_success(long_ev, "greedy / none")
+long_shuffled = mean_success(long_ev, "sampled / shuffle")
+long_best = long_plain.idxmax()
+ldc = LDC_ARM
 display(Markdown(
     f"The measures can fail and do not: the scripted announcer succeeds in "
     f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "
     f"{control_table.loc['shuffle', 'success_rate']:.1%} when it hears another episode's "
-    f"messages (Section 2). Against that control, the best learned arm on the forced 6 x 6 "
-    f"grid after the paper budget's 3M steps is {best}, at {plain[best]:.1%} sampled success "
-    f"({shuffled.mean():.1%} with shuffled messages), beside {silent:.1%} for no "
-    f"communication and {random_rate:.1%} for the random policy; with greedy actions the arms "
-    f"reach {heard.min():.1%} to {heard.max():.1%}. The learned agents' messages carry at most "
-    f"{learned_bits:.3f} bits about the teammate's goal (the announcer's: "
-    f"{min(announcer_bits):.2f}) and move the receiver's actions by at most "
-    f"{learned_listening:.3f} in L1 (the announcer's: {announcer_listening:.2f}). The "
-    f"ingredients trained live in Section 5 reach "
-    f"{live['none'].min():.1%} to {live['none'].max():.1%} sampled success at this budget. "
-    f"What makes a protocol emerge here (longer training, a gentler one-way variant of the "
-    f"task, other ingredients) is the question this chapter leaves open; until it is answered, "
-    f"the book's findings that messages carry nothing are statements about these learners at "
-    f"these budgets, not about communication."
+    f"messages, its messages carry {min(announcer_bits):.2f} bits about the teammate's goal "
+    f"and move the receiver's actions by {announcer_listening:.2f} in L1 (Section 2). At the "
+    f"paper budget's 3M steps no learner talks: the best arm, {best}, succeeds in "
+    f"{plain[best]:.1%} of the episodes (sampled; {shuffled.get(best, float('nan')):.1%} with "
+    f"shuffled messages), beside {plain.get('No communication', float('nan')):.1%} for no "
+    f"communication and {random_rate:.1%} for the random policy, and the learned messages "
+    f"carry at most {learned_bits:.3f} bits and move actions by at most "
+    f"{learned_listening:.3f} (Sections 3 and 5). At 12M steps (Section 4) {long_best} "
+    f"reaches {long_plain[long_best]:.1%} sampled and {long_greedy[long_best]:.1%} greedy "
+    f"success, and {long_shuffled[long_best]:.1%} with another episode's messages: a protocol "
+    f"the ablation sees. {ldc}, whose discrete messages learn only through the policy "
+    f"gradient, reaches {long_plain.get(ldc, float('nan')):.1%} at 12M steps. The ingredients "
+    f"trained live in Section 6 reach {live['none'].min():.1%} to {live['none'].max():.1%} "
+    f"sampled success at this budget. So the task carries communication and a learner that "
+    f"passes gradients through the channel finds it, given four times the paper budget; the "
+    f"book's findings that messages carry nothing (chapters 03-06) are findings about the "
+    f"discrete, policy-gradient learners at their budgets."
 ))  # fmt: skip
 
 # %% [markdown]

@@ -225,6 +225,25 @@ def _control(budget: Budget, seeds: int) -> list[RunSpec]:
     ]  # fmt: skip
 
 
+#: The control again at the long runs' length (``Budget.long_env_steps``), on 6 x 6: at the
+#: paper budget's 3M steps even the DIAL reference has not taken off. The talking arms only
+#: (no-comm's random level is the 3M control's), plus DIAL without its channel noise
+#: (sigma = 0: soft bits sigmoid(l) while training, discrete ones evaluated). Intention
+#: Communication is not among these arms yet (a 12M-step run of it is about 20 CPU-minutes).
+CONTROL_LONG_ARMS = (
+    *(a for a in CONTROL_ARMS if a[0] == "ldc"),
+    ("ldc", (2, 8), (("channel", "dial"), ("channel_noise", 0.0))),
+)
+
+
+def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
+    return [
+        spec("control_long", model, CONTROL_SETTINGS[0], "rolling", seed,
+             budget.long_env_steps, space, settings=extra)
+        for model, space, extra in CONTROL_LONG_ARMS for seed in range(seeds)
+    ]  # fmt: skip
+
+
 # region: registry
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
@@ -251,6 +270,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                    tables=("timelimits",)),
         Experiment("control", "the positive control: forced communication, every model",
                    _control, CONTROL_CONDITIONS, tables=("control",)),
+        Experiment("control_long", "the positive control at the long runs' length (6 x 6)",
+                   _control_long, CONTROL_CONDITIONS, tables=("control_long",)),
     )
 }  # fmt: skip
 # endregion
