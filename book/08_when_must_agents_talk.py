@@ -278,7 +278,8 @@ per_run = binned_curves(long_curves, bins=40, by=("arm",))
 take_off = (per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min()
             .unstack("seed"))  # fmt: skip
 display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]))
-print("first 12M/40-step bin above 50% training success, per seed (no row: never)")
+print("take-off: the first of 40 equal env-step bins whose training success passes 50%, per "
+      "seed (an arm without a row never took off)")  # fmt: skip
 
 # %% [markdown]
 # *Figure 3.* As Figure 2, for 12M steps; the dotted line marks where the paper budget's
@@ -360,7 +361,7 @@ def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
 
 
 plain, shuffled = mean_success(ev, "sampled / none"), mean_success(ev, "sampled / shuffle")
-best = plain.idxmax()
+best = plain.drop(index="No communication", errors="ignore").idxmax()  # the best talker
 long_plain, long_greedy = mean_success(long_ev, "sampled / none"), mean_success(long_ev, "greedy / none")
 long_shuffled = mean_success(long_ev, "sampled / shuffle")
 long_best = long_plain.idxmax()
@@ -371,9 +372,9 @@ display(Markdown(
     f"{control_table.loc['shuffle', 'success_rate']:.1%} when it hears another episode's "
     f"messages, its messages carry {min(announcer_bits):.2f} bits about the teammate's goal "
     f"and move the receiver's actions by {announcer_listening:.2f} in L1 (Section 2). At the "
-    f"paper budget's 3M steps no learner talks: the best arm, {best}, succeeds in "
-    f"{plain[best]:.1%} of the episodes (sampled; {shuffled.get(best, float('nan')):.1%} with "
-    f"shuffled messages), beside {plain.get('No communication', float('nan')):.1%} for no "
+    f"paper budget's 3M steps no learner talks: the best talking arm, {best}, succeeds in "
+    f"{plain[best]:.1%} of the episodes (sampled; {shuffled[best]:.1%} with shuffled "
+    f"messages), beside {plain.get('No communication', float('nan')):.1%} for no "
     f"communication and {random_rate:.1%} for the random policy, and the learned messages "
     f"carry at most {learned_bits:.3f} bits and move actions by at most "
     f"{learned_listening:.3f} (Sections 3 and 5). At 12M steps (Section 4) {long_best} "
