@@ -219,19 +219,29 @@ plt.show()
 # dashed line is the random policy's level measured above.
 
 # %%
-curves = curves_frame(root, runs)
-curves["arm"] = curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in runs})
-binned = binned_curves(curves, bins=30, by=("arm",))
-fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
-sns.lineplot(data=binned, x="env_steps", y="success_rate", hue="arm", hue_order=ARMS,
-             palette="deep", errorbar=("ci", 95), ax=ax)  # fmt: skip
-ax.axhline(random_rate, color="0.3", ls="--", lw=1, label="random policy")
-ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-ax.set_xlabel("environment steps")
-ax.set_ylabel("training success (sampled)")
-ax.set_title("Figure 2. Learning curves on the forced 6 x 6 grid", fontsize="medium")
-ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left")
-plt.show()
+def plot_curves(found: list[dict], arms: list[str], title: str, bins: int) -> pd.DataFrame:
+    """Binned training success per arm (mean over seeds, 95% CI) with the random policy's
+    level and the end of the paper budget; returns the binned curves."""
+    curves = curves_frame(root, found)
+    curves["arm"] = curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in found})
+    binned = binned_curves(curves, bins=bins, by=("arm",))
+    _, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
+    sns.lineplot(data=binned, x="env_steps", y="success_rate", hue="arm", hue_order=arms,
+                 palette="deep", errorbar=("ci", 95), ax=ax)  # fmt: skip
+    ax.axhline(random_rate, color="0.3", ls="--", lw=1, label="random policy")
+    paper_steps = BUDGETS["paper"].train_env_steps(env.grid_size)
+    if binned["env_steps"].max() > paper_steps:
+        ax.axvline(paper_steps, color="0.5", ls=":", lw=1.2, label="the paper budget ends")
+    ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("training success (sampled)")
+    ax.set_title(title, fontsize="medium")
+    ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left")
+    plt.show()
+    return binned
+
+
+_ = plot_curves(runs, ARMS, "Figure 2. Learning curves on the forced 6 x 6 grid", bins=30)
 
 # %% [markdown]
 # *Figure 2.* Training success per environment-step bin, mean over seeds (band: 95% CI).
@@ -257,29 +267,14 @@ display(long_ev.pivot_table(index="arm", columns="condition", values="success_ra
                             aggfunc=ci_cell).reindex(LONG_ARMS))  # fmt: skip
 
 # %%
-long_curves = curves_frame(root, long_runs)
-long_curves["arm"] = long_curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in long_runs})
-fig, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
-sns.lineplot(data=binned_curves(long_curves, bins=40, by=("arm",)), x="env_steps",
-             y="success_rate", hue="arm", hue_order=LONG_ARMS, palette="deep",
-             errorbar=("ci", 95), ax=ax)  # fmt: skip
-ax.axhline(random_rate, color="0.3", ls="--", lw=1, label="random policy")
-paper_steps = BUDGETS["paper"].train_env_steps(env.grid_size)
-ax.axvline(paper_steps, color="0.5", ls=":", lw=1.2, label="the paper budget ends")
-ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-ax.set_xlabel("environment steps")
-ax.set_ylabel("training success (sampled)")
-ax.set_title("Figure 3. The control at 12M steps", fontsize="medium")
-ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left")
-plt.show()
+per_run = plot_curves(long_runs, LONG_ARMS, "Figure 3. The control at 12M steps", bins=40)
 
 # %%
-per_run = binned_curves(long_curves, bins=40, by=("arm",))
 take_off = (per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min()
-            .unstack("seed"))  # fmt: skip
+            .unstack("seed") / 1e6).round(2)  # fmt: skip
 display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]))
-print("take-off: the first of 40 equal env-step bins whose training success passes 50%, per "
-      "seed (an arm without a row never took off)")  # fmt: skip
+print("take-off, in millions of env steps: the first of 40 equal env-step bins whose training "
+      "success passes 50%, per seed (an arm without a row never took off)")  # fmt: skip
 
 # %% [markdown]
 # *Figure 3.* As Figure 2, for 12M steps; the dotted line marks where the paper budget's
