@@ -484,10 +484,10 @@ def test_an_ingredient_on_a_silent_model_is_an_error(name):
 
 
 # ---------------------------------------------------------------------------- DIAL's channel
-def _dial_runner(channel: str):
-    cfg = Config(model="ldc", grid_size=4, max_cycles=8, frames=2, hidden=16, message_count=3,
-                 scheme="rolling", num_envs=6, rollout_steps=6, channel=channel,
-                 message_coef=0.0, entropy_coef=0.0)  # fmt: skip
+def _dial_runner(channel: str, model: str = "ldc", **extra):
+    cfg = Config(model=model, grid_size=4, max_cycles=8, frames=2, hidden=16, message_count=3,
+                 message_range=2, scheme="rolling", num_envs=6, rollout_steps=6,
+                 channel=channel, message_coef=0.0, entropy_coef=0.0, **extra)  # fmt: skip
     torch.manual_seed(0)
     from plancomm.rollout import Runner
 
@@ -530,6 +530,73 @@ def test_dial_evaluates_with_discrete_bits_and_needs_ldc_rolling():
     cfg, runner = _dial_runner("dial")
     trace = play_episodes(runner.agent, cfg, 8, record=("sent",))
     assert set(trace.sent.ravel().tolist()) <= {0, 1}
-    for bad in ({"model": "ic"}, {"scheme": "episode"}, {"message_range": 3}):
+    for bad in ({"model": "nocomm", "message_range": None}, {"scheme": "episode"},
+                {"message_range": 3}):  # fmt: skip
         with pytest.raises(ValueError, match="channel='dial'"):
-            Config(**({"model": "ldc", "scheme": "rolling", "channel": "dial"} | bad))
+            Config(**({"model": "ldc", "scheme": "rolling", "channel": "dial",
+                       "message_range": 2} | bad))  # fmt: skip
+
+
+def _speaker_grad(agent) -> float:
+    head = agent.speaker.weight if hasattr(agent, "speaker") else agent.mgn.heads.weight
+    return float(head.grad.abs().sum())
+
+
+@pytest.mark.parametrize("model", ["ldc", "ic"])
+@pytest.mark.parametrize("channel", ["dial", "straight-through"])
+def test_gradient_channels_train_every_speaker_through_its_receiver(model, channel):
+    cfg, runner = _dial_runner(channel, model)
+    batch = collect_rollout(runner)
+    assert batch.steps.received.is_floating_point()
+    loss, parts, _ = a2c_loss(runner.agent, batch, cfg)
+    assert "message_loss" not in parts
+    runner.agent.zero_grad()
+    loss.backward()
+    assert _speaker_grad(runner.agent) > 0  # the receiver's loss reached the sender's head
+    cfg, runner = _dial_runner("discrete", model)  # no channel, no message term: nothing
+    loss, _, _ = a2c_loss(runner.agent, collect_rollout(runner), cfg)
+    runner.agent.zero_grad()
+    loss.backward()
+    assert _speaker_grad(runner.agent) == 0
+
+
+def test_the_straight_through_channel_sends_the_policys_own_discrete_bits():
+    from plancomm.rollout import straight_through_bits
+
+    _, runner = _dial_runner("straight-through")
+    received = collect_rollout(runner).steps.received
+    assert set(received.unique().tolist()) <= {-1.0, 0.0, 1.0}  # silence, 0 or 1: no soft bits
+    logits = torch.stack((torch.zeros(20000), torch.full((20000,), 1.2)), -1).requires_grad_()
+    gen = torch.Generator().manual_seed(0)
+    noise, bits = straight_through_bits(logits.view(20000, 1, 1, 2), gen)
+    assert abs(float(bits.mean()) - float(torch.sigmoid(torch.tensor(1.2)))) < 0.01
+    bits.sum().backward()  # the gradient of sigmoid(l + n): positive on l's logit
+    assert float(logits.grad[:, 1].min()) > 0 and float(logits.grad[:, 0].max()) < 0
+    _, again = straight_through_bits(logits.view(20000, 1, 1, 2), noise=noise)
+    torch.testing.assert_close(again, bits)  # the update replays the same bits
+
+
+def test_intention_embeds_float_bits_as_a_mix_of_its_two_symbols():
+    from plancomm.agents.intention import Encoder
+
+    enc = Encoder(obs_in=4, n_comp=3, n_sym=2, hidden=8)
+    bits = torch.tensor([[[0.0, 1.0, 0.25]], [[1.0, -1.0, 0.5]]])  # (2 agents, N=1, 3 tokens)
+    out = enc.embed(bits).view(2, 1, 3, -1)
+    e = enc.embedding.detach()
+    torch.testing.assert_close(out[0, 0, 0], e[0, 0])
+    torch.testing.assert_close(out[0, 0, 1], e[0, 1])
+    torch.testing.assert_close(out[0, 0, 2], 0.75 * e[0, 0] + 0.25 * e[0, 1])
+    torch.testing.assert_close(out[1, 0, 1], torch.zeros_like(e[1, 0]))  # silence: zero input
+    symbols = enc.embed(bits.round().clamp_min(-1).long()).view(2, 1, 3, -1)
+    torch.testing.assert_close(symbols[0, 0, :2], out[0, 0, :2])  # 0/1 floats: the symbols
+
+
+def test_gradient_channels_refuse_the_discrete_channels_terms_and_a_stray_noise():
+    base = {"model": "ic", "scheme": "rolling", "message_range": 2}
+    with pytest.raises(ValueError, match=r"signalling_coef=0\.1 is a term of the discrete"):
+        Config(**base, channel="straight-through", signalling_coef=0.1)
+    with pytest.raises(ValueError, match=r"channel_noise=0\.0 is the noise of DIAL"):
+        Config(**base, channel="straight-through", channel_noise=0.0)
+    with pytest.raises(ValueError, match=r"channel_noise=1\.0 is the noise of DIAL"):
+        Config(model="ldc", channel_noise=1.0)
+    assert Config(**base, channel="dial", channel_noise=0.0).channel_noise == 0.0

@@ -38,3 +38,25 @@ def test_a_changed_chapter_or_module_makes_its_notebook_stale(tmp_path):
     module = package / "names.py"
     module.write_text(module.read_text() + "\n# a comment is a change too\n")
     assert len(stale_chapters(book, package)) == 1
+
+
+def test_stored_progress_bars_keep_their_last_state_only():
+    import nbformat
+
+    from plancomm.book import clean_outputs, terminal_text
+
+    assert terminal_text("\rrun:  10%|#\rrun: 100%|##########|\n") == "run: 100%|##########|\n"
+    assert terminal_text("\rbar 5%\r      \r\x1b[A") == ""  # a cleared bar leaves nothing
+    assert terminal_text("a long line\rshort") == "shortg line"  # overwritten from the left
+    cell = nbformat.v4.new_code_cell("x")
+    cell.outputs = [
+        nbformat.v4.new_output("stream", name="stderr", text="\rtrain: 0%"),
+        nbformat.v4.new_output("stream", name="stderr", text="\rtrain: 50%"),
+        nbformat.v4.new_output("stream", name="stderr", text="\rtrain: 100%\n"),
+        nbformat.v4.new_output("stream", name="stdout", text="success 91.7%\n"),
+        nbformat.v4.new_output("stream", name="stderr", text="\rleft: 3%\r        \r"),
+    ]
+    nb = nbformat.v4.new_notebook(cells=[cell])
+    assert clean_outputs(nb) == 3
+    assert [(o["name"], o["text"]) for o in nb.cells[0].outputs] == [
+        ("stderr", "train: 100%\n"), ("stdout", "success 91.7%\n")]

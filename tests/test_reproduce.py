@@ -198,3 +198,59 @@ def test_checkpoints_are_kept_for_seed_0_only(tmp_path):
     stale.write_bytes(b"old weights")
     assert prune_checkpoints(tmp_path, specs) == 1 and not stale.exists()
     assert len(list(tmp_path.glob("baseline/*/seed0/checkpoint.pt"))) == 4
+
+
+# ---------------------------------------------------------------------------- Ray executor
+def _run_ray(out: Path) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONHASHSEED="0", RAY_USAGE_STATS_ENABLED="0")
+    return subprocess.Popen(
+        [sys.executable, "-m", "plancomm", *ARGS, "--executor", "ray", "--jobs", "2", "--out",
+         str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True,
+        start_new_session=True,  # its own process group: a kill takes Ray's processes too
+    )  # fmt: skip
+
+
+def _per_run(out: Path) -> dict:
+    """Every run's evaluations, keyed by run id (what must not depend on the executor)."""
+    return {p.parent.relative_to(out).as_posix(): json.loads(p.read_text())["evaluations"]
+            for p in _finished(out)}  # fmt: skip
+
+
+def test_ray_executor_matches_jobs_and_resumes_after_a_kill(tmp_path, reference):
+    pytest.importorskip("ray")
+    jobs = tmp_path / "jobs1"
+    assert main([*ARGS, "--jobs", "1", "--out", str(jobs)]) == 0
+    out = tmp_path / "ray"
+    proc = _run_ray(out)
+    deadline = time.monotonic() + 300
+    while not _finished(out) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the driver and the Ray it started
+    proc.wait()
+    done = _finished(out)
+    assert 1 <= len(done) < 4, "the kill should land mid-way"
+    stamps = {p: p.stat().st_mtime_ns for p in done}
+    proc = _run_ray(out)
+    _, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err
+    for p, stamp in stamps.items():  # finished runs were kept, not redone
+        assert p.stat().st_mtime_ns == stamp
+    assert not list(out.glob("table4/*/.seed*")), "no temporary folder is left behind"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["compute"]["executor"] == "ray"
+    assert _without_compute(summary) == _without_compute(reference)
+    assert _per_run(out) == _per_run(jobs)  # run for run, the same evaluations as --jobs 1
+
+
+def test_executor_and_device_errors_are_one_line_and_status_2(tmp_path, capsys):
+    import torch
+
+    cases = [([*ARGS, "--address", "ray://x:1"], "needs executor 'ray'")]
+    if not torch.cuda.is_available():
+        cases.append(([*ARGS, "--device", "cuda"], "needs CUDA"))
+    cases.append(([*ARGS, "--device", "tpu"], "device must be 'cpu', 'cuda' or 'cuda:N'"))
+    for argv, message in cases:
+        assert main([*argv, "--out", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and len(err.splitlines()) == 1
+        assert not (tmp_path / "x" / "table4").exists()  # refused before any training

@@ -85,3 +85,44 @@ def test_every_torch_load_passes_weights_only_true():
     assert calls, "expected at least the torch.load of load_run"
     assert all(ok for _, ok in calls), calls
 
+
+
+def _curve(updates: int) -> list[dict]:
+    rows, episodes = [], 0
+    for u in range(1, updates + 1):
+        finished = u % 3  # 0, 1 or 2 episodes end in an update
+        episodes += finished
+        rows.append({"update": u, "env_steps": 64 * u, "episodes": episodes,
+                     "success_rate": float(u > updates // 2) if finished else float("nan"),
+                     "lr": 1e-3, "wall_s": 0.01 * u, "loss": float(u)})  # fmt: skip
+    return rows
+
+
+def test_compact_metrics_keeps_a_fixed_number_of_rows_that_add_up():
+    from plancomm.runio import compact_metrics
+
+    short = _curve(50)
+    assert [r["updates"] for r in compact_metrics(short, 400)] == [1] * 50  # kept as they are
+    long = _curve(10_000)
+    rows = compact_metrics(long, 400)
+    assert len(rows) == 400 and sum(r["updates"] for r in rows) == 10_000
+    assert rows[-1]["env_steps"] == long[-1]["env_steps"]  # where the run ended
+    assert rows[-1]["episodes"] == long[-1]["episodes"]  # cumulative columns: the last value
+    assert rows[0]["loss"] == pytest.approx(sum(r["loss"] for r in long[:25]) / 25)  # a mean
+    assert rows[0]["success_rate"] == 0.0 and rows[-1]["success_rate"] == 1.0
+    # per-episode columns weigh each update by the episodes it finished: 1 failure + 3
+    # successes is 75%, not the 50% of the two updates' plain mean
+    two = [{"update": 1, "env_steps": 10, "episodes": 1, "success_rate": 0.0, "lr": 1.0},
+           {"update": 2, "env_steps": 20, "episodes": 4, "success_rate": 1.0, "lr": 1.0}]
+    assert compact_metrics(two, 1)[0]["success_rate"] == pytest.approx(0.75)
+    with pytest.raises(ValueError, match="rows must be >= 1, got 0"):
+        compact_metrics(long, 0)
+
+
+def test_a_long_runs_metrics_csv_is_compact_and_reads_back(tmp_path):
+    from plancomm.runio import METRICS_ROWS, metrics_csv, read_metrics
+
+    path = tmp_path / "metrics.csv"
+    path.write_text(metrics_csv(_curve(5 * METRICS_ROWS)))
+    df = read_metrics(path, final_env_steps=64 * 5 * METRICS_ROWS)
+    assert len(df) == METRICS_ROWS and int(df["updates"].sum()) == 5 * METRICS_ROWS

@@ -28,6 +28,7 @@ explain a return that drops to nothing at an invisible deadline.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -35,9 +36,9 @@ import torch
 from torch import nn
 
 from .agents.common import TeamAgent, log_prob_entropy
-from .config import Config, make_agent, seed_everything
+from .config import GRADIENT_CHANNELS, Config, check_device, make_agent, seed_everything
 from .names import SILENCE
-from .rollout import Runner, Transition, dial_bits, stack_transitions
+from .rollout import Runner, Transition, channel_bits, stack_transitions
 
 
 # region: linear-lr
@@ -172,7 +173,7 @@ def collect_rollout(runner: Runner) -> Batch:
 def a2c_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, torch.Tensor], int]:
     """The terms of the A2C loss of one batch, as tensors that keep their gradients (the
     actor, critic, entropy and, for agents that talk, message terms), and the entries used."""
-    if cfg.channel == "dial":
+    if cfg.channel in GRADIENT_CHANNELS:
         return dial_terms(agent, batch, cfg)
     idx = batch.valid.reshape(-1).nonzero().squeeze(1)
 
@@ -205,16 +206,17 @@ def a2c_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, to
 
 # region: dial
 def dial_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, torch.Tensor], int]:
-    """DIAL's update (the differentiable-channel reference): the rollout is replayed step by
-    step, each agent hearing the soft bits its teammate's network sends *now*, so the
+    """DIAL's update (the differentiable-channel reference; the straight-through channel's
+    too): the rollout is replayed step by step, each agent hearing the bits its teammate's
+    network sends *now* (the stored channel noise and imagined actions replayed), so the
     receiver's actor and critic losses reach the sender through the channel (back-propagation
     through the rollout's T steps; the message has no policy-gradient term of its own)."""
     s = batch.steps
     heard = s.received[0]  # what the first step heard: sent in the previous rollout (fixed)
     logits, values = [], []
     for t in range(s.reward.shape[0]):
-        out = agent(s.stack[t], heard)
-        _, sent = dial_bits(out.message_logits, cfg.channel_noise, noise=s.messages[t])
+        out = agent(s.stack[t], heard, replay=None if s.replay is None else s.replay[t])
+        _, sent = channel_bits(out.message_logits, cfg, noise=s.messages[t])
         heard = torch.where(s.done[t].view(-1, 1, 1), SILENCE, sent.flip(1))  # a new episode
         logits.append(out.action_logits)
         values.append(out.value)
@@ -318,13 +320,18 @@ class _EpisodeTally:
         return cat(succ), cat(rets), cat(lens)
 
 
-def train(cfg: Config, progress: bool = True, agent: TeamAgent | None = None) -> TrainResult:
+def train(
+    cfg: Config, progress: bool = True, agent: TeamAgent | None = None,
+    on_update: Callable[[dict, TeamAgent], bool] | None = None,
+) -> TrainResult:
     """Train ``cfg.model`` with A2C for ``cfg.total_env_steps`` environment steps (or train a
-    given ``agent``, e.g. a modified network for an experiment)."""
+    given ``agent``, e.g. a modified network for an experiment). ``on_update(row, agent)``,
+    if given, sees each update's metrics row and stops training early by returning True."""
     from tqdm import tqdm  # text bars: no widget state saved into the notebooks
 
+    device = check_device(cfg.device)
     seed_everything(cfg.seed)
-    agent = (make_agent(cfg) if agent is None else agent).to(cfg.device)
+    agent = (make_agent(cfg) if agent is None else agent).to(device)
     # region: train-optimizer
     optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
     # endregion
@@ -373,5 +380,7 @@ def train(cfg: Config, progress: bool = True, agent: TeamAgent | None = None) ->
         bar.update(new_steps)
         if len(metrics) % 20 == 0:
             bar.set_postfix(success=f"{row['success_rate']:.2f}")
+        if on_update is not None and on_update(row, agent):
+            break
     bar.close()
     return TrainResult(agent, metrics, cfg, time.perf_counter() - start)

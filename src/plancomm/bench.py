@@ -51,17 +51,19 @@ def bench_pettingzoo(config: GridConfig, seconds: float, seed: int = 0) -> float
     return _timed(chunk, seconds)
 
 
-def bench_batched(config: GridConfig, num_envs: int, seconds: float, seed: int = 0) -> float:
+def bench_batched(
+    config: GridConfig, num_envs: int, seconds: float, seed: int = 0, device: str = "cpu"
+) -> float:
     """Env-steps per second of the batched core: random actions, auto-reset, observations."""
-    core = GridCore(config, num_envs=num_envs, seed=seed)
+    core = GridCore(config, num_envs=num_envs, seed=seed, device=device)
     core.reset()
-    gen = torch.Generator().manual_seed(seed)
+    gen = torch.Generator(device=device).manual_seed(seed)
     steps = max(1, 16384 // num_envs)
 
     @torch.inference_mode()
     def chunk() -> int:
         for _ in range(steps):
-            actions = torch.randint(0, NUM_ACTIONS, (num_envs, 2), generator=gen)
+            actions = torch.randint(0, NUM_ACTIONS, (num_envs, 2), generator=gen, device=device)
             core.step_autoreset(actions)
         return steps * num_envs
 
@@ -69,17 +71,20 @@ def bench_batched(config: GridConfig, num_envs: int, seconds: float, seed: int =
 
 
 def run_benchmarks(
-    config: GridConfig, seconds: float = 1.5, batch_sizes: tuple[int, ...] = BATCH_SIZES
+    config: GridConfig, seconds: float = 1.5, batch_sizes: tuple[int, ...] = BATCH_SIZES,
+    device: str = "cpu",
 ) -> dict:
-    """All environment benchmarks, measured in one run, with the machine they ran on."""
+    """All environment benchmarks, measured in one run, with the machine they ran on. The
+    batched core and trainer run on ``device``; the PettingZoo loop is a CPU loop by nature."""
     torch.set_num_threads(1)
     loop = bench_train_loop(config, seconds)
-    batched = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH)
-    batched_ic = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH, model="ic")
+    batched = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH, device=device)
+    batched_ic = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH, model="ic",
+                                     device=device)  # fmt: skip
     return {
         "env_pettingzoo_steps_per_s": round(bench_pettingzoo(config, seconds)),
         "env_batched_steps_per_s": {
-            str(b): round(bench_batched(config, b, seconds)) for b in batch_sizes
+            str(b): round(bench_batched(config, b, seconds, device=device)) for b in batch_sizes
         },
         # Agent-steps: one agent acting once; a joint env step is two agent-steps.
         "train_loop_agent_steps_per_s": round(2 * loop),
@@ -94,6 +99,7 @@ def run_benchmarks(
             "obs_encoding": config.obs_encoding,
         },
         "seconds_per_measurement": seconds,
+        "device": device,
         "cpu_count": os.cpu_count(),
         "torch_threads": torch.get_num_threads(),
         "torch_version": torch.__version__,
@@ -130,10 +136,11 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _train_config(config: GridConfig, num_envs: int, model: str = "ldc"):
+def _train_config(config: GridConfig, num_envs: int, model: str = "ldc", device: str = "cpu"):
     from .config import Config
 
-    return Config(**dataclasses.asdict(config), model=model, scheme="episode", num_envs=num_envs)
+    return Config(**dataclasses.asdict(config), model=model, scheme="episode", num_envs=num_envs,
+                  device=device)  # fmt: skip
 
 
 def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float:
@@ -190,7 +197,8 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
 
 
 def bench_train_batched(
-    config: GridConfig, seconds: float, num_envs: int = 4096, seed: int = 0, model: str = "ldc"
+    config: GridConfig, seconds: float, num_envs: int = 4096, seed: int = 0, model: str = "ldc",
+    device: str = "cpu",
 ) -> float:
     """Env-steps per second of the same agent and update on the batched core: ``num_envs``
     episodes in lockstep per update (the ``episode`` scheme), updates included. ``model``
@@ -199,9 +207,9 @@ def bench_train_batched(
     from .config import make_agent
     from .rollout import Runner
 
-    cfg = _train_config(config, num_envs, model)
+    cfg = _train_config(config, num_envs, model, device)
     torch.manual_seed(seed)
-    agent = make_agent(cfg)
+    agent = make_agent(cfg).to(device)
     opt = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
     runner = Runner(agent, cfg, num_envs, seed=seed)
 
@@ -214,3 +222,107 @@ def bench_train_batched(
         return int(batch.valid.sum())
 
     return _timed(one_update, seconds, warmup=1)
+
+
+# region: solve
+#: Time to solve, the headline benchmark: each model on the task where the book's learner can
+#: solve it (no-comm on Table 5's 10 x 10 vision 2 grid; the talking models on the forced-
+#: communication control, with the 8-bit channel that made communication emerge there), all
+#: under the corrected (rolling) learner.
+SOLVE_TASKS: dict[str, tuple[str, dict]] = {
+    "nocomm": ("10x10 PO vision 2", {}),
+    "ldc": ("6x6 FO forced", {"message_range": 2, "message_count": 8, "channel": "dial",
+                              "channel_noise": 0.0}),
+    "ic": ("6x6 FO forced", {"message_range": 2, "message_count": 8, "channel": "dial",
+                             "channel_noise": 0.0}),
+}  # fmt: skip
+SOLVE_TARGET = 0.95
+"""Greedy success (greedy actions and messages) that counts as solved."""
+SOLVE_EVAL_EPISODES = 1000
+
+
+def time_to_solve(
+    model: str, cap_env_steps: int, interval: int = 100_000, episodes: int = SOLVE_EVAL_EPISODES,
+    seed: int = 0, device: str = "cpu", progress: bool = True,
+) -> dict:
+    """Train ``model`` on its :data:`SOLVE_TASKS` task, evaluating greedy success on
+    ``episodes`` episodes every ``interval`` env steps, until it first reaches
+    :data:`SOLVE_TARGET` or ``cap_env_steps``. ``solve_wall_s`` is training time only (the
+    evaluations are timed apart); both solve keys are None where the cap came first."""
+    from .a2c import train
+    from .config import Config
+    from .experiments import SETTINGS
+    from .rollout import evaluate
+
+    if model not in SOLVE_TASKS:
+        raise ValueError(f"model must be one of {', '.join(SOLVE_TASKS)}, got {model!r}")
+    for name, value in (("cap_env_steps", cap_env_steps), ("interval", interval),
+                        ("episodes", episodes)):  # fmt: skip
+        if value < 1:
+            raise ValueError(f"{name} must be >= 1, got {value!r}")
+    setting, extra = SOLVE_TASKS[model]
+    cfg = Config(model=model, scheme="rolling", total_env_steps=cap_env_steps, seed=seed,
+                 device=device, **SETTINGS[setting], **extra)  # fmt: skip
+    curve: list[tuple[int, float]] = []
+    state = {"next": interval, "eval_s": 0.0, "solved": None}
+
+    def check(row: dict, agent) -> bool:
+        if row["env_steps"] < state["next"] and row["env_steps"] < cap_env_steps:
+            return False
+        state["next"] += interval
+        trained_s = row["wall_s"] - state["eval_s"]  # the row's clock ran through past evals
+        start = time.perf_counter()
+        success = evaluate(agent, cfg, episodes, greedy=True)["success_rate"]
+        state["eval_s"] += time.perf_counter() - start
+        curve.append((int(row["env_steps"]), float(success)))
+        if success >= SOLVE_TARGET:
+            state["solved"] = (int(row["env_steps"]), trained_s)
+            return True
+        return False
+
+    train(cfg, progress=progress, on_update=check)
+    steps, wall = state["solved"] or (None, None)
+    return {
+        "model": model, "setting": setting, "settings": extra, "target": SOLVE_TARGET,
+        "solve_env_steps": steps, "solve_wall_s": None if wall is None else round(wall, 3),
+        "cap_env_steps": cap_env_steps, "interval": interval, "eval_episodes": episodes,
+        "eval_wall_s": round(state["eval_s"], 1),
+        "best_greedy_success": max((s for _, s in curve), default=None), "curve": curve,
+    }
+
+
+def run_solve(
+    models: tuple[str, ...], cap_env_steps: int, interval: int = 100_000, seed: int = 0,
+    device: str = "cpu",
+) -> dict:
+    """:func:`time_to_solve` for each of ``models``, with the machine it ran on; the JSON
+    line of ``bench --solve`` (keys ``solve_env_steps`` and ``solve_wall_s`` per model)."""
+    torch.set_num_threads(1)
+    runs = {m: time_to_solve(m, cap_env_steps, interval, seed=seed, device=device)
+            for m in models}  # fmt: skip
+    return {
+        "solve_env_steps": {m: r["solve_env_steps"] for m, r in runs.items()},
+        "solve_wall_s": {m: r["solve_wall_s"] for m, r in runs.items()},
+        "solve": runs, "device": device, "cpu_count": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(), "torch_version": torch.__version__,
+        "machine": platform.machine(), "python": platform.python_version(),
+    }
+
+
+def format_solve(result: dict) -> str:
+    """``bench --solve``'s table: one line per model."""
+    lines = [f"time to {SOLVE_TARGET:.0%} greedy success ({result['device']}, "
+             f"{result['cpu_count']} cores, {result['torch_threads']} torch thread)"]  # fmt: skip
+    for model, r in result["solve"].items():
+        where = f"{model:>6} on {r['setting']:<18}"
+        if r["solve_env_steps"] is None:
+            best = r["best_greedy_success"]
+            lines.append(f"{where} not solved within {r['cap_env_steps']:,} env steps (best "
+                         f"greedy success {best:.1%})")  # fmt: skip
+        else:
+            lines.append(f"{where} {r['solve_env_steps']:>10,} env steps, "
+                         f"{r['solve_wall_s']:7.1f} s of training")  # fmt: skip
+    return "\n".join(lines)
+
+
+# endregion

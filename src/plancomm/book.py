@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import time
 from pathlib import Path
 
@@ -56,6 +57,54 @@ def stale_chapters(book_dir: Path | None = None, package_dir: Path | None = None
     return problems
 
 
+#: Terminal control sequences (cursor moves, line clears) that progress bars write.
+_ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
+
+
+def terminal_text(text: str) -> str:
+    """What a terminal would show for ``text``: each carriage return overwrites its line from
+    the left, control sequences are dropped, and lines left blank (a cleared progress bar)
+    vanish. A progress bar's hundreds of refreshes become its last state."""
+    lines = []
+    for raw in _ANSI.sub("", text).split("\n"):
+        shown = ""
+        for part in raw.split("\r"):
+            shown = part + shown[len(part):]
+        if shown.strip():
+            lines.append(shown.rstrip())
+    end = "\n" if text.endswith("\n") and lines else ""
+    return "\n".join(lines) + end
+
+
+def clean_outputs(notebook) -> int:
+    """Merge each cell's consecutive stream outputs of one kind and render them as a terminal
+    would (:func:`terminal_text`), dropping those that end up empty; returns how many outputs
+    were removed. Stored notebooks then hold each progress bar once, not every refresh."""
+    removed = 0
+    for cell in notebook.cells:
+        outputs = cell.get("outputs")
+        if not outputs:
+            continue
+        merged: list = []
+        for out in outputs:
+            last = merged[-1] if merged else None
+            if (out.get("output_type") == "stream" and last is not None
+                    and last.get("output_type") == "stream" and last["name"] == out["name"]):
+                last["text"] = last["text"] + out["text"]
+            else:
+                merged.append(out)
+        kept = []
+        for out in merged:
+            if out.get("output_type") == "stream":
+                out["text"] = terminal_text(out["text"])
+                if not out["text"]:
+                    continue
+            kept.append(out)
+        removed += len(outputs) - len(kept)
+        cell["outputs"] = kept
+    return removed
+
+
 def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
     """Execute one chapter at ``budget`` in its own folder and write ``source.ipynb`` with the
     outputs, keeping the jupytext pairing. Returns the wall-clock seconds it took."""
@@ -82,6 +131,7 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
             os.environ.pop(ENV_VAR, None)
         else:
             os.environ[ENV_VAR] = previous
+    clean_outputs(notebook)
     notebook.metadata["plancomm"] = {"source_digest": source_digest(source), "budget": budget}
     jupytext.write(notebook, source.with_suffix(".ipynb"))
     return time.perf_counter() - start

@@ -32,6 +32,13 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
+def _positive_int(text: str) -> int:
+    value = int(float(text)) if text.replace("e", "", 1).isdigit() else int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an int >= 1, got {text}")
+    return value
+
+
 def _positive_float(text: str) -> float:
     value = float(text)
     if not 0 < value < float("inf"):
@@ -107,6 +114,17 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         help="seconds per measurement (default: the budget's bench_seconds)",
     )  # fmt: skip
     bench.add_argument("--budget", default=None, help="smoke, quick or paper")
+    bench.add_argument("--device", default="cpu", help="cpu or cuda[:N] (default cpu)")
+    bench.add_argument(
+        "--solve", action="store_true",
+        help="instead: time to 95%% greedy success of each model on the task it can solve",
+    )  # fmt: skip
+    bench.add_argument("--solve-models", default="nocomm,ldc,ic",
+                       help="comma-separated models for --solve (default nocomm,ldc,ic)")
+    bench.add_argument("--solve-cap", type=_positive_int, default=12_000_000,
+                       help="env steps after which --solve gives up (default 12M)")
+    bench.add_argument("--solve-interval", type=_positive_int, default=100_000,
+                       help="env steps between --solve's greedy evaluations (default 100k)")
 
     demo = sub.add_parser("demo", help="play and print one episode")
     add_dataclass_arguments(demo, GridConfig, board)
@@ -129,6 +147,7 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, default=1000)
     evaluate.add_argument("--ablate", choices=ABLATIONS, default="none")
     evaluate.add_argument("--seed", type=_non_negative_int, default=EVAL_SEED)
+    evaluate.add_argument("--device", default="cpu", help="cpu or cuda[:N] (default cpu)")
 
     repro = sub.add_parser("reproduce", help="run the paper's experiments, resumably")
     repro.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
@@ -140,6 +159,15 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
     repro.add_argument("--out", default=None, help="results folder (default runs/<budget>)")
+    repro.add_argument("--device", default="cpu",
+                       help="cpu or cuda[:N] for every run (default cpu)")  # fmt: skip
+    repro.add_argument(
+        "--executor", choices=("jobs", "ray"), default="jobs",
+        help="jobs: --jobs local processes (default); ray: Ray tasks (pip install -e '.[ray]')",
+    )  # fmt: skip
+    repro.add_argument("--address", default=None,
+                       help="with --executor ray: the Ray cluster's address (default: start "
+                       "a local Ray of --jobs CPUs)")  # fmt: skip
     repro.add_argument(
         "--wait", action="store_true",
         help="if another reproduce holds --out, wait for it instead of exiting",
@@ -237,13 +265,16 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _evaluate(args: argparse.Namespace) -> None:
+    from .config import check_device
     from .names import EVAL_MODE_FLAGS, EVAL_MODES
     from .rollout import evaluate
     from .runio import load_run
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    device = check_device(args.device)
     agent, cfg = load_run(args.run)
+    agent, cfg = agent.to(device), dataclasses.replace(cfg, device=args.device)
     modes = EVAL_MODES if agent.talks else ("sampled", "greedy")  # a silent team: two modes
     out = {}
     for mode in modes:
@@ -269,7 +300,8 @@ def _reproduce(args: argparse.Namespace) -> None:
 
         readme = repo_root() / "README.md"
     report = reproduce(args.budget, names, args.seeds, args.jobs, args.out, readme,
-                       wait=args.wait)  # fmt: skip
+                       wait=args.wait, executor=args.executor, address=args.address,
+                       device=args.device)  # fmt: skip
     c = report["compute"]
     print(f"{c['runs']} runs in {args.out or 'runs/' + report['budget']} "
           f"({c['this_call_wall_s']:.0f} s this call; redone: {c['damaged_runs_redone']} "
@@ -283,13 +315,26 @@ def _reproduce(args: argparse.Namespace) -> None:
 
 
 def _bench(args: argparse.Namespace) -> None:
-    from .bench import format_table, run_benchmarks
+    from .bench import SOLVE_TASKS, format_solve, format_table, run_benchmarks, run_solve
     from .budgets import get_budget
+    from .config import check_device
     from .env.core import GridConfig
 
+    check_device(args.device)
+    if args.solve:
+        models = tuple(m.strip() for m in args.solve_models.split(",") if m.strip())
+        unknown = [m for m in models if m not in SOLVE_TASKS]
+        if unknown or not models:
+            raise ValueError(f"--solve-models names {unknown or 'no model'}: known are "
+                             f"{', '.join(SOLVE_TASKS)}")  # fmt: skip
+        result = run_solve(models, args.solve_cap, args.solve_interval, device=args.device)
+        print(format_solve(result))
+        if args.json:
+            print(json.dumps(result))
+        return
     config = GridConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(GridConfig)})
     seconds = args.seconds if args.seconds is not None else get_budget(args.budget).bench_seconds
-    result = run_benchmarks(config, seconds=seconds)
+    result = run_benchmarks(config, seconds=seconds, device=args.device)
     print(format_table(result))
     if args.json:
         print(json.dumps(result))

@@ -44,8 +44,13 @@ LR_SCHEDULES = ("linear", "constant")
 #: How messages travel while training: ``discrete`` symbols learned by the policy-gradient
 #: message term (the paper's); ``dial``, DIAL's differentiable channel (Foerster et al. 2016):
 #: each bit is sent as sigmoid(l + noise) and the receiver's loss trains the sender through it;
-#: evaluation always sends discrete bits.
-CHANNELS = ("discrete", "dial")
+#: ``straight-through``, a discrete channel with a gradient: each bit is drawn from the message
+#: policy (P(1) = sigmoid(l)) and sent as 0 or 1, while the receiver's loss reaches the sender
+#: through sigmoid(l + logistic noise) (the straight-through Gumbel-softmax estimator, for two
+#: symbols). Evaluation always sends discrete bits.
+CHANNELS = ("discrete", "dial", "straight-through")
+#: The channels that carry the receiver's gradient to the sender (bits only, rolling scheme).
+GRADIENT_CHANNELS = ("dial", "straight-through")
 #: Fields that take one of a fixed list of values (the command line offers them as choices).
 CHOICES: dict[str, tuple[str, ...]] = {"model": MODELS, "scheme": SCHEMES,
                                        "lr_schedule": LR_SCHEDULES,
@@ -109,7 +114,8 @@ class Config(GridConfig):
     from its message distribution; the squared error, times this, joins the loss."""
     channel: str = "discrete"
     """``discrete``: symbols trained by the message policy gradient (the paper's); ``dial``:
-    DIAL's differentiable channel, the upper reference (LDC with bits, rolling scheme)."""
+    DIAL's differentiable channel, the upper reference; ``straight-through``: discrete bits
+    with the straight-through gradient (both: bits, rolling scheme, every talking model)."""
     channel_noise: float = 2.0
     """sigma of DIAL's discretise/regularise unit: a bit is sent as sigmoid(l + N(0, sigma^2))
     while training; evaluated, bits are discrete: drawn with P(1) = sigmoid(l) (sampled) or
@@ -170,17 +176,29 @@ class Config(GridConfig):
                 )
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
-        if self.channel == "dial":
+        if self.channel in GRADIENT_CHANNELS:
             from .agents import AGENT_CLASSES
 
             soft = AGENT_CLASSES[self.model].hears_soft_bits
             if not soft or self.message_range != 2 or self.scheme != "rolling":
                 raise ValueError(
-                    f"channel='dial' is the differentiable reference: it needs a model that "
-                    f"hears soft bits (ldc) with message_range 2 under the rolling scheme, got "
-                    f"model {self.model!r}, message_range {self.message_range!r}, scheme "
-                    f"{self.scheme!r}"
+                    f"channel={self.channel!r} carries the receiver's gradient through bits: "
+                    f"it needs a model that talks (ldc, ic) with message_range 2 under the "
+                    f"rolling scheme, got model {self.model!r}, message_range "
+                    f"{self.message_range!r}, scheme {self.scheme!r}"
                 )
+            for name in ("message_entropy_coef", *INGREDIENTS):
+                if getattr(self, name) != 0:
+                    raise ValueError(
+                        f"{name}={getattr(self, name)!r} is a term of the discrete channel's "
+                        f"message policy; channel={self.channel!r} trains messages by the "
+                        f"receiver's gradient alone: leave it at 0"
+                    )
+        if self.channel != "dial" and self.channel_noise != 2.0:
+            raise ValueError(
+                f"channel_noise={self.channel_noise!r} is the noise of DIAL's channel; channel "
+                f"{self.channel!r} has none of its own: leave it at 2.0 or use channel='dial'"
+            )
         checks = {
             "horizon": (self.horizon >= 1, ">= 1"),
             "channel_noise": (self.channel_noise >= 0, ">= 0"),
@@ -203,6 +221,7 @@ class Config(GridConfig):
             "message_range": (not talking or self.message_range >= 2, ">= 2"),
             "message_count": (not talking or self.message_count >= 1, ">= 1"),
             "eval_episodes": (self.eval_episodes >= 1, ">= 1"),
+            "device": (_is_device_name(self.device), "'cpu', 'cuda' or 'cuda:N'"),
         }
         for name, (ok, allowed) in checks.items():
             if not ok:
@@ -264,6 +283,32 @@ def seed_everything(seed: int) -> None:
     random.seed(seed)
     np.random.seed(seed % (2**32))  # noqa: NPY002 - seeds legacy global users too
     torch.manual_seed(seed)
+
+
+def _is_device_name(device: object) -> bool:
+    if not isinstance(device, str):
+        return False
+    kind, _, index = device.partition(":")
+    return (kind == "cpu" and not index) or (kind == "cuda" and (not index or index.isdigit()))
+
+
+def check_device(device: str) -> torch.device:
+    """The torch device ``device`` names, if this machine has it: a ValueError naming the
+    device and what is available otherwise (checked where work starts, not in Config, so a
+    run trained on a GPU still reads back on a laptop)."""
+    if not _is_device_name(device):
+        raise ValueError(f"device must be 'cpu', 'cuda' or 'cuda:N', got {device!r}")
+    if device.startswith("cuda"):
+        if not torch.cuda.is_available():
+            raise ValueError(
+                f"device={device!r} needs CUDA, but this torch ({torch.__version__}) sees no "
+                "CUDA device on this machine: use device 'cpu'"
+            )
+        index = int(device.partition(":")[2] or 0)
+        if index >= torch.cuda.device_count():
+            raise ValueError(f"device={device!r}: this machine has "
+                             f"{torch.cuda.device_count()} CUDA devices")  # fmt: skip
+    return torch.device(device)
 
 
 def make_agent(cfg: Config) -> nn.Module:

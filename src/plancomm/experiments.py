@@ -97,15 +97,15 @@ class RunSpec:
         name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}{extra}"
         return f"{self.experiment}/{name}/seed{self.seed}"
 
-    def config(self, budget: Budget):
-        """The training :class:`~plancomm.config.Config` of this run."""
+    def config(self, budget: Budget, device: str = "cpu"):
+        """The training :class:`~plancomm.config.Config` of this run (on ``device``)."""
         from .config import Config
 
         return Config(
             model=self.model, scheme=self.scheme, total_env_steps=self.env_steps,
             message_range=self.message_range, message_count=self.message_count,
             seed=self.seed, shuffle_goals=self.shuffle_goals, lr=self.lr,
-            eval_episodes=budget.agent_eval_episodes, **SETTINGS[self.setting],
+            eval_episodes=budget.agent_eval_episodes, device=device, **SETTINGS[self.setting],
             **dict(self.settings),
         )  # fmt: skip
 
@@ -226,13 +226,18 @@ def _control(budget: Budget, seeds: int) -> list[RunSpec]:
 
 
 #: The control again at the long runs' length (``Budget.long_env_steps``), on 6 x 6: at the
-#: paper budget's 3M steps even the DIAL reference has not taken off. The talking arms only
-#: (no-comm's random level is the 3M control's), plus DIAL without its channel noise
-#: (sigma = 0: soft bits sigmoid(l) while training, discrete ones evaluated). Intention
-#: Communication is not among these arms yet (a 12M-step run of it is about 20 CPU-minutes).
+#: paper budget's 3M steps even the DIAL reference has not taken off. No-comm and LDC's arms
+#: of the control, DIAL without its channel noise (sigma = 0: soft bits sigmoid(l) while
+#: training, discrete ones evaluated) for LDC and Intention Communication alike (8 bits), and
+#: the straight-through discrete channel for LDC. Intention Communication's discrete 2 x 6 arm
+#: and its straight-through arm are not among these yet (a 12M-step run of it is about 20
+#: CPU-minutes).
 CONTROL_LONG_ARMS = (
     *(a for a in CONTROL_ARMS if a[0] == "ldc"),
     ("ldc", (2, 8), (("channel", "dial"), ("channel_noise", 0.0))),
+    ("nocomm", None, ()),
+    ("ic", (2, 8), (("channel", "dial"), ("channel_noise", 0.0))),
+    ("ldc", (2, 8), (("channel", "straight-through"),)),
 )
 
 

@@ -26,14 +26,27 @@ def reproduce(
     readme: Path | None = None,
     progress: bool = True,
     wait: bool = False,
+    executor: str = "jobs",
+    address: str | None = None,
+    device: str = "cpu",
 ) -> dict:
     """Train every unfinished run of the tables named in ``only`` (default: all), evaluate the
     scripted references when Table 5 is among them, write the summary files into ``out``
     (default ``runs/<budget>``) and, if ``readme`` is given, its headline table; returns the
     summary. Finished runs are reused, so a killed call resumes where it stopped; damaged ones
     are moved aside and redone. The folder is checked writable before any training and locked
-    while the sweep writes (a second sweep on it fails, or waits with ``wait``)."""
+    while the sweep writes (a second sweep on it fails, or waits with ``wait``). ``executor``
+    ``ray`` runs them as Ray tasks (at ``address``, else on a local Ray of ``jobs`` CPUs);
+    ``device`` is where every run trains (a run's results do not depend on where it ran)."""
+    from .config import check_device
+    from .sweep import EXECUTORS
+
     plan = get_budget(budget)
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    if address is not None and executor != "ray":
+        raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
+    check_device(device)
     chosen = experiments_for(only) if only else list(EXPERIMENTS)
     if seeds is not None and seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
@@ -43,12 +56,13 @@ def reproduce(
     root = Path(out) if out is not None else Path("runs") / plan.name
     check_writable(root)
     with folder_lock(root, wait=wait):
-        return _sweep(plan, specs, chosen, root, jobs, progress, only, readme)
+        return _sweep(plan, specs, chosen, root, jobs, progress, only, readme,
+                      {"executor": executor, "address": address, "device": device})
 
 
-def _sweep(plan, specs, chosen, root, jobs, progress, only, readme) -> dict:
+def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict) -> dict:
     start = time.perf_counter()
-    sweep = run_all(specs, plan, root, jobs=jobs, progress=progress)
+    sweep = run_all(specs, plan, root, jobs=jobs, progress=progress, **how)
     results = sweep.results
     prune_checkpoints(root, specs)
     needs_references = any(EXPERIMENTS[name].scripted_references for name in chosen)
@@ -58,6 +72,8 @@ def _sweep(plan, specs, chosen, root, jobs, progress, only, readme) -> dict:
         "this_call_wall_s": round(time.perf_counter() - start, 1),
         "runs": len(specs),
         "jobs": jobs,
+        "executor": how["executor"],
+        "device": how["device"],
         "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
         "torch_threads_per_run": 1,
         "damaged_runs_redone": len(sweep.damaged),

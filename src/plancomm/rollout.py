@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from .agents.common import FrameStack, TeamAgent, sample_categorical
-from .config import Config
+from .config import GRADIENT_CHANNELS, Config
 from .env.core import GridConfig, GridCore
 from .names import ABLATIONS, NUM_ACTIONS, NUM_AGENTS, SILENCE
 
@@ -102,8 +102,9 @@ class Runner:
             )
         self.agent, self.cfg, self.ablate, self.greedy = agent, cfg, ablate, greedy
         self.greedy_messages = greedy if greedy_messages is None else greedy_messages
-        # DIAL's channel carries soft bits while training; evaluation sends discrete ones
-        self.soft_channel = training and cfg.channel == "dial"
+        # DIAL's and the straight-through channel carry float bits while training (soft ones,
+        # or 0/1 with a gradient); evaluation sends discrete symbols
+        self.soft_channel = training and cfg.channel in GRADIENT_CHANNELS
         self.num_envs = num_envs
         self.device = torch.device(cfg.device)
         self.core = GridCore(cfg.env_config(), num_envs=num_envs, device=self.device, seed=seed)
@@ -147,9 +148,8 @@ class Runner:
         out = self.agent(stack, heard, generator=self.generator, greedy=self.greedy_messages)
         actions = sample_categorical(out.action_logits, self.generator, self.greedy)
         messages = None
-        if self.soft_channel:  # DIAL: store the noise, send sigmoid(l + noise)
-            messages, self.sent = dial_bits(out.message_logits, self.cfg.channel_noise,
-                                            self.generator)  # fmt: skip
+        if self.soft_channel:  # store the channel's noise, send what it makes of the logits
+            messages, self.sent = channel_bits(out.message_logits, self.cfg, self.generator)
         elif out.message_logits is not None:
             messages = sample_categorical(out.message_logits, self.generator, self.greedy_messages)
             self.sent = messages
@@ -194,6 +194,37 @@ def dial_bits(
     if noise is None:
         noise = sigma * torch.randn(diff.shape, generator=generator, device=diff.device)
     return noise, torch.sigmoid(diff + noise)
+
+
+def straight_through_bits(
+    logits: torch.Tensor, generator: torch.Generator | None = None,
+    noise: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The straight-through channel: each bit is ``1[l + n > 0]`` with logistic noise ``n``
+    (so P(1) = sigmoid(l), the message policy's own draw), sent as exactly 0 or 1, with the
+    gradient of ``sigmoid(l + n)`` (the Gumbel-softmax relaxation of that draw). Returns
+    ``(noise, bits)``, ``(N, 2, M)``."""
+    diff = logits[..., 1] - logits[..., 0]
+    if noise is None:
+        u = torch.rand(diff.shape, generator=generator, device=diff.device).clamp(1e-7, 1 - 1e-7)
+        noise = torch.log(u) - torch.log1p(-u)  # logistic: the difference of two Gumbels
+    soft = torch.sigmoid(diff + noise)
+    hard = (diff + noise > 0).to(soft.dtype)
+    return noise, hard + (soft - soft.detach())
+
+
+def channel_bits(
+    logits: torch.Tensor, cfg: Config, generator: torch.Generator | None = None,
+    noise: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """What ``cfg.channel`` (``dial`` or ``straight-through``) sends for these logits while
+    training: ``(noise, float bits)``; the noise is stored so the update replays the bits."""
+    if cfg.channel == "dial":
+        return dial_bits(logits, cfg.channel_noise, generator, noise)
+    if cfg.channel == "straight-through":
+        return straight_through_bits(logits, generator, noise)
+    raise ValueError(f"channel {cfg.channel!r} sends symbols, not float bits: one of "
+                     f"{', '.join(GRADIENT_CHANNELS)} has float bits")  # fmt: skip
 
 
 class PolicyRunner:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import io
+import itertools
 import json
 import math
 import os
@@ -27,6 +28,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from .a2c import TrainResult
@@ -88,9 +90,54 @@ def atomic_dir(final: Path) -> Iterator[Path]:
         raise
 
 
+#: The most rows a run's ``metrics.csv`` keeps: a longer run's updates are merged into this
+#: many consecutive groups (see :func:`compact_metrics`), so a 12M-step run stays ~100 KB.
+METRICS_ROWS = 400
+#: Per-update columns that a merged row sums; the episode-level ones are weighted by the
+#: episodes each update finished; the running ones (update, env_steps, episodes, lr, wall_s)
+#: keep the group's last value; every other column is the group's mean.
+_LAST = ("update", "env_steps", "episodes", "lr", "wall_s")
+_PER_EPISODE = ("success_rate", "mean_return", "mean_length")
+
+
+def compact_metrics(metrics: list[dict], rows: int = METRICS_ROWS) -> list[dict]:
+    """At most ``rows`` rows of a learning curve: consecutive updates merged into groups of
+    (nearly) equal size, each row saying how many it holds (``updates``). Cumulative columns
+    keep the group's last value, per-episode ones are averaged over the episodes finished in
+    the group (nan where none finished), losses are averaged over its updates."""
+    if rows < 1:
+        raise ValueError(f"rows must be >= 1, got {rows!r}")
+    if len(metrics) <= rows:
+        return [dict(m, updates=1) for m in metrics]
+    edges = np.linspace(0, len(metrics), rows + 1).round().astype(int)
+    out, prev_episodes = [], 0
+    for lo, hi in itertools.pairwise(edges):
+        group = metrics[lo:hi]
+        row = {}
+        finished = []
+        for m in group:
+            finished.append(max(int(m.get("episodes", 0)) - prev_episodes, 0))
+            prev_episodes = int(m.get("episodes", prev_episodes))
+        weight = np.asarray(finished, dtype=float)
+        for key in group[-1]:
+            values = np.asarray([m.get(key, np.nan) for m in group], dtype=float)
+            if key in _LAST:
+                row[key] = group[-1][key]
+            elif key in _PER_EPISODE:
+                ok = ~np.isnan(values) & (weight > 0)
+                row[key] = (float((values[ok] * weight[ok]).sum() / weight[ok].sum())
+                            if ok.any() else float("nan"))  # fmt: skip
+            else:
+                row[key] = float(np.nanmean(values)) if (~np.isnan(values)).any() else float("nan")
+        row["updates"] = len(group)
+        out.append(row)
+    return out
+
+
 def metrics_csv(metrics: list[dict]) -> str:
-    """The learning curve as CSV text, floats to 6 significant digits (plenty for curves, a
-    third of the size)."""
+    """The learning curve as CSV text (compacted to at most :data:`METRICS_ROWS` rows),
+    floats to 6 significant digits (plenty for curves, a third of the size)."""
+    metrics = compact_metrics(metrics)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(metrics[0]))
     writer.writeheader()

@@ -7,6 +7,7 @@ or superseded one is moved aside, never deleted, and redone.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import shutil
 import time
@@ -33,8 +34,11 @@ def prune_checkpoints(root: Path, specs: Iterable[RunSpec]) -> int:
 
 
 # region: run-one
-def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -> dict:
-    """Train and evaluate one run and write its folder atomically; returns its result."""
+def run_one(
+    spec: RunSpec, budget: Budget, root: Path, progress: bool = False, device: str = "cpu"
+) -> dict:
+    """Train and evaluate one run (on ``device``) and write its folder atomically; returns its
+    result."""
     import torch
 
     from .a2c import train
@@ -44,7 +48,7 @@ def run_one(spec: RunSpec, budget: Budget, root: Path, progress: bool = False) -
 
     torch.set_num_threads(1)
     experiment = EXPERIMENTS[spec.experiment]
-    cfg = spec.config(budget)
+    cfg = spec.config(budget, device)
     evaluations = {}
     if experiment.evaluate_untrained:
         seed_everything(cfg.seed)
@@ -119,6 +123,7 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
         raise RunFileError(folder / "result.json",
                            f"evaluations missing or malformed: {', '.join(missing + bad)}")
     cfg, stored = spec.config(budget), read_config(folder / "config.json")
+    stored = dataclasses.replace(stored, device=cfg.device)  # the same run on any device
     if stored != cfg:
         changed = [f"{k} {v!r} (wanted {getattr(cfg, k)!r})"
                    for k, v in stored.to_dict().items() if getattr(cfg, k) != v]  # fmt: skip
@@ -127,7 +132,7 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
     read_metrics(folder / "metrics.csv", result["env_steps"])
     if experiment.keep_checkpoint(spec):
         _, stored = read_checkpoint(folder / "checkpoint.pt")
-        if stored != cfg:
+        if dataclasses.replace(stored, device=cfg.device) != cfg:
             raise RunFileError(folder / "checkpoint.pt", "its config disagrees with the spec")
     return result  # fmt: skip
 
@@ -150,9 +155,41 @@ def set_aside(root: Path, spec: RunSpec, problem: str, kind: str = DAMAGED_DIR) 
     return target
 
 
-def _worker(args: tuple[RunSpec, Budget, str]) -> dict:
-    spec, budget, root = args
-    return run_one(spec, budget, Path(root))
+def _worker(args: tuple[RunSpec, Budget, str, str]) -> dict:
+    spec, budget, root, device = args
+    return run_one(spec, budget, Path(root), device=device)
+
+
+#: How :func:`run_all` runs the unfinished runs: ``jobs``, local processes (the default, no
+#: extra dependency); ``ray``, Ray tasks on a local Ray or a cluster (``pip install -e .[ray]``).
+EXECUTORS = ("jobs", "ray")
+
+
+def _run_on_ray(todo: list[RunSpec], budget: Budget, root: Path, jobs: int, device: str,
+                address: str | None, bar) -> None:  # fmt: skip
+    """Each run of ``todo`` as a Ray task of one CPU; a local Ray of ``jobs`` CPUs is started
+    (and stopped) when no ``address`` is given. The tasks write the same run folders, so
+    ``root`` must be a folder every Ray node sees."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError(
+            "executor 'ray' needs Ray, which is an extra: pip install -e '.[ray]'"
+        ) from None
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address, num_cpus=None if address else jobs, include_dashboard=False,
+                 log_to_driver=False, configure_logging=False)  # fmt: skip
+    try:
+        task = ray.remote(num_cpus=1)(_worker)
+        pending = [task.remote((s, budget, str(root), device)) for s in todo]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            ray.get(done)  # a failed run raises here, as it does under --jobs
+            bar.update(len(done))
+    finally:
+        if started:
+            ray.shutdown()
 
 
 @dataclass
@@ -167,10 +204,12 @@ class Sweep:
 
 def run_all(
     specs: list[RunSpec], budget: Budget, root: Path, jobs: int = 1, progress: bool = True,
-    report: Callable[[str], None] | None = None,
+    report: Callable[[str], None] | None = None, executor: str = "jobs",
+    address: str | None = None, device: str = "cpu",
 ) -> Sweep:
-    """Run every unfinished spec (``jobs`` processes, one torch thread each) and return all
-    records in the order of ``specs``. A finished run whose files are damaged (see
+    """Run every unfinished spec (``jobs`` processes, one torch thread each, or Ray tasks with
+    ``executor='ray'`` at ``address``; on ``device``) and return all records in the order of
+    ``specs``. A finished run whose files are damaged (see
     :func:`check_run`) is moved aside under ``ROOT/damaged/`` and redone; ``report`` (default
     a progress-bar line) is told about each in one line; so is a whole run made with other
     settings (moved under ``ROOT/superseded/``)."""
@@ -180,6 +219,10 @@ def run_all(
 
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    if address is not None and executor != "ray":
+        raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
     root = Path(root)
     say = report or tqdm.write
     todo, moved = [], {DAMAGED_DIR: [], SUPERSEDED_DIR: []}
@@ -201,14 +244,16 @@ def run_all(
             shutil.rmtree(stale, ignore_errors=True)
     with tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
               disable=not progress) as bar:  # fmt: skip
-        if jobs == 1:
+        if executor == "ray" and todo:
+            _run_on_ray(todo, budget, root, jobs, device, address, bar)
+        elif jobs == 1:
             for s in todo:
-                run_one(s, budget, root)
+                run_one(s, budget, root, device=device)
                 bar.update()
         elif todo:
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-                for _ in pool.map(_worker, [(s, budget, str(root)) for s in todo]):
+                for _ in pool.map(_worker, [(s, budget, str(root), device) for s in todo]):
                     bar.update()
     return Sweep([load_result(root, s) for s in specs], moved[DAMAGED_DIR],
                  moved[SUPERSEDED_DIR])  # fmt: skip

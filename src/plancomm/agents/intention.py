@@ -56,7 +56,14 @@ class Encoder(nn.Module):
 
     def embed(self, received: torch.Tensor) -> torch.Tensor:
         """``received (2, N, N_comp)`` symbols -> ``(2, N, N_comp * d_embed)``; a ``SILENCE``
-        token (nothing received yet) embeds as the zero vector."""
+        token (nothing received yet) embeds as the zero vector. Float bits ``x`` (a gradient
+        channel's, two symbols) embed as ``(1 - x) embed(0) + x embed(1)``."""
+        if received.is_floating_point():
+            on = (received >= 0).to(received.dtype)
+            x = received.clamp(0.0, 1.0) * on
+            soft = torch.stack((on - x, x), dim=-1)  # (2, N, N_comp, 2): the soft one-hot
+            return (soft.flatten(1, 2) @ self.embedding[:, :2]).view(
+                *received.shape, -1).flatten(-2)  # fmt: skip
         agent = torch.arange(NUM_AGENTS, device=received.device).view(-1, 1, 1)
         rows = self.embedding[agent, received.clamp_min(0)]  # agent i's table, row = symbol
         return (rows * (received >= 0).unsqueeze(-1)).flatten(-2)
@@ -150,6 +157,7 @@ class IntentionAgent(TeamAgent):
     """The full Intention Communication agent for a team of two."""
 
     talks = True
+    hears_soft_bits = True
 
     def __init__(
         self,
