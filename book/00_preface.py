@@ -227,8 +227,13 @@ pd.DataFrame([dataclasses.asdict(b) for b in BUDGETS.values()]).set_index("name"
 
 # %% [markdown]
 # `smoke` exists so that the tests can execute every notebook quickly; its numbers are not
-# meant to be read. `quick` is the classroom setting: a few minutes per chapter, enough to see
-# the paper's effects. `paper` is the full reproduction at the paper's settings.
+# meant to be read. `quick` is the classroom setting: a few minutes per chapter. Its live runs
+# show the machinery at work and, where minutes are enough (the corrected learner on the
+# no-communication baseline, the scripted teams, the message measures), an effect; most of
+# the paper's comparisons need far longer training, and those findings come from the
+# committed `paper`-budget results under `data/results/paper`, which every chapter reads.
+# Each chapter says which of its numbers are live and which are committed. `paper` is the
+# full reproduction at the paper's settings.
 #
 # The command line does the rest; it calls the same functions the notebooks call:
 #

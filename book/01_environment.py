@@ -47,7 +47,7 @@ import inspect
 import numpy as np
 import pandas as pd
 import torch
-from IPython.display import HTML, display
+from IPython.display import display
 
 from plancomm import paper, plots
 from plancomm.bench import BATCH_SIZES, bench_batched, bench_pettingzoo
@@ -498,8 +498,9 @@ fig = plots.plot_boards([fig1_env.state()], 6, legend=True, panel_inches=3.4)
 # A state vector is all `render_rgb` needs, so an episode is a list of `env.state()` values.
 # We play the scripted `OraclePolicy` (Section 7 explains it) on the $10 \times 10$ board with
 # `vision_range=2`, choosing the first seed whose layout needs at least nine steps so that the
-# paths are long enough to watch. The player below is plain HTML and JavaScript embedded in the
-# notebook; it shows at most `budget.animation_steps` frames.
+# paths are long enough to watch. The animation below is a looping GIF embedded in the notebook
+# (it plays on GitHub and in the book's site alike); it shows at most `budget.animation_steps`
+# frames.
 
 # %%
 oracle = OraclePolicy()
@@ -523,15 +524,13 @@ print(
     f"{episode_return:+.2f}; showing {min(len(states), budget.animation_steps)} of "
     f"{len(states)} frames"
 )
-HTML(
-    plots.episode_animation_html(
-        states, 10, vision_range=2, titles=frame_titles, max_frames=budget.animation_steps
-    )
+plots.episode_animation(
+    states, 10, vision_range=2, titles=frame_titles, max_frames=budget.animation_steps
 )
 
 # %% [markdown]
 # **Figure 4.** An oracle episode on the $10 \times 10$ board with `vision_range=2`, one frame
-# per step (press play). The tinted windows show what each agent could see; the oracle ignores
+# per step, looping. The tinted windows show what each agent could see; the oracle ignores
 # them, because it reads the true state. Both agents walk straight to the goals of the
 # assignment that finishes soonest, rows first, and the episode ends on the step both stand on
 # different goals.

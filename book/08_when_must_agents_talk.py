@@ -158,25 +158,30 @@ display(Markdown(
 # %%
 root = paper_results_dir()
 LDC_ARM, IC_ARM = f"LDC, {M} x {K} symbols", f"Intention Comm., {M} x {K} symbols"
+MODEL_NAMES = {"nocomm": "No communication", "ldc": "LDC", "ic": "Intention Comm."}
 ALL_ARMS = ("No communication", LDC_ARM, IC_ARM, "LDC, DIAL channel (8 bits)",
-            "LDC, DIAL channel (8 bits), no noise")  # fmt: skip
+            "LDC, DIAL channel (8 bits), no noise", "Intention Comm., DIAL channel (8 bits), no noise",
+            "LDC, straight-through bits (8)", "Intention Comm., straight-through bits (8)")  # fmt: skip
 
 
 def arm(spec: dict) -> str:
-    """A run's arm of the control: its model and message space, with DIAL's channel (and its
+    """A run's arm of the control: its model and message space, with the channel (and DIAL's
     noise) named."""
     settings = dict(map(tuple, spec.get("settings", [])))
-    if settings.get("channel") == "dial":
+    name, channel = MODEL_NAMES[spec["model"]], settings.get("channel", "discrete")
+    if channel == "dial":
         noise = ", no noise" if settings.get("channel_noise") == 0 else ""
-        return f"LDC, DIAL channel ({spec['message_count']} bits){noise}"
-    return {"nocomm": "No communication", "ldc": LDC_ARM, "ic": IC_ARM}[spec["model"]]
+        return f"{name}, DIAL channel ({spec['message_count']} bits){noise}"
+    if channel == "straight-through":
+        return f"{name}, straight-through bits ({spec['message_count']})"
+    return name if spec["model"] == "nocomm" else f"{name}, {M} x {K} symbols"
 
 
-def control_runs(experiment: str) -> tuple[list[dict], pd.DataFrame, list[str]]:
-    """The committed 6 x 6 runs of a control experiment, their evaluations with each run's
-    arm and condition, and the arms present (in the book's order)."""
-    found = [r for r in load_results(root, experiment)
-             if r["spec"]["setting"] == "6x6 FO forced"]  # fmt: skip
+def control_runs(experiment: str, setting: str = "6x6 FO forced"
+                 ) -> tuple[list[dict], pd.DataFrame, list[str]]:  # fmt: skip
+    """The committed runs of a control experiment on one grid, their evaluations with each
+    run's arm and condition, and the arms present (in the book's order)."""
+    found = [r for r in load_results(root, experiment) if r["spec"]["setting"] == setting]
     frame = evaluations_frame(found)
     frame["arm"] = [arm(r["spec"]) for r in found for _ in r["evaluations"]]
     frame["condition"] = frame["mode"] + " / " + frame["ablate"]
@@ -246,17 +251,46 @@ _ = plot_curves(runs, ARMS, "Figure 2. Learning curves on the forced 6 x 6 grid"
 # %% [markdown]
 # *Figure 2.* Training success per environment-step bin, mean over seeds (band: 95% CI).
 #
+# The same experiment runs on the $10 \times 10$ grid with vision 2 (Table 5's board, goals
+# forced the same way): each agent sees its teammate's goal only when it is within two cells,
+# so even a perfect speaker must first find the goal it is to announce.
+
+# %%
+big = "10x10 PO vision 2 forced"
+runs10, ev10, ARMS10 = control_runs("control", big)
+random10 = play_episodes(RandomPolicy(0), Config(**SETTINGS[big]).env_config(),
+                         budget.eval_episodes, seed=0).success_rate  # fmt: skip
+print(f"{len(runs10)} committed control runs on the 10 x 10 grid; the random policy there: "
+      f"{random10:.1%}")  # fmt: skip
+if runs10:
+    display(ev10.pivot_table(index="arm", columns="condition", values="success_rate",
+                             aggfunc=ci_cell).reindex(ARMS10))  # fmt: skip
+
+# %% [markdown]
 # ## 4. Four times longer
 #
 # A curve that has not left the floor when the budget ends answers nothing, so the registry
 # has the same control at the long runs' length, 12M environment steps
 # (`python -m plancomm reproduce --budget paper --only control_long --out data/results/paper`),
-# for the talking arms on the 6 x 6 grid, 5 seeds each: LDC, LDC with DIAL's channel as DIAL
-# sends it while training (each bit as sigmoid(l + N(0, 2^2)), the noise that makes it robust
-# to being made discrete), and the same channel without the noise (sigma = 0). Every arm is
-# evaluated with discrete messages. (No-communication's level is the 3M control's: it cannot
-# succeed without a message. Intention Communication is not among these arms yet: at 12M steps
-# it costs about twenty CPU-minutes a run.)
+# on the 6 x 6 grid, 5 seeds per arm:
+#
+# * no communication, at the same length, to show the floor does not move;
+# * LDC with 2 tokens of 6 symbols, whose discrete messages learn through the policy gradient
+#   alone;
+# * DIAL's differentiable channel (`channel="dial"`), for LDC with the noise DIAL trains with
+#   (each bit sent as sigmoid(l + N(0, 2^2)), the noise that makes it robust to being made
+#   discrete) and without it (sigma = 0), and for Intention Communication without it: the
+#   same 8 bits, heard by IC through its symbol embedding as (1 - x) embed(0) + x embed(1);
+# * the straight-through channel (`channel="straight-through"`) for LDC: each bit is drawn
+#   from the message policy and sent as exactly 0 or 1, as in evaluation, while the
+#   receiver's loss reaches the sender through the relaxation sigmoid(l + logistic noise).
+#   It is a discrete channel with a gradient.
+#
+# Every arm is evaluated with discrete messages. The gradient channels are applied the same
+# way to both talking models (`a2c.dial_terms` replays a rollout step by step, and each
+# agent hears what its teammate's network sends now); Intention Communication's
+# straight-through arm is a setting away (`--channel straight-through`) but not among the
+# committed runs: a 12M-step IC run costs about twenty CPU-minutes.
 
 # %%
 long_runs, long_ev, LONG_ARMS = control_runs("control_long")

@@ -60,3 +60,23 @@ def test_stored_progress_bars_keep_their_last_state_only():
     assert clean_outputs(nb) == 3
     assert [(o["name"], o["text"]) for o in nb.cells[0].outputs] == [
         ("stderr", "train: 100%\n"), ("stdout", "success 91.7%\n")]
+
+
+def test_the_student_edition_drops_every_solution_and_nothing_else(tmp_path, capsys):
+    import nbformat
+    from _helpers import run_cli
+
+    from plancomm.book import STUDENT_NOTE, chapters
+
+    code, out, _ = run_cli(["book", "--student", tmp_path], capsys)
+    assert code == 0 and "solutions removed" in out
+    total = 0
+    for source in chapters():
+        book = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+        student = nbformat.read(tmp_path / f"{source.stem}.ipynb", as_version=4)
+        expected = sum(c.source.count("<summary>Solution</summary>") for c in book.cells)
+        total += expected
+        assert sum(c.source.count(STUDENT_NOTE) for c in student.cells) == expected
+        assert not any("<summary>Solution</summary>" in c.source for c in student.cells)
+        assert [c.get("outputs") for c in student.cells] == [c.get("outputs") for c in book.cells]
+    assert total >= 10  # the book has exercises with solutions to remove

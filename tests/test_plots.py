@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import re
+import io
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -76,27 +76,33 @@ def test_plot_boards_rejects_mismatched_lengths():
         plots.plot_boards([], 6)
 
 
-def test_episode_animation_html_has_one_frame_per_state_up_to_the_limit():
+def _gif_frames(anim) -> list[bytes]:
+    from PIL import Image, ImageSequence
+
+    with Image.open(io.BytesIO(anim.gif)) as im:
+        return [f.convert("RGB").tobytes() for f in ImageSequence.Iterator(im)]
+
+
+def test_episode_animation_is_a_gif_with_one_frame_per_state_up_to_the_limit():
     states = [[r, 0, 5, 5, 3, 3, 0, 5] for r in range(5)]
     titles = [f"step {t}" for t in range(5)]
-    html = plots.episode_animation_html(states, 6, vision_range=1, titles=titles)
-    frames = set(re.findall(r"frames\[(\d+)\]\s*=", html))
-    assert frames == {str(i) for i in range(5)}
-    assert html.count("data:image/png;base64") == 5
-    short = plots.episode_animation_html(states, 6, max_frames=3)
-    assert set(re.findall(r"frames\[(\d+)\]\s*=", short)) == {"0", "1", "2"}
+    anim = plots.episode_animation(states, 6, vision_range=1, titles=titles)
+    assert anim.frames == 5 and len(_gif_frames(anim)) == 5
+    assert anim.gif[:6] == b"GIF89a"
+    bundle = anim._repr_mimebundle_()
+    assert bundle["text/html"].startswith('<img src="data:image/gif;base64,')
+    assert "<script" not in bundle["text/html"]  # nothing to run, nothing to fetch
+    short = plots.episode_animation(states, 6, max_frames=3)
+    assert short.frames == 3 and len(_gif_frames(short)) == 3
     assert plt.get_fignums() == []  # the animation's figure is not left for pyplot to show
 
 
-def test_episode_animation_html_frames_differ_when_the_state_changes():
-    still = plots.episode_animation_html([STATE, STATE], 6)
-    moving = plots.episode_animation_html([STATE, [1, 0, 1, 1, 3, 3, 5, 5]], 6)
-
-    def frames(html: str) -> list[str]:
-        return re.findall(r'frames\[\d+\]\s*=\s*"([^"]+)"', html)
-
-    assert len(set(frames(still))) == 1
-    assert len(set(frames(moving))) == 2
+def test_episode_animation_frames_differ_when_the_state_changes():
+    still = plots.episode_animation([STATE, STATE], 6)
+    moving = plots.episode_animation([STATE, [1, 0, 1, 1, 3, 3, 5, 5]], 6)
+    assert len(set(_gif_frames(moving))) == 2
+    frames = _gif_frames(still)  # a still episode: every frame is the first
+    assert all(f == frames[0] for f in frames)
 
 
 def test_plot_success_bars_draws_one_labelled_bar_per_row():
@@ -171,7 +177,7 @@ def test_figure_functions_refuse_empty_data():
     with pytest.raises(ValueError):
         plots.plot_histograms(pd.DataFrame(columns=["x", "c"]), "x", "c")
     with pytest.raises(ValueError):
-        plots.episode_animation_html([], 6)
+        plots.episode_animation([], 6)
 
 
 # ---------------------------------------------------------------------------- chapter 02
@@ -490,3 +496,15 @@ def test_model_order_and_colours_cover_every_model():
     by_name = plots.model_palette(paper.MODEL_NAMES)
     assert list(by_name) == [paper.MODEL_NAMES[m] for m in plots.MODEL_ORDER]
     assert list(by_name.values()) == [plots.MODEL_COLORS[m] for m in plots.MODEL_ORDER]
+
+
+def test_tables_write_rates_out_and_keep_scientific_notation_for_tiny_numbers():
+    from plancomm.plots.style import plain_float
+
+    assert [plain_float(x) for x in (0.0008, 0.9999, 5.327, 0.0, 1.0)] == [
+        "0.0008", "0.9999", "5.327", "0", "1"]
+    assert plain_float(1.698e-23) == "1.70e-23" and plain_float(12_345_678.0) == "12,345,678"
+    assert plain_float(float("nan")) == "nan"
+    plots.set_style()
+    assert "e-04" not in pd.DataFrame({"lr": [8e-4, 1.5e-3]}).to_string()
+    assert plt.rcParams["figure.dpi"] >= 150

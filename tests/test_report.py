@@ -94,3 +94,27 @@ def test_summary_files_are_strict_json(results, tmp_path):
     md = (tmp_path / "summary.md").read_text()
     assert "reproduce --budget smoke --jobs 2 --only table5" in md
     assert not list(tmp_path.glob(".summary*")), "no temporary file is left"
+
+
+def test_plateau_tells_a_flat_curve_from_a_rising_one():
+    import pandas as pd
+
+    from plancomm.results import plateau
+
+    steps = list(range(1, 101))
+
+    def run(run_id, success):
+        return pd.DataFrame({"run_id": run_id, "env_steps": [1000 * s for s in steps],
+                             "episodes": [10 * s for s in steps],
+                             "success_rate": [success(s) for s in steps]})  # fmt: skip
+
+    curves = pd.concat([run("flat", lambda s: 0.9 + 0.001 * (s % 2)),
+                        run("rising", lambda s: s / 100),
+                        run("late", lambda s: 0.0 if s < 90 else 1.0)])  # fmt: skip
+    out = plateau(curves).set_index("run_id")
+    assert out.loc["flat", "flattened"] and abs(out.loc["flat", "change"]) < 0.01
+    assert not out.loc["rising", "flattened"]
+    assert out.loc["rising", "change"] == pytest.approx(0.955 - 0.755, abs=1e-9)
+    assert not out.loc["late", "flattened"] and out.loc["late", "success_before"] == 0.0
+    with pytest.raises(ValueError, match="span must be in"):
+        plateau(curves, span=0.0)

@@ -135,3 +135,137 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
     notebook.metadata["plancomm"] = {"source_digest": source_digest(source), "budget": budget}
     jupytext.write(notebook, source.with_suffix(".ipynb"))
     return time.perf_counter() - start
+
+
+#: A solution in the book: a collapsible block in a markdown cell.
+_SOLUTION = re.compile(r"<details>\s*<summary>\s*Solution\s*</summary>.*?</details>", re.S)
+STUDENT_NOTE = "*The solution is in the instructor's edition (the book as committed).*"
+
+
+def student_edition(notebook) -> int:
+    """Replace every exercise solution (``<details><summary>Solution</summary> ...
+    </details>`` in a markdown cell) by a one-line note, in place; returns how many were
+    removed. Everything else, outputs and figures included, stays as it is."""
+    count = 0
+    for cell in notebook.cells:
+        if cell.get("cell_type") != "markdown":
+            continue
+        text, n = _SOLUTION.subn(STUDENT_NOTE, cell["source"])
+        if n:
+            cell["source"], count = text, count + n
+    return count
+
+
+def write_student_edition(out_dir: Path, book_dir: Path | None = None) -> dict[str, int]:
+    """The student edition: every committed chapter notebook, with its outputs, without the
+    exercise solutions, written to ``out_dir``; returns the solutions removed per chapter."""
+    import nbformat
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    removed = {}
+    for source in chapters(book_dir):
+        notebook = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+        removed[source.stem] = student_edition(notebook)
+        nbformat.write(notebook, out_dir / f"{source.stem}.ipynb")
+    return removed
+
+
+# ---------------------------------------------------------------------------- the HTML site
+#: The pages of the site beside the chapters (markdown files in ``book/``), in this order.
+SITE_PAGES = ("README.md", "notation.md", "references.md")
+
+
+def chapter_title(notebook) -> str:
+    """A chapter's title: the first markdown heading of its notebook."""
+    for cell in notebook.cells:
+        if cell.get("cell_type") == "markdown":
+            for line in cell["source"].splitlines():
+                if line.startswith("# "):
+                    return line[2:].strip()
+    raise ValueError("the notebook has no '# ' heading to take its title from")
+
+
+def _landing_page(titles: dict[str, str]) -> str:
+    roadmap = "\n".join(f"{i}. [{title}]({stem}.ipynb)" for i, (stem, title)
+                         in enumerate(titles.items()))  # fmt: skip
+    return f"""# plancomm: communicating plans, not percepts, reproduced
+
+A Jupyter-first tutorial and reproduction book for *Communicating Plans, Not Percepts:
+Scalable Multi-Agent Coordination with Embodied World Models* (Hill, Koh and Jishnuanandh,
+NeurIPS 2025 workshops). Every chapter runs on a laptop CPU and imports the small tested
+package `plancomm`; the numbers of the paper-budget runs are committed under
+`data/results/paper`.
+
+## Roadmap
+
+{roadmap}
+
+Each chapter ends with *What we found*, its results stated with their numbers. Beside the
+chapters: the [teacher's kit](README.md), the [notation](notation.md) and the
+[references](references.md).
+
+## How to run
+
+```bash
+python -m pip install -r environment.txt     # everything, the package included
+python -m plancomm book --budget quick       # re-execute every chapter (minutes each)
+python -m plancomm book --html               # this site, offline, into _build/html
+```
+
+`PLANCOMM_BUDGET=smoke|quick|paper` sets how long the live runs of a chapter are (`quick` by
+default); the committed notebooks were executed at `quick`.
+"""
+
+
+def build_html(out_dir: Path | None = None, book_dir: Path | None = None) -> Path:
+    """Build the offline HTML site with Jupyter Book 1 from the committed notebooks (their
+    outputs as they are: nothing is executed) and the book's markdown pages, into
+    ``out_dir`` (default ``_build``; the site is ``out_dir/html``); returns the site's folder.
+    Jupyter Book 1 builds offline (its theme ships with it)."""
+    import shutil
+    import subprocess
+    import sys
+
+    import nbformat
+
+    book_dir = Path(book_dir or repo_root() / "book")
+    out_dir = Path(out_dir or repo_root() / "_build")
+    stage = out_dir / "site-source"
+    shutil.rmtree(stage, ignore_errors=True)
+    stage.mkdir(parents=True)
+    titles = {}
+    for source in chapters(book_dir):
+        notebook = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+        titles[source.stem] = chapter_title(notebook)
+        shutil.copy(source.with_suffix(".ipynb"), stage / f"{source.stem}.ipynb")
+    pages = [p for p in SITE_PAGES if (book_dir / p).is_file()]
+    for page in pages:
+        shutil.copy(book_dir / page, stage / page)
+    (stage / "intro.md").write_text(_landing_page(titles))
+    entries = "\n".join(f"  - file: {stem}" for stem in titles)
+    extra = "\n".join(f"  - file: {Path(p).stem}" for p in pages)
+    (stage / "_toc.yml").write_text(
+        f"format: jb-book\nroot: intro\nparts:\n- caption: Chapters\n  chapters:\n{entries}\n"
+        f"- caption: For the course\n  chapters:\n{extra}\n"
+    )
+    (stage / "_config.yml").write_text(
+        "title: plancomm\nauthor: the plancomm authors\nonly_build_toc_files: true\n"
+        "execute:\n  execute_notebooks: 'off'\n"
+        "sphinx:\n  config:\n    html_show_copyright: false\n"
+        "    html_theme_options:\n      use_download_button: false\n"
+    )
+    target = out_dir / "jupyter-book"
+    result = subprocess.run(
+        [sys.executable, "-c", "from jupyter_book.cli.main import main; main()", "build",
+         str(stage), "--path-output", str(target), "--keep-going"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    built = target / "_build" / "html"
+    if result.returncode != 0 or not (built / "index.html").is_file():
+        tail = [line for line in (result.stdout + result.stderr).splitlines() if line.strip()]
+        raise RuntimeError("Jupyter Book failed: " + " | ".join(tail[-8:]))
+    site = out_dir / "html"
+    shutil.rmtree(site, ignore_errors=True)
+    shutil.move(built, site)
+    return site

@@ -186,6 +186,15 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--check", action="store_true",
         help="execute nothing: list the notebooks whose outputs are not from today's sources",
     )  # fmt: skip
+    book.add_argument(
+        "--html", action="store_true",
+        help="execute nothing: build the offline HTML site (Jupyter Book 1) into _build/html",
+    )  # fmt: skip
+    book.add_argument(
+        "--student", default=None, metavar="DIR",
+        help="execute nothing: write the student edition (the committed notebooks without "
+        "the exercise solutions) into DIR",
+    )  # fmt: skip
     return parser
 
 
@@ -210,11 +219,25 @@ def _budget_preset(argv: Sequence[str]) -> dict:
 
 
 def _book(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
     from tqdm import tqdm
 
     from .book import chapters, execute_chapter, stale_chapters
     from .budgets import get_budget
 
+    if args.html:
+        from .book import build_html
+
+        print(f"the book's site: {build_html() / 'index.html'}")
+        return
+    if args.student is not None:
+        from .book import write_student_edition
+
+        removed = write_student_edition(Path(args.student))
+        print(f"student edition in {args.student}: {sum(removed.values())} solutions removed "
+              f"from {len(removed)} chapters")  # fmt: skip
+        return
     if args.check:
         problems = stale_chapters()
         for line in problems:

@@ -91,3 +91,42 @@ def binned_curves(curves: pd.DataFrame, bins: int = 40, by: tuple[str, ...] = ()
     agg = sums[metrics].div(sums["_w"].where(sums["_w"] > 0), axis=0).reset_index()
     agg["env_steps"] = agg["bin"].map(lambda i: i.mid).astype(float)
     return agg.drop(columns="bin")
+
+
+#: The plateau criterion: a run has flattened when its training success changes by less than
+#: ``PLATEAU_TOLERANCE`` over the last ``PLATEAU_SPAN`` of its training (the success of the
+#: last ``PLATEAU_WINDOW`` of env steps against that of the window ending where the span
+#: starts, each weighted by the episodes it finished).
+PLATEAU_SPAN, PLATEAU_WINDOW, PLATEAU_TOLERANCE = 0.2, 0.1, 0.02
+
+
+def plateau(curves: pd.DataFrame, span: float = PLATEAU_SPAN, window: float = PLATEAU_WINDOW,
+            tolerance: float = PLATEAU_TOLERANCE) -> pd.DataFrame:  # fmt: skip
+    """Per run of ``curves`` (as :func:`curves_frame` gives them): training success in the
+    window ending at ``1 - span`` of the run and in the last window, their difference, and
+    whether the run has flattened (``|change| < tolerance``). A run whose windows hold no
+    finished episode has NaN success and does not count as flattened."""
+    for name, value in (("span", span), ("window", window)):
+        if not 0 < value <= 1:
+            raise ValueError(f"{name} must be in (0, 1], got {value!r}")
+    if window > 1 - span + 1e-12 and span < 1:
+        raise ValueError(f"window {window!r} does not fit before the span's start {1 - span!r}")
+    rows = []
+    for run_id, run in curves.groupby("run_id", sort=True):
+        run = run.sort_values("env_steps")
+        top = float(run["env_steps"].max())
+        finished = run["episodes"].diff().fillna(run["episodes"]).clip(lower=0)
+        success = run["success_rate"].fillna(0.0) * finished
+
+        steps = run["env_steps"] / top  # the fraction of the run each update ended at
+        rates = []
+        for end in (1 - span, 1.0):
+            inside = (steps > end - window + 1e-9) & (steps <= end + 1e-9)
+            weight = float(finished[inside].sum())
+            rates.append(float(success[inside].sum()) / weight if weight > 0 else float("nan"))
+        before, last = rates
+        change = last - before
+        rows.append({"run_id": run_id, "success_before": before, "success_last": last,
+                     "change": change, "flattened": bool(abs(change) < tolerance)})  # fmt: skip
+    return pd.DataFrame(rows, columns=["run_id", "success_before", "success_last", "change",
+                                       "flattened"])  # fmt: skip

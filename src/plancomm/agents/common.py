@@ -40,6 +40,8 @@ class AgentLinear(nn.Module):
     def major(self, x: torch.Tensor) -> torch.Tensor:
         """The same layer on agent-major inputs ``(agents, ..., in) -> (agents, ..., out)``: no
         transposes, so a deep model that keeps its activations agent-major pays none."""
+        if x.dim() == 3:  # (agents, N, in): one batched product, no reshapes (fewer ops)
+            return torch.baddbmm(self.bias.unsqueeze(1), x, self.weight)
         flat = x.reshape(x.shape[0], -1, x.shape[-1])
         y = torch.baddbmm(self.bias.unsqueeze(1), flat, self.weight)
         return y.view(*x.shape[:-1], self.out_features)

@@ -111,18 +111,21 @@ class ITGM(nn.Module):
         imagined actions ``(2, N, H)`` (sampled unless ``imagined`` replays given ones)."""
         plan, actions = [], []
         straight = straight_through and torch.is_grad_enabled()
+        agent_index = torch.arange(NUM_AGENTS, device=z.device).view(-1, 1)  # rows' agents
         for k in range(self.horizon):
             logits = policy(z)  # pi_act(. | z_{t+k}): the real action's head
             if imagined is None:
                 a = sample_categorical(logits.detach(), generator, greedy)
             else:
                 a = imagined[..., k]
-            choice = F.one_hot(a, NUM_ACTIONS).to(z.dtype)  # (2, N, 5)
             if straight:
                 # straight-through: forward the sample's one-hot, backward through softmax
+                choice = F.one_hot(a, NUM_ACTIONS).to(z.dtype)  # (2, N, 5)
                 probs = torch.softmax(logits, dim=-1)
                 choice = choice + (probs - probs.detach())
-            a_emb = torch.bmm(choice, self.action_embedding)  # embed(a~_{t+k}), (2, N, E)
+                a_emb = torch.bmm(choice, self.action_embedding)  # embed(a~_{t+k}), (2, N, E)
+            else:  # no gradient to pass: the same rows, looked up (fewer ops while acting)
+                a_emb = self.action_embedding[agent_index, a]
             z = torch.relu(self.trans.major(torch.cat((z, a_emb), dim=-1)))  # z_{t+k+1}
             plan.append(z)
             actions.append(a)

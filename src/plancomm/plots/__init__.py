@@ -22,7 +22,13 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
 
 from __future__ import annotations
 
-from .boards import board_legend_handles, draw_board, episode_animation_html, plot_boards
+from .boards import (
+    GifAnimation,
+    board_legend_handles,
+    draw_board,
+    episode_animation,
+    plot_boards,
+)
 from .capacity import plot_capacity_effects, plot_capacity_grid, plot_capacity_scatter
 from .diagrams import ArchitectureConfig, plot_ic_architecture, plot_ldc_architecture
 from .figures import (
@@ -48,10 +54,11 @@ __all__ = [
     "MODEL_COLORS",
     "MODEL_ORDER",
     "ArchitectureConfig",
+    "GifAnimation",
     "VisionRange",
     "board_legend_handles",
     "draw_board",
-    "episode_animation_html",
+    "episode_animation",
     "model_palette",
     "plot_against_paper",
     "plot_attention_maps",

@@ -3,12 +3,16 @@ an episode replayed as a JavaScript player."""
 
 from __future__ import annotations
 
+import base64
+import html
+import io
 from collections.abc import Sequence
 from typing import Any
 
 import matplotlib.pyplot as plt
-from matplotlib import animation
+import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
@@ -103,7 +107,26 @@ def plot_boards(
     return fig
 
 
-def episode_animation_html(
+class GifAnimation:
+    """An animation as GIF bytes, shown by Jupyter as an image and by HTML pages (GitHub, the
+    book's site) as a self-contained ``<img>``: no JavaScript, nothing fetched."""
+
+    def __init__(self, gif: bytes, frames: int, caption: str = "") -> None:
+        self.gif, self.frames, self.caption = gif, frames, caption
+
+    def _data_uri(self) -> str:
+        return "data:image/gif;base64," + base64.b64encode(self.gif).decode("ascii")
+
+    def _repr_html_(self) -> str:
+        return f'<img src="{self._data_uri()}" alt="{html.escape(self.caption)}"/>'
+
+    def _repr_mimebundle_(self, include=None, exclude=None) -> dict[str, str]:
+        return {"text/html": self._repr_html_(),
+                "image/gif": base64.b64encode(self.gif).decode("ascii"),
+                "text/plain": f"<GIF animation, {self.frames} frames>"}  # fmt: skip
+
+
+def episode_animation(
     states: Sequence[Sequence[int]],
     grid_size: int,
     vision_range: VisionRange = None,
@@ -111,26 +134,33 @@ def episode_animation_html(
     max_frames: int | None = None,
     fps: float = 3.0,
     panel_inches: float = 3.4,
-) -> str:
-    """An episode replayed from its state vectors, as a self-contained JavaScript player
-    (``FuncAnimation.to_jshtml``); at most ``max_frames`` frames, one per state."""
+    dpi: int = 110,
+) -> GifAnimation:
+    """An episode replayed from its state vectors, one frame per state (at most
+    ``max_frames``), as a looping GIF: it renders on GitHub and in the offline site alike."""
+    from PIL import Image
+
     if len(states) == 0:
         raise ValueError("an animation needs at least one state")
     if titles is not None and len(titles) != len(states):
         raise ValueError(f"got {len(titles)} titles for {len(states)} states")
     n = len(states) if max_frames is None else max(1, min(max_frames, len(states)))
-    fig = Figure(figsize=(panel_inches, panel_inches + 0.3), layout="constrained")
+    fig = Figure(figsize=(panel_inches, panel_inches + 0.3), layout="constrained", dpi=dpi)
     ax = fig.subplots()
     draw_board(ax, states[0], grid_size, vision_range, titles[0] if titles else None)
     image = ax.images[0]
     fig.draw_without_rendering()  # lay the figure out once, then freeze it: frames must not
     fig.set_layout_engine("none")  # shift when the title's text changes
-
-    def show(i: int) -> list[Any]:
+    canvas = FigureCanvasAgg(fig)
+    frames = []
+    for i in range(n):
         image.set_data(render_rgb(states[i], grid_size, vision_range))
         if titles is not None:
             ax.set_title(titles[i], fontsize="medium")
-        return [image]
-
-    anim = animation.FuncAnimation(fig, show, frames=n, interval=1000 / fps, blit=False)
-    return anim.to_jshtml(fps=fps, default_mode="once")
+        canvas.draw()
+        frames.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]))
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
+                   duration=int(1000 / fps), loop=0, disposal=1)  # fmt: skip
+    caption = titles[0] if titles else "episode"
+    return GifAnimation(buf.getvalue(), n, f"an episode, {n} frames ({caption} first)")

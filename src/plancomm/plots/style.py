@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+import numpy as np
 import seaborn as sns
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
@@ -23,9 +24,35 @@ MODEL_COLORS: dict[str, Colour] = dict(
 )
 
 
+#: Resolution of every figure of the book (inline and saved): sharp enough for slides.
+FIGURE_DPI = 150
+
+
+def plain_float(x: float) -> str:
+    """A number for a table: four significant digits written out (``0.0008``, ``5.327``),
+    large ones whole (``12,345,678``), scientific notation only below 1e-4 (a p-value), never
+    ``8.000e-04`` for a rate."""
+    if x != x or x in (float("inf"), float("-inf")):
+        return str(x)
+    if x == 0:
+        return "0"
+    if abs(x) < 1e-4:
+        return f"{x:.2e}"
+    if abs(x) >= 1000:  # counts: every digit, grouped
+        return f"{x:,.0f}"
+    return np.format_float_positional(x, precision=4, unique=False, fractional=False, trim="-")
+
+
 def set_style() -> None:
-    """The book's look: seaborn's whitegrid theme at notebook scale."""
+    """The book's look: seaborn's whitegrid theme at notebook scale, figures at
+    :data:`FIGURE_DPI`, and tables whose floats read as :func:`plain_float` writes them."""
+    import matplotlib as mpl
+    import pandas as pd
+
     sns.set_theme(context="notebook", style="whitegrid")
+    mpl.rcParams["figure.dpi"] = FIGURE_DPI
+    mpl.rcParams["savefig.dpi"] = FIGURE_DPI
+    pd.set_option("display.float_format", plain_float)
 
 
 def model_palette(names: Mapping[str, str] | None = None) -> dict[str, Colour]:
