@@ -38,8 +38,8 @@
 #    $6 \times 6$ grids, under both update schemes, against the random floor and the oracle
 #    ceiling of Chapter 1;
 # 6. the same experiment at the paper budget, read from the committed results;
-# 7. what we saw, and what it means for the later tables;
-# 8. exercises.
+# 7. the two schemes side by side, and what it means for the later tables;
+# 8. what we found, in numbers, and exercises.
 #
 # The trainer lives in one file, `plancomm.a2c`; every setting of a run in `plancomm.config`;
 # the agents in `plancomm.agents`; the settings of every experiment of the book in
@@ -56,6 +56,7 @@ import textwrap
 
 import numpy as np
 import pandas as pd
+import seaborn as sns
 import torch
 from IPython.display import Markdown, display
 from tqdm.auto import tqdm
@@ -380,6 +381,8 @@ lr_frame = pd.concat(
     for name, c in schedules.items()
 )  # fmt: skip
 fig = plots.plot_lr_schedules(lr_frame)
+fig.set_size_inches(11.0, 3.6)  # room for the legend beside the panel, off the lines
+sns.move_legend(fig.axes[0], "upper left", bbox_to_anchor=(1.01, 1), frameon=False)
 
 # %% [markdown]
 # **Figure 1.** The learning rate over training under four schedules, on a log scale: the
@@ -883,7 +886,7 @@ else:
     print("the committed Table 5 runs are not present: no comparison")
 
 # %% [markdown]
-# ### What we saw
+# ### What the study shows
 #
 # The lines below state the study's result from the numbers above.
 
@@ -925,26 +928,29 @@ if gains is not None:
     ]
     display(Markdown("\n".join(lines)))
 
+    boot_name, const_name = singles
+    old_level = (f"; the committed Table 5 runs trained the same way reach "
+                 f"{old_means['sampled']:.1%}" if old_t5 else "")  # fmt: skip
+    display(Markdown(
+        f"**Under the paper's reading the no-communication agent does not learn this grid in "
+        f"{max(steps_run):,} steps.** Its seeds reach {seed_range(paper_name, 'sampled')} "
+        f"sampled success, beside the random policy's {tl_random:.1%}, and "
+        f"{seed_range(paper_name, 'greedy')} greedy{old_level}.\n\n"
+        f"**Either correction alone helps some seeds, not all.** With bootstrapped time-outs "
+        f"alone the seeds reach {seed_range(boot_name, 'sampled')}, with a constant learning "
+        f"rate alone {seed_range(const_name, 'sampled')} (sampled).\n\n"
+        f"**With both, every seed learns.** The seeds reach {seed_range(both_name, 'sampled')} "
+        f"sampled success, {inter * 100:.1f} points more than the two separate gains add up "
+        f"to, and {seed_range(both_name, 'greedy')} greedy, below sampled (Section 7 says "
+        f"why a deterministic policy can lose to a sampled one)."
+    ))  # fmt: skip
+
 # %% [markdown]
-# Read together, the tables, Figure 2 and the lines above say three things.
-#
-# **Under the paper's reading the no-communication agent does not learn this grid at this
-# budget.** In every seed its sampled success stays at the random policy's level and its
-# greedy success below it, and its curve is flat to the end, like those of the committed
-# Table 5 runs that were trained the same way. The curves suggest why the two corrections
-# matter together: successes stay rare for most of the run, so the critic spends that stretch
+# The curves of Figure 2 suggest why the two corrections matter together: successes stay rare
+# for a long stretch of the run (the take-off table above), so the critic spends that stretch
 # on failures, the very returns that terminal scoring makes unpredictable, while the linear
-# schedule keeps shrinking the step size.
-#
-# **Either correction alone helps, but not reliably.** With only one of them some seeds take
-# off late in the run and others stay near the floor: the spread over seeds is most of the
-# range, and the intervals are wide.
-#
-# **With both, every seed learns.** Time-outs bootstrapped and a constant rate take the agent
-# from the random level to high sampled success in every seed, much more than the two gains
-# alone add up to: each correction removes an obstacle that the other leaves in place. Greedy
-# evaluation stays well below sampled (Section 7 discusses why a deterministic policy loses to
-# a sampled one).
+# schedule keeps shrinking the step size. Each correction removes an obstacle that the other
+# leaves in place.
 #
 # This is why the rolling scheme is the corrected learner, and why the book keeps the episode
 # scheme at the paper's reading: the one shows what a sound A2C does with the paper's agents,
@@ -1048,8 +1054,9 @@ oracle_rate = {s: yardsticks.loc[(s, "oracle"), "success rate"] for s in SETTING
 #
 # During training `train` logs, after every update, the success rate of the episodes that
 # finished in it. Updates of the two schemes contain different numbers of steps, so we average
-# each run's log within equal bins of environment steps (`results.binned_curves`) and then
-# draw the mean over seeds with a 95% bootstrap band.
+# each run's log within equal bins of environment steps (`results.binned_curves`, each update
+# weighted by the number of episodes it finished) and then draw the mean over seeds with a 95%
+# bootstrap band.
 
 # %%
 BINS = 25
@@ -1065,34 +1072,40 @@ fig = plots.plot_learning_curves(live_binned, references=refs)
 # dashed lines are the random policy and the oracle. The success rate is measured on the
 # episodes the agents played while learning, with sampled actions.
 #
-# One artefact of the rolling scheme's log is worth knowing before reading its first point. All
-# environments start together, so during the first 200 steps the only episodes that can end are
-# successes (a failure needs 200 steps). An update's success rate is taken over the few episodes
-# that ended in it, and the bin averages updates, not episodes, so the first bin is biased
-# upwards. Weighting each update by the number of episodes it finished removes the bias:
+# Why weight by episodes? All environments of the rolling scheme start together, so during the
+# first 200 steps the only episodes that can end are successes (a failure needs 200 steps). An
+# update's success rate is taken over the few episodes that ended in it, so a plain average of
+# the updates in a bin would make the first bin read far too high; weighted by the episodes
+# finished, the bin's success rate is the share of its episodes that succeeded. The two
+# averages of the first bin, side by side:
 
 # %%
-first = live_curves[live_curves["scheme"] == "rolling"].copy()
-first["finished"] = first.groupby("run_id")["episodes"].diff().fillna(first["episodes"])
-first["successes"] = first["success_rate"].fillna(0.0) * first["finished"]
-first = first[first["env_steps"] <= live_curves["env_steps"].max() / BINS]
-if first.empty:
-    print("at this budget no rolling update falls in the first bin")
+unweighted = live_curves.assign(  # every update that finished an episode counts once
+    episodes=live_curves["success_rate"].notna().astype(int).groupby(live_curves["run_id"]).cumsum()
+)  # (both schemes, so that the bins are Figure 3's)
+keys = ["run_id", "setting", "scheme", "seed", "env_steps"]
+both = binned_curves(unweighted, bins=BINS, by=("setting", "scheme")).merge(
+    live_binned, on=keys, suffixes=(" per update", " per episode")
+)[[*keys, "success_rate per update", "success_rate per episode"]]
+both = both[both["scheme"] == "rolling"]
+by_bin = both.groupby("env_steps")[["success_rate per update", "success_rate per episode"]].mean()
+by_bin = by_bin.dropna()  # bins in which no episode ended
+if by_bin.empty:
+    print("at this budget no rolling update finished an episode")
 else:
-    per_run = first.groupby("run_id").agg(
-        per_update=("success_rate", "mean"), successes=("successes", "sum"),
-        finished=("finished", "sum"),
-    )  # fmt: skip
-    per_episode = (per_run["successes"] / per_run["finished"].clip(lower=1)).mean()
+    earliest, later = by_bin.iloc[0], by_bin.iloc[1:]
+    gap_later = (later["success_rate per update"] - later["success_rate per episode"]).abs()
     print(
-        f"rolling scheme, first bin: success {per_run['per_update'].mean():.1%} averaged over "
-        f"updates, {per_episode:.1%} over episodes (mean over runs)"
+        f"rolling scheme, earliest bin: success {earliest['success_rate per update']:.1%} "
+        f"averaged over updates, {earliest['success_rate per episode']:.1%} over episodes (mean "
+        f"over runs; Figure 3 draws the second); in the later bins the two differ by at most "
+        f"{gap_later.max() if len(later) else float('nan'):.1%}"
     )
 
 # %% [markdown]
-# After the first bin the two averages agree closely, because every update then contains a
-# mix of episodes. The final evaluation below does not have the problem at all: it plays
-# exactly one episode in each of a batch of environments.
+# After the first bin every update contains a mix of successes and failures; how far apart the
+# two averages still are is the last number printed. The final evaluation below does not have
+# the problem at all: it plays exactly one episode in each of a batch of environments.
 #
 # ### Final evaluation
 #
@@ -1285,7 +1298,7 @@ else:
     print("no committed paper-budget runs: no wall-clock times to report")
 
 # %% [markdown]
-# ## 7. What we saw
+# ## 7. The two schemes side by side
 #
 # The two update schemes see the same number of environment steps, the same network, the same
 # loss and the same evaluation. What differs is how the steps become updates. The lines below
@@ -1321,10 +1334,12 @@ def compare(means: pd.DataFrame, label: str) -> None:
         separated = r["95% CI low"] > e["95% CI high"] or e["95% CI low"] > r["95% CI high"]
         lead = "level" if abs(gap) < 5e-4 else f"{'rolling' if gap > 0 else 'episode'} ahead"
         by = "" if lead == "level" else f" by {abs(gap):.1%}"
+        overlap = "do not overlap" if separated else "overlap"
+        intervals = ("one seed, no interval" if min(e["seeds"], r["seeds"]) < 2
+                     else f"the CIs over seeds {overlap}")  # fmt: skip
         print(
             f"{label}, {setting}, {mode}: episode {e['success rate']:.1%}, rolling "
-            f"{r['success rate']:.1%} ({lead}{by}; the CIs over seeds "
-            f"{'do not overlap' if separated else 'overlap'})"
+            f"{r['success rate']:.1%} ({lead}{by}; {intervals})"
         )
 
 
@@ -1352,19 +1367,24 @@ def window_success(curves: pd.DataFrame) -> pd.Series:
     return per_run.groupby(["setting", "scheme"]).mean()
 
 
+def lr_text(lr: float) -> str:
+    """A learning rate written out to two significant digits (0.00067, not 6.7e-04)."""
+    return np.format_float_positional(lr, precision=2, unique=False, fractional=False, trim="-")
+
+
 for scheme, cfg_now in chapter_cfgs.items():
     cfg_paper = dataclasses.replace(cfg_now, total_env_steps=paper_budget.train_env_steps(6))
     print(
         f"learning rate at {hi:,.0f} steps ({scheme} scheme, {cfg_now.lr_schedule}): "
-        f"{learning_rate(cfg_now, hi):.1e} in a {budget.name} run, "
-        f"{learning_rate(cfg_paper, hi):.1e} in a paper-budget run"
+        f"{lr_text(learning_rate(cfg_now, hi))} in a {budget.name} run, "
+        f"{lr_text(learning_rate(cfg_paper, hi))} in a paper-budget run"
     )
 cfg_old = dataclasses.replace(
     chapter_cfgs["rolling"], total_env_steps=paper_budget.train_env_steps(6), lr_schedule="linear"
 )
 print(
     f"learning rate at {hi:,.0f} steps in a committed paper-budget rolling run (linear, trained "
-    f"before the correction): {learning_rate(cfg_old, hi):.1e}"
+    f"before the correction): {lr_text(learning_rate(cfg_old, hi))}"
 )
 window = {f"{budget.name} runs": window_success(live_curves)}
 if paper_runs:
@@ -1377,15 +1397,22 @@ display(
 
 
 # %%
-def read_out(evals: pd.DataFrame, label: str) -> None:
-    """Print how often greedy beats sampled, and full beats partial observation, per run."""
+def greedy_vs_sampled(evals: pd.DataFrame) -> dict[str, int]:
+    """In how many runs greedy success is below, equal to or above sampled success."""
     wide = evals.pivot_table(
         index=["setting", "scheme", "seed"], columns="mode", values="success_rate"
     )
     diff = wide["greedy"] - wide["sampled"]
+    return {"runs": len(wide), "below": int((diff < 0).sum()), "equal": int((diff == 0).sum()),
+            "above": int((diff > 0).sum())}  # fmt: skip
+
+
+def read_out(evals: pd.DataFrame, label: str) -> None:
+    """Print how often greedy beats sampled, and full beats partial observation, per run."""
+    n = greedy_vs_sampled(evals)
     print(
-        f"{label}: greedy success below sampled in {int((diff < 0).sum())} of {len(wide)} runs, "
-        f"equal in {int((diff == 0).sum())}, above in {int((diff > 0).sum())}"
+        f"{label}: greedy success below sampled in {n['below']} of {n['runs']} runs, "
+        f"equal in {n['equal']}, above in {n['above']}"
     )
     means = evals.groupby(["scheme", "mode", "setting"])["success_rate"].mean().unstack()
     if set(SETTINGS_HERE) <= set(means.columns):
@@ -1419,64 +1446,57 @@ if paper_runs:
 # %% [markdown]
 # The first cell of the chapter prints the budget its outputs were computed at; a `smoke` run
 # is too short to show anything, and the paper-budget lines depend on which committed runs
-# exist. Here is what the lines say.
+# exist. What the lines measure, and why it matters:
 #
-# **At equal experience, the rolling scheme has the advantage.** For the same number of
-# environment steps the rolling scheme makes more updates (each covers a fixed window of
-# steps, while a batch of mostly failed episodes covers several thousand), each update uses
+# **At equal experience, the rolling scheme makes more and cheaper updates.** For the same
+# number of environment steps it makes more updates (each covers a fixed window of steps,
+# while a batch of mostly failed episodes covers several thousand), each update uses
 # bootstrapped, lower-variance targets, and each step costs less wall-clock time, because no
-# environment idles while it waits for the longest episode of its batch. The first block of
-# lines says, per setting and evaluation mode, which scheme is ahead at this run's budget and
-# whether the intervals over seeds separate. At the paper budget, with the old rolling learner
-# (Section 6), the two schemes are level on the fully observable grid, where both come close
-# to the oracle, and with vision 3 the rolling scheme is ahead, by most with greedy actions.
-# That is not a verdict on the paper's method. It says that the paper's regime learns more
-# slowly per step.
+# environment idles while it waits for the longest episode of its batch. The first lines give
+# each scheme's updates and seconds at this budget and, per setting and evaluation mode, which
+# scheme is ahead and whether the intervals over seeds separate. That is not a verdict on the
+# paper's method: it says how fast each regime learns per step.
 #
 # **A longer budget is not the same run continued.** The paper never says how long its agents
 # trained. Our paper budget is three times the `quick` one, and under the paper's schedule,
-# which stretches with the budget, a paper-budget run is still learning at a high rate where a
-# `quick` run has almost stopped: the printed learning rates say by how much, for the episode
-# scheme and for the committed rolling runs. Compare the two columns of the table above. The
-# paper-budget episode runs come close to the oracle on the fully observable grid (Figure 5),
-# so the episode scheme is slow, not broken; the rolling curves of Figure 5, where present,
-# rise well before the episode curves. A reproduction that fixed a budget without saying so
+# which stretches with the budget, a paper-budget run learns at a higher rate at every step
+# than a shorter run does: the printed learning rates say by how much, for the episode scheme
+# and for the committed rolling runs, and the table compares the two budgets' training success
+# over the same stretch of experience. A reproduction that fixed a budget without saying so
 # would be measuring its budget.
 #
-# **Greedy is not better than sampled.** One might expect the most probable action to be the
-# best one. The counts above show how rarely, if ever, it is. The greedy policy is
-# deterministic, and a deterministic policy that reads only four frames of coordinates can walk
-# into a loop or stand still for the rest of the episode; a sampled one eventually wanders out.
-# Greedy successes are fast (look at the average steps to success) but rarer, except where a
-# policy is so good that both modes succeed every time. Greedy
-# evaluation can even put a trained agent below the random policy (the counts above), which is
-# one possible answer to the question left open in Chapter 1, why the paper's trained baseline
-# could score below chance. The paper does not say how it evaluates, so the book reports both.
+# **Greedy is not the same as best.** One might expect the most probable action to be the
+# best one. The greedy policy is deterministic, and a deterministic policy that reads only four
+# frames of coordinates can walk into a loop or stand still for the rest of the episode; a
+# sampled one eventually wanders out. So greedy successes are fast (look at the average steps
+# to success) but can be rarer, and greedy evaluation can even put a trained agent below the
+# random policy, one possible answer to the question left open in Chapter 1, why the paper's
+# trained baseline could score below chance. The counts above say how often each happens here.
+# The paper does not say how it evaluates, so the book reports both.
 #
-# **Vision 3 costs something, even on $6 \times 6$.** The window covers two thirds of the
-# board on average but less than half from a corner (Section 5), and an agent that cannot see a
-# goal has to find it first. The counts above show in how many configurations the fully
-# observable agents are ahead.
+# **Vision 3 can cost something, even on $6 \times 6$.** The window covers two thirds of the
+# board on average but less than half from a corner (Section 5), and an agent that cannot see
+# a goal has to find it first. The counts above say in how many configurations the fully
+# observable agents are ahead, and by how much.
 #
-# **The paper's 6x6 numbers.** The paper reports no baseline on $6 \times 6$, only LDC
-# (89.4% fully observable, 31.89% with vision 3, Tables 3 and 4). The last printed lines put
-# our baseline without messages beside those numbers. Where a baseline that cannot communicate
-# matches or beats LDC, LDC's success rate alone says nothing about the value of its messages;
-# what matters is the gap between LDC and this baseline under the same trainer and budget, and
-# that is what Chapter 3 measures.
+# **The paper's 6x6 numbers.** The paper reports no baseline on $6 \times 6$, only LDC (89.4%
+# fully observable, 31.89% with vision 3, Tables 3 and 4). The last printed lines put our
+# baseline without messages beside those numbers. A baseline that cannot communicate and
+# matches LDC would mean that LDC's success rate alone says nothing about the value of its
+# messages; what matters is the gap between LDC and this baseline under the same trainer and
+# budget, and that is what Chapter 3 measures.
 #
-# **What it means for the later tables.** Because the update scheme alone moves the baseline
-# this much, every later table of the book (the paper's Tables 1 to 6) is reported under both
-# schemes. The paper's `episode` scheme is faithful to its text, including its reading of
-# time-outs and of the schedule. The `rolling` scheme, the corrected learner of Section 4,
-# shows the effect of communication when the learner itself is not the bottleneck; on the
-# $10 \times 10$ grid the correction alone decides whether the no-communication agent learns
-# at all. The committed paper-budget results of the later chapters were trained before the
+# **What it means for the later tables.** Because the update scheme alone can move the
+# baseline this much, every later table of the book (the paper's Tables 1 to 6) is reported
+# under both schemes. The paper's `episode` scheme is faithful to its text, including its
+# reading of time-outs and of the schedule. The `rolling` scheme, the corrected learner of
+# Section 4, shows the effect of communication when the learner itself is not the bottleneck.
+# The committed paper-budget results of the later chapters were trained before the
 # correction, with the paper's reading under both schemes, so their rolling runs are the old
 # rolling learner. A claim that holds under only one learner is a claim about the trainer as
 # much as about communication.
 #
-# ## Summary
+# ### The decisions this chapter fixes
 #
 # * A2C, as the paper describes it, is an actor and a critic per agent on a shared two-layer
 #   trunk, trained on the loss $-A \log \pi + c_v (G - V)^2 - c_H H$, with Monte-Carlo returns,
@@ -1489,16 +1509,46 @@ if paper_runs:
 #   entropy bonus, the gradient clip and raw advantages are our choices; the paper states none.
 # * A time-out is not the end of the task, and a critic that cannot see the step count cannot
 #   explain returns that stop at it; the paper's schedule ties the learning rate to the
-#   budget. The rolling scheme is the corrected learner (`bootstrap_truncation=True`, a time-out
-#   bootstrapped from $V(s_T)$; `lr_schedule="constant"`); the episode scheme keeps the paper's
-#   reading. On $10 \times 10$ the paper's reading leaves the no-communication agent at the
-#   random level after 3M steps, either correction alone helps some seeds, and both together
-#   make every seed learn (Section 4 computes the numbers).
-# * On $6 \times 6$ at the paper budget (committed runs, trained before the correction) both
-#   schemes come close to the oracle on the fully observable grid, the rolling scheme is ahead
-#   with vision 3, and greedy actions never beat sampled ones. The tables above give the
-#   numbers.
+#   budget. The rolling scheme is the corrected learner (`bootstrap_truncation=True`, a
+#   time-out bootstrapped from $V(s_T)$; `lr_schedule="constant"`); the episode scheme keeps
+#   the paper's reading.
 #
+# ## What we found
+
+# %%
+if gains is not None and paper_means is not None:
+    tl_sampled = tl_table["success rate"].xs("sampled", level="mode")
+    live_s = live_means["success rate"].xs("sampled", level="mode")
+    paper_s = paper_means["success rate"].xs("sampled", level="mode")
+    fo, po = SETTINGS_HERE
+    n_live, n_paper = greedy_vs_sampled(live_evals), greedy_vs_sampled(paper_evals)
+    display(Markdown(
+        f"On the $10 \\times 10$ grid with vision 2, the paper's reading of time-outs and of "
+        f"the schedule leaves the no-communication agent at {tl_sampled[paper_name]:.1%} "
+        f"sampled success after {max(steps_run):,} steps, beside the random policy's "
+        f"{tl_random:.1%}; bootstrapping time-outs alone gives {tl_sampled[boot_name]:.1%}, a "
+        f"constant learning rate alone {tl_sampled[const_name]:.1%}, and both together "
+        f"{tl_sampled[both_name]:.1%}, with seeds from {seed_range(both_name, 'sampled')}. "
+        f"On $6 \\times 6$ at this run's budget "
+        f"({budget.name}: {budget.train_env_steps(6):,} steps, {budget.seeds} seed(s)), the "
+        f"corrected rolling scheme reaches {live_s[(fo, 'rolling')]:.1%} sampled success on the "
+        f"fully observable grid and {live_s[(po, 'rolling')]:.1%} with vision 3, the paper's "
+        f"episode scheme {live_s[(fo, 'episode')]:.1%} and {live_s[(po, 'episode')]:.1%}, "
+        f"beside {random_rate[fo]:.1%} and {random_rate[po]:.1%} for the random policy. At the "
+        f"paper budget (the committed runs, {paper_budget.train_env_steps(6):,} steps, the "
+        f"rolling ones trained before the correction) the episode scheme reaches "
+        f"{paper_s[(fo, 'episode')]:.1%} and {paper_s[(po, 'episode')]:.1%}, the rolling "
+        f"scheme {paper_s[(fo, 'rolling')]:.1%} and {paper_s[(po, 'rolling')]:.1%}: without "
+        f"any messages our baseline is ahead of the paper's LDC "
+        f"({t3[('success_rate', 'messages')]:.1%} and {t4[('success_rate', 'messages')]:.1%}). "
+        f"Greedy actions beat sampled ones in {n_live['above']} of {n_live['runs']} runs at "
+        f"this budget and {n_paper['above']} of {n_paper['runs']} at the paper budget, and fall "
+        f"below them in {n_live['below']} and {n_paper['below']}."
+    ))  # fmt: skip
+else:
+    print("the committed time-limit or baseline runs are not all present: no findings")
+
+# %% [markdown]
 # Next, Chapter 3 gives the agents a one-bit channel and asks what, if anything, they say.
 #
 # ## Exercises
@@ -1541,17 +1591,24 @@ if paper_runs:
 
 # %%
 smoke_steps = BUDGETS["smoke"].train_env_steps(6)
+ent_rates = {}
 for coef in (0.0, chapter_cfgs["rolling"].entropy_coef):
     cfg_ent = dataclasses.replace(
         chapter_cfgs["rolling"], entropy_coef=coef, total_env_steps=smoke_steps
     )
-    run = train(cfg_ent, progress=False)
-    sampled = evaluate(run.agent, cfg_ent, cfg_ent.eval_episodes)
+    ent_run = train(cfg_ent, progress=False)
+    ent_eval = evaluate(ent_run.agent, cfg_ent, cfg_ent.eval_episodes)
+    ent_rates[coef] = (ent_eval["success_rate"], ent_eval["episodes"])
     print(
-        f"entropy_coef={coef}: entropy {run.metrics[0]['entropy']:.4f} at the first update, "
-        f"{run.metrics[-1]['entropy']:.4f} at the last (ln 5 = {math.log(5):.4f}); "
-        f"sampled success {sampled['success_rate']:.1%} over {sampled['episodes']} episodes"
+        f"entropy_coef={coef}: entropy {ent_run.metrics[0]['entropy']:.4f} at the first update, "
+        f"{ent_run.metrics[-1]['entropy']:.4f} at the last (ln 5 = {math.log(5):.4f}); "
+        f"sampled success {ent_eval['success_rate']:.1%} over {ent_eval['episodes']} episodes"
     )
+(p0, n0), (p1, n1) = ent_rates.values()
+print(
+    f"difference in success {p1 - p0:+.1%}; the standard error of that difference "
+    f"{math.sqrt(p0 * (1 - p0) / n0 + p1 * (1 - p1) / n1):.1%}"
+)
 
 # %% [markdown]
 # <details><summary>Solution</summary>

@@ -37,33 +37,35 @@
 # 5. four ways of breaking the channel, and LDC against not talking at all;
 # 6. Tables 1 and 2, and why only the *strength* of the dependence can be compared;
 # 7. what the messages mean: how much a message tells about the sender's goal and actions;
-# 8. exercises.
+# 8. what we found, in numbers, and exercises.
 #
 # The agent is `plancomm.agents.LDCAgent`, trained by the A2C of Chapter 2 (`plancomm.a2c`);
 # the protocol analysis of Section 7 lives in `plancomm.analysis.protocol`. The chapter reads the compute
 # budget from `PLANCOMM_BUDGET` (default `quick`).
 
 # %%
+import copy
 import dataclasses
 import inspect
 
 import numpy as np
 import pandas as pd
 import torch
-from IPython.display import display
+from IPython.display import Markdown, display
 
 from plancomm import experiments, paper, plots, source
-from plancomm.a2c import a2c_loss, collect_rollout, train
+from plancomm.a2c import a2c_loss, a2c_terms, collect_rollout, train
 from plancomm.agents import LDCAgent
 from plancomm.agents.ldc import message_features, message_input_dim
 from plancomm.analysis import protocol
 from plancomm.budgets import get_budget
-from plancomm.config import make_agent
+from plancomm.config import make_agent, seed_everything
+from plancomm.env import GridConfig
 from plancomm.experiments import EVAL_CONDITIONS, registry
-from plancomm.names import ABLATIONS, ACTION_NAMES
+from plancomm.names import ABLATIONS, ACTION_NAMES, SILENCE
 from plancomm.report import TOLERANCE, table_rows
 from plancomm.results import binned_curves, evaluations_frame, load_results, paper_results_dir
-from plancomm.rollout import Runner, evaluate
+from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.runio import load_run
 from plancomm.stats import bootstrap_ci, conditional_distribution, independence
 
@@ -113,19 +115,23 @@ print("softmax((0, l))[1] == sigmoid(l) for l in -4..4:",
 # %% [markdown]
 # **The message input.** The received bit enters the network as the number itself, 0.0 or 1.0,
 # concatenated to the four stacked observation frames. At an episode's first step nothing has
-# been received yet, and the input is 0 (the paper does not say what an agent hears at $t=0$;
-# this is our reading). On the fully observable $6 \times 6$ grid, with the settings of the
-# Table 3 runs:
+# been received yet: the runner records the symbol `names.SILENCE` ($-1$), and
+# `message_features` turns it into the input 0, the same number as the bit 0 (the paper does
+# not say what an agent hears at $t=0$; this is our reading). On the fully observable
+# $6 \times 6$ grid, with the settings of the Table 3 runs:
 
 # %%
 spec0 = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
 cfg0 = spec0.config(budget)
+seed_everything(cfg0.seed)  # the weights a run of seed 0 starts from, the same every time
 demo_agent = make_agent(cfg0)
 obs_dim = cfg0.env_config().obs_dim
 received = torch.tensor(
     [[[0], [1]]]
 )  # (environments, agents, tokens): agent 0 hears 0, agent 1 hears 1
 print("message_features:", message_features(received, 2).tolist())
+print("message_features of SILENCE (nothing heard yet):",
+      message_features(torch.tensor([[[SILENCE], [SILENCE]]]), 2).tolist())  # fmt: skip
 print(
     f"input width: {cfg0.frames} frames x {obs_dim} entries + "
     f"{message_input_dim(1, 2)} message input = {demo_agent.trunk.layers[0].in_features}"
@@ -139,7 +145,8 @@ print(f"parameters per agent: {per_agent:,} (speaker head: "
 # plays every training and evaluation episode keeps the messages each agent sent at the last
 # step and hands them, crossed over, to the other agent at the next one. On a tiny run with an
 # untrained team (its messages are coin flips near 50/50), the records of the first steps show
-# it: what agent 1 hears at step $t$ is what agent 0 sent at step $t-1$, and the reverse.
+# it: what agent 1 hears at step $t$ is what agent 0 sent at step $t-1$, and the reverse. The
+# $-1$ heard at $t = 0$ is `SILENCE`.
 
 # %%
 runner = Runner(demo_agent, cfg0, num_envs=1, seed=0)
@@ -163,9 +170,9 @@ crossed = all(
     timing.loc[t, f"agent {j} hears"] == timing.loc[t - 1, f"agent {i} sends"]
     for t in timing.index[1:] for i, j in ((0, 1), (1, 0))
 )  # fmt: skip
-silent_start = bool((timing.loc[0, ["agent 0 hears", "agent 1 hears"]] == 0).all())
-print(f"nothing heard at t = 0: {silent_start}; heard at t = sent by the teammate at t - 1 for "
-      f"every later step: {crossed}")  # fmt: skip
+silent_start = bool((timing.loc[0, ["agent 0 hears", "agent 1 hears"]] == SILENCE).all())
+print(f"nothing heard (SILENCE) at t = 0: {silent_start}; heard at t = sent by the teammate at "
+      f"t - 1 for every later step: {crossed}")  # fmt: skip
 
 # %% [markdown]
 # The paper's Figure 2, "The LDC architecture", is an empty `\includegraphics{ }` in its source.
@@ -232,10 +239,97 @@ print(
 )
 
 # %% [markdown]
-# With $\beta = 0.1$ the speaker learns ten times more slowly than the actor from the same
-# advantages. The paper gives no entropy bonus for the messages (ours is 0, `message_entropy_coef`),
-# so nothing keeps the speaker from settling on always sending the same bit: a channel that
-# says nothing is a perfectly good optimum when the task can be solved without it.
+# **What $\beta$ does, and does not do, under Adam.** It is tempting to read $\beta = 0.1$ as
+# "the speaker learns ten times more slowly than the actor". That is true of plain gradient
+# descent, whose step is the learning rate times the gradient, but the trainer uses Adam
+# (Table 7, Chapter 2). Adam divides each parameter's step by a running root-mean-square of
+# *that parameter's own* gradients,
+#
+# $$\Delta\theta = -\text{lr}\,\frac{\hat m}{\sqrt{\hat v} + \epsilon},$$
+#
+# with $\hat m$ and $\hat v$ running averages of $g$ and $g^2$ (at the first step
+# $\Delta\theta = -\text{lr}\,g / (|g| + \epsilon)$, a step of size lr whatever the gradient's
+# scale). The speaker head's weights are reached by the message term alone, so $\beta$
+# multiplies their gradient, $\hat m$ and $\sqrt{\hat v}$ alike, and cancels, up to
+# $\epsilon = 10^{-8}$. The trunk's weights are reached by every term, and there $\beta$ does
+# matter: it sets how much the message term weighs against the actor and critic terms in the
+# one gradient whose scale Adam divides out. We check it on the batch above: one update of
+# `train` (gradient, clip at `max_grad_norm`, Adam step) from the same weights, with
+# $\beta = 0.1$ and with $\beta = 1$. The gradient columns are also what plain gradient
+# descent would step by, times the learning rate.
+
+# %%
+PARTS = {"speaker head": "speaker.", "shared trunk": "trunk.", "actor head": "actor."}
+
+
+def one_update(beta: float) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]:
+    """One update of `train` on `batch` from demo_agent's weights with message_coef=beta:
+    the clipped gradient and the Adam step of every parameter."""
+    agent = copy.deepcopy(demo_agent)
+    cfg = dataclasses.replace(cfg0, message_coef=beta)
+    optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
+    before = {n: p.detach().clone() for n, p in agent.named_parameters()}
+    loss, _, _ = a2c_loss(agent, batch, cfg)
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(agent.parameters(), cfg.max_grad_norm)
+    grads = {n: p.grad.detach().clone() for n, p in agent.named_parameters()}
+    optimizer.step()
+    return grads, {n: p.detach() - before[n] for n, p in agent.named_parameters()}
+
+
+def part(values: dict[str, torch.Tensor], prefix: str) -> torch.Tensor:
+    """The entries of every parameter whose name starts with ``prefix``, as one vector."""
+    return torch.cat([v.flatten() for n, v in values.items() if n.startswith(prefix)])
+
+
+updates = {beta: one_update(beta) for beta in (0.1, 1.0)}
+adam_rows = []
+for beta, (grads, steps_taken) in updates.items():
+    row = {"beta": beta}
+    for name, prefix in PARTS.items():
+        row[f"{name}: mean |gradient|"] = float(part(grads, prefix).abs().mean())
+        row[f"{name}: mean |Adam step|"] = float(part(steps_taken, prefix).abs().mean())
+    adam_rows.append(row)
+adam_table = pd.DataFrame(adam_rows).set_index("beta").T
+adam_table["beta = 1 / beta = 0.1"] = adam_table[1.0] / adam_table[0.1]
+display(adam_table)
+
+# the trunk: the message term's pull against the other terms, and what it does to the step
+terms, _ = a2c_terms(demo_agent, batch, cfg0)
+rest = (terms["actor_loss"] + cfg0.critic_coef * terms["critic_loss"]
+        - cfg0.entropy_coef * terms["entropy"])  # fmt: skip
+trunk_params = list(demo_agent.trunk.parameters())
+g_msg = torch.cat([g.flatten() for g in torch.autograd.grad(
+    terms["message_loss"], trunk_params, retain_graph=True)])  # fmt: skip
+g_rest = torch.cat([g.flatten() for g in torch.autograd.grad(rest, trunk_params)])
+pull = {beta: float(beta * g_msg.norm() / g_rest.norm()) for beta in updates}
+trunk_steps = [part(updates[beta][1], "trunk.") for beta in (0.1, 1.0)]
+flipped = float((torch.sign(trunk_steps[0]) != torch.sign(trunk_steps[1])).float().mean())
+ratio = adam_table["beta = 1 / beta = 0.1"]
+display(Markdown(
+    f"Raising $\\beta$ tenfold multiplies the speaker head's gradient by "
+    f"{ratio['speaker head: mean |gradient|']:.2f} and its Adam step by "
+    f"{ratio['speaker head: mean |Adam step|']:.3f}: under Adam the speaker does not learn "
+    f"ten times more slowly at $\\beta = 0.1$ than at $\\beta = 1$. The actor head's step "
+    f"changes by a factor {ratio['actor head: mean |Adam step|']:.3f}, and the trunk's by "
+    f"{ratio['shared trunk: mean |Adam step|']:.3f} in size. In the trunk $\\beta$ moves the "
+    f"direction instead: the message term's gradient there is {pull[0.1]:.3f} times the norm "
+    f"of the other terms' at $\\beta = 0.1$ and {pull[1.0]:.3f} times at $\\beta = 1$, and "
+    f"{flipped:.1%} of the trunk's weights step the other way."
+))  # fmt: skip
+
+# %% [markdown]
+# So Table 7's $\beta$ is not a learning rate for the speaker. Under Adam it is the weight of
+# the message term *where it competes*, in the layers the speaker shares with the actor and
+# the critic: how much the features that choose actions are also shaped to choose messages.
+# (Later steps cancel $\beta$ the same way: the running averages $\hat m$ and $\sqrt{\hat v}$ of
+# a gradient multiplied by $\beta$ are multiplied by $\beta$, so the speaker's step depends on
+# how consistent its gradients are from update to update, not on their scale.) The paper gives
+# no entropy bonus for the messages (ours is 0, `message_entropy_coef`), so nothing in the loss
+# keeps the speaker's bit random or pushes it to a constant: a channel that says nothing is a
+# perfectly good optimum when the task can be solved without it. Section 7 measures what the
+# trained speakers do.
 #
 # ## 3. LDC trained live
 #
@@ -264,16 +358,21 @@ curves = pd.concat(
 )  # fmt: skip
 binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
 t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
+random_rate = play_episodes(RandomPolicy(0), GridConfig(**experiments.SETTINGS["6x6 FO"]),
+                            budget.eval_episodes, seed=300).success_rate  # fmt: skip
 fig = plots.plot_learning_curves(
-    binned, references={"6x6 FO": [(t3[("success_rate", "messages")], "paper, Table 3")]}
-)
+    binned, references={"6x6 FO": [(t3[("success_rate", "messages")], "paper, Table 3"),
+                                   (random_rate, "random policy")]},
+)  # fmt: skip
+print(f"random policy on 6x6 FO: {random_rate:.1%} success over {budget.eval_episodes:,} episodes")
 
 # %% [markdown]
 # **Figure 2.** Training success rate of LDC on the fully observable $6 \times 6$ grid under the
 # rolling scheme, against environment steps: the mean over this run's seeds with a 95% bootstrap
-# band over seeds (none with a single seed), at this run's budget. The dashed line is the
-# paper's Table 3 success rate with messages. The training success rate is measured on the
-# episodes played while learning, with sampled actions and messages.
+# band over seeds (none with a single seed), at this run's budget. The dashed lines are the
+# paper's Table 3 success rate with messages and the uniformly random policy. The training
+# success rate is measured on the episodes played while learning, with sampled actions and
+# messages (`results.binned_curves` weights each update by the episodes it finished).
 
 # %%
 live_results = []
@@ -584,18 +683,33 @@ if cmp_rows:
                   f"(CIs overlap: {r['CIs overlap']})")  # fmt: skip
 
 # %% [markdown]
-# The printed lines are the answer at the paper budget, whatever it is. Two readings frame
-# it. If no ablation hurts, the receivers do not use what they hear: whatever the senders
-# encode, the team plays as if the channel were closed, and the "discernible drop" of Tables 3
-# and 4 is within the noise. If `zero` or `one` hurt but `shuffle` does not, the receivers rely
-# on the input's usual *statistics*, not on its content. Only a drop under `shuffle` says that
-# the message carries information about the current episode that the receiver acts on.
-#
-# The comparison with the baseline bears on the paper's framing. On the fully observable grid
-# each agent already sees everything, so a convention needs no channel (Chapter 1); a
-# no-communication team that learns one can match a talking one. Whether LDC's messages earn
-# their keep is then measured by LDC minus no-comm, not by LDC's success alone.
-#
+# How to read the lines. An ablation that does not hurt says the receivers do not use what it
+# removes. A drop under `zero` or `one` but not under `shuffle` says the receivers rely on the
+# input's usual *statistics*, not on its content; only a drop under `shuffle` says that the
+# message carries information about the current episode that the receiver acts on. And the
+# comparison with the baseline bears on the paper's framing: on the fully observable grid each
+# agent already sees everything, so a convention needs no channel (Chapter 1), and whether
+# LDC's messages earn their keep is measured by LDC minus no-comm, not by LDC's success alone.
+
+# %%
+if abl_rows and cmp_rows:
+    drops = abl.drop(index="none", level="ablation")
+    hurt_pairs = drops[drops["95% CI high"] < 0]
+    shuffle = drops.xs("shuffle", level="ablation")
+    ldc_gain = comparison["LDC - no-comm"].dropna()
+    display(Markdown(
+        f"No ablation hurts the sampled policies: of the {len(drops)} (panel, ablation) pairs, "
+        f"{len(hurt_pairs)} have a 95% interval below zero, the mean change of success ranges "
+        f"from {drops['minus none'].min():+.2%} to {drops['minus none'].max():+.2%}, and hearing "
+        f"another episode's messages (`shuffle`) changes it by "
+        f"{shuffle['minus none'].min():+.2%} to {shuffle['minus none'].max():+.2%}. LDC minus "
+        f"no-comm ranges from {ldc_gain.min():+.1%} to {ldc_gain.max():+.1%} over the "
+        f"{len(ldc_gain)} (panel, mode) cells, with overlapping intervals in "
+        f"{int(comparison['CIs overlap'].sum())} of them: "
+        f"the team that talks does no better than the team that cannot."
+    ))  # fmt: skip
+
+# %% [markdown]
 # ## 6. Tables 1 and 2: what the receiver does with what it hears
 #
 # > After training, we analyzed the protocol by examining the conditional probability of an
@@ -745,11 +859,23 @@ if not dependence.empty:
 
 # %% [markdown]
 # Even the paper's own numbers imply a weak dependence (printed above: hundredths of a bit or
-# less), against the one bit a binary message could carry. "Clearly distinct" distributions are not
-# the same as an informative channel, and with thousands of counted steps a small dependence is
-# both statistically certain and practically small. Our per-seed values, beside them, say
-# whether our agents' dependence is of the same size.
-#
+# less), against the one bit a binary message could carry. "Clearly distinct" distributions are
+# not the same as an informative channel, and with thousands of counted steps a small dependence
+# is both statistically certain and practically small. Our receivers, beside them:
+
+# %%
+if not dependence.empty:
+    below = sum(int((g["MI bits"] < paper_mi[name]).sum())
+                for name, g in dependence.groupby("table"))  # fmt: skip
+    display(Markdown(
+        f"Our receivers' actions depend on what they hear by a median of "
+        f"{dependence['MI bits'].median():.4f} bits (largest {dependence['MI bits'].max():.4f}) "
+        f"over the {len(dependence)} (receiver, run) pairs, below the value the paper's table "
+        f"implies in {below} of them; {int((dependence['p'] < 0.01).sum())} of them have "
+        f"p < 0.01."
+    ))  # fmt: skip
+
+# %% [markdown]
 # ## 7. What the messages mean
 #
 # Tables 1 and 2 look at the receiver. The paper's hypothesis is about the sender:
@@ -916,37 +1042,72 @@ print("median over runs: MI {:.4f} bits with the first step, {:.4f} without; fir
       "MI bits, without t = 0", "share of steps that are t = 0"]].median()))  # fmt: skip
 
 # %% [markdown]
-# What to take from this section, read off the printed numbers rather than assumed. The paper's
-# hypothesis, a bit that names the sender's target, would show as about one bit in the "goal
-# slot" column (as for the calibrated announcer), or, if the agents found a convention their
-# teammate can decode, in one of the geometric columns. Where our trained teams' values are a
-# small fraction of a bit, the emergent channel does not carry the sender's plan, whatever
-# Tables 1 and 2 show; the dependence those tables measure must then come from something
-# weaker: a message that drifts with the sender's current action or position (the "own
-# action" columns) and is picked up by a receiver that sees the same situation, and, where
-# episodes are short, from the first step. Where a seed does carry a sizeable fraction of a bit
-# about its goal, it is an instance of the paper's hypothesis, and the ablations of Section 5
-# say whether its teammate uses it.
-#
-# ## Summary
-#
-# * LDC adds to each agent of Chapter 2 a one-bit input (the teammate's last message, 0 at the
-#   first step) and a sigmoid speaker head; the bit sent at $t$ is heard at $t+1$. Our Figure 1
-#   draws the paper's missing Figure 2.
-# * We read Table 7's $\beta = 0.1$ as the weight of the speaker's policy-gradient term; no
-#   gradient crosses the channel.
-# * Tables 3 and 4 are compared cell by cell in Section 4, with verdicts, for both update
-#   schemes and both evaluation modes (the paper does not say which mode it used); the paired
-#   gaps between "messages" and "ablated" per seed are what bear on the paper's causal claim.
-# * Ablations other than the paper's tell apart a receiver that uses the content of a message
-#   from one that only needs its usual statistics, and the no-communication baseline tells
-#   whether the channel is worth having.
-# * Tables 1 and 2 cannot match cell by cell (a protocol and its relabelling are equally good);
-#   the comparable quantity is the strength of the dependence, which even the paper's own
-#   numbers put at hundredths of a bit or less (if both messages were equally frequent).
-# * Section 7 measures the paper's hypothesis directly: how many bits a message carries about
-#   the sender's goal and actions.
-#
+# What to take from this section. The paper's hypothesis, a bit that names the sender's target,
+# would show as about one bit in the "goal slot" column, as it does for the calibrated
+# announcer, or, if the agents found a convention their teammate can decode, in one of the
+# geometric columns. A bit that is nearly constant could say nothing at all; a bit close to a
+# fair coin that still says nothing about the goal is noise. The numbers say which our trained
+# senders send:
+
+# %%
+announcer_bits = calib["announces its goal slot"].xs("goal slot", level="target")
+sender_h = info_all.groupby(SENDER_KEYS, sort=False)["H(message) bits"].first()
+goal_mi = info_all.loc[info_all["target"] == "goal slot", "MI bits"]
+own_mi = info_all.loc[info_all["target"] == "own action", "MI bits"]
+strongest = info_all.loc[info_all["MI bits"].idxmax()]
+display(Markdown(
+    f"The announcer's messages carry {announcer_bits.min():.3f} to {announcer_bits.max():.3f} "
+    f"bits about its goal slot. The {len(sender_h)} trained senders send bits with a median "
+    f"entropy of {sender_h.median():.2f} bits (lowest {sender_h.min():.2f}, of at most 1): "
+    f"they talk all the time. Yet their messages carry a median {goal_mi.median():.4f} bits "
+    f"about the sender's goal slot (at most {goal_mi.max():.4f}), and at most "
+    f"{top['MI bits']:.4f} bits about any aspect of its eventual goal we measured: the senders "
+    f"babble. The strongest dependence of all, {strongest['MI bits']:.4f} bits, is on "
+    f"the sender's {strongest['target']} ({strongest['panel']}, {strongest['scheme']} seed "
+    f"{strongest['seed']}, {strongest['sender']}); over all senders the message tells a median "
+    f"{own_mi.median():.4f} bits about the sender's own action. So the weak dependence of "
+    f"Tables 1 and 2 is a message that drifts a little with what the sender is doing, picked up "
+    f"by a receiver that sees the same situation, not a plan put into words."
+))  # fmt: skip
+
+# %% [markdown]
+# ## What we found
+
+# %%
+t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
+if ldc_runs and gap_rows and abl_rows and cmp_rows and not dependence.empty:
+    plain_evals = evals[evals["ablate"] == "none"]
+    ldc_mean = plain_evals.groupby(["experiment", "mode"])["success_rate"].mean()
+    display(Markdown(
+        f"At the paper budget our LDC agents succeed in {ldc_mean[('table3', 'sampled')]:.1%} "
+        f"of the episodes on the fully observable $6 \\times 6$ grid and "
+        f"{ldc_mean[('table4', 'sampled')]:.1%} with vision 3 (sampled actions, mean over both "
+        f"update schemes and their seeds; {ldc_mean[('table3', 'greedy')]:.1%} and "
+        f"{ldc_mean[('table4', 'greedy')]:.1%} greedy), against the paper's "
+        f"{t3[('success_rate', 'messages')]:.1%} and {t4[('success_rate', 'messages')]:.1%}. "
+        f"Setting every received message to 0 changes success by "
+        f"{gaps['mean gap (messages - ablated)'].min():+.1%} to "
+        f"{gaps['mean gap (messages - ablated)'].max():+.1%} (per table, scheme and mode, paired "
+        f"over seeds, {len(excl)} of {len(gaps)} with a 95% interval that excludes zero), where "
+        f"the paper reports drops of {paper_gap[PANEL['table3']]:.1%} and "
+        f"{paper_gap[PANEL['table4']]:.1%}, and {len(hurt_pairs)} of the {len(drops)} sampled "
+        f"ablations of Section 5 have a 95% interval below zero. The agents without a channel "
+        f"do as well: LDC minus no-comm lies between {ldc_gain.min():+.1%} and "
+        f"{ldc_gain.max():+.1%}, with overlapping intervals in "
+        f"{int(comparison['CIs overlap'].sum())} of {len(comparison)} cells. The senders "
+        f"babble, with bits of a "
+        f"median entropy of {sender_h.median():.2f} bits that carry a median "
+        f"{goal_mi.median():.4f} bits about the goal the sender ends on, where the announcer's "
+        f"carry {announcer_bits.min():.2f}; and what the receivers do depends on what they hear "
+        f"by a median {dependence['MI bits'].median():.4f} bits, below the value the paper's "
+        f"Tables 1 and 2 imply in {below} of {len(dependence)} runs. Table 7's "
+        f"$\\beta = 0.1$ does not slow the speaker down under Adam: a tenfold $\\beta$ changes "
+        f"the speaker head's step by a factor {ratio['speaker head: mean |Adam step|']:.3f}."
+    ))  # fmt: skip
+else:
+    print("the committed Table 3, Table 4 and baseline runs are not all present: no findings")
+
+# %% [markdown]
 # Next, Chapter 4 widens the channel (Table 6): more symbols, more tokens, and the paper's
 # finding that only the narrowest channel converged.
 #
@@ -979,29 +1140,61 @@ print("median over runs: MI {:.4f} bits with the first step, {:.4f} without; fir
 # **Exercise 2 (what $\beta$ does).** Train LDC as in Section 3 but with `message_coef=0.0`, so
 # that the speaker is never trained and keeps its random initial weights. Compare its success
 # rate, with and without ablation, and the mutual information of its messages with its goal slot
-# and its own action, against an agent trained with $\beta = 0.1$. What does the comparison say
-# about where the messages' information comes from?
-#
+# and its own action, against the agent trained with $\beta = 0.1$ in Section 3 (seed 0). What
+# does the comparison say about where the messages' information comes from? The cell below
+# runs it at this chapter's budget.
+
+# %%
+ex2_spec = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
+ex2_agents = {0.1: live[0][1].agent}  # Section 3's seed 0
+ex2_agents[0.0] = train(dataclasses.replace(ex2_spec.config(budget), message_coef=0.0),
+                        progress=False).agent  # fmt: skip
+ex2_rows = []
+for beta, ex2_agent in sorted(ex2_agents.items()):
+    ex2_cfg = dataclasses.replace(ex2_spec.config(budget), message_coef=beta)
+    ex2_info = protocol.message_information(
+        protocol.record_episodes(ex2_agent, ex2_cfg, budget.agent_eval_episodes, seed=2024)
+    )
+    ex2_mi = ex2_info.groupby("target")["MI bits"].mean()
+    ex2_rows.append({
+        "beta": beta,
+        **{f"success, {a}": evaluate(ex2_agent, ex2_cfg, budget.agent_eval_episodes,
+                                     ablate=a)["success_rate"] for a in ("none", "zero")},
+        "H(message) bits": ex2_info.groupby("sender")["H(message) bits"].first().mean(),
+        "MI goal slot": ex2_mi["goal slot"], "MI own action": ex2_mi["own action"],
+    })  # fmt: skip
+ex2 = pd.DataFrame(ex2_rows).set_index("beta")
+display(ex2)
+
+
+def ex2_added(column: str) -> float:
+    """What training the speaker added to ``column``, rounded to 4 decimals (no "-0.0000")."""
+    return round(ex2.loc[0.1, column] - ex2.loc[0.0, column], 4) + 0.0
+
+
+display(Markdown(
+    f"With a speaker that never learnt ($\\beta = 0$), the team succeeds in "
+    f"{ex2.loc[0.0, 'success, none']:.1%} of the episodes ({ex2.loc[0.0, 'success, zero']:.1%} "
+    f"with every message set to 0) and its messages tell {ex2.loc[0.0, 'MI own action']:.4f} "
+    f"bits about the sender's own action and {ex2.loc[0.0, 'MI goal slot']:.4f} about its goal "
+    f"slot (mean over the two senders); with $\\beta = 0.1$, {ex2.loc[0.1, 'success, none']:.1%} "
+    f"({ex2.loc[0.1, 'success, zero']:.1%}), {ex2.loc[0.1, 'MI own action']:.4f} and "
+    f"{ex2.loc[0.1, 'MI goal slot']:.4f} bits. Training the speaker added "
+    f"{ex2_added('MI own action'):+.4f} bits about the own action and "
+    f"{ex2_added('MI goal slot'):+.4f} about the goal slot, and "
+    f"{ex2.loc[0.1, 'success, none'] - ex2.loc[0.0, 'success, none']:+.1%} of success."
+))  # fmt: skip
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
-# An untrained speaker still produces messages that depend on the hidden state, because its
-# logit is a fixed random projection of the same features the actor uses. So even with
-# $\beta = 0$ the messages can correlate with the sender's actions and position, and Tables 1
-# and 2 can show a dependence, without any learned meaning. If the trained and untrained
-# speakers give similar success and similar mutual information, the reward did not shape the
-# protocol; only a clear difference in favour of $\beta = 0.1$ says that it did.
-#
-# ```python
-# for beta in (0.0, 0.1):
-#     spec = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
-#     cfg = dataclasses.replace(spec.config(budget), message_coef=beta)
-#     agent = train(cfg, progress=False).agent
-#     rates = {a: evaluate(agent, cfg, 500, ablate=a)["success_rate"] for a in ("none", "zero")}
-#     info = protocol.message_information(protocol.record_episodes(agent, cfg, 500))
-#     mi = info.set_index(["sender", "target"])["MI bits"]
-#     print(beta, rates, mi.xs("goal slot", level="target").round(3).to_dict(),
-#           mi.xs("own action", level="target").round(3).to_dict())
-# ```
+# The information a message carries comes first from the trunk, not from training the speaker.
+# An untrained speaker's logit is a fixed random projection of the trunk's features, the
+# features the actor and the critic are trained to make informative about the situation, so its
+# bits follow the sender's situation and actions without any learned meaning, and Tables 1 and 2
+# would show a dependence for it too. The $\beta = 0$ row above is that baseline of meaning
+# without learning; what training the speaker on the reward adds is the difference between the
+# two rows, printed in the last sentence above the solution.
 #
 # </details>
 #
@@ -1014,9 +1207,11 @@ print("median over runs: MI {:.4f} bits with the first step, {:.4f} without; fir
 # <details><summary>Solution</summary>
 #
 # The estimate is never negative and averages close to $4 / (2 N \ln 2) \approx 2.9 / N$
-# bits. The paper's Table 2 implies a few thousandths of a bit (printed in Section 6); the
-# floor falls below that at roughly a thousand independent samples, and a clear separation
-# needs several times more. Correlated steps within episodes count for less than independent
+# bits. The paper's Table 2 implies 0.0085 bits (printed in Section 6, if both messages were
+# heard equally often); the floor equals that at about $2.9 / 0.0085 \approx 340$ independent
+# samples and is a third of it at about 1,000, so roughly a thousand independent samples are
+# needed before Table 2's dependence stands out, and a clear separation needs several times
+# more. Correlated steps within episodes count for less than independent
 # samples, which is why the one-sample-per-episode test of Section 7 is the safer one.
 #
 # ```python

@@ -45,18 +45,20 @@
 #    the committed results: heat maps beside the paper's Yes/No grid, the Table 6 rows with
 #    verdicts, learning curves and success against the size of the message space;
 # 5. why: the input, the output, or nothing at all;
-# 6. exercises.
+# 6. what we found, in numbers, and exercises.
 
 # %%
 import contextlib
+import dataclasses
 import math
 from collections import Counter
 from unittest import mock
 
 import numpy as np
 import pandas as pd
+import seaborn as sns
 import torch
-from IPython.display import display
+from IPython.display import Markdown, display
 
 import plancomm.a2c as a2c_module
 from plancomm import paper, plots
@@ -281,12 +283,14 @@ print(
 LIVE = [(2, 1), (2, 4), (10, 1), (10, 4)]
 
 
-def run_live(k, m, seed, scheme="rolling", label=None, plain=True):
-    """Train one run of the capacity sweep at the chapter's budget; returns (row, curve).
-    ``plain=False`` for a modified agent, whose untrained level is measured afresh."""
-    spec = RunSpec("table6", "ldc", "6x6 FO", scheme, seed, budget.capacity_env_steps, k, m)
-    cfg = spec.config(budget)
-    if plain and scheme == "rolling":  # the same weights as in the table of Section 2
+def run_live(k, m, seed, scheme="rolling", label=None, plain=True, run_budget=None, overrides=None):
+    """Train one run of the capacity sweep at ``run_budget`` (default: the chapter's budget);
+    returns (row, curve). ``plain=False`` for a modified agent, whose untrained level is
+    measured afresh; ``overrides`` are Config fields to change (e.g. a loss coefficient)."""
+    run_budget = run_budget or budget
+    spec = RunSpec("table6", "ldc", "6x6 FO", scheme, seed, run_budget.capacity_env_steps, k, m)
+    cfg = dataclasses.replace(spec.config(run_budget), **(overrides or {}))
+    if plain and scheme == "rolling" and run_budget == budget:  # the weights of Section 2's table
         before = init.set_index(["K", "M", "seed"]).loc[(k, m, seed), "greedy"]
     else:
         seed_everything(cfg.seed)
@@ -356,10 +360,28 @@ else:
 # per-seed values printed above it.
 #
 # The learning curves of the live runs: the training success rate of the *sampled* policy,
-# averaged in bins of environment steps, with the random policy's level for reference.
+# averaged in bins of environment steps (`results.binned_curves`, each update weighted by the
+# episodes it finished), with the random policy's level for reference. Each curve starts at its
+# second bin: until every environment has run for 200 steps only successful episodes can end,
+# so a first bin that closes before the first time-outs would read close to 100%.
+
 
 # %%
+def after_first_bin(binned: pd.DataFrame) -> pd.DataFrame:
+    """Binned curves without their first bin (which can hold only early successes)."""
+    return binned[binned["env_steps"] > binned["env_steps"].min()]
+
+
+rolling_cfg = RunSpec("table6", "ldc", "6x6 FO", "rolling", 0, budget.capacity_env_steps, 2,
+                      1).config(budget)  # fmt: skip
+print(
+    f"the first time-outs of a rolling run come after {rolling_cfg.num_envs} environments x "
+    f"{rolling_cfg.max_cycles} steps = {rolling_cfg.num_envs * rolling_cfg.max_cycles:,} env "
+    f"steps; a bin of the live curves is {budget.capacity_env_steps / 20:,.0f} steps wide, one "
+    f"of the paper-budget curves (Section 4) {get_budget('paper').capacity_env_steps / 40:,.0f}"
+)
 live_binned = binned_curves(pd.concat(live_curves, ignore_index=True), bins=20, by=("run",))
+live_binned = after_first_bin(live_binned)
 run_order = list(dict.fromkeys(c["run"].iloc[0] for c in live_curves))  # order of training
 live_binned = live_binned.sort_values(["run", "env_steps"], key=lambda col: col.map(
     {name: i for i, name in enumerate(run_order)}) if col.name == "run" else col)  # fmt: skip
@@ -374,9 +396,7 @@ fig = plots.plot_learning_curves(
 # **Figure 1.** Training success rate (sampled actions and messages) of the live runs against
 # environment steps, mean over seeds with a 95% bootstrap band (with a single seed, no band);
 # the dashed line is a uniformly random policy. An untrained network samples nearly uniform
-# actions, so learning shows as a rise above that line. (While no environment has yet run for
-# 200 steps, only successful episodes can end, so the first bin of a `rolling` run reads
-# high.)
+# actions, so learning shows as a rise above that line. The first bin is left out (see above).
 
 # %%
 live_summary = live.groupby("run", sort=False)[["greedy", "sampled", "greedy/init"]].mean()
@@ -509,7 +529,7 @@ if have_runs:
     curves = curves_frame(root, found)
     curves["size"] = [size_group(m * math.log2(k)) for k, m in
                       zip(curves["message_range"], curves["message_count"], strict=True)]  # fmt: skip
-    binned = binned_curves(curves, bins=40, by=("size",))
+    binned = after_first_bin(binned_curves(curves, bins=40, by=("size",)))
     order = [label for *_, label in SIZE_GROUPS if label in set(binned["size"])]
     binned["size"] = pd.Categorical(binned["size"], order, ordered=True)
     binned = binned.sort_values(["size", "env_steps"])
@@ -524,7 +544,8 @@ if have_runs:
 # **Figure 3.** Training success rate (sampled policy) of the paper-budget sweep, grouped by
 # the size of the message space in bits: the mean over every run in the group with a 95%
 # bootstrap band; the dashed line is a uniformly random policy. The "1 bit" group is the
-# paper's LDC alone; the first bin reads high for the reason given under Figure 1.
+# paper's LDC alone. The first bin is left out, as in Figure 1: it closes before the first
+# time-outs (the numbers printed above Figure 1), so it holds only early successes.
 
 # %%
 if have_runs:
@@ -606,13 +627,22 @@ for name in structure.columns:
         f"averaged over K; from {by_k[name].iloc[0]:.2f} (K=2) to {by_k[name].iloc[-1]:.2f} "
         f"(K=100) averaged over M"
     )
+growth = {name: (by_m[name].iloc[-1] / by_m[name].iloc[0], by_k[name].iloc[-1] / by_k[name].iloc[0])
+          for name in structure.columns}  # fmt: skip
+display(Markdown(
+    "From one token to ten, " + " and ".join(
+        f"the {name} grows {g_m:.1f}-fold" for name, (g_m, _) in growth.items())
+    + "; from 2 symbols to 100 they grow "
+    + " and ".join(f"{g_k:.1f}-fold" for _, g_k in growth.values()) + "."
+))  # fmt: skip
 
 # %% [markdown]
-# Both structural quantities grow mainly with the number of tokens $M$, and much less with the
-# number of symbols $K$. The reason for the input is that a one-hot token has exactly one
-# non-zero entry whatever $K$ is, so $M$ tokens add $M$ random weights to each unit's input
-# (the layer's initialisation scales all its weights, observation and message alike, by the
-# same $1/\sqrt{\text{width}}$, so the width cancels in the share). For the output, each token
+# Both structural quantities grow more with the number of tokens $M$ than with the number of
+# symbols $K$, by the factors just printed. The reason for the input is that a one-hot token
+# has exactly one non-zero entry whatever $K$ is, so $M$ tokens add $M$ random weights to each
+# unit's input (the layer's initialisation scales all its weights, observation and message
+# alike, by the same $1/\sqrt{\text{width}}$, so the width cancels in the share). For the
+# output, each token
 # adds one score-function term, whose size barely depends on $K$. So if capacity hurts through
 # either mechanism, success should fall with $M$ at fixed $K$ much more than with $K$ at fixed
 # $M$. A fall with $K$ at fixed $M$ would point to neither mechanism, but to the width of the
@@ -625,6 +655,8 @@ for name in structure.columns:
 if have_runs:
     fig = plots.plot_capacity_effects(runs, y="greedy",
                                       references=[(0.01, "1% criterion")])  # fmt: skip
+    for ax in fig.axes:  # the legends beside the panels, off the bands
+        sns.move_legend(ax, "upper left", bbox_to_anchor=(1.01, 1), frameon=False)
 
 # %% [markdown]
 # **Figure 5.** Greedy success rate of the paper-budget sweep. Left: against the tokens per
@@ -786,31 +818,36 @@ summary = intervention.groupby("run")[["greedy", "sampled"]].agg(["mean", "min",
 summary
 
 # %%
-spread = live.groupby("run")["greedy"].agg(lambda s: s.max() - s.min()).mean()
-means = intervention.groupby("run")["greedy"].mean().loc[order]
+spreads = {mode: live.groupby("run")[mode].agg(lambda s: s.max() - s.min()).mean()
+           for mode in ("greedy", "sampled")}  # fmt: skip
+means = intervention.groupby("run")[["greedy", "sampled"]].mean().loc[order]
 trained = intervention.groupby("run")["agent"].first().loc[order]
 print("classes trained:", "; ".join(f"{run}: {cls}" for run, cls in trained.items()))
-print(
-    f"greedy success, mean over {budget.seeds} seed(s) at {budget.capacity_env_steps:,} steps: "
-    + "; ".join(f"{name}: {value:.1%}" for name, value in means.items())
-)
-print(
-    f"the mean seed-to-seed spread (max - min) of greedy success within a live message space "
-    f"is {spread:.1%}; the interventions differ from the full model by "
-    f"{means.iloc[2] - means.iloc[1]:+.1%} (hears all, learns one) and "
-    f"{means.iloc[3] - means.iloc[1]:+.1%} (learns all, hears one)"
-)
+for mode in ("sampled", "greedy"):
+    print(
+        f"{mode} success, mean over {budget.seeds} seed(s) at {budget.capacity_env_steps:,} "
+        f"steps: " + "; ".join(f"{name}: {value:.1%}" for name, value in means[mode].items())
+    )
+    print(
+        f"  the mean seed-to-seed spread (max - min) of {mode} success within a live message "
+        f"space is {spreads[mode]:.1%}; the interventions differ from the full model by "
+        f"{means[mode].iloc[2] - means[mode].iloc[1]:+.1%} (hears all, learns one) and "
+        f"{means[mode].iloc[3] - means[mode].iloc[1]:+.1%} (learns all, hears one)"
+    )
 
 # %% [markdown]
 # If the input noise were the culprit, "hears all, learns one" would do as badly as the full
 # model and "learns all, hears one" as well as the one-token model; if the loss were, the
-# other way round. At this chapter's budget the runs are short and the seeds few, so compare
-# the differences with the printed seed-to-seed spread before reading anything into them;
-# Exercise 2 runs the intervention at the paper budget.
+# other way round. One asymmetry of the design matters for reading it. "Hears all, learns one"
+# draws its three extra tokens at random at every step, in greedy evaluation too, so its
+# greedy receivers hear noise and act partly at random, and a policy that acts partly at random
+# escapes the loops a deterministic one gets stuck in (Chapter 2). Its greedy rate measures
+# that noise as well as the mechanism; the sampled rates, drawn at random in every variant
+# alike, are the fair comparison. At this chapter's budget the runs are short and the seeds
+# few, so compare the differences with the printed seed-to-seed spread before reading anything
+# into them; Exercise 2 sizes the intervention at the paper budget.
 #
-# ### The answer
-#
-# The cell below states what the paper-budget sweep supports, from the numbers above.
+# ## What we found
 
 
 # %%
@@ -819,175 +856,170 @@ def ci_text(triple: tuple[float, float, float]) -> str:
     return f"{est:+.3f} per doubling [95% CI {low:+.3f}, {high:+.3f}]"
 
 
-if enough:
-    # 1. Does the paper's Yes/No pattern hold? "Larger" = anything beyond 0-1 or 0-2, 1 token.
-    larger = per_cell.drop([(2, 1), (3, 1)], errors="ignore")
-    majority = int((larger["converged"] > 0.5).sum())
-    k2m1 = per_cell.loc[(2, 1)] if (2, 1) in per_cell.index else None
-    if k2m1 is not None:
-        print(
-            f"1 bit (0-1, 1 token): {k2m1['converged']:.0%} of {int(k2m1['seeds'])} seeds "
-            f"converged, mean greedy success {k2m1['greedy']:.1%}"
-        )
-    print(
-        f"larger message spaces: {majority} of {len(larger)} converge (> 1% greedy) in a "
-        f"majority of their seeds; mean greedy success {larger['greedy'].mean():.1%}"
-    )
-    if majority > len(larger) / 2:
-        print(
-            "-> the paper's Yes/No pattern (only the smallest spaces converge) is NOT "
-            "reproduced: by its own criterion most larger spaces converge on our runs."
-        )
-    elif majority == 0:
-        print("-> the paper's Yes/No pattern is reproduced: no larger space converges.")
-    else:
-        print("-> the paper's Yes/No pattern is reproduced only in part (see the verdicts).")
-    # 2. Does success fall with capacity, and along which direction?
+if enough and {(2, 1), (3, 1), (max(CAPACITY_RANGES), max(CAPACITY_COUNTS))} <= set(per_cell.index):
+    majority = per_cell[per_cell["converged"] > 0.5]
+    not_reproduced = int((t6["verdict"] == "not reproduced").sum())
     b_k, b_m = slopes["greedy"]["b_K"], slopes["greedy"]["b_M"]
-    falls_m, falls_k = b_m[2] < 0, b_k[2] < 0
-    print(f"greedy success against log2 M: {ci_text(b_m)}; against log2 K: {ci_text(b_k)}")
-    if not (falls_m or falls_k):
-        print(
-            "-> no degradation with capacity is resolved: neither slope is below 0 at 95%. "
-            "The paper's claim that capacity hurts is not reproduced on our runs."
-        )
-    elif falls_m and not falls_k:
-        print(
-            "-> success falls with the number of tokens M, not (resolvably) with the number of "
-            "symbols K. The input width M*K grows with both, so the width alone is not the "
-            "cause; what grows with M only is the message noise in the first layer and the "
-            "number of message terms in the loss."
-        )
-    elif falls_k and not falls_m:
-        print(
-            "-> success falls with K but not (resolvably) with M. The input width grows with "
-            "both, and the first-layer noise and the loss terms with M; what grows with K "
-            "only is each token's vocabulary (the entropy of each message head)."
-        )
-    else:
-        ratio = b_m[0] / b_k[0] if b_k[0] != 0 else float("inf")
-        print(
-            f"-> success falls with both; a doubling of M costs {ratio:.1f} times as much as a "
-            "doubling of K (were the input width M*K the only cause, the two would cost the "
-            "same)."
-        )
+    widest_cell = per_cell.loc[(max(CAPACITY_RANGES), max(CAPACITY_COUNTS))]
+    (share_m, share_k), (grad_m, grad_k) = growth.values()
+    display(Markdown(
+        f"On our paper-budget sweep the paper's Table 6 is not reproduced: {len(majority)} of "
+        f"the {len(per_cell)} message spaces converge (greedy success above 1%) in a majority "
+        f"of their seeds, the 1-bit agent in {per_cell.loc[(2, 1), 'converged']:.0%} of its "
+        f"{int(per_cell.loc[(2, 1), 'seeds'])}, and {not_reproduced} of the table's {len(t6)} "
+        f"rows are not reproduced; \"0-2, 1\", No in the table and converged in the text, "
+        f"converges in {per_cell.loc[(3, 1), 'converged']:.0%} of its seeds. The criterion "
+        f"hardly tests learning: {(init['greedy'] > 0.01).mean():.0%} of the untrained greedy "
+        f"policies of Section 2 already pass it, and untrained sampled policies succeed in "
+        f"{init['sampled'].min():.1%} to {init['sampled'].max():.1%} of the episodes, beside "
+        f"the random policy's {random_rate:.1%}. Capacity does cost success: mean greedy "
+        f"success is {per_cell.loc[(2, 1), 'greedy']:.1%} for the single bit and "
+        f"{widest_cell['greedy']:.1%} for {max(CAPACITY_COUNTS)} tokens of "
+        f"{max(CAPACITY_RANGES)} symbols, and it changes by {ci_text(b_m)} of the tokens per "
+        f"step $M$ and by {ci_text(b_k)} of the symbols per token $K$, so a doubling of $M$ "
+        f"costs {b_m[0] / b_k[0]:.1f} times as much as a doubling of $K$, where the input "
+        f"width $M \\cdot K$ alone would make the two equal. At initialisation the message's "
+        f"share of the first layer's variance and its term's share of the gradient grow "
+        f"{share_m:.1f}- and {grad_m:.1f}-fold from one token to ten, and {share_k:.1f}- and "
+        f"{grad_k:.1f}-fold from 2 symbols to 100. In the live intervention at this budget "
+        f"({budget.seeds} seed(s) of {budget.capacity_env_steps:,} steps, with $K = 10$), "
+        f"sampled success is {means.loc[order[0], 'sampled']:.1%} with one token, "
+        f"{means.loc[order[1], 'sampled']:.1%} with four, "
+        f"{means.loc[order[2], 'sampled']:.1%} when all four are heard but one is learnt and "
+        f"{means.loc[order[3], 'sampled']:.1%} when all four are learnt but one is heard, "
+        f"against a mean seed-to-seed spread of {spreads['sampled']:.1%}."
+    ))  # fmt: skip
     if len(found) < len(expected):
         print(f"(from {len(found)} of {len(expected)} runs: the sweep is not finished)")
 else:
-    print("the paper-budget sweep is not (sufficiently) present: no answer from it yet")
-# 3. Input or output? Only the intervention separates them.
-gap = max(abs(means.iloc[2] - means.iloc[1]), abs(means.iloc[3] - means.iloc[1]))
-if budget.seeds < 2:
-    print(f"input or output: not decided at the {budget.name} budget, one seed (Exercise 2)")
-elif gap <= spread:
-    print(
-        f"input or output: not decided at the {budget.name} budget; the intervention's "
-        f"differences ({gap:.1%} at most) are not larger than the seed-to-seed spread "
-        f"({spread:.1%}) (Exercise 2)"
-    )
-else:
-    culprit = "the input" if means.iloc[2] < means.iloc[3] else "the output (the loss)"
-    print(
-        f"input or output: at the {budget.name} budget the intervention points to {culprit}, "
-        f"by {gap:.1%}, against a seed-to-seed spread of {spread:.1%} ({budget.seeds} seeds)"
-    )
+    print("the paper-budget sweep is not (sufficiently) present: no findings from it")
 
 # %% [markdown]
-# ## Summary
-#
-# * The LDC agent generalises from one sigmoid bit to $M$ categorical heads of $K$ symbols,
-#   read back as one-hot tokens. Capacity enlarges the input by $M \cdot K$ numbers and the
-#   message loss by $M$ terms.
-# * Table 6 prints one row twice and contradicts its own text for "0-2, 1"; its criterion
-#   ">1% success" must be read as greedy evaluation, since sampled untrained policies already
-#   pass it, and even greedy untrained policies sometimes do. We report the continuous success
-#   rates and the untrained level beside every Yes/No.
-# * At initialisation, both the message noise in the first layer and the message term's share
-#   of the gradient grow with the number of tokens, hardly with the number of symbols. The
-#   printed answer of Section 5 says whether the paper-budget sweep shows a degradation with
-#   capacity, and along which of the two directions.
-#
 # ## Exercises
 #
 # **Exercise 1.** Make the criterion honest: call a run converged only if its greedy success
 # after training exceeds both 1% and its own untrained level by more than two binomial standard
 # errors. Recompute the converged fraction per message space from `runs` and compare with the
-# paper's criterion. Which cells change?
-#
+# paper's criterion. Which cells change? The cell below does it for the committed sweep.
+
+# %%
+if have_runs:
+    n_ex1 = paper_budget.agent_eval_episodes
+    p1, p0 = runs["greedy"], runs["greedy/init"]
+    se_ex1 = np.sqrt(p1 * (1 - p1) / n_ex1 + p0 * (1 - p0) / n_ex1)
+    honest = runs.assign(honest=((p1 > 0.01) & (p1 - p0 > 2 * se_ex1)).astype(float))
+    ex1 = honest.groupby(["message_range", "message_count"])[["converged", "honest"]].mean()
+    changed = ex1[ex1["converged"] != ex1["honest"]]
+    display(changed)
+    display(Markdown(
+        f"Under the honest criterion {int(honest['honest'].sum())} of {len(honest)} runs "
+        f"converge, against {int(honest['converged'].sum())} under the paper's; "
+        f"{len(changed)} of the {len(ex1)} message spaces change"
+        + (": " + ", ".join(space_label(k, m) for k, m in changed.index) if len(changed) else "")
+        + "."
+    ))  # fmt: skip
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
 # The standard error of a rate $p$ from $n$ episodes is $\sqrt{p(1-p)/n}$; the difference of
-# two independent rates has the square root of the sum of the two variances. Cells whose
-# "converged" seeds only just pass 1%, or whose untrained policy was already near 1%, lose
-# them; cells that learnt something keep them.
-#
-# ```python
-# n = paper_budget.agent_eval_episodes
-# p1, p0 = runs["greedy"], runs["greedy/init"]
-# se = np.sqrt(p1 * (1 - p1) / n + p0 * (1 - p0) / n)
-# runs["honest"] = ((p1 > 0.01) & (p1 - p0 > 2 * se)).astype(float)
-# compare = runs.groupby(["message_range", "message_count"])[["converged", "honest"]].mean()
-# compare[compare["converged"] != compare["honest"]]
-# ```
+# two independent rates has the square root of the sum of the two variances. The cells that
+# change are those with a seed that passes 1% only just, or whose untrained policy was already
+# near its trained level; the cell above lists them. A cell that keeps all its seeds learnt
+# something its untrained network could not do.
 #
 # </details>
 #
-# **Exercise 2.** Run the intervention of Section 5 at the paper budget, with its number of
-# seeds, and decide between the two mechanisms. How long does it take on your machine?
-#
+# **Exercise 2.** Write the code that runs the intervention of Section 5 at the paper budget,
+# with its number of seeds, without rebinding the global `budget` that the chapter's cells
+# read. How long will it take on your machine, and which outcome would decide for the input,
+# which for the output? The cell below estimates the time from this chapter's runs.
+
+# %%
+ex2_budget = get_budget("paper")
+ex2_runs = 4 * ex2_budget.seeds  # M = 1, M = 4 and the two half-way agents
+ex2_seconds = (intervention["train s"].mean() * ex2_budget.capacity_env_steps
+               / budget.capacity_env_steps)  # fmt: skip
+print(
+    f"{ex2_runs} runs of {ex2_budget.capacity_env_steps:,} steps; training alone about "
+    f"{ex2_seconds:.0f} s per run on this machine, {ex2_runs * ex2_seconds / 60:.0f} min in "
+    f"all (extrapolated from this budget's mean of {intervention['train s'].mean():.1f} s per "
+    f"run), plus {ex2_budget.agent_eval_episodes:,} evaluation episodes per run and mode"
+)
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
-# `run_live` reads the global `budget`, so switching it is enough (the standard agent goes
-# through `agent_class` too, which builds it exactly as `make_agent` does). There are four
-# variants times `budget.seeds` runs, each `budget.capacity_env_steps /
-# get_budget("quick").capacity_env_steps` times as long as a quick-budget run of this chapter
-# ("train s" above). The decision needs the full
-# model to be worse than $K=10, M=1$ first: if it is not, there is no degradation to explain.
-# If it is, and "hears all, learns one" does as badly as the full model while "learns all,
-# hears one" does as well as $M = 1$, the input noise is the culprit; the other way round, the
-# loss is. Judge "as badly" and "as well" by the bootstrap CIs, not the means.
+# `run_live` takes the budget as an argument (`run_budget`), so nothing global changes, and the
+# standard agent goes through `agent_class` too, which builds it exactly as `make_agent` does:
 #
 # ```python
-# budget = get_budget("paper")
-# variants = [(1, LDCAgent), (4, LDCAgent), (4, HearsAllLearnsOne), (4, LearnsAllHearsOne)]
-# rows = []
-# for seed in range(budget.seeds):
-#     for m, cls in variants:
+# paper_runs_ex2 = []
+# for seed in range(ex2_budget.seeds):
+#     for m, cls in [(1, LDCAgent), (4, LDCAgent), (4, HearsAllLearnsOne),
+#                    (4, LearnsAllHearsOne)]:
 #         with agent_class(cls):
-#             row, _ = run_live(10, m, seed, label=f"M={m}, {cls.__name__}", plain=False)
-#         rows.append(row)
-# paper_runs = pd.DataFrame(rows)
-# for run, g in paper_runs.groupby("run"):
-#     ci = bootstrap_ci(g["greedy"].to_numpy())
+#             row, _ = run_live(10, m, seed, label=f"M={m}, {cls.__name__}", plain=False,
+#                               run_budget=ex2_budget)
+#         paper_runs_ex2.append(row)
+# paper_runs_ex2 = pd.DataFrame(paper_runs_ex2)
+# for run, g in paper_runs_ex2.groupby("run"):
+#     ci = bootstrap_ci(g["sampled"].to_numpy())
 #     print(f"{run}: {ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}], {g['train s'].sum():.0f} s")
 # ```
+#
+# The time is the printed estimate: training scales with the steps, and the evaluation of each
+# run adds a fixed cost on top. The decision needs the full model to be worse than
+# $K = 10, M = 1$ first; without that there is nothing to explain. The input is the culprit if
+# "hears all, learns one" does as badly as the full model and "learns all, hears one" as well
+# as $M = 1$; the output (the loss) if it is the other way round; both, if each half-way agent
+# recovers part of the gap. Judge "as badly" and "as well" by the bootstrap intervals of the
+# *sampled* success rates: the greedy rate of "hears all, learns one" is lifted by the noise it
+# hears (Section 5).
 #
 # </details>
 #
 # **Exercise 3.** The message entropy bonus `message_entropy_coef` is 0 in all runs (the paper
 # mentions none). Predict how a positive bonus would change the structural measurement of
 # Section 5 and the 1-bit agent's greedy success, then train `K=2, M=1` and `K=10, M=4` with
-# `message_entropy_coef=0.01` at the chapter's budget and check.
-#
+# `message_entropy_coef=0.01` at the chapter's budget and check. The cell below trains them,
+# with the seeds of Section 3.
+
+# %%
+ex3_rows = []
+for ex3_k, ex3_m in [(2, 1), (10, 4)]:
+    for ex3_seed in range(budget.seeds):
+        ex3_row, ex3_curve = run_live(ex3_k, ex3_m, ex3_seed, label=f"K={ex3_k}, M={ex3_m}",
+                                      overrides={"message_entropy_coef": 0.01})  # fmt: skip
+        ex3_rows.append(
+            {**ex3_row, "message entropy (last update)": ex3_curve["message_entropy"].iloc[-1]}
+        )
+ex3 = pd.DataFrame(ex3_rows).groupby("run")[["greedy", "sampled",
+                                             "message entropy (last update)"]].mean()  # fmt: skip
+ex3_base = live.groupby("run")[["greedy", "sampled"]].mean().loc[ex3.index]
+ex3_change = ex3[["greedy", "sampled"]] - ex3_base
+display(pd.concat({"with the bonus": ex3, "without (Section 3)": ex3_base,
+                   "change": ex3_change}, axis=1))  # fmt: skip
+display(Markdown(
+    "With `message_entropy_coef=0.01` greedy success changes by "
+    + " and ".join(f"{ex3_change.loc[run, 'greedy']:+.1%} ({run})" for run in ex3.index)
+    + ", sampled success by "
+    + " and ".join(f"{ex3_change.loc[run, 'sampled']:+.1%} ({run})" for run in ex3.index)
+    + f", against a mean seed-to-seed spread of {spreads['greedy']:.1%} (greedy) and "
+    f"{spreads['sampled']:.1%} (sampled) among the runs of Section 3: "
+    f"{int((ex3_change.abs() > pd.Series(spreads)).to_numpy().sum())} of the "
+    f"{ex3_change.size} changes are larger than that spread."
+))  # fmt: skip
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
 # At initialisation nothing changes: the messages are already close to uniform, and the
-# structural measurement does not involve the bonus. During training a bonus keeps the messages
-# random for longer, which for the receiver is noise for longer; with more tokens there is
-# more of it. The greedy evaluation takes the most likely symbol, so a higher-entropy speaker
-# can still send a consistent greedy message. Whether the bonus helps or hurts at this budget
-# is an empirical question; the code:
-#
-# ```python
-# import dataclasses
-#
-# for k, m in [(2, 1), (10, 4)]:
-#     for seed in range(budget.seeds):
-#         spec = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed, budget.capacity_env_steps,
-#                        k, m)
-#         cfg = dataclasses.replace(spec.config(budget), message_entropy_coef=0.01)
-#         result = train(cfg, progress=False)
-#         print(k, m, seed, evaluate(result.agent, cfg, cfg.eval_episodes, greedy=True))
-# ```
+# structural measurement does not involve the bonus. During training the bonus keeps the
+# messages random (the entropy of the last update, above, is what it holds them at), which for
+# the receiver is noise; with more tokens there is more of it. The greedy evaluation takes the
+# most likely symbol, so a higher-entropy speaker can still send a consistent greedy message.
+# The printed changes, set against the seed-to-seed spread, are the answer for this many seeds
+# and steps: the last sentence above counts the changes that the seeds can tell from noise.
 #
 # </details>
