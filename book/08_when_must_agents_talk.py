@@ -56,6 +56,7 @@ from plancomm.results import (
     evaluations_frame,
     load_results,
     paper_results_dir,
+    plateau,
 )
 from plancomm.rollout import RandomPolicy, evaluate, play_episodes
 from plancomm.runio import load_run
@@ -309,6 +310,20 @@ take_off = (per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env
 display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]))
 print("take-off, in millions of env steps: the first of 40 equal env-step bins whose training "
       "success passes 50%, per seed (an arm without a row never took off)")  # fmt: skip
+
+# %% [markdown]
+# Has 12M steps been long enough? A run has flattened when its training success changes by
+# less than two points over its last fifth (`results.plateau`: the success of the last tenth
+# of its steps against that of the tenth ending at 80%):
+
+# %%
+flat = plateau(curves_frame(root, long_runs))
+flat["arm"] = flat["run_id"].map({r["run_id"]: arm(r["spec"]) for r in long_runs})
+flat_by_arm = flat.groupby("arm").agg(
+    runs=("flattened", "size"), flattened=("flattened", "sum"),
+    success_at_80pct=("success_before", "mean"), success_at_end=("success_last", "mean"),
+).reindex([a for a in LONG_ARMS if a in set(flat["arm"])])  # fmt: skip
+display(flat_by_arm)
 
 # %% [markdown]
 # *Figure 3.* As Figure 2, for 12M steps; the dotted line marks where the paper budget's

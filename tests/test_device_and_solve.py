@@ -106,3 +106,15 @@ def test_bench_solve_prints_one_json_line_with_the_solve_keys(capsys):
     assert "not solved within 1,280 env steps" in out
     code, _, err = run_cli(["bench", "--solve", "--solve-models", "nocomm,zz"], capsys)
     assert code == 2 and "--solve-models names ['zz']" in err
+
+
+def test_a_run_trained_elsewhere_loads_onto_the_cpu(tmp_path):
+    import dataclasses
+
+    from plancomm.runio import load_run, save_run
+
+    result = train(tiny(), progress=False)
+    moved = dataclasses.replace(result, config=dataclasses.replace(result.config, device="cuda"))
+    save_run(moved, tmp_path)  # what a GPU run writes: its config names the device it used
+    agent, cfg = load_run(tmp_path)
+    assert cfg.device == "cpu" and all(p.device.type == "cpu" for p in agent.parameters())

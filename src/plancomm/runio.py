@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import io
 import itertools
 import json
@@ -276,14 +277,16 @@ def read_checkpoint(path: Path) -> tuple[TeamAgent, Config]:
 
 def load_run(run_dir: Path) -> tuple[TeamAgent, Config]:
     """The agent and config saved in ``run_dir``, checked: the checkpoint loads and fits its
-    config, and ``config.json``, where present, agrees with it (RunFileError otherwise)."""
+    config, and ``config.json``, where present, agrees with it (RunFileError otherwise). The
+    agent is loaded onto the CPU and the config says so, wherever the run was trained (move
+    both with ``agent.to(d)`` and ``dataclasses.replace(cfg, device=d)``)."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise RunFileError(run_dir, "no such run folder")
     agent, cfg = read_checkpoint(run_dir / "checkpoint.pt")
     if (run_dir / "config.json").exists() and read_config(run_dir / "config.json") != cfg:
         raise RunFileError(run_dir / "config.json", "disagrees with the config in checkpoint.pt")
-    return agent, cfg
+    return agent, dataclasses.replace(cfg, device="cpu")
 
 
 # ---------------------------------------------------------------------------- the results folder
