@@ -9,11 +9,16 @@ import pytest
 from plancomm import paper
 from plancomm.experiments import RunSpec
 from plancomm.report import (
+    LABELS_ARBITRARY,
+    NO_VALUE,
     PROTOCOL_DROP,
     extra_rows,
     headline_table,
     summary,
     table_rows,
+    tally,
+    tolerance,
+    verdict,
     write_summary,
 )
 
@@ -118,3 +123,110 @@ def test_plateau_tells_a_flat_curve_from_a_rising_one():
     assert not out.loc["late", "flattened"] and out.loc["late", "success_before"] == 0.0
     with pytest.raises(ValueError, match="span must be in"):
         plateau(curves, span=0.0)
+
+
+# ----------------------------------------------------------------- scale-aware tolerances
+def test_a_small_quantity_is_not_reproduced_by_a_tolerance_larger_than_itself():
+    paper_mi = paper.implied_mutual_information("2")
+    assert paper_mi == pytest.approx(0.0085, abs=5e-5)
+    assert tolerance("mutual_information_bits", paper_mi) == pytest.approx(0.25 * paper_mi)
+    assert tolerance("mutual_information_bits", paper_mi) < paper_mi
+    # ours 0.0008 bits [0.0006, 0.0011] against the paper's 0.0085: ten times weaker
+    assert verdict("mutual_information_bits", paper_mi, 0.0006, 0.0011) == "not reproduced"
+    assert verdict("mutual_information_bits", paper_mi, 0.0075, 0.0095) == "reproduced"
+    assert verdict("mutual_information_bits", paper_mi, 0.0080, 0.0090) == "reproduced"
+    assert verdict("mutual_information_bits", paper_mi, 0.0055, 0.0060) == "partly"  # 0.0025 off
+    # the absolute floor governs where the quantity is small against it
+    assert tolerance("mutual_information_bits", 0.002) == 0.001
+    assert tolerance("success_rate", 0.999) == 0.05 and tolerance("avg_steps", 4.39) == 0.5
+    assert tolerance("avg_steps", 30.0) == pytest.approx(3.0)  # relative for long episodes
+    with pytest.raises(ValueError, match=r"unknown metric 'reward'.*success_rate"):
+        verdict("reward", 0.5, 0.4, 0.6)
+
+
+# ------------------------------------------------------------ comparability and evaluation
+def protocol_run(scheme, seed, success, counts, steps=5.0, experiment="table3"):
+    """A finished Table 3 run (a Table 4 run with ``experiment``) with protocol counts."""
+    spec = RunSpec(experiment, "ldc", "6x6 FO", scheme, seed, 1000, 2, 1)
+    ev = {"success_rate": success, "avg_steps": steps}
+    evaluations = {f"{m}/{a}": dict(ev) for m in ("greedy", "sampled")
+                   for a in ("none", "zero", "shuffle")}  # fmt: skip
+    evaluations["sampled/none"]["protocol_counts"] = [counts, counts]
+    evaluations["sampled/shuffle"]["success_rate"] = success - 0.1
+    return {"spec": asdict(spec), "run_id": spec.run_id, "train_wall_s": 1.0,
+            "env_steps": 1000, "evaluations": evaluations}  # fmt: skip
+
+
+def capacity_run(k, m, seed, before, after):
+    """A finished Table 6 run with greedy success ``before`` and ``after`` training."""
+    spec = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed, 1000, k, m)
+    evaluations = {"greedy/init": {"success_rate": before, "avg_steps": None},
+                   "greedy/none": {"success_rate": after, "avg_steps": 9.0},
+                   "sampled/none": {"success_rate": after, "avg_steps": 9.0}}  # fmt: skip
+    return {"spec": asdict(spec), "run_id": spec.run_id, "train_wall_s": 1.0,
+            "env_steps": 1000, "evaluations": evaluations}  # fmt: skip
+
+
+def test_ill_posed_rows_keep_their_numbers_but_get_no_verdict_and_no_tally():
+    dependent = [[40, 10, 10, 10, 30], [10, 30, 30, 20, 10]]  # action depends on the message
+    results = [protocol_run("rolling", s, 0.9, dependent) for s in range(3)]
+    results += [capacity_run(2, 1, s, 0.0, 0.3) for s in range(3)]  # learned: comparable
+    results += [capacity_run(2, 2, s, 0.05, 0.3) for s in range(3)]  # passes untrained
+    rows = table_rows(results)
+    cells = [r for r in rows if r["metric"] == "p_action_given_message"]
+    assert len(cells) == 2 * 10 and all(r["comparable"] is False for r in cells)
+    assert all(r["verdict"] is None and r["caveat"] == LABELS_ARBITRARY for r in cells)
+    assert all(r["n_seeds"] == 3 and r["mean"] == r["mean"] for r in cells)  # numbers kept
+    mi = [r for r in rows if r["metric"] == "mutual_information_bits"]
+    assert len(mi) == 2 and all(r["comparable"] and r["verdict"] for r in mi)
+    t6 = {r["condition"]: r for r in rows if r["table"] == "6"}
+    assert t6["range 0-1, 1 token(s)"]["verdict"] == "reproduced"
+    untrained = t6["range 0-1, 2 token(s)"]
+    assert not untrained["comparable"] and untrained["verdict"] is None
+    assert "already passes > 1% greedy success in 3 of 3 seeds" in untrained["caveat"]
+    counts = tally(rows)
+    assert counts["not comparable"] == len(cells) + 1
+    assert sum(counts.values()) == len(rows)
+    assert sum(counts[v] for v in ("reproduced", "partly", "not reproduced")) == len(rows) - 21
+
+
+def test_a_row_without_any_value_is_not_comparable():
+    results = [protocol_run("episode", s, 0.0, [[1, 1, 1, 1, 1]] * 2, steps=None)
+               for s in range(2)]  # fmt: skip
+    steps = [r for r in table_rows(results) if r["metric"] == "avg_steps"]
+    assert steps and all(not r["comparable"] and r["caveat"] == NO_VALUE for r in steps)
+    assert all(r["verdict"] is None and r["n_seeds"] == 0 for r in steps)
+
+
+def test_each_row_names_the_evaluation_its_numbers_come_from(results):
+    results = [*results, protocol_run("rolling", 0, 0.9, [[5, 1, 1, 1, 1], [1, 5, 1, 1, 1]])]
+    results.append(capacity_run(2, 1, 0, 0.0, 0.3))
+    for mode in ("greedy", "sampled"):
+        by_table = {}
+        for r in table_rows(results, mode):
+            by_table.setdefault(r["table"], set()).add(r["evaluation"])
+        assert by_table == {"1": {"sampled"}, "2": {"sampled"}, "3": {mode}, "5": {mode},
+                            "6": {"greedy"}}  # fmt: skip
+    extras = {(e["metric"], e["condition"]): e["evaluation"] for e in extra_rows(results)}
+    assert extras[("success_rate", "goal order fixed, sampled actions")] == "sampled"
+    assert extras[("formed_protocol", "goal order shuffled")] == "sampled"
+    assert extras[("success_rate", "goal order fixed")] == "greedy"
+    with pytest.raises(ValueError, match="mode must be one of greedy, sampled, got 'argmax'"):
+        table_rows(results, "argmax")
+    table = headline_table(summary(results, "smoke", [0], {}))
+    mi_line = next(line for line in table.splitlines() if "mutual_information_bits" in line)
+    assert "| sampled |" in mi_line
+    assert "| greedy |" in next(line for line in table.splitlines() if line.startswith("| 5 "))
+
+
+def test_summary_md_states_the_rule_and_lists_rows_not_comparable(tmp_path):
+    results = [protocol_run("rolling", s, 0.9, [[5, 1, 1, 1, 1], [1, 5, 1, 1, 1]])
+               for s in range(2)]  # fmt: skip
+    report = summary(results, "smoke", [0, 1], {})
+    assert report["relative_tolerances"]["mutual_information_bits"] == 0.25
+    write_summary(tmp_path, report, "smoke")
+    md = (tmp_path / "summary.md").read_text()
+    assert "mutual_information_bits ±max(0.001, 25% of the paper's value)" in md
+    assert f"- 20 rows: {LABELS_ARBITRARY}" in md
+    assert "rows not comparable (no verdict): 20" in md
+    assert "| not comparable |" in md

@@ -176,6 +176,11 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--update-readme", action="store_true",
         help="write the paper-vs-ours table into README.md between its results markers",
     )  # fmt: skip
+    repro.add_argument(
+        "--no-train", action="store_true",
+        help="train nothing: summarise the finished runs in --out; a run missing, damaged or "
+        "made with other settings is left out (named in one line), never moved or deleted",
+    )  # fmt: skip
 
     book = sub.add_parser("book", help="re-execute the book's chapters into their notebooks")
     book.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
@@ -324,16 +329,22 @@ def _reproduce(args: argparse.Namespace) -> None:
         readme = repo_root() / "README.md"
     report = reproduce(args.budget, names, args.seeds, args.jobs, args.out, readme,
                        wait=args.wait, executor=args.executor, address=args.address,
-                       device=args.device)  # fmt: skip
+                       device=args.device, train=not args.no_train)  # fmt: skip
     c = report["compute"]
-    print(f"{c['runs']} runs in {args.out or 'runs/' + report['budget']} "
-          f"({c['this_call_wall_s']:.0f} s this call; redone: {c['damaged_runs_redone']} "
-          f"damaged, {c['superseded_runs_redone']} made with other settings)")  # fmt: skip
+    where = args.out or "runs/" + report["budget"]
+    if args.no_train:
+        print(f"summarised {c['runs']} finished runs in {where}, trained none; left out "
+              f"{c['runs_skipped']} (listed above)")  # fmt: skip
+    else:
+        print(f"{c['runs']} runs in {where} "
+              f"({c['this_call_wall_s']:.0f} s this call; redone: {c['damaged_runs_redone']} "
+              f"damaged, {c['superseded_runs_redone']} made with other settings)")  # fmt: skip
     for r in report["rows"]:
         print(
             f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<17} {r['model']:<6} "
             f"{r['metric']:<24} {r['condition']:<30} paper {r['paper']:7.3f}  ours "
-            f"{r['mean']:7.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}]  {r['verdict']}"
+            f"{r['mean']:7.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}]  "
+            f"{r['verdict'] or 'not comparable'} ({r['evaluation']})"
         )
 
 

@@ -1,8 +1,29 @@
 """From run results to the paper-beside-ours tables: one row per number the paper reports.
 
 Statistics: evaluation episodes are averaged within a seed first, then across seeds (mean and
-interquartile mean, with a percentile-bootstrap 95% CI over seeds). A verdict compares the
-paper's number with our CI using tolerances fixed here, before any run.
+interquartile mean, with a percentile-bootstrap 95% CI over seeds).
+
+Verdicts, fixed here before any run: each metric has an absolute floor ``TOLERANCE[m]`` and a
+relative part ``RELATIVE_TOLERANCE[m]``, and around a paper value ``p`` the tolerance is
+``tol = max(TOLERANCE[m], RELATIVE_TOLERANCE[m] * |p|)``. *reproduced*: ``p`` lies in
+``[ci_low - tol, ci_high + tol]``; *partly*: within twice ``tol``; else *not reproduced*. The
+floor is the smallest difference a metric resolves (5 points of success, half a step, a
+thousandth of a bit, several times the plug-in bias of a mutual information counted over the
+~10^4 steps of a protocol table); the relative part takes over where the quantity is large
+against its floor. The mutual information's floor is an eighth of the smaller paper value and
+its relative part governs, so a small quantity is not "reproduced" by a tolerance larger than
+itself (0.0008 bits is not 0.0085 bits).
+
+Comparability: a row is *comparable* when the paper's number and ours measure the same thing.
+A row that is not keeps its numbers, with ``comparable`` False, ``verdict`` None and the reason
+in ``caveat``, and no tally (:func:`tally`) counts it: the cell-by-cell rows of Tables 1-2
+(message labels are arbitrary per seed; their mutual-information row is labelling-free), a row
+without any value (steps to success where no episode succeeded), and a Table 6 cell whose
+untrained policies already pass the "> 1%" criterion in most seeds.
+
+Evaluation: each row names the evaluation its numbers come from (``evaluation``, one of
+``names.EVAL_MODES``): Tables 1-2 count messages and actions of the sampled evaluation, Tables
+3-5 use the summary's mode (greedy by default), Table 6's criterion is greedy success.
 """
 
 from __future__ import annotations
@@ -25,31 +46,61 @@ from .stats import (
     stratified_bootstrap_ci,
 )
 
-#: Absolute tolerance around the CI for a "reproduced" verdict, per metric; "partly" when the
-#: paper's number is within twice the tolerance, or the direction of an effect matches.
+#: The absolute floor of the tolerance around the paper's value, per metric.
 TOLERANCE = {
     "success_rate": 0.05,
     "avg_steps": 0.5,
     "p_action_given_message": 0.05,
     "converged": 0.2,
-    "mutual_information_bits": 0.02,
+    "mutual_information_bits": 0.001,
 }
+#: The relative part of the tolerance, a fraction of ``|paper value|``, per metric: the
+#: tolerance is ``max(TOLERANCE[m], RELATIVE_TOLERANCE[m] * |paper|)``.
+RELATIVE_TOLERANCE = {
+    "success_rate": 0.0,
+    "avg_steps": 0.1,
+    "p_action_given_message": 0.0,
+    "converged": 0.0,
+    "mutual_information_bits": 0.25,
+}
+#: The modes a table can be read in (each run is evaluated in both).
+TABLE_MODES = ("greedy", "sampled")
+#: Table 6's criterion: a seed converged when its greedy success exceeds this.
+CONVERGED_ABOVE = 0.01
 PAPER_ACTION_INDEX = {"stay": 0, "up": 1, "down": 2, "left": 3, "right": 4}
 #: A seed "formed a protocol" when hearing another episode's messages (the shuffle ablation)
 #: costs it at least this much sampled success: the messages carry something about *this*
 #: episode that the policy uses. Fixed here before the runs.
 PROTOCOL_DROP = 0.02
+#: Why a row is not comparable, for the reasons the report itself finds.
+LABELS_ARBITRARY = (
+    "message labels are arbitrary per seed (a protocol and its relabelling are equally "
+    "good), so a cell matches only by chance; the mutual-information row is labelling-free"
+)
+NO_VALUE = "no seed has a value (steps to success are undefined without a success)"
 #: The columns of every row of the summary, in order.
 ROW_KEYS = (
-    "table", "setting", "model", "metric", "condition", "scheme", "paper", "mean", "ci_low",
-    "ci_high", "iqm", "iqm_ci_low", "iqm_ci_high", "n_seeds", "per_seed", "verdict",
+    "table", "setting", "model", "metric", "condition", "scheme", "evaluation", "paper", "mean",
+    "ci_low", "ci_high", "iqm", "iqm_ci_low", "iqm_ci_high", "n_seeds", "per_seed", "verdict",
+    "comparable", "caveat",
 )  # fmt: skip
+#: The verdicts a comparable row can get.
+VERDICTS = ("reproduced", "partly", "not reproduced")
+
+
+def tolerance(metric: str, paper_value: float) -> float:
+    """The tolerance around ``paper_value`` for ``metric``: ``max(TOLERANCE[metric],
+    RELATIVE_TOLERANCE[metric] * |paper_value|)``."""
+    if metric not in TOLERANCE:
+        raise ValueError(f"unknown metric {metric!r}: tolerances are fixed for "
+                         f"{', '.join(TOLERANCE)}")  # fmt: skip
+    return max(TOLERANCE[metric], RELATIVE_TOLERANCE[metric] * abs(paper_value))
 
 
 def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
-    """``reproduced`` if the paper's value lies within our CI widened by the metric's
-    tolerance, ``partly`` within twice that, else ``not reproduced``."""
-    tol = TOLERANCE[metric]
+    """``reproduced`` if the paper's value lies within our CI widened by :func:`tolerance`,
+    ``partly`` within twice that, else ``not reproduced``."""
+    tol = tolerance(metric, paper_value)
     if any(map(math.isnan, (low, high))):
         return "not reproduced"
     if low - tol <= paper_value <= high + tol:
@@ -59,7 +110,8 @@ def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
     return "not reproduced"
 
 
-def _row(table, setting, model, metric, condition, scheme, paper_value, per_seed) -> dict:
+def _row(table, setting, model, metric, condition, scheme, evaluation, paper_value, per_seed,
+         comparable: bool = True, caveat: str = "") -> dict:  # fmt: skip
     values = [v for v in per_seed if v is not None and not math.isnan(v)]
     if values:
         ci = bootstrap_ci(values)
@@ -68,6 +120,10 @@ def _row(table, setting, model, metric, condition, scheme, paper_value, per_seed
         q, q_low, q_high = q_ci.estimate, q_ci.low, q_ci.high
     else:
         mean = low = high = q = q_low = q_high = float("nan")
+    if paper_value is None:  # a measurement beyond the paper: nothing to compare with
+        comparable = False
+    elif comparable and not values:
+        comparable, caveat = False, NO_VALUE
     return {
         "table": table,
         "setting": setting,
@@ -75,6 +131,7 @@ def _row(table, setting, model, metric, condition, scheme, paper_value, per_seed
         "metric": metric,
         "condition": condition,
         "scheme": scheme,
+        "evaluation": evaluation,
         "paper": paper_value,
         "mean": mean,
         "ci_low": low,
@@ -84,8 +141,22 @@ def _row(table, setting, model, metric, condition, scheme, paper_value, per_seed
         "iqm_ci_high": q_high,
         "n_seeds": len(values),
         "per_seed": [None if v is None else float(v) for v in per_seed],
-        "verdict": None if paper_value is None else verdict(metric, paper_value, low, high),
+        "verdict": verdict(metric, paper_value, low, high) if comparable else None,
+        "comparable": comparable,
+        "caveat": caveat,
     }
+
+
+def tally(rows: list[dict]) -> dict[str, int]:
+    """How many comparable rows got each verdict, and how many rows are not comparable."""
+    counts = dict.fromkeys(VERDICTS, 0)
+    counts["not comparable"] = 0
+    for r in rows:
+        if r.get("comparable", True) and r["verdict"] in VERDICTS:
+            counts[r["verdict"]] += 1
+        else:
+            counts["not comparable"] += 1
+    return counts
 
 
 def _by(results: list[dict], **match) -> list[dict]:
@@ -100,7 +171,10 @@ def _by(results: list[dict], **match) -> list[dict]:
 
 
 def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
-    """Rows for Tables 1-4 and 6 from run results (``mode``: evaluate greedy or sampled)."""
+    """Rows for Tables 1-6 from run results; ``mode`` (greedy or sampled) is the evaluation of
+    Tables 3-5 (Tables 1-2 always count the sampled evaluation, Table 6 the greedy one)."""
+    if mode not in TABLE_MODES:
+        raise ValueError(f"mode must be one of {', '.join(TABLE_MODES)}, got {mode!r}")
     rows: list[dict] = []
     for scheme in SCHEMES:
         # Tables 3 and 4: success rate (and steps) with messages and with messages set to 0.
@@ -115,7 +189,7 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                 ablate = "none" if n.condition == "messages" else "zero"
                 key = f"{mode}/{ablate}"
                 per_seed = [r["evaluations"][key][n.metric] for r in runs]
-                rows.append(_row(table, setting, n.model, n.metric, n.condition, scheme,
+                rows.append(_row(table, setting, n.model, n.metric, n.condition, scheme, mode,
                                  n.value, per_seed))  # fmt: skip
         # Tables 1-2: P(action | message received), from the sampled evaluation.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table1"], scheme=scheme)
@@ -131,7 +205,8 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                         )
                         per_seed.append(float(conditional_distribution(counts)[message, action]))
                     rows.append(_row(table, n.setting, n.model, n.metric, n.condition, scheme,
-                                     n.value, per_seed))  # fmt: skip
+                                     "sampled", n.value, per_seed, comparable=False,
+                                     caveat=LABELS_ARBITRARY))  # fmt: skip
                 # The labelling-free comparison: how much the action depends on the message.
                 mi = [
                     independence(
@@ -141,16 +216,18 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                 ]
                 rows.append(_row(table, numbers[0].setting, numbers[0].model,
                                  "mutual_information_bits",
-                                 f"agent {receiver + 1}: message vs action",
-                                 scheme, paper.implied_mutual_information(table), mi))  # fmt: skip
+                                 f"agent {receiver + 1}: message vs action", scheme, "sampled",
+                                 paper.implied_mutual_information(table), mi,
+                                 caveat=f"the paper's value is implied by its Table {table} if "
+                                 "both messages were received equally often"))  # fmt: skip
         # Table 5: success of each model on the large partially observable grids.
         for n in paper.TABLE_5:
             runs = _by(results, experiment=TABLE_EXPERIMENTS["table5"], scheme=scheme, model=n.model,
                        setting=n.setting, shuffle_goals=True)  # fmt: skip
             if runs:
                 per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
-                rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, n.value,
-                                 per_seed))  # fmt: skip
+                rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, mode,
+                                 n.value, per_seed))  # fmt: skip
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table6"], scheme=scheme)
         for n in paper.TABLE_6:
@@ -160,10 +237,23 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                     and r["spec"]["message_count"] == m]  # fmt: skip
             if not cell:
                 continue
-            per_seed = [float(r["evaluations"]["greedy/none"]["success_rate"] > 0.01) for r in cell]
-            rows.append(_row("6", n.setting, n.model, "converged", n.condition, scheme, n.value,
-                             per_seed))  # fmt: skip
+            per_seed = [float(r["evaluations"]["greedy/none"]["success_rate"] > CONVERGED_ABOVE)
+                        for r in cell]  # fmt: skip
+            rows.append(_row("6", n.setting, n.model, "converged", n.condition, scheme,
+                             "greedy", n.value, per_seed, *_untrained_passes(cell)))  # fmt: skip
     return rows
+
+
+def _untrained_passes(cell: list[dict]) -> tuple[bool, str]:
+    """Whether a Table 6 cell is comparable, and why not: it is not when the untrained
+    policies (``greedy/init``) of most of its seeds already pass the criterion."""
+    before = [r["evaluations"].get("greedy/init", {}).get("success_rate") for r in cell]
+    passed = sum(b is not None and b > CONVERGED_ABOVE for b in before)
+    if 2 * passed > len(cell):
+        return False, (f"the untrained policy already passes > {CONVERGED_ABOVE:.0%} greedy "
+                       f"success in {passed} of {len(cell)} seeds: the criterion cannot tell "
+                       "training from none")  # fmt: skip
+    return True, ""
 
 
 def _formed_protocol(runs: list[dict]) -> list[float]:
@@ -184,16 +274,19 @@ def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, pape
     order = "goal order shuffled" if shuffle else "goal order fixed"
     plain = [r["evaluations"][f"{mode}/none"] for r in runs]
     if not paper_number:  # Table 5's own success rows are paper numbers, in ``table_rows``
-        add(label, setting, model, "success_rate", order, scheme,
+        add(label, setting, model, "success_rate", order, scheme, mode,
             [e["success_rate"] for e in plain])  # fmt: skip
         sampled = [r["evaluations"]["sampled/none"]["success_rate"] for r in runs]
-        add(label, setting, model, "success_rate", f"{order}, sampled actions", scheme, sampled)
-    add(label, setting, model, "avg_steps", order, scheme, [e["avg_steps"] for e in plain])
+        add(label, setting, model, "success_rate", f"{order}, sampled actions", scheme,
+            "sampled", sampled)  # fmt: skip
+    add(label, setting, model, "avg_steps", order, scheme, mode, [e["avg_steps"] for e in plain])
     if not talks(model):
         return
     heard = [r["evaluations"][f"{mode}/shuffle"]["success_rate"] for r in runs]
-    add(label, setting, model, "success_rate", f"{order}, messages shuffled", scheme, heard)
-    add(label, setting, model, "formed_protocol", order, scheme, _formed_protocol(runs))
+    add(label, setting, model, "success_rate", f"{order}, messages shuffled", scheme, mode,
+        heard)  # fmt: skip
+    add(label, setting, model, "formed_protocol", order, scheme, "sampled",
+        _formed_protocol(runs))  # fmt: skip
 
 
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
@@ -201,10 +294,13 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     Table 5's steps to success and shuffle ablation, the long runs (with the goal-order
     shuffle on and off), the learning-rate probe, and the fraction of seeds of each talking
     model that formed a protocol."""
+    if mode not in TABLE_MODES:
+        raise ValueError(f"mode must be one of {', '.join(TABLE_MODES)}, got {mode!r}")
     rows: list[dict] = []
 
-    def add(table, setting, model, metric, condition, scheme, per_seed):
-        rows.append(_row(table, setting, model, metric, condition, scheme, None, per_seed))
+    def add(table, setting, model, metric, condition, scheme, evaluation, per_seed):
+        rows.append(_row(table, setting, model, metric, condition, scheme, evaluation, None,
+                         per_seed))  # fmt: skip
 
     table5, long = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["long"]
     for scheme in SCHEMES:
@@ -229,13 +325,13 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                 lr = r["spec"].get("lr")
                 label = f"lr {scheme_lr:g} (Table 5)" if lr is None else f"lr {lr:g}"
                 add("tuning", r["spec"]["setting"], model, "success_rate",
-                    f"{label}, seed 0", scheme,
+                    f"{label}, seed 0", scheme, mode,
                     [r["evaluations"][f"{mode}/none"]["success_rate"]])  # fmt: skip
         for table, setting in (("3", "6x6 FO"), ("4", "6x6 PO vision 3")):
             runs = _by(results, experiment=TABLE_EXPERIMENTS[f"table{table}"], scheme=scheme)
             if runs:
                 add(table, setting, runs[0]["spec"]["model"], "formed_protocol", "messages", scheme,
-                    _formed_protocol(runs))  # fmt: skip
+                    "sampled", _formed_protocol(runs))  # fmt: skip
     return rows
 
 
@@ -246,19 +342,23 @@ def summary(
     compute: dict,
     references: dict | None = None,
     mode: str = "greedy",
+    skipped: list[dict] | None = None,
 ) -> dict:
     """The reproduction's summary: one row per paper number (``rows``), measurements beyond
-    the paper (``extras``), the scripted references, the tolerances and the compute."""
+    the paper (``extras``), the scripted references, the tolerances, the compute and the runs
+    left out of it (``skipped``: ``run_id`` and ``reason``, from ``reproduce --no-train``)."""
     return {
         "budget": budget,
         "seeds": list(seeds),
         "evaluation": mode,
         "compute": compute,
         "tolerances": dict(TOLERANCE),
+        "relative_tolerances": dict(RELATIVE_TOLERANCE),
         "protocol_drop": PROTOCOL_DROP,
         "rows": table_rows(results, mode),
         "extras": extra_rows(results, mode),
         "references": references or {},
+        "skipped": list(skipped or []),
     }
 
 
@@ -272,12 +372,19 @@ def _fmt(value: float, metric: str) -> str:
     return f"{value:.2f}"
 
 
+def _verdict_cell(row: dict) -> str:
+    if row.get("paper") is None:
+        return "–"
+    return row["verdict"] if row.get("comparable", True) else "not comparable"
+
+
 def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4", "6")) -> str:
-    """Paper beside ours as a Markdown table (mean and 95% CI over seeds, per-seed values)."""
+    """Paper beside ours as a Markdown table (the evaluation each number comes from, mean and
+    95% CI over seeds, per-seed values, verdict)."""
     lines = [
-        "| table | scheme | setting | metric | condition | paper | ours (mean [95% CI]) "
-        "| per seed | verdict |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| table | scheme | evaluation | setting | metric | condition | paper "
+        "| ours (mean [95% CI]) | per seed | verdict |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if tables is not None and r["table"] not in tables:
@@ -285,11 +392,25 @@ def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4",
         m = r["metric"]
         seeds = ", ".join(_fmt(v, m) for v in r["per_seed"])
         lines.append(
-            f"| {r['table']} | {r['scheme']} | {r['setting']} | {m} | {r['condition']} | "
-            f"{_fmt(r['paper'], m)} | {_fmt(r['mean'], m)} [{_fmt(r['ci_low'], m)}, "
-            f"{_fmt(r['ci_high'], m)}] | {seeds} | {r['verdict'] or '–'} |"
+            f"| {r['table']} | {r['scheme']} | {r.get('evaluation', '–')} | {r['setting']} | "
+            f"{m} | {r['condition']} | {_fmt(r['paper'], m)} | {_fmt(r['mean'], m)} "
+            f"[{_fmt(r['ci_low'], m)}, {_fmt(r['ci_high'], m)}] | {seeds} | "
+            f"{_verdict_cell(r)} |"
         )
     return "\n".join(lines)
+
+
+def tolerance_rule(report: dict | None = None) -> str:
+    """The tolerances in words, e.g. ``success_rate ±0.05, avg_steps ±max(0.5, 10%)``: of
+    ``report`` (a summary) or, without one, the module's."""
+    floors = TOLERANCE if report is None else report["tolerances"]
+    relative = RELATIVE_TOLERANCE if report is None else report.get("relative_tolerances", {})
+    parts = []
+    for metric, floor in floors.items():
+        rel = relative.get(metric, 0.0)
+        parts.append(f"{metric} ±max({floor:g}, {rel:.0%} of the paper's value)" if rel
+                     else f"{metric} ±{floor:g}")  # fmt: skip
+    return ", ".join(parts)
 
 
 def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -> None:
@@ -300,15 +421,25 @@ def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -
     root.mkdir(parents=True, exist_ok=True)
     atomic_write(root / "summary.json", json.dumps(clean_json(report), indent=1) + "\n")
     command = f"python -m plancomm reproduce --budget {budget} --jobs 2 {extra_args}".strip()
-    tol = ", ".join(f"{k} ±{v:g}" for k, v in report["tolerances"].items())
+    counts = tally(report["rows"])
     parts = [
-        f"# Paper beside ours ({budget} budget, {report['evaluation']} evaluation)",
+        f"# Paper beside ours ({budget} budget; Tables 1-2 from the sampled evaluation, "
+        f"Tables 3-5 {report['evaluation']}, Table 6 greedy)",
         f"Regenerate: `{command} --out {root}`",
         f"Seeds: {report['seeds']}. Mean over seeds with a bootstrap 95% CI; a verdict is "
         f"*reproduced* when the paper's number lies within our CI widened by the tolerance "
-        f"({tol}), *partly* within twice that.",
+        f"({tolerance_rule(report)}), *partly* within twice that. Verdicts of the "
+        f"comparable rows: {', '.join(f'{k} {counts[k]}' for k in VERDICTS)}; rows not "
+        f"comparable (no verdict): {counts['not comparable']}.",
         markdown_table(report["rows"], tables=("1", "2", "3", "4", "5", "6")),
     ]
+    reasons: dict[str, int] = {}
+    for r in report["rows"]:
+        if not r.get("comparable", True):
+            reasons[r["caveat"]] = reasons.get(r["caveat"], 0) + 1
+    if reasons:
+        parts.append("Not comparable:\n\n" + "\n".join(
+            f"- {n} rows: {why}" for why, n in reasons.items()))  # fmt: skip
     if report["extras"]:
         parts += ["## Beyond the paper's numbers", markdown_table(report["extras"], tables=None)]
     if report["references"]:
@@ -319,6 +450,9 @@ def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -
                 lines.append(f"| {setting} | {name} | {_fmt(r['success_rate'], 'success_rate')}"
                              f" | {_fmt(r['avg_steps'], 'avg_steps')} |")  # fmt: skip
         parts.append("\n".join(lines))
+    if report.get("skipped"):
+        parts.append("## Runs not summarised\n\n" + "\n".join(
+            f"- `{s['run_id']}`: {s['reason']}" for s in report["skipped"]))  # fmt: skip
     c = report["compute"]
     if c:
         parts.append(f"Compute: {c.get('runs')} runs, {c.get('wall_s', 0) / 3600:.2f} h of "
@@ -328,21 +462,23 @@ def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -
 
 def headline_table(report: dict) -> str:
     """The README's headline: each paper number of Tables 1-5 that is not a single protocol
-    cell, with ours under both update schemes side by side, and Table 6 as one line (how many
-    of its Yes/No cells our seeds agree with)."""
+    cell, with the evaluation it comes from and ours under both update schemes side by side,
+    and Table 6 as one line (on how many of its comparable Yes/No cells our seeds agree)."""
     rows = report["rows"]
+    default_mode = report.get("evaluation", "greedy")
     keyed: dict[tuple, dict[str, dict]] = {}
     for r in rows:
         if r["metric"] == "p_action_given_message" or r["table"] == "6":
             continue
-        key = (r["table"], r["setting"], r["model"], r["metric"], r["condition"])
+        key = (r["table"], r["setting"], r["model"], r["metric"], r["condition"],
+               r.get("evaluation", default_mode))  # fmt: skip
         keyed.setdefault(key, {})[r["scheme"]] = r
     lines = [
-        "| table | setting | model | metric | condition | paper | ours, episode scheme "
-        "| ours, rolling scheme |",
-        "|---|---|---|---|---|---|---|---|",
+        "| table | setting | model | metric | condition | evaluation | paper "
+        "| ours, episode scheme | ours, rolling scheme |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for (table, setting, model, metric, condition), by_scheme in sorted(
+    for (table, setting, model, metric, condition, mode), by_scheme in sorted(
         keyed.items(), key=lambda kv: kv[0][0]
     ):
         cells = []
@@ -353,21 +489,22 @@ def headline_table(report: dict) -> str:
                 continue
             cells.append(
                 f"{_fmt(r['mean'], metric)} [{_fmt(r['ci_low'], metric)}, "
-                f"{_fmt(r['ci_high'], metric)}] *{r['verdict']}*"
+                f"{_fmt(r['ci_high'], metric)}] *{_verdict_cell(r)}*"
             )
         paper_value = next(iter(by_scheme.values()))["paper"]
         lines.append(
             f"| {table} | {setting} | {paper.MODEL_NAMES.get(model, model)} | {metric} | "
-            f"{condition or '–'} | {_fmt(paper_value, metric)} | {cells[0]} | {cells[1]} |"
+            f"{condition or '–'} | {mode} | {_fmt(paper_value, metric)} | {cells[0]} | "
+            f"{cells[1]} |"
         )
-    t6 = [r for r in rows if r["table"] == "6" and r["n_seeds"]]
+    t6 = [r for r in rows if r["table"] == "6" and r["n_seeds"] and r.get("comparable", True)]
     if t6:
         agree = sum((r["mean"] >= 0.5) == (r["paper"] >= 0.5) for r in t6)
         schemes = sorted({r["scheme"] for r in t6})
         lines.append(
             f"| 6 | 6x6 FO | {paper.MODEL_NAMES['ldc']} | converged (> 1% greedy success) | "
-            f"{len(t6)} message spaces | {sum(r['paper'] >= 0.5 for r in t6)} of {len(t6)} "
-            f"converge | – | most seeds agree with the paper on {agree} of {len(t6)} "
+            f"{len(t6)} message spaces | greedy | {sum(r['paper'] >= 0.5 for r in t6)} of "
+            f"{len(t6)} converge | – | most seeds agree with the paper on {agree} of {len(t6)} "
             f"({', '.join(schemes)} only) |"
         )
     long_rows = [
@@ -379,7 +516,8 @@ def headline_table(report: dict) -> str:
         lines.append(
             f"| beyond: long run ({e['n_seeds']} seed) | {e['setting']} | "
             f"{paper.MODEL_NAMES.get(e['model'], e['model'])} | success_rate | "
-            f"{e['condition']} | – | – | {_fmt(e['mean'], 'success_rate')} |"
+            f"{e['condition']} | {e.get('evaluation', default_mode)} | – | – | "
+            f"{_fmt(e['mean'], 'success_rate')} |"
         )
     return "\n".join(lines)
 

@@ -1,20 +1,20 @@
 """One call reproduces the paper: run the registry resumably, then write ``summary.json`` and
 ``summary.md`` (and optionally the README's headline table). The command line and chapter 07
-both call :func:`reproduce`."""
+both call :func:`reproduce`; with ``train=False`` it only summarises the finished runs."""
 
 from __future__ import annotations
 
 import os
 import platform
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .budgets import get_budget
 from .experiments import EXPERIMENTS, experiments_for, registry, scripted_reference_table
 from .report import headline_table, summary, update_readme, write_summary
 from .runio import check_writable, folder_lock
-from .sweep import prune_checkpoints, run_all
+from .sweep import check_run, prune_checkpoints, run_all
 
 
 def reproduce(
@@ -29,6 +29,8 @@ def reproduce(
     executor: str = "jobs",
     address: str | None = None,
     device: str = "cpu",
+    train: bool = True,
+    report: Callable[[str], None] | None = None,
 ) -> dict:
     """Train every unfinished run of the tables named in ``only`` (default: all), evaluate the
     scripted references when Table 5 is among them, write the summary files into ``out``
@@ -37,7 +39,10 @@ def reproduce(
     are moved aside and redone. The folder is checked writable before any training and locked
     while the sweep writes (a second sweep on it fails, or waits with ``wait``). ``executor``
     ``ray`` runs them as Ray tasks (at ``address``, else on a local Ray of ``jobs`` CPUs);
-    ``device`` is where every run trains (a run's results do not depend on where it ran)."""
+    ``device`` is where every run trains (a run's results do not depend on where it ran).
+    With ``train=False`` nothing is trained, moved or deleted: the summary holds the finished
+    runs that check whole and current, and every other run (missing, damaged, or made with
+    other settings) is left out and named in one line to ``report`` (default ``print``)."""
     from .config import check_device
     from .sweep import EXECUTORS
 
@@ -56,6 +61,8 @@ def reproduce(
     root = Path(out) if out is not None else Path("runs") / plan.name
     check_writable(root)
     with folder_lock(root, wait=wait):
+        if not train:
+            return _summarise(plan, specs, chosen, root, only, readme, report or print)
         return _sweep(plan, specs, chosen, root, jobs, progress, only, readme,
                       {"executor": executor, "address": address, "device": device})
 
@@ -63,24 +70,67 @@ def reproduce(
 def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict) -> dict:
     start = time.perf_counter()
     sweep = run_all(specs, plan, root, jobs=jobs, progress=progress, **how)
-    results = sweep.results
     prune_checkpoints(root, specs)
+    compute = {
+        "runs": len(specs),
+        "jobs": jobs,
+        "executor": how["executor"],
+        "device": how["device"],
+        "damaged_runs_redone": len(sweep.damaged),
+        "superseded_runs_redone": len(sweep.superseded),
+    }
+    return _write(plan, chosen, root, readme, sweep.results, sorted({s.seed for s in specs}),
+                  compute, start, [], f"--only {','.join(only)}" if only else "")  # fmt: skip
+
+
+def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
+    """The records of the runs of ``specs`` under ``root`` that check whole and made with
+    ``plan``'s settings (:func:`~plancomm.sweep.check_run`), and every other run as
+    ``{"run_id", "reason"}``; reads only, nothing is moved or deleted."""
+    from .runio import RunFileError, StaleRunError
+
+    found, skipped = [], []
+    for s in specs:
+        try:
+            result = check_run(root, s, plan)
+        except StaleRunError as err:
+            reason = f"made with other settings ({err.path.name}: {err.problem})"
+        except RunFileError as err:
+            reason = f"damaged ({err.path.name}: {err.problem})"
+        else:
+            if result is not None:
+                found.append(result)
+                continue
+            reason = "missing (not finished)"
+        skipped.append({"run_id": s.run_id, "reason": reason})
+    return found, skipped
+
+
+def _summarise(plan, specs, chosen, root, only, readme, say: Callable[[str], None]) -> dict:
+    start = time.perf_counter()
+    found, skipped = finished_runs(specs, plan, root)
+    for s in skipped:
+        say(f"left out {s['run_id']}: {s['reason']}")
+    compute = {"runs": len(found), "runs_skipped": len(skipped), "trained": False}
+    extra = " ".join(([f"--only {','.join(only)}"] if only else []) + ["--no-train"])
+    return _write(plan, chosen, root, readme, found, sorted({r["spec"]["seed"] for r in found}),
+                  compute, start, skipped, extra)  # fmt: skip
+
+
+def _write(plan, chosen, root, readme, results, seeds, compute, start, skipped,
+           extra_args: str) -> dict:  # fmt: skip
+    """The scripted references, the compute and the summary files of ``results``."""
     needs_references = any(EXPERIMENTS[name].scripted_references for name in chosen)
     references = scripted_reference_table(plan) if needs_references else {}
     compute = {
         "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
         "this_call_wall_s": round(time.perf_counter() - start, 1),
-        "runs": len(specs),
-        "jobs": jobs,
-        "executor": how["executor"],
-        "device": how["device"],
+        **compute,
         "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
         "torch_threads_per_run": 1,
-        "damaged_runs_redone": len(sweep.damaged),
-        "superseded_runs_redone": len(sweep.superseded),
     }
-    report = summary(results, plan.name, sorted({s.seed for s in specs}), compute, references)
-    write_summary(root, report, plan.name, f"--only {','.join(only)}" if only else "")
+    report = summary(results, plan.name, seeds, compute, references, skipped=skipped)
+    write_summary(root, report, plan.name, extra_args)
     if readme is not None:
         update_readme(Path(readme), headline_table(report))
     return report

@@ -181,5 +181,6 @@ def plot_capacity_effects(
         _reference_lines(ax, references)
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
-        ax.legend(title=line_label, loc="best", frameon=True, fontsize="small")
+        ax.legend(title=line_label, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  frameon=False, fontsize="small")  # off the data
     return fig

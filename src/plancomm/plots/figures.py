@@ -108,7 +108,7 @@ def plot_lr_schedules(
     appearance), on a log scale by default so that the floors can be read."""
     if data.empty:
         raise ValueError("plot_lr_schedules needs at least one row")
-    fig, ax = plt.subplots(figsize=(7.0, 3.6), layout="constrained")
+    fig, ax = plt.subplots(figsize=(8.4, 3.6), layout="constrained")
     order = list(pd.unique(data[hue]))
     sns.lineplot(data=data, x=x, y=y, hue=hue, hue_order=order, style=hue, style_order=order,
                  ax=ax, palette="deep", errorbar=None, lw=2)  # fmt: skip
@@ -116,7 +116,7 @@ def plot_lr_schedules(
         ax.set_yscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    sns.move_legend(ax, "lower left", title=None, frameon=True)
+    sns.move_legend(ax, "upper left", bbox_to_anchor=(1.01, 1.0), title=None, frameon=False)
     return fig
 
 

@@ -1,0 +1,74 @@
+"""``reproduce --no-train``: the summary of the finished runs, nothing trained, moved or deleted."""
+
+import json
+import shutil
+
+from plancomm.budgets import get_budget
+from plancomm.cli import main
+from plancomm.experiments import registry
+from plancomm.report import README_END, README_START
+from plancomm.reproduce import reproduce
+
+ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "3"]
+
+
+def _stamps(root):
+    """Every run file's modification time (not the lock's or the summary's)."""
+    return {p: p.stat().st_mtime_ns for p in sorted(root.rglob("*")) if p.is_file()
+            and not p.name.startswith((".reproduce", "summary."))}  # fmt: skip
+
+
+def test_no_train_summarises_the_finished_runs_and_lists_the_others(tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main([*ARGS, "--out", str(out)]) == 0
+    full = json.loads((out / "summary.json").read_text())
+    specs = {(s.scheme, s.seed): s for s in registry(get_budget("smoke"), ["table4"], seeds=3)}
+    missing = specs[("rolling", 1)].run_id
+    shutil.rmtree(out / missing)
+    damaged = out / specs[("episode", 1)].run_id
+    (damaged / "result.json").write_text("{")
+    stale = out / specs[("episode", 2)].run_id
+    config = json.loads((stale / "config.json").read_text())
+    (stale / "config.json").write_text(json.dumps({**config, "gamma": 0.9}))
+    before = _stamps(out)
+    capsys.readouterr()
+
+    assert main([*ARGS, "--out", str(out), "--no-train"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    left_out = [line for line in printed if line.startswith("left out ")]
+    assert len(left_out) == 3  # one line each
+    assert any(missing in line and "missing" in line for line in left_out)
+    assert any(str(damaged.relative_to(out)) in line and "damaged (result.json" in line
+               for line in left_out)  # fmt: skip
+    assert any(str(stale.relative_to(out)) in line and "other settings" in line
+               and "gamma" in line for line in left_out)  # fmt: skip
+    assert _stamps(out) == before  # nothing trained, moved, rewritten or deleted
+    assert not (out / "damaged").exists() and not (out / "superseded").exists()
+    assert not (out / missing).exists()
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["compute"]["runs"] == 3 and summary["compute"]["runs_skipped"] == 3
+    assert {s["run_id"] for s in summary["skipped"]} == {
+        missing, str(damaged.relative_to(out)), str(stale.relative_to(out))
+    }
+    rows = {(r["scheme"], r["condition"]): r for r in summary["rows"]}
+    reference = {(r["scheme"], r["condition"]): r for r in full["rows"]}
+    assert set(rows) == set(reference)  # every row of the table, from the runs left
+    for key, row in rows.items():
+        kept = [0] if key[0] == "episode" else [0, 2]  # the seeds whose runs are whole
+        assert row["per_seed"] == [reference[key]["per_seed"][s] for s in kept]
+    md = (out / "summary.md").read_text()
+    assert "--only table4 --no-train" in md and "## Runs not summarised" in md
+    assert f"`{missing}`: missing" in md
+
+
+def test_no_train_writes_the_readme_table_and_an_empty_folder_is_a_summary_of_nothing(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"head\n{README_START}\nold\n{README_END}\ntail\n")
+    lines = []
+    report = reproduce("smoke", ["table4"], seeds=1, out=tmp_path / "empty", readme=readme,
+                       train=False, report=lines.append)  # fmt: skip
+    assert report["rows"] == [] and len(lines) == 2 and all("missing" in x for x in lines)
+    assert not list((tmp_path / "empty").glob("table4"))  # nothing was trained
+    text = readme.read_text()
+    assert text.startswith("head\n") and "old" not in text and "| table |" in text
