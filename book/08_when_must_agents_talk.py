@@ -183,6 +183,8 @@ def control_runs(experiment: str, setting: str = "6x6 FO forced"
     """The committed runs of a control experiment on one grid, their evaluations with each
     run's arm and condition, and the arms present (in the book's order)."""
     found = [r for r in load_results(root, experiment) if r["spec"]["setting"] == setting]
+    if not found:
+        return [], pd.DataFrame(columns=["arm", "condition", "success_rate", "run_id"]), []
     frame = evaluations_frame(found)
     frame["arm"] = [arm(r["spec"]) for r in found for _ in r["evaluations"]]
     frame["condition"] = frame["mode"] + " / " + frame["ablate"]
@@ -406,32 +408,73 @@ def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
 
 plain, shuffled = mean_success(ev, "sampled / none"), mean_success(ev, "sampled / shuffle")
 best = plain.drop(index="No communication", errors="ignore").idxmax()  # the best talker
-long_plain, long_greedy = mean_success(long_ev, "sampled / none"), mean_success(long_ev, "greedy / none")
-long_shuffled = mean_success(long_ev, "sampled / shuffle")
-long_best = long_plain.idxmax()
-ldc = LDC_ARM
-display(Markdown(
-    f"The measures can fail and do not: the scripted announcer succeeds in "
+long_greedy = mean_success(long_ev, "greedy / none")
+long_sampled = mean_success(long_ev, "sampled / none")
+long_actions = mean_success(long_ev, "greedy-actions / none")
+long_shuffled = mean_success(long_ev, "greedy-actions / shuffle")
+seeds = long_ev.drop_duplicates("run_id")["arm"].value_counts()
+
+
+def greedy_cell(a: str) -> str:
+    """An arm's greedy success at 12M steps: mean over seeds [95% CI] (n seeds)."""
+    values = long_ev[(long_ev["arm"] == a) & (long_ev["condition"] == "greedy / none")]
+    return f"{ci_cell(values['success_rate'])} ({len(values)} seeds)"
+
+
+nocomm = "No communication"
+gradient_arms = [a for a in LONG_ARMS if "DIAL" in a or "straight-through" in a]
+top = max(gradient_arms, key=lambda a: long_greedy[a]) if gradient_arms else None
+ic_dial = next((a for a in gradient_arms if a.startswith("Intention") and "DIAL" in a), None)
+ldc_dial = "LDC, DIAL channel (8 bits), no noise"
+st = next((a for a in gradient_arms if a.startswith("LDC, straight")), None)
+found = [
+    f"The measures can fail: the scripted announcer succeeds in "
     f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "
-    f"{control_table.loc['shuffle', 'success_rate']:.1%} when it hears another episode's "
-    f"messages, its messages carry {min(announcer_bits):.2f} bits about the teammate's goal "
-    f"and move the receiver's actions by {announcer_listening:.2f} in L1 (Section 2). At the "
-    f"paper budget's 3M steps no learner talks: the best talking arm, {best}, succeeds in "
-    f"{plain[best]:.1%} of the episodes (sampled; {shuffled[best]:.1%} with shuffled "
-    f"messages), beside {plain.get('No communication', float('nan')):.1%} for no "
-    f"communication and {random_rate:.1%} for the random policy, and the learned messages "
-    f"carry at most {learned_bits:.3f} bits and move actions by at most "
-    f"{learned_listening:.3f} (Sections 3 and 5). At 12M steps (Section 4) {long_best} "
-    f"reaches {long_plain[long_best]:.1%} sampled and {long_greedy[long_best]:.1%} greedy "
-    f"success, and {long_shuffled[long_best]:.1%} with another episode's messages: a protocol "
-    f"the ablation sees. {ldc}, whose discrete messages learn only through the policy "
-    f"gradient, reaches {long_plain.get(ldc, float('nan')):.1%} at 12M steps. The ingredients "
-    f"trained live in Section 6 reach {live['none'].min():.1%} to {live['none'].max():.1%} "
-    f"sampled success at this budget. So the task carries communication and a learner that "
-    f"passes gradients through the channel finds it, given four times the paper budget; the "
-    f"book's findings that messages carry nothing (chapters 03-06) are findings about the "
-    f"discrete, policy-gradient learners at their budgets."
-))  # fmt: skip
+    f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's messages, and "
+    f"its messages carry {min(announcer_bits):.2f} bits about the teammate's goal (Section 2).",
+    f"At the paper budget's 3M steps no learner talks: the best talking arm, {best}, succeeds "
+    f"in {plain[best]:.1%} of the episodes (sampled; {shuffled[best]:.1%} with shuffled "
+    f"messages), beside {plain.get(nocomm, float('nan')):.1%} without communication and "
+    f"{random_rate:.1%} for the random policy, and its messages carry at most "
+    f"{learned_bits:.3f} bits (Sections 3 and 5).",
+]
+if nocomm in long_greedy.index:
+    found.append(
+        f"At 12M steps no communication stays on the floor ({long_sampled[nocomm]:.1%} sampled, "
+        f"{long_greedy[nocomm]:.1%} greedy), and so does LDC's discrete channel trained by the "
+        f"policy gradient ({LDC_ARM}: {long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
+    )
+if top is not None:
+    found.append(
+        f"A channel that carries the receiver's gradient to the sender changes that: "
+        f"{top} reaches {greedy_cell(top)} greedy success; with greedy actions and sampled "
+        f"messages it succeeds in {long_actions[top]:.1%} of the episodes, and in "
+        f"{long_shuffled[top]:.1%} when the receiver hears another episode's messages: a "
+        f"protocol the ablation sees."
+    )
+if ic_dial is not None and ldc_dial in long_greedy.index:
+    found.append(
+        f"At equal bandwidth (8 bits) and with the same channel, Intention Communication "
+        f"reaches {long_actions[ic_dial]:.1%} with greedy actions and sampled messages and "
+        f"{greedy_cell(ic_dial)} fully greedy, beside LDC's {long_actions[ldc_dial]:.1%} and "
+        f"{long_greedy[ldc_dial]:.1%}."
+    )
+if st is not None:
+    found.append(
+        f"The straight-through channel, whose messages stay discrete in training as in "
+        f"evaluation, reaches {greedy_cell(st)} greedy success for LDC."
+    )
+if runs10:
+    plain10 = mean_success(ev10, "sampled / none")
+    found.append(
+        f"On the 10 x 10 grid with vision 2 at 3M steps every arm's sampled success lies "
+        f"between {plain10.min():.1%} and {plain10.max():.1%} (random policy {random10:.1%})."
+    )
+found.append(
+    f"The discrete-channel ingredients trained live in Section 6 reach "
+    f"{live['none'].min():.1%} to {live['none'].max():.1%} sampled success at this budget."
+)
+display(Markdown(" ".join(found)))  # fmt: skip
 
 # %% [markdown]
 #

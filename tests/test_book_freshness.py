@@ -7,6 +7,8 @@ import json
 import shutil
 from pathlib import Path
 
+import pytest
+
 from plancomm.book import chapters, source_digest, stale_chapters
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,3 +82,17 @@ def test_the_student_edition_drops_every_solution_and_nothing_else(tmp_path, cap
         assert not any("<summary>Solution</summary>" in c.source for c in student.cells)
         assert [c.get("outputs") for c in student.cells] == [c.get("outputs") for c in book.cells]
     assert total >= 10  # the book has exercises with solutions to remove
+
+
+def test_the_teachers_kit_lists_every_chapters_run_time(tmp_path):
+    from plancomm.book import RUNTIMES_END, RUNTIMES_START, chapters, update_runtimes
+
+    page = tmp_path / "kit.md"
+    page.write_text(f"# Kit\n{RUNTIMES_START}\nold\n{RUNTIMES_END}\nafter\n")
+    update_runtimes(page)
+    text = page.read_text()
+    assert "old" not in text and text.endswith("after\n")
+    assert all(f"({c.stem}.ipynb)" in text for c in chapters())
+    page.write_text("no markers")
+    with pytest.raises(ValueError, match="has no <!-- runtimes:start -->"):
+        update_runtimes(page)

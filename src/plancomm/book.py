@@ -132,9 +132,41 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
         else:
             os.environ[ENV_VAR] = previous
     clean_outputs(notebook)
-    notebook.metadata["plancomm"] = {"source_digest": source_digest(source), "budget": budget}
+    seconds = time.perf_counter() - start
+    notebook.metadata["plancomm"] = {"source_digest": source_digest(source), "budget": budget,
+                                     "seconds": round(seconds), "cpus": os.cpu_count()}  # fmt: skip
     jupytext.write(notebook, source.with_suffix(".ipynb"))
-    return time.perf_counter() - start
+    return seconds
+
+
+RUNTIMES_START, RUNTIMES_END = "<!-- runtimes:start -->", "<!-- runtimes:end -->"
+
+
+def runtime_table(book_dir: Path | None = None) -> str:
+    """How long each committed notebook took to execute, read from the stamps that
+    :func:`execute_chapter` writes (budget, seconds, the machine's CPU count), as markdown."""
+    import nbformat
+
+    lines = ["| chapter | budget | minutes to execute | CPUs |", "|---|---|---|---|"]
+    for source in chapters(book_dir):
+        nb = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+        stamp = nb.metadata.get("plancomm", {})
+        minutes = f"{stamp['seconds'] / 60:.1f}" if "seconds" in stamp else "not recorded"
+        lines.append(f"| [{chapter_title(nb)}]({source.stem}.ipynb) | "
+                     f"{stamp.get('budget', '?')} | {minutes} | {stamp.get('cpus', '?')} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def update_runtimes(page: Path, book_dir: Path | None = None) -> None:
+    """Write :func:`runtime_table` between the runtimes markers of ``page`` (the teacher's
+    kit); a page without both markers is a ValueError naming it."""
+    text = Path(page).read_text()
+    if RUNTIMES_START not in text or RUNTIMES_END not in text:
+        raise ValueError(f"{page} has no {RUNTIMES_START} ... {RUNTIMES_END} markers")
+    head, rest = text.split(RUNTIMES_START, 1)
+    _, tail = rest.split(RUNTIMES_END, 1)
+    table = runtime_table(book_dir)
+    Path(page).write_text(f"{head}{RUNTIMES_START}\n{table}\n{RUNTIMES_END}{tail}")
 
 
 #: A solution in the book: a collapsible block in a markdown cell.

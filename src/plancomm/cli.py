@@ -263,6 +263,10 @@ def _book(args: argparse.Namespace) -> None:
     for source in tqdm(selected, desc=f"book at budget {args.budget}", unit="chapter"):
         seconds = execute_chapter(source, args.budget)
         tqdm.write(f"{source.name}: {seconds:.0f} s")
+    from .book import update_runtimes
+    from .paths import repo_root
+
+    update_runtimes(repo_root() / "book" / "README.md")  # the teacher's kit's run times
 
 
 def _train(args: argparse.Namespace) -> None:
