@@ -37,15 +37,19 @@
 
 # %%
 import dataclasses
+import json
+import re
 
 import pandas as pd
 import torch
+from IPython.display import Markdown, display
 
 from plancomm import paper, plots
 from plancomm.book import chapters
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
+from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import RandomPolicy, play_episodes
 
 torch.set_num_threads(1)
@@ -70,6 +74,7 @@ print(f"this run uses the {budget.name!r} budget: {budget.summary}")
 # chapter retypes them. Here is Table 5 as data, and as a picture.
 
 # %%
+MODEL_ORDER = [paper.MODEL_NAMES[m] for m in plots.MODEL_ORDER]  # the book's one model order
 table5 = pd.DataFrame(
     [
         {
@@ -80,9 +85,9 @@ table5 = pd.DataFrame(
         for (setting, model), rate in paper.table5().items()
     ]
 )
-table5.pivot(index="model", columns="setting", values="success_rate").loc[
-    list(paper.MODEL_NAMES.values())
-]
+# an ordered category, so that every figure shows (and colours) the models in the book's order
+table5["model"] = pd.Categorical(table5["model"], categories=MODEL_ORDER, ordered=True)
+table5.pivot(index="model", columns="setting", values="success_rate").map("{:.1%}".format)
 
 # %%
 fig = plots.plot_success_bars(
@@ -130,14 +135,17 @@ print("Where the paper disagrees with itself:", paper.TABLE_6_NOTES)
 # %% [markdown]
 # ## The three agents
 #
-# All three agents are trained the same way, with advantage actor-critic (A2C) updated at the
-# end of every episode, and all three read the same observation: the last four frames of what
-# they see. They differ only in what passes between them.
+# The paper trains all three the same way, with advantage actor-critic (A2C) updated at the end
+# of every episode, and all three read the same observation: the last four frames of what they
+# see. The book trains each of them under two update schemes, the paper's end-of-episode
+# updates and a rolling A2C, with the same settings for every model (Chapter 2). The agents
+# differ only in what passes between them.
 #
 # **The baseline without communication.** Each agent maps its stacked observations to an action
 # through a small multilayer perceptron (sizes in the table below), and nothing else. Under partial
-# observability an agent that cannot see a goal has no way to learn where it is, or which goal
-# its teammate is heading for. The paper reports that it "fails to learn a successful policy".
+# observability an agent that cannot see a goal must search for it, and it cannot know which
+# goal its teammate is heading for. The paper reports that it "fails to learn a successful
+# policy".
 # It is the control: whatever the other agents achieve beyond it is due to their messages.
 # (Chapter 2.)
 #
@@ -160,7 +168,8 @@ print("Where the paper disagrees with itself:", paper.TABLE_6_NOTES)
 # > An agent first generates an internal mental simulation of its future trajectory, and then
 # > compresses this plan into a message for its teammate.
 #
-# (Chapter 5, and the scaling experiment in Chapter 6.) The paper's hyperparameters (its
+# (Chapter 5, which also measures whether the imagined plan forecasts anything and what the
+# messages carry, and the scaling experiment in Chapter 6.) The paper's hyperparameters (its
 # Table 7) fix the sizes:
 
 # %%
@@ -169,42 +178,53 @@ pd.Series(paper.HYPERPARAMETERS, name="value").rename_axis("hyperparameter").to_
 # %% [markdown]
 # ## How the book is organised
 #
-# The chapters follow the paper's order. Each one quotes the section it implements, builds or
-# calls the code, runs an experiment at the chosen budget, compares the result with the
-# paper's number, and ends with exercises. Reusable code lives in the `plancomm` package (the
-# environment in `plancomm.env`, figures in `plancomm.plots`, the paper's numbers in
-# `plancomm.paper`), so the notebooks stay short and every piece of logic is tested once.
-# The book is being written in order; the table below checks which chapters exist in this
-# checkout.
+# The chapters follow the paper's order, and one goes beyond it. Each quotes the section it
+# implements, builds or calls the code, runs an experiment at the chosen budget, compares the
+# result with the paper's number, and (all but this preface and the report of Chapter 7) ends
+# with exercises. Reusable code lives in the `plancomm` package (the environment in
+# `plancomm.env`, figures in `plancomm.plots`, the paper's numbers in `plancomm.paper`), so
+# the notebooks stay short and every piece of logic is tested once. The roadmap below reads
+# each chapter's title from its source, is checked against the chapter files of this
+# checkout, and counts each chapter's exercises.
 
 # %%
-PLAN = [
-    ("00", "Preface: the claims, the agents, how to use the book", "Abstract, Table 5"),
-    ("01", "The environment: the Dec-POMDP, drawn and measured", "Section 3, Figure 1"),
-    ("02", "A2C and the no-communication baseline", "Section 3.3, Table 5 (baseline)"),
-    ("03", "Learned direct communication: protocol and ablations", "Section 4, Tables 1-4"),
-    ("04", "LDC message capacity", "Appendix, Table 6"),
-    ("05", "Intention Communication: the ITGM and the MGN", "Section 5"),
-    ("06", "Scaling to 10x10 and 15x15", "Section 6, Table 5"),
-    ("07", "The reproduction report", "all tables"),
-    ("08", "When must agents talk? The positive control", "beyond the paper"),
-]
-written = {path.name[:2]: path.name for path in chapters()}
-pd.DataFrame(
+REPRODUCES = {  # what part of the paper each chapter reproduces
+    "00": "Abstract, Table 5",
+    "01": "Section 3, Figure 1",
+    "02": "Section 3.3, Table 5 (baseline)",
+    "03": "Section 4, Tables 1-4",
+    "04": "Appendix, Table 6",
+    "05": "Section 5",
+    "06": "Section 6, Table 5",
+    "07": "all tables",
+    "08": "beyond the paper: a task where silence fails",
+}
+written = {path.name[:2]: path for path in chapters()}
+assert sorted(written) == sorted(REPRODUCES), (
+    f"the roadmap lists {sorted(REPRODUCES)}, the checkout has {sorted(written)}"
+)
+
+
+def title(path) -> str:
+    """A chapter's title: the first '# ' heading of its source."""
+    heading = next(line for line in path.read_text().splitlines() if line.startswith("# # "))
+    return re.sub(r"^Chapter \d+\. ", "", heading[4:])
+
+
+roadmap = pd.DataFrame(
     [
         {
             "chapter": number,
-            "title": title,
-            "reproduces": source,
-            "file": written.get(number, ""),
-            "status": "written" if number in written else "being written",
+            "title": "Preface" if number == "00" else title(written[number]),
+            "reproduces": REPRODUCES[number],
+            "file": written[number].name,
+            "exercises": len(re.findall(r"\*\*Exercise \d", written[number].read_text())),
         }
-        for number, title, source in PLAN
+        for number in sorted(written)
     ]
 ).set_index("chapter")
-
-# %%
-print("chapters in this checkout:", ", ".join(sorted(written)) or "none")
+with pd.option_context("display.max_colwidth", None):
+    display(roadmap)
 
 # %% [markdown]
 # ## How to run it
@@ -219,8 +239,8 @@ print("chapters in this checkout:", ", ".join(sorted(written)) or "none")
 # The committed notebooks already carry the outputs of a `quick` run, so you can read them
 # without running anything. Every chapter reads a **budget** with `get_budget()`, which looks
 # at the environment variable `PLANCOMM_BUDGET` (default `quick`). The budget decides how many
-# episodes are evaluated, how long animations are and how long benchmarks run (later chapters
-# add training lengths). There are three:
+# seeds are trained and for how many environment steps, how many episodes are evaluated, how
+# long animations are and how long benchmarks run. There are three:
 
 # %%
 pd.DataFrame([dataclasses.asdict(b) for b in BUDGETS.values()]).set_index("name")
@@ -265,16 +285,16 @@ print("exit status:", status)
 # | Session | Chapters | Topic | In class |
 # |---|---|---|---|
 # | 1 | 00, 01 | Dec-POMDPs; the environment; floor and ceiling | Run Chapter 1 live; Exercises 1-3 |
-# | 2 | 02 | Actor-critic, the learning-rate schedule, the baseline | Train the baseline at `quick`; why does it fail? |
+# | 2 | 02 | Actor-critic, the two update schemes, time-outs and the learning-rate schedule, the baseline | Train the baseline at `quick` under both schemes; why does one learn and the other not? |
 # | 3 | 03, 04 | Emergent communication; reading a protocol; ablations | Compare conditional tables with the paper's |
 # | 4 | 05 | World models: the ITGM and the MGN, equation by equation | Trace one forward pass by hand |
 # | 5 | 06, 07, 08 | Scaling; what a reproduction can and cannot show; a task where silence fails | Discuss the report; plan a follow-up experiment |
 #
-# **Exercises.** Every chapter ends with two or three exercises. Each has a solution folded
-# under a "Solution" marker; ask students to commit to an answer before they unfold it. The
-# exercises are of three kinds: a small computation by hand checked in code, a measurement
-# that tests an explanation, and a short piece of code (a policy, an ablation) whose result
-# has to be explained.
+# **Exercises.** Each chapter from 01 on, except the report of Chapter 7, ends with exercises
+# (the roadmap counts them). Each has a solution folded under a "Solution" marker; ask students
+# to commit to an answer before they unfold it. The exercises are of three kinds: a small
+# computation by hand checked in code, a measurement that tests an explanation, and a short
+# piece of code (a policy, an ablation) whose result has to be explained.
 #
 # **What students need.** Python with NumPy and pandas; enough PyTorch to read a module and a
 # training step; the basics of reinforcement learning (returns, policy gradients, the idea of a
@@ -291,15 +311,71 @@ print("exit status:", status)
 # baseline.
 
 # %%
+random_episodes = max(budget.eval_episodes, 8192)  # cheap, and a level of a few percent
 random_stats = play_episodes(
-    RandomPolicy(seed=0), GridConfig(grid_size=10, vision_range=2), budget.eval_episodes, seed=0
+    RandomPolicy(seed=0), GridConfig(grid_size=10, vision_range=2), random_episodes, seed=0
 )
 print(
     f"random actions, 10x10, vision 2: {random_stats.success_rate:.2%} success over "
-    f"{budget.eval_episodes} episodes; the paper's trained no-communication baseline: "
+    f"{random_episodes:,} episodes; the paper's trained no-communication baseline: "
     f"{t5[('10x10 PO vision 2', 'nocomm')]:.1%}"
 )
 
 # %% [markdown]
 # Why a policy trained to succeed could end up below chance, and whether ours does, is a good
 # question to carry into Chapter 2.
+#
+# ## What we found
+#
+# The book's answer to the paper, in a paragraph computed from the committed `paper`-budget
+# results under `data/results/paper` (the chapters named in it show where each number comes
+# from) and from the random policy just played.
+
+# %%
+root = paper_results_dir()
+summary_path = root / "summary.json"
+scripted = json.loads(summary_path.read_text())["references"] if summary_path.is_file() else {}
+runs = {name: load_results(root, name) for name in ("table5", "long", "timelimits")}
+if scripted and all(runs.values()):
+    SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
+    t5_ev = evaluations_frame(runs["table5"])
+    t5_cells = (t5_ev[t5_ev["ablate"] == "none"]
+                .groupby(["mode", "model", "setting", "scheme"])["success_rate"].mean())  # fmt: skip
+    sampled_10 = t5_cells["sampled"].xs("10x10 PO vision 2", level="setting")
+    long_ev = evaluations_frame(runs["long"])
+    long_ev = long_ev[long_ev["shuffle_goals"] & (long_ev["mode"] == "greedy")]
+    long_plain = long_ev[long_ev["ablate"] == "none"].set_index("model")["success_rate"]
+    long_heard = long_ev[long_ev["ablate"] == "shuffle"].set_index("model")["success_rate"]
+    tl_ev = evaluations_frame(runs["timelimits"])
+    tl_ev["learner"] = tl_ev["run_id"].map({
+        r["run_id"]: tuple(sorted(dict(map(tuple, r["spec"]["settings"])).items()))
+        for r in runs["timelimits"]})  # fmt: skip
+    tl_sampled = tl_ev[(tl_ev["mode"] == "sampled")].groupby("learner")["success_rate"].mean()
+    paper_reading = (("bootstrap_truncation", False), ("lr_schedule", "linear"))
+    corrected = (("bootstrap_truncation", True), ("lr_schedule", "constant"))
+    nocomm_10 = scripted["10x10 PO vision 2"]["scripted_nocomm"]
+    display(Markdown(
+        f"On Table 5's $10 \\times 10$ grid with vision 2, random actions succeed in "
+        f"{random_stats.success_rate:.1%} of episodes, more than the paper's trained baseline "
+        f"({t5[('10x10 PO vision 2', 'nocomm')]:.1%}), and a scripted team that never "
+        f"communicates succeeds in {nocomm_10['success_rate']:.1%} of "
+        f"{nocomm_10['episodes']:,} episodes (Chapters 1 and 6). "
+        f"Trained for Table 5's {runs['table5'][0]['spec']['env_steps']:,} environment steps as "
+        f"the committed runs were, every model under both update schemes ends on $10 \\times 10$ "
+        f"with sampled success between {sampled_10.min():.1%} and {sampled_10.max():.1%}, "
+        f"beside the {random_stats.success_rate:.1%} of random actions, and on both grids with "
+        f"greedy success of at most {t5_cells['greedy'].max():.2%}, where the paper reports up "
+        f"to {max(paper.table5().values()):.1%} (Chapter 6). "
+        f"Four times as many steps on $10 \\times 10$ (one seed each) take them to greedy success "
+        + ", ".join(f"{long_plain[m]:.1%} ({SHORT[m]})" for m in plots.MODEL_ORDER)
+        + ", and hearing another episode's messages instead of the teammate's changes that by "
+        + " and ".join(f"{100 * (long_heard[m] - long_plain[m]):+.1f} points ({SHORT[m]})"
+                       for m in plots.MODEL_ORDER if m in long_heard.index)
+        + " (Chapters 5 and 6). "
+        f"Correcting how the learner scores a time-out and decays its learning rate takes the "
+        f"no-communication agent on $10 \\times 10$ from {tl_sampled[paper_reading]:.1%} to "
+        f"{tl_sampled[corrected]:.1%} sampled success in the same "
+        f"{runs['timelimits'][0]['spec']['env_steps']:,} steps (Chapter 2)."
+    ))  # fmt: skip
+else:
+    print(f"the committed results under {root} are incomplete: see Chapter 7")

@@ -34,7 +34,7 @@
 # 6. the floor: a random policy at $6 \times 6$, $10 \times 10$ and $15 \times 15$;
 # 7. the ceiling: a scripted oracle and the exact optimum;
 # 8. the batched torch core that the trainers use, against the PettingZoo wrapper;
-# 9. exercises.
+# 9. what we found, and exercises.
 #
 # All the environment's rules live in `plancomm.env.core` (`GridCore`); the PettingZoo classes
 # in `plancomm.env.pettingzoo` are thin wrappers around it. The chapter reads the compute
@@ -46,8 +46,9 @@ import inspect
 
 import numpy as np
 import pandas as pd
+import seaborn as sns
 import torch
-from IPython.display import display
+from IPython.display import Markdown, display
 
 from plancomm import paper, plots
 from plancomm.bench import BATCH_SIZES, bench_batched, bench_pettingzoo
@@ -575,6 +576,9 @@ fig = plots.plot_histograms(
     log_y=True, references={f"{x}x{x}": [(T_MAX, f"truncated at {T_MAX}")] for x in GRIDS},
     xlabel="episode length (steps)",
 )  # fmt: skip
+for ax in fig.axes[:-1]:  # one legend, beside the panels rather than over the bars
+    ax.get_legend().remove()
+sns.move_legend(fig.axes[-1], "upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
 
 # %% [markdown]
 # **Figure 5.** Episode lengths of the uniformly random policy, one panel per grid size, full
@@ -744,6 +748,7 @@ while pz_env.agents and n_steps < 100:
         and pz_rew["agent_0"] == float(reward[0]) and pz_term["agent_0"] == bool(term[0])
     )  # fmt: skip
 print(f"identical states, observations, rewards and flags over {n_steps} steps: {identical}")
+assert identical, "the batched core and the PettingZoo wrapper disagree"
 
 # %% [markdown]
 # Now the throughput, measured with the functions behind `python -m plancomm bench`: random
@@ -777,19 +782,46 @@ print(
 # whenever it looks at a single episode. The check above is what makes this safe: both
 # paths run the same rules.
 #
-# ## Summary
-#
-# * The paper's Dec-POMDP maps one to one onto the code: `possible_agents`, `state()`,
-#   `Discrete(5)` actions, the deterministic `GridCore.step`, the reward table of
-#   `outcome_tables`, and `observe()`.
-# * One observation frame is 8 numbers in the full view (4 entities times (row, col)) and 11 in
-#   the partial view (plus 3 visibility flags); agents stack 4 frames. Agent 1 sees the goals
-#   in a random order, so "agent $i$ takes goal $i$" is not available for free.
-# * A random policy succeeds by accident on small grids but hardly at all on large ones; an
-#   oracle succeeds always, in the fewest possible steps. Every learned agent in this book lives
-#   between the two tables above.
-#
-# Next, Chapter 2 builds the A2C trainer on the batched core and trains the paper's
+# ## What we found
+
+# %%
+swap_share = float(shuffle_core.swap.float().mean())
+full_random = random_table.xs("full", level="view")["success rate"]
+views_apart = max(  # how far the full and partial view's random success lie apart, in SEs
+    abs(random_table.loc[(g, "full"), "success rate"]
+        - random_table.loc[(g, "partial (vision 2)"), "success rate"])
+    / np.hypot(random_table.loc[(g, "full"), "std. error"],
+               random_table.loc[(g, "partial (vision 2)"), "std. error"])
+    for g in (f"{x}x{x}" for x in GRIDS)
+)  # fmt: skip
+display(Markdown(
+    f"The paper's Dec-POMDP maps one to one onto the code, and one observation frame is "
+    f"{variants['full view'].obs_dim} numbers in the full view and "
+    f"{variants['partial view (vision_range=2)'].obs_dim} with a vision range (three visibility "
+    f"flags added), {F * variants['full view'].obs_dim} and "
+    f"{F * variants['partial view (vision_range=2)'].obs_dim} for Table 7's stack of {F} "
+    f"frames, where the paper's literal $4 \\times F$ would be {4 * F}. Agent 1 sees the goals "
+    f"in swapped order in {swap_share:.1%} of {budget.eval_episodes:,} episodes, so \"agent $i$ "
+    f"takes goal $i$\" is not a convention the agents get for free. A uniformly random policy "
+    f"succeeds in "
+    + ", ".join(f"{full_random[f'{x}x{x}']:.2%} of the ${x} \\times {x}$ episodes" for x in GRIDS)
+    + f" (full view; the partial view's rates lie within {views_apart:.1f} standard errors of "
+    f"these), so the paper's "
+    f"trained no-communication baseline, {baseline_10:.1%} on $10 \\times 10$ with vision 2, "
+    f"is below the {random_10:.2%} of random actions there. The oracle succeeds in "
+    f"{oracle_table['oracle success rate'].min():.1%} of episodes, its length equal to the "
+    f"exact optimum episode by episode on {oracle_table['oracle = optimum in every episode'].sum()}"
+    f" of the {len(oracle_table)} grids, on average "
+    + ", ".join(f"{v:.2f}" for v in oracle_table["E[optimal steps]"])
+    + f" steps. The batched core that the trainers use gives the PettingZoo wrapper's states, "
+    f"observations and rewards over {n_steps} checked steps and steps "
+    f"{speed_up.iloc[-1]:,.0f} times as many environments per second at B = "
+    f"{BATCH_SIZES[-1]:,}."
+))  # fmt: skip
+
+# %% [markdown]
+# Every learned agent in this book lives between the random and the oracle rows. Next,
+# Chapter 2 builds the A2C trainer on the batched core and trains the paper's
 # no-communication baseline.
 #
 # ## Exercises

@@ -47,7 +47,7 @@
 # 6. what the attention attends to;
 # 7. how the channel is used: symbol frequencies and entropies;
 # 8. what the messages say, and whether the teammate needs them;
-# 9. what we saw, and what it means for Table 5; exercises.
+# 9. what it means for Table 5; what we found; exercises.
 #
 # The model is `plancomm.agents.IntentionAgent` (`plancomm/agents/intention.py`); the analysis
 # tools of Sections 5 to 8 live in `plancomm.analysis.probes`, the generic ridge probes they use
@@ -58,10 +58,12 @@
 import dataclasses
 import json
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import torch
-from IPython.display import display
+from IPython.display import Markdown, display
+from matplotlib.ticker import EngFormatter, PercentFormatter
 from torch.nn import functional as F
 
 from plancomm import paper, plots, regression, source
@@ -72,7 +74,7 @@ from plancomm.budgets import get_budget
 from plancomm.experiments import RunSpec
 from plancomm.names import ACTION_NAMES
 from plancomm.results import binned_curves, paper_results_dir
-from plancomm.rollout import Runner, evaluate
+from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.runio import load_run
 
 torch.set_num_threads(1)
@@ -142,7 +144,10 @@ print({k: paper.HYPERPARAMETERS[k] for k in ("hidden_dim", "frame_stack", "itgm_
 # $10 \times 10$, `rolling`-scheme, seed-0 agent of the long run if its checkpoint is
 # committed, else Table 5's; otherwise it trains the same configuration live, at this run's
 # budget. Either way the configuration is the registry's:
-# `RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0, steps, 8, 8)`.
+# `RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0, steps, 8, 8)`. The committed
+# runs were trained before Chapter 2's time-limit correction (time-outs scored as terminal,
+# the learning rate decayed over the run); what this chapter measures is what that training
+# produced.
 
 # %%
 paper_budget = get_budget("paper")
@@ -187,15 +192,37 @@ curves = curves.assign(run_id="ic", seed=0, setting=f"{cfg.grid_size}x{cfg.grid_
                        f"{cfg.vision_range}", scheme=cfg.scheme)  # fmt: skip
 binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
 paper_ic = paper.table5()[("10x10 PO vision 2", "ic")]
-fig = plots.plot_learning_curves(
-    binned, references={binned["setting"].iloc[0]: [(paper_ic, "paper, Table 5")]}
-)
+table5_steps = paper_budget.train_env_steps(cfg.grid_size)
+random_success = play_episodes(RandomPolicy(0), cfg.env_config(),
+                               max(budget.eval_episodes, 8192), seed=0).success_rate  # fmt: skip
+fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
+ax.plot(binned["env_steps"], binned["success_rate"], color=plots.MODEL_COLORS["ic"], lw=2,
+        label=paper.MODEL_NAMES["ic"])  # fmt: skip
+for y, label, ls, side in ((paper_ic, "paper, Table 5", "--", "left"),
+                          (random_success, "random policy", ":", "right")):  # fmt: skip
+    ax.axhline(y, color="0.3", ls=ls, lw=1.2)
+    ax.annotate(label, (0.01 if side == "left" else 0.99, y), xycoords=("axes fraction", "data"),
+                ha=side,
+                va="top" if y > 0.9 else "bottom", xytext=(0, -2 if y > 0.9 else 2),
+                textcoords="offset points", fontsize="small", color="0.25")  # fmt: skip
+if binned["env_steps"].max() >= 0.98 * table5_steps:
+    ax.axvline(table5_steps, color="0.15", ls="-.", lw=1.2)
+    ax.annotate("end of Table 5's training", (table5_steps, 0.5), rotation=90, ha="right",
+                va="center", xycoords=("data", "axes fraction"), xytext=(-3, 0),
+                textcoords="offset points", fontsize="small", color="0.15")  # fmt: skip
+ax.set(ylim=(-0.02, 1.05), xlabel="environment steps", ylabel="training success rate",
+       title=f"{binned['setting'].iloc[0]}, {cfg.scheme} scheme")  # fmt: skip
+ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+ax.xaxis.set_major_formatter(EngFormatter(sep=""))
+ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+plt.show()
 
 # %% [markdown]
 # **Figure 2.** Training success rate of the agent this chapter looks at, against environment
 # steps (episodes finished during training, with sampled actions and messages, averaged in 25
-# bins). The dashed line is the paper's Table 5 success rate for Intention Communication on the
-# partially observable $10 \times 10$ grid.
+# bins). Dashed: the paper's Table 5 success rate for Intention Communication on the partially
+# observable $10 \times 10$ grid; dotted: the random policy on the same grid; dash-dotted
+# (when the run is longer): where Table 5's training ends.
 #
 # Before looking inside, how good is it? We evaluate it on fresh layouts, with actions and
 # messages sampled (as in training) and greedy (the most likely of each), with its messages and
@@ -451,8 +478,8 @@ print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in 
 #
 # Note also what is *not* in the loss: nothing asks $z_{t+1}$ to resemble the state the agent
 # actually reaches. The transition layer is trained only through the message term, that is, to
-# make messages that go with high advantages. Whether that makes it a world model is an
-# empirical question, and the next section asks it.
+# make messages that go with high advantages. Nothing forces it to become a world model; the
+# next section measures whether it became one anyway.
 #
 # ## 5. Is the ITGM a world model?
 #
@@ -608,14 +635,28 @@ fig = plots.plot_attention_maps(maps, titles, ncols=5)
 h = plan_steps
 w = trace.attention  # (N, 2, H, H)
 row_entropy = -(w * np.log2(np.clip(w, 1e-12, 1))).sum(-1)  # (N, 2, H)
-key_share = w.mean(2)  # (N, 2, H): how much each plan step is attended to, per step
-for a in (0, 1):
-    favourite = key_share[:, a].mean(0)
-    print(f"agent {a}: mean entropy of an attention row {row_entropy[:, a].mean():.3f} bits "
-          f"(uniform: {np.log2(h):.3f}); mean weight on z_(t+1..t+{h}): "
-          + ", ".join(f"{v:.3f}" for v in favourite)
-          + f"; largest single weight seen {w[:, a].max():.3f}; std of a weight over steps "
-          f"{w[:, a].std(0).mean():.3f}")  # fmt: skip
+row_max = w.max(-1)  # (N, 2, H): the largest weight of each attention row
+favourite = w.argmax(-1)  # (N, 2, H): the plan step that gets it
+sample = torch.as_tensor(trace.plan[rng.choice(trace.rows, size=min(2000, trace.rows))])
+with torch.no_grad():  # the pre-softmax scores Q K^T / sqrt(D) of the recorded plans
+    q_s, k_s, _ = agent.mgn.qkv.major(sample.transpose(0, 1)).chunk(3, dim=-1)
+    scores = (q_s @ k_s.transpose(-1, -2) / q_s.shape[-1] ** 0.5).numpy()  # (2, n, H, H)
+spread = (scores.max(-1) - scores.min(-1)).mean(axis=(1, 2))  # per agent
+attention = pd.DataFrame([
+    {"agent": a, "row entropy (bits)": row_entropy[:, a].mean(),
+     "largest weight of a row": row_max[:, a].mean(),
+     "most attended step": f"z_(t+{np.bincount(favourite[:, a].ravel(), minlength=h).argmax() + 1})",
+     "share of rows it wins": np.bincount(favourite[:, a].ravel(), minlength=h).max()
+     / favourite[:, a].size,
+     "score spread in a row": spread[a], "weight ratio it allows": np.exp(spread[a])}
+    for a in (0, 1)
+]).set_index("agent")  # fmt: skip
+display(attention.style.format({"row entropy (bits)": "{:.3f}", "largest weight of a row": "{:.3f}",
+                                "share of rows it wins": "{:.1%}",
+                                "score spread in a row": "{:.2f}",
+                                "weight ratio it allows": "{:,.3g}"}))  # fmt: skip
+print(f"uniform attention: every weight 1/{h} = {1 / h:.3f}, row entropy log2({h}) = "
+      f"{np.log2(h):.3f} bits; attention on one step alone: largest weight 1, entropy 0")  # fmt: skip
 
 
 def cosine(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -629,27 +670,38 @@ sim = pd.DataFrame([[cosine(a_, b_).mean() for b_ in steps] for a_ in steps], in
                    columns=names)  # fmt: skip
 print("mean cosine similarity between the present state and the plan's states (both agents):")
 display(sim.round(3))
-sample = torch.as_tensor(trace.plan[rng.choice(trace.rows, size=min(2000, trace.rows))])
-with torch.no_grad():  # the pre-softmax scores Q K^T / sqrt(D) of the recorded plans
-    q_s, k_s, _ = agent.mgn.qkv.major(sample.transpose(0, 1)).chunk(3, dim=-1)
-    scores = q_s @ k_s.transpose(-1, -2) / q_s.shape[-1] ** 0.5  # (2, n, H, H)
-score_spread = float((scores.amax(-1) - scores.amin(-1)).mean())
-print(f"within an attention row, the largest and smallest score differ by {score_spread:.3f} on "
-      f"average: the weights they give differ by a factor of {np.exp(score_spread):.3f}")  # fmt: skip
 
 # %% [markdown]
-# Attention can only single out a plan step that differs from the others. Read the entropies
-# against the uniform $\log_2 3$ bits and the spread of the weights over steps: attention near
-# uniform, with little variation from step to step, means mean pooling of the values, and
-# the MGN reads the plan as a bag of three similar vectors; it says nothing about a
-# destination. Two numbers say why it would stay uniform. The cosine similarities tell
-# whether the plan's states differ from each other at all (if all were close to 1, no query
-# could tell them apart); the spread of the pre-softmax scores $QK^\top / \sqrt{D}$ within a
-# row tells whether $\mathbf{W}_Q$ and $\mathbf{W}_K$ have learnt to tell them apart. A
-# softmax turns a score difference $d$ into a weight ratio $e^d$: a spread of a few
-# hundredths leaves the weights within a few percent of each other, however different the
-# states are.
-#
+# Attention can only single out a plan step that differs from the others, and only if
+# $\mathbf{W}_Q$ and $\mathbf{W}_K$ have learnt to score it higher. The table reads both ways.
+# The largest weight of a row is $1/3$ for uniform attention, which then reduces the MGN to mean
+# pooling of the values, and 1 for attention on a single step, which makes the message a
+# function of that step alone. The score spread is the difference between the largest and
+# smallest pre-softmax score $QK^\top / \sqrt{D}$ within a row: a softmax turns a score
+# difference $d$ into a weight ratio $e^d$, so a spread of a few hundredths leaves the weights
+# within a few percent of each other, however different the states are. The cosine
+# similarities say whether the states are different at all.
+
+# %%
+plan_cos = sim.iloc[1:, 1:].to_numpy()[np.triu_indices(h, 1)]
+display(Markdown(
+    " ".join(
+        f"Agent {a}'s largest attention weight averages "
+        f"**{attention.loc[a, 'largest weight of a row']:.3f}** (row entropy "
+        f"{attention.loc[a, 'row entropy (bits)']:.3f} of {np.log2(h):.3f} bits); it goes to "
+        f"{attention.loc[a, 'most attended step']} in {attention.loc[a, 'share of rows it wins']:.1%}"
+        f" of rows, and the scores of a row differ by {attention.loc[a, 'score spread in a row']:.2f}"
+        f" on average."
+        for a in (0, 1)
+    )
+    + f" The plan's three states are close to each other (cosine {plan_cos.min():.3f} to "
+    f"{plan_cos.max():.3f}) and far from the present state (cosine "
+    f"{sim.iloc[0, 1:].min():.3f} to {sim.iloc[0, 1:].max():.3f}). Whether a step the "
+    f"attention singles out reaches the teammate is a question for the message itself, in "
+    f"the next two sections."
+))  # fmt: skip
+
+# %% [markdown]
 # ## 7. How the channel is used
 #
 # A message is eight symbols from eight, 24 bits at most. How much of that is used? For each
@@ -688,9 +740,47 @@ for a, row in totals.iterrows():
 # (The sum over components counts each component's information separately; the components of
 # one message may repeat each other, so the message as a whole carries at most the sum.) A high
 # $H(M)$ with an equally high $H(M \mid \tau)$ is a channel full of noise: symbols that vary
-# a lot but are drawn afresh, almost independently of the plan, at every step. The paper gives
-# the message policy no entropy bonus, so nothing but the reward pushes it away from its
-# uniform start, and the message term, scaled by $\beta = 0.1$, pushes slowly.
+# a lot but are drawn afresh, almost independently of the plan, at every step. A $H(M)$ of zero
+# is a sender that says the same thing at every step. The paper gives the message policy no
+# entropy bonus, so nothing but the reward moves it from its uniform start, and the message
+# term, scaled by $\beta = 0.1$, is the only part of the loss that shapes it.
+#
+# The recording above samples the messages, as in training. Greedy evaluation, where Table 5's
+# headline numbers come from, takes the most likely symbol of each component instead, so a
+# message is then a function of the sender's plan. We record the same episodes greedily and
+# count the distinct messages each sender uses.
+
+# %%
+def count(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless ``n`` is 1."""
+    return f"{n:,} {noun}" + ("" if n == 1 else "s")
+
+
+greedy_trace = probes.record_ic_episodes(agent, cfg, n_eval, seed=2024, greedy=True)
+usage = []
+for a in (0, 1):
+    messages, counts = np.unique(greedy_trace.sent[:, a], axis=0, return_counts=True)
+    sampled_messages = np.unique(trace.sent[:, a], axis=0)
+    usage.append({"sender": a, "distinct messages, sampled": len(sampled_messages),
+                  "distinct messages, greedy": len(messages),
+                  "most frequent greedy message": messages[counts.argmax()].tolist(),
+                  "its share of greedy steps": counts.max() / counts.sum(),
+                  "greedy steps": int(counts.sum())})  # fmt: skip
+usage = pd.DataFrame(usage).set_index("sender")
+display(usage.style.format({"its share of greedy steps": "{:.1%}",
+                            "distinct messages, sampled": "{:,}",
+                            "distinct messages, greedy": "{:,}", "greedy steps": "{:,}"}))  # fmt: skip
+display(Markdown(" ".join(
+    f"Under greedy evaluation sender {a} sends "
+    f"**{count(int(usage.loc[a, 'distinct messages, greedy']), 'distinct message')}** in "
+    f"{usage.loc[a, 'greedy steps']:,} steps; its most frequent one, "
+    f"{usage.loc[a, 'most frequent greedy message']}, fills "
+    f"{usage.loc[a, 'its share of greedy steps']:.1%} of them (with sampled symbols: "
+    f"{count(int(usage.loc[a, 'distinct messages, sampled']), 'distinct message')}, "
+    f"H(M) = {totals.loc[a, 'H(M) bits']:.2f} bits)."
+    for a in (0, 1)
+) + " A message that is the same at every step tells the teammate nothing, and the shuffle "
+    "ablation of the next section, which swaps it for another episode's, swaps it for itself."))  # fmt: skip
 #
 # ## 8. What the messages say, and whether the teammate needs them
 #
@@ -786,83 +876,98 @@ if committed_evals and "sampled/shuffle" in committed_evals:
 # episode's messages as with its teammate's: whatever the messages carry, the team's success
 # does not depend on it.
 #
-# ## 9. What we saw, and what it means for Table 5
+# ## 9. What it means for Table 5
 #
-# The same summary, computed from this run's numbers:
-
-# %%
-print(f"* The agent: {SOURCE}; it succeeds in {success[('sampled', 'none')]:.1%} of episodes "
-      f"(sampled) and {success[('greedy', 'none')]:.1%} (greedy), against the paper's "
-      f"{paper_ic:.1%}.")  # fmt: skip
-print(f"* The ITGM: {VERDICT}.")
-print(f"* Forecasts: the probe from the imagined z_(t+k) beats the probe from the present z_t "
-      f"at {imagined_beats_now} of {h} horizons; at k = {h} their accuracies are "
-      f"{acc[SOURCES[0]][-1]:.1%} and {acc[SOURCES[1]][-1]:.1%} (R2 {r2[SOURCES[0]][-1]:.2f} "
-      f"and {r2[SOURCES[1]][-1]:.2f}); the counterfactual slope is "
-      + " and ".join(f"{s:+.2f}" for s in slopes.values()) + " (a world model: about 1).")  # fmt: skip
-print(f"* Attention: mean row entropy {row_entropy.mean():.3f} bits of a possible "
-      f"{np.log2(h):.3f}.")  # fmt: skip
-print("* The channel: I(M; plan) summed over the 8 components is "
-      + " and ".join(f"{v:.4f}" for v in totals["I(M; plan) bits"]) + " bits for the two "
-      "senders, of at most 24.")  # fmt: skip
-print(f"* Content: the best probe from a message beats the best constant answer by "
-      f"{over_constant.max():+.1%}; the R2 of the position probes from a message is at most "
-      f"{cells['R2 from message'].max():.3f}"
-      + (" (they explain nothing on held-out episodes)" if cells["R2 from message"].max() <= 0
-         else "") + f"; shuffling the messages changes success by {shuffle_gap:+.1%}, "
-      + ("within" if abs(shuffle_gap) <= 2 * se else "outside") + " two standard errors "
-      f"({2 * se:.1%}) of zero.")  # fmt: skip
-
-# %% [markdown]
-# How to read this against the paper. Section 5 of the paper describes a mechanism, and Table
-# 5's 99.9% is offered as its consequence; the paper shows no measurement of the mechanism
-# itself. The probes above are such a measurement, and each of the three claims can fail on
-# its own:
+# Section 5 of the paper describes a mechanism, and Table 5's 99.9% is offered as its
+# consequence; the paper shows no measurement of the mechanism itself. The sections above are
+# such a measurement, one per claim:
 #
 # * **"a learned latent world model"**: nothing in the loss asks the imagined states to
 #   forecast (Section 4); the probes and the counterfactual test of Section 5 say whether they
-#   do anyway. If the imagined $z_{t+k}$ knows less about the future than the present $z_t$,
-#   and moving "up" in imagination does not move the decoded position, the ITGM is a learned
-#   feature extractor that happens to be unrolled, not a model of the world;
-# * **"which future steps ... are most important"**: attention that stays near uniform does
-#   not pick out a destination or a conflict; it averages;
-# * **"encodes richer information like direction and destination"**: the bits of Section 7 bound
-#   what a message can say; the probes of Section 8 say what it does say, and the shuffle
+#   do anyway;
+# * **"which future steps ... are most important"**: Section 6's weights say whether the
+#   attention singles out a step, and which;
+# * **"encodes richer information like direction and destination"**: the bits of Section 7
+#   bound what a message can say, the probes of Section 8 say what it does say, and the shuffle
 #   ablation whether the teammate listens.
 #
-# If the agent in this chapter fails the task, these results are not evidence against the
-# mechanism *working*, only against it having been learned under this training; if it
-# succeeds, they say whether it succeeds *by* the mechanism the paper describes or by other
-# means (for instance, by the policy alone, which the no-communication baseline tests).
-# Chapter 6 puts the three models side by side on both grids of Table 5, with all seeds and
-# both update schemes, and with the scripted no-communication and perfect-communication teams
-# as floor and ceiling: that is where the 99.9% is tested.
+# Each claim can fail on its own, and none of them is needed for the agent to succeed: a team
+# can solve the task through its policy alone, which is what the no-communication baseline
+# tests. Chapter 6 puts the three models side by side on both grids of Table 5, with all seeds
+# and both update schemes, and with the scripted no-communication and perfect-communication
+# teams as floor and ceiling: that is where the 99.9% is tested.
 #
+# ## What we found
+
+# %%
+def distinct(a: int) -> str:
+    """What sender ``a`` sent under greedy evaluation, in words."""
+    n = int(usage.loc[a, "distinct messages, greedy"])
+    return "one constant message" if n == 1 else f"{n:,} distinct messages"
+
+
+display(Markdown(
+    f"The agent we opened, {SOURCE}, succeeds in {success[('sampled', 'none')]:.1%} of "
+    f"episodes with sampled actions and messages and {success[('greedy', 'none')]:.1%} with "
+    f"greedy ones; the paper reports {paper_ic:.1%}. "
+    f"A linear probe from the imagined $z_{{t+k}}$ beats the same probe from the present $z_t$ at "
+    f"{imagined_beats_now} of {h} horizons (at $k = {h}$, {acc[SOURCES[0]][-1]:.1%} against "
+    f"{acc[SOURCES[1]][-1]:.1%} of cells right), and the displacement decoded from a plan of "
+    f"repeated actions follows the real one with slopes "
+    + " and ".join(f"{v:+.2f}" for v in slopes.values())
+    + ", where a world model would give about 1. "
+    f"Agent 0's attention gives its largest weight {attention.loc[0, 'largest weight of a row']:.3f}"
+    f" on average (uniform: {1 / h:.3f}); agent 1's gives "
+    f"{attention.loc[1, 'largest weight of a row']:.3f}, to "
+    f"{attention.loc[1, 'most attended step']} in {attention.loc[1, 'share of rows it wins']:.1%} "
+    f"of rows. "
+    f"The messages carry " + " and ".join(f"{v:.4f}" for v in totals["I(M; plan) bits"])
+    + f" bits about the plan for the two senders, of at most 24, and under greedy evaluation, "
+    f"where Table 5's numbers come from, sender 0 sends **{distinct(0)}** and sender 1 sends "
+    f"**{distinct(1)}** over {usage.loc[0, 'greedy steps']:,} steps (their most frequent "
+    f"messages fill {usage.loc[0, 'its share of greedy steps']:.1%} and "
+    f"{usage.loc[1, 'its share of greedy steps']:.1%} of them). "
+    f"The best probe from a message beats the best constant answer by "
+    f"{100 * over_constant.max():.1f} points, and hearing another episode's messages changes "
+    f"success by {100 * shuffle_gap:+.1f} points with sampled actions (standard error "
+    f"{100 * se:.1f}) and by "
+    f"{100 * (success[('greedy', 'shuffle')] - success[('greedy', 'none')]):+.1f} with greedy "
+    f"ones."
+))  # fmt: skip
+
+# %% [markdown]
 # ## Exercises
 #
-# **Exercise 1 (the straight-through estimator).** Section 4 showed that without the
-# straight-through estimator the message term does not reach $\pi_{act}$. Does it matter for
-# learning? Train the live configuration of Section 2 with `straight_through=False` and
-# compare the success rates and the channel's information $I(M; \tau)$ with the default.
+# **Exercise 1 (the straight-through estimator).** Section 4 took the message term's
+# gradient on one batch with the straight-through estimator on and off. Without it, which
+# weights stop receiving the message term's gradient, which still receive it, and why does the
+# critic receive it in neither case? If you trained with `straight_through=False`, which part
+# of each update would change, and by how much on Section 4's batch?
 #
 # <details><summary>Solution</summary>
 #
-# The message term is scaled by $\beta = 0.1$; Section 4 printed its share of the policy
-# head's gradient on one batch, and the smaller that share, the less difference to expect. Any
-# difference larger than the evaluation's standard error at this budget would say that the
-# message loss shapes the policy noticeably. With one seed, treat the comparison as a glimpse: the seed-to-seed spread
-# of Chapter 6 is the yardstick.
+# Only the policy head $\pi_{act}$ loses it, both its hidden and its output layer. Without
+# the estimator the imagined action enters the transition as a sampled one-hot, a constant
+# with respect to $\pi_{act}$'s logits, so the path from the message back to $\pi_{act}$ is
+# cut. Every other weight on the message's path keeps its gradient: the plan's states are
+# differentiable functions of $z_t$ (so of $\mathbf{W}_{enc}$ and the received-message table)
+# and of the embedded actions (so of the action table), through $\mathbf{W}_{trans}$ and the
+# MGN. The critic gets nothing either way: the message's log-probability does not depend on
+# the value head, and the advantage that multiplies it is detached. So training without the
+# estimator changes only $\pi_{act}$'s update, by the message term's share of its gradient,
+# which Section 4 printed for the output layer: $\beta$ times the message term's gradient
+# against the whole loss's, a few percent on that batch. The code reads it off the table.
 #
 # ```python
-# base = RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0,
-#                budget.train_env_steps(10), 8, 8).config(budget)
-# for st in (True, False):
-#     c = dataclasses.replace(base, straight_through=st)
-#     res = train(c, progress=False)
-#     tr = probes.record_ic_episodes(res.agent, c, n_eval, seed=2024)
-#     _, ch = probes.message_statistics(tr)
-#     print(st, evaluate(res.agent, c, n_eval)["success_rate"],
-#           ch.groupby("sender")["I(M; plan) bits"].sum().round(4).tolist())
+# st_col, plain_col = grad_table.columns[:2]
+# lost = [n for n in grad_table.index
+#         if grad_table.loc[n, st_col] > 0 and grad_table.loc[n, plain_col] == 0]
+# kept = [n for n in grad_table.index if grad_table.loc[n, plain_col] > 0]
+# print("lose the message term's gradient without straight-through:", lost)
+# print("keep it:", kept)
+# for n in lost:
+#     print(f"{n}: beta x message term / whole loss = "
+#           f"{cfg.message_coef * grad_table.loc[n, st_col] / grad_table.loc[n, 'whole A2C loss']:.1%}")
 # ```
 #
 # </details>
@@ -904,7 +1009,10 @@ print(f"* Content: the best probe from a message beats the best constant answer 
 # dependence between what an agent hears and what it does; it can come from the situation both
 # agents share (both see the same goal, so the sender's message and the receiver's action
 # correlate without any influence), which is why the shuffle ablation, an intervention, is the
-# test of influence. Skip each episode's first step, where nothing has been heard yet.
+# test of influence. Skip each episode's first step, where nothing has been heard yet. For
+# this agent the probe from the received message can do no better than the majority answer
+# wherever its sender's messages hardly vary (Section 7 counts them), while the receiver's own
+# $z_t$ does far better: whatever drives the receiver's actions, it is not what it hears.
 #
 # ```python
 # heard_rows = trace.step > 0

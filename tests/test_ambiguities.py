@@ -74,3 +74,21 @@ def test_effects_rest_on_the_book_not_on_side_experiments():
     for a in AMBIGUITIES:
         text = f"{a.effect} {a.reading}".lower()
         assert "probe" not in text and "issue" not in text, a.key
+
+
+def test_measured_effects_are_read_from_the_committed_runs():
+    """The numbers of a measured effect come from the committed runs, not from the source."""
+    from plancomm.results import evaluations_frame, load_results, paper_results_dir
+
+    runs = load_results(paper_results_dir(), "timelimits")
+    if not runs:
+        pytest.skip("the timelimits runs are not committed in this checkout")
+    ev = evaluations_frame(runs)
+    both = [r["run_id"] for r in runs
+            if dict(map(tuple, r["spec"]["settings"])) == {"bootstrap_truncation": True,
+                                                            "lr_schedule": "constant"}]  # fmt: skip
+    sampled = ev[ev["run_id"].isin(both) & (ev["mode"] == "sampled") & (ev["ablate"] == "none")]
+    expected = f"both {sampled['success_rate'].mean():.1%} / "
+    assert expected in by_key("time-outs").effect
+    source = (paths.repo_root() / "src" / "plancomm" / "ambiguities.py").read_text()
+    assert f"{sampled['success_rate'].mean():.1%}" not in source

@@ -2,12 +2,19 @@
 reading this book chose, the setting that switches it, and what we measured about it.
 
 Chapter 07 prints this log; each ``setting`` names a real field (tested), so a reader can
-try the other reading with one argument.
+try the other reading with one argument. Where an effect was measured by committed runs, its
+numbers are read from those runs (``data/results/paper``) when the module is imported, never
+typed here; an effect whose runs are absent from the checkout says so.
 """
 
 from __future__ import annotations
 
+import functools
+import json
+from collections.abc import Callable
 from dataclasses import dataclass
+
+from .paths import data_dir
 
 
 @dataclass(frozen=True)
@@ -30,6 +37,193 @@ class Ambiguity:
     """What we measured about the other reading, or why it was not measured."""
     chapter: str
     """The chapter that shows it."""
+
+
+# ------------------------------------------------------- effects read from committed runs
+@functools.cache
+def _committed(experiment: str) -> tuple[dict, ...]:
+    """The committed paper-budget runs of ``experiment``: each run's ``result.json`` with its
+    ``config.json`` under the key ``"config"``; [] where the experiment is not committed."""
+    try:
+        root = data_dir() / "results" / "paper" / experiment
+    except ValueError:
+        return []
+    runs = []
+    for path in sorted(root.glob("*/*/result.json")):
+        if path.parent.name.startswith("."):  # an unfinished run's folder
+            continue
+        try:
+            run = json.loads(path.read_text())
+            config = path.with_name("config.json")
+            run["config"] = json.loads(config.read_text()) if config.is_file() else {}
+        except (OSError, json.JSONDecodeError):
+            continue
+        runs.append(run)
+    return tuple(runs)
+
+
+def _success(runs, condition: str) -> float:
+    """Mean success over ``runs`` under one evaluation condition (e.g. ``greedy/none``)."""
+    values = [r["evaluations"][condition]["success_rate"] for r in runs
+              if condition in r.get("evaluations", {})]  # fmt: skip
+    return sum(values) / len(values) if values else float("nan")
+
+
+def _both_modes(runs) -> str:
+    """'sampled / greedy' mean success of ``runs``, with the number of seeds."""
+    if not runs:
+        return "not run"
+    return (f"{_success(runs, 'sampled/none'):.1%} / {_success(runs, 'greedy/none'):.1%} "
+            f"({len(runs)} seeds)")  # fmt: skip
+
+
+def _select(runs, keep: Callable[[dict], bool]) -> list[dict]:
+    return [r for r in runs if keep(r["spec"])]
+
+
+#: How the effects name the models.
+_MODEL = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
+
+
+_TIMELIMITS = _committed("timelimits")
+_TABLE5 = _committed("table5")
+_LONG = _committed("long")
+_TUNING = _committed("tuning")
+
+
+def _timelimit_cell(boot: bool, schedule: str) -> str:
+    def keep(spec: dict) -> bool:
+        settings = dict(map(tuple, spec.get("settings", ())))
+        return (settings.get("bootstrap_truncation"), settings.get("lr_schedule")) == (
+            boot, schedule)  # fmt: skip
+
+    return _both_modes(_select(_TIMELIMITS, keep))
+
+
+def _learners() -> str:
+    """Which committed experiments were trained with which reading of the learner (from each
+    run's config.json)."""
+    groups: dict[tuple, list[str]] = {}
+    for name in ("baseline", "table3", "table4", "table5", "table6", "long", "tuning",
+                 "control", "control_long"):  # fmt: skip
+        kinds = {(r["config"].get("bootstrap_truncation"), r["config"].get("lr_schedule"))
+                 for r in _committed(name)}  # fmt: skip
+        for kind in kinds:
+            groups.setdefault(kind, []).append(name)
+    if not groups:
+        return "no committed runs in this checkout"
+    words = {(False, "linear"): "time-outs terminal and the lr decayed over the run",
+             (True, "constant"): "both corrections"}  # fmt: skip
+    return "; ".join(
+        f"{', '.join(names)} trained with {words.get(kind, f'bootstrap={kind[0]}, {kind[1]} lr')}"
+        for kind, names in sorted(groups.items(), key=lambda kv: str(kv[0]))
+    )
+
+
+def _timelimit_effect() -> str:
+    if not _TIMELIMITS:
+        return "measured in chapter 02, whose runs (timelimits) are not in this checkout"
+    steps = _TIMELIMITS[0]["spec"]["env_steps"]
+    return (
+        f"measured in chapter 02 (no-comm, 10 x 10 vision 2, rolling scheme, {steps:,} steps, "
+        f"mean sampled / greedy success over seeds, read from data/results/paper/timelimits): "
+        f"time-outs terminal with lr decayed over the run (the paper's reading) "
+        f"{_timelimit_cell(False, 'linear')}, bootstrapped only {_timelimit_cell(True, 'linear')}, "
+        f"constant lr only {_timelimit_cell(False, 'constant')}, both "
+        f"{_timelimit_cell(True, 'constant')}; committed experiments: {_learners()}"
+    )
+
+
+def _schedule_effect() -> str:
+    if not _TIMELIMITS:
+        return "measured in chapter 02 with the time-outs; its runs are not in this checkout"
+    return (
+        f"measured in chapter 02 with the time-outs (the 2 x 2 of 'time-outs', sampled / greedy "
+        f"success): a constant lr alone {_timelimit_cell(False, 'constant')} against "
+        f"{_timelimit_cell(False, 'linear')} for the paper's reading, both corrections "
+        f"{_timelimit_cell(True, 'constant')}; a fixed decay horizon not measured; committed "
+        f"experiments: {_learners()}"
+    )
+
+
+def _long_run(model: str, shuffled: bool) -> list[dict]:
+    return _select(_LONG, lambda s: s["model"] == model
+                   and s.get("shuffle_goals", True) == shuffled)  # fmt: skip
+
+
+def _shuffle_effect() -> str:
+    if not _LONG:
+        return "measured by the long runs of chapter 06, which are not in this checkout"
+    steps = _LONG[0]["spec"]["env_steps"]
+    pairs = [
+        f"{name} {_success(_long_run(m, True), 'greedy/none'):.1%} shuffled, "
+        f"{_success(_long_run(m, False), 'greedy/none'):.1%} fixed"
+        for m, name in _MODEL.items()
+        if _long_run(m, True) and _long_run(m, False)
+    ]
+    return (
+        f"measured in the long runs (10 x 10 vision 2, rolling, {steps:,} steps, one seed each, "
+        f"trained before the time-limit correction; chapter 06), greedy success: "
+        + "; ".join(pairs)
+    )
+
+
+def _tuning_effect() -> str:
+    if not _TUNING:
+        return "the tuning runs of chapter 06 are not in this checkout"
+    parts, same = [], ("model", "setting", "scheme", "seed")
+    for r in sorted(_TUNING, key=lambda r: r["spec"]["model"]):
+        spec = r["spec"]
+        base = _select(_TABLE5, lambda s, spec=spec: all(s[k] == spec[k] for k in same))
+        scheme_lr = f" {base[0]['config']['lr']:g}" if base and "lr" in base[0]["config"] else ""
+        parts.append(
+            f"{_MODEL[spec['model']]} {_success([r], 'sampled/none'):.1%} with lr_0 = "
+            f"{spec['lr']:g}, {_success(base, 'sampled/none'):.1%} with the scheme's{scheme_lr}"
+        )
+    return (
+        "the success of the literal reading is not measured in the book; chapter 02 measures "
+        "its wall-clock cost (one environment per forward pass), the reason for the batch; the "
+        "paper's lr_0 = 1e-3 in the episode scheme is measured on Table 5's 10 x 10 grid "
+        "(chapter 06, one seed per model, sampled success): " + "; ".join(parts)
+    )
+
+
+def _length_effect() -> str:
+    if not _TABLE5:
+        return "measured in chapter 06, whose runs are not in this checkout"
+    cells: dict[tuple, list[dict]] = {}
+    for r in _TABLE5:
+        s = r["spec"]
+        cells.setdefault((s["model"], s["setting"], s["scheme"]), []).append(r)
+    sampled = [_success(rs, "sampled/none") for rs in cells.values()]
+    steps = _TABLE5[0]["spec"]["env_steps"]
+    fixed = {True: "", False: " (goal order fixed)"}
+    long = ", ".join(
+        f"{_MODEL[r['spec']['model']]}{fixed[r['spec'].get('shuffle_goals', True)]} "
+        f"{_success([r], 'greedy/none'):.1%}"
+        for r in _LONG
+    )
+    both = _timelimit_cell(True, "constant") if _TIMELIMITS else "not committed"
+    return (
+        f"with the learner before the time-limit correction (both schemes), at Table 5's "
+        f"{steps:,} steps the mean sampled success of every Table 5 cell lies between "
+        f"{min(sampled):.1%} and {max(sampled):.1%} (chapter 06 sets it beside the random "
+        f"policy's); the long runs (10 x 10, rolling, one seed each) reach greedy success {long}; "
+        f"with both corrections the no-comm agent reaches {both}, sampled / greedy, on 10 x 10 "
+        f"within Table 5's steps (chapter 02, see 'time-outs')"
+    )
+
+
+def _mode_effect() -> str:
+    gaps = [(_success([r], "sampled/none") - _success([r], "greedy/none"), r["spec"]["model"])
+            for r in _LONG]  # fmt: skip
+    if not gaps:
+        return "both modes are evaluated in chapters 03 and 06"
+    return (
+        f"both modes are in the chapters and in summary.json; in the long runs (chapter 06) "
+        f"sampled success exceeds greedy success by {100 * min(g for g, _ in gaps):.1f} to "
+        f"{100 * max(g for g, _ in gaps):.1f} points"
+    )
 
 
 AMBIGUITIES: list[Ambiguity] = [
@@ -71,9 +265,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "observation modes",
         "GridConfig.shuffle_goals",
         "no shuffle: 'agent i takes goal i' becomes a free convention",
-        "measured in the long runs (no-comm and IC, rolling, 10 x 10, one seed each, trained "
-        "before the time-limit correction): the extras rows of table 'long' in summary.json, "
-        "chapter 06",
+        _shuffle_effect(),
         "06",
     ),
     Ambiguity(
@@ -95,9 +287,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "`rolling` (64 envs x 20-step GAE(0.95), lr 1e-3), the same for every model",
         "config.SCHEME_SETTINGS",
         "the literal one episode per update with lr 1e-3",
-        "the success of the literal reading is not measured in the book; chapter 02 measures "
-        "its wall-clock cost (one environment per forward pass), the reason for the batch and "
-        "the higher lr_0; every table is reported under both schemes",
+        _tuning_effect(),
         "02",
     ),
     Ambiguity(
@@ -107,11 +297,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "a step budget per grid size (budgets.BUDGETS['paper']), the same for every model",
         "budgets.BUDGETS",
         "longer training",
-        "with the learner before the time-limit correction (both schemes), at Table 5's 3M "
-        "steps per run every model stays at the random policy's level, and the long runs (12M "
-        "steps, 10 x 10, rolling, one seed) show what four times the steps change (chapter "
-        "06); with the corrected rolling learner the no-comm agent learns 10 x 10 within 3M "
-        "steps (measured in chapter 02, see 'time-outs')",
+        _length_effect(),
         "06",
     ),
     Ambiguity(
@@ -145,11 +331,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "`episode` keeps the paper's reading, a time-out scored like an episode end",
         "Config.bootstrap_truncation",
         "the other reading in either scheme",
-        "measured in chapter 02 (no-comm, 10 x 10 vision 2, rolling scheme, 3M steps, 5 seeds "
-        "per cell, mean sampled / greedy success): time-outs terminal with lr decayed over the "
-        "run (the paper's reading) 3.2% / 0.3%, bootstrapped only 27.1% / 21.3%, constant lr "
-        "only 25.5% / 10.1%, both 91.7% [90.0, 93.3] / 54.3%; the committed paper-budget runs "
-        "of the other experiments were trained with time-outs terminal in both schemes",
+        _timelimit_effect(),
         "02",
     ),
     Ambiguity(
@@ -161,10 +343,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "Config.lr_schedule",
         "the linear decay in the rolling scheme, or a decay over a fixed number of env steps "
         "that does not depend on the budget (Config.lr_decay_env_steps)",
-        "measured in chapter 02 with the time-outs (the 2 x 2 of 'time-outs'): a constant lr "
-        "alone 25.5% / 10.1% against 3.2% / 0.3% for the paper's reading, both corrections "
-        "91.7% / 54.3%; a fixed decay horizon not measured; the committed paper-budget runs of "
-        "the other experiments were trained with the linear decay in both schemes",
+        _schedule_effect(),
         "02",
     ),
     Ambiguity(
@@ -204,8 +383,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "both are measured; the headline rows use greedy actions",
         "report.table_rows(mode=...)",
         "sampled actions",
-        "both modes are in the chapters; they differ by up to tens of points early in "
-        "training (chapters 03 and 06)",
+        _mode_effect(),
         "03",
     ),
     Ambiguity(
@@ -261,8 +439,8 @@ AMBIGUITIES: list[Ambiguity] = [
         "greedy evaluation success > 1% after training, per seed; fraction of seeds",
         "report.table_rows",
         "sampled success, or training success",
-        "the random policy's sampled success on 6x6 is already ~21%, so a sampled criterion "
-        "is met by any policy",
+        "the random policy's own success on 6 x 6 (chapter 01) is far above 1%, so a sampled "
+        "criterion cannot tell a trained policy from an untrained one",
         "04",
     ),
     Ambiguity(
