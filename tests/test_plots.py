@@ -508,3 +508,16 @@ def test_tables_write_rates_out_and_keep_scientific_notation_for_tiny_numbers():
     plots.set_style()
     assert "e-04" not in pd.DataFrame({"lr": [8e-4, 1.5e-3]}).to_string()
     assert plt.rcParams["figure.dpi"] >= 150
+
+
+def test_models_get_the_same_colour_and_order_in_every_figure():
+    from plancomm.plots.style import MODEL_COLORS, hue_colours
+
+    order, palette = hue_colours(["ic", "nocomm", "ldc", "ic"])
+    assert order == ["nocomm", "ldc", "ic"] and palette == MODEL_COLORS
+    names, named = hue_colours(["Intention Comm.", "No communication"])
+    assert names == ["No communication", "Intention Comm."]
+    assert named["Intention Comm."] == MODEL_COLORS["ic"]
+    assert hue_colours(["rolling", "episode"]) == (["rolling", "episode"], "deep")
+    # two arms of one model must not share a colour
+    assert hue_colours(["LDC, 2 x 6 symbols", "LDC, DIAL channel"])[1] == "deep"

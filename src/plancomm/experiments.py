@@ -28,7 +28,7 @@ SETTINGS: dict[str, dict] = {
 #: Table 6's grid: symbols per token K (message range 0..K-1) x tokens per step M.
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
-#: A learning-rate probe for Table 5's episode scheme, the same for every model (one seed,
+#: A learning-rate comparison for Table 5's episode scheme, the same for every model (one seed,
 #: 10 x 10, the paper budget's length): the paper's lr_0 = 1e-3 beside the scheme's 3e-3
 #: (Table 5's seed 0).
 TUNING_LRS: dict[str, tuple[float, ...]] = {"episode": (1e-3,)}
@@ -268,7 +268,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                    PLAIN_CONDITIONS, evaluate_untrained=True, tables=("table6",)),
         Experiment("long", "beyond Table 5: four times the steps, 10 x 10, one seed", _long,
                    TABLE5_CONDITIONS, tables=("long",)),
-        Experiment("tuning", "the learning-rate probe of Table 5's episode scheme", _tuning,
+        Experiment("tuning", "the paper's lr beside the episode scheme's, on Table 5's grids",
+                   _tuning,
                    TABLE5_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),
         Experiment("timelimits", "time-outs bootstrapped or not x lr decayed or constant",
                    _timelimits, PLAIN_CONDITIONS, keep_checkpoint=lambda s: False,

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from .style import _reference_lines
+from .style import _reference_lines, hue_colours
 
 
 def plot_success_bars(
@@ -29,7 +29,9 @@ def plot_success_bars(
     if data.empty:
         raise ValueError("plot_success_bars needs at least one row")
     fig, ax = plt.subplots(figsize=(7.0, 3.8), layout="constrained")
-    sns.barplot(data=data, x=x, y=y, hue=hue, ax=ax, errorbar=None, palette="deep")
+    hue_order, palette = hue_colours(list(data[hue]))
+    sns.barplot(data=data, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None,
+                palette=palette)  # fmt: skip
     for container in ax.containers:
         ax.bar_label(container, fmt=lambda v: f"{100 * v:.1f}%", fontsize="small", padding=2)
     ax.set_ylim(0, 1.12)
@@ -61,7 +63,7 @@ def plot_histograms(
     if data.empty:
         raise ValueError("plot_histograms needs at least one row")
     panels = list(pd.unique(data[col]))
-    hue_order = list(pd.unique(data[hue])) if hue is not None else None
+    hue_order, palette = hue_colours(list(data[hue])) if hue is not None else (None, None)
     fig, axes = plt.subplots(
         1, len(panels), figsize=(panel_inches * len(panels), 3.4), squeeze=False,
         layout="constrained",
@@ -71,7 +73,7 @@ def plot_histograms(
         sns.histplot(
             data=sub, x=x, hue=hue, hue_order=hue_order, stat="probability", common_norm=False,
             binwidth=None if discrete else binwidth, discrete=discrete, element="step",
-            alpha=0.25, ax=ax, palette="deep" if hue is not None else None,
+            alpha=0.25, ax=ax, palette=palette,
         )  # fmt: skip
         if log_y:
             ax.set_yscale("log")
@@ -138,7 +140,7 @@ def plot_learning_curves(
     if data.empty:
         raise ValueError("plot_learning_curves needs at least one row")
     panels = list(pd.unique(data[col]))
-    hue_order = list(pd.unique(data[hue]))
+    hue_order, palette = hue_colours(list(data[hue]))
     fig, axes = plt.subplots(
         1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
         sharey=True, layout="constrained",
@@ -147,7 +149,7 @@ def plot_learning_curves(
         sub = data[data[col] == value]
         sns.lineplot(
             data=sub, x=x, y=y, hue=hue, hue_order=hue_order, errorbar=("ci", 95), seed=0,
-            ax=ax, palette="deep", legend=k == len(panels) - 1,
+            ax=ax, palette=palette, legend=k == len(panels) - 1,
         )  # fmt: skip
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))
         if percent:
@@ -181,7 +183,7 @@ def plot_seed_results(
     if data.empty:
         raise ValueError("plot_seed_results needs at least one row")
     panels = list(pd.unique(data[col])) if col is not None else [None]
-    order, hue_order = list(pd.unique(data[x])), list(pd.unique(data[hue]))
+    order, (hue_order, palette) = list(pd.unique(data[x])), hue_colours(list(data[hue]))
     fig, axes = plt.subplots(
         1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
         sharey=True, layout="constrained",
@@ -191,13 +193,13 @@ def plot_seed_results(
         sns.stripplot(
             data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
             dodge=len(hue_order) > 1,
-            jitter=0.12, alpha=0.55, size=6, palette="deep", ax=ax, legend=False,
+            jitter=0.12, alpha=0.55, size=6, palette=palette, ax=ax, legend=False,
         )  # fmt: skip
         sns.pointplot(
             data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
             dodge=0.4 if len(hue_order) > 1 else False,
             errorbar=("ci", 95), seed=0, linestyle="none", marker="D", markersize=7,
-            capsize=0.08, palette="deep", ax=ax, legend=k == len(panels) - 1,
+            capsize=0.08, palette=palette, ax=ax, legend=k == len(panels) - 1,
         )  # fmt: skip
         if percent:
             ax.set_ylim(-0.02, 1.08)
@@ -295,7 +297,7 @@ def plot_against_paper(
         raise ValueError("plot_against_paper needs at least one row")
     panels = list(pd.unique(data[col]))
     order = list(order) if order is not None else list(pd.unique(data[x]))
-    hue_order = list(pd.unique(data[hue]))
+    hue_order, palette = hue_colours(list(data[hue]))
     fig, axes = plt.subplots(
         1, len(panels), figsize=(panel_inches * len(panels) + 1.4, 3.6), squeeze=False,
         sharey=True, layout="constrained",
@@ -306,7 +308,7 @@ def plot_against_paper(
                label="paper", zorder=1)  # fmt: skip
         sns.stripplot(
             data=data[data[col] == value], x=x, y=y, hue=hue, order=order, hue_order=hue_order,
-            dodge=True, jitter=0.08, size=6, alpha=0.8, palette="deep", ax=ax,
+            dodge=True, jitter=0.08, size=6, alpha=0.8, palette=palette, ax=ax,
             legend=k == len(panels) - 1, zorder=3,
         )  # fmt: skip
         ax.axhline(0, color="0.3", lw=0.8)

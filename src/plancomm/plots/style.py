@@ -63,6 +63,29 @@ def model_palette(names: Mapping[str, str] | None = None) -> dict[str, Colour]:
     return {names[m]: MODEL_COLORS[m] for m in MODEL_ORDER if m in names}
 
 
+def hue_colours(values: Sequence[object]) -> tuple[list, dict | str]:
+    """The order and palette for a hue: model ids or display names (``paper.MODEL_NAMES`` or
+    any name that starts with a model's, e.g. "LDC, 2 x 6 symbols") get ``MODEL_ORDER`` and
+    ``MODEL_COLORS``, the same in every figure (when each model appears once); any other hue
+    keeps its order of appearance and seaborn's "deep" palette."""
+    from ..paper import MODEL_NAMES
+
+    prefixes = {**{m: m for m in MODEL_ORDER}, **{v: m for m, v in MODEL_NAMES.items()},
+                "No communication": "nocomm", "LDC": "ldc", "Intention Comm": "ic"}  # fmt: skip
+    unique = list(dict.fromkeys(values))
+
+    def model_of(value: object) -> str | None:
+        text = str(value)
+        hits = [m for p, m in prefixes.items() if text == p or text.startswith(p)]
+        return hits[0] if hits else None
+
+    models = [model_of(v) for v in unique]
+    if not unique or any(m is None for m in models) or len(set(models)) < len(models):
+        return unique, "deep"  # not models, or one model twice: colours must tell them apart
+    order = sorted(unique, key=lambda v: (MODEL_ORDER.index(model_of(v)), unique.index(v)))
+    return order, {v: MODEL_COLORS[model_of(v)] for v in order}
+
+
 def _rgb(color: Sequence[int]) -> tuple[float, ...]:
     return tuple(c / 255 for c in color)
 
