@@ -35,7 +35,9 @@ def test_the_site_has_every_chapter_with_its_figures(site):
         page = (site / f"{source.stem}.html").read_text()
         assert f"{source.stem}.html" in index  # the roadmap links it
         assert page.count("<img") >= _figures(notebook), source.stem
-    assert "cdn.jsdelivr" not in (site / "01_environment.html").read_text()  # no CDN player
+    episode = (site / "01_environment.html").read_text()
+    assert "data:image/gif;base64" in episode  # the episode plays as an embedded GIF ...
+    assert "new Animation(" not in episode  # ... not as a JavaScript player
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is absent: the browser check is skipped")
