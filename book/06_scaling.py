@@ -12,7 +12,6 @@
 #     name: python3
 # ---
 
-
 # %% [markdown]
 # # Chapter 6. The scaling showdown (Table 5)
 #
