@@ -460,9 +460,16 @@ if ic_dial is not None and ldc_dial in long_greedy.index:
         f"{long_greedy[ldc_dial]:.1%}."
     )
 if st is not None:
+    st_greedy = long_ev[(long_ev["arm"] == st) & (long_ev["condition"] == "greedy / none")]
+    st_flat = flat[flat["arm"] == st]
     found.append(
         f"The straight-through channel, whose messages stay discrete in training as in "
-        f"evaluation, reaches {greedy_cell(st)} greedy success for LDC."
+        f"evaluation, reaches {greedy_cell(st)} greedy success for LDC: "
+        f"{int((st_greedy['success_rate'] >= 0.9).sum())} of {len(st_greedy)} seeds above 90%, "
+        f"and {int(st_flat['flattened'].sum())} of {len(st_flat)} runs flattened by 12M steps "
+        f"(the criterion above)"
+        + (": for this arm 12M steps is not yet a converged budget."
+           if st_flat["flattened"].sum() < len(st_flat) else ".")
     )
 if runs10:
     plain10 = mean_success(ev10, "sampled / none")
