@@ -124,19 +124,60 @@ def test_unknown_table_is_status_2(capsys, tmp_path):
 
 
 def test_table5_registry_covers_the_showdown():
-    specs = registry(get_budget("paper"), ["table5"])
-    assert len(specs) == 3 * 2 * 2 * 5  # models x grids x schemes x seeds
-    assert all(s.shuffle_goals for s in specs)  # the paper's setting
+    from plancomm.experiments import CURRICULUM, TABLE5_ROWS, keeps_checkpoint
+
+    paper_budget = get_budget("paper")
+    specs = registry(paper_budget, ["table5"])
+    per_seed = sum(len(row[4]) for row in TABLE5_ROWS)
+    assert len(specs) == per_seed * 5 and CURRICULUM
     assert {(s.model, s.message_range, s.message_count) for s in specs} == {
         ("nocomm", None, None), ("ldc", 2, 1), ("ic", 8, 8),
     }  # fmt: skip
     assert len({s.run_id for s in specs}) == len(specs)
-    long = registry(get_budget("paper"), ["long"])
-    fixed = [s for s in long if not s.shuffle_goals]
+    assert all(s.env_steps == paper_budget.table5_env_steps for s in specs)
+    # the paper's cells: every model, both grids, from scratch, goal order shuffled
+    cells = {(s.model, s.setting) for s in specs
+             if s.scheme == "rolling" and s.shuffle_goals and s.warm_start is None}
+    assert {("ic", "15x15 PO vision 2"), ("nocomm", "10x10 PO vision 2"),
+            ("ldc", "10x10 PO vision 2 forced")} <= cells  # fmt: skip
+    # the curriculum starts each 15 x 15 run from the same model and seed's 10 x 10 run,
+    # whose weights are kept
+    by_id = {s.run_id: s for s in specs}
+    warm = [s for s in specs if s.warm_start is not None]
+    assert len(warm) == 3 * 5
+    for s in warm:
+        source = by_id[s.warm_start]
+        assert (source.model, source.seed, source.setting) == (s.model, s.seed,
+                                                               "10x10 PO vision 2")
+        assert source.warm_start is None and keeps_checkpoint(source)
+        assert s.setting == "15x15 PO vision 2"
+    fixed = [s for s in specs if not s.shuffle_goals]
     assert {s.model for s in fixed} == {"nocomm", "ic"}
-    assert all(s.config(get_budget("paper")).shuffle_goals is False for s in fixed)
-    assert all(s.env_steps == get_budget("paper").long_env_steps for s in long)
+    assert all(s.config(paper_budget).shuffle_goals is False for s in fixed)
+    assert {s.model for s in specs if s.scheme == "episode"} == {"nocomm", "ldc", "ic"}
+    # the paper-length runs of the paper's learner stay apart, under table5_3M
+    short = registry(paper_budget, ["table5_3M"])
+    assert {s.scheme for s in short} == {"episode"} and len(short) == 3 * 2 * 5
+    assert all(s.env_steps == paper_budget.train_env_steps_large for s in short)
+    assert {s.run_id for s in short}.isdisjoint({s.run_id for s in specs})
+    long = registry(paper_budget, ["long"])
+    assert all(s.env_steps == paper_budget.long_env_steps for s in long)
     assert {s.run_id for s in long}.isdisjoint({s.run_id for s in specs})
+
+
+def test_waves_put_a_curriculum_run_after_its_source():
+    from plancomm.sweep import waves
+
+    specs = registry(get_budget("smoke"), ["table5"])
+    out = waves(specs)
+    flat = [s for w in out for s in w]
+    assert sorted(map(id, flat)) == sorted(map(id, specs))
+    first = {s.run_id for s in out[0]}
+    assert all(s.warm_start is None for s in out[0])
+    assert all(s.warm_start in first for s in out[1]) and len(out) == 2
+    # a source already finished (not in todo) is no reason to wait
+    alone = [s for s in specs if s.warm_start is not None]
+    assert waves(alone) == [alone]
 
 
 def test_the_default_registry_runs_everything():

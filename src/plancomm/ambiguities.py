@@ -87,6 +87,7 @@ _MODEL = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
 
 _TIMELIMITS = _committed("timelimits")
 _TABLE5 = _committed("table5")
+_TABLE5_3M = _committed("table5_3M")
 _LONG = _committed("long")
 _TUNING = _committed("tuning")
 
@@ -104,8 +105,8 @@ def _learners() -> str:
     """Which committed experiments were trained with which reading of the learner (from each
     run's config.json)."""
     groups: dict[tuple, list[str]] = {}
-    for name in ("baseline", "table3", "table4", "table5", "table6", "long", "tuning",
-                 "control", "control_long"):  # fmt: skip
+    for name in ("baseline", "table3", "table4", "table5", "table5_3M", "table6", "long",
+                 "tuning", "control", "control_long"):  # fmt: skip
         kinds = {(r["config"].get("bootstrap_truncation"), r["config"].get("lr_schedule"))
                  for r in _committed(name)}  # fmt: skip
         for kind in kinds:
@@ -146,21 +147,32 @@ def _schedule_effect() -> str:
     )
 
 
-def _long_run(model: str, shuffled: bool) -> list[dict]:
-    return _select(_LONG, lambda s: s["model"] == model
-                   and s.get("shuffle_goals", True) == shuffled)  # fmt: skip
+def _fixed_order_pairs(runs: tuple[dict, ...]) -> list[str]:
+    """Per model with runs both ways, greedy success with the goal order shuffled and fixed
+    (10 x 10, rolling, from scratch)."""
+    def pick(model: str, shuffled: bool) -> list[dict]:
+        return _select(runs, lambda s: s["model"] == model and s["scheme"] == "rolling"
+                       and s["setting"] == "10x10 PO vision 2" and s.get("warm_start") is None
+                       and s.get("shuffle_goals", True) == shuffled)  # fmt: skip
+
+    return [
+        f"{name} {_success(pick(m, True), 'greedy/none'):.1%} shuffled "
+        f"({len(pick(m, True))} seeds), {_success(pick(m, False), 'greedy/none'):.1%} fixed "
+        f"({len(pick(m, False))} seeds)"
+        for m, name in _MODEL.items() if pick(m, True) and pick(m, False)
+    ]
 
 
 def _shuffle_effect() -> str:
-    if not _LONG:
-        return "measured by the long runs of chapter 06, which are not in this checkout"
+    pairs = _fixed_order_pairs(_TABLE5)
+    if pairs:
+        steps = _TABLE5[0]["spec"]["env_steps"]
+        return (f"measured by Table 5's fixed-order row (10 x 10 vision 2, rolling, {steps:,} "
+                f"steps, chapter 06), greedy success: " + "; ".join(pairs))  # fmt: skip
+    pairs = _fixed_order_pairs(_LONG)
+    if not pairs:
+        return "measured by Table 5's fixed-order row (chapter 06), not in this checkout"
     steps = _LONG[0]["spec"]["env_steps"]
-    pairs = [
-        f"{name} {_success(_long_run(m, True), 'greedy/none'):.1%} shuffled, "
-        f"{_success(_long_run(m, False), 'greedy/none'):.1%} fixed"
-        for m, name in _MODEL.items()
-        if _long_run(m, True) and _long_run(m, False)
-    ]
     return (
         f"measured in the long runs (10 x 10 vision 2, rolling, {steps:,} steps, one seed each, "
         f"trained before the time-limit correction; chapter 06), greedy success: "
@@ -174,7 +186,7 @@ def _tuning_effect() -> str:
     parts, same = [], ("model", "setting", "scheme", "seed")
     for r in sorted(_TUNING, key=lambda r: r["spec"]["model"]):
         spec = r["spec"]
-        base = _select(_TABLE5, lambda s, spec=spec: all(s[k] == spec[k] for k in same))
+        base = _select(_TABLE5_3M, lambda s, spec=spec: all(s[k] == spec[k] for k in same))
         scheme_lr = f" {base[0]['config']['lr']:g}" if base and "lr" in base[0]["config"] else ""
         parts.append(
             f"{_MODEL[spec['model']]} {_success([r], 'sampled/none'):.1%} with lr_0 = "
@@ -189,28 +201,29 @@ def _tuning_effect() -> str:
 
 
 def _length_effect() -> str:
-    if not _TABLE5:
+    if not _TABLE5_3M:
         return "measured in chapter 06, whose runs are not in this checkout"
     cells: dict[tuple, list[dict]] = {}
+    for r in _TABLE5_3M:
+        s = r["spec"]
+        cells.setdefault((s["model"], s["setting"]), []).append(r)
+    sampled = [_success(rs, "sampled/none") for rs in cells.values()]
+    steps = _TABLE5_3M[0]["spec"]["env_steps"]
+    scratch = {}
     for r in _TABLE5:
         s = r["spec"]
-        cells.setdefault((s["model"], s["setting"], s["scheme"]), []).append(r)
-    sampled = [_success(rs, "sampled/none") for rs in cells.values()]
-    steps = _TABLE5[0]["spec"]["env_steps"]
-    fixed = {True: "", False: " (goal order fixed)"}
-    long = ", ".join(
-        f"{_MODEL[r['spec']['model']]}{fixed[r['spec'].get('shuffle_goals', True)]} "
-        f"{_success([r], 'greedy/none'):.1%}"
-        for r in _LONG
-    )
-    both = _timelimit_cell(True, "constant") if _TIMELIMITS else "not committed"
+        if (s["scheme"], s.get("shuffle_goals", True), s.get("warm_start"),
+                s["setting"]) == ("rolling", True, None, "10x10 PO vision 2"):  # fmt: skip
+            scratch.setdefault(s["model"], []).append(r)
+    later = "; ".join(f"{_MODEL[m]} {_success(rs, 'greedy/none'):.1%} ({len(rs)} seeds)"
+                      for m, rs in sorted(scratch.items()))  # fmt: skip
+    length = f"{_TABLE5[0]['spec']['env_steps']:,}" if _TABLE5 else "Table 5's"
     return (
-        f"with the learner before the time-limit correction (both schemes), at Table 5's "
-        f"{steps:,} steps the mean sampled success of every Table 5 cell lies between "
-        f"{min(sampled):.1%} and {max(sampled):.1%} (chapter 06 sets it beside the random "
-        f"policy's); the long runs (10 x 10, rolling, one seed each) reach greedy success {long}; "
-        f"with both corrections the no-comm agent reaches {both}, sampled / greedy, on 10 x 10 "
-        f"within Table 5's steps (chapter 02, see 'time-outs')"
+        f"with the paper's learner (the episode scheme) at the paper's {steps:,} steps the "
+        f"mean sampled success of every Table 5 cell lies between {min(sampled):.1%} and "
+        f"{max(sampled):.1%} (chapter 06 sets it beside the random policy's); with the "
+        f"corrected learner (rolling) at the evidence-chosen {length} steps, greedy success on "
+        f"10 x 10: {later or 'not committed yet'}"
     )
 
 
@@ -294,9 +307,11 @@ AMBIGUITIES: list[Ambiguity] = [
         "training length",
         "nowhere",
         "the paper never states how long any agent was trained",
-        "a step budget per grid size (budgets.BUDGETS['paper']), the same for every model",
+        "Table 5: a length chosen from learning curves (Budget.table5_env_steps, 12M at "
+        "paper) where the curves flatten (results.plateau, checked per run), the same for "
+        "every model and grid; the 6 x 6 tables: a step budget per grid size",
         "budgets.BUDGETS",
-        "longer training",
+        "the paper's 3M steps (the table5_3M experiment, episode scheme)",
         _length_effect(),
         "06",
     ),

@@ -38,6 +38,11 @@ class Budget:
     """Training length of each run of the message-capacity sweep (Table 6)."""
     long_env_steps: int
     """Training length of the long runs beyond Table 5 (10 x 10, rolling scheme)."""
+    table5_env_steps: int
+    """Training length of every Table 5 run (both grids, every row). At ``paper`` it is chosen
+    from learning curves, not from the paper's 3M: the corrected learner's curves on 10 x 10
+    leave the random level after about 3M steps and flatten by about 10M (book chapter 06
+    checks the plateau criterion of :func:`plancomm.results.plateau` on every run)."""
     agent_eval_episodes: int
     """Evaluation episodes per trained agent and evaluation condition."""
 
@@ -58,6 +63,7 @@ BUDGETS: dict[str, Budget] = {
         train_env_steps_large=20_000,
         capacity_env_steps=10_000,
         long_env_steps=20_000,
+        table5_env_steps=20_000,
         agent_eval_episodes=64,
     ),
     "quick": Budget(
@@ -71,6 +77,7 @@ BUDGETS: dict[str, Budget] = {
         train_env_steps_large=300_000,
         capacity_env_steps=300_000,
         long_env_steps=600_000,
+        table5_env_steps=300_000,
         agent_eval_episodes=500,
     ),
     "paper": Budget(
@@ -84,6 +91,7 @@ BUDGETS: dict[str, Budget] = {
         train_env_steps_large=3_000_000,
         capacity_env_steps=500_000,
         long_env_steps=12_000_000,
+        table5_env_steps=12_000_000,
         agent_eval_episodes=2000,
     ),
 }

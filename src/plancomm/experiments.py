@@ -53,11 +53,38 @@ EVAL_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "zero"), ("greedy", "zero"),
     ("sampled", "one"), ("sampled", "shuffle"), ("sampled", "random"),
 )  # fmt: skip
-#: Table 5's shorter list (its evaluations are 10-15x longer): the plain modes and the
-#: shuffle ablation, which asks whether the messages carry anything about *this* episode.
-TABLE5_CONDITIONS = (
+#: The shorter list of the paper-length Table 5 runs and the long runs (their evaluations are
+#: 10-15x longer): the plain modes and the shuffle ablation, which asks whether the messages
+#: carry anything about *this* episode.
+TABLE5_3M_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "shuffle"), ("greedy", "shuffle"),
 )  # fmt: skip
+#: Table 5's evaluations: the plain modes, greedy actions with sampled messages (a greedy
+#: message is constant and cannot test what messages do), and the two ablations (another
+#: episode's messages, all-zero messages) under sampled and greedy-action evaluation.
+TABLE5_CONDITIONS = (
+    ("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
+    ("sampled", "shuffle"), ("greedy-actions", "shuffle"),
+    ("sampled", "zero"), ("greedy-actions", "zero"),
+)  # fmt: skip
+#: Table 5's rows beyond the paper's cells, as (setting, scheme, goal order shuffled, warm start
+#: from the same model and seed's run on this setting or None, models), in the order the sweep
+#: trains them (the paper's 10 x 10 cell first). The paper's cells are the rolling rows of both
+#: grids from scratch; the ``episode`` row is the paper's literal learner at the same length;
+#: the curriculum row starts every model's 15 x 15 run from its own 10 x 10 weights; the forced
+#: row is the variant where a message is the only way to learn the goal (each model with its
+#: Table 5 message space); the fixed-order row turns the goal shuffle off (agent i may then
+#: take goal i by convention).
+TABLE5_ROWS: tuple[tuple[str, str, bool, str | None, tuple[str, ...]], ...] = (
+    ("10x10 PO vision 2", "rolling", True, None, MODELS),
+    ("15x15 PO vision 2", "rolling", True, None, MODELS),
+    ("10x10 PO vision 2 forced", "rolling", True, None, MODELS),
+    ("15x15 PO vision 2", "rolling", True, "10x10 PO vision 2", MODELS),
+    ("10x10 PO vision 2", "rolling", False, None, ("nocomm", "ic")),
+    ("10x10 PO vision 2", "episode", True, None, MODELS),
+)  # fmt: skip
+#: The curriculum's name in tables and prose.
+CURRICULUM = "warm start from the model's own 10 x 10 run"
 
 
 @dataclass(frozen=True)
@@ -80,6 +107,9 @@ class RunSpec:
     settings: tuple[tuple[str, object], ...] = ()
     """Any other :class:`~plancomm.config.Config` fields this run sets, as (name, value) pairs
     (e.g. the time-limit study's ``("bootstrap_truncation", False)``)."""
+    warm_start: str | None = None
+    """The run id of a finished run (same model) whose trained weights this run starts from
+    instead of a fresh initialisation (a curriculum); None: from scratch."""
 
     def __post_init__(self) -> None:
         # JSON gives lists back: store pairs as tuples, so a reloaded spec equals the registry's
@@ -94,7 +124,9 @@ class RunSpec:
         lr = "" if self.lr is None else f"_lr{self.lr:g}"
         extra = "".join(f"_{k}={v:g}" if isinstance(v, float) else f"_{k}={v}"
                         for k, v in self.settings)  # fmt: skip
-        name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}{extra}"
+        warm = "" if self.warm_start is None else "_warm-" + self.warm_start.split("/")[1].split(
+            "_")[1]  # the source run's setting (the same model, scheme and seed)
+        name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}{extra}{warm}"
         return f"{self.experiment}/{name}/seed{self.seed}"
 
     def config(self, budget: Budget, device: str = "cpu"):
@@ -150,11 +182,32 @@ def _simple(name: str, model: str, settings: tuple[str, ...]):
 
 
 def _table5(budget: Budget, seeds: int) -> list[RunSpec]:
+    steps = budget.table5_env_steps
+    runs = []
+    for setting, scheme, shuffle, source, models in TABLE5_ROWS:
+        for seed in range(seeds):
+            for model in models:
+                warm = None
+                if source is not None:
+                    warm = spec("table5", model, source, scheme, seed, steps,
+                                shuffle_goals=shuffle).run_id  # fmt: skip
+                runs.append(spec("table5", model, setting, scheme, seed, steps,
+                                 shuffle_goals=shuffle, warm_start=warm))  # fmt: skip
+    return runs
+
+
+def _table5_keeps(s: RunSpec) -> bool:
+    """Table 5 keeps seed 0's weights and those of every run a curriculum starts from."""
+    sources = {row[3] for row in TABLE5_ROWS if row[3] is not None}
+    return s.seed == 0 or (s.warm_start is None and s.setting in sources
+                           and s.scheme == "rolling" and s.shuffle_goals)  # fmt: skip
+
+
+def _table5_3m(budget: Budget, seeds: int) -> list[RunSpec]:
     return [
-        spec("table5", model, setting, scheme, seed,
+        spec("table5_3M", model, setting, "episode", seed,
              budget.train_env_steps(SETTINGS[setting]["grid_size"]))
-        for scheme in SCHEMES for seed in range(seeds) for setting in TABLE5_SETTINGS
-        for model in TABLE5_MODELS
+        for seed in range(seeds) for setting in TABLE5_SETTINGS for model in TABLE5_MODELS
     ]  # fmt: skip
 
 
@@ -262,15 +315,20 @@ EXPERIMENTS: dict[str, Experiment] = {
         Experiment("table4", "LDC on 6 x 6 vision 3: Table 4",
                    _simple("table4", "ldc", ("6x6 PO vision 3",)),
                    keep_checkpoint=lambda s: True, tables=("table4",)),
-        Experiment("table5", "the scaling showdown: every model on 10 x 10 and 15 x 15",
-                   _table5, TABLE5_CONDITIONS, tables=("table5",), scripted_references=True),
+        Experiment("table5", "the scaling showdown: every model on 10 x 10 and 15 x 15, at a "
+                   "length where the curves flatten, with the forced, fixed-order, curriculum "
+                   "and paper-learner rows", _table5, TABLE5_CONDITIONS,
+                   keep_checkpoint=_table5_keeps, tables=("table5",), scripted_references=True),
+        Experiment("table5_3M", "Table 5 at the paper's 3M steps with the paper's literal "
+                   "learner (the episode scheme)", _table5_3m, TABLE5_3M_CONDITIONS,
+                   tables=("table5_3M",), scripted_references=True),
         Experiment("table6", "LDC's message capacity: 20 message spaces", _table6,
                    PLAIN_CONDITIONS, evaluate_untrained=True, tables=("table6",)),
         Experiment("long", "beyond Table 5: four times the steps, 10 x 10, one seed", _long,
-                   TABLE5_CONDITIONS, tables=("long",)),
+                   TABLE5_3M_CONDITIONS, tables=("long",)),
         Experiment("tuning", "the paper's lr beside the episode scheme's, on Table 5's grids",
                    _tuning,
-                   TABLE5_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),
+                   TABLE5_3M_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),
         Experiment("timelimits", "time-outs bootstrapped or not x lr decayed or constant",
                    _timelimits, PLAIN_CONDITIONS, keep_checkpoint=lambda s: False,
                    tables=("timelimits",)),

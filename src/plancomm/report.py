@@ -35,7 +35,7 @@ import numpy as np
 
 from . import paper
 from .config import SCHEME_SETTINGS
-from .experiments import TABLE5_SETTINGS, TABLE_EXPERIMENTS
+from .experiments import CURRICULUM, TABLE5_ROWS, TABLE5_SETTINGS, TABLE_EXPERIMENTS
 from .names import MODELS, SCHEMES, talks
 from .runio import atomic_write, clean_json
 from .stats import (
@@ -220,14 +220,15 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                                  paper.implied_mutual_information(table), mi,
                                  caveat=f"the paper's value is implied by its Table {table} if "
                                  "both messages were received equally often"))  # fmt: skip
-        # Table 5: success of each model on the large partially observable grids.
+        # Table 5: success of each model on the large partially observable grids, trained
+        # from scratch with the goal order shuffled (the paper's cells).
         for n in paper.TABLE_5:
             runs = _by(results, experiment=TABLE_EXPERIMENTS["table5"], scheme=scheme, model=n.model,
-                       setting=n.setting, shuffle_goals=True)  # fmt: skip
+                       setting=n.setting, shuffle_goals=True, warm_start=None)  # fmt: skip
             if runs:
                 per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
                 rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, mode,
-                                 n.value, per_seed))  # fmt: skip
+                                 n.value, per_seed, caveat=not_converged(runs)))  # fmt: skip
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table6"], scheme=scheme)
         for n in paper.TABLE_6:
@@ -256,6 +257,27 @@ def _untrained_passes(cell: list[dict]) -> tuple[bool, str]:
     return True, ""
 
 
+def flattened(runs: list[dict]) -> list[float | None]:
+    """Per seed, 1.0 if the run's learning curve has flattened by the plateau criterion
+    recorded with it (``result["plateau"]``, :func:`plancomm.sweep.run_plateau`), 0.0 if not,
+    None for a run recorded without the check."""
+    out: list[float | None] = []
+    for r in runs:
+        check = r.get("plateau")
+        out.append(None if check is None else float(bool(check.get("flattened"))))
+    return out
+
+
+def not_converged(runs: list[dict]) -> str:
+    """The caveat of a cell whose runs have not all flattened (empty when they have, or when
+    no run was recorded with the plateau check)."""
+    flags = [f for f in flattened(runs) if f is not None]
+    if not flags or all(flags):
+        return ""
+    return (f"not converged: {int(sum(flags))} of {len(flags)} seeds flattened (training "
+            "success changed by 2 points or more over the last 20% of training)")  # fmt: skip
+
+
 def _formed_protocol(runs: list[dict]) -> list[float]:
     """Per seed, 1.0 if hearing another episode's messages cost at least ``PROTOCOL_DROP``
     of sampled success, else 0.0."""
@@ -269,9 +291,10 @@ def _formed_protocol(runs: list[dict]) -> list[float]:
     ]
 
 
-def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, paper_number):
-    """The extras of one Table 5 cell (or one long-run cell)."""
-    order = "goal order shuffled" if shuffle else "goal order fixed"
+def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_number):
+    """The extras of one Table 5 cell (or one long-run cell): ``order`` names the row (goal
+    order, curriculum). The ablations are read under greedy actions with sampled messages
+    where the run was evaluated so (a greedy message is constant), else under ``mode``."""
     plain = [r["evaluations"][f"{mode}/none"] for r in runs]
     if not paper_number:  # Table 5's own success rows are paper numbers, in ``table_rows``
         add(label, setting, model, "success_rate", order, scheme, mode,
@@ -280,13 +303,28 @@ def _table5_extras(add, runs, label, setting, model, scheme, shuffle, mode, pape
         add(label, setting, model, "success_rate", f"{order}, sampled actions", scheme,
             "sampled", sampled)  # fmt: skip
     add(label, setting, model, "avg_steps", order, scheme, mode, [e["avg_steps"] for e in plain])
+    if any(f is not None for f in flattened(runs)):
+        add(label, setting, model, "flattened", order, scheme, "training", flattened(runs))
     if not talks(model):
         return
-    heard = [r["evaluations"][f"{mode}/shuffle"]["success_rate"] for r in runs]
-    add(label, setting, model, "success_rate", f"{order}, messages shuffled", scheme, mode,
-        heard)  # fmt: skip
+    ablation_mode = "greedy-actions" if "greedy-actions/none" in runs[0]["evaluations"] else mode
+    if ablation_mode != mode:
+        add(label, setting, model, "success_rate", f"{order}, greedy actions", scheme,
+            ablation_mode, [r["evaluations"][f"{ablation_mode}/none"]["success_rate"]
+                            for r in runs])  # fmt: skip
+    for ablate, words in (("shuffle", "messages shuffled"), ("zero", "messages zeroed")):
+        key = f"{ablation_mode}/{ablate}"
+        if all(key in r["evaluations"] for r in runs):
+            add(label, setting, model, "success_rate", f"{order}, {words}", scheme,
+                ablation_mode, [r["evaluations"][key]["success_rate"] for r in runs])  # fmt: skip
     add(label, setting, model, "formed_protocol", order, scheme, "sampled",
         _formed_protocol(runs))  # fmt: skip
+
+
+#: The names of Table 5's rows beyond the paper's cells, by (shuffle_goals, warm start).
+def _row_name(shuffle: bool, warm: bool) -> str:
+    order = "goal order shuffled" if shuffle else "goal order fixed"
+    return f"{order}, {CURRICULUM}" if warm else order
 
 
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
@@ -303,27 +341,36 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                          per_seed))  # fmt: skip
 
     table5, long = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["long"]
+    table5_3m = TABLE_EXPERIMENTS["table5_3M"]
+    settings = tuple(dict.fromkeys(row[0] for row in TABLE5_ROWS))
     for scheme in SCHEMES:
-        for experiment, label in ((table5, "5"), (long, "long")):
-            for setting in TABLE5_SETTINGS:
+        for experiment, label in ((table5, "5"), (table5_3m, "5 at 3M"), (long, "long")):
+            for setting in settings:
                 for model in MODELS:
                     for shuffle in (True, False):
-                        runs = _by(results, experiment=experiment, scheme=scheme, model=model,
-                                   setting=setting, shuffle_goals=shuffle)  # fmt: skip
-                        if runs:
-                            _table5_extras(add, runs, label, setting, model, scheme, shuffle,
-                                           mode, paper_number=experiment == table5)  # fmt: skip
-        # The learning-rate search (one seed): the tuning runs and Table 5's seed 0.
+                        for warm in (False, True):
+                            runs = [r for r in _by(results, experiment=experiment, scheme=scheme,
+                                                   model=model, setting=setting,
+                                                   shuffle_goals=shuffle)
+                                    if (r["spec"].get("warm_start") is not None) == warm]
+                            if not runs:
+                                continue
+                            paper_cell = (experiment == table5 and setting in TABLE5_SETTINGS
+                                          and shuffle and not warm)  # fmt: skip
+                            _table5_extras(add, runs, label, setting, model, scheme,
+                                           _row_name(shuffle, warm), mode, paper_cell)
+        # The learning-rate search (one seed): the tuning runs and Table 5's seed 0 at the
+        # same length (the paper's 3M steps).
         for model in MODELS:
             runs = _by(results, experiment=TABLE_EXPERIMENTS["tuning"], scheme=scheme, model=model)
-            base = _by(results, experiment=table5, scheme=scheme, model=model,
+            base = _by(results, experiment=table5_3m, scheme=scheme, model=model,
                        setting=TABLE5_SETTINGS[0], shuffle_goals=True, seed=0)  # fmt: skip
             if not runs:
                 continue
             scheme_lr = SCHEME_SETTINGS[scheme]["lr"]
             for r in sorted(runs + base, key=lambda r: r["spec"].get("lr") or scheme_lr):
                 lr = r["spec"].get("lr")
-                label = f"lr {scheme_lr:g} (Table 5)" if lr is None else f"lr {lr:g}"
+                label = f"lr {scheme_lr:g} (Table 5 at 3M)" if lr is None else f"lr {lr:g}"
                 add("tuning", r["spec"]["setting"], model, "success_rate",
                     f"{label}, seed 0", scheme, mode,
                     [r["evaluations"][f"{mode}/none"]["success_rate"]])  # fmt: skip
@@ -365,7 +412,8 @@ def summary(
 def _fmt(value: float, metric: str) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "–"
-    if metric in ("success_rate", "p_action_given_message", "converged", "formed_protocol"):
+    if metric in ("success_rate", "p_action_given_message", "converged", "formed_protocol",
+                  "flattened"):
         return f"{100 * value:.1f}%"
     if metric == "mutual_information_bits":
         return f"{value:.4f}"
@@ -507,17 +555,26 @@ def headline_table(report: dict) -> str:
             f"{len(t6)} converge | – | most seeds agree with the paper on {agree} of {len(t6)} "
             f"({', '.join(schemes)} only) |"
         )
-    long_rows = [
+    beyond = [
         e for e in report.get("extras", [])
-        if e["table"] == "long" and e["metric"] == "success_rate"
-        and e["condition"] in ("goal order shuffled", "goal order fixed")
+        if e["table"] in ("5", "long") and e["metric"] == "success_rate"
+        and e.get("evaluation", default_mode) == default_mode
+        and (e["condition"].startswith("goal order fixed") or CURRICULUM in e["condition"]
+             or "forced" in e["setting"] or e["table"] == "long")
+        and not any(w in e["condition"] for w in ("messages shuffled", "messages zeroed",
+                                                  "sampled actions", "greedy actions"))
     ]  # fmt: skip
-    for e in long_rows:
+    for e in beyond:
+        what = "long run" if e["table"] == "long" else "Table 5 row"
+        seeds = f"{e['n_seeds']} seed{'s' if e['n_seeds'] != 1 else ''}"
+        cell = (f"{_fmt(e['mean'], 'success_rate')} [{_fmt(e['ci_low'], 'success_rate')}, "
+                f"{_fmt(e['ci_high'], 'success_rate')}]")  # fmt: skip
+        cells = [cell, "–"] if e["scheme"] == "episode" else ["–", cell]
         lines.append(
-            f"| beyond: long run ({e['n_seeds']} seed) | {e['setting']} | "
+            f"| beyond: {what} ({seeds}) | {e['setting']} | "
             f"{paper.MODEL_NAMES.get(e['model'], e['model'])} | success_rate | "
-            f"{e['condition']} | {e.get('evaluation', default_mode)} | – | – | "
-            f"{_fmt(e['mean'], 'success_rate')} |"
+            f"{e['condition']} | {e.get('evaluation', default_mode)} | – | {cells[0]} | "
+            f"{cells[1]} |"
         )
     return "\n".join(lines)
 

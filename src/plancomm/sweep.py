@@ -54,7 +54,7 @@ def run_one(
         seed_everything(cfg.seed)
         evaluations["greedy/init"] = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
     start = time.perf_counter()
-    result = train(cfg, progress=progress)
+    result = train(cfg, progress=progress, agent=warm_start_agent(spec, root, cfg))
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     for mode, ablate in conditions:
         greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
@@ -70,6 +70,7 @@ def run_one(
         "run_wall_s": time.perf_counter() - start,
         "env_steps": result.metrics[-1]["env_steps"],
         "evaluations": evaluations,
+        "plateau": run_plateau(result.metrics),
     }
     with atomic_dir(Path(root) / spec.run_id) as tmp:
         save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
@@ -78,6 +79,62 @@ def run_one(
 
 
 # endregion
+
+
+def warm_start_agent(spec: RunSpec, root: Path, cfg):
+    """The agent ``spec``'s run starts from: None (a fresh one) unless it warm-starts, then
+    the weights of the finished run ``spec.warm_start`` under ``root``, checked to be the same
+    model with the same message space (ValueError otherwise; RunFileError if that run's
+    checkpoint is missing or damaged)."""
+    if spec.warm_start is None:
+        return None
+    from .runio import load_run
+
+    agent, source = load_run(Path(root) / spec.warm_start)
+    mine = (cfg.model, cfg.message_range, cfg.message_count)
+    theirs = (source.model, source.message_range, source.message_count)
+    if mine != theirs:
+        raise ValueError(f"warm start {spec.warm_start!r} is a {theirs} run: "
+                         f"{spec.run_id} needs the same model and message space {mine}")
+    return agent.to(cfg.device)
+
+
+def run_plateau(metrics: list[dict]) -> dict:
+    """The plateau check of one run's learning curve (:func:`plancomm.results.plateau`):
+    training success in the tenth of the run ending at 80% and in the last tenth, their
+    change, and whether the run has flattened (|change| < 2 points)."""
+    import pandas as pd
+
+    from .results import plateau
+
+    curve = pd.DataFrame(metrics, columns=list(metrics[0])).assign(run_id="run")
+    row = plateau(curve).iloc[0]
+    def num(x):
+        return None if pd.isna(x) else round(float(x), 6)
+    return {"success_before": num(row["success_before"]), "success_last": num(row["success_last"]),
+            "change": num(row["change"]), "flattened": bool(row["flattened"])}  # fmt: skip
+
+
+def waves(todo: list[RunSpec]) -> list[list[RunSpec]]:
+    """``todo`` in waves that can run in parallel: a run that warm-starts from another run of
+    ``todo`` waits for the wave after its source's (order kept within each wave)."""
+    depth: dict[str, int] = {}
+    pending = {s.run_id for s in todo}
+    by_id = {s.run_id: s for s in todo}
+
+    def level(s: RunSpec) -> int:
+        if s.run_id not in depth:
+            w = s.warm_start
+            depth[s.run_id] = 0 if w is None or w not in pending else level(by_id[w]) + 1
+        return depth[s.run_id]
+
+    out: list[list[RunSpec]] = []
+    for s in todo:
+        k = level(s)
+        while len(out) <= k:
+            out.append([])
+        out[k].append(s)
+    return out
 
 
 def load_result(root: Path, spec: RunSpec) -> dict | None:
@@ -244,16 +301,17 @@ def run_all(
             shutil.rmtree(stale, ignore_errors=True)
     with tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
               disable=not progress) as bar:  # fmt: skip
-        if executor == "ray" and todo:
-            _run_on_ray(todo, budget, root, jobs, device, address, bar)
-        elif jobs == 1:
-            for s in todo:
-                run_one(s, budget, root, device=device)
-                bar.update()
-        elif todo:
-            ctx = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-                for _ in pool.map(_worker, [(s, budget, str(root), device) for s in todo]):
+        for wave in waves(todo):  # a curriculum run after the run it starts from
+            if executor == "ray":
+                _run_on_ray(wave, budget, root, jobs, device, address, bar)
+            elif jobs == 1:
+                for s in wave:
+                    run_one(s, budget, root, device=device)
                     bar.update()
+            else:
+                ctx = multiprocessing.get_context("spawn")
+                with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+                    for _ in pool.map(_worker, [(s, budget, str(root), device) for s in wave]):
+                        bar.update()
     return Sweep([load_result(root, s) for s in specs], moved[DAMAGED_DIR],
                  moved[SUPERSEDED_DIR])  # fmt: skip

@@ -1,0 +1,104 @@
+"""Table 5's run machinery: the curriculum's warm start, the plateau check recorded with each
+run, and the report's reading of both."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+import torch
+
+from plancomm.budgets import get_budget
+from plancomm.experiments import RunSpec, registry, spec
+from plancomm.report import not_converged, summary
+from plancomm.runio import RunFileError
+from plancomm.sweep import run_all, run_one, run_plateau, warm_start_agent
+
+SMOKE = get_budget("smoke")
+
+
+def _curve(before: float, last: float, n: int = 100) -> list[dict]:
+    """A learning curve of ``n`` updates, success ``before`` up to 80% of it, then ``last``."""
+    return [{"env_steps": 1000 * (i + 1), "episodes": 10 * (i + 1),
+             "success_rate": before if i < 0.8 * n else last} for i in range(n)]  # fmt: skip
+
+
+def test_run_plateau_tells_a_flat_curve_from_a_climbing_one():
+    flat = run_plateau(_curve(0.90, 0.91))
+    assert flat["flattened"] and flat["change"] == pytest.approx(0.01, abs=1e-6)
+    climbing = run_plateau(_curve(0.50, 0.80))
+    assert not climbing["flattened"] and climbing["change"] == pytest.approx(0.30, abs=1e-6)
+    # no finished episode in the windows: not flattened, and no number invented
+    empty = run_plateau([{**r, "episodes": 0, "success_rate": float("nan")}
+                         for r in _curve(0, 0)])  # fmt: skip
+    assert not empty["flattened"] and empty["change"] is None
+
+
+def test_a_cell_whose_seeds_have_not_flattened_says_so():
+    runs = [{"plateau": {"flattened": f}} for f in (True, False, True)]
+    assert "2 of 3 seeds flattened" in not_converged(runs)
+    assert not_converged([{"plateau": {"flattened": True}}] * 2) == ""
+    assert not_converged([{}]) == ""  # recorded before the check existed: no claim either way
+
+
+@pytest.fixture(scope="module")
+def curriculum(tmp_path_factory):
+    """A smoke-budget source run on 10 x 10 and the 15 x 15 run that warm-starts from it."""
+    root = tmp_path_factory.mktemp("t5")
+    specs = [s for s in registry(SMOKE, ["table5"]) if s.model == "ldc" and s.scheme == "rolling"
+             and s.shuffle_goals and s.setting in ("10x10 PO vision 2", "15x15 PO vision 2")]
+    warm = next(s for s in specs if s.warm_start is not None)
+    # the dependent run listed first: the sweep must still train its source before it
+    run_all([warm, *[s for s in specs if s.warm_start is None]], SMOKE, root, jobs=2,
+            progress=False)  # fmt: skip
+    return root, warm
+
+
+def test_the_curriculum_run_starts_from_its_sources_weights(curriculum):
+    root, warm = curriculum
+    cfg = warm.config(SMOKE)
+    agent = warm_start_agent(warm, root, cfg)
+    from plancomm.runio import load_run
+
+    source, _ = load_run(root / warm.warm_start)
+    for (name, a), (_, b) in zip(agent.state_dict().items(), source.state_dict().items(),
+                                 strict=True):  # fmt: skip
+        assert torch.equal(a, b), name
+    # and its training moved them (it did not just copy the source); seed 0 keeps its weights
+    trained, _ = load_run(root / warm.run_id)
+    assert any(not torch.equal(a, b) for a, b in zip(trained.state_dict().values(),
+                                                     source.state_dict().values(), strict=True))
+    result = json.loads((root / warm.run_id / "result.json").read_text())
+    assert result["spec"]["warm_start"] == warm.warm_start
+    assert set(result["plateau"]) == {"success_before", "success_last", "change", "flattened"}
+
+
+def test_a_warm_start_of_another_model_or_a_missing_source_is_refused(curriculum, tmp_path):
+    root, warm = curriculum
+    other = dataclasses.replace(warm, model="ic", message_range=8, message_count=8)
+    with pytest.raises(ValueError, match="same model and message space"):
+        warm_start_agent(other, root, other.config(SMOKE))
+    with pytest.raises(RunFileError, match="no such run folder"):
+        run_one(warm, SMOKE, tmp_path)  # its source was never trained there
+    assert not any(tmp_path.iterdir())  # and nothing half-written is left
+
+
+def test_the_report_keeps_the_curriculum_out_of_the_papers_cells(curriculum):
+    root, _ = curriculum
+    results = [json.loads(p.read_text()) for p in root.glob("table5/*/*/result.json")]
+    report = summary(results, "smoke", [0], {})
+    cells = [r for r in report["rows"] if r["table"] == "5"]
+    assert [(r["model"], r["setting"]) for r in cells] == [
+        ("ldc", "10x10 PO vision 2"), ("ldc", "15x15 PO vision 2")]
+    assert all(r["n_seeds"] == 1 for r in cells)  # the warm-started seed is not pooled in
+    curriculum_rows = [e for e in report["extras"] if "warm start" in e["condition"]]
+    assert curriculum_rows and all(e["setting"] == "15x15 PO vision 2" for e in curriculum_rows)
+
+
+def test_a_run_id_names_its_curriculum():
+    source = spec("table5", "ic", "10x10 PO vision 2", "rolling", 3, 100)
+    warm = spec("table5", "ic", "15x15 PO vision 2", "rolling", 3, 100,
+                warm_start=source.run_id)  # fmt: skip
+    assert warm.run_id == "table5/ic_15x15-PO-vision-2_rolling_K8M8_warm-10x10-PO-vision-2/seed3"
+    assert RunSpec(**dataclasses.asdict(warm)) == warm
