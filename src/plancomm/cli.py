@@ -125,6 +125,17 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
                        help="env steps after which --solve gives up (default 12M)")
     bench.add_argument("--solve-interval", type=_positive_int, default=100_000,
                        help="env steps between --solve's greedy evaluations (default 100k)")
+    bench.add_argument(
+        "--ops", action="store_true",
+        help="instead: count the torch operators each model dispatches per acting step and "
+        "per update of the rolling trainer (exact counts, not times)",
+    )  # fmt: skip
+    bench.add_argument("--ops-models", default="nocomm,ldc,ic",
+                       help="comma-separated models for --ops (default nocomm,ldc,ic)")
+    bench.add_argument("--ops-envs", type=_positive_int, default=64,
+                       help="environments stepped together for --ops (default 64)")
+    bench.add_argument("--ops-steps", type=_positive_int, default=20,
+                       help="acting steps --ops counts (default 20)")
 
     demo = sub.add_parser("demo", help="play and print one episode")
     add_dataclass_arguments(demo, GridConfig, board)
@@ -353,12 +364,36 @@ def _reproduce(args: argparse.Namespace) -> None:
 
 
 def _bench(args: argparse.Namespace) -> None:
-    from .bench import SOLVE_TASKS, format_solve, format_table, run_benchmarks, run_solve
+    from .bench import (
+        OPS_MODELS,
+        SOLVE_TASKS,
+        format_ops,
+        format_solve,
+        format_table,
+        run_benchmarks,
+        run_ops,
+        run_solve,
+    )
     from .budgets import get_budget
     from .config import check_device
     from .env.core import GridConfig
 
     check_device(args.device)
+    if args.ops and args.solve:
+        raise ValueError("--ops and --solve are two benchmarks: choose one")
+    if args.ops:
+        models = tuple(m.strip() for m in args.ops_models.split(",") if m.strip())
+        unknown = [m for m in models if m not in OPS_MODELS]
+        if unknown or not models:
+            raise ValueError(f"--ops-models names {unknown or 'no model'}: known are "
+                             f"{', '.join(OPS_MODELS)}")  # fmt: skip
+        env = {f.name: getattr(args, f.name) for f in dataclasses.fields(GridConfig)}
+        result = run_ops(models, num_envs=args.ops_envs, steps=args.ops_steps,
+                         device=args.device, **env)  # fmt: skip
+        print(format_ops(result))
+        if args.json:
+            print(json.dumps(result))
+        return
     if args.solve:
         models = tuple(m.strip() for m in args.solve_models.split(",") if m.strip())
         unknown = [m for m in models if m not in SOLVE_TASKS]
