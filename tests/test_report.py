@@ -24,10 +24,10 @@ from plancomm.report import (
 
 
 def fake(model, setting, scheme, seed, success, shuffled=None, fixed_order=False):
-    """A finished Table 5 run (a long run with ``fixed_order``) with the given success."""
+    """A finished Table 5 run (of the fixed-order row with ``fixed_order``) with the given
+    success."""
     k, m = (8, 8) if model == "ic" else (2, 1)
-    experiment = "long" if fixed_order else "table5"
-    spec = RunSpec(experiment, model, setting, scheme, seed, 1000, k, m, not fixed_order)
+    spec = RunSpec("table5", model, setting, scheme, seed, 1000, k, m, not fixed_order)
     ev = {"success_rate": success, "avg_steps": 20.0 if success else None}
     evaluations = {"sampled/none": ev, "greedy/none": ev}
     if model != "nocomm":
@@ -66,7 +66,7 @@ def test_extras_hold_fixed_order_and_protocols(results):
     fixed = [e for e in extras if e["condition"] == "goal order fixed"
              and e["metric"] == "success_rate"]  # fmt: skip
     assert len(fixed) == 1 and fixed[0]["model"] == "ic" and fixed[0]["mean"] == pytest.approx(0.7)
-    assert fixed[0]["table"] == "long" and fixed[0]["n_seeds"] == 4
+    assert fixed[0]["table"] == "5" and fixed[0]["n_seeds"] == 4
     formed = {(e["model"], e["condition"]): e for e in extras if e["metric"] == "formed_protocol"}
     ic = formed[("ic", "goal order shuffled")]
     assert ic["per_seed"] == [1.0, 1.0, 1.0, 0.0]  # the last seed lost < PROTOCOL_DROP

@@ -160,9 +160,6 @@ def test_table5_registry_covers_the_showdown():
     assert {s.scheme for s in short} == {"episode"} and len(short) == 3 * 2 * 5
     assert all(s.env_steps == paper_budget.train_env_steps_large for s in short)
     assert {s.run_id for s in short}.isdisjoint({s.run_id for s in specs})
-    long = registry(paper_budget, ["long"])
-    assert all(s.env_steps == paper_budget.long_env_steps for s in long)
-    assert {s.run_id for s in long}.isdisjoint({s.run_id for s in specs})
 
 
 def test_waves_put_a_curriculum_run_after_its_source():

@@ -88,7 +88,6 @@ _MODEL = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
 _TIMELIMITS = _committed("timelimits")
 _TABLE5 = _committed("table5")
 _TABLE5_3M = _committed("table5_3M")
-_LONG = _committed("long")
 _TUNING = _committed("tuning")
 
 
@@ -105,8 +104,8 @@ def _learners() -> str:
     """Which committed experiments were trained with which reading of the learner (from each
     run's config.json)."""
     groups: dict[tuple, list[str]] = {}
-    for name in ("baseline", "table3", "table4", "table5", "table5_3M", "table6", "long",
-                 "tuning", "control", "control_long"):  # fmt: skip
+    for name in ("baseline", "table3", "table4", "table5", "table5_3M", "table6", "tuning",
+                 "control", "control_long"):  # fmt: skip
         kinds = {(r["config"].get("bootstrap_truncation"), r["config"].get("lr_schedule"))
                  for r in _committed(name)}  # fmt: skip
         for kind in kinds:
@@ -169,15 +168,7 @@ def _shuffle_effect() -> str:
         steps = _TABLE5[0]["spec"]["env_steps"]
         return (f"measured by Table 5's fixed-order row (10 x 10 vision 2, rolling, {steps:,} "
                 f"steps, chapter 06), greedy success: " + "; ".join(pairs))  # fmt: skip
-    pairs = _fixed_order_pairs(_LONG)
-    if not pairs:
-        return "measured by Table 5's fixed-order row (chapter 06), not in this checkout"
-    steps = _LONG[0]["spec"]["env_steps"]
-    return (
-        f"measured in the long runs (10 x 10 vision 2, rolling, {steps:,} steps, one seed each, "
-        f"trained before the time-limit correction; chapter 06), greedy success: "
-        + "; ".join(pairs)
-    )
+    return "measured by Table 5's fixed-order row (chapter 06), not in this checkout"
 
 
 def _tuning_effect() -> str:
@@ -228,14 +219,15 @@ def _length_effect() -> str:
 
 
 def _mode_effect() -> str:
-    gaps = [(_success([r], "sampled/none") - _success([r], "greedy/none"), r["spec"]["model"])
-            for r in _LONG]  # fmt: skip
+    runs = [r for r in _TABLE5 if r["spec"]["scheme"] == "rolling"
+            and r["spec"]["setting"] in ("10x10 PO vision 2", "15x15 PO vision 2")]  # fmt: skip
+    gaps = [_success([r], "sampled/none") - _success([r], "greedy/none") for r in runs]
     if not gaps:
         return "both modes are evaluated in chapters 03 and 06"
     return (
-        f"both modes are in the chapters and in summary.json; in the long runs (chapter 06) "
-        f"sampled success exceeds greedy success by {100 * min(g for g, _ in gaps):.1f} to "
-        f"{100 * max(g for g, _ in gaps):.1f} points"
+        f"both modes are in the chapters and in summary.json; in Table 5's rolling runs "
+        f"(chapter 06, {len(gaps)} runs) sampled success exceeds greedy success by "
+        f"{100 * min(gaps):.1f} to {100 * max(gaps):.1f} points"
     )
 
 

@@ -35,13 +35,6 @@ TUNING_LRS: dict[str, tuple[float, ...]] = {"episode": (1e-3,)}
 #: Table 5, the scaling showdown: every model on both partially observable large grids.
 TABLE5_MODELS = MODELS
 TABLE5_SETTINGS = ("10x10 PO vision 2", "15x15 PO vision 2")
-#: Beyond Table 5: longer runs (``Budget.long_env_steps``) on the 10 x 10 grid under the
-#: rolling scheme, every model with the paper's goal-order shuffle and no-comm and IC also
-#: without it (agent i could then take goal i by convention).
-LONG_RUNS = (
-    ("nocomm", True), ("ldc", True), ("ic", True), ("nocomm", False), ("ic", False),
-)  # fmt: skip
-LONG_SEEDS = 1
 #: The capacity sweep runs under the rolling scheme only: 20 message spaces x seeds is the
 #: largest sweep of the book, and the episode scheme does not train even the 1-bit model
 #: within the sweep's budget (book chapter 04 shows the measurement behind this choice).
@@ -53,9 +46,8 @@ EVAL_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "zero"), ("greedy", "zero"),
     ("sampled", "one"), ("sampled", "shuffle"), ("sampled", "random"),
 )  # fmt: skip
-#: The shorter list of the paper-length Table 5 runs and the long runs (their evaluations are
-#: 10-15x longer): the plain modes and the shuffle ablation, which asks whether the messages
-#: carry anything about *this* episode.
+#: The shorter list of the paper-length Table 5 runs and the tuning runs: the plain modes and
+#: the shuffle ablation, which asks whether the messages carry anything about *this* episode.
 TABLE5_3M_CONDITIONS = (
     ("sampled", "none"), ("greedy", "none"), ("sampled", "shuffle"), ("greedy", "shuffle"),
 )  # fmt: skip
@@ -219,14 +211,6 @@ def _table6(budget: Budget, seeds: int) -> list[RunSpec]:
     ]  # fmt: skip
 
 
-def _long(budget: Budget, seeds: int) -> list[RunSpec]:
-    return [
-        spec("long", model, TABLE5_SETTINGS[0], "rolling", seed, budget.long_env_steps,
-             shuffle_goals=shuffle)
-        for seed in range(LONG_SEEDS) for model, shuffle in LONG_RUNS
-    ]  # fmt: skip
-
-
 def _tuning(budget: Budget, seeds: int) -> list[RunSpec]:
     steps = budget.train_env_steps(SETTINGS[TABLE5_SETTINGS[0]]["grid_size"])
     return [
@@ -324,8 +308,6 @@ EXPERIMENTS: dict[str, Experiment] = {
                    tables=("table5_3M",), scripted_references=True),
         Experiment("table6", "LDC's message capacity: 20 message spaces", _table6,
                    PLAIN_CONDITIONS, evaluate_untrained=True, tables=("table6",)),
-        Experiment("long", "beyond Table 5: four times the steps, 10 x 10, one seed", _long,
-                   TABLE5_3M_CONDITIONS, tables=("long",)),
         Experiment("tuning", "the paper's lr beside the episode scheme's, on Table 5's grids",
                    _tuning,
                    TABLE5_3M_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),

@@ -292,7 +292,7 @@ def _formed_protocol(runs: list[dict]) -> list[float]:
 
 
 def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_number):
-    """The extras of one Table 5 cell (or one long-run cell): ``order`` names the row (goal
+    """The extras of one Table 5 cell: ``order`` names the row (goal
     order, curriculum). The ablations are read under greedy actions with sampled messages
     where the run was evaluated so (a greedy message is constant), else under ``mode``."""
     plain = [r["evaluations"][f"{mode}/none"] for r in runs]
@@ -329,9 +329,10 @@ def _row_name(shuffle: bool, warm: bool) -> str:
 
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     """Measurements beyond the paper's numbers, in the rows' format with ``paper`` None:
-    Table 5's steps to success and shuffle ablation, the long runs (with the goal-order
-    shuffle on and off), the learning-rate probe, and the fraction of seeds of each talking
-    model that formed a protocol."""
+    every Table 5 row's steps to success, plateau check and message ablations (the paper's
+    cells and the forced, fixed-order and curriculum rows), the paper-length runs, the
+    learning-rate probe, and the fraction of seeds of each talking model that formed a
+    protocol."""
     if mode not in TABLE_MODES:
         raise ValueError(f"mode must be one of {', '.join(TABLE_MODES)}, got {mode!r}")
     rows: list[dict] = []
@@ -340,11 +341,10 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
         rows.append(_row(table, setting, model, metric, condition, scheme, evaluation, None,
                          per_seed))  # fmt: skip
 
-    table5, long = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["long"]
-    table5_3m = TABLE_EXPERIMENTS["table5_3M"]
+    table5, table5_3m = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["table5_3M"]
     settings = tuple(dict.fromkeys(row[0] for row in TABLE5_ROWS))
     for scheme in SCHEMES:
-        for experiment, label in ((table5, "5"), (table5_3m, "5 at 3M"), (long, "long")):
+        for experiment, label in ((table5, "5"), (table5_3m, "5 at 3M")):
             for setting in settings:
                 for model in MODELS:
                     for shuffle in (True, False):
@@ -557,21 +557,20 @@ def headline_table(report: dict) -> str:
         )
     beyond = [
         e for e in report.get("extras", [])
-        if e["table"] in ("5", "long") and e["metric"] == "success_rate"
+        if e["table"] == "5" and e["metric"] == "success_rate"
         and e.get("evaluation", default_mode) == default_mode
         and (e["condition"].startswith("goal order fixed") or CURRICULUM in e["condition"]
-             or "forced" in e["setting"] or e["table"] == "long")
+             or "forced" in e["setting"])
         and not any(w in e["condition"] for w in ("messages shuffled", "messages zeroed",
                                                   "sampled actions", "greedy actions"))
     ]  # fmt: skip
     for e in beyond:
-        what = "long run" if e["table"] == "long" else "Table 5 row"
         seeds = f"{e['n_seeds']} seed{'s' if e['n_seeds'] != 1 else ''}"
         cell = (f"{_fmt(e['mean'], 'success_rate')} [{_fmt(e['ci_low'], 'success_rate')}, "
                 f"{_fmt(e['ci_high'], 'success_rate')}]")  # fmt: skip
         cells = [cell, "–"] if e["scheme"] == "episode" else ["–", cell]
         lines.append(
-            f"| beyond: {what} ({seeds}) | {e['setting']} | "
+            f"| beyond: Table 5 row ({seeds}) | {e['setting']} | "
             f"{paper.MODEL_NAMES.get(e['model'], e['model'])} | success_rate | "
             f"{e['condition']} | {e.get('evaluation', default_mode)} | – | {cells[0]} | "
             f"{cells[1]} |"
