@@ -72,3 +72,20 @@ def test_no_train_writes_the_readme_table_and_an_empty_folder_is_a_summary_of_no
     assert not list((tmp_path / "empty").glob("table4"))  # nothing was trained
     text = readme.read_text()
     assert text.startswith("head\n") and "old" not in text and "| table |" in text
+
+
+def test_an_only_call_keeps_the_other_tables_in_the_folders_summary(tmp_path):
+    out = tmp_path / "results"
+    first = reproduce("smoke", ["table4"], seeds=1, out=out, progress=False)
+    table4 = [r for r in first["rows"] if r["table"] == "4"]
+    assert table4
+    second = reproduce("smoke", ["baseline"], seeds=1, out=out, progress=False)
+    assert [r for r in second["rows"] if r["table"] == "4"] == table4  # not dropped
+    assert second["compute"]["runs"] == len(registry(get_budget("smoke"), ["baseline"], seeds=1))
+    # an outdated run of another table is named, not summarised
+    spec = registry(get_budget("smoke"), ["table4"], seeds=1)[0]
+    config = json.loads((out / spec.run_id / "config.json").read_text())
+    (out / spec.run_id / "config.json").write_text(json.dumps({**config, "gamma": 0.9}))
+    third = reproduce("smoke", ["baseline"], seeds=1, out=out, progress=False)
+    assert [s["run_id"] for s in third["skipped"]] == [spec.run_id]
+    assert all(spec.scheme != r["scheme"] for r in third["rows"] if r["table"] == "4")

@@ -35,7 +35,8 @@ def reproduce(
     """Train every unfinished run of the tables named in ``only`` (default: all), evaluate the
     scripted references when Table 5 is among them, write the summary files into ``out``
     (default ``runs/<budget>``) and, if ``readme`` is given, its headline table; returns the
-    summary. Finished runs are reused, so a killed call resumes where it stopped; damaged ones
+    summary, which covers every finished run of the folder: the tables named and any other
+    already there (the damaged or outdated runs of those named in ``skipped``). Finished runs are reused, so a killed call resumes where it stopped; damaged ones
     are moved aside and redone. The folder is checked writable before any training and locked
     while the sweep writes (a second sweep on it fails, or waits with ``wait``). ``executor``
     ``ray`` runs them as Ray tasks (at ``address``, else on a local Ray of ``jobs`` CPUs);
@@ -62,12 +63,24 @@ def reproduce(
     check_writable(root)
     with folder_lock(root, wait=wait):
         if not train:
-            return _summarise(plan, specs, chosen, root, only, readme, report or print)
+            return _summarise(plan, specs, chosen, root, only, readme, report or print, seeds)
         return _sweep(plan, specs, chosen, root, jobs, progress, only, readme,
-                      {"executor": executor, "address": address, "device": device})
+                      {"executor": executor, "address": address, "device": device}, seeds)
 
 
-def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict) -> dict:
+def _others(plan, chosen, root: Path, seeds: int | None) -> tuple[list[dict], list[dict]]:
+    """The finished runs of the experiments *not* in ``chosen`` under ``root`` (so that an
+    ``--only`` call's summary still covers the whole folder), and those of their runs that are
+    damaged or made with other settings; their missing runs are no one's concern here."""
+    others = [name for name in EXPERIMENTS if name not in chosen]
+    if not others:
+        return [], []
+    found, skipped = finished_runs(registry(plan, others, seeds), plan, root)
+    return found, [s for s in skipped if not s["reason"].startswith("missing")]
+
+
+def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict,
+           seeds: int | None = None) -> dict:  # fmt: skip
     start = time.perf_counter()
     sweep = run_all(specs, plan, root, jobs=jobs, progress=progress, **how)
     prune_checkpoints(root, specs)
@@ -79,8 +92,11 @@ def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict) -
         "damaged_runs_redone": len(sweep.damaged),
         "superseded_runs_redone": len(sweep.superseded),
     }
-    return _write(plan, chosen, root, readme, sweep.results, sorted({s.seed for s in specs}),
-                  compute, start, [], f"--only {','.join(only)}" if only else "")  # fmt: skip
+    others, skipped = _others(plan, chosen, root, seeds)
+    results = sweep.results + others
+    return _write(plan, chosen, root, readme, results,
+                  sorted({r["spec"]["seed"] for r in results}), compute, start, skipped,
+                  f"--only {','.join(only)}" if only else "")  # fmt: skip
 
 
 def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
@@ -106,9 +122,12 @@ def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
     return found, skipped
 
 
-def _summarise(plan, specs, chosen, root, only, readme, say: Callable[[str], None]) -> dict:
+def _summarise(plan, specs, chosen, root, only, readme, say: Callable[[str], None],
+               seeds: int | None = None) -> dict:  # fmt: skip
     start = time.perf_counter()
     found, skipped = finished_runs(specs, plan, root)
+    others, other_skipped = _others(plan, chosen, root, seeds)
+    found, skipped = found + others, skipped + other_skipped
     for s in skipped:
         say(f"left out {s['run_id']}: {s['reason']}")
     compute = {"runs": len(found), "runs_skipped": len(skipped), "trained": False}
@@ -120,7 +139,9 @@ def _summarise(plan, specs, chosen, root, only, readme, say: Callable[[str], Non
 def _write(plan, chosen, root, readme, results, seeds, compute, start, skipped,
            extra_args: str) -> dict:  # fmt: skip
     """The scripted references, the compute and the summary files of ``results``."""
-    needs_references = any(EXPERIMENTS[name].scripted_references for name in chosen)
+    present = set(chosen) | {r["spec"]["experiment"] for r in results}
+    needs_references = any(EXPERIMENTS[name].scripted_references for name in present
+                           if name in EXPERIMENTS)  # fmt: skip
     references = scripted_reference_table(plan) if needs_references else {}
     compute = {
         "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
