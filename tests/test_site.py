@@ -35,6 +35,11 @@ def test_the_site_has_every_chapter_with_its_figures(site):
         page = (site / f"{source.stem}.html").read_text()
         assert f"{source.stem}.html" in index  # the roadmap links it
         assert page.count("<img") >= _figures(notebook), source.stem
+    # formulas are typeset by the site's own MathJax, not one fetched from a CDN
+    assert (site / "_static" / "mathjax" / "tex-mml-chtml.js").is_file()
+    a2c = (site / "02_a2c.html").read_text()
+    assert "_static/mathjax/tex-mml-chtml.js" in a2c and "cdn.jsdelivr.net" not in a2c
+    assert a2c.count("_static/mathjax/") == 1  # the entry script alone: it loads the rest
     episode = (site / "01_environment.html").read_text()
     assert "data:image/gif;base64" in episode  # the episode plays as an embedded GIF ...
     assert "new Animation(" not in episode  # ... not as a JavaScript player
@@ -57,6 +62,8 @@ def test_every_chapter_renders_in_headless_chromium(site, tmp_path):
                                  text=True, timeout=120).stdout  # fmt: skip
             assert chapter_title(notebook).split(".")[0] in dom, source.stem
             assert dom.count("<img") >= _figures(notebook), source.stem
+            if "$" in source.read_text():  # a chapter with formulas: typeset, offline
+                assert "<mjx-container" in dom, source.stem
             shot = tmp_path / f"{source.stem}.png"
             subprocess.run([CHROMIUM, *flags, f"--screenshot={shot}", url], capture_output=True,
                            timeout=120, check=True)  # fmt: skip

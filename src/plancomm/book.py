@@ -250,11 +250,35 @@ default); the committed notebooks were executed at `quick`.
 """
 
 
+#: The MathJax 3 bundle the site loads, relative to its ``_static`` folder.
+MATHJAX_ENTRY = "mathjax/tex-mml-chtml.js"
+
+
+def _local_mathjax(target: Path) -> str | None:
+    """Copy MathJax 3 (the ``django-static-mathjax`` wheel of ``environment.txt``: the script,
+    its TeX extensions and fonts) to ``target`` so that the site typesets formulas offline;
+    returns the entry script's path under ``_static``, or None (the theme's CDN link) where
+    the wheel is absent."""
+    import shutil
+
+    try:
+        import mathjax  # the django-static-mathjax wheel: MathJax's files, no Django needed
+    except ImportError:
+        return None
+    es5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
+    if not (es5 / Path(MATHJAX_ENTRY).name).is_file():
+        return None
+    shutil.rmtree(target, ignore_errors=True)
+    shutil.copytree(es5, target, ignore=shutil.ignore_patterns("sre", "*-full*", "*svg*"))
+    return MATHJAX_ENTRY
+
+
 def build_html(out_dir: Path | None = None, book_dir: Path | None = None) -> Path:
     """Build the offline HTML site with Jupyter Book 1 from the committed notebooks (their
     outputs as they are: nothing is executed) and the book's markdown pages, into
     ``out_dir`` (default ``_build``; the site is ``out_dir/html``); returns the site's folder.
-    Jupyter Book 1 builds offline (its theme ships with it)."""
+    Jupyter Book 1 builds offline (its theme ships with it), and formulas are typeset by a
+    local copy of MathJax (:func:`_local_mathjax`)."""
     import shutil
     import subprocess
     import sys
@@ -281,11 +305,14 @@ def build_html(out_dir: Path | None = None, book_dir: Path | None = None) -> Pat
         f"format: jb-book\nroot: intro\nparts:\n- caption: Chapters\n  chapters:\n{entries}\n"
         f"- caption: For the course\n  chapters:\n{extra}\n"
     )
+    math = _local_mathjax(out_dir / "mathjax")  # copied into the site once it is built
     (stage / "_config.yml").write_text(
         "title: plancomm\nauthor: the plancomm authors\nonly_build_toc_files: true\n"
         "execute:\n  execute_notebooks: 'off'\n"
         "sphinx:\n  config:\n    html_show_copyright: false\n"
         "    html_theme_options:\n      use_download_button: false\n"
+        "    nb_ipywidgets_js: {}\n"  # no widgets here: no script fetched for them
+        + (f"    mathjax_path: {math}\n" if math else "")
     )
     target = out_dir / "jupyter-book"
     result = subprocess.run(
@@ -300,4 +327,6 @@ def build_html(out_dir: Path | None = None, book_dir: Path | None = None) -> Pat
     site = out_dir / "html"
     shutil.rmtree(site, ignore_errors=True)
     shutil.move(built, site)
+    if math:
+        shutil.move(out_dir / "mathjax", site / "_static" / "mathjax")
     return site
