@@ -39,6 +39,10 @@ torch.set_num_threads(1)
         (["book", "--only", "99"], "99"),
         (["book", "--budget", "huge"], "huge"),
         (["demo", "--episodes", "0"], ("--episodes", "0")),
+        (["bench", "--solve", "--solve-cap", "2.5e6x"], ("--solve-cap", "2.5e6x")),
+        (["bench", "--solve", "--solve-cap", "1e-3"], ("--solve-cap", "1e-3")),
+        (["bench", "--solve", "--solve-interval", "2.5"], ("--solve-interval", "2.5")),
+        (["bench", "--ops", "--ops-envs", "nan"], ("--ops-envs", "nan")),
     ],
 )  # fmt: skip
 def test_bad_arguments_are_one_line_and_status_2(argv, needle, capsys, tmp_path):
@@ -173,3 +177,10 @@ def test_each_command_keeps_its_own_environment_defaults():
     train = parser.parse_args(["train", "--model", "ldc", "--out", "x"])
     assert (bench.grid_size, bench.vision_range) == (10, 2)
     assert (train.grid_size, train.vision_range) == (6, None)
+
+
+def test_a_count_may_be_written_in_float_notation():
+    from plancomm.cli import _positive_int
+
+    assert _positive_int("12e6") == 12_000_000 and _positive_int("64") == 64
+    assert _positive_int("1.0") == 1

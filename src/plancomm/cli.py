@@ -33,10 +33,14 @@ def _non_negative_int(text: str) -> int:
 
 
 def _positive_int(text: str) -> int:
-    value = int(float(text)) if text.replace("e", "", 1).isdigit() else int(text)
-    if value < 1:
+    """An int >= 1, written plainly (``12000000``) or in float notation (``12e6``)."""
+    try:
+        number = float(text)
+    except ValueError:
+        number = float("nan")
+    if not (number == number and number.is_integer() and number >= 1):  # NaN fails too
         raise argparse.ArgumentTypeError(f"must be an int >= 1, got {text}")
-    return value
+    return int(text) if text.strip().lstrip("+").isdigit() else int(number)
 
 
 def _positive_float(text: str) -> float:

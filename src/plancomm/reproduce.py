@@ -45,13 +45,10 @@ def reproduce(
     runs that check whole and current, and every other run (missing, damaged, or made with
     other settings) is left out and named in one line to ``report`` (default ``print``)."""
     from .config import check_device
-    from .sweep import EXECUTORS
+    from .sweep import check_executor
 
     plan = get_budget(budget)
-    if executor not in EXECUTORS:
-        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
-    if address is not None and executor != "ray":
-        raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
+    check_executor(executor, address)  # here too: before the lock and any training
     check_device(device)
     chosen = experiments_for(only) if only else list(EXPERIMENTS)
     if seeds is not None and seeds < 1:

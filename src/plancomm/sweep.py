@@ -222,6 +222,15 @@ def _worker(args: tuple[RunSpec, Budget, str, str]) -> dict:
 EXECUTORS = ("jobs", "ray")
 
 
+def check_executor(executor: str, address: str | None = None) -> None:
+    """ValueError unless ``executor`` is one of :data:`EXECUTORS` and an ``address`` comes
+    only with ``ray``."""
+    if executor not in EXECUTORS:
+        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
+    if address is not None and executor != "ray":
+        raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
+
+
 def _run_on_ray(todo: list[RunSpec], budget: Budget, root: Path, jobs: int, device: str,
                 address: str | None, bar) -> None:  # fmt: skip
     """Each run of ``todo`` as a Ray task of one CPU; a local Ray of ``jobs`` CPUs is started
@@ -276,10 +285,7 @@ def run_all(
 
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
-    if executor not in EXECUTORS:
-        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
-    if address is not None and executor != "ray":
-        raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
+    check_executor(executor, address)
     root = Path(root)
     say = report or tqdm.write
     todo, moved = [], {DAMAGED_DIR: [], SUPERSEDED_DIR: []}
