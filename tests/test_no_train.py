@@ -89,3 +89,25 @@ def test_an_only_call_keeps_the_other_tables_in_the_folders_summary(tmp_path):
     third = reproduce("smoke", ["baseline"], seeds=1, out=out, progress=False)
     assert [s["run_id"] for s in third["skipped"]] == [spec.run_id]
     assert all(spec.scheme != r["scheme"] for r in third["rows"] if r["table"] == "4")
+
+
+def test_estimate_measures_the_finished_runs_and_prices_the_rest(tmp_path, capsys):
+    from plancomm.reproduce import estimate
+
+    out = tmp_path / "results"
+    reproduce("smoke", ["table4"], seeds=1, out=out, progress=False)
+    before = _stamps(out)
+    e = estimate("smoke", ["table4", "table5"], seeds=2, out=out, jobs=2)
+    t4, t5 = e["experiments"]["table4"], e["experiments"]["table5"]
+    assert (t4["runs"], t4["finished"], t4["unknown"]) == (4, 2, 0)
+    assert t4["measured_s"] > 0 and t4["estimated_s"] > 0  # seed 1 priced from seed 0
+    # LDC has a price (from table4); no-comm and IC were never run: unknown, not invented
+    n_ldc = sum(s.model == "ldc" for s in registry(get_budget("smoke"), ["table5"], seeds=2))
+    assert t5["finished"] == 0 and t5["unknown"] == t5["runs"] - n_ldc and t5["estimated_s"] > 0
+    total = e["total"]
+    assert total["wall_s_at_jobs"] == (total["measured_s"] + total["estimated_s"]) / 2
+    assert _stamps(out) == before  # read only
+    assert main(["reproduce", "--budget", "smoke", "--only", "table4", "--out", str(out),
+                 "--estimate"]) == 0  # fmt: skip
+    printed = capsys.readouterr().out
+    assert "table4" in printed and "estimate" in printed

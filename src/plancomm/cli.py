@@ -169,7 +169,7 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     repro.add_argument(
         "--only", default=None,
         help="comma-separated tables: table1, ..., table6 (tables 1-2 come from table3's "
-        "runs), baseline, long, tuning (default: all)",
+        "runs), baseline, table5_3M, tuning, timelimits, control, control_long (default: all)",
     )  # fmt: skip
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
@@ -195,6 +195,12 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--no-train", action="store_true",
         help="train nothing: summarise the finished runs in --out; a run missing, damaged or "
         "made with other settings is left out (named in one line), never moved or deleted",
+    )  # fmt: skip
+
+    repro.add_argument(
+        "--estimate", action="store_true",
+        help="train nothing, write nothing: print each experiment's compute, measured for its "
+        "finished runs in --out and estimated for the rest from their cost per step",
     )  # fmt: skip
 
     book = sub.add_parser("book", help="re-execute the book's chapters into their notebooks")
@@ -341,6 +347,9 @@ def _reproduce(args: argparse.Namespace) -> None:
     from .reproduce import reproduce
 
     names = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
+    if args.estimate:
+        _estimate(args, names)
+        return
     readme = None
     if args.update_readme:
         from .paths import repo_root
@@ -365,6 +374,23 @@ def _reproduce(args: argparse.Namespace) -> None:
             f"{r['mean']:7.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}]  "
             f"{r['verdict'] or 'not comparable'} ({r['evaluation']})"
         )
+
+
+def _estimate(args: argparse.Namespace, names: list[str] | None) -> None:
+    from .reproduce import estimate
+
+    e = estimate(args.budget, names, args.seeds, args.out, args.jobs)
+    print(f"{'experiment':<14} {'runs':>5} {'done':>5} {'measured h':>11} {'to go h (est.)':>15}")
+    for name, r in e["experiments"].items():
+        unknown = f"  ({r['unknown']} runs of unknown cost)" if r["unknown"] else ""
+        print(f"{name:<14} {r['runs']:>5} {r['finished']:>5} {r['measured_s'] / 3600:>11.2f} "
+              f"{r['estimated_s'] / 3600:>15.2f}{unknown}")  # fmt: skip
+    t = e["total"]
+    print(f"{'all':<14} {t['runs']:>5} {t['finished']:>5} {t['measured_s'] / 3600:>11.2f} "
+          f"{t['estimated_s'] / 3600:>15.2f}")  # fmt: skip
+    print(f"single-thread hours in all (measured + estimated) / --jobs {e['jobs']}: "
+          f"{t['wall_s_at_jobs'] / 3600:.1f} h of wall-clock; run times were measured with other "
+          "work on the machine, so this is an estimate, not a benchmark")  # fmt: skip
 
 
 def _bench(args: argparse.Namespace) -> None:

@@ -10,8 +10,16 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+import numpy as np
+
 from .budgets import get_budget
-from .experiments import EXPERIMENTS, experiments_for, registry, scripted_reference_table
+from .experiments import (
+    EXPERIMENTS,
+    RunSpec,
+    experiments_for,
+    registry,
+    scripted_reference_table,
+)
 from .report import headline_table, summary, update_readme, write_summary
 from .runio import check_writable, folder_lock
 from .sweep import check_run, prune_checkpoints, run_all
@@ -152,3 +160,51 @@ def _write(plan, chosen, root, readme, results, seeds, compute, start, skipped,
     if readme is not None:
         update_readme(Path(readme), headline_table(report))
     return report
+
+
+def _cost_key(spec) -> tuple:
+    from .experiments import SETTINGS
+
+    return spec.model, SETTINGS[spec.setting]["grid_size"], spec.scheme
+
+
+def estimate(budget: str | None = "quick", only: Sequence[str] | None = None,
+             seeds: int | None = None, out: Path | str | None = None,
+             jobs: int = 1) -> dict:  # fmt: skip
+    """The compute of a sweep: per experiment, the single-thread seconds its finished runs took
+    (measured, ``run_wall_s``) and an estimate for its unfinished ones from the finished runs'
+    cost per environment step of the same model, grid size and scheme (else the same model,
+    else none), with the wall-clock at ``jobs`` processes. Reads only."""
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    plan = get_budget(budget)
+    chosen = experiments_for(only) if only else list(EXPERIMENTS)
+    specs = registry(plan, chosen, seeds)
+    root = Path(out) if out is not None else Path("runs") / plan.name
+    found, _ = finished_runs(registry(plan, None, seeds), plan, root)
+    per_step: dict[tuple, list[float]] = {}
+    for r in found:
+        spec = RunSpec(**r["spec"])
+        seconds = r.get("run_wall_s", r["train_wall_s"])
+        for key in (_cost_key(spec), (spec.model,)):
+            per_step.setdefault(key, []).append(seconds / max(1, r["env_steps"]))
+    done = {r["run_id"]: r.get("run_wall_s", r["train_wall_s"]) for r in found}
+    rows = {}
+    for s in specs:
+        row = rows.setdefault(s.experiment, {"runs": 0, "finished": 0, "measured_s": 0.0,
+                                             "estimated_s": 0.0, "unknown": 0})  # fmt: skip
+        row["runs"] += 1
+        if s.run_id in done:
+            row["finished"] += 1
+            row["measured_s"] += done[s.run_id]
+            continue
+        rates = per_step.get(_cost_key(s)) or per_step.get((s.model,))
+        if rates:
+            row["estimated_s"] += s.env_steps * float(np.median(rates))
+        else:
+            row["unknown"] += 1
+    total = {k: sum(r[k] for r in rows.values()) for k in ("runs", "finished", "unknown")}
+    total["measured_s"] = sum(r["measured_s"] for r in rows.values())
+    total["estimated_s"] = sum(r["estimated_s"] for r in rows.values())
+    total["wall_s_at_jobs"] = (total["measured_s"] + total["estimated_s"]) / jobs
+    return {"budget": plan.name, "jobs": jobs, "experiments": rows, "total": total}
