@@ -1,7 +1,8 @@
 """The three compute budgets of the book, in one table.
 
 ``smoke`` is for CI and nbmake (every notebook in about a minute), ``quick`` the classroom
-default (minutes per notebook, enough to show the paper's effects) and ``paper`` the full
+default (minutes per notebook: the live runs show the machinery, and an effect where minutes
+allow; the findings come from the committed ``paper``-budget runs) and ``paper`` the full
 reproduction. A notebook calls :func:`get_budget`, which reads ``PLANCOMM_BUDGET``.
 """
 
@@ -68,7 +69,8 @@ BUDGETS: dict[str, Budget] = {
     ),
     "quick": Budget(
         name="quick",
-        summary="classroom default: minutes per notebook, shows the paper's effects",
+        summary="classroom default: minutes per notebook; live runs show the machinery, the "
+        "findings come from the committed paper-budget runs",
         eval_episodes=8192,
         animation_steps=40,
         bench_seconds=1.5,
