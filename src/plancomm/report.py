@@ -274,8 +274,11 @@ def not_converged(runs: list[dict]) -> str:
     flags = [f for f in flattened(runs) if f is not None]
     if not flags or all(flags):
         return ""
+    from .results import PLATEAU_SPAN, PLATEAU_TOLERANCE
+
     return (f"not converged: {int(sum(flags))} of {len(flags)} seeds flattened (training "
-            "success changed by 2 points or more over the last 20% of training)")  # fmt: skip
+            f"success changed by {100 * PLATEAU_TOLERANCE:g} points or more over the last "
+            f"{PLATEAU_SPAN:.0%} of training)")  # fmt: skip
 
 
 def _formed_protocol(runs: list[dict]) -> list[float]:
@@ -313,10 +316,12 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
             ablation_mode, [r["evaluations"][f"{ablation_mode}/none"]["success_rate"]
                             for r in runs])  # fmt: skip
     for ablate, words in (("shuffle", "messages shuffled"), ("zero", "messages zeroed")):
-        key = f"{ablation_mode}/{ablate}"
-        if all(key in r["evaluations"] for r in runs):
-            add(label, setting, model, "success_rate", f"{order}, {words}", scheme,
-                ablation_mode, [r["evaluations"][key]["success_rate"] for r in runs])  # fmt: skip
+        for how in dict.fromkeys((ablation_mode, "sampled")):
+            key = f"{how}/{ablate}"
+            if all(key in r["evaluations"] for r in runs):
+                suffix = ", sampled actions" if how == "sampled" and how != ablation_mode else ""
+                add(label, setting, model, "success_rate", f"{order}, {words}{suffix}", scheme,
+                    how, [r["evaluations"][key]["success_rate"] for r in runs])  # fmt: skip
     add(label, setting, model, "formed_protocol", order, scheme, "sampled",
         _formed_protocol(runs))  # fmt: skip
 

@@ -40,6 +40,7 @@ def _spec_columns(result: dict) -> dict:
         "message_range": spec["message_range"],
         "message_count": spec["message_count"],
         "shuffle_goals": spec.get("shuffle_goals", True),
+        "warm_start": spec.get("warm_start"),
         "run_id": result["run_id"],
     }
 
