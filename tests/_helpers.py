@@ -19,10 +19,10 @@ def tiny(**kw) -> Config:
     return Config(**base)
 
 
-def make_runner(ablate="none", num_envs=16, seed=0, **kw) -> Runner:
+def make_runner(ablate="none", num_envs=16, seed=0, training=False, **kw) -> Runner:
     cfg = tiny(num_envs=num_envs, **kw)
     torch.manual_seed(seed)
-    return Runner(make_agent(cfg), cfg, num_envs, seed=seed, ablate=ablate)
+    return Runner(make_agent(cfg), cfg, num_envs, seed=seed, ablate=ablate, training=training)
 
 
 def play(runner: Runner, steps: int, autoreset: bool = False) -> list[Transition]:

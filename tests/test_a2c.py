@@ -237,7 +237,7 @@ def test_collect_rollout_returns_are_the_reward_at_an_episode_end():
 
 def test_collect_rollout_bootstraps_a_time_out_from_the_last_states_value():
     runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling",
-                         bootstrap_truncation=True, gae_lambda=1.0)  # fmt: skip
+                         bootstrap_truncation=True, gae_lambda=1.0, training=True)  # fmt: skip
     runner.reset()
     s = [runner.step(autoreset=True) for _ in range(10)]  # collect_rollout's steps
     trunc = torch.stack([t.truncated for t in s])
@@ -256,7 +256,7 @@ def test_collect_rollout_bootstraps_a_time_out_from_the_last_states_value():
 
 
 def test_truncation_value_is_the_critics_value_of_the_cut_off_state():
-    runner = make_runner(num_envs=6, max_cycles=3, bootstrap_truncation=True)
+    runner = make_runner(num_envs=6, max_cycles=3, bootstrap_truncation=True, training=True)
     runner.reset()
     for _ in range(2):
         runner.step(autoreset=False)
@@ -306,7 +306,7 @@ def test_discounted_returns_bootstrap_a_truncated_episode_by_hand():
 
 
 def test_collect_episodes_bootstraps_only_time_outs():
-    runner = make_runner(num_envs=10, max_cycles=5, bootstrap_truncation=True)
+    runner = make_runner(num_envs=10, max_cycles=5, bootstrap_truncation=True, training=True)
     batch = collect_episodes(runner)
     s = batch.steps
     assert batch.returns.shape == (*s.reward.shape, 2)
@@ -600,3 +600,16 @@ def test_gradient_channels_refuse_the_discrete_channels_terms_and_a_stray_noise(
     with pytest.raises(ValueError, match=r"channel_noise=1\.0 is the noise of DIAL"):
         Config(model="ldc", channel_noise=1.0)
     assert Config(**base, channel="dial", channel_noise=0.0).channel_noise == 0.0
+
+
+def test_an_evaluation_runner_skips_the_time_out_values():
+    """V(s_T) is a training target: an evaluation (or recording) runner does not compute it,
+    and skipping that greedy forward pass changes none of its draws."""
+    kw = {"num_envs": 6, "max_cycles": 3, "bootstrap_truncation": True, "seed": 3}
+    trained, evaluated = make_runner(training=True, **kw), make_runner(**kw)
+    for runner in (trained, evaluated):
+        runner.reset()
+    for _ in range(7):
+        a, b = trained.step(autoreset=True), evaluated.step(autoreset=True)
+        assert b.bootstrap is None and a.bootstrap is not None
+        assert torch.equal(a.actions, b.actions) and torch.equal(a.reward, b.reward)

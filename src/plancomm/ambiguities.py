@@ -231,6 +231,24 @@ def _mode_effect() -> str:
     )
 
 
+def _greedy_messages_effect() -> str:
+    """Greedy against greedy-action evaluation of the talking runs that have both (Table 5
+    and the control): how much picking the argmax message changes success."""
+    parts = []
+    for name, runs in (("Table 5", _TABLE5), ("the 12M control", _committed("control_long"))):
+        both = [r for r in runs if r["spec"]["model"] != "nocomm"
+                and {"greedy/none", "greedy-actions/none"} <= set(r["evaluations"])]
+        if both:
+            gaps = [_success([r], "greedy-actions/none") - _success([r], "greedy/none")
+                    for r in both]  # fmt: skip
+            parts.append(f"in {name}'s {len(both)} talking runs greedy-actions success minus "
+                         f"greedy success is {100 * min(gaps):.1f} to {100 * max(gaps):.1f} "
+                         "points")  # fmt: skip
+    if not parts:
+        return "measured where greedy-actions is evaluated (Table 5, the control): not committed"
+    return "; ".join(parts)
+
+
 AMBIGUITIES: list[Ambiguity] = [
     Ambiguity(
         "observation size",
@@ -404,8 +422,7 @@ AMBIGUITIES: list[Ambiguity] = [
         "input, so a message that is constant in practice leaves an ablation nothing to remove",
         "names.EVAL_MODES",
         "greedy messages in every greedy evaluation",
-        "not measured: the committed tables evaluate `sampled` and `greedy`; `greedy-actions` "
-        "is evaluated by the control experiment (experiments.CONTROL_CONDITIONS)",
+        _greedy_messages_effect(),
         "03",
     ),
     Ambiguity(

@@ -328,7 +328,6 @@ def format_solve(result: dict) -> str:
 # endregion
 
 
-# region: ops
 #: The models :func:`acting_ops` counts (``bench --ops``), in the book's order.
 OPS_MODELS = ("nocomm", "ldc", "ic")
 #: The parts of one update, in the order ``train`` runs them.
@@ -536,4 +535,3 @@ def format_ops(result: dict) -> str:
     return "\n".join(lines)
 
 
-# endregion

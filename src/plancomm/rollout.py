@@ -105,6 +105,9 @@ class Runner:
         # DIAL's and the straight-through channel carry float bits while training (soft ones,
         # or 0/1 with a gradient); evaluation sends discrete symbols
         self.soft_channel = training and cfg.channel in GRADIENT_CHANNELS
+        # a time-out's V(s_T) is a training target only: evaluation and recording skip that
+        # extra forward pass (a greedy one: it draws nothing, so no random stream moves)
+        self.bootstrap = training and cfg.bootstrap_truncation
         self.num_envs = num_envs
         self.device = torch.device(cfg.device)
         self.core = GridCore(cfg.env_config(), num_envs=num_envs, device=self.device, seed=seed)
@@ -156,7 +159,7 @@ class Runner:
         reward, terminated, truncated = self.core.step(actions)
         done = terminated | truncated
         self.stack.push(self.core.observe())  # s_{t+1}: for a finished episode, its last state
-        bootstrap = self._truncation_values(truncated) if self.cfg.bootstrap_truncation else None
+        bootstrap = self._truncation_values(truncated) if self.bootstrap else None
         if autoreset and bool(done.any()):
             self.core.reset_envs(done)
             self.stack.reset(self.core.observe(), done)  # the new episodes' first frames
