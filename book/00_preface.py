@@ -40,6 +40,7 @@ import dataclasses
 import json
 import re
 
+import numpy as np
 import pandas as pd
 import torch
 from IPython.display import Markdown, display
@@ -49,6 +50,9 @@ from plancomm.book import chapters
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
+from plancomm.experiments import CURRICULUM, TABLE5_ROWS, TABLE5_SETTINGS, registry
+from plancomm.names import MODELS
+from plancomm.report import PROTOCOL_DROP
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import RandomPolicy, play_episodes
 
@@ -327,55 +331,207 @@ print(
 #
 # ## What we found
 #
-# The book's answer to the paper, in a paragraph computed from the committed `paper`-budget
-# results under `data/results/paper` (the chapters named in it show where each number comes
-# from) and from the random policy just played.
+# The book's answer to the paper, computed from the committed `paper`-budget results under
+# `data/results/paper` (the chapters named in it show where each number comes from) and from
+# the random policy just played. First our Table 5, every row of it: the paper's cells (trained
+# from scratch, goal order shuffled, the rolling scheme with the corrected learner of Chapter
+# 2), the variant where a message is the only way to learn the goal (forced communication), a
+# curriculum, the goal order fixed, and the paper's literal learner (the episode scheme), all
+# at Table 5's length of the paper budget, greedy success averaged over the committed seeds,
+# with the paper's numbers beside them. A cell with fewer seeds than the budget's says how
+# many it has, and how many of them had not flattened by the end of training (the plateau
+# check recorded with every run, Chapter 6); a cell with none is not trained yet.
 
 # %%
 root = paper_results_dir()
+paper_budget = BUDGETS["paper"]
+T5_COMMAND = ("python -m plancomm reproduce --budget paper --only table5 --jobs 2 "
+              "--out data/results/paper")  # fmt: skip
+committed_t5 = {r["run_id"]: r for r in load_results(root, "table5")}
+
+
+def grid_words(setting: str) -> str:
+    """'10x10 PO vision 2 forced' -> '10 x 10'."""
+    return setting.split(" ")[0].replace("x", " x ")
+
+
+def grid_math(setting: str) -> str:
+    """'10x10 PO vision 2' -> '$10 \\times 10$'."""
+    return "$" + setting.split(" ")[0].replace("x", " \\times ") + "$"
+
+
+def row_name(setting: str, scheme: str, shuffle: bool, source: str | None) -> str:
+    """A Table 5 row (of ``experiments.TABLE5_ROWS``) in words."""
+    if setting.endswith("forced"):
+        what = "forced communication"
+    elif source is not None:
+        what = f"curriculum ({CURRICULUM})"
+    elif not shuffle:
+        what = "goal order fixed"
+    elif scheme == "episode":
+        what = "the paper's learner (episode scheme)"
+    else:
+        what = "the paper's cell"
+    return f"{grid_words(setting)}: {what}"
+
+
+def cell_runs(row: tuple, model: str) -> tuple[list, list[dict]]:
+    """The registry's runs of one Table 5 cell at the paper budget, and those committed."""
+    setting, scheme, shuffle, source, _ = row
+    specs = [s for s in registry(paper_budget, ["table5"])
+             if (s.setting, s.scheme, s.shuffle_goals, s.model) == (setting, scheme, shuffle, model)
+             and (s.warm_start is None) == (source is None)]  # fmt: skip
+    return specs, [committed_t5[s.run_id] for s in specs if s.run_id in committed_t5]
+
+
+def success(runs: list[dict], condition: str = "greedy/none") -> float:
+    """Mean success of ``runs`` under one evaluation condition."""
+    return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
+
+
+def seeds(n: int) -> str:
+    """'1 seed', '2 seeds'."""
+    return f"{n} seed" + ("" if n == 1 else "s")
+
+
+def points(gap: float) -> str:
+    """A difference of two rates in percentage points, signed (no negative zero)."""
+    return f"{round(100 * gap, 1) + 0.0:+.1f} points"
+
+
+def cell_text(specs: list, runs: list[dict], condition: str = "greedy/none") -> str:
+    """A cell's mean success, with its number of seeds when not all are committed and the
+    number of seeds whose learning curve had not flattened (``result["plateau"]``)."""
+    if not runs:
+        return "not trained yet"
+    notes = [] if len(runs) == len(specs) else [f"{len(runs)} of {len(specs)} seeds"]
+    rising = sum(not r.get("plateau", {}).get("flattened", True) for r in runs)
+    if rising:
+        notes.append(f"{rising} not flattened")
+    return f"{success(runs, condition):.1%}" + (f" ({'; '.join(notes)})" if notes else "")
+
+
+t5_paper = paper.table5()
+PAPER_CELL = ("rolling", True, None)  # (scheme, goal order shuffled, warm start) of its cells
+t5_rows = []
+for row in TABLE5_ROWS:
+    if row[0] in TABLE5_SETTINGS and row[1:4] == PAPER_CELL:
+        t5_rows.append({"row": f"{grid_words(row[0])}: reported by the paper", **{
+            paper.MODEL_NAMES[m]: f"{t5_paper[(row[0], m)]:.1%}" for m in MODELS}})  # fmt: skip
+    t5_rows.append({"row": row_name(*row[:4]), **{
+        paper.MODEL_NAMES[m]: cell_text(*cell_runs(row, m)) if m in row[4] else "–"
+        for m in MODELS}})  # fmt: skip
+ours_t5 = pd.DataFrame(t5_rows).set_index("row")
+print(f"Table 5 at {paper_budget.table5_env_steps:,} environment steps per run, "
+      f"{paper_budget.seeds} seeds per cell at the paper budget; greedy success:")
+with pd.option_context("display.max_colwidth", None):
+    display(ours_t5)
+missing = int((ours_t5 == "not trained yet").to_numpy().sum())
+if missing:
+    print(f"{missing} cells are not trained yet: `{T5_COMMAND}` trains them (resumably)")
+
+# %%
 summary_path = root / "summary.json"
-scripted = json.loads(summary_path.read_text())["references"] if summary_path.is_file() else {}
-runs = {name: load_results(root, name) for name in ("table5", "long", "timelimits")}
-if scripted and all(runs.values()):
-    SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
-    t5_ev = evaluations_frame(runs["table5"])
-    t5_cells = (t5_ev[t5_ev["ablate"] == "none"]
-                .groupby(["mode", "model", "setting", "scheme"])["success_rate"].mean())  # fmt: skip
-    sampled_10 = t5_cells["sampled"].xs("10x10 PO vision 2", level="setting")
-    long_ev = evaluations_frame(runs["long"])
-    long_ev = long_ev[long_ev["shuffle_goals"] & (long_ev["mode"] == "greedy")]
-    long_plain = long_ev[long_ev["ablate"] == "none"].set_index("model")["success_rate"]
-    long_heard = long_ev[long_ev["ablate"] == "shuffle"].set_index("model")["success_rate"]
-    tl_ev = evaluations_frame(runs["timelimits"])
+scripted = (json.loads(summary_path.read_text()).get("references", {})
+            if summary_path.is_file() else {})  # fmt: skip
+SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
+GRID10 = TABLE5_SETTINGS[0]
+paper_rows = {row[0]: row for row in TABLE5_ROWS if row[0] in TABLE5_SETTINGS
+              and row[1:4] == PAPER_CELL}  # fmt: skip
+forced_row = next(row for row in TABLE5_ROWS if row[0].endswith("forced"))
+parts = [
+    f"On Table 5's $10 \\times 10$ grid with vision 2, random actions succeed in "
+    f"{random_stats.success_rate:.1%} of episodes, "
+    f"{'more' if random_stats.success_rate > t5[(GRID10, 'nocomm')] else 'no more'} than the "
+    f"paper's trained baseline ({t5[(GRID10, 'nocomm')]:.1%})"
+]
+if GRID10 in scripted:
+    silent_team = scripted[GRID10]["scripted_nocomm"]
+    parts[-1] += (f", and a scripted team that never communicates succeeds in "
+                  f"{silent_team['success_rate']:.1%} of {silent_team['episodes']:,} episodes "
+                  f"(Chapters 1 and 6)")  # fmt: skip
+parts[-1] += "."
+
+# Table 5 at the paper budget's earlier length, with the paper's literal learner
+short = load_results(root, "table5_3M")
+if short:
+    short_ev = evaluations_frame(short)
+    short_cells = (short_ev[short_ev["ablate"] == "none"]
+                   .groupby(["mode", "model", "setting"])["success_rate"].mean())  # fmt: skip
+    parts.append(
+        f"Trained with the paper's literal learner (an update at the end of each episode) for "
+        f"{short[0]['spec']['env_steps']:,} environment steps, every model ends on both grids "
+        f"with sampled success between {short_cells['sampled'].min():.1%} and "
+        f"{short_cells['sampled'].max():.1%} and greedy success of at most "
+        f"{short_cells['greedy'].max():.1%}, where the paper reports up to "
+        f"{max(t5_paper.values()):.1%} (Chapter 6)."
+    )
+else:
+    parts.append("Table 5 at the paper budget's earlier length with the paper's literal "
+                 "learner (the `table5_3M` runs) is not committed in this checkout.")  # fmt: skip
+
+# Table 5 at its own length, the corrected learner, the paper's cells
+measured = []
+for grid, row in paper_rows.items():
+    if any(cell_runs(row, m)[1] for m in MODELS):
+        cells = ", ".join(f"{SHORT[m]} {cell_text(*cell_runs(row, m))} against the paper's "
+                          f"{t5[(grid, m)]:.1%}" for m in MODELS)  # fmt: skip
+    else:
+        cells = "not trained yet for any model"
+    measured.append(f"on {grid_math(grid)} {cells}")
+parts.append(
+    f"With the corrected learner and {paper_budget.table5_env_steps:,} steps, Table 5's length, "
+    f"greedy success is " + "; ".join(measured) + " (Chapter 6)."
+)  # fmt: skip
+
+# Do the talking models use what they hear? The shuffle ablation, and its positive control
+heard, control, found = [], [], []
+for m in ("ldc", "ic"):
+    _, runs = cell_runs(paper_rows[GRID10], m)
+    if runs:
+        gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
+        heard.append(f"{points(gap)} ({SHORT[m]}, {seeds(len(runs))})")
+    _, runs = cell_runs(forced_row, m)
+    if runs:
+        gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
+        control.append(f"{success(runs, 'greedy-actions/none'):.1%} with their messages, "
+                       f"{points(gap)} with another episode's ({SHORT[m]}, "
+                       f"{seeds(len(runs))})")  # fmt: skip
+        formed = [r["evaluations"]["sampled/none"]["success_rate"]
+                  - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
+                  for r in runs]  # the shuffle costs a seed PROTOCOL_DROP of sampled success
+        if 2 * sum(formed) > len(formed):
+            found.append(SHORT[m])
+if heard:
+    parts.append(
+        "On $10 \\times 10$, hearing another episode's messages instead of the teammate's "
+        "changes greedy-action success by " + " and ".join(heard) + " (Chapters 5 and 6).")
+if control:
+    parts.append(
+        "Where a message is the only way to learn the goal (Table 5's forced-communication "
+        "row), the same models reach " + "; ".join(control) + ". There a team that succeeds "
+        "must use this episode's messages, "
+        + (f"and most seeds of {' and '.join(found)} lose" if found else
+           "yet in neither model do most seeds lose")
+        + f" {PROTOCOL_DROP:.0%} of sampled success or more with another episode's.")
+else:
+    parts.append("Table 5's forced-communication row, where a message is the only way to "
+                 "learn the goal, so that a team that succeeds must use its messages, is not "
+                 f"trained yet (`{T5_COMMAND}`).")  # fmt: skip
+
+timelimits = load_results(root, "timelimits")
+if timelimits:
+    tl_ev = evaluations_frame(timelimits)
     tl_ev["learner"] = tl_ev["run_id"].map({
         r["run_id"]: tuple(sorted(dict(map(tuple, r["spec"]["settings"])).items()))
-        for r in runs["timelimits"]})  # fmt: skip
+        for r in timelimits})  # fmt: skip
     tl_sampled = tl_ev[(tl_ev["mode"] == "sampled")].groupby("learner")["success_rate"].mean()
     paper_reading = (("bootstrap_truncation", False), ("lr_schedule", "linear"))
     corrected = (("bootstrap_truncation", True), ("lr_schedule", "constant"))
-    nocomm_10 = scripted["10x10 PO vision 2"]["scripted_nocomm"]
-    display(Markdown(
-        f"On Table 5's $10 \\times 10$ grid with vision 2, random actions succeed in "
-        f"{random_stats.success_rate:.1%} of episodes, more than the paper's trained baseline "
-        f"({t5[('10x10 PO vision 2', 'nocomm')]:.1%}), and a scripted team that never "
-        f"communicates succeeds in {nocomm_10['success_rate']:.1%} of "
-        f"{nocomm_10['episodes']:,} episodes (Chapters 1 and 6). "
-        f"Trained for Table 5's {runs['table5'][0]['spec']['env_steps']:,} environment steps as "
-        f"the committed runs were, every model under both update schemes ends on $10 \\times 10$ "
-        f"with sampled success between {sampled_10.min():.1%} and {sampled_10.max():.1%}, "
-        f"beside the {random_stats.success_rate:.1%} of random actions, and on both grids with "
-        f"greedy success of at most {t5_cells['greedy'].max():.2%}, where the paper reports up "
-        f"to {max(paper.table5().values()):.1%} (Chapter 6). "
-        f"Four times as many steps on $10 \\times 10$ (one seed each) take them to greedy success "
-        + ", ".join(f"{long_plain[m]:.1%} ({SHORT[m]})" for m in plots.MODEL_ORDER)
-        + ", and hearing another episode's messages instead of the teammate's changes that by "
-        + " and ".join(f"{100 * (long_heard[m] - long_plain[m]):+.1f} points ({SHORT[m]})"
-                       for m in plots.MODEL_ORDER if m in long_heard.index)
-        + " (Chapters 5 and 6). "
-        f"Correcting how the learner scores a time-out and decays its learning rate takes the "
-        f"no-communication agent on $10 \\times 10$ from {tl_sampled[paper_reading]:.1%} to "
-        f"{tl_sampled[corrected]:.1%} sampled success in the same "
-        f"{runs['timelimits'][0]['spec']['env_steps']:,} steps (Chapter 2)."
-    ))  # fmt: skip
-else:
-    print(f"the committed results under {root} are incomplete: see Chapter 7")
+    parts.append(
+        f"The correction of the learner, in how it scores a time-out and decays its learning "
+        f"rate, alone takes the no-communication agent on $10 \\times 10$ from "
+        f"{tl_sampled[paper_reading]:.1%} to {tl_sampled[corrected]:.1%} sampled success in "
+        f"{timelimits[0]['spec']['env_steps']:,} steps (Chapter 2)."
+    )  # fmt: skip
+display(Markdown(" ".join(parts)))

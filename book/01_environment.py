@@ -49,6 +49,7 @@ import pandas as pd
 import seaborn as sns
 import torch
 from IPython.display import Markdown, display
+from matplotlib.ticker import FuncFormatter, PercentFormatter
 
 from plancomm import paper, plots
 from plancomm.bench import BATCH_SIZES, bench_batched, bench_pettingzoo
@@ -574,17 +575,20 @@ display(random_table)
 fig = plots.plot_histograms(
     pd.concat(random_lengths, ignore_index=True), "length", "grid", "view", binwidth=5,
     log_y=True, references={f"{x}x{x}": [(T_MAX, f"truncated at {T_MAX}")] for x in GRIDS},
-    xlabel="episode length (steps)",
+    xlabel="episode length (steps)", ylabel="share of episodes (log scale)",
 )  # fmt: skip
+for ax in fig.axes:  # shares as percentages, on the log scale too
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{100 * v:g}%"))
 for ax in fig.axes[:-1]:  # one legend, beside the panels rather than over the bars
     ax.get_legend().remove()
 sns.move_legend(fig.axes[-1], "upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
 
 # %% [markdown]
 # **Figure 5.** Episode lengths of the uniformly random policy, one panel per grid size, full
-# and partial view overlaid (log scale). The spike at the right edge is the episodes truncated
-# at 200 steps without success; everything left of it is an accidental success. The two views
-# give the same distribution up to sampling noise, and the spike grows with the grid.
+# and partial view overlaid, as the share of each setting's episodes on a log scale. The
+# spike at the right edge, at the dashed line, is the episodes truncated at the time limit
+# without success; everything left of it is an accidental success. The two views give the
+# same distribution up to sampling noise, and the spike grows with the grid.
 
 # %%
 for x in GRIDS:
@@ -675,14 +679,17 @@ fig = plots.plot_histograms(
         **{f"{x}x{x}": [(o["optimal steps"].mean(), f"mean {o['optimal steps'].mean():.2f}")]
            for x, o in zip(GRIDS[1:], optimum[1:], strict=True)},
     },
-    discrete=True, xlabel="fewest steps to success", ylabel="fraction of layouts",
+    discrete=True, xlabel="fewest steps to success", ylabel="share of layouts",
 )  # fmt: skip
+for ax in fig.axes:
+    ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 
 # %% [markdown]
 # **Figure 6.** The distribution of the fewest possible steps to success from a random layout,
-# per grid size (the oracle achieves exactly these), with its mean marked; on the $6 \times 6$
-# panel the paper's LDC average steps from Table 3 is marked too. The optimum grows roughly in
-# proportion to the side of the grid.
+# per grid size (the oracle achieves exactly these), as the share of the layouts played above;
+# the dashed line marks its mean, and on the $6 \times 6$ panel a second dashed line marks the
+# paper's LDC average steps to success from Table 3. The optimum grows roughly in proportion
+# to the side of the grid.
 #
 # How close is LDC to optimal? Two facts from the paper's own numbers help. First, the average
 # must be over *successful* episodes: the failed ones run the full 200 steps, and they alone

@@ -59,6 +59,9 @@ import pandas as pd
 import seaborn as sns
 import torch
 from IPython.display import Markdown, display
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.ticker import PercentFormatter
 from tqdm.auto import tqdm
 
 from plancomm import paper, plots, source
@@ -365,23 +368,27 @@ print(inspect.getsource(linear_lr))
 
 # %%
 progress = np.linspace(0.0, 1.0, 401)
+T7_LR0, T7_LRF = paper.HYPERPARAMETERS["lr_initial"], paper.HYPERPARAMETERS["lr_final"]
+TEXT_FLOOR = Config().lr_final  # the text's clip, the lr_final default
 schedules = {
-    "text: lr_0 = 1e-3, clipped at 1e-5 (lr_final default)": Config(lr=1e-3, lr_final=1e-5),
-    "Table 7: lr_0 = 1e-3, final 1e-4": Config(lr=1e-3, lr_final=1e-4),
-    f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at 1e-5": Config(
-        scheme="episode", lr_final=1e-5
+    f"text: lr_0 = {T7_LR0:g}, clipped at {TEXT_FLOOR:g} (lr_final default)": Config(
+        lr=T7_LR0, lr_final=TEXT_FLOOR
     ),
+    f"Table 7: lr_0 = {T7_LR0:g}, final {T7_LRF:g}": Config(lr=T7_LR0, lr_final=T7_LRF),
+    f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at {TEXT_FLOOR:g}":
+        Config(scheme="episode", lr_final=TEXT_FLOOR),
     f"rolling scheme: constant lr_0 = {SCHEME_SETTINGS['rolling']['lr']:g}": Config(
         scheme="rolling"
     ),
-}
+}  # fmt: skip
 lr_frame = pd.concat(
     pd.DataFrame({"progress": progress, "schedule": name,
                   "lr": [learning_rate(c, p * c.total_env_steps) for p in progress]})
     for name, c in schedules.items()
 )  # fmt: skip
-fig = plots.plot_lr_schedules(lr_frame)
+fig = plots.plot_lr_schedules(lr_frame, xlabel="training progress (share of the env-step budget)")
 fig.set_size_inches(11.0, 3.6)  # room for the legend beside the panel, off the lines
+fig.axes[0].xaxis.set_major_formatter(PercentFormatter(1.0))
 sns.move_legend(fig.axes[0], "upper left", bbox_to_anchor=(1.01, 1), frameon=False)
 
 # %% [markdown]
@@ -702,10 +709,11 @@ display(
 # To see what each correction does, and whether either is enough alone, we train the
 # no-communication agent on Table 5's $10 \times 10$ grid with vision 2, the setting where
 # Chapter 6 finds every committed run at the random policy's level, under the rolling scheme,
-# with each correction on and off: four cells (`experiments.TIMELIMIT_CELLS`), 5 seeds each,
-# the paper budget's Table 5 length of training, and 2,000 evaluation episodes per run with
-# sampled and with greedy actions. Everything else is the rolling scheme's. The runs are
-# committed under `data/results/paper/timelimits`, written by
+# with each correction on and off: four cells (`experiments.TIMELIMIT_CELLS`), the paper
+# budget's seeds in each, the paper budget's Table 5 length of training, and the paper
+# budget's evaluation episodes per run with sampled and with greedy actions (the cell below
+# prints all three). Everything else is the rolling scheme's. The runs are committed under
+# `data/results/paper/timelimits`, written by
 #
 # ```bash
 # python -m plancomm reproduce --budget paper --only timelimits --out data/results/paper
@@ -754,7 +762,7 @@ print(
 
 # %% [markdown]
 # The table gives, per cell and evaluation mode, the mean success over seeds (each seed's
-# 2,000 episodes averaged first), its 95% percentile-bootstrap interval over seeds
+# evaluation episodes averaged first), its 95% percentile-bootstrap interval over seeds
 # (`stats.bootstrap_ci`), and every seed's value.
 
 # %%
@@ -816,6 +824,31 @@ else:
 # each update weighted by the episodes it finished), then over the seeds of each cell.
 
 # %%
+LEVEL_STYLES = {  # the reference lines of this chapter's figures, named in their legends
+    "random policy": {"color": "0.3", "ls": ":", "lw": 1.4},
+    "oracle": {"color": "0.3", "ls": "--", "lw": 1.2},
+}
+
+
+def draw_levels(fig, levels: dict, extra: tuple = ((), ())) -> None:
+    """Horizontal lines at ``levels[panel title]`` (a list of ``(y, name)``, the names keys of
+    ``LEVEL_STYLES``) on each panel of ``fig``, named in the legend beside the last panel
+    together with the ``extra`` (handles, labels), rather than written over the data."""
+    drawn = set()
+    for ax in fig.axes:
+        for level, name in levels.get(ax.get_title(), []):
+            ax.axhline(level, zorder=1, **LEVEL_STYLES[name])
+            drawn.add(name)
+    names = [name for name in LEVEL_STYLES if name in drawn]
+    ax = fig.axes[-1]
+    legend = ax.get_legend()
+    ax.legend([*legend.legend_handles, *(Line2D([], [], **LEVEL_STYLES[n]) for n in names),
+               *extra[0]],
+              [*(t.get_text() for t in legend.get_texts()), *names, *extra[1]],
+              title=legend.get_title().get_text(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
+              frameon=False)  # fmt: skip
+
+
 if tl_runs:
     tl_curves = curves_frame(tl_root, tl_runs)
     tl_curves["cell"] = tl_curves["run_id"].map({r["run_id"]: tl_cell(r) for r in tl_runs})
@@ -825,19 +858,20 @@ if tl_runs:
     tl_binned["panel"] = f"no-comm, {TL_SETTING}, rolling scheme"
     fig = plots.plot_learning_curves(
         tl_binned, col="panel", hue="cell", panel_inches=7.0,
-        references={tl_binned["panel"].iloc[0]: [(tl_random, "random policy")]},
         xlabel="environment steps", ylabel="training success rate (sampled actions)",
     )  # fmt: skip
+    draw_levels(fig, {tl_binned["panel"].iloc[0]: [(tl_random, "random policy")]})
     fig.suptitle("Time-outs bootstrapped or not, learning rate decayed or constant",
                  fontsize="medium")  # fmt: skip
 else:
     print("no committed time-limit runs: Figure 2 is skipped")
 
 # %% [markdown]
-# **Figure 2.** Training success rate against environment steps of the no-communication agent on
-# the $10 \times 10$ grid with vision 2, rolling scheme, in the four cells of the study: the
-# mean over the 5 seeds of each cell with a 95% bootstrap band over seeds. The dashed line is
-# the random policy.
+# **Figure 2.** Training success rate (sampled actions) against environment steps of the
+# no-communication agent on the $10 \times 10$ grid with vision 2, rolling scheme, in the four
+# cells of the study: the mean over each cell's seeds (counted in the table above) with a 95%
+# bootstrap band over seeds, up to the end of the runs' training, Table 5's length at the paper
+# budget. The dotted line is the random policy's success on the same grid.
 #
 # When does training take off? For each run, the first bin in which its training success
 # passed 50%, and the learning rate the paper's schedule would have left at that step in a run
@@ -1048,6 +1082,10 @@ yardsticks = pd.DataFrame(yardsticks).set_index(["setting", "policy"])
 display(yardsticks)
 random_rate = {s: yardsticks.loc[(s, "random"), "success rate"] for s in SETTINGS_HERE}
 oracle_rate = {s: yardsticks.loc[(s, "oracle"), "success rate"] for s in SETTINGS_HERE}
+t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
+t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
+PAPER_LDC = {"6x6 FO": t3[("success_rate", "messages")],  # the paper reports LDC only here
+             "6x6 PO vision 3": t4[("success_rate", "messages")]}  # fmt: skip
 
 # %% [markdown]
 # ### Learning curves
@@ -1062,15 +1100,16 @@ oracle_rate = {s: yardsticks.loc[(s, "oracle"), "success rate"] for s in SETTING
 BINS = 25
 live_binned = binned_curves(live_curves, bins=BINS, by=("setting", "scheme"))
 refs = {s: [(random_rate[s], "random policy"), (oracle_rate[s], "oracle")] for s in SETTINGS_HERE}
-fig = plots.plot_learning_curves(live_binned, references=refs)
+fig = plots.plot_learning_curves(live_binned)
+draw_levels(fig, refs)
 
 # %% [markdown]
 # **Figure 3.** Training success rate of the no-communication baseline against environment
 # steps, on the fully observable $6 \times 6$ grid (left) and with `vision_range=3` (right),
 # under the paper's `episode` scheme and the `rolling` scheme: the mean over this run's seeds,
 # with a 95% bootstrap band over seeds (none with a single seed), at this run's budget. The
-# dashed lines are the random policy and the oracle. The success rate is measured on the
-# episodes the agents played while learning, with sampled actions.
+# dotted line is the random policy, the dashed line the oracle. The success rate is measured
+# on the episodes the agents played while learning, with sampled actions.
 #
 # Why weight by episodes? All environments of the rolling scheme start together, so during the
 # first 200 steps the only episodes that can end are successes (a failure needs 200 steps). An
@@ -1153,17 +1192,36 @@ display(live_means)
 
 # %%
 pooled_random = float(np.mean(list(random_rate.values())))
+pooled_oracle = float(np.mean(list(oracle_rate.values())))
+PAPER_STYLE = {"color": "black", "ls": "-", "lw": 2.0}
+
+
+def mark_levels(fig) -> None:
+    """The random policy's and the oracle's levels across both panels of a per-setting figure
+    and, over each setting, a short line at the paper's LDC success there (Tables 3 and 4),
+    all named in the legend beside the last panel."""
+    for ax in fig.axes:
+        for i, tick in enumerate(ax.get_xticklabels()):
+            if tick.get_text() in PAPER_LDC:
+                ax.hlines(PAPER_LDC[tick.get_text()], i - 0.42, i + 0.42, zorder=4, **PAPER_STYLE)
+    both = [(pooled_random, "random policy"), (pooled_oracle, "oracle")]
+    draw_levels(fig, {ax.get_title(): both for ax in fig.axes},
+                ([Line2D([], [], **PAPER_STYLE)], ["the paper's LDC,\nwith messages"]))  # fmt: skip
+
+
 fig = plots.plot_seed_results(
-    live_evals, col="mode", references={m: [(pooled_random, "random policy")]
-                                        for m in ("sampled", "greedy")},
-    xlabel="setting (6x6 grid)", ylabel="evaluation success rate",
-)  # fmt: skip
+    live_evals, col="mode", xlabel="setting (6x6 grid)", ylabel="evaluation success rate"
+)
+mark_levels(fig)
 
 # %% [markdown]
-# **Figure 4.** Final evaluation of the baseline at this run's budget: one dot per seed, and
-# the mean over seeds with its 95% bootstrap interval (diamonds), with sampled actions (left)
-# and greedy actions (right), per setting and update scheme. The dashed line is the random
-# policy (the same in both settings, since it never reads its observations).
+# **Figure 4.** Final evaluation of the no-communication baseline at this run's budget: one
+# dot per seed, and the mean over seeds with its 95% bootstrap interval (diamonds), with
+# sampled actions (left) and greedy actions (right), per setting and update scheme. The
+# dotted line is the random policy (the same in both settings, since it never reads its
+# observations), the dashed line the oracle; the short black line over each setting is the
+# paper's LDC success with messages there (Tables 3 and 4), a team that talks, for
+# orientation.
 
 # %%
 for setting in SETTINGS_HERE:
@@ -1172,8 +1230,6 @@ for setting in SETTINGS_HERE:
                  for scheme in SCHEME_SETTINGS]  # fmt: skip
         print(f"{setting}, {mode}: " + ", ".join(parts)
               + f"; random {random_rate[setting]:.1%}, oracle {oracle_rate[setting]:.0%}")  # fmt: skip
-t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
-t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
 print(
     f"for orientation, the paper's LDC (Tables 3-4): {t3[('success_rate', 'messages')]:.1%} on "
     f"6x6 FO, {t4[('success_rate', 'messages')]:.1%} on 6x6 PO vision 3"
@@ -1243,18 +1299,28 @@ if paper_runs:
 if paper_runs:
     paper_curves = curves_frame(paper_root, paper_runs)
     paper_binned = binned_curves(paper_curves, bins=40, by=("setting", "scheme"))
-    fig = plots.plot_learning_curves(
-        paper_binned, references={s: refs[s] for s in pd.unique(paper_binned["setting"])}
-    )
+    fig = plots.plot_learning_curves(paper_binned)
+    live_end, extra = budget.train_env_steps(6), ((), ())
+    if live_end < paper_budget.train_env_steps(6):  # where this run's budget stops
+        end_style = {"color": "0.1", "ls": "-.", "lw": 1.2}
+        for ax in fig.axes:
+            ax.axvspan(0.9 * live_end, live_end, color="0.85", zorder=0)
+            ax.axvline(live_end, zorder=1, **end_style)
+        extra = ([Line2D([], [], **end_style), Patch(color="0.85")],
+                 [f"end of the {budget.name} runs", "their last tenth (Section 7)"])  # fmt: skip
+    draw_levels(fig, refs, extra)
 else:
     print("no committed paper-budget runs: Figure 5 is skipped")
 
 # %% [markdown]
 # **Figure 5.** As Figure 3, for the committed paper-budget runs (when present): training
 # success rate against environment steps, mean over the seeds present with a 95% bootstrap
-# band over seeds, per setting and update scheme; dashed lines the random policy and the oracle.
-# Both schemes' runs were trained with the paper's reading of time-outs and of the schedule
-# (the rolling curves are the rolling scheme before the correction).
+# band over seeds, per setting and update scheme; the random policy dotted, the oracle dashed.
+# At a budget shorter than the paper's, the dash-dotted vertical line marks where this run's
+# training (Figure 3) ends, and the grey stretch before it is the last tenth of it, over which
+# Section 7 compares the two budgets. Both schemes' runs were trained with the paper's reading
+# of time-outs and of the schedule (the rolling curves are the rolling scheme before the
+# correction).
 
 # %%
 if paper_runs:
@@ -1263,17 +1329,17 @@ if paper_runs:
     paper_means = mean_table(paper_evals)
     display(paper_means)
     fig = plots.plot_seed_results(
-        paper_evals, col="mode", references={m: [(pooled_random, "random policy")]
-                                             for m in ("sampled", "greedy")},
-        xlabel="setting (6x6 grid)", ylabel="evaluation success rate",
-    )  # fmt: skip
+        paper_evals, col="mode", xlabel="setting (6x6 grid)", ylabel="evaluation success rate"
+    )
+    mark_levels(fig)
 else:
     paper_evals = paper_means = None
     print("no committed paper-budget runs: the tables and Figure 6 are skipped")
 
 # %% [markdown]
 # **Figure 6.** As Figure 4, for the committed paper-budget runs (when present): one dot per
-# seed and the mean with its 95% bootstrap interval, sampled (left) and greedy (right).
+# seed and the mean with its 95% bootstrap interval, sampled (left) and greedy (right); the
+# random policy dotted, the oracle dashed, the paper's LDC with messages in short black lines.
 #
 # How long did the runs take? `result.json` records each run's training wall-clock time
 # (`train_wall_s`, evaluation excluded). The committed runs were produced two at a time on a

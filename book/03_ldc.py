@@ -52,6 +52,8 @@ import numpy as np
 import pandas as pd
 import torch
 from IPython.display import Markdown, display
+from matplotlib.lines import Line2D
+from matplotlib.ticker import PercentFormatter
 
 from plancomm import experiments, paper, plots, source
 from plancomm.a2c import a2c_loss, a2c_terms, collect_rollout, train
@@ -358,19 +360,42 @@ curves = pd.concat(
 )  # fmt: skip
 binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
 t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
+t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
 random_rate = play_episodes(RandomPolicy(0), GridConfig(**experiments.SETTINGS["6x6 FO"]),
                             budget.eval_episodes, seed=300).success_rate  # fmt: skip
+
+
+def add_to_legend(ax, handles: list, labels: list[str]) -> None:
+    """Append entries to the legend beside ``ax`` (kept in its place and with its title)."""
+    legend = ax.get_legend()
+    ax.legend([*legend.legend_handles, *handles],
+              [*(t.get_text() for t in legend.get_texts()), *labels],
+              title=legend.get_title().get_text(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
+              frameon=False)  # fmt: skip
+
+
+LEVEL_STYLES = {  # reference lines, named in the legend rather than over the curves
+    "the paper's LDC (Table 3)": {"color": "black", "ls": "--", "lw": 1.3},
+    "random policy": {"color": "0.3", "ls": ":", "lw": 1.4},
+}
+LIVE_PANEL = "6x6 FO, rolling scheme"
 fig = plots.plot_learning_curves(
-    binned, references={"6x6 FO": [(t3[("success_rate", "messages")], "paper, Table 3"),
-                                   (random_rate, "random policy")]},
-)  # fmt: skip
+    binned.assign(model=paper.MODEL_NAMES["ldc"], panel=LIVE_PANEL), col="panel", hue="model",
+    panel_inches=5.5,
+)
+for y, name in ((t3[("success_rate", "messages")], "the paper's LDC (Table 3)"),
+                (random_rate, "random policy")):  # fmt: skip
+    fig.axes[0].axhline(y, zorder=1, **LEVEL_STYLES[name])
+add_to_legend(fig.axes[0], [Line2D([], [], **st) for st in LEVEL_STYLES.values()],
+              list(LEVEL_STYLES))  # fmt: skip
 print(f"random policy on 6x6 FO: {random_rate:.1%} success over {budget.eval_episodes:,} episodes")
 
 # %% [markdown]
 # **Figure 2.** Training success rate of LDC on the fully observable $6 \times 6$ grid under the
 # rolling scheme, against environment steps: the mean over this run's seeds with a 95% bootstrap
-# band over seeds (none with a single seed), at this run's budget. The dashed lines are the
-# paper's Table 3 success rate with messages and the uniformly random policy. The training
+# band over seeds (none with a single seed), at this run's budget, in LDC's colour of the whole
+# book. The dashed line is the paper's Table 3 success rate with messages (an evaluation
+# number, for orientation), the dotted line the uniformly random policy. The training
 # success rate is measured on the episodes played while learning, with sampled actions and
 # messages (`results.binned_curves` weights each update by the episodes it finished).
 
@@ -506,16 +531,21 @@ if not evals.empty:
     pair_data = evals[evals["ablate"].isin(["none", "zero"])].assign(
         condition=lambda d: d["ablate"].map({"none": "messages", "zero": "ablated (0)"})
     )
-    paper_refs = {}
-    for exp, numbers in (("table3", paper.TABLE_3), ("table4", paper.TABLE_4)):
-        value = next(n.value for n in numbers if n.metric == "success_rate"
-                     and n.condition == "messages")  # fmt: skip
-        for scheme in ("episode", "rolling"):
-            paper_refs[f"{PANEL[exp]}, {scheme}"] = [(value, "paper, with messages")]
+    PAPER_PAIR = {PANEL["table3"]: t3, PANEL["table4"]: t4}  # the paper's two conditions
+    PAPER_STYLE = {"color": "0.45", "ls": "--", "lw": 1.6, "marker": "s", "ms": 6}
     fig = plots.plot_paired_seeds(
         pair_data, "condition", row="mode", col="panel", order=["messages", "ablated (0)"],
-        references=paper_refs, xlabel="evaluation condition", ylabel="evaluation success rate",
+        xlabel="evaluation condition", ylabel="evaluation success rate",
     )  # fmt: skip
+    for ax in fig.axes:  # the paper's number in each condition, joined like a seed
+        table = next(name for name in PAPER_PAIR if name in ax.get_title())
+        ax.plot([0, 1], [PAPER_PAIR[table][("success_rate", c)] for c in ("messages",
+                "ablated (0)")], zorder=2, **PAPER_STYLE)  # fmt: skip
+    legend = fig.legends[0]
+    handles = [*legend.legend_handles, Line2D([], [], **PAPER_STYLE)]
+    labels = [*(t.get_text() for t in legend.get_texts()), "the paper (Tables 3 and 4)"]
+    legend.remove()
+    fig.legend(handles, labels, loc="outside right center", frameon=False)
 else:
     print("no runs: Figure 3 is skipped")
 
@@ -524,8 +554,9 @@ else:
 # paper budget, per seed: each coloured line is one trained agent evaluated with its messages
 # and with every received message set to 0; black diamonds are the mean over seeds. Columns:
 # table and update scheme; rows: the evaluation mode (sampled or greedy, named in each panel's
-# title). The dashed line is the paper's success rate with messages. (Panels appear as their
-# runs are committed.)
+# title). The grey dashed line with squares is the paper's pair of numbers, its success with
+# messages and with every message set to 0 (the paper does not say how it evaluated). (Panels
+# appear as their runs are committed.)
 
 # %%
 gap_rows = []
@@ -656,17 +687,29 @@ else:
 # %%
 if not sampled.empty:
     fig = plots.plot_paired_seeds(
-        sampled, "ablate", col="panel", order=ABL_ORDER, references=nocomm_ref,
-        xlabel="what the receiver hears", ylabel="sampled success rate", panel_inches=3.6,
+        sampled.assign(table=sampled["experiment"].map(PANEL)), "ablate", row="table",
+        col="scheme", order=ABL_ORDER, xlabel="what the receiver hears",
+        ylabel="sampled success rate", panel_inches=4.0,
     )  # fmt: skip
+    BASE_STYLE = {"color": "0.35", "ls": "--", "lw": 1.3}
+    for ax in fig.axes:  # titles "Table 3 | episode", the panels "Table 3, episode"
+        for level, _ in nocomm_ref.get(ax.get_title().replace(" | ", ", "), []):
+            ax.axhline(level, zorder=1, **BASE_STYLE)
+        ax.tick_params(axis="x", labelrotation=25)  # "shuffle" and "random" apart
+    legend = fig.legends[0]
+    handles = [*legend.legend_handles, Line2D([], [], **BASE_STYLE)]
+    labels = [*(t.get_text() for t in legend.get_texts()), "no-comm baseline (mean)"]
+    legend.remove()
+    fig.legend(handles, labels, loc="outside right center", frameon=False)
 else:
     print("no runs: Figure 4 is skipped")
 
 # %% [markdown]
 # **Figure 4.** Sampled evaluation success of each committed LDC agent (one line per seed)
-# with its real messages (`none`) and with the four ablations, per table and update scheme;
-# black diamonds are the mean over seeds. The dashed line is the mean of the no-communication
-# baseline trained on the same setting with the same scheme, budget and seeds.
+# with its real messages (`none`) and with the four ablations, per table (rows) and update
+# scheme (columns); black diamonds are the mean over seeds. The dashed line is the mean
+# sampled success of the no-communication baseline trained on the same setting with the same
+# scheme, budget and seeds.
 
 # %%
 if abl_rows:
@@ -820,32 +863,54 @@ if runs["table3"]:
         "table", order=list(paper.ACTIONS_IN_PAPER_ORDER), xlabel="receiver's action",
         ylabel="P(action | heard 1) - P(action | heard 0)",
     )  # fmt: skip
+    for ax in fig.axes:  # differences of probabilities, in percentage points
+        ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 else:
     print("no Table 3 runs yet: Figure 5 is skipped")
 
 # %% [markdown]
 # **Figure 5.** Tables 1 (the paper's agent 1, our agent 0, as receiver) and 2 (agent 2, our
 # agent 1), as differences between the two rows: how much more likely each action is after
-# hearing 1 than after hearing 0. Grey bars: the paper; dots: our committed runs, one per seed,
-# coloured by update scheme. A seed whose dots mirror the paper's bars around zero uses the
-# other labelling; dots near zero everywhere mean the receiver ignores the bit.
+# hearing 1 than after hearing 0, in percentage points. Grey bars: the paper; dots: our
+# committed runs (sampled evaluation), one per seed, coloured by update scheme. A seed whose
+# dots mirror the paper's bars around zero uses the other labelling; dots near zero everywhere
+# mean the receiver ignores the bit.
 
 # %%
+PAPER_MI_STYLE = {"color": "black", "ls": "--", "lw": 1.6}
+BIAS_STYLE = {"color": "0.45", "ls": ":", "lw": 1.6}
+
+
+def mark_per_category(fig, levels: dict, style: dict, label: str) -> None:
+    """A short horizontal line at ``levels[category]`` over each x category of ``fig``'s panels
+    that has one, named ``label`` in the legend beside the last panel."""
+    for ax in fig.axes:
+        for i, tick in enumerate(ax.get_xticklabels()):
+            if tick.get_text() in levels:
+                ax.hlines(levels[tick.get_text()], i - 0.42, i + 0.42, zorder=4, **style)
+    add_to_legend(fig.axes[-1], [Line2D([], [], **style)], [label])
+
+
 if not dependence.empty:
     fig = plots.plot_seed_results(
         dependence, x="table", y="MI bits", hue="scheme",
-        references={None: [(v, f"paper, {k} (equal-frequency assumption)")
-                           for k, v in paper_mi.items()]},
         xlabel="receiver", ylabel="I(message heard; action) in bits", percent=False,
+        panel_inches=5.0,
     )  # fmt: skip
+    mark_per_category(fig, paper_mi, PAPER_MI_STYLE,
+                      "the paper's table, if both\nmessages were equally frequent")  # fmt: skip
+    bias_floor = 3 * dependence.groupby("table")["plug-in bias bits"].median()
+    mark_per_category(fig, bias_floor.to_dict(), BIAS_STYLE, "3 x plug-in bias (median run)")
 else:
     print("no Table 3 runs yet: Figure 6 is skipped")
 
 # %% [markdown]
 # **Figure 6.** The mutual information between the message an agent hears and the action it
-# takes, per committed Table 3 run (dots) and its mean with a 95% bootstrap interval over seeds
-# (diamonds), per receiver and update scheme. Dashed lines: the mutual information implied by
-# the paper's Tables 1 and 2 if both messages were heard equally often.
+# takes, per committed Table 3 run (dots; sampled evaluation) and its mean with a 95%
+# bootstrap interval over seeds (diamonds), per receiver and update scheme. Dashed line over
+# each receiver: the mutual information implied by the paper's table for it if both messages
+# were heard equally often; dotted: three times the plug-in bias of the median run, below
+# which a value is indistinguishable from no dependence at all.
 
 # %%
 if not dependence.empty:
@@ -983,14 +1048,24 @@ fig = plots.plot_seed_results(
     xlabel="what the sent message is compared with", ylabel="mutual information (bits)",
     percent=False, panel_inches=9.0,
 )  # fmt: skip
+fig.axes[0].get_legend().set_title("table, scheme")
+mark_per_category(fig, (3 * plot_info.groupby("target")["plug-in bias bits"].median()).to_dict(),
+                  BIAS_STYLE, "3 x plug-in bias (median sender)")  # fmt: skip
+slot_bits = calib["announces its goal slot"].xs("goal slot", level="target")
+add_to_legend(fig.axes[0], [Line2D([], [], ls="none")],  # the calibration, far off the scale
+              [f"scripted announcer, goal slot:\n{slot_bits.min():.2f}-{slot_bits.max():.2f} "
+               f"bits (off the scale)"])  # fmt: skip
 fig.axes[0].tick_params(axis="x", labelrotation=30)
 
 # %% [markdown]
 # **Figure 7.** How much the message an agent sends tells about its eventual goal (in its own
 # view, by the state's numbering, and seen from its teammate), about its own actions and about
-# its teammate's next action: one dot per sender and trained run, and the mean with a 95%
-# bootstrap interval, per table and update scheme. One bit is the most a binary message can
-# carry; a message that named the sender's goal would score about 1 on "goal slot".
+# its teammate's next action: one dot per sender and trained run (sampled episodes), and the
+# mean with a 95% bootstrap interval, per table and update scheme. The dotted line over each
+# target is three times the plug-in bias of the median sender, the level below which a value
+# cannot be told from zero. One bit is the most a binary message can carry; the scripted
+# announcer, whose message names its goal slot, scores about 1 bit on "goal slot" (its value
+# is given in the legend; it lies far off the scale).
 
 # %%
 GOAL_TARGETS = ["goal slot", "goal side from teammate (horizontal)",
@@ -1074,7 +1149,6 @@ display(Markdown(
 # ## What we found
 
 # %%
-t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
 if ldc_runs and gap_rows and abl_rows and cmp_rows and not dependence.empty:
     plain_evals = evals[evals["ablate"] == "none"]
     ldc_mean = plain_evals.groupby(["experiment", "mode"])["success_rate"].mean()

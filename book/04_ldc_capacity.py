@@ -59,6 +59,8 @@ import pandas as pd
 import seaborn as sns
 import torch
 from IPython.display import Markdown, display
+from matplotlib.lines import Line2D
+from matplotlib.ticker import PercentFormatter
 
 import plancomm.a2c as a2c_module
 from plancomm import paper, plots
@@ -372,6 +374,31 @@ def after_first_bin(binned: pd.DataFrame) -> pd.DataFrame:
     return binned[binned["env_steps"] > binned["env_steps"].min()]
 
 
+LEVEL_STYLES = {  # the reference lines of this chapter's figures, named in their legends
+    "uniformly random policy": {"color": "0.3", "ls": ":", "lw": 1.4},
+    "the paper's 1% criterion": {"color": "tab:red", "ls": "--", "lw": 1.2},
+    "mean greedy success before training": {"color": "0.3", "ls": "-.", "lw": 1.2},
+}
+
+
+def level_handles(levels: dict) -> list[Line2D]:
+    """Legend entries, nothing drawn, for the reference lines ``levels`` (name -> y)."""
+    return [Line2D([], [], label=name, **LEVEL_STYLES[name]) for name in levels]
+
+
+def draw_levels(ax, levels: dict, legend: bool = True) -> None:
+    """Horizontal lines at ``levels`` (name -> y) on ``ax`` and, with ``legend``, their names
+    appended to the legend beside it (rather than written over the data)."""
+    for name, y in levels.items():
+        ax.axhline(y, zorder=1, **LEVEL_STYLES[name])
+    if legend:
+        old = ax.get_legend()
+        ax.legend([*old.legend_handles, *level_handles(levels)],
+                  [*(t.get_text() for t in old.get_texts()), *levels],
+                  title=old.get_title().get_text(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
+                  frameon=False)  # fmt: skip
+
+
 rolling_cfg = RunSpec("table6", "ldc", "6x6 FO", "rolling", 0, budget.capacity_env_steps, 2,
                       1).config(budget)  # fmt: skip
 print(
@@ -388,14 +415,14 @@ live_binned = live_binned.sort_values(["run", "env_steps"], key=lambda col: col.
 fig = plots.plot_learning_curves(
     live_binned.assign(panel=f"6x6 fully observable, {budget.name} budget"),
     col="panel", hue="run", panel_inches=6.5,
-    references={f"6x6 fully observable, {budget.name} budget":
-                [(random_rate, "uniformly random policy")]},
+    ylabel="training success rate (sampled)",
 )  # fmt: skip
+draw_levels(fig.axes[0], {"uniformly random policy": random_rate})
 
 # %% [markdown]
 # **Figure 1.** Training success rate (sampled actions and messages) of the live runs against
 # environment steps, mean over seeds with a 95% bootstrap band (with a single seed, no band);
-# the dashed line is a uniformly random policy. An untrained network samples nearly uniform
+# the dotted line is a uniformly random policy. An untrained network samples nearly uniform
 # actions, so learning shows as a rise above that line. The first bin is left out (see above).
 
 # %%
@@ -536,31 +563,33 @@ if have_runs:
     panel = "6x6 fully observable, paper budget"
     fig = plots.plot_learning_curves(
         binned.assign(panel=panel, size=binned["size"].astype(str)), col="panel", hue="size",
-        panel_inches=6.5,
-        references={panel: [(random_rate, "uniformly random policy")]},
+        panel_inches=6.5, ylabel="training success rate (sampled)",
     )  # fmt: skip
+    draw_levels(fig.axes[0], {"uniformly random policy": random_rate})
 
 # %% [markdown]
 # **Figure 3.** Training success rate (sampled policy) of the paper-budget sweep, grouped by
 # the size of the message space in bits: the mean over every run in the group with a 95%
-# bootstrap band; the dashed line is a uniformly random policy. The "1 bit" group is the
+# bootstrap band; the dotted line is a uniformly random policy. The "1 bit" group is the
 # paper's LDC alone. The first bin is left out, as in Figure 1: it closes before the first
 # time-outs (the numbers printed above Figure 1), so it holds only early successes.
 
 # %%
 if have_runs:
     init_level = runs["greedy/init"].mean()
-    fig = plots.plot_capacity_scatter(
-        runs, x="message_bits", y="greedy",
-        references=[(0.01, "the paper's 1% criterion"),
-                    (init_level, "mean greedy success before training")],
-    )  # fmt: skip
+    capacity_levels = {"uniformly random policy": random_rate, "the paper's 1% criterion": 0.01,
+                       "mean greedy success before training": init_level}  # fmt: skip
+    fig = plots.plot_capacity_scatter(runs, x="message_bits", y="greedy")
+    draw_levels(fig.axes[0], capacity_levels)
+    fig.axes[0].yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 
 # %% [markdown]
 # **Figure 4.** Greedy success rate after training against the size of the message space
 # ($M \log_2 K$ bits): one dot per seed, one diamond per message space at its mean, coloured by
-# the number of symbols $K$. The dashed line is the paper's 1% threshold, the dotted line the
-# mean greedy success of the same networks before training.
+# the number of symbols $K$. The red dashed line is the paper's 1% threshold, the dash-dotted
+# line the mean greedy success of the same networks before training, and the dotted line the
+# uniformly random policy (whose actions are sampled, so it is a yardstick, not a greedy
+# level).
 #
 # ## 5. Why? The input, the output, or nothing at all
 #
@@ -653,15 +682,20 @@ display(Markdown(
 
 # %%
 if have_runs:
-    fig = plots.plot_capacity_effects(runs, y="greedy",
-                                      references=[(0.01, "1% criterion")])  # fmt: skip
+    fig = plots.plot_capacity_effects(runs, y="greedy")
     for ax in fig.axes:  # the legends beside the panels, off the bands
         sns.move_legend(ax, "upper left", bbox_to_anchor=(1.01, 1), frameon=False)
+        draw_levels(ax, capacity_levels, legend=False)
+        ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
+    fig.legend(handles=level_handles(capacity_levels), loc="outside lower center", ncols=3,
+               frameon=False)  # fmt: skip
 
 # %% [markdown]
 # **Figure 5.** Greedy success rate of the paper-budget sweep. Left: against the tokens per
 # step $M$, one line per number of symbols $K$; right: against $K$, one line per $M$. Lines are
 # means over seeds with 95% bootstrap bands, dots single seeds; both x axes are logarithmic.
+# The horizontal lines are those of Figure 4: the random policy, the paper's 1% criterion and
+# the mean greedy success before training, named below the panels.
 #
 # To put numbers on the two directions we fit, to the per-seed greedy success rates,
 #

@@ -71,9 +71,10 @@ from plancomm.a2c import a2c_loss, collect_rollout, train
 from plancomm.agents.common import sample_categorical
 from plancomm.analysis import probes
 from plancomm.budgets import get_budget
-from plancomm.experiments import RunSpec
-from plancomm.names import ACTION_NAMES
-from plancomm.results import binned_curves, paper_results_dir
+from plancomm.experiments import keeps_checkpoint, registry
+from plancomm.names import ACTION_NAMES, EVAL_MODE_FLAGS
+from plancomm.report import PROTOCOL_DROP
+from plancomm.results import binned_curves, load_results, paper_results_dir
 from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.runio import load_run
 
@@ -83,7 +84,8 @@ pd.set_option("display.precision", 3)
 
 budget = get_budget()
 print(f"budget: {budget.name} ({budget.summary})")
-print(f"live training if needed: {budget.train_env_steps(10):,} env steps; "
+print(f"live training if needed: {budget.table5_env_steps:,} env steps (Table 5's length at "
+      f"this budget); "
       f"{budget.agent_eval_episodes} episodes per evaluation and per recording")  # fmt: skip
 
 # %% [markdown]
@@ -138,28 +140,29 @@ print({k: paper.HYPERPARAMETERS[k] for k in ("hidden_dim", "frame_stack", "itgm_
 # %% [markdown]
 # ## 2. The agent we look at
 #
-# The reproduction trains Intention Communication for Table 5 at the paper budget (3 million
-# environment steps, five seeds, both update schemes), and once more for four times as long
-# (the `long` runs of Chapter 6), and keeps the weights of seed 0. This chapter opens the
-# $10 \times 10$, `rolling`-scheme, seed-0 agent of the long run if its checkpoint is
-# committed, else Table 5's; otherwise it trains the same configuration live, at this run's
-# budget. Either way the configuration is the registry's:
-# `RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0, steps, 8, 8)`. The committed
-# runs were trained before Chapter 2's time-limit correction (time-outs scored as terminal,
-# the learning rate decayed over the run); what this chapter measures is what that training
-# produced.
+# The reproduction trains every model for Table 5 at the paper budget for a length chosen
+# from learning curves (`Budget.table5_env_steps`, where the curves have flattened), several
+# seeds per cell, with the corrected learner of Chapter 2 (the `rolling` scheme: a time-out
+# bootstrapped from the critic, a constant learning rate), and keeps the weights of seed 0.
+# This chapter opens Intention Communication's seed-0 agent of Table 5's $10 \times 10$ row
+# (goal order shuffled, trained from scratch) if its checkpoint is committed; otherwise it
+# trains the same configuration live, at Table 5's length of this run's budget. Either way the
+# configuration is the registry's (`experiments.registry(budget, ["table5"])`), printed below
+# with the numbers that describe it.
 
 # %%
 paper_budget = get_budget("paper")
-candidates = [
-    RunSpec("long", "ic", "10x10 PO vision 2", "rolling", 0, paper_budget.long_env_steps, 8, 8),
-    RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0,
-            paper_budget.train_env_steps(10), 8, 8),
-]  # fmt: skip
-paper_spec = next(
-    (c for c in candidates if (paper_results_dir() / c.run_id / "checkpoint.pt").is_file()),
-    candidates[-1],
-)
+
+
+def table5_ic_spec(b, seeds=None):
+    """Intention Communication's seed-0 run of Table 5's 10 x 10 row at budget ``b``."""
+    return next(s for s in registry(b, ["table5"], seeds=seeds)
+                if s.model == "ic" and s.setting == "10x10 PO vision 2" and s.seed == 0
+                and s.scheme == "rolling" and s.shuffle_goals and s.warm_start is None)  # fmt: skip
+
+
+paper_spec = table5_ic_spec(paper_budget)
+assert keeps_checkpoint(paper_spec), f"{paper_spec.run_id} does not keep its weights"
 run_dir = paper_results_dir() / paper_spec.run_id
 committed = (run_dir / "checkpoint.pt").is_file()
 if committed:
@@ -171,17 +174,31 @@ if committed:
     SOURCE = (f"the committed paper-budget checkpoint {paper_spec.run_id} "
               f"({int(curves['env_steps'].iloc[-1]):,} env steps)")  # fmt: skip
 else:
-    live_spec = RunSpec("table5", "ic", "10x10 PO vision 2", "rolling", 0,
-                        budget.train_env_steps(10), 8, 8)  # fmt: skip
+    live_spec = table5_ic_spec(budget, seeds=1)
     trained = train(live_spec.config(budget))
     agent, cfg = trained.agent, trained.config
     curves = pd.DataFrame(trained.metrics)
     committed_evals = {}
     SOURCE = (f"an agent trained live at the {budget.name} budget "
               f"({cfg.total_env_steps:,} env steps, {trained.wall_s:.0f} s), because "
-              f"{paper_spec.run_id} has no committed checkpoint yet")  # fmt: skip
+              f"{paper_spec.run_id} has no committed checkpoint yet (it is made by `python -m "
+              f"plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/"
+              f"paper`)")  # fmt: skip
 agent.eval()
 print("this chapter looks at", SOURCE)
+cell = [r for r in load_results(paper_results_dir(), "table5")
+        if r["run_id"].rsplit("/", 1)[0] == paper_spec.run_id.rsplit("/", 1)[0]]  # fmt: skip
+learner = ("the corrected learner (time-outs bootstrapped, constant learning rate)"
+           if cfg.bootstrap_truncation and cfg.lr_schedule == "constant" else
+           f"time-outs bootstrapped: {cfg.bootstrap_truncation}, learning-rate schedule "
+           f"{cfg.lr_schedule!r}")  # fmt: skip
+display(Markdown(
+    f"At the paper budget Table 5 trains each run for {paper_budget.table5_env_steps:,} "
+    f"environment steps, {paper_budget.seeds} seeds per cell; {len(cell)} of the "
+    f"{paper_budget.seeds} seeds of this cell {'is' if len(cell) == 1 else 'are'} committed. "
+    f"The agent opened here was trained "
+    f"with {learner}, scheme `{cfg.scheme}`, for {cfg.total_env_steps:,} steps."
+))  # fmt: skip
 print(f"grid {cfg.grid_size}x{cfg.grid_size}, vision {cfg.vision_range}, scheme {cfg.scheme}, "
       f"{cfg.num_envs} environments, lr {cfg.lr:g}, straight-through {cfg.straight_through}")  # fmt: skip
 per_agent = sum(p[0].numel() for p in agent.parameters())
@@ -192,7 +209,9 @@ curves = curves.assign(run_id="ic", seed=0, setting=f"{cfg.grid_size}x{cfg.grid_
                        f"{cfg.vision_range}", scheme=cfg.scheme)  # fmt: skip
 binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
 paper_ic = paper.table5()[("10x10 PO vision 2", "ic")]
-table5_steps = paper_budget.train_env_steps(cfg.grid_size)
+table5_steps = paper_budget.table5_env_steps  # where Table 5's training ends
+paper_length = next(s.env_steps for s in registry(paper_budget, ["table5_3M"])
+                    if s.setting == paper_spec.setting)  # the paper-length runs (table5_3M)
 random_success = play_episodes(RandomPolicy(0), cfg.env_config(),
                                max(budget.eval_episodes, 8192), seed=0).success_rate  # fmt: skip
 fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
@@ -205,11 +224,13 @@ for y, label, ls, side in ((paper_ic, "paper, Table 5", "--", "left"),
                 ha=side,
                 va="top" if y > 0.9 else "bottom", xytext=(0, -2 if y > 0.9 else 2),
                 textcoords="offset points", fontsize="small", color="0.25")  # fmt: skip
-if binned["env_steps"].max() >= 0.98 * table5_steps:
-    ax.axvline(table5_steps, color="0.15", ls="-.", lw=1.2)
-    ax.annotate("end of Table 5's training", (table5_steps, 0.5), rotation=90, ha="right",
-                va="center", xycoords=("data", "axes fraction"), xytext=(-3, 0),
-                textcoords="offset points", fontsize="small", color="0.15")  # fmt: skip
+for x, label, ls in ((table5_steps, "end of Table 5's training", "-."),
+                     (paper_length, "end of the paper-length runs", (0, (1, 3)))):
+    if binned["env_steps"].max() >= 0.98 * x:
+        ax.axvline(x, color="0.15", ls=ls, lw=1.2)
+        ax.annotate(label, (x, 0.5), rotation=90, ha="right", va="center",
+                    xycoords=("data", "axes fraction"), xytext=(-3, 0),
+                    textcoords="offset points", fontsize="small", color="0.15")  # fmt: skip
 ax.set(ylim=(-0.02, 1.05), xlabel="environment steps", ylabel="training success rate",
        title=f"{binned['setting'].iloc[0]}, {cfg.scheme} scheme")  # fmt: skip
 ax.yaxis.set_major_formatter(PercentFormatter(1.0))
@@ -221,19 +242,24 @@ plt.show()
 # **Figure 2.** Training success rate of the agent this chapter looks at, against environment
 # steps (episodes finished during training, with sampled actions and messages, averaged in 25
 # bins). Dashed: the paper's Table 5 success rate for Intention Communication on the partially
-# observable $10 \times 10$ grid; dotted: the random policy on the same grid; dash-dotted
-# (when the run is longer): where Table 5's training ends.
+# observable $10 \times 10$ grid; dotted: the random policy on the same grid. Vertical lines,
+# where the run reaches them: dash-dotted, where Table 5's training ends
+# (`Budget.table5_env_steps`); finely dotted, where the paper-length runs of the `table5_3M`
+# experiment end (the paper budget's step count for its grids, with the paper's learner).
 #
 # Before looking inside, how good is it? We evaluate it on fresh layouts, with actions and
-# messages sampled (as in training) and greedy (the most likely of each), with its messages and
-# with three ablations that Section 8 explains.
+# messages sampled (as in training), greedy (the most likely of each) and with greedy actions
+# but sampled messages (`greedy-actions`, the mode in which Table 5 reads its ablations), with
+# its messages and with three ablations that Section 8 explains.
 
 # %%
 n_eval = budget.agent_eval_episodes
-CONDITIONS = [("sampled", "none"), ("greedy", "none"), ("sampled", "shuffle"),
-              ("greedy", "shuffle"), ("sampled", "zero"), ("sampled", "random")]  # fmt: skip
+CONDITIONS = [("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
+              ("sampled", "shuffle"), ("greedy", "shuffle"), ("greedy-actions", "shuffle"),
+              ("sampled", "zero"), ("sampled", "random")]  # fmt: skip
 evals = {
-    (mode, ablate): evaluate(agent, cfg, n_eval, greedy=mode == "greedy", ablate=ablate)
+    (mode, ablate): evaluate(agent, cfg, n_eval, greedy=EVAL_MODE_FLAGS[mode][0],
+                             greedy_messages=EVAL_MODE_FLAGS[mode][1], ablate=ablate)
     for mode, ablate in CONDITIONS
 }
 success = {key: ev["success_rate"] for key, ev in evals.items()}
@@ -507,10 +533,14 @@ print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in 
 #
 # The recording plays the agent with the training code's `Runner`; forward hooks on the encoder,
 # the ITGM and the MGN keep their outputs (`probes.record_ic_episodes`), and the core gives the
-# true positions.
+# true positions. It plays under the agent's configuration with one change: the learner's
+# extra critic pass on the last state of a timed-out episode (which only training uses, to
+# bootstrap its return) is switched off, so that the hooks keep the acting pass of every
+# step; actions, messages and episodes are the same.
 
 # %%
-trace = probes.record_ic_episodes(agent, cfg, n_eval, seed=2024)
+record_cfg = dataclasses.replace(cfg, bootstrap_truncation=False)  # the acting pass only
+trace = probes.record_ic_episodes(agent, record_cfg, n_eval, seed=2024)
 test = regression.episode_split(trace.episode, test_fraction=0.3, seed=0)
 print(f"{trace.episodes} episodes ({trace.success.mean():.1%} successful), {trace.rows:,} steps; "
       f"{len(np.unique(trace.episode[test]))} episodes ({int(test.sum()):,} steps) held out")  # fmt: skip
@@ -756,7 +786,7 @@ def count(n: int, noun: str) -> str:
     return f"{n:,} {noun}" + ("" if n == 1 else "s")
 
 
-greedy_trace = probes.record_ic_episodes(agent, cfg, n_eval, seed=2024, greedy=True)
+greedy_trace = probes.record_ic_episodes(agent, record_cfg, n_eval, seed=2024, greedy=True)
 usage = []
 for a in (0, 1):
     messages, counts = np.unique(greedy_trace.sent[:, a], axis=0, return_counts=True)
@@ -847,8 +877,11 @@ print(f"uniform chance, for reference: 1 cell in {cfg.grid_size**2} = {1 / cfg.g
 # ablate="shuffle")`) gives each agent the message sent at the same step in *another* episode:
 # real messages, with their real statistics, about the wrong situation. If the receiver relied
 # on what the message says about this episode, success would fall. The constant `zero` and the
-# uniformly `random` symbols are there for comparison (Chapter 3 explains all four). All
-# conditions are played on the same layouts.
+# uniformly `random` symbols are there for comparison (Chapter 3 explains all four). Under
+# `greedy` evaluation a sender's message is a function of its plan, and Section 7 counts how
+# few distinct ones it sends; `greedy-actions` keeps the greedy actions but samples the
+# messages, so the shuffle still has something to swap. All conditions are played on the same
+# layouts.
 
 # %%
 abl = pd.DataFrame([
@@ -862,24 +895,60 @@ display(abl.style.format({"success": "{:.1%}", "minus no ablation": "{:+.1%}",
 p = success[("sampled", "none")]
 se = np.sqrt(max(p * (1 - p), 1e-12) / n_eval)
 shuffle_gap = success[("sampled", "shuffle")] - success[("sampled", "none")]
+greedy_gap = success[("greedy-actions", "shuffle")] - success[("greedy-actions", "none")]
 print(f"shuffle changes sampled success by {shuffle_gap:+.1%} (standard error of one rate "
       f"here: {se:.1%}); greedy by "
-      f"{success[('greedy', 'shuffle')] - success[('greedy', 'none')]:+.1%}")  # fmt: skip
-if committed_evals and "sampled/shuffle" in committed_evals:
-    c_gap = (committed_evals["sampled/shuffle"]["success_rate"]
-             - committed_evals["sampled/none"]["success_rate"])  # fmt: skip
-    print(f"at the paper budget's {committed_evals['sampled/none']['episodes']} evaluation "
-          f"episodes, the committed run's shuffle gap is {c_gap:+.1%}")  # fmt: skip
+      f"{success[('greedy', 'shuffle')] - success[('greedy', 'none')]:+.1%}; greedy actions "
+      f"with sampled messages by {greedy_gap:+.1%}")  # fmt: skip
+for mode in ("sampled", "greedy-actions"):
+    if committed_evals and f"{mode}/shuffle" in committed_evals:
+        c_gap = (committed_evals[f"{mode}/shuffle"]["success_rate"]
+                 - committed_evals[f"{mode}/none"]["success_rate"])  # fmt: skip
+        print(f"at the paper budget's {committed_evals[f'{mode}/none']['episodes']} evaluation "
+              f"episodes ({mode}), the committed run's shuffle gap is {c_gap:+.1%}")  # fmt: skip
+
+# %% [markdown]
+# A gap near zero can mean two things: the receiver ignores what it hears, or the ablation
+# cannot see a dependence that is there. Table 5's forced-communication row is the control:
+# there each agent sees only its teammate's goal, so a team that succeeds must use this
+# episode's messages, and if the model solves that variant the shuffle must cost it success
+# there. The same model's committed runs of that row, under the same ablation, and how many of
+# them lose `report.PROTOCOL_DROP` or more of sampled success to another episode's messages
+# (the book's test of a protocol):
+
+# %%
+forced = [r for r in load_results(paper_results_dir(), "table5")
+          if r["spec"]["model"] == "ic" and r["spec"]["setting"] == "10x10 PO vision 2 forced"
+          and r["spec"]["scheme"] == "rolling" and r["spec"].get("warm_start") is None]  # fmt: skip
+forced_gaps = [r["evaluations"]["greedy-actions/shuffle"]["success_rate"]
+               - r["evaluations"]["greedy-actions/none"]["success_rate"] for r in forced]  # fmt: skip
+forced_formed = sum(r["evaluations"]["sampled/none"]["success_rate"]
+                    - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
+                    for r in forced)  # fmt: skip
+if forced:
+    forced_text = (
+        f"on Table 5's forced-communication row the same model succeeds in "
+        f"{np.mean([r['evaluations']['greedy-actions/none']['success_rate'] for r in forced]):.1%}"
+        f" of episodes (greedy actions, {len(forced)} of {paper_budget.seeds} seeds), hearing "
+        f"another episode's messages changes that by {100 * np.mean(forced_gaps):+.1f} points, "
+        f"and {forced_formed} of its {len(forced)} seeds there lose {PROTOCOL_DROP:.0%} or more "
+        f"of sampled success to them")  # fmt: skip
+else:
+    forced_text = ("Table 5's forced-communication row, the positive control of this "
+                   "ablation, is not trained yet (`python -m plancomm reproduce --budget paper "
+                   "--only table5 --jobs 2 --out data/results/paper` makes it)")  # fmt: skip
+print(forced_text)
 
 # %% [markdown]
 # A gap within a couple of standard errors of zero says the receiver does as well with another
 # episode's messages as with its teammate's: whatever the messages carry, the team's success
-# does not depend on it.
+# does not depend on it, provided the forced row shows that the ablation registers a
+# dependence where there must be one.
 #
 # ## 9. What it means for Table 5
 #
-# Section 5 of the paper describes a mechanism, and Table 5's 99.9% is offered as its
-# consequence; the paper shows no measurement of the mechanism itself. The sections above are
+# Section 5 of the paper describes a mechanism, and Intention Communication's near-perfect
+# success in Table 5 is offered as its consequence; the paper shows no measurement of the mechanism itself. The sections above are
 # such a measurement, one per claim:
 #
 # * **"a learned latent world model"**: nothing in the loss asks the imagined states to
@@ -893,9 +962,10 @@ if committed_evals and "sampled/shuffle" in committed_evals:
 #
 # Each claim can fail on its own, and none of them is needed for the agent to succeed: a team
 # can solve the task through its policy alone, which is what the no-communication baseline
-# tests. Chapter 6 puts the three models side by side on both grids of Table 5, with all seeds
-# and both update schemes, and with the scripted no-communication and perfect-communication
-# teams as floor and ceiling: that is where the 99.9% is tested.
+# tests. Chapter 6 puts the three models side by side on both grids of Table 5, with all seeds,
+# the rows beyond the paper's cells (forced communication, goal order fixed, a curriculum, the
+# paper's literal learner) and the scripted no-communication and perfect-communication teams
+# as floor and ceiling: that is where the paper's number is tested.
 #
 # ## What we found
 
@@ -932,7 +1002,8 @@ display(Markdown(
     f"success by {100 * shuffle_gap:+.1f} points with sampled actions (standard error "
     f"{100 * se:.1f}) and by "
     f"{100 * (success[('greedy', 'shuffle')] - success[('greedy', 'none')]):+.1f} with greedy "
-    f"ones."
+    f"ones ({100 * greedy_gap:+.1f} with greedy actions and sampled messages); "
+    f"{forced_text}."
 ))  # fmt: skip
 
 # %% [markdown]

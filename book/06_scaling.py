@@ -26,7 +26,8 @@
 #
 # and Intention Communication reaches 99.9% and 96.5%. Two things in that paragraph are
 # claims about the *task* ("the necessity of communication") and two are claims about the
-# *agents*. A reproduction has to separate them, so this chapter does four things:
+# *agents*. A reproduction has to separate them, and it has to train long enough for a number
+# to mean something. So this chapter
 #
 # 1. measures what the task itself allows, with scripted policies that read the true state
 #    but only use what they could have seen: no communication at all, perfect communication of
@@ -34,15 +35,23 @@
 #    message can add;
 # 2. trains the three agents live on the $10 \times 10$ grid at this chapter's budget, so the
 #    reader sees the experiment run;
-# 3. reads the full Table 5 (3 models x 2 grids x 2 update schemes x 5 seeds, at the `paper`
-#    budget) from the committed results: success beside the paper's, sample-efficiency
-#    curves, wall-clock, runs four times longer, the goal-order shuffle switched off, the
-#    corrected learner of Chapter 2, whether the messages carry anything, and the one
-#    learning rate we tried besides the scheme's;
-# 4. discusses why the ordering comes out as it does, and ends with what we found.
+# 3. reads Table 5 at the paper's own length, 3 million environment steps, trained with the
+#    paper's learner, and asks why nothing is learned there (the time-out and learning-rate
+#    study of Chapter 2, and the one other learning rate we tried);
+# 4. chooses a training length from learning curves instead, with a stated criterion for
+#    "the curve has flattened", and reads Table 5 at that length: the paper's cells, the
+#    paper's learner at the same length, a curriculum from $10 \times 10$ to $15 \times 15$, a
+#    variant where only a message can tell an agent its goal, and the goal order fixed;
+# 5. asks whether the messages matter, what the runs cost, and ends with what we found.
+#
+# Every number in the prose below is computed from the committed results when the notebook
+# runs; where a cell of the table has fewer seeds than planned, it says how many it has.
 
 # %%
+import dataclasses
+import math
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -51,28 +60,36 @@ import pandas as pd
 import seaborn as sns
 import torch
 from IPython.display import Markdown, display
+from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from plancomm import paper, plots
+from plancomm import paper, plots, report
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import SCHEME_SETTINGS
 from plancomm.env import GridConfig
 from plancomm.experiments import (
+    CURRICULUM,
     SETTINGS,
     TABLE5_MODELS,
+    TABLE5_ROWS,
     TABLE5_SETTINGS,
     TUNING_LRS,
     registry,
     scripted_reference_table,
     spec,
 )
-from plancomm.report import PROTOCOL_DROP, TOLERANCE, table_rows
+from plancomm.names import talks
+from plancomm.report import PROTOCOL_DROP, TABLE_MODES, TOLERANCE, extra_rows, table_rows
 from plancomm.results import (
+    PLATEAU_SPAN,
+    PLATEAU_TOLERANCE,
+    PLATEAU_WINDOW,
     binned_curves,
     curves_frame,
     evaluations_frame,
     load_results,
     paper_results_dir,
+    plateau,
 )
 from plancomm.rollout import RandomPolicy, play_episodes
 from plancomm.sweep import run_all
@@ -87,8 +104,11 @@ SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}  # 
 MODEL_ORDER = [NAMES[m] for m in plots.MODEL_ORDER]  # the book's one model order ...
 PALETTE = plots.model_palette(NAMES)  # ... and its one colour per model
 paper_budget = BUDGETS["paper"]
-TABLE5_STEPS = paper_budget.train_env_steps(10)  # where Table 5's training ends
+PAPER_STEPS = paper_budget.train_env_steps(10)  # the paper's training length on these grids
+TABLE5_STEPS = paper_budget.table5_env_steps  # Table 5's, chosen from learning curves
+SEEDS = paper_budget.seeds  # seeds per cell at the paper budget
 s10, s15 = TABLE5_SETTINGS
+FORCED = f"{s10} forced"  # the variant where only a message tells an agent its goal
 
 
 def pct(frame: pd.DataFrame, columns, digits: int = 1) -> pd.DataFrame:
@@ -211,10 +231,11 @@ display(
 # environments with lr 1e-3, as chosen in Chapter 2; the rolling scheme is Chapter 2's
 # corrected learner, with time-outs bootstrapped and a constant learning rate). LDC sends one
 # bit, Intention Communication 8 symbols of 8 (Table 7). Here we train the three models on the
-# $10 \times 10$ grid with the rolling scheme, one seed, at this chapter's budget.
+# $10 \times 10$ grid with the rolling scheme, one seed, for Table 5's length at this chapter's
+# budget (`Budget.table5_env_steps`).
 
 # %%
-live_steps = budget.train_env_steps(10)
+live_steps = budget.table5_env_steps
 live_specs = [spec("table5", model, s10, "rolling", 0, live_steps) for model in TABLE5_MODELS]
 live_root = Path(tempfile.mkdtemp(prefix="plancomm-ch06-"))
 live = run_all(live_specs, budget, live_root, jobs=1).results
@@ -229,49 +250,72 @@ print(f"{live_steps:,} environment steps per run ({live_steps / TABLE5_STEPS:.0%
 
 
 # %%
-def mark_levels(ax, setting: str, random_at: str = "right", scripted_at: str = "left") -> None:
-    """The random policy's level (dotted) and the scripted no-comm team's (dashed) on one
-    panel, each labelled at the ``left`` or ``right`` edge (where the data leaves room)."""
-    for y, label, ls, side in ((random_level[setting], "random policy", ":", random_at),
-                               (ref(setting, "scripted_nocomm"), "scripted no-comm", "--",
-                                scripted_at)):  # fmt: skip
-        ax.axhline(y, color="0.3", ls=ls, lw=1.2, zorder=1)
-        high = y > 0.9
-        ax.annotate(label, (0.01 if side == "left" else 0.99, y), xycoords=("axes fraction",
-                    "data"), ha=side, va="top" if high else "bottom",
-                    xytext=(0, -2 if high else 2), textcoords="offset points",
-                    fontsize="small", color="0.25")  # fmt: skip
+#: The reference lines of the figures, as (label, colour, line style, width): drawn on every
+#: panel and named once in the legend.
+LEVEL_LINES = {"random": ("random policy", "0.3", ":", 1.4),
+               "scripted": ("scripted no-comm team", "0.3", "--", 1.2),
+               "paper": (f"the paper's length ({PAPER_STEPS / 1e6:g}M steps)", "tab:red", "-",
+                         1.0),
+               "table5": (f"Table 5's length ({TABLE5_STEPS / 1e6:g}M steps)", "0.1", "-.",
+                          1.2)}  # fmt: skip
 
 
-def plot_curves(curves: pd.DataFrame, style: str | None = None, title: str | None = None):
-    """Training success against environment steps: one panel per setting, one colour per model
-    (the book's palette), the random and scripted no-comm levels, and a vertical line where
-    Table 5's training ends when the curves reach it."""
-    panels = list(dict.fromkeys(curves["setting"]))
+def draw_levels(ax, setting: str) -> list[str]:
+    """The random policy's level on ``setting`` and the scripted no-comm team's (where the grid
+    has one) as horizontal lines on ``ax``; returns the keys of ``LEVEL_LINES`` drawn."""
+    levels = {"random": random_level[setting]}
+    if setting in references:
+        levels["scripted"] = ref(setting, "scripted_nocomm")
+    for key, y in levels.items():
+        _, colour, ls, lw = LEVEL_LINES[key]
+        ax.axhline(y, color=colour, ls=ls, lw=lw, zorder=1)
+    return list(levels)
+
+
+def level_handles(keys) -> list[Line2D]:
+    """Legend entries for the reference lines ``keys`` (in ``LEVEL_LINES`` order)."""
+    return [Line2D([], [], color=c, ls=ls, lw=lw, label=label)
+            for key, (label, c, ls, lw) in LEVEL_LINES.items() if key in set(keys)]  # fmt: skip
+
+
+def plot_curves(curves: pd.DataFrame, panel: str = "setting", setting_of: dict | None = None,
+                panel_order: list | None = None, ncols: int = 3):  # fmt: skip
+    """Training success against environment steps: one panel per value of ``panel`` (its grid
+    ``setting_of[value]``, default the value itself), one colour per model (the book's
+    palette) with the mean over seeds and a 95% bootstrap band; on every panel the random
+    policy's level, the scripted no-comm team's (where the grid has one) and, where the curves
+    reach them, the paper's length and Table 5's. The legend, outside the panels, names them."""
+    present = list(dict.fromkeys(curves[panel]))
+    panels = [p for p in (panel_order or []) if p in present] or present
+    setting_of = setting_of or {p: p for p in panels}
     hue_order = [m for m in MODEL_ORDER if m in set(curves["model"])]
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels) + 2.4, 3.6),
+    ncols = min(ncols, len(panels))
+    nrows = math.ceil(len(panels) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.3 * ncols + 2.6, 3.3 * nrows + 0.2),
                              squeeze=False, sharey=True, layout="constrained")  # fmt: skip
-    for k, (ax, setting) in enumerate(zip(axes.flat, panels, strict=True)):
-        sns.lineplot(data=curves[curves["setting"] == setting], x="env_steps", y="success_rate",
-                     hue="model", hue_order=hue_order, palette=PALETTE, style=style,
-                     errorbar=("ci", 95), seed=0, ax=ax, legend=k == len(panels) - 1)  # fmt: skip
+    top = curves["env_steps"].max()
+    shown: list[str] = []
+    for ax, value in zip(axes.flat, panels, strict=False):
+        sns.lineplot(data=curves[curves[panel] == value], x="env_steps", y="success_rate",
+                     hue="model", hue_order=hue_order, palette=PALETTE, errorbar=("ci", 95),
+                     seed=0, ax=ax, legend=False)  # fmt: skip
+        shown += draw_levels(ax, setting_of[value])
+        for key, x in (("paper", PAPER_STEPS), ("table5", TABLE5_STEPS)):
+            if top >= 0.98 * x:
+                _, colour, ls, lw = LEVEL_LINES[key]
+                ax.axvline(x, color=colour, ls=ls, lw=lw, zorder=1)
+                shown.append(key)
+        ax.set_xlim(0, 1.02 * top)
         ax.set_ylim(-0.02, 1.05)
         ax.yaxis.set_major_formatter(PercentFormatter(1.0))
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))
-        mark_levels(ax, setting)
-        if curves["env_steps"].max() >= 0.98 * TABLE5_STEPS:
-            ax.axvline(TABLE5_STEPS, color="0.15", ls="-.", lw=1.2, zorder=1)
-            ax.annotate("end of Table 5's training", (TABLE5_STEPS, 0.5), rotation=90,
-                        xycoords=("data", "axes fraction"), ha="right", va="center",
-                        xytext=(-3, 0), textcoords="offset points", fontsize="small",
-                        color="0.15")  # fmt: skip
-        ax.set_title(setting, fontsize="medium")
+        ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel("environment steps")
         ax.set_ylabel("training success rate")
-    sns.move_legend(axes.flat[-1], "upper left", bbox_to_anchor=(1.0, 1.0), title=None,
-                    frameon=False)  # fmt: skip
-    if title:
-        fig.suptitle(title, fontsize="medium")
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    handles = [Line2D([], [], color=PALETTE[m], lw=2, label=m) for m in hue_order]
+    fig.legend(handles=handles + level_handles(shown), loc="outside right upper", frameon=False)
     return fig
 
 
@@ -284,9 +328,9 @@ plt.show()
 # %% [markdown]
 # **Figure 2.** Training success rate (episodes finished in each bin of environment steps)
 # of the three models trained live at this budget on the $10 \times 10$ grid, rolling scheme,
-# one seed; the dotted line is the random policy, the dashed one the scripted
-# no-communication policy. Table 5's training is 3 million steps, beyond the right edge at
-# the `smoke` and `quick` budgets.
+# one seed, with the random policy's level and the scripted no-communication team's. The
+# paper's length and Table 5's lie beyond the right edge at the `smoke` and `quick` budgets;
+# Figure 3 shows the committed runs that reach them.
 
 # %%
 live_sampled = live_table[("sampled", "none")]
@@ -298,300 +342,119 @@ display(Markdown(
 ))  # fmt: skip
 
 # %% [markdown]
-# ## 3. Table 5 at the paper budget
+# ## 3. Table 5 at the paper's length
 #
-# The committed results under `data/results/paper/table5` were produced by
+# The paper trains on these grids for 3 million environment steps (`Budget.train_env_steps`
+# at the `paper` budget). The experiment `table5_3M` trains every cell of Table 5 so, with
+# the paper's literal learner: the `episode` scheme of `config.SCHEME_SETTINGS`, which
+# updates at the end of each episode, scores a time-out as the end of the task and decays the
+# learning rate over the run. Five seeds per cell, 2,000 evaluation episodes per condition:
 #
 # ```
-# python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper
+# python -m plancomm reproduce --budget paper --only table5_3M --jobs 2 --out data/results/paper
 # ```
 #
-# (5 seeds per cell, `paper`-budget training length, 2,000 evaluation episodes per condition).
-# These runs predate the time-limit correction of Chapter 2: both schemes were trained with
-# time-outs scored as terminal and the learning rate decayed over the run (each run's
-# `config.json` says `bootstrap_truncation: false, lr_schedule: "linear"`). For the episode
-# scheme that is today's scheme, which keeps the paper's reading; the rolling results below
-# are the rolling scheme as it was, not today's corrected learner, and `reproduce` would train
-# them again. What the correction changes is measured, for the no-communication agent on the
-# $10 \times 10$ grid, in Chapter 2, and read again further down.
+# The table gives, for each number of the paper's Table 5, the mean over seeds of the greedy
+# evaluation success (each seed's episodes averaged first) with its bootstrap 95% CI over
+# seeds, the same with sampled actions, the random policy's success on the same grid, and the
+# verdict of `report.verdict`: *reproduced* when the paper's number lies within our CI widened
+# by the tolerance `report.TOLERANCE` (printed below the table), *partly* within twice that.
 
 # %%
 root = paper_results_dir()
+results_3m = load_results(root, "table5_3M")
 results = load_results(root, "table5")
+expected_3m = registry(paper_budget, ["table5_3M"])
 expected = registry(paper_budget, ["table5"])
-print(f"{len(results)} of {len(expected)} Table 5 runs present in {root.name}/; "
-      f"{TABLE5_STEPS:,} environment steps per run")  # fmt: skip
-have_results = bool(results)
+PAPER = paper.table5()  # {(setting, model): the paper's success rate}
+REPRODUCE = "python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper"
+print(f"table5_3M: {len(results_3m)} of {len(expected_3m)} runs present, "
+      f"{PAPER_STEPS:,} environment steps each; table5: {len(results)} of {len(expected)} runs "
+      f"present, {TABLE5_STEPS:,} environment steps each (in {root})")  # fmt: skip
 
+
+def find_row(rows: list[dict], **match) -> dict | None:
+    """The first report row whose fields equal ``match``, or None."""
+    return next((r for r in rows if all(r[k] == v for k, v in match.items())), None)
+
+
+def ci_text(row: dict | None, digits: int = 1) -> str:
+    """A report row's mean [95% CI] and its number of seeds, or "not trained yet"."""
+    if row is None or row["n_seeds"] == 0:
+        return "not trained yet"
+    return (f"{row['mean']:.{digits}%} [{row['ci_low']:.{digits}%}, {row['ci_high']:.{digits}%}]"
+            f" ({row['n_seeds']} of {SEEDS} seeds)")  # fmt: skip
+
+
+def compare(row: dict | None, paper_value: float | None) -> str:
+    """``report.verdict`` of a row against a paper number ("-" without one)."""
+    if row is None or row["n_seeds"] == 0:
+        return "not trained yet"
+    if paper_value is None:
+        return "-"
+    return report.verdict("success_rate", paper_value, row["ci_low"], row["ci_high"])
+
+
+extras_3m = {mode: extra_rows(results_3m, mode) for mode in TABLE_MODES}
+
+
+def row_3m(setting: str, model: str, mode: str = "greedy") -> dict | None:
+    """The report row of one table5_3M cell (success, evaluated in ``mode``)."""
+    return find_row(extras_3m[mode], table="5 at 3M", setting=setting, model=model,
+                    metric="success_rate", condition="goal order shuffled", evaluation=mode)
+
+
+t3 = pd.DataFrame([
+    {"grid": s, "model": NAMES[m], "paper": f"{PAPER[(s, m)]:.1%}",
+     "ours, greedy": ci_text(row_3m(s, m), 2), "ours, sampled": ci_text(row_3m(s, m, "sampled"), 2),
+     "random policy": f"{random_level[s]:.2%}",
+     "verdict": compare(row_3m(s, m), PAPER[(s, m)])}
+    for s in TABLE5_SETTINGS for m in TABLE5_MODELS
+]).set_index(["grid", "model"])  # fmt: skip
+display(t3)
+print(f"tolerance: {100 * TOLERANCE['success_rate']:.0f} points of success")
 
 # %%
-def cell(model: str, setting: str, scheme: str, mode: str = "greedy") -> dict | None:
-    """The Table 5 row of one model, grid and scheme."""
-    for r in table_rows(results, mode) if have_results else []:
-        if r["table"] == "5" and (r["model"], r["setting"], r["scheme"]) == (model, setting,
-                                                                              scheme):  # fmt: skip
-            return r
-    return None
-
-
-CELLS = [(m, s, sc) for sc in SCHEME_SETTINGS for s in TABLE5_SETTINGS for m in TABLE5_MODELS]
-if have_results:
-    t5 = pd.DataFrame([
-        {"setting": s, "model": NAMES[m], "scheme": sc, "paper": g["paper"],
-         "ours (greedy)": g["mean"], "CI low": g["ci_low"], "CI high": g["ci_high"],
-         "ours (sampled)": cell(m, s, sc, "sampled")["mean"], "random": random_level[s],
-         "seeds": g["n_seeds"], "verdict": g["verdict"]}
-        for m, s, sc in CELLS if (g := cell(m, s, sc)) is not None
-    ])  # fmt: skip
-    display(pct(t5, ["paper", "ours (greedy)", "CI low", "CI high", "ours (sampled)", "random"],
-                digits=2))  # fmt: skip
+cells_3m = [(s, m, row_3m(s, m), row_3m(s, m, "sampled")) for s in TABLE5_SETTINGS
+            for m in TABLE5_MODELS if row_3m(s, m) is not None]  # fmt: skip
+gap_3m = max((abs(sm["mean"] - random_level[s]) for s, _, _, sm in cells_3m), default=np.nan)
+if cells_3m:
+    greedy_top = max(g["mean"] for _, _, g, _ in cells_3m)
+    sampled_lo = min(sm["mean"] for _, _, _, sm in cells_3m)
+    sampled_hi = max(sm["mean"] for _, _, _, sm in cells_3m)
+    matched = [f"{SHORT[m]} on {s.split()[0]}" for s, m, g, _ in cells_3m
+               if compare(g, PAPER[(s, m)]) == "reproduced"]  # fmt: skip
+    display(Markdown(
+        f"At the paper's {PAPER_STEPS / 1e6:g}M steps, with the paper's learner, all "
+        f"{len(cells_3m)} committed cells (of {len(TABLE5_SETTINGS) * len(TABLE5_MODELS)}) are "
+        f"at the random policy's level: mean sampled success lies between {sampled_lo:.2%} and "
+        f"{sampled_hi:.2%}, no cell more than **{100 * gap_3m:.1f} points** from the random "
+        f"policy on its grid ({random_level[s10]:.2%} and {random_level[s15]:.2%}), and mean "
+        f"greedy success is at most {greedy_top:.2%}, below the random level (an argmax policy "
+        f"that has learned nothing repeats itself; Exercise 2 looks at such loops). The "
+        f"verdicts that come out "
+        f"*reproduced* ({', '.join(matched) or 'none'}) are the paper's 0.0% for the silent "
+        f"baseline, matched by agents that have learned nothing; none of the paper's LDC and "
+        f"Intention Communication numbers is."
+    ))  # fmt: skip
 else:
-    print("no committed Table 5 results yet: run the command above")
+    print("no table5_3M runs committed: run the command above")
 
 # %% [markdown]
-# The table gives, for every number of the paper's Table 5 and each update scheme, the mean
-# over seeds of the greedy evaluation success (each seed's 2,000 episodes averaged first),
-# its bootstrap 95% CI over seeds, the sampled-action success beside it, the random policy's
-# success on the same grid, and the verdict (*reproduced* when the paper's number lies within
-# our CI widened by the tolerance of `report.TOLERANCE`, printed below).
-
-# %%
-if have_results:
-    ev = evaluations_frame(results)
-    ev = ev[(ev["mode"] == "greedy") & (ev["ablate"] == "none") & ev["shuffle_goals"]]
-    ev = in_model_order(ev.assign(model=ev["model"].map(NAMES)))
-    paper_df = pd.DataFrame(
-        [{"setting": n.setting, "model": NAMES[n.model], "success_rate": n.value}
-         for n in paper.TABLE_5]
-    )  # fmt: skip
-    fig = plots.plot_against_paper(
-        ev, paper_df, x="model", y="success_rate", hue="scheme", col="setting",
-        order=MODEL_ORDER, xlabel="model", ylabel="greedy success rate",
-    )  # fmt: skip
-    for ax, setting in zip(fig.axes, TABLE5_SETTINGS, strict=False):
-        ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-        mark_levels(ax, setting, random_at="left")
-    plots.wrap_xticklabels(fig)
-    plt.show()
-
-# %% [markdown]
-# **Figure 3.** Table 5 reproduced: the paper's success rates (grey bars) and ours, one dot
-# per seed (greedy evaluation, 2,000 episodes), coloured by update scheme, on the $10 \times
-# 10$ (left) and $15 \times 15$ (right) grids; the dotted line is the random policy, the dashed
-# one the scripted no-communication policy.
-
-# %%
-if have_results:
-    fig = plots.plot_seed_results(
-        ev, x="model", y="success_rate", hue="scheme", col="setting",
-        references={s: [(random_level[s], "random policy"),
-                        (ref(s, "scripted_nocomm"), "scripted no-comm")] for s in TABLE5_SETTINGS},
-        xlabel="model", ylabel="greedy success rate",
-    )  # fmt: skip
-    plots.wrap_xticklabels(fig)
-    plt.show()
-
-# %% [markdown]
-# **Figure 4.** The same results as means with 95% bootstrap CIs over seeds (diamonds) beside
-# the seeds (dots); dashed lines: the random policy and the scripted no-communication policy.
-
-# %%
-if have_results:
-    gap = max(abs(t5["ours (sampled)"] - t5["random"]))
-    reproduced = t5[t5["verdict"] == "reproduced"]
-    display(Markdown(
-        f"Over the {len(t5)} cells (3 models x 2 grids x 2 schemes), mean greedy success lies "
-        f"between {t5['ours (greedy)'].min():.2%} and {t5['ours (greedy)'].max():.2%}, and "
-        f"mean sampled success between {t5['ours (sampled)'].min():.2%} and "
-        f"{t5['ours (sampled)'].max():.2%}; no cell's sampled success is more than "
-        f"**{100 * gap:.1f} points** from the random policy's on its grid. With a tolerance of "
-        f"{100 * TOLERANCE['success_rate']:.0f} points, {len(reproduced)} of the {len(t5)} rows "
-        f"are *reproduced*: "
-        + ", ".join(f"{r.model} at {r.paper:.1%} ({r.setting.split()[0]}, {r.scheme})"
-                    for r in reproduced.itertuples())
-        + "."
-    ))  # fmt: skip
-
-# %% [markdown]
-# ### Sample efficiency
+# ### Why nothing is learned at 3M: the learner
 #
-# The paper calls Intention Communication more sample-efficient. The curves below are the
-# training success rate (sampled actions, episodes finished in each bin) against environment
-# steps, mean over seeds with a 95% bootstrap band.
-
-# %%
-if have_results:
-    main = [r for r in results if r["spec"].get("shuffle_goals", True)]
-    curves = binned_curves(curves_frame(root, main), bins=40, by=("model", "setting", "scheme"))
-    curves = in_model_order(curves.assign(model=curves["model"].map(NAMES)))
-    for scheme in SCHEME_SETTINGS:
-        sub = curves[curves["scheme"] == scheme]
-        if not sub.empty:
-            fig = plot_curves(sub, title=f"{scheme} scheme")
-            plt.show()
-
-# %% [markdown]
-# **Figure 5.** Training success rate against environment steps for the three models, one
-# figure per update scheme (the paper's end-of-episode `episode` scheme first, then
-# `rolling`), mean over 5 seeds with 95% bootstrap bands; dotted: the random policy, dashed:
-# the scripted no-communication policy, dash-dotted: the end of Table 5's training.
-
-# %%
-if have_results:
-    keys = ["setting", "scheme", "model"]
-    first = curves[curves["env_steps"] < 0.1 * TABLE5_STEPS].groupby(keys)["success_rate"].mean()
-    last = curves[curves["env_steps"] > 0.9 * TABLE5_STEPS].groupby(keys)["success_rate"].mean()
-    far = max(abs(v - random_level[s]) for (s, _, _), v in last.items())
-    display(Markdown(
-        f"Over the last tenth of training, the mean training success of the {len(last)} "
-        f"curves is {last.min():.1%} to {last.max():.1%}, the farthest from the random "
-        f"policy's level on its grid {100 * far:.1f} points away; from the first tenth of "
-        f"training to the last, no curve gains more than {100 * (last - first).max():.1f} "
-        f"points. Flat curves at the random level rank no model ahead of another in samples."
-    ))  # fmt: skip
-
-# %% [markdown]
-# ### Wall-clock
-#
-# Each run trains in one process with one torch thread; two run side by side on the two
-# cores of the machine. The cost per environment step differs by model: Intention
-# Communication evaluates the policy head $H + 1 = 4$ times and the attention once per agent
-# and step.
-
-# %%
-if have_results:
-    wall = pd.DataFrame([
-        {"model": NAMES[r["spec"]["model"]], "setting": r["spec"]["setting"],
-         "scheme": r["spec"]["scheme"], "train_wall_s": r["train_wall_s"],
-         "env_steps_per_s": r["env_steps"] / r["train_wall_s"]}
-        for r in main
-    ])  # fmt: skip
-    per_model = wall.groupby("model")["env_steps_per_s"].mean().reindex(MODEL_ORDER)
-    display(
-        in_model_order(wall.groupby(["scheme", "setting", "model"], as_index=False)
-                       [["train_wall_s", "env_steps_per_s"]].mean().round(0))
-        .set_index(["scheme", "setting", "model"])
-    )  # fmt: skip
-    total = sum(r.get("run_wall_s", r["train_wall_s"]) for r in results)
-    print(f"all {len(results)} Table 5 runs: {total / 3600:.2f} h of single-thread time, "
-          f"{total / 2 / 60:.0f} min on 2 cores; environment steps per second, mean over runs: "
-          + ", ".join(f"{m} {v:,.0f}" for m, v in per_model.items()))  # fmt: skip
-
-# %% [markdown]
-# ### Longer training, and the goal-order shuffle
-#
-# A flat curve at the end of the budget says the budget was too short for this learner, not
-# that the model cannot learn. So we trained one seed of each model four times longer
-# (`Budget.long_env_steps`) on the $10 \times 10$ grid with the rolling scheme (the `long`
-# experiment of the registry: `python -m plancomm reproduce --budget paper --only long
-# --out data/results/paper`; like Table 5's, these runs predate the time-limit correction, so
-# they show what more steps do for the learner Table 5 was trained with).
-#
-# The same runs answer a second question. The environment shuffles the order of the two
-# goals in agent 1's observation every episode (the paper's "symmetry-breaking"), so "agent
-# $i$ takes the goal listed $i$-th" is not a convention the agents can share. With the
-# shuffle off, that convention solves the assignment without a word. We trained no-comm and
-# Intention Communication with the shuffle off as well.
-
-# %%
-ORDER_NAMES = {True: "shuffled (paper)", False: "fixed"}
-long_runs = load_results(root, "long")
-if long_runs:
-    lr_ = in_model_order(pd.DataFrame([
-        {"model": NAMES[r["spec"]["model"]],
-         "goal order": ORDER_NAMES[r["spec"].get("shuffle_goals", True)],
-         "env steps": r["env_steps"], "train wall (s)": round(r["train_wall_s"]),
-         "greedy": r["evaluations"]["greedy/none"]["success_rate"],
-         "sampled": r["evaluations"]["sampled/none"]["success_rate"],
-         "greedy steps": r["evaluations"]["greedy/none"]["avg_steps"],
-         "greedy, messages shuffled": r["evaluations"].get("greedy/shuffle", {}).get(
-             "success_rate", np.nan)}
-        for r in long_runs
-    ]))  # fmt: skip
-    display(pct(lr_, ["greedy", "sampled", "greedy, messages shuffled"]).set_index(
-        ["model", "goal order"]))  # fmt: skip
-    long_curves = binned_curves(curves_frame(root, long_runs), bins=40, by=("model",))
-    order_of = {r["run_id"]: ORDER_NAMES[r["spec"].get("shuffle_goals", True)]
-                for r in long_runs}  # fmt: skip
-    long_curves = in_model_order(long_curves.assign(
-        model=long_curves["model"].map(NAMES), setting=s10,
-        **{"goal order": long_curves["run_id"].map(order_of)}))  # fmt: skip
-    crossing = pd.DataFrame({
-        f"first bin above {level:.0%}": long_curves[long_curves["success_rate"] > level]
-        .groupby(["model", "goal order"])["env_steps"].min()
-        for level in (0.1, 0.5, 0.9)
-    })  # fmt: skip
-    at_end = (long_curves[long_curves["env_steps"] < TABLE5_STEPS].sort_values("env_steps")
-              .groupby(["model", "goal order"])["success_rate"].last())  # fmt: skip
-    crossing.insert(0, "training success in the bin before 3M", at_end.map("{:.1%}".format))
-    display(crossing.apply(lambda c: c.map(lambda v: v if isinstance(v, str) else
-                                           f"{v / 1e6:.2f}M")))  # fmt: skip
-    fig = plot_curves(long_curves, style="goal order")
-    fig.axes[0].set_title(f"{s10}, rolling scheme, one seed each", fontsize="medium")
-    plt.show()
-else:
-    print("the long runs are not in the committed results yet: run the command above")
-
-# %% [markdown]
-# **Figure 6.** Training success rate of the long runs (one seed each, $10 \times 10$,
-# rolling scheme): the three models with the paper's goal-order shuffle (solid), and no-comm
-# and Intention Communication with the goal order fixed (dashed); dotted: the random policy,
-# dashed grey: the scripted no-communication policy, dash-dotted: where Table 5's training
-# ends.
-
-
-# %%
-def long_result(model: str, shuffled: bool = True) -> dict | None:
-    """The evaluations of one long run, or None."""
-    for r in long_runs:
-        sp = r["spec"]
-        if sp["model"] == model and sp.get("shuffle_goals", True) == shuffled:
-            return r["evaluations"]
-    return None
-
-
-def rate(evals: dict | None, condition: str = "greedy/none") -> float:
-    """One success rate of an evaluation dict (nan if absent)."""
-    return float("nan") if not evals or condition not in evals else evals[condition][
-        "success_rate"]  # fmt: skip
-
-
-if long_runs:
-    shuffled = lr_[lr_["goal order"] == ORDER_NAMES[True]]
-    above_tenth, above_half = crossing["first bin above 10%"], crossing["first bin above 50%"]
-    display(Markdown(
-        f"In the bin just before Table 5's {TABLE5_STEPS / 1e6:.0f}M steps the long runs' "
-        f"training success is {at_end.min():.1%} to {at_end.max():.1%} (the random policy: "
-        f"{random_level[s10]:.1%}); every run passes 10% between "
-        f"{above_tenth.min() / 1e6:.2f}M and {above_tenth.max() / 1e6:.2f}M steps and 50% "
-        f"between {above_half.min() / 1e6:.2f}M and {above_half.max() / 1e6:.2f}M. After "
-        f"{shuffled['env steps'].max() / 1e6:.0f}M steps, with the goal order shuffled, greedy "
-        f"success is {shuffled['greedy'].min():.1%} to {shuffled['greedy'].max():.1%} and sampled "
-        f"{shuffled['sampled'].min():.1%} to {shuffled['sampled'].max():.1%}. Replacing the "
-        f"messages by another episode's changes greedy success by "
-        f"{100 * (rate(long_result('ldc'), 'greedy/shuffle') - rate(long_result('ldc'))):+.1f} "
-        f"points for LDC and "
-        f"{100 * (rate(long_result('ic'), 'greedy/shuffle') - rate(long_result('ic'))):+.1f} for "
-        f"Intention Communication. Fixing the goal order takes no-comm from "
-        f"{rate(long_result('nocomm')):.1%} to {rate(long_result('nocomm', False)):.1%} and "
-        f"Intention Communication from {rate(long_result('ic')):.1%} to "
-        f"{rate(long_result('ic', False)):.1%} (greedy, one seed each)."
-    ))  # fmt: skip
-
-# %% [markdown]
-# ### The corrected learner
-#
-# Chapter 2 traced the flat curves to the learner rather than to the budget: scoring a
+# Chapter 2 traced the flat curves to the learner rather than to the length: scoring a
 # time-out as the end of the task, and decaying the learning rate over the run, are each
 # enough to hold the no-communication agent near the random level on this grid. Its $2 \times
-# 2$ study (`data/results/paper/timelimits`: no-comm, $10 \times 10$, rolling scheme, Table
-# 5's 3 million steps, 5 seeds per cell) is committed, so we read it here.
+# 2$ study (`data/results/paper/timelimits`: no-comm, $10 \times 10$, rolling updates, the
+# paper's 3M steps, 5 seeds per cell) is committed, so we read it here. The cell with both
+# corrections is the learner of every rolling row of Table 5 in the sections that follow.
 
 # %%
-CORRECTIONS = {(False, "linear"): "the paper's reading (Table 5's runs)",
+CORRECTIONS = {(False, "linear"): "neither (the paper's reading)",
                (True, "linear"): "time-outs bootstrapped only",
                (False, "constant"): "constant lr only",
-               (True, "constant"): "both (today's rolling scheme)"}  # fmt: skip
+               (True, "constant"): "both (the rolling scheme, Table 5's learner)"}  # fmt: skip
 tl_runs = load_results(root, "timelimits")
 if tl_runs:
     tl = evaluations_frame(tl_runs)
@@ -604,72 +467,36 @@ if tl_runs:
     tl_table["seeds"] = tl[tl["mode"] == "greedy"].groupby("learner")["seed"].nunique()
     display(pct(tl_table, ["greedy", "sampled"]))
     fixed_nc = tl_table.loc[CORRECTIONS[(True, "constant")]]
+    paper_reading = tl_table.loc[CORRECTIONS[(False, "linear")]]
     display(Markdown(
         f"With both corrections the no-communication agent succeeds in "
         f"**{fixed_nc['sampled']:.1%}** of episodes with sampled actions and "
-        f"{fixed_nc['greedy']:.1%} with greedy ones after the same {TABLE5_STEPS / 1e6:.0f}M "
-        f"steps at which every Table 5 run is at the random level (the paper's reading: "
-        f"{tl_table.loc[CORRECTIONS[(False, 'linear')], 'sampled']:.1%} / "
-        f"{tl_table.loc[CORRECTIONS[(False, 'linear')], 'greedy']:.1%}). No committed run "
-        f"trains LDC or Intention Communication with the corrected learner on Table 5's grids, "
-        f"so how the three models compare under it is not measured here."
+        f"{fixed_nc['greedy']:.1%} with greedy ones after the paper's {PAPER_STEPS / 1e6:g}M "
+        f"steps; with neither it stays at {paper_reading['sampled']:.1%} / "
+        f"{paper_reading['greedy']:.1%}, beside the random policy's {random_level[s10]:.1%}. "
+        f"So the zeros of Table 5 at the paper's length say more about how time-outs and the "
+        f"learning rate were handled than about what the agents can learn."
     ))  # fmt: skip
 else:
     print("the time-limit study is not committed: see Chapter 2")
 
 # %% [markdown]
-# ### Do the messages carry anything?
-#
-# The `shuffle` ablation replaces every received message by the message sent, at the same
-# step, in *another* episode: the channel keeps its statistics but loses everything about
-# this episode. A seed "formed a protocol" when this costs it at least
-# `report.PROTOCOL_DROP` of sampled success.
-
-# %%
-if have_results:
-    talk = evaluations_frame([r for r in results if r["spec"]["model"] != "nocomm"])
-    talk = talk.pivot_table(index=["setting", "model", "scheme", "seed"],
-                            columns=["mode", "ablate"], values="success_rate").reset_index()  # fmt: skip
-    talk.columns = [" ".join(c).strip() if isinstance(c, tuple) else c for c in talk.columns]
-    talk["drop"] = talk["sampled none"] - talk["sampled shuffle"]
-    heard = talk.groupby(["setting", "model", "scheme"]).agg(
-        **{"sampled": ("sampled none", "mean"), "sampled, messages shuffled":
-           ("sampled shuffle", "mean"), "greedy": ("greedy none", "mean"),
-           "greedy, messages shuffled": ("greedy shuffle", "mean"),
-           "seeds": ("seed", "nunique"),
-           "formed a protocol": ("drop", lambda d: int((d >= PROTOCOL_DROP).sum()))}
-    ).reset_index()  # fmt: skip
-    heard = in_model_order(heard.assign(model=heard["model"].map(NAMES)))
-    display(pct(heard, ["sampled", "sampled, messages shuffled", "greedy",
-                        "greedy, messages shuffled"], digits=2)
-            .set_index(["setting", "model", "scheme"]))  # fmt: skip
-    display(Markdown(
-        f"{int(heard['formed a protocol'].sum())} of {int(heard['seeds'].sum())} talking seeds "
-        f"lose {100 * PROTOCOL_DROP:.0f} points or more of sampled success when their messages "
-        f"are shuffled; "
-        f"the largest loss of any seed is {100 * talk['drop'].max():.1f} points. A team at the "
-        f"random policy's level has no learned behaviour for a message to steer, so at this "
-        f"budget the ablation has nothing to find."
-    ))  # fmt: skip
-
-# %% [markdown]
-# ### Tuning: one other learning rate, for the episode scheme
+# ### One other learning rate, for the paper's learner
 #
 # The episode scheme departs from the paper's $\text{lr}_0 = 10^{-3}$ (Table 7) and starts at
 # $3 \times 10^{-3}$ (Chapter 2). The registry's `tuning` experiment (`experiments.TUNING_LRS`)
-# checks that choice where it matters most, on Table 5: each model trained once more under the
-# episode scheme with the paper's $10^{-3}$, on the $10 \times 10$ grid, seed 0, for Table 5's
-# 3 million steps, evaluated like Table 5 (`python -m plancomm reproduce --budget paper --only
-# tuning --out data/results/paper`). Beside it stands Table 5's own seed 0 at $3 \times
-# 10^{-3}$. That is the whole search: one other value, one scheme, one grid, one seed per
-# model; the rolling scheme's learning rate and the $15 \times 15$ grid were not searched, and
-# one seed per value can show a large difference, not a small one.
+# checks that choice on Table 5: each model trained once more under the episode scheme with
+# the paper's $10^{-3}$, on the $10 \times 10$ grid, seed 0, for the paper's 3M steps,
+# evaluated like `table5_3M` (`python -m plancomm reproduce --budget paper --only tuning --out
+# data/results/paper`). Beside it stands `table5_3M`'s own seed 0 at $3 \times 10^{-3}$. That is
+# the whole search: one other value, one scheme, one grid, one seed per model; one seed per
+# value can show a large difference, not a small one.
 
 # %%
 tuning = load_results(root, "tuning")
-if tuning and have_results:
-    base = [r for r in results if r["spec"]["seed"] == 0 and r["spec"]["setting"] == s10
-            and r["spec"]["scheme"] in TUNING_LRS]  # fmt: skip
+base = [r for r in results_3m if r["spec"]["seed"] == 0 and r["spec"]["setting"] == s10
+        and r["spec"]["scheme"] in TUNING_LRS]  # fmt: skip
+if tuning and base:
     t = in_model_order(pd.DataFrame([
         {"scheme": r["spec"]["scheme"], "model": NAMES[r["spec"]["model"]],
          "lr_0": r["spec"].get("lr") or SCHEME_SETTINGS[r["spec"]["scheme"]]["lr"],
@@ -682,86 +509,600 @@ if tuning and have_results:
     display(Markdown(
         f"Every one of the {len(t)} runs ends between {t['sampled'].min():.1%} and "
         f"{t['sampled'].max():.1%} sampled success (the random policy: "
-        f"{random_level[s10]:.1%}) and at most {t['greedy'].max():.2%} greedy: at Table 5's "
+        f"{random_level[s10]:.1%}) and at most {t['greedy'].max():.2%} greedy: at the paper's "
         f"length neither learning rate takes any model off the random level, so the search "
         f"cannot prefer one."
     ))  # fmt: skip
 else:
-    print("no tuning runs committed yet: run the command above")
+    print("the tuning runs or table5_3M's seed 0 are not committed yet: run the commands above")
 
 # %% [markdown]
-# ## 4. Why the ordering comes out as it does
+# ## 4. Choosing the length by evidence
 #
-# The paper's ordering, no-comm < LDC < Intention Communication, rests on three things: a task
-# that needs communication, a budget at which the learners differ, and a learner that turns
-# experience into a policy. The sections above measure each.
+# A curve that is flat at the end of training says either that the training was too short
+# for this learner or that the model has learned what it can; only a longer curve tells which.
+# So Table 5 is trained again with the corrected learner (the rolling scheme), for a length
+# `Budget.table5_env_steps` fixed in advance from its learning curves on the $10 \times 10$
+# grid, and every run is checked against one criterion, fixed before the runs:
 #
-# **The task.** Section 1's scripted team solves both grids without a word, and perfect
-# communication of percepts only shortens its episodes. A learned no-comm agent at 0% measures
-# the learner, and the paper's "highlights the necessity of communication" does not follow
-# from its Table 5.
+# > a run has **flattened** when its training success (sampled actions, over the episodes
+# > finished) in the last tenth of training differs by less than 2 points from that in the
+# > tenth that ends at 80% of training, that is, over the last 20% of training
+# > (`results.plateau`; each run records its check as `plateau` in `result.json`). The length
+# > is long enough when, in every row, the best model's seeds have all flattened. A cell where
+# > some seed has not flattened is marked **not converged** in the tables below.
 #
-# **The budget.** With the learner of the committed runs, 3 million steps are not enough for
-# any model on either grid: every Table 5 cell sits at the random policy's level under both
-# update schemes (the paragraph under Figure 4, and Figure 5). The reward is sparse: a random
-# pair of agents finishes a $10 \times 10$ episode in a few percent of tries (Section 1), so
-# the first updates see few successes to learn from. The long runs show where this learner
-# turns: the paragraph under Figure 6 gives where each run passes 10% and 50% training
-# success, against the dash-dotted line where Table 5's training stops.
+# The experiment `table5` has six rows, each with 5 seeds per model:
 #
-# **The learner.** For the no-communication agent, Chapter 2's corrected learner (time-outs
-# bootstrapped, a constant learning rate) learns the $10 \times 10$ grid within the same 3
-# million steps (the table of "The corrected learner"). So the zeros of Table 5 say more about
-# how time-outs and the learning rate were handled than about what the agents can learn.
+# * the paper's two cells, $10 \times 10$ and $15 \times 15$, trained from scratch with the
+#   goal order shuffled, for all three models;
+# * the paper's learner (the `episode` scheme) on $10 \times 10$, at the same length, to
+#   separate "more steps" from "the corrected learner";
+# * a curriculum: every model's $15 \times 15$ run starts from the weights of the same model
+#   and seed's $10 \times 10$ run (`RunSpec.warm_start`);
+# * the forced variant of $10 \times 10$ (Chapter 8): goal $i$ belongs to agent $i$ and each
+#   agent sees only its teammate's goal, so without a message no agent can know where to go;
+# * the goal order fixed (no-comm and Intention Communication only): agent 1 then sees the
+#   goals in the same order as agent 0, and "agent $i$ takes goal $i$" solves the assignment
+#   without a word.
 #
-# **The cost.** Intention Communication is the most expensive model per step: its update
-# passes through the policy head four times, the transition and the attention per agent and
-# step, so at a fixed step budget it has also had the most wall-clock (the wall-clock table).
+# The runs are trained in that order and committed as they finish; a cell without runs says
+# "not trained yet", and the sweep that fills it resumes where it stopped:
 #
-# What we cannot say: how the paper's agents were trained so that LDC reached 30.8% while its
-# no-communication baseline stayed at 0.0%. Under our reading of the paper, with the same
-# settings for every model, that ordering appears neither at Table 5's budget (everything is at
-# the random level) nor in the long runs (one seed each); no committed run trains longer than
-# Table 5 on the $15 \times 15$ grid, and none trains LDC or Intention Communication with the
-# corrected learner.
+# ```
+# python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper
+# ```
+
+# %%
+def row_key(sp: dict) -> tuple[str, str, bool, bool]:
+    """A Table 5 run's row: (setting, scheme, goal order shuffled, warm-started)."""
+    return (sp["setting"], sp["scheme"], sp.get("shuffle_goals", True),
+            sp.get("warm_start") is not None)  # fmt: skip
+
+
+#: Table 5's rows in the order the tables show them: the paper's cells first.
+ROW_LABELS = {
+    (s10, "rolling", True, False): "10 x 10, from scratch",
+    (s15, "rolling", True, False): "15 x 15, from scratch",
+    (s10, "episode", True, False): "10 x 10, the paper's learner",
+    (s15, "rolling", True, True): "15 x 15, curriculum from 10 x 10",
+    (FORCED, "rolling", True, False): "10 x 10, forced communication",
+    (s10, "rolling", False, False): "10 x 10, goal order fixed",
+}  # fmt: skip
+registry_rows = {(st, sc, sh, src is not None): models for st, sc, sh, src, models in TABLE5_ROWS}
+assert set(ROW_LABELS) == set(registry_rows), "the chapter's rows must be the registry's"
+ROW_ORDER = list(ROW_LABELS.values())
+ROW_KEY = {label: key for key, label in ROW_LABELS.items()}
+ROW_MODELS = {ROW_LABELS[k]: models for k, models in registry_rows.items()}
+ROW_SETTING = {label: key[0] for label, key in ROW_KEY.items()}
+#: The paper's grid a row is compared with (None: a task the paper did not report).
+ROW_GRID = {label: (s if s in TABLE5_SETTINGS else None) for label, s in ROW_SETTING.items()}
+SCRATCH = {s10: ROW_ORDER[0], s15: ROW_ORDER[1]}  # the paper's cells, by grid
+
+
+def row_of(result: dict) -> str:
+    """The label of a Table 5 run's row."""
+    return ROW_LABELS[row_key(result["spec"])]
+
+
+planned = Counter((ROW_LABELS[row_key(dataclasses.asdict(s))], s.model) for s in expected)
+by_cell: dict[tuple[str, str], list[dict]] = {}
+for r in results:
+    by_cell.setdefault((row_of(r), r["spec"]["model"]), []).append(r)
+CELLS = [(label, m) for label in ROW_ORDER for m in TABLE5_MODELS if m in ROW_MODELS[label]]
+committed = pd.DataFrame(
+    [[f"{len(by_cell.get((label, m), []))} of {planned[(label, m)]}"
+      if m in ROW_MODELS[label] else "-" for m in TABLE5_MODELS] for label in ROW_ORDER],
+    index=pd.Index(ROW_ORDER, name="row"), columns=[NAMES[m] for m in TABLE5_MODELS],
+)  # fmt: skip
+display(committed)
+print(f"{sum(len(v) for v in by_cell.values())} of {sum(planned.values())} runs committed")
+
+# %% [markdown]
+# The table counts the committed seeds of each cell. The learning curves of every committed
+# run follow, one panel per row: training success (sampled actions, episodes finished in each
+# of 60 bins of environment steps) against environment steps, mean over seeds with a
+# bootstrap 95% band.
+
+# %%
+random_level[FORCED] = play_episodes(RandomPolicy(0), GridConfig(**SETTINGS[FORCED]),
+                                     RANDOM_EPISODES, seed=0).success_rate  # fmt: skip
+if results:
+    cf = curves_frame(root, results)
+    cf["row"] = cf["run_id"].map({r["run_id"]: row_of(r) for r in results})
+    per_run = binned_curves(cf, bins=60, by=("model", "row"))
+    per_run = in_model_order(per_run.assign(model=per_run["model"].map(NAMES)))
+    fig = plot_curves(per_run, panel="row", setting_of=ROW_SETTING, panel_order=ROW_ORDER)
+    plt.show()
+else:
+    print(f"no Table 5 run committed yet: {REPRODUCE}")
+
+# %% [markdown]
+# **Figure 3.** Training success rate against environment steps of the committed Table 5
+# runs, one panel per row, one colour per model: mean over the committed seeds (the table
+# above) with a bootstrap 95% band. Horizontal lines: the random policy's level on the
+# panel's grid (dotted) and the scripted no-communication team's (dashed; it has no
+# forced-communication counterpart); vertical lines: the paper's training length and Table 5's.
+
+# %%
+def plateau_of(result: dict) -> dict:
+    """The plateau check a run recorded, or, for one recorded without it, computed from its
+    curve."""
+    if result.get("plateau") is not None:
+        return result["plateau"]
+    return plateau(curves_frame(root, [result])).iloc[0].to_dict()
+
+
+if results:
+    plat = pd.DataFrame([
+        {"row": row_of(r), "model": NAMES[r["spec"]["model"]], "seed": r["spec"]["seed"],
+         **{k: plateau_of(r)[k] for k in ("success_before", "success_last", "change",
+                                           "flattened")}}
+        for r in results
+    ])  # fmt: skip
+    plat["check"] = [f"{100 * c:+.2f} pts, {'flattened' if f else 'not flattened'}"
+                     for c, f in zip(plat["change"], plat["flattened"], strict=True)]
+    check = plat.pivot(index=["row", "model"], columns="seed", values="check")
+    check.columns = [f"seed {s}" for s in check.columns]
+    cell_flat = plat.groupby(["row", "model"])["flattened"].agg(["sum", "size"])
+    check["cell"] = [f"converged ({k} of {n} flattened)" if k == n
+                     else f"not converged ({k} of {n} flattened)"
+                     for k, n in cell_flat.loc[check.index].itertuples(index=False)]  # fmt: skip
+    order = [(label, NAMES[m]) for label, m in CELLS]
+    check = check.reindex([i for i in order if i in check.index]).fillna("-")
+    display(check)
+
+# %% [markdown]
+# Each entry is a run's change of training success over the last 20% of its training (the
+# last tenth against the tenth that ends at 80%), in points, and whether it is under the
+# criterion's 2 points; the last column is the cell's mark in the tables below.
+
+# %%
+if results:
+    last = plat.groupby(["row", "model"])["success_last"].mean()
+    best = {row: last[row].idxmax() for row in ROW_ORDER if row in last.index.get_level_values(0)}
+    best_text = [
+        f"{row}: {model} ({int(cell_flat.loc[(row, model), 'sum'])} of "
+        f"{int(cell_flat.loc[(row, model), 'size'])} seeds flattened, training success "
+        f"{last[(row, model)]:.1%} in the last tenth)"
+        for row, model in best.items()
+    ]  # fmt: skip
+    long_enough = all(cell_flat.loc[(row, m), "sum"] == cell_flat.loc[(row, m), "size"]
+                      for row, m in best.items())  # fmt: skip
+    unconverged = [f"{m} ({row})" for (row, m), (k, n) in cell_flat.iterrows() if k < n]
+    display(Markdown(
+        f"The criterion ({100 * PLATEAU_TOLERANCE:.0f} points over the last "
+        f"{PLATEAU_SPAN:.0%} of training, windows of {PLATEAU_WINDOW:.0%}) asks of the best "
+        f"model of each row that all its seeds have flattened. The best model of each row "
+        f"with committed runs (rows: {len(best)}): " + "; ".join(best_text) + ". "
+        f"By that criterion {TABLE5_STEPS / 1e6:g}M steps are "
+        f"**{'long enough' if long_enough else 'not long enough'}** for the rows committed so "
+        f"far. Cells with a seed that has not flattened: {len(unconverged)} of "
+        f"{len(cell_flat)}" + (f" ({', '.join(unconverged)})." if unconverged else ".")
+    ))  # fmt: skip
+
+# %% [markdown]
+# The curves also say how fast each model learns. The table gives, per cell, the environment
+# steps at which a run's training success first reaches 50% and 90% (the bin's centre), the
+# median over the seeds that reach it, and how many do.
+
+# %%
+if results:
+    reach = {}
+    for level in (0.5, 0.9):
+        hit = per_run[per_run["success_rate"] >= level].groupby("run_id")["env_steps"].min()
+        reach[level] = per_run.groupby("run_id")[["row", "model"]].first().assign(
+            steps=hit).reset_index()  # fmt: skip
+    speed = pd.DataFrame({
+        f"steps to {level:.0%}": frame.groupby(["row", "model"])["steps"].agg(
+            lambda s: "never" if s.isna().all() else
+            f"{s.median() / 1e6:.2f}M ({s.notna().sum()} of {len(s)})")
+        for level, frame in reach.items()
+    })  # fmt: skip
+    speed = speed.reindex([i for i in order if i in speed.index])
+    display(speed)
+
+# %% [markdown]
+# ## 5. Table 5 at that length
 #
+# One table, one row per Table 5 row, one column group per model. Each entry is the mean
+# over seeds of the greedy evaluation success (2,000 episodes per seed) with its bootstrap
+# 95% CI over seeds and the number of seeds committed; beside it the paper's number for the
+# row's grid, and the verdict of `report` (the paper's cells and the paper's learner are rows
+# of `report.table_rows`; the curriculum and fixed-order rows are compared with the paper's
+# number for their grid by the same `report.verdict`; the forced variant is a task the paper
+# did not report). A cell whose seeds have not all flattened carries "not converged".
+
+# %%
+report_rows = {mode: table_rows(results, mode) for mode in TABLE_MODES}
+report_extras = {mode: extra_rows(results, mode) for mode in TABLE_MODES}
+
+
+def condition_of(label: str) -> str:
+    """The condition ``report.extra_rows`` names a row's cells by."""
+    _, _, shuffled, warm = ROW_KEY[label]
+    order = "goal order shuffled" if shuffled else "goal order fixed"
+    return f"{order}, {CURRICULUM}" if warm else order
+
+
+def cell_row(label: str, model: str, mode: str = "greedy") -> dict | None:
+    """The report row of one Table 5 cell's success, evaluated in ``mode``: from
+    ``table_rows`` for the rows of the paper's grids trained from scratch with the goal order
+    shuffled (either scheme), else from ``extra_rows``."""
+    setting, scheme, shuffled, warm = ROW_KEY[label]
+    if shuffled and not warm and setting in TABLE5_SETTINGS:
+        return find_row(report_rows[mode], table="5", setting=setting, model=model,
+                        scheme=scheme, metric="success_rate")  # fmt: skip
+    return find_row(report_extras[mode], table="5", setting=setting, model=model, scheme=scheme,
+                    metric="success_rate", condition=condition_of(label), evaluation=mode)
+
+
+def paper_of(label: str, model: str) -> float | None:
+    """The paper's number for a row's grid (None for the forced variant)."""
+    return PAPER.get((ROW_GRID[label], model))
+
+
+def verdict_of(label: str, model: str, mode: str = "greedy") -> str:
+    """The cell's verdict against the paper's number, with "not converged" where due."""
+    row = cell_row(label, model, mode)
+    text = (row or {}).get("verdict") or compare(row, paper_of(label, model))
+    runs = by_cell.get((label, model), [])
+    return text + (", not converged" if runs and report.not_converged(runs) else "")
+
+
+def table5_frame(mode: str) -> pd.DataFrame:
+    """Table 5 at Table 5's length, evaluated in ``mode``."""
+    columns = pd.MultiIndex.from_product([[NAMES[m] for m in TABLE5_MODELS],
+                                          ["ours", "paper", "verdict"]])  # fmt: skip
+    rows = []
+    for label in ROW_ORDER:
+        line = []
+        for m in TABLE5_MODELS:
+            inside = m in ROW_MODELS[label]
+            p = paper_of(label, m)
+            line += [ci_text(cell_row(label, m, mode)) if inside else "-",
+                     "-" if p is None or not inside else f"{p:.1%}",
+                     verdict_of(label, m, mode) if inside else "-"]  # fmt: skip
+        rows.append(line)
+    return pd.DataFrame(rows, index=pd.Index(ROW_ORDER, name="row"), columns=columns)
+
+
+print(f"greedy evaluation, {TABLE5_STEPS:,} environment steps per run")
+display(table5_frame("greedy"))
+missing = [f"{NAMES[m]} ({label})" for label, m in CELLS if not by_cell.get((label, m))]
+print(f"not trained yet: {', '.join(missing)}; {REPRODUCE}" if missing
+      else "every cell has committed runs")  # fmt: skip
+
+# %% [markdown]
+# The same table with sampled actions: each action drawn from the policy, as during training.
+
+# %%
+display(table5_frame("sampled"))
+
+# %% [markdown]
+# The figure puts the per-seed greedy success of every row on the paper's grids over the
+# paper's bars, with the paper-length runs of Section 3 beside them.
+
+# %%
+HUE = {ROW_ORDER[0]: "from scratch (the paper's cells)",
+       ROW_ORDER[1]: "from scratch (the paper's cells)",
+       ROW_ORDER[2]: "the paper's learner", ROW_ORDER[3]: "curriculum from 10 x 10",
+       ROW_ORDER[5]: "goal order fixed"}  # fmt: skip
+TRAINING = "training"
+dots = pd.DataFrame(
+    [{"setting": ROW_GRID[row_of(r)], "model": NAMES[r["spec"]["model"]],
+      TRAINING: f"{TABLE5_STEPS / 1e6:g}M, {HUE[row_of(r)]}",
+      "success_rate": r["evaluations"]["greedy/none"]["success_rate"]}
+     for r in results if row_of(r) in HUE]
+    + [{"setting": r["spec"]["setting"], "model": NAMES[r["spec"]["model"]],
+        TRAINING: f"{PAPER_STEPS / 1e6:g}M, the paper's learner",
+        "success_rate": r["evaluations"]["greedy/none"]["success_rate"]} for r in results_3m],
+    columns=["setting", "model", TRAINING, "success_rate"],
+)  # fmt: skip
+if not dots.empty:
+    hue_rank = {h: i for i, h in enumerate(
+        [f"{TABLE5_STEPS / 1e6:g}M, {h}" for h in dict.fromkeys(HUE.values())]
+        + [f"{PAPER_STEPS / 1e6:g}M, the paper's learner"])}  # fmt: skip
+    dots = dots.assign(_grid=dots["setting"].map(TABLE5_SETTINGS.index),
+                       _hue=dots[TRAINING].map(hue_rank)).sort_values(["_hue", "_grid"])  # fmt: skip
+    paper_df = pd.DataFrame([{"setting": n.setting, "model": NAMES[n.model],
+                              "success_rate": n.value} for n in paper.TABLE_5])  # fmt: skip
+    fig = plots.plot_against_paper(dots, paper_df, x="model", y="success_rate", hue=TRAINING,
+                                   col="setting", order=MODEL_ORDER, xlabel="model",
+                                   ylabel="greedy success rate", panel_inches=4.6)  # fmt: skip
+    shown = []
+    for ax, setting in zip(fig.axes, dict.fromkeys(dots["setting"]), strict=False):
+        ax.set_ylim(-0.02, 1.05)
+        ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        shown += draw_levels(ax, setting)
+    legend = fig.legends[0]  # the library's legend, with the levels added to it
+    handles, title = list(legend.legend_handles), legend.get_title().get_text()
+    labels = [t.get_text() for t in legend.get_texts()]
+    legend.remove()
+    extra = level_handles(shown)
+    fig.legend(handles=handles + extra, labels=labels + [h.get_label() for h in extra],
+               loc="outside right center", frameon=False, title=title)  # fmt: skip
+    plots.wrap_xticklabels(fig, width=13)
+    plt.show()
+
+# %% [markdown]
+# **Figure 4.** Table 5 beside the paper: the paper's success rates (grey bars) and ours, one
+# dot per seed (greedy evaluation, 2,000 episodes), coloured by how the run was trained, on
+# the $10 \times 10$ (left) and $15 \times 15$ (right) grids; the dotted line is the random
+# policy, the dashed one the scripted no-communication team. The forced variant is left out:
+# the paper reports no number for it.
+
+# %%
+scratch = [(s, m, cell_row(SCRATCH[s], m)) for s in TABLE5_SETTINGS for m in TABLE5_MODELS]
+measured = [(s, m, r) for s, m, r in scratch if r is not None]
+if measured:
+    display(Markdown(
+        f"From scratch, at {TABLE5_STEPS / 1e6:g}M steps with the corrected learner, the "
+        f"paper's cells read: "
+        + "; ".join(f"{SHORT[m]} on {s.split()[0]} {r['mean']:.1%} greedy ({r['n_seeds']} of "
+                    f"{SEEDS} seeds; the paper {PAPER[(s, m)]:.1%}, {verdict_of(SCRATCH[s], m)})"
+                    for s, m, r in measured)
+        + f". The random policy succeeds in {random_level[s10]:.1%} and "
+        f"{random_level[s15]:.1%} of episodes on the two grids, the scripted silent team in "
+        f"{ref(s10, 'scripted_nocomm'):.1%} and {ref(s15, 'scripted_nocomm'):.1%}. "
+        f"{len(missing)} of {len(CELLS)} cells of Table 5 have no committed run yet."
+    ))  # fmt: skip
+else:
+    print(f"no cell of the paper's grids trained yet: {REPRODUCE}")
+
+# %% [markdown]
+# ## 6. Do the messages matter?
+#
+# A talking team that succeeds may succeed without its messages. Two ablations ask whether
+# the receiver uses them: `shuffle` replaces every received message by the message sent, at
+# the same step, in *another* episode (the channel keeps its statistics but loses everything
+# about this episode), and `zero` replaces it by the all-zero message. Each is evaluated with
+# sampled actions and with greedy actions and sampled messages (`greedy-actions`: a greedy
+# message is constant, so a fully greedy team cannot show what its messages do). A seed
+# "formed a protocol" when the shuffle costs it at least `report.PROTOCOL_DROP` of sampled
+# success.
+#
+# Silence is a possible answer only if the measurement could have found the opposite. The
+# forced row is the check: there a team whose messages carried nothing could not succeed, so
+# if its talking models succeed, the ablations must find a large loss.
+
+# %%
+talk_runs = [r for r in results if talks(r["spec"]["model"])]
+ABLATIONS = [("greedy-actions", "none"), ("greedy-actions", "shuffle"), ("greedy-actions", "zero"),
+             ("sampled", "none"), ("sampled", "shuffle"), ("sampled", "zero")]  # fmt: skip
+COLUMN = {("greedy-actions", "none"): "greedy actions", ("greedy-actions", "shuffle"):
+          "greedy actions, shuffled", ("greedy-actions", "zero"): "greedy actions, zeroed",
+          ("sampled", "none"): "sampled", ("sampled", "shuffle"): "sampled, shuffled",
+          ("sampled", "zero"): "sampled, zeroed"}  # fmt: skip
+
+
+def formed(label: str, model: str) -> tuple[int, int]:
+    """How many of a cell's seeds formed a protocol (``report.extra_rows``), of how many."""
+    setting, scheme, _, _ = ROW_KEY[label]
+    row = find_row(report_extras["greedy"], table="5", setting=setting, model=model,
+                   scheme=scheme, metric="formed_protocol", condition=condition_of(label))
+    return (0, 0) if row is None else (int(sum(row["per_seed"])), row["n_seeds"])
+
+
+talk_cells = [(label, m) for label, m in CELLS if talks(m) and (label, m) in by_cell]
+forced_label = ROW_LABELS[(FORCED, "rolling", True, False)]
+forced_runs = [r for r in talk_runs if row_of(r) == forced_label]
+n_forced = sum(planned[(forced_label, m)] for m in TABLE5_MODELS if talks(m))
+k_formed = sum(formed(*c)[0] for c in talk_cells if c[0] != forced_label)
+n_formed = sum(formed(*c)[1] for c in talk_cells if c[0] != forced_label)
+if talk_runs:
+    ev_talk = evaluations_frame(talk_runs)
+    ev_talk["row"] = ev_talk["run_id"].map({r["run_id"]: row_of(r) for r in talk_runs})
+    ev_talk["condition"] = list(zip(ev_talk["mode"], ev_talk["ablate"], strict=True))
+    heard = (ev_talk[ev_talk["condition"].isin(ABLATIONS)]
+             .pivot_table(index=["row", "model"], columns="condition", values="success_rate",
+                          aggfunc="mean"))  # fmt: skip
+    heard = heard.reindex(columns=ABLATIONS).rename(columns=COLUMN)
+    heard.columns = list(heard.columns)
+    heard = heard.reindex(talk_cells)
+    heard["seeds"] = [len(by_cell[c]) for c in talk_cells]
+    heard["formed a protocol"] = [f"{formed(*c)[0]} of {formed(*c)[1]}" for c in talk_cells]
+    heard.index = pd.MultiIndex.from_tuples([(label, NAMES[m]) for label, m in talk_cells],
+                                            names=["row", "model"])  # fmt: skip
+    display(pct(heard, list(COLUMN.values())))
+else:
+    print(f"no talking model's Table 5 run is committed yet: {REPRODUCE}")
+
+# %% [markdown]
+# Each entry is the mean over the cell's seeds (2,000 episodes per seed and condition). The
+# figure shows the change each ablation makes, seed by seed.
+
+# %%
+if talk_runs:
+    plain = ev_talk[ev_talk["ablate"] == "none"].set_index(["run_id", "mode"])["success_rate"]
+    effect = ev_talk[ev_talk["ablate"] != "none"].copy()
+    effect["change (points)"] = 100 * (
+        effect["success_rate"].to_numpy()
+        - plain.loc[list(zip(effect["run_id"], effect["mode"], strict=True))].to_numpy())  # fmt: skip
+    effect["ablation"] = effect["condition"].map(COLUMN)
+    effect = effect.assign(model=effect["model"].map(NAMES),
+                           _m=effect["model"].map(plots.MODEL_ORDER.index),
+                           _row=effect["row"].map(ROW_ORDER.index),
+                           _abl=effect["condition"].map(ABLATIONS.index))
+    effect = effect.sort_values(["_m", "_row", "_abl", "seed"])
+    ticks = dict(zip(ROW_ORDER, ["10 x 10\nfrom scratch", "15 x 15\nfrom scratch",
+                                 "10 x 10\npaper's\nlearner", "15 x 15\ncurriculum",
+                                 "10 x 10\nforced", "10 x 10\norder fixed"], strict=True))
+    effect["row"] = effect["row"].map(ticks)
+    fig = plots.plot_seed_results(
+        effect, x="row", y="change (points)", hue="ablation", col="model", percent=False,
+        references={NAMES[m]: [(-100 * PROTOCOL_DROP, "formed-protocol threshold")]
+                    for m in TABLE5_MODELS},
+        xlabel="Table 5 row", ylabel="change in success (points)", panel_inches=7.0,
+    )  # fmt: skip
+    plt.show()
+
+# %% [markdown]
+# **Figure 5.** What the message ablations cost each talking model, per Table 5 row: the
+# success rate with the received messages shuffled across episodes or zeroed, minus the
+# success without ablation, in points, under greedy actions with sampled messages and under
+# sampled actions; one dot per seed, diamonds the mean with a bootstrap 95% CI over seeds.
+# The dashed line marks the formed-protocol threshold `report.PROTOCOL_DROP`, which applies
+# to the sampled, shuffled condition.
+
+# %%
+if talk_runs:
+    drops = effect.assign(row=effect["run_id"].map({r["run_id"]: row_of(r) for r in talk_runs}))
+    drops = drops.groupby(["row", "model", "ablation"])["change (points)"].mean()
+    forced_drops = drops[drops.index.get_level_values("row") == forced_label]
+    free = drops.drop(forced_drops.index)
+    forced_success = {m: np.mean([r["evaluations"]["greedy-actions/none"]["success_rate"]
+                                  for r in forced_runs if r["spec"]["model"] == m])
+                      for m in {r["spec"]["model"] for r in forced_runs}}  # fmt: skip
+    control = (
+        f"In the forced row ({len(forced_runs)} of {n_forced} talking runs committed), where a "
+        f"message is the only way to learn the goal, the talking models succeed in "
+        + ", ".join(f"{forced_success[m]:.1%} ({SHORT[m]})" for m in TABLE5_MODELS
+                    if m in forced_success)
+        + " of episodes with greedy actions, and the ablations change that by "
+        f"{forced_drops.min():+.1f} to {forced_drops.max():+.1f} points on average: that is "
+        f"what the measurement finds where messages are known to matter."
+    ) if forced_runs else (
+        f"The forced row, where a message is the only way to learn the goal and which would "
+        f"show that these ablations can detect a message that matters, has none of its "
+        f"{n_forced} talking runs committed yet; until it has, the small changes above do not "
+        f"show that the messages carry nothing, only that the ablations found no use of them."
+    )  # fmt: skip
+    display(Markdown(
+        f"Outside the forced row (talking-model cells: "
+        f"{len(free.index.droplevel('ablation').unique())}), the mean change an ablation makes "
+        f"ranges from "
+        f"{free.min():+.1f} to {free.max():+.1f} points, and {k_formed} of {n_formed} seeds "
+        f"formed a protocol (a loss of {100 * PROTOCOL_DROP:.0f} points or more of sampled "
+        f"success when the messages are shuffled). " + control
+    ) if len(free) else Markdown(control))  # fmt: skip
+
+# %% [markdown]
+# ## 7. Wall-clock
+#
+# Each run trains in one process with one torch thread on the CPU, two runs side by side
+# (`--jobs 2`), so a run's time includes sharing the machine with its neighbour. The cost per
+# environment step differs by model: Intention Communication evaluates the policy head
+# $H + 1 = 4$ times and the attention once per agent and step.
+
+# %%
+wall_runs = [(row_of(r), r) for r in results] + [
+    (f"{PAPER_STEPS / 1e6:g}M, the paper's learner, {r['spec']['setting'].split()[0]}", r)
+    for r in results_3m]  # fmt: skip
+if wall_runs:
+    wall = pd.DataFrame([
+        {"row": label, "model": NAMES[r["spec"]["model"]], "env_steps": r["env_steps"],
+         "train_wall_s": r["train_wall_s"], "run_wall_s": r.get("run_wall_s", r["train_wall_s"]),
+         "env_steps_per_s": r["env_steps"] / r["train_wall_s"]}
+        for label, r in wall_runs
+    ])  # fmt: skip
+    rows_order = ROW_ORDER + list(dict.fromkeys(w for w in wall["row"] if w not in ROW_ORDER))
+    per_cell = wall.groupby(["row", "model"]).agg(
+        runs=("env_steps", "size"), **{"train wall per run (min)": ("train_wall_s", "mean"),
+                                       "env steps per second": ("env_steps_per_s", "mean")})
+    per_cell["train wall per run (min)"] /= 60
+    per_cell = per_cell.reindex([(row, m) for row in rows_order for m in MODEL_ORDER
+                                 if (row, m) in per_cell.index])  # fmt: skip
+    display(per_cell.round(1))
+    at_length = wall[wall["row"].isin(ROW_ORDER)]  # Table 5's runs, all of Table 5's length
+    per_model = (at_length.groupby("model")["env_steps_per_s"].mean()
+                 .reindex([m for m in MODEL_ORDER if m in set(at_length["model"])]))  # fmt: skip
+    total = wall["run_wall_s"].sum()
+    nocomm_speed = per_model.get(NAMES["nocomm"], np.nan)
+    speed_text = (
+        f"Mean environment steps per second of training over the {len(at_length)} committed "
+        f"runs of Table 5's length: "
+        + ", ".join(f"{m} {v:,.0f}" for m, v in per_model.items())
+        + (" (time per step relative to no-comm: "
+           + ", ".join(f"{m} {nocomm_speed / v:.1f}x" for m, v in per_model.items())
+           + ")" if not np.isnan(nocomm_speed) else "")
+        + f". At that speed one {TABLE5_STEPS / 1e6:g}M-step run takes "
+        + ", ".join(f"{TABLE5_STEPS / v / 60:.0f} min ({m})" for m, v in per_model.items())
+        + ". "
+    ) if len(per_model) else "No run of Table 5's length is committed yet. "  # fmt: skip
+    display(Markdown(
+        speed_text + f"All {len(wall)} committed runs of this chapter took "
+        f"{total / 3600:.1f} h of single-thread time ({total / 2 / 3600:.1f} h on 2 cores), "
+        f"evaluations included."
+    ))  # fmt: skip
+
+# %% [markdown]
 # ## What we found
 
 # %%
-if have_results and long_runs and tl_runs:
-    long_speed = {r["spec"]["model"]: r["env_steps"] / r["train_wall_s"] for r in long_runs
-                  if r["spec"].get("shuffle_goals", True)}  # fmt: skip
-    wall_ratio = long_speed["nocomm"] / long_speed["ic"]
-    display(Markdown(
-        f"A scripted team that never communicates solves {ref(s10, 'scripted_nocomm'):.1%} of "
-        f"the $10 \\times 10$ episodes and {ref(s15, 'scripted_nocomm'):.1%} of the "
-        f"$15 \\times 15$ ones; perfect communication of percepts changes that by "
-        f"{100 * (ref(s10, 'scripted_perfectcomm') - ref(s10, 'scripted_nocomm')):+.1f} and "
-        f"{100 * (ref(s15, 'scripted_perfectcomm') - ref(s15, 'scripted_nocomm')):+.1f} points "
-        f"and saves {steps_saved(s10):.1f} and {steps_saved(s15):.1f} steps per episode. "
-        f"At Table 5's {TABLE5_STEPS / 1e6:.0f}M steps, trained as the committed runs were "
-        f"(time-outs terminal, learning rate decayed), all {len(t5)} cells of models, grids and "
-        f"update schemes stay within {100 * gap:.1f} points of the random policy's sampled "
-        f"success, with greedy success of at most {t5['ours (greedy)'].max():.2%}: none of the "
-        f"paper's LDC and Intention Communication numbers is reproduced, and its 0.0% for "
-        f"no-comm is matched by agents that have learned nothing. "
-        f"Four times the steps on $10 \\times 10$ (one seed each, the same learner) take every "
-        f"model past 50% training success between {above_half.min() / 1e6:.2f}M and "
-        f"{above_half.max() / 1e6:.2f}M steps, to greedy success of "
-        + ", ".join(f"{rate(long_result(m)):.1%} ({SHORT[m]})" for m in TABLE5_MODELS)
-        + f" with the goal order shuffled; Intention Communication's run took {wall_ratio:.1f} "
-        f"times the no-comm agent's wall-clock per step. Replacing the talking agents' messages by another episode's "
-        f"changes their long runs' greedy success by "
-        f"{100 * (rate(long_result('ldc'), 'greedy/shuffle') - rate(long_result('ldc'))):+.1f} "
-        f"(LDC) and "
-        f"{100 * (rate(long_result('ic'), 'greedy/shuffle') - rate(long_result('ic'))):+.1f} "
-        f"points (Intention Communication). With Chapter 2's corrected learner the "
-        f"no-communication agent alone reaches {fixed_nc['sampled']:.1%} sampled and "
-        f"{fixed_nc['greedy']:.1%} greedy success on $10 \\times 10$ within Table 5's steps; "
-        f"the other two models have not been trained that way."
-    ))  # fmt: skip
-else:
-    print("the committed Table 5, long and time-limit runs are needed for this summary")
+def other_verdicts(model: str, setting: str) -> list[tuple[str, str]]:
+    """The verdicts of the paper's number for (setting, model) under the rows that train
+    otherwise than from scratch with the corrected learner: (condition, verdict), measured
+    rows only."""
+    p = PAPER[(setting, model)]
+    rows = [(f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps", row_3m(setting, model))]
+    rows += [(f"{label.split(', ', 1)[1]} at {TABLE5_STEPS / 1e6:g}M steps",
+              cell_row(label, model)) for label in ROW_ORDER
+             if ROW_GRID[label] == setting and label != SCRATCH[setting]
+             and model in ROW_MODELS[label]]  # fmt: skip
+    return [(name, compare(r, p)) for name, r in rows if r is not None]
+
+
+def status(model: str, setting: str) -> str:
+    """Where the paper's number for (setting, model) stands: the verdict of the cell trained
+    from scratch (with our number, seeds and convergence), and the other rows that match the
+    paper where that cell does not."""
+    row = cell_row(SCRATCH[setting], model)
+    if row is None:
+        return f"not yet measured (0 of {SEEDS} seeds)"
+    under = [name for name, v in other_verdicts(model, setting) if v == "reproduced"]
+    only = (f"; reproduced only under {' and '.join(under)}"
+            if under and row["verdict"] != "reproduced" else "")  # fmt: skip
+    ours = (f"ours {row['mean']:.1%} [{row['ci_low']:.1%}, {row['ci_high']:.1%}] over "
+            f"{row['n_seeds']} of {SEEDS} seeds")  # fmt: skip
+    return f"{verdict_of(SCRATCH[setting], model)} ({ours}{only})"
+
+
+def to_90(model: str, setting: str) -> tuple[float, int, int]:
+    """Median steps to 90% training success of a paper cell's runs, runs reaching it, runs."""
+    if not results:
+        return np.nan, 0, 0
+    frame = reach[0.9]
+    steps = frame[(frame["row"] == SCRATCH[setting]) & (frame["model"] == NAMES[model])]["steps"]
+    return (float(steps.median()) if steps.notna().any() else np.nan, int(steps.notna().sum()),
+            len(steps))  # fmt: skip
+
+
+efficiency = {s: {m: to_90(m, s) for m in TABLE5_MODELS} for s in TABLE5_SETTINGS}
+compared = [s for s in TABLE5_SETTINGS if all(efficiency[s][m][2] for m in TABLE5_MODELS)]
+ic_first = [s for s in compared
+            if efficiency[s]["ic"][0] <= min(efficiency[s][m][0] for m in TABLE5_MODELS)]
+fewest = min((efficiency[s][m][2] for s in compared for m in TABLE5_MODELS), default=0)
+efficiency_verdict = (
+    f"not yet measured ({len(by_cell.get((SCRATCH[s10], 'ic'), []))} of {SEEDS} seeds of "
+    f"Intention Communication on 10 x 10)" if not compared else
+    ("reproduced" if len(ic_first) == len(compared) else "not reproduced")
+    + (f" so far ({fewest} of {SEEDS} seeds in the least-trained cell)" if fewest < SEEDS
+       else "")
+)  # fmt: skip
+efficiency_numbers = "; ".join(
+    f"on {s.split()[0]}, " + ", ".join(
+        f"{SHORT[m]} {v / 1e6:.2f}M ({k} of {n} runs)" if k else f"{SHORT[m]} never ({n} runs)"
+        for m, (v, k, n) in efficiency[s].items() if n)
+    for s in TABLE5_SETTINGS if any(efficiency[s][m][2] for m in TABLE5_MODELS))  # fmt: skip
+display(Markdown(
+    f"The paper's {PAPER[(s10, 'nocomm')]:.1%} for the silent baseline is "
+    f"{status('nocomm', s10)} on $10 \\times 10$ and {status('nocomm', s15)} on "
+    f"$15 \\times 15$, while a scripted team that never communicates solves "
+    f"{ref(s10, 'scripted_nocomm'):.1%} and {ref(s15, 'scripted_nocomm'):.1%} of the "
+    f"episodes, and at the paper's {PAPER_STEPS / 1e6:g}M steps every model, talking or not, "
+    f"is within {100 * gap_3m:.1f} points of the random policy. "
+    f"LDC's {PAPER[(s10, 'ldc')]:.1%} and {PAPER[(s15, 'ldc')]:.1%} are "
+    f"{status('ldc', s10)} on $10 \\times 10$ and {status('ldc', s15)} on $15 \\times 15$. "
+    f"Intention Communication's {PAPER[(s10, 'ic')]:.1%} and {PAPER[(s15, 'ic')]:.1%} are "
+    f"{status('ic', s10)} on $10 \\times 10$ and {status('ic', s15)} on $15 \\times 15$. "
+    f"That Intention Communication is the more sample-efficient model is "
+    f"{efficiency_verdict}: the median environment steps to 90% training success from "
+    f"scratch are {efficiency_numbers or 'not measured, no run committed'}. "
+    f"Of the talking seeds outside the forced row, {k_formed} of {n_formed} formed a protocol, "
+    f"and the forced row, which shows whether the ablations can find a message that matters, "
+    f"has {len(forced_runs)} of {n_forced} talking runs committed."
+))  # fmt: skip
 
 # %% [markdown]
 # ## Exercises
@@ -770,99 +1111,109 @@ else:
 # task is speed. Put a number on it: with the reward of Chapter 1 (each step costs 0.01, each
 # step on a shared goal 0.10 more, success pays 1.0), how much more return per episode does
 # the perfect-comm team collect than the scripted no-comm team, on each grid? Compare it with
-# what the long-run no-communication agent, evaluated greedily, leaves on the table against
-# the scripted no-comm team.
+# what Table 5's no-communication agent (10 x 10, from scratch, seed 0) leaves on the table
+# against the scripted no-comm team, with greedy and with sampled actions.
 #
 # <details><summary>Solution</summary>
 #
-# Both scripted teams succeed in every episode, so success pays both the same 1.0 and the
-# difference is in the costs: $\Delta G = 0.01\,\Delta L + 0.10\,\Delta k$, with $\Delta L$ the
-# steps saved (a step or two per episode on either grid, Section 1) and $\Delta k$ the steps
-# on a shared goal saved (the scripted no-comm team sometimes steps onto the goal its teammate
-# already holds before it sees it there). Both together come to one or two hundredths of
-# return per episode: that is the whole value of a perfect channel here. The long-run agent leaves far more
-# than that: each greedy failure is an episode of 200 steps at $-0.01$, about $-2$, against
-# about $+0.85$ for a quick success, so a few points of greedy failures cost it several tenths
-# of return per episode, over ten times what any message could add.
+# Both scripted teams succeed in (almost) every episode, so success pays both the same 1.0
+# and the difference is in the costs: $\Delta G = 0.01\,\Delta L + 0.10\,\Delta k$, with
+# $\Delta L$ the steps saved (a step or two per episode on either grid, Section 1) and
+# $\Delta k$ the steps on a shared goal saved (the scripted no-comm team sometimes steps onto
+# the goal its teammate already holds before it sees it there). Both together come to one or
+# two hundredths of return per episode: that is the whole value of a perfect channel here.
+# The learned agent leaves several times more than that on the table. With greedy actions
+# each failure is an episode of 200 steps at $-0.01$, about $-2$, against about $+0.85$ for a
+# quick success, so a few points of failures cost it about a tenth of return per episode;
+# with sampled actions it almost never fails but takes about twice the scripted team's steps
+# to finish, which costs about as much. What the learner has not learned of the search is
+# worth far more than any message.
 #
 # ```python
 # from plancomm.scripted import ScriptedNoCommPolicy, ScriptedPerfectCommPolicy
 #
+# g = {}
 # for s in TABLE5_SETTINGS:
-#     g = {name: play_episodes(policy, GridConfig(**SETTINGS[s]), budget.eval_episodes,
-#                              seed=0).summary()["mean_return"]
-#          for name, policy in (("no-comm", ScriptedNoCommPolicy(seed=0)),
-#                               ("perfect-comm", ScriptedPerfectCommPolicy()))}
-#     print(f"{s}: mean return {g}; a perfect channel adds {g['perfect-comm'] - g['no-comm']:+.3f}")
-# learned = long_result("nocomm")["greedy/none"]
-# print(f"long-run no-comm agent, greedy: success {learned['success_rate']:.1%}, mean return "
-#       f"{learned['mean_return']:+.3f}")
+#     g[s] = {name: play_episodes(policy, GridConfig(**SETTINGS[s]), budget.eval_episodes,
+#                                 seed=0).summary()["mean_return"]
+#             for name, policy in (("no-comm", ScriptedNoCommPolicy(seed=0)),
+#                                  ("perfect-comm", ScriptedPerfectCommPolicy()))}
+#     print(f"{s}: mean return {g[s]}; a perfect channel adds "
+#           f"{g[s]['perfect-comm'] - g[s]['no-comm']:+.3f}")
+# learned = next(r for r in results if r["run_id"] ==
+#                "table5/nocomm_10x10-PO-vision-2_rolling/seed0")["evaluations"]
+# for mode in ("greedy", "sampled"):
+#     e = learned[f"{mode}/none"]
+#     print(f"Table 5's no-comm agent, {mode}: success {e['success_rate']:.1%}, "
+#           f"{e['avg_steps']:.1f} steps, mean return {e['mean_return']:+.3f}, "
+#           f"{e['mean_return'] - g[s10]['no-comm']:+.3f} against the scripted team")
 # ```
 #
 # </details>
 #
-# **Exercise 2 (greedy against sampled).** The long-run agents succeed more often with
-# sampled actions than with greedy ones (the table of the long runs). A greedy policy is the
-# more confident one; why does it fail more? Load the long-run no-communication agent, play
-# 500 greedy and 500 sampled episodes, and look at how the failures end: how many cells each
-# agent visits in the last 50 steps of a failed episode, and whether both agents stand on the
-# same goal.
+# **Exercise 2 (greedy against sampled).** Table 5's agents succeed more often with sampled
+# actions than with greedy ones (the two tables of Section 5). A greedy policy is the more
+# confident one; why does it fail more? Load Table 5's no-communication agent (10 x 10, from
+# scratch, seed 0), play 2,000 greedy and 2,000 sampled episodes, and look at how the failures
+# end: how many cells each agent visits in the last 50 steps of a failed episode, and whether
+# both agents stand on the same goal.
 #
 # <details><summary>Solution</summary>
 #
-# Greedy failures are loops, not collisions. The agent sees only its $5 \times 5$ window and
-# the last four frames, and a greedy policy maps the same input to the same action every time.
-# Where no goal is in view, the argmax action can walk the agent into a wall and keep it there,
-# or step it back and forth between two cells; the four-frame stack then repeats, and so does
-# the action, until the 200 steps run out. Sampling leaves such a loop by chance within a few
-# steps, which is why the sampled agent almost always finishes. The measurement shows most
-# failed greedy agents confined to one or two cells over their last 50 steps, and almost no
-# failure with both agents on one goal: the agents do not fight over a goal, they stop
-# searching. The paper's 0.0% for its baseline, below the random policy's level (Chapter 1),
-# is what greedy evaluation of a policy that has not learned the search looks like.
+# Greedy failures are mostly loops, not collisions. The agent sees only its $5 \times 5$
+# window and the last four frames, and a greedy policy maps the same input to the same action
+# every time. Where no goal is in view, the argmax action can walk the agent into a wall and
+# keep it there, or step it back and forth between two cells; the four-frame stack then
+# repeats, and so does the action, until the 200 steps run out. Sampling leaves such a loop by
+# chance within a few steps, which is why the sampled agent almost always finishes. The
+# measurement shows most failed greedy agents confined to one or two cells over their last 50
+# steps (a few still wander), and almost no failure with both agents on one goal: the agents
+# do not fight over a goal, they stop searching. The paper's 0.0% for its baseline, below the
+# random policy's level (Chapter 1), is what greedy evaluation of a policy that has not
+# learned the search at all looks like; Section 3's greedy scores below the random level are
+# the same effect.
 #
 # ```python
 # from plancomm.runio import load_run
 #
-# agent, cfg = load_run(root / "long/nocomm_10x10-PO-vision-2_rolling/seed0")
+# agent, cfg = load_run(root / "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
 # for greedy in (True, False):
-#     tr = play_episodes(agent, cfg, 500, seed=1, greedy=greedy, record=("positions",))
+#     tr = play_episodes(agent, cfg, 2000, seed=1, greedy=greedy, record=("positions",))
 #     failed = ~tr.success
 #     last = tr.dense("positions")[failed, -50:]            # (failures, 50, agent, (row, col))
 #     cells = np.array([[len({tuple(p) for p in ep[:, a]}) for a in (0, 1)] for ep in last])
 #     on = (last[:, -1, :, None, :] == tr.goals[failed][:, None, :, :]).all(-1)
-#     print("greedy" if greedy else "sampled", f"success {tr.success_rate:.1%}",
-#           f"failures {int(failed.sum())}, failed agents in at most 2 cells "
-#           f"{(cells <= 2).mean():.0%}, both on one goal {(on[:, 0] & on[:, 1]).any(-1).mean():.0%}")
+#     print("greedy" if greedy else "sampled", f"success {tr.success_rate:.1%},",
+#           f"failures {int(failed.sum())}", *(
+#               [f"failed agents in at most 2 cells {(cells <= 2).mean():.0%}, both on one goal "
+#                f"{(on[:, 0] & on[:, 1]).any(-1).mean():.0%}"] if failed.any() else []))
 # ```
 #
 # </details>
 #
-# **Exercise 3 (what a verdict says).** The no-communication agent's rows of our Table 5 come
-# out *reproduced*: the paper's 0.0% on both grids, under both update schemes. Does that
+# **Exercise 3 (what a verdict says).** At the paper's 3M steps (Section 3) the
+# no-communication cells come out *reproduced*: the paper's 0.0% on both grids. Does that
 # support the paper's reading, that the task needs communication? Answer from three numbers
 # this chapter computes.
 #
 # <details><summary>Solution</summary>
 #
 # No. The verdict compares success rates, and a success rate near zero is what any learner
-# that has not left the random level scores under greedy evaluation: our LDC and Intention
-# Communication runs score as little, and their rows are *not reproduced* only because the
-# paper's numbers for them are high. The three numbers: the scripted no-comm team's success
-# (the task can be solved without a word), the no-comm cell's sampled success beside the
-# random policy's (the learner has learned nothing, so the near-zero greedy score says nothing
-# about communication), and the corrected learner's success on the same grid after the same
-# steps (the same agent without any channel learns the task once time-outs and the learning
-# rate are handled as Chapter 2 does). A *reproduced* verdict is a statement about two
-# numbers agreeing, not about the reason the paper gives for its number.
+# that has not left the random level scores under greedy evaluation: the LDC and Intention
+# Communication runs at 3M score as little, and their rows are *not reproduced* only because
+# the paper's numbers for them are high. The three numbers: the scripted no-comm team's
+# success (the task can be solved without a word), the 3M no-comm cell's sampled success
+# beside the random policy's (the learner has learned nothing, so its near-zero greedy score
+# says nothing about communication), and the success of Table 5's no-comm agent trained from
+# scratch with the corrected learner for Table 5's length (the same agent without any channel
+# learns the task). A *reproduced* verdict is a statement about two numbers agreeing, not
+# about the reason the paper gives for its number.
 #
 # ```python
-# nocomm_cells = t5[t5["model"] == NAMES["nocomm"]]
-# print(nocomm_cells[["setting", "scheme", "ours (greedy)", "ours (sampled)", "random",
-#                     "verdict"]])
-# print("scripted no-comm:", {s: ref(s, "scripted_nocomm") for s in TABLE5_SETTINGS})
-# print(f"corrected learner, no-comm, 10x10: sampled {fixed_nc['sampled']:.1%}, "
-#       f"greedy {fixed_nc['greedy']:.1%}")
+# print(t3.xs(NAMES["nocomm"], level="model"))
+# print("scripted no-comm:", {s: f"{ref(s, 'scripted_nocomm'):.1%}" for s in TABLE5_SETTINGS})
+# print("Table 5, from scratch:", {s: ci_text(cell_row(SCRATCH[s], "nocomm"))
+#                                  for s in TABLE5_SETTINGS})
 # ```
 #
 # </details>

@@ -41,7 +41,8 @@ import pandas as pd
 import seaborn as sns
 import torch
 from IPython.display import Markdown, display
-from matplotlib.ticker import PercentFormatter
+from matplotlib.lines import Line2D
+from matplotlib.ticker import EngFormatter, PercentFormatter
 
 from plancomm import plots
 from plancomm.a2c import train
@@ -143,11 +144,12 @@ display(Markdown(
 #
 # The registry's `control` experiment trains every model on this task with the corrected
 # learner (the rolling scheme: time-outs bootstrapped, constant learning rate; chapter 02)
-# for the paper budget's 3M environment steps, 5 seeds each: no-communication; LDC and
-# Intention Communication with the same message space (2 tokens of 6 symbols, about 5.2 bits
-# a step, enough for a cell of the grid); and LDC with DIAL's differentiable channel (8 bits
-# sent as soft values while training, so the receiver's loss trains the sender through them;
-# evaluated with discrete bits). The committed runs cover the 6 x 6 grid; regenerate with
+# for the paper budget's training length, with the paper budget's seeds (both printed below):
+# no-communication; LDC and Intention Communication with the same message space (2 tokens of
+# 6 symbols, about 5.2 bits a step, enough for a cell of the grid); and LDC with DIAL's
+# differentiable channel (8 bits sent as soft values while training, so the receiver's loss
+# trains the sender through them; evaluated with discrete bits). The committed runs cover the
+# 6 x 6 grid; regenerate with
 # `python -m plancomm reproduce --budget paper --only control --out data/results/paper`
 # (the same command runs the 10 x 10 vision 2 half of the experiment).
 #
@@ -191,10 +193,17 @@ def control_runs(experiment: str, setting: str = "6x6 FO forced"
     return found, frame, [a for a in ALL_ARMS if a in set(frame["arm"])]
 
 
+def millions(steps: float) -> str:
+    """A number of environment steps in millions, as the text writes it (3M, 12M, 1.5M)."""
+    return f"{round(steps / 1e6, 1):g}M"
+
+
 runs, ev, ARMS = control_runs("control")
-print(f"{len(runs)} committed control runs on the 6 x 6 grid: "
-      + ", ".join(f"{a} ({(ev.drop_duplicates('run_id')['arm'] == a).sum()} seeds)"
-                  for a in ARMS))  # fmt: skip
+seeds_per_arm = ev.drop_duplicates("run_id")["arm"].value_counts()
+steps_3m = sorted({r["env_steps"] for r in runs})
+print(f"{len(runs)} committed control runs on the 6 x 6 grid, "
+      f"{', '.join(f'{n:,}' for n in steps_3m)} env steps each: "
+      + ", ".join(f"{a} ({seeds_per_arm[a]} seeds)" for a in ARMS))  # fmt: skip
 
 
 def ci_cell(values) -> str:
@@ -207,52 +216,97 @@ table = ev.pivot_table(index="arm", columns="condition", values="success_rate",
 display(table)
 
 # %%
+RANDOM_STYLE = {"color": "0.3", "ls": ":", "lw": 1.4}  # the levels of Figures 1 to 3
+ANNOUNCER_STYLE = {"color": "0.3", "ls": "--", "lw": 1.2}
+ANNOUNCER = "scripted announcer"
 conds = [f"{m} / {a}" for m, a in CONTROL_CONDITIONS]
-fig, ax = plt.subplots(figsize=(9.5, 3.8), layout="constrained")
-sns.barplot(data=ev, x="arm", y="success_rate", hue="condition", order=ARMS, hue_order=conds,
-            palette="deep", errorbar=("ci", 95), ax=ax)  # fmt: skip
-ax.axhline(random_rate, color="0.3", ls="--", lw=1)
-ax.text(len(ARMS) - 0.5, random_rate, " random policy", va="bottom", ha="right", fontsize="small")
-ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-ax.set_xlabel("model (5 seeds, 3M env steps)")
+announcer_rows = pd.DataFrame(  # the scripted team, under the conditions it was evaluated in
+    [{"arm": ANNOUNCER, "condition": f"sampled / {a}", "success_rate": r["success_rate"]}
+     for a, r in control_table.iterrows() if f"sampled / {a}" in conds]
+)  # fmt: skip
+fig, ax = plt.subplots(figsize=(10.5, 4.0), layout="constrained")
+sns.barplot(data=pd.concat([announcer_rows, ev], ignore_index=True), x="arm", y="success_rate",
+            hue="condition", order=[ANNOUNCER, *ARMS], hue_order=conds, palette="deep",
+            errorbar=("ci", 95), ax=ax)  # fmt: skip
+ax.axhline(random_rate, zorder=1, **RANDOM_STYLE)
+ax.set_ylim(0, 1.05)
+ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
+seed_text = (f"{seeds_per_arm.min()}" if seeds_per_arm.min() == seeds_per_arm.max()
+             else f"{seeds_per_arm.min()} to {seeds_per_arm.max()}")  # fmt: skip
+ax.set_xlabel(f"team (the learners: {seed_text} seeds, "
+              f"{'/'.join(millions(n) for n in steps_3m)} env steps)")  # fmt: skip
 ax.set_ylabel("success rate")
-ax.set_title("Figure 1. The positive control at the paper budget: success by evaluation "
-             "condition", fontsize="medium")  # fmt: skip
-ax.legend(title="mode / messages", bbox_to_anchor=(1.01, 1), loc="upper left", fontsize="small")
+handles, labels = ax.get_legend_handles_labels()
+ax.legend([*handles, Line2D([], [], **RANDOM_STYLE)], [*labels, "random policy"],
+          title="mode / messages", bbox_to_anchor=(1.01, 1), loc="upper left",
+          fontsize="small", frameon=False)  # fmt: skip
 plots.wrap_xticklabels(fig)
 plt.show()
 
 # %% [markdown]
-# *Figure 1.* Mean success over seeds (bars: 95% CI) under each evaluation condition; the
-# dashed line is the random policy's level measured above.
+# **Figure 1.** The positive control at the paper budget on the forced $6 \times 6$ grid:
+# success rate under each evaluation condition (colour: the evaluation mode, then what the
+# receiver hears), for the scripted announcer (left; sampled evaluation, one team, no
+# interval) and for each learner (the mean over its seeds, with a 95% bootstrap interval over
+# seeds as the black bar). `greedy-actions` takes the most probable action and samples the
+# messages. The dotted line is the random policy's level measured above. A team that uses its
+# messages loses success when the receiver hears another episode's messages (`shuffle`) or
+# only zeros (`zero`), as the announcer does; the table above gives every number.
 
 # %%
+def arm_model(a: str) -> str:
+    """The model an arm trains (its colour in every figure of the book)."""
+    return next(m for m, name in MODEL_NAMES.items() if a.startswith(name))
+
+
+def arm_style(a: str) -> str:
+    """An arm's line style: its channel (discrete, DIAL with or without noise, straight-through)."""
+    if "DIAL" in a:
+        return "-." if a.endswith("no noise") else "--"
+    return (0, (1, 1.2)) if "straight-through" in a else "-"
+
+
 def plot_curves(found: list[dict], arms: list[str], title: str, bins: int) -> pd.DataFrame:
-    """Binned training success per arm (mean over seeds, 95% CI) with the random policy's
-    level and the end of the paper budget; returns the binned curves."""
+    """Binned training success per arm (mean over seeds, 95% CI), coloured by model and styled
+    by channel, with the random policy's level, the scripted announcer's and, where the runs go
+    beyond it, the end of the paper budget's training; returns the binned curves."""
     curves = curves_frame(root, found)
     curves["arm"] = curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in found})
     binned = binned_curves(curves, bins=bins, by=("arm",))
-    _, ax = plt.subplots(figsize=(7.5, 3.6), layout="constrained")
-    sns.lineplot(data=binned, x="env_steps", y="success_rate", hue="arm", hue_order=arms,
-                 palette="deep", errorbar=("ci", 95), ax=ax)  # fmt: skip
-    ax.axhline(random_rate, color="0.3", ls="--", lw=1, label="random policy")
+    _, ax = plt.subplots(figsize=(10.0, 3.8), layout="constrained")
+    for a in arms:
+        sns.lineplot(data=binned[binned["arm"] == a], x="env_steps", y="success_rate",
+                     color=plots.MODEL_COLORS[arm_model(a)], linestyle=arm_style(a), lw=1.8,
+                     errorbar=("ci", 95), seed=0, ax=ax, label=a)  # fmt: skip
+    ax.axhline(random_rate, zorder=1, label="random policy", **RANDOM_STYLE)
+    ax.axhline(control_table.loc["none", "success_rate"], zorder=1,
+               label="scripted announcer (evaluation)", **ANNOUNCER_STYLE)  # fmt: skip
     paper_steps = BUDGETS["paper"].train_env_steps(env.grid_size)
     if binned["env_steps"].max() > paper_steps:
-        ax.axvline(paper_steps, color="0.5", ls=":", lw=1.2, label="the paper budget ends")
-    ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+        ax.axvline(paper_steps, color="tab:red", ls="-", lw=1.0,
+                   label=f"the paper budget's length ({millions(paper_steps)} steps)")  # fmt: skip
+    ax.set_ylim(-0.02, 1.05)
+    ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
+    ax.xaxis.set_major_formatter(EngFormatter(sep=""))
     ax.set_xlabel("environment steps")
-    ax.set_ylabel("training success (sampled)")
+    ax.set_ylabel("training success rate (sampled)")
     ax.set_title(title, fontsize="medium")
-    ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left")
+    ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left", frameon=False)
     plt.show()
     return binned
 
 
-_ = plot_curves(runs, ARMS, "Figure 2. Learning curves on the forced 6 x 6 grid", bins=30)
+_ = plot_curves(runs, ARMS, "The control's learners on the forced 6 x 6 grid", bins=30)
 
 # %% [markdown]
-# *Figure 2.* Training success per environment-step bin, mean over seeds (band: 95% CI).
+# **Figure 2.** Training success rate (sampled actions and messages, the episodes finished in
+# each of 30 bins of environment steps) of the control's learners on the forced $6 \times 6$
+# grid, up to the end of their training at the paper budget: the mean over each arm's seeds
+# with a 95% bootstrap band. Colour is the model (the book's colours), line style the channel
+# (solid: discrete messages; dashed: DIAL's channel with its noise; dash-dotted: without it;
+# dotted: straight-through bits). The grey dotted line is the random policy's level, the
+# grey dashed line the scripted announcer's evaluation success, the level a team that talks
+# reaches.
 #
 # The same experiment runs on the $10 \times 10$ grid with vision 2 (Table 5's board, goals
 # forced the same way): each agent sees its teammate's goal only when it is within two cells,
@@ -270,12 +324,12 @@ if runs10:
                              aggfunc=ci_cell).reindex(ARMS10))  # fmt: skip
 
 # %% [markdown]
-# ## 4. Four times longer
+# ## 4. At the long runs' length
 #
 # A curve that has not left the floor when the budget ends answers nothing, so the registry
-# has the same control at the long runs' length, 12M environment steps
+# has the same control at the long runs' length (`Budget.long_env_steps`, printed below)
 # (`python -m plancomm reproduce --budget paper --only control_long --out data/results/paper`),
-# on the 6 x 6 grid, 5 seeds per arm:
+# on the 6 x 6 grid, with the paper budget's seeds per arm:
 #
 # * no communication, at the same length, to show the floor does not move;
 # * LDC with 2 tokens of 6 symbols, whose discrete messages learn through the policy gradient
@@ -293,7 +347,7 @@ if runs10:
 # way to both talking models (`a2c.dial_terms` replays a rollout step by step, and each
 # agent hears what its teammate's network sends now); Intention Communication's
 # straight-through arm is a setting away (`--channel straight-through`) but not among the
-# committed runs: a 12M-step IC run costs about twenty CPU-minutes.
+# committed runs: an IC run of this length costs about twenty CPU-minutes.
 
 # %%
 long_runs, long_ev, LONG_ARMS = control_runs("control_long")
@@ -304,7 +358,13 @@ display(long_ev.pivot_table(index="arm", columns="condition", values="success_ra
                             aggfunc=ci_cell).reindex(LONG_ARMS))  # fmt: skip
 
 # %%
-per_run = plot_curves(long_runs, LONG_ARMS, "Figure 3. The control at 12M steps", bins=40)
+long_steps = max((r["env_steps"] for r in long_runs), default=0)
+per_run = plot_curves(long_runs, LONG_ARMS, f"The control at {millions(long_steps)} steps",
+                      bins=40)  # fmt: skip
+
+# %% [markdown]
+# **Figure 3.** As Figure 2, for the runs at the long runs' length (40 bins); the red vertical
+# line marks where the paper budget's training, the length of Figure 2's runs, ends.
 
 # %%
 take_off = (per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min()
@@ -314,9 +374,9 @@ print("take-off, in millions of env steps: the first of 40 equal env-step bins w
       "success passes 50%, per seed (an arm without a row never took off)")  # fmt: skip
 
 # %% [markdown]
-# Has 12M steps been long enough? A run has flattened when its training success changes by
-# less than two points over its last fifth (`results.plateau`: the success of the last tenth
-# of its steps against that of the tenth ending at 80%):
+# Has the long runs' length been long enough? A run has flattened when its training success
+# changes by less than two points over its last fifth (`results.plateau`: the success of the
+# last tenth of its steps against that of the tenth ending at 80%):
 
 # %%
 flat = plateau(curves_frame(root, long_runs))
@@ -328,9 +388,7 @@ flat_by_arm = flat.groupby("arm").agg(
 display(flat_by_arm)
 
 # %% [markdown]
-# *Figure 3.* As Figure 2, for 12M steps; the dotted line marks where the paper budget's
-# 3M steps end. The table gives each seed's take-off: the first bin whose training success
-# passes 50%.
+# The take-off table above gives, per seed, the first bin whose training success passes 50%.
 #
 # ## 5. What the learned messages carry, and whether anyone listens
 #
@@ -349,7 +407,8 @@ for r in runs + long_runs:
     rows.append({"arm": f"{arm(spec)}, {r['env_steps'] / 1e6:.0f}M steps",
                  "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
                  "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10)})  # fmt: skip
-short = [row for row in rows if row["arm"].endswith(" 3M steps")]
+PAPER_LEN = BUDGETS["paper"].train_env_steps(env.grid_size)  # Figure 2's runs' length
+short = [row for row in rows if row["arm"].endswith(f" {PAPER_LEN / 1e6:.0f}M steps")]
 learned_bits = max((float(b) for row in short for b in row["signalling bits (agent 0, 1)"].split(", ")),
                    default=float("nan"))  # fmt: skip
 learned_listening = max((row["listening L1"] for row in short), default=float("nan"))
@@ -416,7 +475,7 @@ seeds = long_ev.drop_duplicates("run_id")["arm"].value_counts()
 
 
 def greedy_cell(a: str) -> str:
-    """An arm's greedy success at 12M steps: mean over seeds [95% CI] (n seeds)."""
+    """An arm's greedy success at the long runs' length: mean over seeds [95% CI] (n seeds)."""
     values = long_ev[(long_ev["arm"] == a) & (long_ev["condition"] == "greedy / none")]
     return f"{ci_cell(values['success_rate'])} ({len(values)} seeds)"
 
@@ -432,17 +491,19 @@ found = [
     f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "
     f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's messages, and "
     f"its messages carry {min(announcer_bits):.2f} bits about the teammate's goal (Section 2).",
-    f"At the paper budget's 3M steps no learner talks: the best talking arm, {best}, succeeds "
-    f"in {plain[best]:.1%} of the episodes (sampled; {shuffled[best]:.1%} with shuffled "
-    f"messages), beside {plain.get(nocomm, float('nan')):.1%} without communication and "
+    f"At the paper budget's {millions(PAPER_LEN)} steps no learner talks: the best talking "
+    f"arm, {best}, succeeds in {plain[best]:.1%} of the episodes (sampled; "
+    f"{shuffled[best]:.1%} with shuffled messages), beside "
+    f"{plain.get(nocomm, float('nan')):.1%} without communication and "
     f"{random_rate:.1%} for the random policy, and its messages carry at most "
     f"{learned_bits:.3f} bits (Sections 3 and 5).",
 ]
 if nocomm in long_greedy.index:
     found.append(
-        f"At 12M steps no communication stays on the floor ({long_sampled[nocomm]:.1%} sampled, "
-        f"{long_greedy[nocomm]:.1%} greedy), and so does LDC's discrete channel trained by the "
-        f"policy gradient ({LDC_ARM}: {long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
+        f"At {millions(long_steps)} steps no communication stays on the floor "
+        f"({long_sampled[nocomm]:.1%} sampled, {long_greedy[nocomm]:.1%} greedy), and so does "
+        f"LDC's discrete channel trained by the policy gradient ({LDC_ARM}: "
+        f"{long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
     )
 if top is not None:
     found.append(
@@ -466,16 +527,17 @@ if st is not None:
         f"The straight-through channel, whose messages stay discrete in training as in "
         f"evaluation, reaches {greedy_cell(st)} greedy success for LDC: "
         f"{int((st_greedy['success_rate'] >= 0.9).sum())} of {len(st_greedy)} seeds above 90%, "
-        f"and {int(st_flat['flattened'].sum())} of {len(st_flat)} runs flattened by 12M steps "
-        f"(the criterion above)"
-        + (": for this arm 12M steps is not yet a converged budget."
+        f"and {int(st_flat['flattened'].sum())} of {len(st_flat)} runs flattened by "
+        f"{millions(long_steps)} steps (the criterion above)"
+        + (f": for this arm {millions(long_steps)} steps is not yet a converged budget."
            if st_flat["flattened"].sum() < len(st_flat) else ".")
     )
 if runs10:
     plain10 = mean_success(ev10, "sampled / none")
     found.append(
-        f"On the 10 x 10 grid with vision 2 at 3M steps every arm's sampled success lies "
-        f"between {plain10.min():.1%} and {plain10.max():.1%} (random policy {random10:.1%})."
+        f"On the 10 x 10 grid with vision 2 at {millions(PAPER_LEN)} steps every arm's sampled "
+        f"success lies between {plain10.min():.1%} and {plain10.max():.1%} (random policy "
+        f"{random10:.1%})."
     )
 found.append(
     f"The discrete-channel ingredients trained live in Section 6 reach "
