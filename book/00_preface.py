@@ -50,7 +50,7 @@ from plancomm.book import chapters
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
-from plancomm.experiments import CURRICULUM, TABLE5_ROWS, TABLE5_SETTINGS, registry
+from plancomm.experiments import TABLE5_ROWS, TABLE5_SETTINGS, registry, table5_row_name
 from plancomm.names import MODELS
 from plancomm.report import PROTOCOL_DROP
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
@@ -360,21 +360,6 @@ def grid_math(setting: str) -> str:
     return "$" + setting.split(" ")[0].replace("x", " \\times ") + "$"
 
 
-def row_name(setting: str, scheme: str, shuffle: bool, source: str | None) -> str:
-    """A Table 5 row (of ``experiments.TABLE5_ROWS``) in words."""
-    if setting.endswith("forced"):
-        what = "forced communication"
-    elif source is not None:
-        what = f"curriculum ({CURRICULUM})"
-    elif not shuffle:
-        what = "goal order fixed"
-    elif scheme == "episode":
-        what = "the paper's learner (episode scheme)"
-    else:
-        what = "the paper's cell"
-    return f"{grid_words(setting)}: {what}"
-
-
 def cell_runs(row: tuple, model: str) -> tuple[list, list[dict]]:
     """The registry's runs of one Table 5 cell at the paper budget, and those committed."""
     setting, scheme, shuffle, source, _ = row
@@ -418,7 +403,7 @@ for row in TABLE5_ROWS:
     if row[0] in TABLE5_SETTINGS and row[1:4] == PAPER_CELL:
         t5_rows.append({"row": f"{grid_words(row[0])}: reported by the paper", **{
             paper.MODEL_NAMES[m]: f"{t5_paper[(row[0], m)]:.1%}" for m in MODELS}})  # fmt: skip
-    t5_rows.append({"row": row_name(*row[:4]), **{
+    t5_rows.append({"row": table5_row_name(*row[:4]), **{
         paper.MODEL_NAMES[m]: cell_text(*cell_runs(row, m)) if m in row[4] else "–"
         for m in MODELS}})  # fmt: skip
 ours_t5 = pd.DataFrame(t5_rows).set_index("row")

@@ -55,7 +55,6 @@ from plancomm.ambiguities import AMBIGUITIES
 from plancomm.analysis.probes import counterfactual_moves, plan_position_probes, record_ic_episodes
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.experiments import (
-    CURRICULUM,
     TABLE5_ROWS,
     TABLE5_SETTINGS,
     TABLE6_SCHEMES,
@@ -64,6 +63,7 @@ from plancomm.experiments import (
     registry,
     scripted_reference_table,
     spec,
+    table5_row_name,
 )
 from plancomm.flops import macs_per_model
 from plancomm.names import EVAL_MODE_FLAGS, MODELS, SCHEMES, talks
@@ -422,22 +422,6 @@ GRID10, GRID15 = TABLE5_SETTINGS
 PAPER_CELL = ("rolling", True, None)  # (scheme, goal order shuffled, warm start): the paper's
 
 
-def row_name(setting: str, scheme: str, shuffle: bool, source: str | None) -> str:
-    """A Table 5 row (of ``experiments.TABLE5_ROWS``) in words."""
-    grid = setting.split(" ")[0].replace("x", " x ")
-    if setting.endswith("forced"):
-        what = "forced communication"
-    elif source is not None:
-        what = f"curriculum ({CURRICULUM})"
-    elif not shuffle:
-        what = "goal order fixed"
-    elif scheme == "episode":
-        what = "the paper's learner (episode scheme)"
-    else:
-        what = "the paper's cell"
-    return f"{grid}: {what}"
-
-
 def t5_cell(row: tuple, model: str) -> dict:
     """One Table 5 cell: the registry's runs at the paper budget and the committed ones."""
     setting, scheme, shuffle, source, _ = row
@@ -445,7 +429,7 @@ def t5_cell(row: tuple, model: str) -> dict:
              if (s.setting, s.scheme, s.shuffle_goals, s.model) == (setting, scheme, shuffle, model)
              and (s.warm_start is None) == (source is None)]  # fmt: skip
     runs = [t5_committed[s.run_id] for s in specs if s.run_id in t5_committed]
-    return {"row": row_name(*row[:4]), "setting": setting, "scheme": scheme, "model": model,
+    return {"row": table5_row_name(*row[:4]), "setting": setting, "scheme": scheme, "model": model,
             "runs": runs, "expected": len(specs)}  # fmt: skip
 
 
@@ -872,7 +856,7 @@ def paper_cells_text(model: str) -> str:
     for row in TABLE5_ROWS:
         if row[0] in TABLE5_SETTINGS and row[2] and row[3] is None and model in row[4]:
             verdict = pick(t5_rows, model=model, scheme=row[1], setting=row[0])["verdict"]
-            parts.append(f"{row_name(*row[:4])}, {cell_text(t5_cells[(row, model)])}"
+            parts.append(f"{table5_row_name(*row[:4])}, {cell_text(t5_cells[(row, model)])}"
                          + (f", *{verdict.iloc[0]}*" if len(verdict) else "")
                          + f" (the paper: {t5_paper[(row[0], model)]:.1%})")  # fmt: skip
     return "; ".join(parts)
@@ -910,9 +894,9 @@ for row in TABLE5_ROWS:
     if row[0] in TABLE5_SETTINGS and row[2] and row[3] is None:
         continue  # the paper's cells, above
     if not any(t5_cells[(row, m)]["runs"] for m in row[4]):
-        more.append(f"Table 5's row {row_name(*row[:4])}: not trained yet.")
+        more.append(f"Table 5's row {table5_row_name(*row[:4])}: not trained yet.")
         continue
-    more.append(f"Table 5's row {row_name(*row[:4])}: " + ", ".join(
+    more.append(f"Table 5's row {table5_row_name(*row[:4])}: " + ", ".join(
         f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row[4]) + ".")
 more.append(f"Every Table 5 run is {pb.table5_env_steps:,} steps long; the learner of its "
             f"rolling-scheme runs: {learners('table5', 'rolling')}; of its episode-scheme "
@@ -1086,7 +1070,7 @@ display(Markdown(
 paper_cells = {row[0]: row for row in TABLE5_ROWS if row[0] in TABLE5_SETTINGS
                and row[1:4] == PAPER_CELL}  # fmt: skip
 t5_words = "; ".join(
-    f"on {row_name(*row[:4]).split(':')[0]} " + (", ".join(
+    f"on {table5_row_name(*row[:4]).split(':')[0]} " + (", ".join(
         f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row[4])
         if any(t5_cells[(row, m)]["runs"] for m in row[4]) else "not trained yet for any model")
     for grid, row in paper_cells.items()
@@ -1105,12 +1089,12 @@ display(Markdown(
     + "; ".join(f"{c} {v}" for c, v in verdicts.items()) + ". "
     f"Trained for Table 5's {pb.table5_env_steps:,} steps with the corrected learner, greedy "
     f"success on the paper's cells is {t5_words}, where the paper reports "
-    + "; ".join(f"{row_name(s, *PAPER_CELL).split(':')[0]} "
+    + "; ".join(f"{table5_row_name(s, *PAPER_CELL).split(':')[0]} "
                 + ", ".join(f"{NAME[m]} {t5_paper[(s, m)]:.1%}" for m in MODELS)
                 for s in TABLE5_SETTINGS)
     + ("; a scripted team that never communicates succeeds in "
        + " and ".join(f"{refs[s]['scripted_nocomm']['success_rate']:.1%} "
-                      f"({row_name(s, *PAPER_CELL).split(':')[0]})"
+                      f"({table5_row_name(s, *PAPER_CELL).split(':')[0]})"
                       for s in TABLE5_SETTINGS if s in refs) if refs else "") + ". "
     + ("Hearing another episode's messages changes greedy-action success on 10 x 10 by "
        + ", ".join(listening) + ". " if listening else "")

@@ -79,6 +79,22 @@ TABLE5_ROWS: tuple[tuple[str, str, bool, str | None, tuple[str, ...]], ...] = (
 CURRICULUM = "warm start from the model's own 10 x 10 run"
 
 
+def table5_row_name(setting: str, scheme: str, shuffle: bool, source: str | None) -> str:
+    """A row of :data:`TABLE5_ROWS` in words, e.g. ``10 x 10: goal order fixed``."""
+    grid = setting.split(" ")[0].replace("x", " x ")
+    if setting.endswith("forced"):
+        what = "forced communication"
+    elif source is not None:
+        what = f"curriculum ({CURRICULUM})"
+    elif not shuffle:
+        what = "goal order fixed"
+    elif scheme == "episode":
+        what = "the paper's learner (episode scheme)"
+    else:
+        what = "the paper's cell"
+    return f"{grid}: {what}"
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One training run of the registry."""
