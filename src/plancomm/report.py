@@ -562,20 +562,21 @@ def headline_table(report: dict) -> str:
         )
     beyond = [
         e for e in report.get("extras", [])
-        if e["table"] == "5" and e["metric"] == "success_rate"
+        if e["table"] in ("5", "5 at 3M") and e["metric"] == "success_rate"
         and e.get("evaluation", default_mode) == default_mode
         and (e["condition"].startswith("goal order fixed") or CURRICULUM in e["condition"]
-             or "forced" in e["setting"])
+             or "forced" in e["setting"] or e["table"] == "5 at 3M")
         and not any(w in e["condition"] for w in ("messages shuffled", "messages zeroed",
                                                   "sampled actions", "greedy actions"))
     ]  # fmt: skip
     for e in beyond:
         seeds = f"{e['n_seeds']} seed{'s' if e['n_seeds'] != 1 else ''}"
+        what = "Table 5 at the paper's length" if e["table"] == "5 at 3M" else "Table 5 row"
         cell = (f"{_fmt(e['mean'], 'success_rate')} [{_fmt(e['ci_low'], 'success_rate')}, "
                 f"{_fmt(e['ci_high'], 'success_rate')}]")  # fmt: skip
         cells = [cell, "–"] if e["scheme"] == "episode" else ["–", cell]
         lines.append(
-            f"| beyond: Table 5 row ({seeds}) | {e['setting']} | "
+            f"| beyond: {what} ({seeds}) | {e['setting']} | "
             f"{paper.MODEL_NAMES.get(e['model'], e['model'])} | success_rate | "
             f"{e['condition']} | {e.get('evaluation', default_mode)} | – | {cells[0]} | "
             f"{cells[1]} |"
