@@ -50,9 +50,9 @@ from plancomm.book import chapters
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
-from plancomm.experiments import TABLE5_ROWS, TABLE5_SETTINGS, registry, table5_row_name
+from plancomm.experiments import TABLE5_ROWS, TABLE5_SETTINGS
 from plancomm.names import MODELS
-from plancomm.report import PROTOCOL_DROP
+from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import RandomPolicy, play_episodes
 
@@ -347,7 +347,7 @@ root = paper_results_dir()
 paper_budget = BUDGETS["paper"]
 T5_COMMAND = ("python -m plancomm reproduce --budget paper --only table5 --jobs 2 "
               "--out data/results/paper")  # fmt: skip
-committed_t5 = {r["run_id"]: r for r in load_results(root, "table5")}
+t5_cells = table5_cells(load_results(root, "table5"), paper_budget)  # (row, model) -> cell
 
 
 def grid_words(setting: str) -> str:
@@ -358,15 +358,6 @@ def grid_words(setting: str) -> str:
 def grid_math(setting: str) -> str:
     """'10x10 PO vision 2' -> '$10 \\times 10$'."""
     return "$" + setting.split(" ")[0].replace("x", " \\times ") + "$"
-
-
-def cell_runs(row: tuple, model: str) -> tuple[list, list[dict]]:
-    """The registry's runs of one Table 5 cell at the paper budget, and those committed."""
-    setting, scheme, shuffle, source, _ = row
-    specs = [s for s in registry(paper_budget, ["table5"])
-             if (s.setting, s.scheme, s.shuffle_goals, s.model) == (setting, scheme, shuffle, model)
-             and (s.warm_start is None) == (source is None)]  # fmt: skip
-    return specs, [committed_t5[s.run_id] for s in specs if s.run_id in committed_t5]
 
 
 def success(runs: list[dict], condition: str = "greedy/none") -> float:
@@ -384,27 +375,25 @@ def points(gap: float) -> str:
     return f"{round(100 * gap, 1) + 0.0:+.1f} points"
 
 
-def cell_text(specs: list, runs: list[dict], condition: str = "greedy/none") -> str:
+def cell_text(cell, condition: str = "greedy/none") -> str:
     """A cell's mean success, with its number of seeds when not all are committed and the
     number of seeds whose learning curve had not flattened (``result["plateau"]``)."""
-    if not runs:
+    if not cell.runs:
         return "not trained yet"
-    notes = [] if len(runs) == len(specs) else [f"{len(runs)} of {len(specs)} seeds"]
-    rising = sum(not r.get("plateau", {}).get("flattened", True) for r in runs)
-    if rising:
-        notes.append(f"{rising} not flattened")
-    return f"{success(runs, condition):.1%}" + (f" ({'; '.join(notes)})" if notes else "")
+    notes = [] if cell.complete else [f"{len(cell.runs)} of {len(cell.planned)} seeds"]
+    if cell.seeds_flattened < len(cell.runs):
+        notes.append(f"{len(cell.runs) - cell.seeds_flattened} not flattened")
+    return f"{success(list(cell.runs), condition):.1%}" + (f" ({'; '.join(notes)})" if notes else "")
 
 
 t5_paper = paper.table5()
-PAPER_CELL = ("rolling", True, None)  # (scheme, goal order shuffled, warm start) of its cells
 t5_rows = []
 for row in TABLE5_ROWS:
-    if row[0] in TABLE5_SETTINGS and row[1:4] == PAPER_CELL:
-        t5_rows.append({"row": f"{grid_words(row[0])}: reported by the paper", **{
-            paper.MODEL_NAMES[m]: f"{t5_paper[(row[0], m)]:.1%}" for m in MODELS}})  # fmt: skip
-    t5_rows.append({"row": table5_row_name(*row[:4]), **{
-        paper.MODEL_NAMES[m]: cell_text(*cell_runs(row, m)) if m in row[4] else "–"
+    if row.is_paper_cell:
+        t5_rows.append({"row": f"{grid_words(row.setting)}: reported by the paper", **{
+            paper.MODEL_NAMES[m]: f"{t5_paper[(row.setting, m)]:.1%}" for m in MODELS}})  # fmt: skip
+    t5_rows.append({"row": row.name, **{
+        paper.MODEL_NAMES[m]: cell_text(t5_cells[(row, m)]) if m in row.models else "–"
         for m in MODELS}})  # fmt: skip
 ours_t5 = pd.DataFrame(t5_rows).set_index("row")
 print(f"Table 5 at {paper_budget.table5_env_steps:,} environment steps per run, "
@@ -421,9 +410,8 @@ scripted = (json.loads(summary_path.read_text()).get("references", {})
             if summary_path.is_file() else {})  # fmt: skip
 SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
 GRID10 = TABLE5_SETTINGS[0]
-paper_rows = {row[0]: row for row in TABLE5_ROWS if row[0] in TABLE5_SETTINGS
-              and row[1:4] == PAPER_CELL}  # fmt: skip
-forced_row = next(row for row in TABLE5_ROWS if row[0].endswith("forced"))
+paper_rows = {row.setting: row for row in TABLE5_ROWS if row.is_paper_cell}
+forced_row = next(row for row in TABLE5_ROWS if row.setting.endswith("forced"))
 parts = [
     f"On Table 5's $10 \\times 10$ grid with vision 2, random actions succeed in "
     f"{random_stats.success_rate:.1%} of episodes, "
@@ -458,8 +446,8 @@ else:
 # Table 5 at its own length, the corrected learner, the paper's cells
 measured = []
 for grid, row in paper_rows.items():
-    if any(cell_runs(row, m)[1] for m in MODELS):
-        cells = ", ".join(f"{SHORT[m]} {cell_text(*cell_runs(row, m))} against the paper's "
+    if any(t5_cells[(row, m)].runs for m in MODELS):
+        cells = ", ".join(f"{SHORT[m]} {cell_text(t5_cells[(row, m)])} against the paper's "
                           f"{t5[(grid, m)]:.1%}" for m in MODELS)  # fmt: skip
     else:
         cells = "not trained yet for any model"
@@ -472,16 +460,16 @@ parts.append(
 # Do the talking models use what they hear? The shuffle ablation, and its positive control
 heard, control, found = [], [], []
 for m in ("ldc", "ic"):
-    _, runs = cell_runs(paper_rows[GRID10], m)
+    runs = list(t5_cells[(paper_rows[GRID10], m)].runs)
     if runs:
         gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
         heard.append(f"{points(gap)} ({SHORT[m]}, {seeds(len(runs))})")
-    _, runs = cell_runs(forced_row, m)
+    runs = list(t5_cells[(forced_row, m)].runs)
     if runs:
         gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
-        control.append(f"{success(runs, 'greedy-actions/none'):.1%} with their messages, "
-                       f"{points(gap)} with another episode's ({SHORT[m]}, "
-                       f"{seeds(len(runs))})")  # fmt: skip
+        control.append(f"{success(runs, 'sampled/none'):.1%} sampled success, "
+                       f"{points(gap)} under greedy actions with another episode's messages "
+                       f"({SHORT[m]}, {seeds(len(runs))})")  # fmt: skip
         formed = [r["evaluations"]["sampled/none"]["success_rate"]
                   - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
                   for r in runs]  # the shuffle costs a seed PROTOCOL_DROP of sampled success
@@ -492,13 +480,18 @@ if heard:
         "On $10 \\times 10$, hearing another episode's messages instead of the teammate's "
         "changes greedy-action success by " + " and ".join(heard) + " (Chapters 5 and 6).")
 if control:
+    silent_runs = list(t5_cells[(forced_row, "nocomm")].runs)
+    silent = (f" (without a channel: {success(silent_runs, 'sampled/none'):.1%})"
+              if silent_runs else "")  # fmt: skip
     parts.append(
         "Where a message is the only way to learn the goal (Table 5's forced-communication "
-        "row), the same models reach " + "; ".join(control) + ". There a team that succeeds "
-        "must use this episode's messages, "
-        + (f"and most seeds of {' and '.join(found)} lose" if found else
-           "yet in neither model do most seeds lose")
-        + f" {PROTOCOL_DROP:.0%} of sampled success or more with another episode's.")
+        "row), the same models reach " + "; ".join(control) + silent + ". "
+        + (f"There most seeds of {' and '.join(found)} lose {PROTOCOL_DROP:.0%} of sampled "
+           f"success or more with another episode's messages: they talk where they must."
+           if found else
+           f"No model's seeds lose {PROTOCOL_DROP:.0%} of sampled success with another "
+           f"episode's messages: with Table 5's discrete channels neither model learns to "
+           f"talk even where it must (Chapter 8 shows a channel with which one does)."))
 else:
     parts.append("Table 5's forced-communication row, where a message is the only way to "
                  "learn the goal, so that a team that succeeds must use its messages, is not "

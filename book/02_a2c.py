@@ -899,22 +899,25 @@ if tl_runs:
 
 # %% [markdown]
 # The committed Table 5 runs of the no-communication agent under the rolling scheme (Chapter 6)
-# were trained on this grid for as long, before the correction. Their stored configs say which
-# learner they are, and their success is the yardstick for the first cell:
+# are this corrected learner on the same grid, trained for Table 5's longer budget. Their
+# stored configs say which learner they are, and their success shows where the learner of the
+# last cell goes with more steps:
 
 # %%
-old_t5 = [r for r in load_results(tl_root, "table5")
+t5_runs = [r for r in load_results(tl_root, "table5")
           if (r["spec"]["model"], r["spec"]["setting"], r["spec"]["scheme"])
           == ("nocomm", TL_SETTING, "rolling")]  # fmt: skip
-if old_t5:
+if t5_runs:
     learners = {tuple(getattr(read_config(tl_root / r["run_id"] / "config.json"), k)
-                      for k in CORRECTIONS) for r in old_t5}  # fmt: skip
-    old_ev = evaluations_frame(old_t5)
-    old_means = old_ev[old_ev["ablate"] == "none"].groupby("mode")["success_rate"].mean()
+                      for k in CORRECTIONS) for r in t5_runs}  # fmt: skip
+    t5_steps = int(np.median([r["env_steps"] for r in t5_runs]))
+    t5_ev = evaluations_frame(t5_runs)
+    t5_means = t5_ev[t5_ev["ablate"] == "none"].groupby("mode")["success_rate"].mean()
     print(
-        f"committed Table 5, no-comm, {TL_SETTING}, rolling: {len(old_t5)} runs trained with "
-        f"(bootstrap_truncation, lr_schedule) = {', '.join(map(str, sorted(learners)))}; mean "
-        f"success {old_means['sampled']:.1%} sampled, {old_means['greedy']:.1%} greedy"
+        f"committed Table 5, no-comm, {TL_SETTING}, rolling: {len(t5_runs)} runs of "
+        f"{t5_steps:,} env steps trained with (bootstrap_truncation, lr_schedule) = "
+        f"{', '.join(map(str, sorted(learners)))}; mean success {t5_means['sampled']:.1%} "
+        f"sampled, {t5_means['greedy']:.1%} greedy"
     )
 else:
     print("the committed Table 5 runs are not present: no comparison")
@@ -963,20 +966,21 @@ if gains is not None:
     display(Markdown("\n".join(lines)))
 
     boot_name, const_name = singles
-    old_level = (f"; the committed Table 5 runs trained the same way reach "
-                 f"{old_means['sampled']:.1%}" if old_t5 else "")  # fmt: skip
+    longer = (f" Trained for {t5_steps:,} steps (Table 5, Chapter 6), the same learner "
+              f"reaches {t5_means['sampled']:.1%} sampled and {t5_means['greedy']:.1%} greedy."
+              if t5_runs else "")  # fmt: skip
     display(Markdown(
         f"**Under the paper's reading the no-communication agent does not learn this grid in "
         f"{max(steps_run):,} steps.** Its seeds reach {seed_range(paper_name, 'sampled')} "
         f"sampled success, beside the random policy's {tl_random:.1%}, and "
-        f"{seed_range(paper_name, 'greedy')} greedy{old_level}.\n\n"
+        f"{seed_range(paper_name, 'greedy')} greedy.\n\n"
         f"**Either correction alone helps some seeds, not all.** With bootstrapped time-outs "
         f"alone the seeds reach {seed_range(boot_name, 'sampled')}, with a constant learning "
         f"rate alone {seed_range(const_name, 'sampled')} (sampled).\n\n"
         f"**With both, every seed learns.** The seeds reach {seed_range(both_name, 'sampled')} "
         f"sampled success, {inter * 100:.1f} points more than the two separate gains add up "
         f"to, and {seed_range(both_name, 'greedy')} greedy, below sampled (Section 7 says "
-        f"why a deterministic policy can lose to a sampled one)."
+        f"why a deterministic policy can lose to a sampled one).{longer}"
     ))  # fmt: skip
 
 # %% [markdown]
@@ -989,12 +993,10 @@ if gains is not None:
 # This is why the rolling scheme is the corrected learner, and why the book keeps the episode
 # scheme at the paper's reading: the one shows what a sound A2C does with the paper's agents,
 # the other what the paper's own recipe does. The committed paper-budget results of the other
-# experiments (Section 6 of this chapter, Chapters 3 to 6) were trained before this correction,
-# with the paper's reading under both schemes (each run's `config.json` says
-# `bootstrap_truncation: false, lr_schedule: "linear"`): their rolling runs are the rolling
-# scheme as it was, not the corrected learner, and `reproduce` now treats them as made with
-# other settings and would train them again. The effect of the correction on those
-# experiments is measured here for one cell only, the no-communication agent on $10 \times 10$.
+# experiments (Section 6 of this chapter, Chapters 3 to 8) use the two schemes as they are
+# today: their rolling runs are the corrected learner, their episode runs the paper's reading,
+# and each run's `config.json` says which (Section 6 checks it). `reproduce` compares a run's
+# stored config with today's and trains again any run made with other settings.
 
 # %% [markdown]
 # ## 5. The baseline without communication, trained live
@@ -1018,10 +1020,8 @@ print(
 # %% [markdown]
 # Every run below is built by the same line the reproduction uses,
 # `RunSpec("baseline", "nocomm", setting, scheme, seed, budget.train_env_steps(6)).config(budget)`,
-# so the chapter's runs and the committed runs of Section 6 differ only in their budget, with
-# one exception: the runs below use today's schemes, so their rolling runs are the corrected
-# learner of Section 4, while the committed rolling runs were trained before the correction.
-# After training, each agent is evaluated on `budget.agent_eval_episodes` fresh episodes
+# so the chapter's runs and the committed runs of Section 6 differ only in their budget; under
+# the rolling scheme both are the corrected learner of Section 4. After training, each agent is evaluated on `budget.agent_eval_episodes` fresh episodes
 # twice: with actions *sampled* from the policy, as in training, and *greedily* (the most
 # probable action). The paper does not say which it reports.
 
@@ -1269,9 +1269,9 @@ else:
     print("none yet: run the command above to produce them; the figures below are skipped")
 
 # %% [markdown]
-# **These runs predate the time-limit correction.** Each run folder keeps the `config.json`
-# the run was trained with. Set beside the settings each scheme has today, the configs say
-# which learner produced the committed results:
+# **Which learner trained them.** Each run folder keeps the `config.json` the run was trained
+# with. Set beside the settings each scheme has today, the configs say which learner produced
+# the committed results:
 
 # %%
 if paper_runs:
@@ -1283,17 +1283,14 @@ if paper_runs:
         for r in paper_runs
     ])  # fmt: skip
     display(trained_with.value_counts(sort=False).rename("runs").to_frame())
-
-# %% [markdown]
-# Both schemes were trained with the paper's reading: time-outs scored as terminal and the
-# learning rate decayed over the run (`bootstrap_truncation: false, lr_schedule: "linear"` in
-# every `config.json`). For the episode scheme that is still its setting. The committed
-# rolling runs, however, are the rolling scheme as it was before the correction, not the
-# corrected learner that Section 5 trains live, and `reproduce` treats them as made with other
-# settings and would train them again. So read their rolling results below, and the
-# paper-budget lines of Section 7, as the old rolling learner's. What the correction changes
-# is measured in Section 4, on the $10 \times 10$ grid; on these $6 \times 6$ grids it has not
-# been measured.
+    current = sum(all(row[f"trained with {k}"] == row[f"today's {k}"] for k in CORRECTIONS)
+                  for row in trained_with.to_dict("records"))  # fmt: skip
+    display(Markdown(
+        f"{current} of {len(trained_with)} committed runs were trained with their scheme's "
+        f"settings of today: the episode runs with the paper's reading (time-outs terminal, "
+        f"the learning rate decayed over the run), the rolling runs with the corrected learner "
+        f"that Section 5 trains live (time-outs bootstrapped, a constant learning rate)."
+    ))  # fmt: skip
 
 # %%
 if paper_runs:
@@ -1318,9 +1315,8 @@ else:
 # band over seeds, per setting and update scheme; the random policy dotted, the oracle dashed.
 # At a budget shorter than the paper's, the dash-dotted vertical line marks where this run's
 # training (Figure 3) ends, and the grey stretch before it is the last tenth of it, over which
-# Section 7 compares the two budgets. Both schemes' runs were trained with the paper's reading
-# of time-outs and of the schedule (the rolling curves are the rolling scheme before the
-# correction).
+# Section 7 compares the two budgets. The episode curves are the paper's reading of time-outs
+# and of the schedule, the rolling curves the corrected learner.
 
 # %%
 if paper_runs:
@@ -1369,7 +1365,7 @@ else:
 # The two update schemes see the same number of environment steps, the same network, the same
 # loss and the same evaluation. What differs is how the steps become updates. The lines below
 # put the two schemes side by side, for this run's budget and, where present, for the
-# committed paper-budget runs (whose rolling runs are the old rolling learner, Section 6).
+# committed paper-budget runs (whose rolling runs are the corrected learner, Section 6).
 
 # %%
 updates = live_curves.groupby(["scheme", "run_id"])["update"].max().groupby("scheme").mean()
@@ -1417,9 +1413,8 @@ if paper_means is not None:
 # Is a longer run simply the short run continued? Under the paper's schedule it is not: the
 # learning rate decays over the whole budget, so at the same number of steps a paper-budget
 # run still learns at a higher rate than a shorter run near its end. That holds for the
-# episode scheme and for the committed rolling runs, which were trained with the same decay;
-# today's rolling scheme keeps its rate constant, so there the schedule no longer depends on
-# the budget. The next lines print the rates and compare the training success of the two
+# episode scheme; the rolling scheme keeps its rate constant, so there the schedule does not
+# depend on the budget. The next lines print the rates and compare the training success of the two
 # budgets over the same stretch of experience, the last tenth of this run's budget.
 
 # %%
@@ -1445,13 +1440,6 @@ for scheme, cfg_now in chapter_cfgs.items():
         f"{lr_text(learning_rate(cfg_now, hi))} in a {budget.name} run, "
         f"{lr_text(learning_rate(cfg_paper, hi))} in a paper-budget run"
     )
-cfg_old = dataclasses.replace(
-    chapter_cfgs["rolling"], total_env_steps=paper_budget.train_env_steps(6), lr_schedule="linear"
-)
-print(
-    f"learning rate at {hi:,.0f} steps in a committed paper-budget rolling run (linear, trained "
-    f"before the correction): {lr_text(learning_rate(cfg_old, hi))}"
-)
 window = {f"{budget.name} runs": window_success(live_curves)}
 if paper_runs:
     window["paper-budget runs"] = window_success(paper_curves)
@@ -1526,8 +1514,8 @@ if paper_runs:
 # **A longer budget is not the same run continued.** The paper never says how long its agents
 # trained. Our paper budget is three times the `quick` one, and under the paper's schedule,
 # which stretches with the budget, a paper-budget run learns at a higher rate at every step
-# than a shorter run does: the printed learning rates say by how much, for the episode scheme
-# and for the committed rolling runs, and the table compares the two budgets' training success
+# than a shorter run does: the printed learning rates say by how much for the episode scheme
+# (the rolling scheme's rate is constant), and the table compares the two budgets' training success
 # over the same stretch of experience. A reproduction that fixed a budget without saying so
 # would be measuring its budget.
 #
@@ -1557,9 +1545,8 @@ if paper_runs:
 # under both schemes. The paper's `episode` scheme is faithful to its text, including its
 # reading of time-outs and of the schedule. The `rolling` scheme, the corrected learner of
 # Section 4, shows the effect of communication when the learner itself is not the bottleneck.
-# The committed paper-budget results of the later chapters were trained before the
-# correction, with the paper's reading under both schemes, so their rolling runs are the old
-# rolling learner. A claim that holds under only one learner is a claim about the trainer as
+# The committed paper-budget results of the later chapters are trained under both schemes as
+# they are today, so their rolling runs are the corrected learner. A claim that holds under only one learner is a claim about the trainer as
 # much as about communication.
 #
 # ### The decisions this chapter fixes
@@ -1601,8 +1588,8 @@ if gains is not None and paper_means is not None:
         f"fully observable grid and {live_s[(po, 'rolling')]:.1%} with vision 3, the paper's "
         f"episode scheme {live_s[(fo, 'episode')]:.1%} and {live_s[(po, 'episode')]:.1%}, "
         f"beside {random_rate[fo]:.1%} and {random_rate[po]:.1%} for the random policy. At the "
-        f"paper budget (the committed runs, {paper_budget.train_env_steps(6):,} steps, the "
-        f"rolling ones trained before the correction) the episode scheme reaches "
+        f"paper budget (the committed runs, {paper_budget.train_env_steps(6):,} steps) the "
+        f"episode scheme reaches "
         f"{paper_s[(fo, 'episode')]:.1%} and {paper_s[(po, 'episode')]:.1%}, the rolling "
         f"scheme {paper_s[(fo, 'rolling')]:.1%} and {paper_s[(po, 'rolling')]:.1%}: without "
         f"any messages our baseline is ahead of the paper's LDC "

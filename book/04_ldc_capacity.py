@@ -944,7 +944,8 @@ if have_runs:
     honest = runs.assign(honest=((p1 > 0.01) & (p1 - p0 > 2 * se_ex1)).astype(float))
     ex1 = honest.groupby(["message_range", "message_count"])[["converged", "honest"]].mean()
     changed = ex1[ex1["converged"] != ex1["honest"]]
-    display(changed)
+    if len(changed):
+        display(changed)
     display(Markdown(
         f"Under the honest criterion {int(honest['honest'].sum())} of {len(honest)} runs "
         f"converge, against {int(honest['converged'].sum())} under the paper's; "
@@ -957,9 +958,11 @@ if have_runs:
 # <details><summary>Solution</summary>
 #
 # The standard error of a rate $p$ from $n$ episodes is $\sqrt{p(1-p)/n}$; the difference of
-# two independent rates has the square root of the sum of the two variances. The cells that
-# change are those with a seed that passes 1% only just, or whose untrained policy was already
-# near its trained level; the cell above lists them. A cell that keeps all its seeds learnt
+# two independent rates has the square root of the sum of the two variances. A cell changes
+# when one of its seeds passes 1% only just, or when its untrained policy was already near its
+# trained level. The sentence above counts the cells that change on the committed sweep; where
+# it counts none, every seed the paper's criterion accepts is also beyond the noise of its own
+# evaluation, and the two criteria agree on this sweep. A cell that keeps all its seeds learnt
 # something its untrained network could not do.
 #
 # </details>

@@ -217,20 +217,12 @@ random_success = play_episodes(RandomPolicy(0), cfg.env_config(),
 fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
 ax.plot(binned["env_steps"], binned["success_rate"], color=plots.MODEL_COLORS["ic"], lw=2,
         label=paper.MODEL_NAMES["ic"])  # fmt: skip
-for y, label, ls, side in ((paper_ic, "paper, Table 5", "--", "left"),
-                          (random_success, "random policy", ":", "right")):  # fmt: skip
-    ax.axhline(y, color="0.3", ls=ls, lw=1.2)
-    ax.annotate(label, (0.01 if side == "left" else 0.99, y), xycoords=("axes fraction", "data"),
-                ha=side,
-                va="top" if y > 0.9 else "bottom", xytext=(0, -2 if y > 0.9 else 2),
-                textcoords="offset points", fontsize="small", color="0.25")  # fmt: skip
-for x, label, ls in ((table5_steps, "end of Table 5's training", "-."),
-                     (paper_length, "end of the paper-length runs", (0, (1, 3)))):
+for y, label, ls in ((paper_ic, "the paper's Table 5", "--"), (random_success, "random policy", ":")):
+    ax.axhline(y, color="0.3", ls=ls, lw=1.2, label=label)  # named in the legend, off the data
+for x, label, ls in ((paper_length, "end of the paper-length runs", (0, (1, 3))),
+                     (table5_steps, "end of Table 5's training", "-.")):
     if binned["env_steps"].max() >= 0.98 * x:
-        ax.axvline(x, color="0.15", ls=ls, lw=1.2)
-        ax.annotate(label, (x, 0.5), rotation=90, ha="right", va="center",
-                    xycoords=("data", "axes fraction"), xytext=(-3, 0),
-                    textcoords="offset points", fontsize="small", color="0.15")  # fmt: skip
+        ax.axvline(x, color="0.15", ls=ls, lw=1.2, label=label)
 ax.set(ylim=(-0.02, 1.05), xlabel="environment steps", ylabel="training success rate",
        title=f"{binned['setting'].iloc[0]}, {cfg.scheme} scheme")  # fmt: skip
 ax.yaxis.set_major_formatter(PercentFormatter(1.0))
@@ -490,10 +482,10 @@ print(f"pi_act output layer: {grad_table.loc[pol, st]:.2e} with straight-through
       f"{100 * share:.2g}% of the whole loss's on this batch")  # fmt: skip
 only_message = ["W_trans (ITGM)", "W_Q, W_K, W_V (MGN)", "W_head (MGN)"]
 ratios = grad_table.loc[only_message, "whole A2C loss"] / grad_table.loc[only_message, st]
+others = float(np.max(np.abs(ratios / cfg.message_coef - 1)))
 print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in ratios.items())
-      + f" (beta = {cfg.message_coef}): "
-      + ("these weights learn from the message term alone"
-         if np.allclose(ratios, cfg.message_coef, rtol=1e-3) else "other terms reach them too"))  # fmt: skip
+      + f" (beta = {cfg.message_coef}): beta x the message term is these weights' gradient, up "
+      f"to {100 * others:.2f}% from the other terms")  # fmt: skip
 
 # %% [markdown]
 # So the paper's sentence holds in our implementation, with one condition it does not state:
@@ -611,24 +603,20 @@ for a, sub in moves.groupby("agent"):
     slopes[a] = float(np.polyfit(real, decoded, 1)[0])
 print("slope of decoded on real displacement (all k and actions): "
       + ", ".join(f"agent {a} {s:+.3f}" for a, s in slopes.items()))  # fmt: skip
-if imagined_beats_now == plan_steps and min(slopes.values()) > 0.5:
-    VERDICT = ("the imagined states forecast the agent's position better than the present "
-               "state, and the transition moves it as the action says: a world model")  # fmt: skip
-elif imagined_beats_now == 0 and max(abs(v) for v in slopes.values()) < 0.2:
-    VERDICT = ("the imagined states know less about the agent's future position than the "
-               "present state does, and the transition ignores its action: not a world model")  # fmt: skip
-else:
-    VERDICT = (f"mixed: the imagined states beat the present one at {imagined_beats_now} of "
-               f"{plan_steps} horizons, with counterfactual slopes "
-               + ", ".join(f"{v:+.2f}" for v in slopes.values()))  # fmt: skip
-print(f"verdict on this agent's ITGM: {VERDICT}")
+display(Markdown(
+    f"On this agent, the probe from the imagined $z_{{t+k}}$ beats the same probe from the "
+    f"present $z_t$ at {imagined_beats_now} of {plan_steps} horizons, and the decoded "
+    f"displacement follows the real one with slope "
+    + " and ".join(f"{v:+.2f} (agent {a})" for a, v in slopes.items())
+    + ", where a world model would give 1 and a transition that ignores its action 0."
+))  # fmt: skip
 
 # %% [markdown]
 # "Has not moved" uses the true present position, so it is not limited by how well a linear
 # probe reads a position out of a latent vector; the like-for-like comparison for the imagined
 # states is the probe from the present $z_t$.
 #
-# What the numbers say, read off the printed values rather than assumed: the probe can find a
+# How to read these numbers: the probe can find a
 # forecast where there is one (the planted control), so where the probe from the imagined
 # $z_{t+k}$ does *worse* than the same probe from $z_t$, the rollout loses information about
 # where the agent will be instead of adding it, and where the counterfactual slope is near zero
@@ -917,26 +905,43 @@ for mode in ("sampled", "greedy-actions"):
 # (the book's test of a protocol):
 
 # %%
-forced = [r for r in load_results(paper_results_dir(), "table5")
-          if r["spec"]["model"] == "ic" and r["spec"]["setting"] == "10x10 PO vision 2 forced"
-          and r["spec"]["scheme"] == "rolling" and r["spec"].get("warm_start") is None]  # fmt: skip
+t5_all = load_results(paper_results_dir(), "table5")
+forced_of = {m: [r for r in t5_all if r["spec"]["model"] == m and r["spec"]["scheme"] == "rolling"
+                 and r["spec"]["setting"] == "10x10 PO vision 2 forced"
+                 and r["spec"].get("warm_start") is None] for m in ("ic", "nocomm")}  # fmt: skip
+forced = forced_of["ic"]
 forced_gaps = [r["evaluations"]["greedy-actions/shuffle"]["success_rate"]
                - r["evaluations"]["greedy-actions/none"]["success_rate"] for r in forced]  # fmt: skip
 forced_formed = sum(r["evaluations"]["sampled/none"]["success_rate"]
                     - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
                     for r in forced)  # fmt: skip
+
+
+def mean_success(runs: list[dict], condition: str) -> float:
+    """Mean success of ``runs`` under one evaluation condition."""
+    return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
+
+
 if forced:
+    silent = (f", beside {mean_success(forced_of['nocomm'], 'sampled/none'):.1%} for the "
+              f"silent team" if forced_of["nocomm"] else "")  # fmt: skip
     forced_text = (
-        f"on Table 5's forced-communication row the same model succeeds in "
-        f"{np.mean([r['evaluations']['greedy-actions/none']['success_rate'] for r in forced]):.1%}"
-        f" of episodes (greedy actions, {len(forced)} of {paper_budget.seeds} seeds), hearing "
-        f"another episode's messages changes that by {100 * np.mean(forced_gaps):+.1f} points, "
-        f"and {forced_formed} of its {len(forced)} seeds there lose {PROTOCOL_DROP:.0%} or more "
-        f"of sampled success to them")  # fmt: skip
+        f"on Table 5's forced-communication row, where a message is the only way to learn the "
+        f"goal, the same model succeeds in {mean_success(forced, 'sampled/none'):.1%} of "
+        f"episodes with sampled actions ({mean_success(forced, 'greedy-actions/none'):.1%} with "
+        f"greedy actions; {len(forced)} of {paper_budget.seeds} seeds){silent}; hearing another "
+        f"episode's messages changes greedy-action success by {100 * np.mean(forced_gaps):+.1f} "
+        f"points, and {forced_formed} of its {len(forced)} seeds there lose "
+        f"{PROTOCOL_DROP:.0%} or more of sampled success to them"
+        + (": the ablation registers a dependence where there is one"
+           if 2 * forced_formed > len(forced) else
+           ": there too it has not learned to talk, so this control cannot show that the "
+           "ablation would register a dependence (Chapter 8 shows it does, on a scripted "
+           "announcer and on senders trained through a gradient channel)")
+    )  # fmt: skip
 else:
     forced_text = ("Table 5's forced-communication row, the positive control of this "
-                   "ablation, is not trained yet (`python -m plancomm reproduce --budget paper "
-                   "--only table5 --jobs 2 --out data/results/paper` makes it)")  # fmt: skip
+                   "ablation, is not trained yet (Chapter 6 names the command that trains it)")
 print(forced_text)
 
 # %% [markdown]
@@ -970,6 +975,11 @@ print(forced_text)
 # ## What we found
 
 # %%
+def bits(v: float) -> str:
+    """An amount of information for a sentence: four decimals, or 'under 0.0001'."""
+    return f"{v:.4f}" if v >= 5e-5 else "under 0.0001"
+
+
 def distinct(a: int) -> str:
     """What sender ``a`` sent under greedy evaluation, in words."""
     n = int(usage.loc[a, "distinct messages, greedy"])
@@ -991,7 +1001,7 @@ display(Markdown(
     f"{attention.loc[1, 'largest weight of a row']:.3f}, to "
     f"{attention.loc[1, 'most attended step']} in {attention.loc[1, 'share of rows it wins']:.1%} "
     f"of rows. "
-    f"The messages carry " + " and ".join(f"{v:.4f}" for v in totals["I(M; plan) bits"])
+    f"The messages carry " + " and ".join(bits(v) for v in totals["I(M; plan) bits"])
     + f" bits about the plan for the two senders, of at most 24, and under greedy evaluation, "
     f"where Table 5's numbers come from, sender 0 sends **{distinct(0)}** and sender 1 sends "
     f"**{distinct(1)}** over {usage.loc[0, 'greedy steps']:,} steps (their most frequent "
@@ -1000,7 +1010,7 @@ display(Markdown(
     f"The best probe from a message beats the best constant answer by "
     f"{100 * over_constant.max():.1f} points, and hearing another episode's messages changes "
     f"success by {100 * shuffle_gap:+.1f} points with sampled actions (standard error "
-    f"{100 * se:.1f}) and by "
+    f"{100 * se:.2f} points) and by "
     f"{100 * (success[('greedy', 'shuffle')] - success[('greedy', 'none')]):+.1f} with greedy "
     f"ones ({100 * greedy_gap:+.1f} with greedy actions and sampled messages); "
     f"{forced_text}."
@@ -1027,7 +1037,8 @@ display(Markdown(
 # the value head, and the advantage that multiplies it is detached. So training without the
 # estimator changes only $\pi_{act}$'s update, by the message term's share of its gradient,
 # which Section 4 printed for the output layer: $\beta$ times the message term's gradient
-# against the whole loss's, a few percent on that batch. The code reads it off the table.
+# against the whole loss's, a vanishing share on that batch (the printed percentage). The code
+# reads it off the table.
 #
 # ```python
 # st_col, plain_col = grad_table.columns[:2]

@@ -48,10 +48,8 @@
 # runs; where a cell of the table has fewer seeds than planned, it says how many it has.
 
 # %%
-import dataclasses
 import math
 import tempfile
-from collections import Counter
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -68,18 +66,26 @@ from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import SCHEME_SETTINGS
 from plancomm.env import GridConfig
 from plancomm.experiments import (
-    CURRICULUM,
     SETTINGS,
     TABLE5_MODELS,
     TABLE5_ROWS,
     TABLE5_SETTINGS,
     TUNING_LRS,
+    Table5Row,
     registry,
     scripted_reference_table,
     spec,
+    table5_row_of,
 )
 from plancomm.names import talks
-from plancomm.report import PROTOCOL_DROP, TABLE_MODES, TOLERANCE, extra_rows, table_rows
+from plancomm.report import (
+    PROTOCOL_DROP,
+    TABLE_MODES,
+    TOLERANCE,
+    extra_rows,
+    table5_cells,
+    table_rows,
+)
 from plancomm.results import (
     PLATEAU_SPAN,
     PLATEAU_TOLERANCE,
@@ -319,7 +325,11 @@ def plot_curves(curves: pd.DataFrame, panel: str = "setting", setting_of: dict |
     return fig
 
 
+live_cfg = live_specs[0].config(budget)
+first_timeout = live_cfg.num_envs * live_cfg.env_config().max_cycles  # no time-out before it
 live_curves = binned_curves(curves_frame(live_root, live), bins=30, by=("model",))
+# Before the first time-out only successes can end an episode, so those bins would read 100%.
+live_curves = live_curves[live_curves["env_steps"] > first_timeout]
 live_curves = in_model_order(live_curves.assign(model=live_curves["model"].map(NAMES),
                                                 setting=s10))  # fmt: skip
 fig = plot_curves(live_curves)
@@ -328,8 +338,10 @@ plt.show()
 # %% [markdown]
 # **Figure 2.** Training success rate (episodes finished in each bin of environment steps)
 # of the three models trained live at this budget on the $10 \times 10$ grid, rolling scheme,
-# one seed, with the random policy's level and the scripted no-communication team's. The
-# paper's length and Table 5's lie beyond the right edge at the `smoke` and `quick` budgets;
+# one seed, with the random policy's level and the scripted no-communication team's. Bins centred
+# before the first time-out can happen (the rolling scheme's environments times the 200-step
+# limit) are left out: there only a success can end an episode, so they would read near 100%. The paper's length and
+# Table 5's lie beyond the right edge at the `smoke` and `quick` budgets;
 # Figure 3 shows the committed runs that reach them.
 
 # %%
@@ -358,7 +370,10 @@ display(Markdown(
 # evaluation success (each seed's episodes averaged first) with its bootstrap 95% CI over
 # seeds, the same with sampled actions, the random policy's success on the same grid, and the
 # verdict of `report.verdict`: *reproduced* when the paper's number lies within our CI widened
-# by the tolerance `report.TOLERANCE` (printed below the table), *partly* within twice that.
+# by the tolerance `report.TOLERANCE` (printed below the table), *partly* within twice that. A
+# cell whose sampled success is less than `report.TAKEOFF_MARGIN` above the random policy's
+# gets no verdict: its runs never took off, and a run that stops before take-off answers
+# nothing about the paper's number, even when the two agree.
 
 # %%
 root = paper_results_dir()
@@ -404,11 +419,19 @@ def row_3m(setting: str, model: str, mode: str = "greedy") -> dict | None:
                     metric="success_rate", condition="goal order shuffled", evaluation=mode)
 
 
+def verdict_3m(setting: str, model: str) -> str:
+    """A table5_3M cell's verdict (greedy), or ``report.NO_TAKEOFF`` where its sampled success
+    is not ``report.TAKEOFF_MARGIN`` above the random policy's: runs that learned nothing."""
+    sampled = row_3m(setting, model, "sampled")
+    if sampled is not None and not report.took_off(sampled["mean"], random_level[setting]):
+        return report.NO_TAKEOFF
+    return compare(row_3m(setting, model), PAPER[(setting, model)])
+
+
 t3 = pd.DataFrame([
     {"grid": s, "model": NAMES[m], "paper": f"{PAPER[(s, m)]:.1%}",
      "ours, greedy": ci_text(row_3m(s, m), 2), "ours, sampled": ci_text(row_3m(s, m, "sampled"), 2),
-     "random policy": f"{random_level[s]:.2%}",
-     "verdict": compare(row_3m(s, m), PAPER[(s, m)])}
+     "random policy": f"{random_level[s]:.2%}", "verdict": verdict_3m(s, m)}
     for s in TABLE5_SETTINGS for m in TABLE5_MODELS
 ]).set_index(["grid", "model"])  # fmt: skip
 display(t3)
@@ -424,6 +447,7 @@ if cells_3m:
     sampled_hi = max(sm["mean"] for _, _, _, sm in cells_3m)
     matched = [f"{SHORT[m]} on {s.split()[0]}" for s, m, g, _ in cells_3m
                if compare(g, PAPER[(s, m)]) == "reproduced"]  # fmt: skip
+    grounded = sum(verdict_3m(s, m) == report.NO_TAKEOFF for s, m, _, _ in cells_3m)
     display(Markdown(
         f"At the paper's {PAPER_STEPS / 1e6:g}M steps, with the paper's learner, all "
         f"{len(cells_3m)} committed cells (of {len(TABLE5_SETTINGS) * len(TABLE5_MODELS)}) are "
@@ -431,11 +455,13 @@ if cells_3m:
         f"{sampled_hi:.2%}, no cell more than **{100 * gap_3m:.1f} points** from the random "
         f"policy on its grid ({random_level[s10]:.2%} and {random_level[s15]:.2%}), and mean "
         f"greedy success is at most {greedy_top:.2%}, below the random level (an argmax policy "
-        f"that has learned nothing repeats itself; Exercise 2 looks at such loops). The "
-        f"verdicts that come out "
-        f"*reproduced* ({', '.join(matched) or 'none'}) are the paper's 0.0% for the silent "
-        f"baseline, matched by agents that have learned nothing; none of the paper's LDC and "
-        f"Intention Communication numbers is."
+        f"that has learned nothing repeats itself; Exercise 2 looks at such loops). "
+        f"{grounded} of the {len(cells_3m)} cells are less than "
+        f"{100 * report.TAKEOFF_MARGIN:.0f} points of sampled success above the random policy "
+        f"and get no verdict: a run that never took off answers nothing. Compared regardless, "
+        f"the cells that would match the paper ({', '.join(matched) or 'none'}) are its 0.0% "
+        f"for the silent baseline, matched by agents that have learned nothing; none of the "
+        f"paper's LDC and Intention Communication numbers would be."
     ))  # fmt: skip
 else:
     print("no table5_3M runs committed: run the command above")
@@ -554,27 +580,27 @@ else:
 # ```
 
 # %%
-def row_key(sp: dict) -> tuple[str, str, bool, bool]:
-    """A Table 5 run's row: (setting, scheme, goal order shuffled, warm-started)."""
-    return (sp["setting"], sp["scheme"], sp.get("shuffle_goals", True),
-            sp.get("warm_start") is not None)  # fmt: skip
+def table5_row(setting: str, scheme: str = "rolling", shuffle: bool = True,
+               warm: bool = False) -> Table5Row:
+    """The registry's Table 5 row with these settings (``warm``: a curriculum row)."""
+    return next(r for r in TABLE5_ROWS if (r.setting, r.scheme, r.shuffle, r.source is not None)
+                == (setting, scheme, shuffle, warm))  # fmt: skip
 
 
-#: Table 5's rows in the order the tables show them: the paper's cells first.
+#: Table 5's rows in the order the tables show them (the paper's cells first), by short label.
 ROW_LABELS = {
-    (s10, "rolling", True, False): "10 x 10, from scratch",
-    (s15, "rolling", True, False): "15 x 15, from scratch",
-    (s10, "episode", True, False): "10 x 10, the paper's learner",
-    (s15, "rolling", True, True): "15 x 15, curriculum from 10 x 10",
-    (FORCED, "rolling", True, False): "10 x 10, forced communication",
-    (s10, "rolling", False, False): "10 x 10, goal order fixed",
+    table5_row(s10): "10 x 10, from scratch",
+    table5_row(s15): "15 x 15, from scratch",
+    table5_row(s10, "episode"): "10 x 10, the paper's learner",
+    table5_row(s15, warm=True): "15 x 15, curriculum from 10 x 10",
+    table5_row(FORCED): "10 x 10, forced communication",
+    table5_row(s10, shuffle=False): "10 x 10, goal order fixed",
 }  # fmt: skip
-registry_rows = {(st, sc, sh, src is not None): models for st, sc, sh, src, models in TABLE5_ROWS}
-assert set(ROW_LABELS) == set(registry_rows), "the chapter's rows must be the registry's"
+assert set(ROW_LABELS) == set(TABLE5_ROWS), "the chapter's rows must be the registry's"
 ROW_ORDER = list(ROW_LABELS.values())
-ROW_KEY = {label: key for key, label in ROW_LABELS.items()}
-ROW_MODELS = {ROW_LABELS[k]: models for k, models in registry_rows.items()}
-ROW_SETTING = {label: key[0] for label, key in ROW_KEY.items()}
+ROW_KEY = {label: row for row, label in ROW_LABELS.items()}
+ROW_MODELS = {label: row.models for row, label in ROW_LABELS.items()}
+ROW_SETTING = {label: row.setting for row, label in ROW_LABELS.items()}
 #: The paper's grid a row is compared with (None: a task the paper did not report).
 ROW_GRID = {label: (s if s in TABLE5_SETTINGS else None) for label, s in ROW_SETTING.items()}
 SCRATCH = {s10: ROW_ORDER[0], s15: ROW_ORDER[1]}  # the paper's cells, by grid
@@ -582,13 +608,12 @@ SCRATCH = {s10: ROW_ORDER[0], s15: ROW_ORDER[1]}  # the paper's cells, by grid
 
 def row_of(result: dict) -> str:
     """The label of a Table 5 run's row."""
-    return ROW_LABELS[row_key(result["spec"])]
+    return ROW_LABELS[table5_row_of(result["spec"])]
 
 
-planned = Counter((ROW_LABELS[row_key(dataclasses.asdict(s))], s.model) for s in expected)
-by_cell: dict[tuple[str, str], list[dict]] = {}
-for r in results:
-    by_cell.setdefault((row_of(r), r["spec"]["model"]), []).append(r)
+cells = table5_cells(results, paper_budget)  # (row, model) -> its planned and finished runs
+planned = {(ROW_LABELS[row], m): len(c.planned) for (row, m), c in cells.items()}
+by_cell = {(ROW_LABELS[row], m): list(c.runs) for (row, m), c in cells.items() if c.runs}
 CELLS = [(label, m) for label in ROW_ORDER for m in TABLE5_MODELS if m in ROW_MODELS[label]]
 committed = pd.DataFrame(
     [[f"{len(by_cell.get((label, m), []))} of {planned[(label, m)]}"
@@ -720,17 +745,16 @@ report_extras = {mode: extra_rows(results, mode) for mode in TABLE_MODES}
 
 def condition_of(label: str) -> str:
     """The condition ``report.extra_rows`` names a row's cells by."""
-    _, _, shuffled, warm = ROW_KEY[label]
-    order = "goal order shuffled" if shuffled else "goal order fixed"
-    return f"{order}, {CURRICULUM}" if warm else order
+    return ROW_KEY[label].condition
 
 
 def cell_row(label: str, model: str, mode: str = "greedy") -> dict | None:
     """The report row of one Table 5 cell's success, evaluated in ``mode``: from
     ``table_rows`` for the rows of the paper's grids trained from scratch with the goal order
     shuffled (either scheme), else from ``extra_rows``."""
-    setting, scheme, shuffled, warm = ROW_KEY[label]
-    if shuffled and not warm and setting in TABLE5_SETTINGS:
+    row = ROW_KEY[label]
+    setting, scheme = row.setting, row.scheme
+    if row.paper_grid:
         return find_row(report_rows[mode], table="5", setting=setting, model=model,
                         scheme=scheme, metric="success_rate")  # fmt: skip
     return find_row(report_extras[mode], table="5", setting=setting, model=model, scheme=scheme,
@@ -809,7 +833,7 @@ if not dots.empty:
                               "success_rate": n.value} for n in paper.TABLE_5])  # fmt: skip
     fig = plots.plot_against_paper(dots, paper_df, x="model", y="success_rate", hue=TRAINING,
                                    col="setting", order=MODEL_ORDER, xlabel="model",
-                                   ylabel="greedy success rate", panel_inches=4.6)  # fmt: skip
+                                   ylabel="greedy success rate", panel_inches=5.2)  # fmt: skip
     shown = []
     for ax, setting in zip(fig.axes, dict.fromkeys(dots["setting"]), strict=False):
         ax.set_ylim(-0.02, 1.05)
@@ -822,7 +846,7 @@ if not dots.empty:
     extra = level_handles(shown)
     fig.legend(handles=handles + extra, labels=labels + [h.get_label() for h in extra],
                loc="outside right center", frameon=False, title=title)  # fmt: skip
-    plots.wrap_xticklabels(fig, width=13)
+    plots.wrap_xticklabels(fig, width=11)
     plt.show()
 
 # %% [markdown]
@@ -878,18 +902,67 @@ COLUMN = {("greedy-actions", "none"): "greedy actions", ("greedy-actions", "shuf
 
 def formed(label: str, model: str) -> tuple[int, int]:
     """How many of a cell's seeds formed a protocol (``report.extra_rows``), of how many."""
-    setting, scheme, _, _ = ROW_KEY[label]
+    setting, scheme = ROW_KEY[label].setting, ROW_KEY[label].scheme
     row = find_row(report_extras["greedy"], table="5", setting=setting, model=model,
                    scheme=scheme, metric="formed_protocol", condition=condition_of(label))
     return (0, 0) if row is None else (int(sum(row["per_seed"])), row["n_seeds"])
 
 
 talk_cells = [(label, m) for label, m in CELLS if talks(m) and (label, m) in by_cell]
-forced_label = ROW_LABELS[(FORCED, "rolling", True, False)]
+forced_label = ROW_LABELS[table5_row(FORCED)]
 forced_runs = [r for r in talk_runs if row_of(r) == forced_label]
 n_forced = sum(planned[(forced_label, m)] for m in TABLE5_MODELS if talks(m))
 k_formed = sum(formed(*c)[0] for c in talk_cells if c[0] != forced_label)
 n_formed = sum(formed(*c)[1] for c in talk_cells if c[0] != forced_label)
+
+def forced_words() -> str:
+    """The forced row in a few sentences: each model's success there, against the silent
+    team's; what shuffling the messages costs each talking model; and whether the shuffle found
+    a message that matters (the positive control of every "messages carry nothing" reading in
+    this chapter)."""
+    def mean(runs, condition):
+        return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
+
+    cells = {m: by_cell.get((forced_label, m), []) for m in TABLE5_MODELS}
+    talking = [m for m in TABLE5_MODELS if talks(m) and cells[m]]
+    if not talking:
+        return (f"The forced row, where a message is the only way to learn the goal and which "
+                f"would show that these ablations can detect a message that matters, has none "
+                f"of its {n_forced} talking runs committed yet; until it has, small ablation "
+                f"effects show only that the ablations found no use of the messages, not that "
+                f"the messages carry nothing.")  # fmt: skip
+    greedy_key = {m: "greedy-actions/none" if talks(m) else "greedy/none" for m in TABLE5_MODELS}
+    success = [f"{mean(runs, 'sampled/none'):.1%} sampled and "
+               f"{mean(runs, greedy_key[m]):.1%} with greedy actions ({SHORT[m]}, {len(runs)} of "
+               f"{planned[(forced_label, m)]} seeds)" for m, runs in cells.items() if runs]
+    shuffled = {m: 100 * (mean(cells[m], "sampled/shuffle") - mean(cells[m], "sampled/none"))
+                for m in talking}  # fmt: skip
+    found = [m for m in talking if 2 * formed(forced_label, m)[0] > formed(forced_label, m)[1]]
+    silent = mean(cells["nocomm"], "sampled/none") if cells["nocomm"] else None
+    over = ("" if silent is None else "; against the silent team, sampled success differs by "
+            + ", ".join(
+        f"{round(100 * (mean(cells[m], 'sampled/none') - silent), 1) + 0.0:+.1f} points "
+        f"({SHORT[m]})"
+        for m in talking))  # fmt: skip
+    verdict = (
+        f"So the shuffle finds a message that matters where one is used (most seeds of "
+        f"{' and '.join(SHORT[m] for m in found)}), and its small effects elsewhere mean the "
+        f"messages there are not used." if found else
+        f"Within Table 5's {TABLE5_STEPS / 1e6:g}M steps no talking model learned to talk even "
+        f"where it must, so this row cannot show that the ablations would detect a message that "
+        f"matters; Chapter 8's positive controls (a scripted announcer, and a channel that "
+        f"passes the receiver's gradient to the sender) show that they do."
+    )  # fmt: skip
+    return (
+        "In the forced row, where a message is the only way to learn the goal, success is "
+        + "; ".join(success) + over + ". Shuffling the messages changes sampled success by "
+        + ", ".join(f"{round(v, 1) + 0.0:+.1f} points ({SHORT[m]})" for m, v in shuffled.items())
+        + ", and " + ", ".join(f"{formed(forced_label, m)[0]} of {formed(forced_label, m)[1]} "
+                               f"{SHORT[m]} seeds" for m in talking)
+        + " formed a protocol. " + verdict
+    )  # fmt: skip
+
+
 if talk_runs:
     ev_talk = evaluations_frame(talk_runs)
     ev_talk["row"] = ev_talk["run_id"].map({r["run_id"]: row_of(r) for r in talk_runs})
@@ -934,6 +1007,7 @@ if talk_runs:
         references={NAMES[m]: [(-100 * PROTOCOL_DROP, "formed-protocol threshold")]
                     for m in TABLE5_MODELS},
         xlabel="Table 5 row", ylabel="change in success (points)", panel_inches=7.0,
+        references_in_legend=True,
     )  # fmt: skip
     plt.show()
 
@@ -951,23 +1025,7 @@ if talk_runs:
     drops = drops.groupby(["row", "model", "ablation"])["change (points)"].mean()
     forced_drops = drops[drops.index.get_level_values("row") == forced_label]
     free = drops.drop(forced_drops.index)
-    forced_success = {m: np.mean([r["evaluations"]["greedy-actions/none"]["success_rate"]
-                                  for r in forced_runs if r["spec"]["model"] == m])
-                      for m in {r["spec"]["model"] for r in forced_runs}}  # fmt: skip
-    control = (
-        f"In the forced row ({len(forced_runs)} of {n_forced} talking runs committed), where a "
-        f"message is the only way to learn the goal, the talking models succeed in "
-        + ", ".join(f"{forced_success[m]:.1%} ({SHORT[m]})" for m in TABLE5_MODELS
-                    if m in forced_success)
-        + " of episodes with greedy actions, and the ablations change that by "
-        f"{forced_drops.min():+.1f} to {forced_drops.max():+.1f} points on average: that is "
-        f"what the measurement finds where messages are known to matter."
-    ) if forced_runs else (
-        f"The forced row, where a message is the only way to learn the goal and which would "
-        f"show that these ablations can detect a message that matters, has none of its "
-        f"{n_forced} talking runs committed yet; until it has, the small changes above do not "
-        f"show that the messages carry nothing, only that the ablations found no use of them."
-    )  # fmt: skip
+    control = forced_words()
     display(Markdown(
         f"Outside the forced row (talking-model cells: "
         f"{len(free.index.droplevel('ablation').unique())}), the mean change an ablation makes "
@@ -1035,12 +1093,15 @@ def other_verdicts(model: str, setting: str) -> list[tuple[str, str]]:
     otherwise than from scratch with the corrected learner: (condition, verdict), measured
     rows only."""
     p = PAPER[(setting, model)]
-    rows = [(f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps", row_3m(setting, model))]
-    rows += [(f"{label.split(', ', 1)[1]} at {TABLE5_STEPS / 1e6:g}M steps",
-              cell_row(label, model)) for label in ROW_ORDER
-             if ROW_GRID[label] == setting and label != SCRATCH[setting]
-             and model in ROW_MODELS[label]]  # fmt: skip
-    return [(name, compare(r, p)) for name, r in rows if r is not None]
+    rows = [(f"{label.split(', ', 1)[1]} at {TABLE5_STEPS / 1e6:g}M steps",
+             cell_row(label, model)) for label in ROW_ORDER
+            if ROW_GRID[label] == setting and label != SCRATCH[setting]
+            and model in ROW_MODELS[label]]  # fmt: skip
+    out = [(name, compare(r, p)) for name, r in rows if r is not None]
+    if row_3m(setting, model) is not None:  # no verdict where those runs never took off
+        out.append((f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps",
+                    verdict_3m(setting, model)))
+    return out
 
 
 def status(model: str, setting: str) -> str:
@@ -1085,24 +1146,24 @@ efficiency_numbers = "; ".join(
         f"{SHORT[m]} {v / 1e6:.2f}M ({k} of {n} runs)" if k else f"{SHORT[m]} never ({n} runs)"
         for m, (v, k, n) in efficiency[s].items() if n)
     for s in TABLE5_SETTINGS if any(efficiency[s][m][2] for m in TABLE5_MODELS))  # fmt: skip
-display(Markdown(
+findings = [
     f"The paper's {PAPER[(s10, 'nocomm')]:.1%} for the silent baseline is "
     f"{status('nocomm', s10)} on $10 \\times 10$ and {status('nocomm', s15)} on "
-    f"$15 \\times 15$, while a scripted team that never communicates solves "
-    f"{ref(s10, 'scripted_nocomm'):.1%} and {ref(s15, 'scripted_nocomm'):.1%} of the "
-    f"episodes, and at the paper's {PAPER_STEPS / 1e6:g}M steps every model, talking or not, "
-    f"is within {100 * gap_3m:.1f} points of the random policy. "
-    f"LDC's {PAPER[(s10, 'ldc')]:.1%} and {PAPER[(s15, 'ldc')]:.1%} are "
-    f"{status('ldc', s10)} on $10 \\times 10$ and {status('ldc', s15)} on $15 \\times 15$. "
+    f"$15 \\times 15$; a scripted team that never communicates solves "
+    f"{ref(s10, 'scripted_nocomm'):.1%} and {ref(s15, 'scripted_nocomm'):.1%} of the episodes, "
+    f"and at the paper's {PAPER_STEPS / 1e6:g}M steps every model, talking or not, is within "
+    f"{100 * gap_3m:.1f} points of the random policy.",
+    f"LDC's {PAPER[(s10, 'ldc')]:.1%} and {PAPER[(s15, 'ldc')]:.1%} are {status('ldc', s10)} "
+    f"on $10 \\times 10$ and {status('ldc', s15)} on $15 \\times 15$.",
     f"Intention Communication's {PAPER[(s10, 'ic')]:.1%} and {PAPER[(s15, 'ic')]:.1%} are "
-    f"{status('ic', s10)} on $10 \\times 10$ and {status('ic', s15)} on $15 \\times 15$. "
-    f"That Intention Communication is the more sample-efficient model is "
-    f"{efficiency_verdict}: the median environment steps to 90% training success from "
-    f"scratch are {efficiency_numbers or 'not measured, no run committed'}. "
-    f"Of the talking seeds outside the forced row, {k_formed} of {n_formed} formed a protocol, "
-    f"and the forced row, which shows whether the ablations can find a message that matters, "
-    f"has {len(forced_runs)} of {n_forced} talking runs committed."
-))  # fmt: skip
+    f"{status('ic', s10)} on $10 \\times 10$ and {status('ic', s15)} on $15 \\times 15$.",
+    f"That Intention Communication is the more sample-efficient model is {efficiency_verdict}: "
+    f"the median environment steps to 90% training success from scratch are "
+    f"{efficiency_numbers or 'not measured, no run committed'}.",
+    f"Of the talking seeds outside the forced row, {k_formed} of {n_formed} formed a protocol.",
+    forced_words(),
+]
+display(Markdown(" ".join(findings)))
 
 # %% [markdown]
 # ## Exercises
@@ -1113,7 +1174,27 @@ display(Markdown(
 # the perfect-comm team collect than the scripted no-comm team, on each grid? Compare it with
 # what Table 5's no-communication agent (10 x 10, from scratch, seed 0) leaves on the table
 # against the scripted no-comm team, with greedy and with sampled actions.
-#
+
+# %%
+from plancomm.scripted import ScriptedNoCommPolicy, ScriptedPerfectCommPolicy
+
+g = {}
+for setting in TABLE5_SETTINGS:
+    g[setting] = {name: play_episodes(policy, GridConfig(**SETTINGS[setting]), budget.eval_episodes,
+                                seed=0).summary()["mean_return"]
+            for name, policy in (("no-comm", ScriptedNoCommPolicy(seed=0)),
+                                 ("perfect-comm", ScriptedPerfectCommPolicy()))}
+    print(f"{setting}: mean return {g[setting]}; a perfect channel adds "
+          f"{g[setting]['perfect-comm'] - g[setting]['no-comm']:+.3f}")
+learned = next(r for r in results if r["run_id"] ==
+               "table5/nocomm_10x10-PO-vision-2_rolling/seed0")["evaluations"]
+for mode in ("greedy", "sampled"):
+    e = learned[f"{mode}/none"]
+    print(f"Table 5's no-comm agent, {mode}: success {e['success_rate']:.1%}, "
+          f"{e['avg_steps']:.1f} steps, mean return {e['mean_return']:+.3f}, "
+          f"{e['mean_return'] - g[s10]['no-comm']:+.3f} against the scripted team")
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
 # Both scripted teams succeed in (almost) every episode, so success pays both the same 1.0
@@ -1129,35 +1210,33 @@ display(Markdown(
 # to finish, which costs about as much. What the learner has not learned of the search is
 # worth far more than any message.
 #
-# ```python
-# from plancomm.scripted import ScriptedNoCommPolicy, ScriptedPerfectCommPolicy
-#
-# g = {}
-# for s in TABLE5_SETTINGS:
-#     g[s] = {name: play_episodes(policy, GridConfig(**SETTINGS[s]), budget.eval_episodes,
-#                                 seed=0).summary()["mean_return"]
-#             for name, policy in (("no-comm", ScriptedNoCommPolicy(seed=0)),
-#                                  ("perfect-comm", ScriptedPerfectCommPolicy()))}
-#     print(f"{s}: mean return {g[s]}; a perfect channel adds "
-#           f"{g[s]['perfect-comm'] - g[s]['no-comm']:+.3f}")
-# learned = next(r for r in results if r["run_id"] ==
-#                "table5/nocomm_10x10-PO-vision-2_rolling/seed0")["evaluations"]
-# for mode in ("greedy", "sampled"):
-#     e = learned[f"{mode}/none"]
-#     print(f"Table 5's no-comm agent, {mode}: success {e['success_rate']:.1%}, "
-#           f"{e['avg_steps']:.1f} steps, mean return {e['mean_return']:+.3f}, "
-#           f"{e['mean_return'] - g[s10]['no-comm']:+.3f} against the scripted team")
-# ```
-#
 # </details>
 #
 # **Exercise 2 (greedy against sampled).** Table 5's agents succeed more often with sampled
 # actions than with greedy ones (the two tables of Section 5). A greedy policy is the more
 # confident one; why does it fail more? Load Table 5's no-communication agent (10 x 10, from
-# scratch, seed 0), play 2,000 greedy and 2,000 sampled episodes, and look at how the failures
+# scratch, seed 0), play the budget's evaluation episodes (`budget.agent_eval_episodes`) greedy
+# and as many sampled, and look at how the failures
 # end: how many cells each agent visits in the last 50 steps of a failed episode, and whether
 # both agents stand on the same goal.
-#
+
+# %%
+from plancomm.runio import load_run
+
+ex_agent, ex_cfg = load_run(root / "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
+for greedy in (True, False):
+    tr = play_episodes(ex_agent, ex_cfg, budget.agent_eval_episodes, seed=1, greedy=greedy,
+                       record=("positions",))  # fmt: skip
+    failed = ~tr.success
+    last = tr.dense("positions")[failed, -50:]            # (failures, 50, agent, (row, col))
+    cells = np.array([[len({tuple(p) for p in ep[:, a]}) for a in (0, 1)] for ep in last])
+    on = (last[:, -1, :, None, :] == tr.goals[failed][:, None, :, :]).all(-1)
+    print("greedy" if greedy else "sampled", f"success {tr.success_rate:.1%},",
+          f"failures {int(failed.sum())}", *(
+              [f"failed agents in at most 2 cells {(cells <= 2).mean():.0%}, both on one goal "
+               f"{(on[:, 0] & on[:, 1]).any(-1).mean():.0%}"] if failed.any() else []))
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
 # Greedy failures are mostly loops, not collisions. The agent sees only its $5 \times 5$
@@ -1173,47 +1252,34 @@ display(Markdown(
 # learned the search at all looks like; Section 3's greedy scores below the random level are
 # the same effect.
 #
-# ```python
-# from plancomm.runio import load_run
-#
-# agent, cfg = load_run(root / "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
-# for greedy in (True, False):
-#     tr = play_episodes(agent, cfg, 2000, seed=1, greedy=greedy, record=("positions",))
-#     failed = ~tr.success
-#     last = tr.dense("positions")[failed, -50:]            # (failures, 50, agent, (row, col))
-#     cells = np.array([[len({tuple(p) for p in ep[:, a]}) for a in (0, 1)] for ep in last])
-#     on = (last[:, -1, :, None, :] == tr.goals[failed][:, None, :, :]).all(-1)
-#     print("greedy" if greedy else "sampled", f"success {tr.success_rate:.1%},",
-#           f"failures {int(failed.sum())}", *(
-#               [f"failed agents in at most 2 cells {(cells <= 2).mean():.0%}, both on one goal "
-#                f"{(on[:, 0] & on[:, 1]).any(-1).mean():.0%}"] if failed.any() else []))
-# ```
-#
 # </details>
 #
 # **Exercise 3 (what a verdict says).** At the paper's 3M steps (Section 3) the
-# no-communication cells come out *reproduced*: the paper's 0.0% on both grids. Does that
+# no-communication cells get no verdict, yet their greedy success matches the paper's 0.0% on
+# both grids, and `report.verdict` alone would call them *reproduced*. Would such a match
 # support the paper's reading, that the task needs communication? Answer from three numbers
 # this chapter computes.
-#
+
+# %%
+print(t3.xs(NAMES["nocomm"], level="model"))
+print("report.verdict alone:", {s: compare(row_3m(s, "nocomm"), PAPER[(s, "nocomm")])
+                                for s in TABLE5_SETTINGS})
+print("scripted no-comm:", {s: f"{ref(s, 'scripted_nocomm'):.1%}" for s in TABLE5_SETTINGS})
+print("Table 5, from scratch:", {s: ci_text(cell_row(SCRATCH[s], "nocomm"))
+                                 for s in TABLE5_SETTINGS})
+
+# %% [markdown]
 # <details><summary>Solution</summary>
 #
 # No. The verdict compares success rates, and a success rate near zero is what any learner
 # that has not left the random level scores under greedy evaluation: the LDC and Intention
-# Communication runs at 3M score as little, and their rows are *not reproduced* only because
-# the paper's numbers for them are high. The three numbers: the scripted no-comm team's
+# Communication runs at 3M score as little, and would be *not reproduced* only because the
+# paper's numbers for them are high; that is why cells that never took off get no verdict. The three numbers: the scripted no-comm team's
 # success (the task can be solved without a word), the 3M no-comm cell's sampled success
 # beside the random policy's (the learner has learned nothing, so its near-zero greedy score
 # says nothing about communication), and the success of Table 5's no-comm agent trained from
 # scratch with the corrected learner for Table 5's length (the same agent without any channel
 # learns the task). A *reproduced* verdict is a statement about two numbers agreeing, not
 # about the reason the paper gives for its number.
-#
-# ```python
-# print(t3.xs(NAMES["nocomm"], level="model"))
-# print("scripted no-comm:", {s: f"{ref(s, 'scripted_nocomm'):.1%}" for s in TABLE5_SETTINGS})
-# print("Table 5, from scratch:", {s: ci_text(cell_row(SCRATCH[s], "nocomm"))
-#                                  for s in TABLE5_SETTINGS})
-# ```
 #
 # </details>

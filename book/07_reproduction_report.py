@@ -72,6 +72,7 @@ from plancomm.report import (
     RELATIVE_TOLERANCE,
     TOLERANCE,
     extra_rows,
+    table5_cells,
     table_rows,
     tally,
     tolerance,
@@ -417,20 +418,9 @@ display(t6[["scheme", "evaluation", "condition", "paper", "mean", "per_seed", "v
 # episode's messages or all-zero messages does to success under greedy actions.
 
 # %%
-t5_committed = {r["run_id"]: r for r in results if r["spec"]["experiment"] == "table5"}
 GRID10, GRID15 = TABLE5_SETTINGS
 PAPER_CELL = ("rolling", True, None)  # (scheme, goal order shuffled, warm start): the paper's
-
-
-def t5_cell(row: tuple, model: str) -> dict:
-    """One Table 5 cell: the registry's runs at the paper budget and the committed ones."""
-    setting, scheme, shuffle, source, _ = row
-    specs = [s for s in registry(pb, ["table5"])
-             if (s.setting, s.scheme, s.shuffle_goals, s.model) == (setting, scheme, shuffle, model)
-             and (s.warm_start is None) == (source is None)]  # fmt: skip
-    runs = [t5_committed[s.run_id] for s in specs if s.run_id in t5_committed]
-    return {"row": table5_row_name(*row[:4]), "setting": setting, "scheme": scheme, "model": model,
-            "runs": runs, "expected": len(specs)}  # fmt: skip
+t5_cells = table5_cells(results, pb)  # (row, model) -> the cell's planned and committed runs
 
 
 def success_of(runs: list[dict], condition: str) -> list[float]:
@@ -454,30 +444,28 @@ def points(values) -> str:
 
 def seeds_text(cell: dict) -> str:
     """How many of a cell's seeds are committed, and how many of them had flattened."""
-    runs = cell["runs"]
-    flat = sum(bool(r.get("plateau", {}).get("flattened", True)) for r in runs)
-    out = f"{len(runs)} of {cell['expected']} seeds"
-    return out if flat == len(runs) else f"{out}, {flat} flattened"
+    out = f"{len(cell.runs)} of {len(cell.planned)} seeds"
+    flat = cell.seeds_flattened
+    return out if flat == len(cell.runs) else f"{out}, {flat} flattened"
 
 
 def cell_text(cell: dict, condition: str = "greedy/none") -> str:
     """A cell's success with its CI and seeds, or 'not trained yet'."""
-    if not cell["runs"]:
+    if not cell.runs:
         return "not trained yet"
-    return f"{ci_text(success_of(cell['runs'], condition))} ({seeds_text(cell)})"
+    return f"{ci_text(success_of(cell.runs, condition))} ({seeds_text(cell)})"
 
 
 def gap(cell: dict, ablate: str, mode: str = "greedy-actions") -> list[float]:
     """Per seed, success under an ablation minus success with the real messages."""
-    return [a - b for a, b in zip(success_of(cell["runs"], f"{mode}/{ablate}"),
-                                  success_of(cell["runs"], f"{mode}/none"), strict=True)]
+    return [a - b for a, b in zip(success_of(cell.runs, f"{mode}/{ablate}"),
+                                  success_of(cell.runs, f"{mode}/none"), strict=True)]
 
 
-t5_cells = {(row, m): t5_cell(row, m) for row in TABLE5_ROWS for m in row[4]}
 t5_frame = pd.DataFrame([
-    {"row": c["row"], "model": paper.MODEL_NAMES[m], "greedy success": cell_text(c),
-     "messages shuffled": points(gap(c, "shuffle")) if c["runs"] and talks(m) else "–",
-     "messages zeroed": points(gap(c, "zero")) if c["runs"] and talks(m) else "–"}
+    {"row": c.row.name, "model": paper.MODEL_NAMES[m], "greedy success": cell_text(c),
+     "messages shuffled": points(gap(c, "shuffle")) if c.runs and talks(m) else "–",
+     "messages zeroed": points(gap(c, "zero")) if c.runs and talks(m) else "–"}
     for (row, m), c in t5_cells.items()
 ])  # fmt: skip
 with pd.option_context("display.max_colwidth", None):
@@ -486,8 +474,8 @@ with pd.option_context("display.max_colwidth", None):
                      columns=[paper.MODEL_NAMES[m] for m in MODELS]).fillna("–"))  # fmt: skip
     display(t5_frame[t5_frame["messages shuffled"] != "–"].set_index(["row", "model"])[
         ["messages shuffled", "messages zeroed"]])  # fmt: skip
-untrained = [c["row"] + ", " + paper.MODEL_NAMES[c["model"]] for c in t5_cells.values()
-             if not c["runs"]]  # fmt: skip
+untrained = [c.row.name + ", " + paper.MODEL_NAMES[c.model] for c in t5_cells.values()
+             if not c.runs]  # fmt: skip
 print(f"Table 5 at {pb.table5_env_steps:,} env steps per run; {len(untrained)} of "
       f"{len(t5_cells)} cells not trained yet" + (f" (`{T5_COMMAND}` trains them)"
                                                    if untrained else ""))  # fmt: skip
@@ -508,7 +496,7 @@ order = [paper.MODEL_NAMES[m] for m in MODELS]
 SERIES = (("rolling", t5, "ours, rolling, Table 5's length"),
           ("episode", t5, "ours, episode, Table 5's length"),
           ("episode", at_3m, "ours, episode, the earlier length"))  # fmt: skip
-fig, axes = plt.subplots(1, len(TABLE5_SETTINGS), figsize=(11, 3.8), sharey=True,
+fig, axes = plt.subplots(1, len(TABLE5_SETTINGS), figsize=(12, 3.9), sharey=True,
                          layout="constrained", squeeze=False)  # fmt: skip
 palette = dict(zip([label for *_, label in SERIES], sns.color_palette("deep", len(SERIES)),
                    strict=True))  # fmt: skip
@@ -537,7 +525,7 @@ for ax, setting in zip(axes.flat, TABLE5_SETTINGS, strict=True):
 handles = {h.get_label(): h for ax in axes.flat for h in ax.get_legend_handles_labels()[0]}
 axes.flat[-1].legend(handles.values(), handles.keys(), loc="upper left",
                      bbox_to_anchor=(1.0, 1.0), frameon=False)  # fmt: skip
-plots.wrap_xticklabels(fig)
+plots.wrap_xticklabels(fig, width=11)
 plt.show()
 
 # %% [markdown]
@@ -654,36 +642,49 @@ def claim_text(label: str, statement: str, parts: dict[str, str], evidence: dict
 
 verdicts: dict[str, str] = {}
 schemes = sorted(rows["scheme"].unique())
-forced_row = next(row for row in TABLE5_ROWS if row[0].endswith("forced"))
+forced_row = next(row for row in TABLE5_ROWS if row.setting.endswith("forced"))
 
 
 def forced_control(model: str) -> str:
     """The positive control: a model on Table 5's forced row, with and without the messages."""
     cell = t5_cells[(forced_row, model)]
-    if not cell["runs"]:
+    if not cell.runs:
         return (f"On Table 5's forced-communication row, the positive control, "
                 f"{NAME[model]} is not trained yet (`{T5_COMMAND}`).")  # fmt: skip
     found = sum(-g >= PROTOCOL_DROP for g in gap(cell, "shuffle", mode="sampled"))
-    verdict = (f"there {found} of {len(cell['runs'])} seeds formed a protocol (the shuffle "
+    verdict = (f"there {found} of {len(cell.runs)} seeds formed a protocol (the shuffle "
                f"costs them {PROTOCOL_DROP:.0%} of sampled success or more), so the ablation "
-               "finds a protocol where one is used" if 2 * found > len(cell["runs"]) else
-               f"{found} of {len(cell['runs'])} seeds formed a protocol there: "
+               "finds a protocol where one is used" if 2 * found > len(cell.runs) else
+               f"{found} of {len(cell.runs)} seeds formed a protocol there: "
                "even where talking is necessary this model has not learned a protocol the "
                "ablation could find, so on the other rows its silence does not tell an unused "
                "protocol from none")  # fmt: skip
+    silent = t5_cells[(forced_row, "nocomm")]
+    floor = (f" (the silent team: {ci_text(silent.success('sampled/none'))})"
+             if silent.runs else "")  # fmt: skip
     return (f"On Table 5's forced-communication row, the positive control, "
-            f"{NAME[model]} succeeds in "
-            f"{cell_text(cell, 'greedy-actions/none')} of episodes under greedy actions, and "
+            f"{NAME[model]} succeeds in {ci_text(cell.success('sampled/none'))} of episodes "
+            f"with sampled actions{floor} and {cell_text(cell, 'greedy-actions/none')} under "
+            f"greedy actions, and "
             f"hearing another episode's messages changes that by {points(gap(cell, 'shuffle'))}"
             f" (all-zero messages: {points(gap(cell, 'zero'))}): {verdict}.")  # fmt: skip
 
 
 def controlled(part_status: str, model: str) -> str:
     """A status that rests on an ablation finding nothing, noting when its positive control
-    (the model on Table 5's forced row) is not measured yet."""
-    if part_status == "not yet measured" or t5_cells[(forced_row, model)]["runs"]:
+    (the model on Table 5's forced row) is not measured yet, or measured without the model
+    learning to talk there (then the measure's own controls are Chapter 8's)."""
+    cell = t5_cells[(forced_row, model)]
+    if part_status == "not yet measured":
         return part_status
-    note = "its positive control, Table 5's forced row, not yet measured"
+    if not cell.runs:
+        note = "its positive control, Table 5's forced row, not yet measured"
+    elif 2 * sum(-g >= PROTOCOL_DROP for g in gap(cell, "shuffle", mode="sampled")) > len(cell.runs):
+        return part_status
+    else:
+        note = ("on Table 5's forced row the model did not learn to talk either, so the "
+                "measure's positive controls are Chapter 8's scripted and gradient-trained "
+                "senders")  # fmt: skip
     if part_status.endswith(")"):
         return f"{part_status[:-1]}; {note})"
     return f"{part_status} ({note})"
@@ -825,8 +826,8 @@ display(Markdown(claim_text("C3", "more message capacity prevents LDC from conve
 # %%
 # C4: Table 5's paper cells at Table 5's length, under each scheme that has them
 t5_rows = pick(rows, table="5")
-expected_grids = {s: [row[0] for row in TABLE5_ROWS if row[0] in TABLE5_SETTINGS
-                      and row[1] == s and row[2] and row[3] is None] for s in SCHEMES}  # fmt: skip
+expected_grids = {s: [row.setting for row in TABLE5_ROWS if row.paper_grid and row.scheme == s]
+                  for s in SCHEMES}  # fmt: skip
 
 
 def cells_hold(model: str, scheme: str) -> bool | None:
@@ -854,11 +855,11 @@ def paper_cells_text(model: str) -> str:
     """Our greedy success of one model on the paper's cells, beside the paper's number."""
     parts = []
     for row in TABLE5_ROWS:
-        if row[0] in TABLE5_SETTINGS and row[2] and row[3] is None and model in row[4]:
-            verdict = pick(t5_rows, model=model, scheme=row[1], setting=row[0])["verdict"]
-            parts.append(f"{table5_row_name(*row[:4])}, {cell_text(t5_cells[(row, model)])}"
+        if row.paper_grid and model in row.models:
+            verdict = pick(t5_rows, model=model, scheme=row.scheme, setting=row.setting)["verdict"]
+            parts.append(f"{row.name}, {cell_text(t5_cells[(row, model)])}"
                          + (f", *{verdict.iloc[0]}*" if len(verdict) else "")
-                         + f" (the paper: {t5_paper[(row[0], model)]:.1%})")  # fmt: skip
+                         + f" (the paper: {t5_paper[(row.setting, model)]:.1%})")  # fmt: skip
     return "; ".join(parts)
 
 
@@ -891,13 +892,13 @@ if short:
                 f"({short[0]['spec']['env_steps']:,} steps, {len(short)} runs), no cell exceeds "
                 f"{top['greedy']:.1%} greedy and {top['sampled']:.1%} sampled success.")  # fmt: skip
 for row in TABLE5_ROWS:
-    if row[0] in TABLE5_SETTINGS and row[2] and row[3] is None:
+    if row.paper_grid:
         continue  # the paper's cells, above
-    if not any(t5_cells[(row, m)]["runs"] for m in row[4]):
-        more.append(f"Table 5's row {table5_row_name(*row[:4])}: not trained yet.")
+    if not any(t5_cells[(row, m)].runs for m in row.models):
+        more.append(f"Table 5's row {row.name}: not trained yet.")
         continue
-    more.append(f"Table 5's row {table5_row_name(*row[:4])}: " + ", ".join(
-        f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row[4]) + ".")
+    more.append(f"Table 5's row {row.name}: " + ", ".join(
+        f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row.models) + ".")
 more.append(f"Every Table 5 run is {pb.table5_env_steps:,} steps long; the learner of its "
             f"rolling-scheme runs: {learners('table5', 'rolling')}; of its episode-scheme "
             f"runs: {learners('table5', 'episode')}.")  # fmt: skip
@@ -942,9 +943,8 @@ if has_agent:
 else:
     print(f"{ic_spec.run_id} has no committed checkpoint yet: `{T5_COMMAND}` makes it")
 SLOPE_ABOVE = 0.5  # nearer a world model's 1 than an action-blind transition's 0
-ic_paper_cells = [t5_cells[(row, "ic")] for row in TABLE5_ROWS
-                  if row[0] in TABLE5_SETTINGS and row[1:4] == PAPER_CELL]  # fmt: skip
-ic_seeds = [r for c in ic_paper_cells for r in c["runs"]]
+ic_paper_cells = [t5_cells[(row, "ic")] for row in TABLE5_ROWS if row.is_paper_cell]
+ic_seeds = [r for c in ic_paper_cells for r in c.runs]
 ic_formed = [r["evaluations"]["sampled/none"]["success_rate"]
              - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
              for r in ic_seeds]  # fmt: skip
@@ -969,8 +969,8 @@ c5_evidence = dict(zip(c5_parts, (
      "has the full analysis)." if has_agent else "Not measured without the agent."),
     (f"{sum(ic_formed)} of {len(ic_formed)} seeds of Table 5's paper cells formed a protocol; "
      "hearing another episode's messages changes greedy-action success by "
-     + "; ".join(f"{points(gap(c, 'shuffle'))} ({c['row']}, {seeds_text(c)})"
-                 for c in ic_paper_cells if c["runs"]) + ". " if ic_formed else
+     + "; ".join(f"{points(gap(c, 'shuffle'))} ({c.row.name}, {seeds_text(c)})"
+                 for c in ic_paper_cells if c.runs) + ". " if ic_formed else
      "No seed of Table 5's paper cells is trained yet. ") + forced_control("ic"),
 ), strict=True))  # fmt: skip
 verdicts["C5"] = conclude(c5_parts)
@@ -1013,8 +1013,8 @@ display(log[["key", "where", "paper", "reading", "setting", "effect", "chapter"]
 
 # %%
 macs = macs_per_model({m: spec("table5", m, GRID10, "rolling", 0, 1).config(pb) for m in MODELS})
-timed = [r for row in TABLE5_ROWS if row[1:4] == PAPER_CELL and row[0] in TABLE5_SETTINGS
-         for m in row[4] for r in t5_cells[(row, m)]["runs"]]  # fmt: skip
+timed = [r for row in TABLE5_ROWS if row.is_paper_cell
+         for m in row.models for r in t5_cells[(row, m)].runs]  # fmt: skip
 step_time = pd.DataFrame([{"model": r["spec"]["model"],
                            "us": 1e6 * r["train_wall_s"] / r["env_steps"]} for r in timed],
                          columns=["model", "us"])  # fmt: skip
@@ -1067,18 +1067,17 @@ display(Markdown(
 # can rerun any table with the other reading.
 
 # %%
-paper_cells = {row[0]: row for row in TABLE5_ROWS if row[0] in TABLE5_SETTINGS
-               and row[1:4] == PAPER_CELL}  # fmt: skip
+paper_cells = {row.setting: row for row in TABLE5_ROWS if row.is_paper_cell}
 t5_words = "; ".join(
-    f"on {table5_row_name(*row[:4]).split(':')[0]} " + (", ".join(
-        f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row[4])
-        if any(t5_cells[(row, m)]["runs"] for m in row[4]) else "not trained yet for any model")
+    f"on {row.name.split(':')[0]} " + (", ".join(
+        f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row.models)
+        if any(t5_cells[(row, m)].runs for m in row.models) else "not trained yet for any model")
     for grid, row in paper_cells.items()
 )  # fmt: skip
 listening = [f"{NAME[m]} {points(gap(t5_cells[(paper_cells[GRID10], m)], 'shuffle'))}"
-             for m in MODELS if talks(m) and t5_cells[(paper_cells[GRID10], m)]["runs"]]  # fmt: skip
+             for m in MODELS if talks(m) and t5_cells[(paper_cells[GRID10], m)].runs]  # fmt: skip
 forced_words = [f"{NAME[m]} {points(gap(t5_cells[(forced_row, m)], 'shuffle'))}"
-                for m in forced_row[4] if talks(m) and t5_cells[(forced_row, m)]["runs"]]  # fmt: skip
+                for m in forced_row.models if talks(m) and t5_cells[(forced_row, m)].runs]  # fmt: skip
 display(Markdown(
     f"Of the {len(rows) - totals['not comparable']} comparable paper numbers of Tables 1-6 "
     f"(each counted once per update scheme), {totals['reproduced']} "

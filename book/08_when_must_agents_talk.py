@@ -44,13 +44,14 @@ from IPython.display import Markdown, display
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from plancomm import plots
+from plancomm import paper, plots
 from plancomm.a2c import train
 from plancomm.analysis.protocol import listening_distance, speaker_goal_information
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import Config, field_docs
 from plancomm.experiments import CONTROL_CONDITIONS, CONTROL_SPACE, EXPERIMENTS, SETTINGS
 from plancomm.names import EVAL_MODE_FLAGS
+from plancomm.report import table5_cells
 from plancomm.results import (
     binned_curves,
     curves_frame,
@@ -324,6 +325,23 @@ if runs10:
                              aggfunc=ci_cell).reindex(ARMS10))  # fmt: skip
 
 # %% [markdown]
+# Table 5's forced row (Chapter 6) is the same grid trained for Table 5's length (printed
+# below, against the paper budget's length above), with each model's Table 5 message space (LDC one bit, Intention Communication 8
+# symbols of 8) and the discrete channel:
+
+# %%
+paper_budget = BUDGETS["paper"]
+forced_cells = {m: c for (row, m), c in table5_cells(load_results(root, "table5"),
+                                                      paper_budget).items()
+                if row.setting == big}  # fmt: skip
+forced_words = [f"{paper.MODEL_NAMES[m]}: {np.mean(c.success('sampled/none')):.1%} sampled "
+                f"success ({len(c.runs)} of {len(c.planned)} seeds)"
+                for m, c in forced_cells.items() if c.runs]  # fmt: skip
+print(f"Table 5's forced row, {paper_budget.table5_env_steps:,} env steps per run: "
+      + ("; ".join(forced_words) if forced_words else "not trained yet")
+      + f" (the random policy: {random10:.1%})")  # fmt: skip
+
+# %% [markdown]
 # ## 4. At the long runs' length
 #
 # A curve that has not left the floor when the budget ends answers nothing, so the registry
@@ -534,15 +552,17 @@ if st is not None:
     )
 if runs10:
     plain10 = mean_success(ev10, "sampled / none")
+    longer = [f"{paper.MODEL_NAMES[m]} {np.mean(c.success('sampled/none')):.1%}"
+              for m, c in forced_cells.items() if c.runs and m != "nocomm"]  # fmt: skip
     found.append(
         f"On the 10 x 10 grid with vision 2 at {millions(PAPER_LEN)} steps every arm's sampled "
         f"success lies between {plain10.min():.1%} and {plain10.max():.1%} (random policy "
-        f"{random10:.1%})."
+        f"{random10:.1%})"
+        + (f", and at Table 5's {millions(paper_budget.table5_env_steps)} steps the talking "
+           f"models of its forced row are still near the random level ({', '.join(longer)})"
+           if longer else "")
+        + "."
     )
-found.append(
-    f"The discrete-channel ingredients trained live in Section 6 reach "
-    f"{live['none'].min():.1%} to {live['none'].max():.1%} sampled success at this budget."
-)
 display(Markdown(" ".join(found)))  # fmt: skip
 
 # %% [markdown]

@@ -277,6 +277,18 @@ def test_plot_seed_results_one_dot_per_row_and_the_mean_beside_them():
     assert len(fig.axes[1].texts) == 0
 
 
+def test_plot_seed_results_can_name_its_reference_lines_in_the_legend():
+    final = _curves_frame().query("env_steps == 3000")
+    refs = {"a": [(0.2, "random"), (0.9, "oracle")], "b": [(0.2, "random")]}
+    fig = plots.plot_seed_results(final.assign(panel=np.where(final["seed"] == 2, "b", "a")),
+                                  col="panel", references=refs, references_in_legend=True)
+    assert all(len(ax.texts) == 0 for ax in fig.axes)  # nothing written over the data
+    assert [len([ln for ln in ax.lines if ln.get_linestyle() == "--"]) for ax in fig.axes] == [2, 1]
+    labels = [t.get_text() for t in fig.axes[-1].get_legend().get_texts()]
+    assert labels[-2:] == ["random", "oracle"]  # once each, after the hue's entries
+    assert set(labels[:-2]) == set(final["scheme"])
+
+
 def test_plot_seed_results_with_a_single_scheme_keeps_dots_on_the_mean():
     final = _curves_frame().query("env_steps == 0 and scheme == 'episode'")
     fig = plots.plot_seed_results(final)
@@ -505,6 +517,8 @@ def test_tables_write_rates_out_and_keep_scientific_notation_for_tiny_numbers():
         "0.0008", "0.9999", "5.327", "0", "1"]
     assert plain_float(1.698e-23) == "1.70e-23" and plain_float(12_345_678.0) == "12,345,678"
     assert plain_float(float("nan")) == "nan"
+    # a difference of two rates that is 1e-4 up to rounding reads as the rate it is
+    assert plain_float(0.9785 - 0.9786) == "-0.0001" and plain_float(9.9e-5) == "9.90e-05"
     plots.set_style()
     assert "e-04" not in pd.DataFrame({"lr": [8e-4, 1.5e-3]}).to_string()
     assert plt.rcParams["figure.dpi"] >= 150

@@ -230,3 +230,12 @@ def test_summary_md_states_the_rule_and_lists_rows_not_comparable(tmp_path):
     assert f"- 20 rows: {LABELS_ARBITRARY}" in md
     assert "rows not comparable (no verdict): 20" in md
     assert "| not comparable |" in md
+
+
+def test_a_cell_at_the_random_level_has_not_taken_off():
+    from plancomm.report import TAKEOFF_MARGIN, took_off
+
+    assert not took_off(0.031, 0.030)  # one point above random: nothing learned
+    assert took_off(0.030 + TAKEOFF_MARGIN, 0.030) and took_off(0.97, 0.03)
+    with pytest.raises(ValueError, match="sampled_success must be a success rate"):
+        took_off(97.0, 0.03)  # a percentage, not a rate

@@ -102,3 +102,47 @@ def test_a_run_id_names_its_curriculum():
                 warm_start=source.run_id)  # fmt: skip
     assert warm.run_id == "table5/ic_15x15-PO-vision-2_rolling_K8M8_warm-10x10-PO-vision-2/seed3"
     assert RunSpec(**dataclasses.asdict(warm)) == warm
+
+
+def test_every_table5_run_lies_in_exactly_one_row():
+    from plancomm.experiments import TABLE5_ROWS, table5_row_of
+
+    runs = registry(SMOKE, ["table5"])
+    for s in runs:
+        assert sum(row.holds(s) for row in TABLE5_ROWS) == 1, s.run_id
+        assert table5_row_of(dataclasses.asdict(s)) is table5_row_of(s)
+    names = [row.name for row in TABLE5_ROWS]
+    assert len(set(names)) == len(names)
+    # only the from-scratch, shuffled rows of the paper's grids are compared with the paper
+    assert [row.paper_grid is not None for row in TABLE5_ROWS] == [
+        row.shuffle and row.source is None and not row.setting.endswith("forced")
+        for row in TABLE5_ROWS]  # fmt: skip
+    assert sum(row.is_paper_cell for row in TABLE5_ROWS) == 2
+    other = dataclasses.replace(runs[0], experiment="table5_3M")
+    with pytest.raises(ValueError, match="in no row of Table 5"):
+        table5_row_of(other)
+
+
+def test_table5_cells_group_the_finished_runs_by_row_and_model():
+    from plancomm.report import table5_cells
+
+    quick = get_budget("quick")  # two seeds per cell
+    plan = registry(quick, ["table5"])
+    done = [s for s in plan if s.seed != 1]  # seed 1 of every cell missing
+    results = [{"run_id": s.run_id, "spec": dataclasses.asdict(s),
+                "plateau": {"flattened": s.seed == 0},
+                "evaluations": {"greedy/none": {"success_rate": 0.1 * s.seed}}}
+               for s in reversed(done)]  # fmt: skip
+    cells = table5_cells(results, "quick")
+    assert sum(len(c.planned) for c in cells.values()) == len(plan)
+    assert sum(len(c.runs) for c in cells.values()) == len(done)
+    for (row, model), cell in cells.items():
+        assert cell.row is row and cell.model == model
+        assert [r["spec"]["seed"] for r in cell.runs] == sorted(
+            s.seed for s in done if row.holds(s) and s.model == model)  # fmt: skip
+        assert all(row.holds(r["spec"]) and r["spec"]["model"] == model for r in cell.runs)
+        assert not cell.complete and cell.seeds_flattened == 1
+        assert cell.success() == pytest.approx([0.1 * r["spec"]["seed"] for r in cell.runs])
+    full = table5_cells([{"run_id": s.run_id, "spec": dataclasses.asdict(s)} for s in plan],
+                        quick)  # fmt: skip
+    assert all(c.complete for c in full.values())

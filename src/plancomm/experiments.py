@@ -8,8 +8,10 @@ runs keep their weights, and the table names ``reproduce --only`` accepts for it
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .budgets import Budget
 from .names import MESSAGE_SPACE, MODELS, SCHEMES
@@ -59,21 +61,64 @@ TABLE5_CONDITIONS = (
     ("sampled", "shuffle"), ("greedy-actions", "shuffle"),
     ("sampled", "zero"), ("greedy-actions", "zero"),
 )  # fmt: skip
-#: Table 5's rows beyond the paper's cells, as (setting, scheme, goal order shuffled, warm start
-#: from the same model and seed's run on this setting or None, models), in the order the sweep
-#: trains them (the paper's 10 x 10 cell first). The paper's cells are the rolling rows of both
-#: grids from scratch; the ``episode`` row is the paper's literal learner at the same length;
-#: the curriculum row starts every model's 15 x 15 run from its own 10 x 10 weights; the forced
-#: row is the variant where a message is the only way to learn the goal (each model with its
-#: Table 5 message space); the fixed-order row turns the goal shuffle off (agent i may then
-#: take goal i by convention).
-TABLE5_ROWS: tuple[tuple[str, str, bool, str | None, tuple[str, ...]], ...] = (
-    ("10x10 PO vision 2", "rolling", True, None, MODELS),
-    ("15x15 PO vision 2", "rolling", True, None, MODELS),
-    ("10x10 PO vision 2 forced", "rolling", True, None, MODELS),
-    ("15x15 PO vision 2", "rolling", True, "10x10 PO vision 2", MODELS),
-    ("10x10 PO vision 2", "rolling", False, None, ("nocomm", "ic")),
-    ("10x10 PO vision 2", "episode", True, None, MODELS),
+
+
+class Table5Row(NamedTuple):
+    """One row of Table 5: the runs of every model in ``models`` on ``setting`` under
+    ``scheme``, with the goal order shuffled or not, from scratch (``source`` None) or
+    warm-started from the same model and seed's run on ``source`` (a curriculum)."""
+
+    setting: str
+    scheme: str
+    shuffle: bool
+    source: str | None
+    models: tuple[str, ...]
+
+    @property
+    def name(self) -> str:
+        """The row in words, e.g. ``10 x 10: goal order fixed``."""
+        return table5_row_name(self.setting, self.scheme, self.shuffle, self.source)
+
+    @property
+    def condition(self) -> str:
+        """How :func:`plancomm.report.extra_rows` names the row's cells."""
+        return table5_condition(self.shuffle, self.source is not None)
+
+    @property
+    def paper_grid(self) -> str | None:
+        """The paper's grid this row is compared with: its setting when the paper reported
+        it and the row differs from the paper's cells only by the scheme; else None."""
+        same = self.setting in TABLE5_SETTINGS and self.shuffle and self.source is None
+        return self.setting if same else None
+
+    @property
+    def is_paper_cell(self) -> bool:
+        """The paper's cells: its grids, from scratch, goal order shuffled, rolling scheme."""
+        return self.paper_grid is not None and self.scheme == "rolling"
+
+    def holds(self, spec: RunSpec | dict) -> bool:
+        """Whether a run (a :class:`RunSpec` or the ``spec`` dict of a result) is in the row."""
+        sp = spec if isinstance(spec, dict) else dataclasses.asdict(spec)
+        return (sp["experiment"] == "table5" and sp["model"] in self.models
+                and (sp["setting"], sp["scheme"], sp.get("shuffle_goals", True))
+                == (self.setting, self.scheme, self.shuffle)
+                and (sp.get("warm_start") is None) == (self.source is None))  # fmt: skip
+
+
+#: Table 5's rows, the paper's cells and the rows beyond them, in the order the sweep trains them (the paper's
+#: 10 x 10 cell first). The paper's cells are the rolling rows of both grids from scratch;
+#: the ``episode`` row is the paper's literal learner at the same length; the curriculum row
+#: starts every model's 15 x 15 run from its own 10 x 10 weights; the forced row is the
+#: variant where a message is the only way to learn the goal (each model with its Table 5
+#: message space); the fixed-order row turns the goal shuffle off (agent i may then take goal
+#: i by convention).
+TABLE5_ROWS: tuple[Table5Row, ...] = (
+    Table5Row("10x10 PO vision 2", "rolling", True, None, MODELS),
+    Table5Row("15x15 PO vision 2", "rolling", True, None, MODELS),
+    Table5Row("10x10 PO vision 2 forced", "rolling", True, None, MODELS),
+    Table5Row("15x15 PO vision 2", "rolling", True, "10x10 PO vision 2", MODELS),
+    Table5Row("10x10 PO vision 2", "rolling", False, None, ("nocomm", "ic")),
+    Table5Row("10x10 PO vision 2", "episode", True, None, MODELS),
 )  # fmt: skip
 #: The curriculum's name in tables and prose.
 CURRICULUM = "warm start from the model's own 10 x 10 run"
@@ -93,6 +138,23 @@ def table5_row_name(setting: str, scheme: str, shuffle: bool, source: str | None
     else:
         what = "the paper's cell"
     return f"{grid}: {what}"
+
+
+def table5_condition(shuffle: bool, warm: bool) -> str:
+    """The condition a Table 5 cell beyond the paper's is named by in the summary's extras."""
+    order = "goal order shuffled" if shuffle else "goal order fixed"
+    return f"{order}, {CURRICULUM}" if warm else order
+
+
+def table5_row_of(spec: RunSpec | dict) -> Table5Row:
+    """The row of :data:`TABLE5_ROWS` a Table 5 run belongs to (ValueError if none)."""
+    for row in TABLE5_ROWS:
+        if row.holds(spec):
+            return row
+    sp = spec if isinstance(spec, dict) else dataclasses.asdict(spec)
+    raise ValueError(f"run {sp.get('experiment')}/{sp.get('model')} on {sp.get('setting')!r} "
+                     f"({sp.get('scheme')}) is in no row of Table 5; its rows: "
+                     + "; ".join(r.name for r in TABLE5_ROWS))  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -29,13 +29,23 @@ Evaluation: each row names the evaluation its numbers come from (``evaluation``,
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import paper
+from .budgets import Budget, get_budget
 from .config import SCHEME_SETTINGS
-from .experiments import CURRICULUM, TABLE5_ROWS, TABLE5_SETTINGS, TABLE_EXPERIMENTS
+from .experiments import (
+    CURRICULUM,
+    TABLE5_ROWS,
+    TABLE5_SETTINGS,
+    TABLE_EXPERIMENTS,
+    Table5Row,
+    registry,
+    table5_condition,
+)
 from .names import MODELS, SCHEMES, talks
 from .runio import atomic_write, clean_json
 from .stats import (
@@ -95,6 +105,23 @@ def tolerance(metric: str, paper_value: float) -> float:
         raise ValueError(f"unknown metric {metric!r}: tolerances are fixed for "
                          f"{', '.join(TOLERANCE)}")  # fmt: skip
     return max(TOLERANCE[metric], RELATIVE_TOLERANCE[metric] * abs(paper_value))
+
+
+#: A cell "took off" when its mean sampled success exceeds the random policy's on its grid by
+#: at least this much. Below it the runs have learned nothing measurable, and a match with a
+#: paper number near zero says nothing about the paper's reason for it: such a cell gets no
+#: verdict (:data:`NO_TAKEOFF`). Fixed here before the runs, like ``PROTOCOL_DROP``.
+TAKEOFF_MARGIN = 0.02
+#: The verdict text of a cell that did not take off.
+NO_TAKEOFF = "no verdict: never left the random level"
+
+
+def took_off(sampled_success: float, random_success: float, margin: float = TAKEOFF_MARGIN) -> bool:
+    """Whether a cell's mean sampled success is ``margin`` or more above the random policy's."""
+    for name, value in (("sampled_success", sampled_success), ("random_success", random_success)):
+        if not 0.0 <= value <= 1.0:
+            raise ValueError(f"{name} must be a success rate in [0, 1], got {value!r}")
+    return sampled_success - random_success >= margin
 
 
 def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
@@ -281,6 +308,48 @@ def not_converged(runs: list[dict]) -> str:
             f"{PLATEAU_SPAN:.0%} of training)")  # fmt: skip
 
 
+@dataclass(frozen=True)
+class Table5Cell:
+    """One cell of Table 5: a row and a model, the run ids the registry plans for it at a
+    budget (one per seed) and the finished results among ``results`` (seed order)."""
+
+    row: Table5Row
+    model: str
+    planned: tuple[str, ...]
+    runs: tuple[dict, ...]
+
+    @property
+    def complete(self) -> bool:
+        """Every planned seed has a finished run."""
+        return len(self.runs) == len(self.planned)
+
+    @property
+    def seeds_flattened(self) -> int:
+        """How many of the finished runs had flattened (a run without the check counts)."""
+        return sum(f is None or bool(f) for f in flattened(list(self.runs)))
+
+    def success(self, condition: str = "greedy/none") -> list[float]:
+        """Per seed, the success rate under one evaluation condition (``mode/ablation``)."""
+        return [r["evaluations"][condition]["success_rate"] for r in self.runs]
+
+
+def table5_cells(results: list[dict], budget: Budget | str) -> dict[tuple[Table5Row, str], Table5Cell]:
+    """Every cell of Table 5 at ``budget`` (a :class:`~plancomm.budgets.Budget` or its name),
+    keyed by (row, model) in the registry's order, with its finished runs from ``results``:
+    the one grouping chapters 00, 06 and 07 read Table 5 through."""
+    plan = get_budget(budget) if isinstance(budget, str) else budget
+    found = {r["run_id"]: r for r in results}
+    planned: dict[tuple[Table5Row, str], list[str]] = {
+        (row, m): [] for row in TABLE5_ROWS for m in row.models}
+    for spec in registry(plan, ["table5"]):
+        row = next(row for row in TABLE5_ROWS if row.holds(spec))
+        planned[(row, spec.model)].append(spec.run_id)
+    return {key: Table5Cell(key[0], key[1], tuple(ids),
+                            tuple(sorted((found[i] for i in ids if i in found),
+                                         key=lambda r: r["spec"]["seed"])))
+            for key, ids in planned.items()}  # fmt: skip
+
+
 def _formed_protocol(runs: list[dict]) -> list[float]:
     """Per seed, 1.0 if hearing another episode's messages cost at least ``PROTOCOL_DROP``
     of sampled success, else 0.0."""
@@ -326,12 +395,6 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
         _formed_protocol(runs))  # fmt: skip
 
 
-#: The names of Table 5's rows beyond the paper's cells, by (shuffle_goals, warm start).
-def _row_name(shuffle: bool, warm: bool) -> str:
-    order = "goal order shuffled" if shuffle else "goal order fixed"
-    return f"{order}, {CURRICULUM}" if warm else order
-
-
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     """Measurements beyond the paper's numbers, in the rows' format with ``paper`` None:
     every Table 5 row's steps to success, plateau check and message ablations (the paper's
@@ -363,7 +426,7 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                             paper_cell = (experiment == table5 and setting in TABLE5_SETTINGS
                                           and shuffle and not warm)  # fmt: skip
                             _table5_extras(add, runs, label, setting, model, scheme,
-                                           _row_name(shuffle, warm), mode, paper_cell)
+                                           table5_condition(shuffle, warm), mode, paper_cell)
         # The learning-rate search (one seed): the tuning runs and Table 5's seed 0 at the
         # same length (the paper's 3M steps).
         for model in MODELS:

@@ -15,6 +15,7 @@ import numpy as np
 from .budgets import get_budget
 from .experiments import (
     EXPERIMENTS,
+    SETTINGS,
     RunSpec,
     experiments_for,
     registry,
@@ -44,8 +45,9 @@ def reproduce(
     scripted references when Table 5 is among them, write the summary files into ``out``
     (default ``runs/<budget>``) and, if ``readme`` is given, its headline table; returns the
     summary, which covers every finished run of the folder: the tables named and any other
-    already there (the damaged or outdated runs of those named in ``skipped``). Finished runs are reused, so a killed call resumes where it stopped; damaged ones
-    are moved aside and redone. The folder is checked writable before any training and locked
+    already there (the damaged or outdated runs of those named in ``skipped``). Finished runs
+    are reused, so a killed call resumes where it stopped; damaged ones are moved aside and
+    redone. The folder is checked writable before any training and locked
     while the sweep writes (a second sweep on it fails, or waits with ``wait``). ``executor``
     ``ray`` runs them as Ray tasks (at ``address``, else on a local Ray of ``jobs`` CPUs);
     ``device`` is where every run trains (a run's results do not depend on where it ran).
@@ -145,8 +147,7 @@ def _write(plan, chosen, root, readme, results, seeds, compute, start, skipped,
            extra_args: str) -> dict:  # fmt: skip
     """The scripted references, the compute and the summary files of ``results``."""
     present = set(chosen) | {r["spec"]["experiment"] for r in results}
-    needs_references = any(EXPERIMENTS[name].scripted_references for name in present
-                           if name in EXPERIMENTS)  # fmt: skip
+    needs_references = any(EXPERIMENTS[name].scripted_references for name in present)
     references = scripted_reference_table(plan) if needs_references else {}
     compute = {
         "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
@@ -163,8 +164,6 @@ def _write(plan, chosen, root, readme, results, seeds, compute, start, skipped,
 
 
 def _cost_key(spec) -> tuple:
-    from .experiments import SETTINGS
-
     return spec.model, SETTINGS[spec.setting]["grid_size"], spec.scheme
 
 

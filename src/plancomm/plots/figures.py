@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from .style import _reference_lines, hue_colours
+from .style import REFERENCE_STYLE, _reference_lines, hue_colours
 
 
 def plot_success_bars(
@@ -176,10 +176,13 @@ def plot_seed_results(
     ylabel: str = "success rate",
     percent: bool = True,
     panel_inches: float = 4.0,
+    references_in_legend: bool = False,
 ) -> Figure:
     """One dot per row (e.g. per seed) and, beside the dots, the mean with its 95% bootstrap
     CI, grouped by ``x`` and coloured by ``hue``; one panel per value of ``col`` (if given).
-    ``references[panel]`` (``None`` without ``col``) lists ``(y, label)`` horizontal lines."""
+    ``references[panel]`` (``None`` without ``col``) lists ``(y, label)`` horizontal lines,
+    labelled on the panel or, with ``references_in_legend``, named once in the legend (where
+    a label on the panel would sit on the data)."""
     if data.empty:
         raise ValueError("plot_seed_results needs at least one row")
     panels = list(pd.unique(data[col])) if col is not None else [None]
@@ -204,13 +207,20 @@ def plot_seed_results(
         if percent:
             ax.set_ylim(-0.02, 1.08)
             ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-        _reference_lines(ax, (references or {}).get(value, ()))
+        _reference_lines(ax, (references or {}).get(value, ()), annotate=not references_in_legend)
         if value is not None:
             ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
-    sns.move_legend(axes.flat[len(panels) - 1], "upper left", bbox_to_anchor=(1.0, 1.0),
-                    title=hue, frameon=False)  # fmt: skip
+    last = axes.flat[len(panels) - 1]
+    sns.move_legend(last, "upper left", bbox_to_anchor=(1.0, 1.0), title=hue, frameon=False)
+    named = list(dict.fromkeys(label for refs in (references or {}).values() for _, label in refs))
+    if references_in_legend and named:
+        legend = last.get_legend()
+        handles = [*legend.legend_handles, *(Line2D([], [], **REFERENCE_STYLE) for _ in named)]
+        labels = [t.get_text() for t in legend.get_texts()] + named
+        last.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.0, 1.0), title=hue,
+                    frameon=False)  # fmt: skip
     return fig
 
 

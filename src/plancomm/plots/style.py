@@ -36,7 +36,7 @@ def plain_float(x: float) -> str:
         return str(x)
     if x == 0:
         return "0"
-    if abs(x) < 1e-4:
+    if abs(float(f"{x:.4g}")) < 1e-4:  # as written: 0.99999e-4 reads 0.0001, not 1.00e-04
         return f"{x:.2e}"
     if abs(x) >= 1000:  # counts: every digit, grouped
         return f"{x:,.0f}"
@@ -90,12 +90,19 @@ def _rgb(color: Sequence[int]) -> tuple[float, ...]:
     return tuple(c / 255 for c in color)
 
 
-def _reference_lines(ax: Axes, refs: Sequence[tuple[float, str]]) -> None:
+#: How an unnamed reference line is drawn (``_reference_lines``).
+REFERENCE_STYLE = {"color": "0.35", "ls": "--", "lw": 1.1}
+
+
+def _reference_lines(ax: Axes, refs: Sequence[tuple[float, str]], annotate: bool = True) -> None:
     """Dashed horizontal lines at ``y`` with their labels at the right end of the panel,
-    above the line or, near the top of the panel, below it."""
+    above the line or, near the top of the panel, below it (with ``annotate`` False, the lines
+    only: the caller names them in the legend)."""
     bottom, top = ax.get_ylim()
     for ref_y, label in refs:
-        ax.axhline(ref_y, color="0.35", ls="--", lw=1.1, zorder=1)
+        ax.axhline(ref_y, zorder=1, **REFERENCE_STYLE)
+        if not annotate:
+            continue
         below = ref_y > bottom + 0.9 * (top - bottom)
         ax.annotate(
             label, (0.99, ref_y), xycoords=("axes fraction", "data"), ha="right",
