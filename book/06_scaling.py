@@ -846,7 +846,7 @@ if not dots.empty:
     extra = level_handles(shown)
     fig.legend(handles=handles + extra, labels=labels + [h.get_label() for h in extra],
                loc="outside right center", frameon=False, title=title)  # fmt: skip
-    plots.wrap_xticklabels(fig, width=11)
+    plots.wrap_xticklabels(fig, width=13)
     plt.show()
 
 # %% [markdown]

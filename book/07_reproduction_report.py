@@ -525,7 +525,7 @@ for ax, setting in zip(axes.flat, TABLE5_SETTINGS, strict=True):
 handles = {h.get_label(): h for ax in axes.flat for h in ax.get_legend_handles_labels()[0]}
 axes.flat[-1].legend(handles.values(), handles.keys(), loc="upper left",
                      bbox_to_anchor=(1.0, 1.0), frameon=False)  # fmt: skip
-plots.wrap_xticklabels(fig, width=11)
+plots.wrap_xticklabels(fig, width=13)
 plt.show()
 
 # %% [markdown]
