@@ -485,12 +485,12 @@ if control:
               if silent_runs else "")  # fmt: skip
     parts.append(
         "Where a message is the only way to learn the goal (Table 5's forced-communication "
-        "row), the same models reach " + "; ".join(control) + silent + ". "
-        + (f"There most seeds of {' and '.join(found)} lose {PROTOCOL_DROP:.0%} of sampled "
-           f"success or more with another episode's messages: they talk where they must."
+        "row), the same models reach " + "; ".join(control) + silent + ": "
+        + (f"most seeds of {' and '.join(found)} lose {PROTOCOL_DROP:.0%} of sampled "
+           f"success or more with another episode's messages, so they talk where they must."
            if found else
-           f"No model's seeds lose {PROTOCOL_DROP:.0%} of sampled success with another "
-           f"episode's messages: with Table 5's discrete channels neither model learns to "
+           f"no model's seeds lose {PROTOCOL_DROP:.0%} of sampled success with another "
+           f"episode's messages; with Table 5's discrete channels neither model learns to "
            f"talk even where it must (Chapter 8 shows a channel with which one does)."))
 else:
     parts.append("Table 5's forced-communication row, where a message is the only way to "

@@ -1525,17 +1525,15 @@ if paper_runs:
 # sampled one eventually wanders out. So greedy successes are fast (look at the average steps
 # to success) but can be rarer, and greedy evaluation can even put a trained agent below the
 # random policy, one possible answer to the question left open in Chapter 1, why the paper's
-# trained baseline could score below chance. The counts above say how often each happens here.
-# The paper does not say how it evaluates, so the book reports both.
+# trained baseline could score below chance. The paper does not say how it evaluates, so the
+# book reports both.
 #
 # **Vision 3 can cost something, even on $6 \times 6$.** The window covers two thirds of the
 # board on average but less than half from a corner (Section 5), and an agent that cannot see
-# a goal has to find it first. The counts above say in how many configurations the fully
-# observable agents are ahead, and by how much.
+# a goal has to find it first.
 #
 # **The paper's 6x6 numbers.** The paper reports no baseline on $6 \times 6$, only LDC (89.4%
-# fully observable, 31.89% with vision 3, Tables 3 and 4). The last printed lines put our
-# baseline without messages beside those numbers. A baseline that cannot communicate and
+# fully observable, 31.89% with vision 3, Tables 3 and 4). A baseline that cannot communicate and
 # matches LDC would mean that LDC's success rate alone says nothing about the value of its
 # messages; what matters is the gap between LDC and this baseline under the same trainer and
 # budget, and that is what Chapter 3 measures.

@@ -514,15 +514,13 @@ found = [
     f"{shuffled[best]:.1%} with shuffled messages), beside "
     f"{plain.get(nocomm, float('nan')):.1%} without communication and "
     f"{random_rate:.1%} for the random policy, and its messages carry at most "
-    f"{learned_bits:.3f} bits (Sections 3 and 5).",
+    f"{learned_bits:.3f} bits (Sections 3 and 5)"
+    + (f"; at {millions(long_steps)} steps no communication stays on the floor "
+       f"({long_sampled[nocomm]:.1%} sampled, {long_greedy[nocomm]:.1%} greedy), and so does "
+       f"LDC's discrete channel trained by the policy gradient ({LDC_ARM}: "
+       f"{long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
+       if nocomm in long_greedy.index else "."),
 ]
-if nocomm in long_greedy.index:
-    found.append(
-        f"At {millions(long_steps)} steps no communication stays on the floor "
-        f"({long_sampled[nocomm]:.1%} sampled, {long_greedy[nocomm]:.1%} greedy), and so does "
-        f"LDC's discrete channel trained by the policy gradient ({LDC_ARM}: "
-        f"{long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
-    )
 if top is not None:
     found.append(
         f"A channel that carries the receiver's gradient to the sender changes that: "
