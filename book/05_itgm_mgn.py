@@ -73,7 +73,7 @@ from plancomm.analysis import probes
 from plancomm.budgets import get_budget
 from plancomm.experiments import keeps_checkpoint, registry
 from plancomm.names import ACTION_NAMES, EVAL_MODE_FLAGS
-from plancomm.report import PROTOCOL_DROP
+from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import binned_curves, load_results, paper_results_dir
 from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.runio import load_run
@@ -905,10 +905,9 @@ for mode in ("sampled", "greedy-actions"):
 # (the book's test of a protocol):
 
 # %%
-t5_all = load_results(paper_results_dir(), "table5")
-forced_of = {m: [r for r in t5_all if r["spec"]["model"] == m and r["spec"]["scheme"] == "rolling"
-                 and r["spec"]["setting"] == "10x10 PO vision 2 forced"
-                 and r["spec"].get("warm_start") is None] for m in ("ic", "nocomm")}  # fmt: skip
+forced_of = {m: list(c.runs) for (row, m), c in table5_cells(
+    load_results(paper_results_dir(), "table5"), paper_budget).items()
+    if row.setting == "10x10 PO vision 2 forced"}  # the forced row's runs, by model
 forced = forced_of["ic"]
 forced_gaps = [r["evaluations"]["greedy-actions/shuffle"]["success_rate"]
                - r["evaluations"]["greedy-actions/none"]["success_rate"] for r in forced]  # fmt: skip
