@@ -105,8 +105,8 @@ class Table5Row(NamedTuple):
                 and (sp.get("warm_start") is None) == (self.source is None))  # fmt: skip
 
 
-#: Table 5's rows, the paper's cells and the rows beyond them, in the order the sweep trains them (the paper's
-#: 10 x 10 cell first). The paper's cells are the rolling rows of both grids from scratch;
+#: Table 5's rows, the paper's cells and the rows beyond them, in the order the sweep trains
+#: them (the paper's 10 x 10 cell first). The paper's cells are the rolling rows of both grids from scratch;
 #: the ``episode`` row is the paper's literal learner at the same length; the curriculum row
 #: starts every model's 15 x 15 run from its own 10 x 10 weights; the forced row is the
 #: variant where a message is the only way to learn the goal (each model with its Table 5

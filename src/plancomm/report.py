@@ -45,6 +45,7 @@ from .experiments import (
     Table5Row,
     registry,
     table5_condition,
+    table5_row_of,
 )
 from .names import MODELS, SCHEMES, talks
 from .runio import atomic_write, clean_json
@@ -336,13 +337,13 @@ class Table5Cell:
 def table5_cells(results: list[dict], budget: Budget | str) -> dict[tuple[Table5Row, str], Table5Cell]:
     """Every cell of Table 5 at ``budget`` (a :class:`~plancomm.budgets.Budget` or its name),
     keyed by (row, model) in the registry's order, with its finished runs from ``results``:
-    the one grouping chapters 00, 06 and 07 read Table 5 through."""
+    the one grouping chapters 00 and 05 to 08 read Table 5 through."""
     plan = get_budget(budget) if isinstance(budget, str) else budget
     found = {r["run_id"]: r for r in results}
     planned: dict[tuple[Table5Row, str], list[str]] = {
         (row, m): [] for row in TABLE5_ROWS for m in row.models}
     for spec in registry(plan, ["table5"]):
-        row = next(row for row in TABLE5_ROWS if row.holds(spec))
+        row = table5_row_of(spec)
         planned[(row, spec.model)].append(spec.run_id)
     return {key: Table5Cell(key[0], key[1], tuple(ids),
                             tuple(sorted((found[i] for i in ids if i in found),
