@@ -1091,13 +1091,21 @@ if wall_runs:
 def other_verdicts(model: str, setting: str) -> list[tuple[str, str]]:
     """The verdicts of the paper's number for (setting, model) under the rows that train
     otherwise than from scratch with the corrected learner: (condition, verdict), measured
-    rows only."""
+    rows only. A 12M row's condition carries its sampled success beside the random policy's,
+    so that a match by agents that barely left the random level reads as one."""
     p = PAPER[(setting, model)]
-    rows = [(f"{label.split(', ', 1)[1]} at {TABLE5_STEPS / 1e6:g}M steps",
-             cell_row(label, model)) for label in ROW_ORDER
-            if ROW_GRID[label] == setting and label != SCRATCH[setting]
-            and model in ROW_MODELS[label]]  # fmt: skip
-    out = [(name, compare(r, p)) for name, r in rows if r is not None]
+    out = []
+    for label in ROW_ORDER:
+        if ROW_GRID[label] != setting or label == SCRATCH[setting] or model not in ROW_MODELS[label]:
+            continue
+        r, sampled = cell_row(label, model), cell_row(label, model, "sampled")
+        if r is None:
+            continue
+        name = f"{label.split(', ', 1)[1]} at {TABLE5_STEPS / 1e6:g}M steps"
+        if sampled is not None:
+            name += (f", where its agents succeed in {sampled['mean']:.1%} of episodes with "
+                     f"sampled actions against the random policy's {random_level[setting]:.1%}")
+        out.append((name, compare(r, p)))
     if row_3m(setting, model) is not None:  # no verdict where those runs never took off
         out.append((f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps",
                     verdict_3m(setting, model)))

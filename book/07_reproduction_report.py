@@ -54,7 +54,9 @@ from plancomm import paper, plots, regression
 from plancomm.ambiguities import AMBIGUITIES
 from plancomm.analysis.probes import counterfactual_moves, plan_position_probes, record_ic_episodes
 from plancomm.budgets import BUDGETS, get_budget
+from plancomm.env import GridConfig
 from plancomm.experiments import (
+    SETTINGS,
     TABLE5_ROWS,
     TABLE5_SETTINGS,
     TABLE6_SCHEMES,
@@ -79,6 +81,7 @@ from plancomm.report import (
 )
 from plancomm.reproduce import finished_runs, reproduce
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
+from plancomm.rollout import RandomPolicy, play_episodes
 from plancomm.runio import load_run
 from plancomm.stats import bootstrap_ci
 
@@ -851,13 +854,24 @@ def falls_with_size(scheme: str) -> bool | None:
     return bool(cells[GRID15]["ci_high"].iloc[0] < cells[GRID10]["ci_low"].iloc[0])
 
 
+# The random policy's success on Table 5's grids, the level a cell must leave to have learned
+# anything (8,192 episodes per grid: it is a few percent or less).
+random_level = {s: play_episodes(RandomPolicy(0), GridConfig(**SETTINGS[s]), 8192,
+                                 seed=0).success_rate for s in TABLE5_SETTINGS}  # fmt: skip
+
+
 def paper_cells_text(model: str) -> str:
-    """Our greedy success of one model on the paper's cells, beside the paper's number."""
+    """Our greedy success of one model on the paper's cells, beside the paper's number; the
+    paper's learner's row also with its sampled success beside the random policy's."""
     parts = []
     for row in TABLE5_ROWS:
         if row.paper_grid and model in row.models:
+            cell = t5_cells[(row, model)]
             verdict = pick(t5_rows, model=model, scheme=row.scheme, setting=row.setting)["verdict"]
-            parts.append(f"{row.name}, {cell_text(t5_cells[(row, model)])}"
+            sampled = (f" and {ci_text(cell.success('sampled/none'))} with sampled actions, "
+                       f"against the random policy's {random_level[row.setting]:.1%}"
+                       if row.scheme == "episode" and cell.runs else "")  # fmt: skip
+            parts.append(f"{row.name}, {cell_text(cell)}{sampled}"
                          + (f", *{verdict.iloc[0]}*" if len(verdict) else "")
                          + f" (the paper: {t5_paper[(row.setting, model)]:.1%})")  # fmt: skip
     return "; ".join(parts)
