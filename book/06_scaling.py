@@ -61,7 +61,7 @@ from IPython.display import Markdown, display
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from plancomm import paper, plots, report
+from plancomm import experiments, paper, plots, report
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import SCHEME_SETTINGS
 from plancomm.env import GridConfig
@@ -97,7 +97,8 @@ from plancomm.results import (
     paper_results_dir,
     plateau,
 )
-from plancomm.rollout import RandomPolicy, play_episodes
+from plancomm.rollout import play_episodes
+from plancomm.scripted import random_reference
 from plancomm.sweep import run_all
 
 torch.set_num_threads(1)
@@ -152,21 +153,14 @@ def in_model_order(frame: pd.DataFrame) -> pd.DataFrame:
 # point.
 
 # %%
-RANDOM_EPISODES = max(budget.eval_episodes, 8192)
-references = scripted_reference_table(budget)
-rows = []
-for setting, refs in references.items():
-    config = GridConfig(**SETTINGS[setting])
-    rnd = play_episodes(RandomPolicy(0), config, RANDOM_EPISODES, seed=0)
-    rows.append({"setting": setting, "policy": "random", "success_rate": rnd.success_rate,
-                 "avg_steps": rnd.avg_steps, "episodes": RANDOM_EPISODES})  # fmt: skip
-    for name, r in refs.items():
-        rows.append({"setting": setting, "policy": name.replace("_", " "),
-                     "success_rate": r["success_rate"], "avg_steps": r["avg_steps"],
-                     "episodes": r["episodes"]})  # fmt: skip
-scripted = pd.DataFrame(rows)
-random_level = {s: float(scripted.query("setting == @s and policy == 'random'")["success_rate"]
-                         .iloc[0]) for s in TABLE5_SETTINGS}  # fmt: skip
+RANDOM_EPISODES = max(budget.eval_episodes, experiments.RANDOM_EPISODES)
+references = scripted_reference_table(budget)  # the random policy at RANDOM_EPISODES
+scripted = pd.DataFrame([
+    {"setting": setting, "policy": name.replace("_", " "), "success_rate": r["success_rate"],
+     "avg_steps": r["avg_steps"], "episodes": r["episodes"]}
+    for setting, refs in references.items() for name, r in refs.items()
+])  # fmt: skip
+random_level = report.random_levels(references)
 display(pct(scripted, ["success_rate"]).pivot(index="policy", columns="setting",
                                               values=["success_rate", "avg_steps"]))  # fmt: skip
 
@@ -401,13 +395,19 @@ def ci_text(row: dict | None, digits: int = 1) -> str:
             f" ({row['n_seeds']} of {SEEDS} seeds)")  # fmt: skip
 
 
-def compare(row: dict | None, paper_value: float | None) -> str:
-    """``report.verdict`` of a row against a paper number ("-" without one)."""
+def compare(row: dict | None, paper_value: float | None, sampled: dict | None = None,
+            level: float | None = None) -> str:  # fmt: skip
+    """``report.success_verdict`` of a row against a paper number ("-" without one): no
+    verdict where the cell's sampled row is not ``report.TAKEOFF_MARGIN`` above the random
+    level ``level``; ``report.verdict`` alone without them."""
     if row is None or row["n_seeds"] == 0:
         return "not trained yet"
     if paper_value is None:
         return "-"
-    return report.verdict("success_rate", paper_value, row["ci_low"], row["ci_high"])
+    if sampled is None or level is None:
+        return report.verdict("success_rate", paper_value, row["ci_low"], row["ci_high"])
+    return report.success_verdict(paper_value, row["ci_low"], row["ci_high"], sampled["mean"],
+                                  level)  # fmt: skip
 
 
 extras_3m = {mode: extra_rows(results_3m, mode) for mode in TABLE_MODES}
@@ -422,10 +422,8 @@ def row_3m(setting: str, model: str, mode: str = "greedy") -> dict | None:
 def verdict_3m(setting: str, model: str) -> str:
     """A table5_3M cell's verdict (greedy), or ``report.NO_TAKEOFF`` where its sampled success
     is not ``report.TAKEOFF_MARGIN`` above the random policy's: runs that learned nothing."""
-    sampled = row_3m(setting, model, "sampled")
-    if sampled is not None and not report.took_off(sampled["mean"], random_level[setting]):
-        return report.NO_TAKEOFF
-    return compare(row_3m(setting, model), PAPER[(setting, model)])
+    return compare(row_3m(setting, model), PAPER[(setting, model)],
+                   row_3m(setting, model, "sampled"), random_level[setting])
 
 
 t3 = pd.DataFrame([
@@ -630,8 +628,8 @@ print(f"{sum(len(v) for v in by_cell.values())} of {sum(planned.values())} runs 
 # bootstrap 95% band.
 
 # %%
-random_level[FORCED] = play_episodes(RandomPolicy(0), GridConfig(**SETTINGS[FORCED]),
-                                     RANDOM_EPISODES, seed=0).success_rate  # fmt: skip
+random_level[FORCED] = random_reference(GridConfig(**SETTINGS[FORCED]),
+                                        RANDOM_EPISODES)["success_rate"]  # fmt: skip
 if results:
     cf = curves_frame(root, results)
     cf["row"] = cf["run_id"].map({r["run_id"]: row_of(r) for r in results})
@@ -739,7 +737,7 @@ if results:
 # did not report). A cell whose seeds have not all flattened carries "not converged".
 
 # %%
-report_rows = {mode: table_rows(results, mode) for mode in TABLE_MODES}
+report_rows = {mode: table_rows(results, mode, random_level) for mode in TABLE_MODES}
 report_extras = {mode: extra_rows(results, mode) for mode in TABLE_MODES}
 
 
@@ -768,8 +766,8 @@ def paper_of(label: str, model: str) -> float | None:
 
 def verdict_of(label: str, model: str, mode: str = "greedy") -> str:
     """The cell's verdict against the paper's number, with "not converged" where due."""
-    row = cell_row(label, model, mode)
-    text = (row or {}).get("verdict") or compare(row, paper_of(label, model))
+    text = compare(cell_row(label, model, mode), paper_of(label, model),
+                   cell_row(label, model, "sampled"), random_level[ROW_SETTING[label]])
     runs = by_cell.get((label, model), [])
     return text + (", not converged" if runs and report.not_converged(runs) else "")
 
@@ -1105,7 +1103,7 @@ def other_verdicts(model: str, setting: str) -> list[tuple[str, str]]:
         if sampled is not None:
             name += (f", where its agents succeed in {sampled['mean']:.1%} of episodes with "
                      f"sampled actions against the random policy's {random_level[setting]:.1%}")
-        out.append((name, compare(r, p)))
+        out.append((name, compare(r, p, sampled, random_level[setting])))
     if row_3m(setting, model) is not None:  # no verdict where those runs never took off
         out.append((f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps",
                     verdict_3m(setting, model)))

@@ -50,13 +50,11 @@ import torch
 from IPython.display import Markdown, display
 from matplotlib.ticker import PercentFormatter
 
-from plancomm import paper, plots, regression
+from plancomm import paper, plots, regression, report
 from plancomm.ambiguities import AMBIGUITIES
 from plancomm.analysis.probes import counterfactual_moves, plan_position_probes, record_ic_episodes
 from plancomm.budgets import BUDGETS, get_budget
-from plancomm.env import GridConfig
 from plancomm.experiments import (
-    SETTINGS,
     TABLE5_ROWS,
     TABLE5_SETTINGS,
     TABLE6_SCHEMES,
@@ -81,7 +79,6 @@ from plancomm.report import (
 )
 from plancomm.reproduce import finished_runs, reproduce
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
-from plancomm.rollout import RandomPolicy, play_episodes
 from plancomm.runio import load_run
 from plancomm.stats import bootstrap_ci
 
@@ -329,7 +326,13 @@ display(Markdown(
 
 # %%
 results = current
-rows = pd.DataFrame(table_rows(results), columns=["table", "setting", "model", "metric",
+# The random policy's level on each large grid, which a Table 5 cell must leave to get a
+# verdict (the took-off rule): from the summary, or played here where it has none.
+refs = summary.get("references", {})
+if not all("random" in refs.get(s, {}) for s in TABLE5_SETTINGS):
+    refs = scripted_reference_table(budget)
+random_level = report.random_levels(refs)
+rows = pd.DataFrame(table_rows(results, random_level=random_level), columns=["table", "setting", "model", "metric",
                     "condition", "scheme", "evaluation", "paper", "mean", "ci_low", "ci_high",
                     "iqm", "iqm_ci_low", "iqm_ci_high", "n_seeds", "per_seed", "verdict",
                     "comparable", "caveat"])  # fmt: skip
@@ -487,9 +490,6 @@ print(f"Table 5 at {pb.table5_env_steps:,} env steps per run; {len(untrained)} o
 # ### The headline, Table 5, with error bars
 
 # %%
-refs = summary.get("references", {})
-if not refs:  # no summary yet: the scripted references at this run's budget
-    refs = scripted_reference_table(budget)
 t5 = rows[rows["table"] == "5"].assign(model=lambda d: d["model"].map(paper.MODEL_NAMES))
 at_3m = extras[(extras["table"] == "5 at 3M") & (extras["metric"] == "success_rate")
                & (extras["condition"] == "goal order shuffled")
@@ -852,12 +852,6 @@ def falls_with_size(scheme: str) -> bool | None:
     if any(c.empty for c in cells.values()):
         return None
     return bool(cells[GRID15]["ci_high"].iloc[0] < cells[GRID10]["ci_low"].iloc[0])
-
-
-# The random policy's success on Table 5's grids, the level a cell must leave to have learned
-# anything (8,192 episodes per grid: it is a few percent or less).
-random_level = {s: play_episodes(RandomPolicy(0), GridConfig(**SETTINGS[s]), 8192,
-                                 seed=0).success_rate for s in TABLE5_SETTINGS}  # fmt: skip
 
 
 def paper_cells_text(model: str) -> str:

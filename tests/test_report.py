@@ -239,3 +239,44 @@ def test_a_cell_at_the_random_level_has_not_taken_off():
     assert took_off(0.030 + TAKEOFF_MARGIN, 0.030) and took_off(0.97, 0.03)
     with pytest.raises(ValueError, match="sampled_success must be a success rate"):
         took_off(97.0, 0.03)  # a percentage, not a rate
+
+
+def test_the_took_off_rule_withholds_the_verdict_of_a_cell_at_the_random_level():
+    from plancomm.report import NO_TAKEOFF, random_levels, success_verdict, verdict_text
+
+    runs = [fake("nocomm", S10, "episode", s, 0.01) for s in range(3)]  # 1% ~ the paper's 0.0%
+    runs += [fake("ldc", S10, "episode", s, 0.30) for s in range(3)]  # 30% ~ the paper's 30.8%
+    refs = {S10: {"random": {"success_rate": 0.03, "avg_steps": 50.0, "episodes": 8192}}}
+    assert random_levels(refs) == {S10: 0.03} and random_levels(None) == {}
+    plain = {r["model"]: r for r in table_rows(runs) if r["table"] == "5"}
+    assert plain["nocomm"]["verdict"] == "reproduced"  # without the rule: a match of nothing
+    judged = {r["model"]: r for r in table_rows(runs, random_level=random_levels(refs))
+              if r["table"] == "5"}  # fmt: skip
+    nocomm, ldc = judged["nocomm"], judged["ldc"]
+    assert nocomm["verdict"] == NO_TAKEOFF and not nocomm["comparable"]
+    assert nocomm["caveat"] == NO_TAKEOFF and verdict_text(nocomm) == NO_TAKEOFF
+    assert nocomm["mean"] == pytest.approx(0.01)  # the numbers stay
+    assert ldc["verdict"] == "reproduced" and ldc["comparable"]  # 27 points above random
+    counts = tally(list(judged.values()))
+    assert counts["reproduced"] == 1 and counts["not comparable"] == 1
+    # The same rule for a cell the chapters judge themselves.
+    assert success_verdict(0.0, 0.0, 0.02, sampled_success=0.04, random_success=0.03) == NO_TAKEOFF
+    assert success_verdict(0.0, 0.0, 0.02, 0.04, None) == "reproduced"
+    assert success_verdict(0.308, 0.28, 0.32, 0.30, 0.03) == "reproduced"
+    report = summary(runs, "smoke", [0, 1, 2], {}, references=refs)
+    assert {r["model"]: r["verdict"] for r in report["rows"] if r["table"] == "5"} == {
+        "nocomm": NO_TAKEOFF, "ldc": "reproduced"}
+
+
+def test_the_reference_table_holds_the_random_level_on_every_large_grid(monkeypatch):
+    from plancomm import experiments
+    from plancomm.budgets import get_budget
+
+    smoke = get_budget("smoke")
+    monkeypatch.setattr(experiments, "RANDOM_EPISODES", 2 * smoke.eval_episodes)  # a floor
+    table = experiments.scripted_reference_table(smoke)
+    assert set(table) == set(experiments.TABLE5_SETTINGS)
+    for refs in table.values():
+        assert refs["random"]["episodes"] == 2 * smoke.eval_episodes
+        assert refs["oracle"]["episodes"] == smoke.eval_episodes
+        assert refs["random"]["success_rate"] < refs["scripted_nocomm"]["success_rate"]

@@ -429,13 +429,25 @@ def keeps_checkpoint(spec: RunSpec) -> bool:
     return EXPERIMENTS[spec.experiment].keep_checkpoint(spec)
 
 
-def scripted_reference_table(budget: Budget, seed: int = 0) -> dict[str, dict]:
-    """Table 5's floor and ceiling: the scripted no-communication and perfect-communication
-    policies (and the all-seeing oracle) on both large grids, ``budget.eval_episodes`` each."""
-    from .env.core import GridConfig
-    from .scripted import scripted_references
+#: Episodes of the random policy's reference level on each grid (at least; a larger
+#: ``eval_episodes`` wins): its success there is a few percent or less, and the took-off rule
+#: (:func:`plancomm.report.took_off`) compares trained cells with it to a point or two.
+RANDOM_EPISODES = 8192
 
-    return {
-        setting: scripted_references(GridConfig(**SETTINGS[setting]), budget.eval_episodes, seed)
-        for setting in TABLE5_SETTINGS
-    }
+
+def scripted_reference_table(budget: Budget, seed: int = 0) -> dict[str, dict]:
+    """Table 5's floor and ceiling on both large grids: the random policy (the level a trained
+    cell must leave, ``max(budget.eval_episodes, RANDOM_EPISODES)`` episodes), the scripted
+    no-communication and perfect-communication policies and the all-seeing oracle
+    (``budget.eval_episodes`` each)."""
+    from .env.core import GridConfig
+    from .scripted import random_reference, scripted_references
+
+    table = {}
+    for setting in TABLE5_SETTINGS:
+        config = GridConfig(**SETTINGS[setting])
+        table[setting] = {
+            "random": random_reference(config, max(budget.eval_episodes, RANDOM_EPISODES), seed),
+            **scripted_references(config, budget.eval_episodes, seed),
+        }
+    return table

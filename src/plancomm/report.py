@@ -138,8 +138,37 @@ def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
     return "not reproduced"
 
 
+def random_levels(references: dict | None) -> dict[str, float]:
+    """The random policy's success per setting, from a reference table
+    (:func:`plancomm.experiments.scripted_reference_table`, or a summary's ``references``);
+    settings without a random entry are left out."""
+    return {setting: float(refs["random"]["success_rate"])
+            for setting, refs in (references or {}).items() if "random" in refs}  # fmt: skip
+
+
+def success_verdict(paper_value: float, low: float, high: float, sampled_success: float,
+                    random_success: float | None) -> str:  # fmt: skip
+    """The verdict of a success cell: :data:`NO_TAKEOFF` where its mean sampled success is not
+    :data:`TAKEOFF_MARGIN` above ``random_success`` (no check when that is None), else
+    :func:`verdict` of its greedy or sampled CI ``[low, high]``. The one rule every Table 5
+    cell is judged by, in the summary and in the chapters."""
+    if random_success is not None and not took_off(sampled_success, random_success):
+        return NO_TAKEOFF
+    return verdict("success_rate", paper_value, low, high)
+
+
+def verdict_text(row: dict) -> str:
+    """A row's verdict as a table shows it: the verdict, ``NO_TAKEOFF`` for a cell that never
+    took off, "not comparable" for another row without one, "–" without a paper number."""
+    if row.get("paper") is None:
+        return "–"
+    if row.get("comparable", True):
+        return row["verdict"]
+    return NO_TAKEOFF if row.get("caveat") == NO_TAKEOFF else "not comparable"
+
+
 def _row(table, setting, model, metric, condition, scheme, evaluation, paper_value, per_seed,
-         comparable: bool = True, caveat: str = "") -> dict:  # fmt: skip
+         comparable: bool = True, caveat: str = "", learned: bool = True) -> dict:  # fmt: skip
     values = [v for v in per_seed if v is not None and not math.isnan(v)]
     if values:
         ci = bootstrap_ci(values)
@@ -152,6 +181,11 @@ def _row(table, setting, model, metric, condition, scheme, evaluation, paper_val
         comparable = False
     elif comparable and not values:
         comparable, caveat = False, NO_VALUE
+    elif comparable and not learned:  # learned nothing: a match says nothing (NO_TAKEOFF)
+        comparable, caveat = False, NO_TAKEOFF
+    shown = verdict(metric, paper_value, low, high) if comparable else None
+    if caveat == NO_TAKEOFF:
+        shown = NO_TAKEOFF
     return {
         "table": table,
         "setting": setting,
@@ -169,7 +203,7 @@ def _row(table, setting, model, metric, condition, scheme, evaluation, paper_val
         "iqm_ci_high": q_high,
         "n_seeds": len(values),
         "per_seed": [None if v is None else float(v) for v in per_seed],
-        "verdict": verdict(metric, paper_value, low, high) if comparable else None,
+        "verdict": shown,
         "comparable": comparable,
         "caveat": caveat,
     }
@@ -198,9 +232,14 @@ def _by(results: list[dict], **match) -> list[dict]:
     return sorted(out, key=lambda r: r["spec"]["seed"])
 
 
-def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
+def table_rows(results: list[dict], mode: str = "greedy",
+               random_level: dict[str, float] | None = None) -> list[dict]:  # fmt: skip
     """Rows for Tables 1-6 from run results; ``mode`` (greedy or sampled) is the evaluation of
-    Tables 3-5 (Tables 1-2 always count the sampled evaluation, Table 6 the greedy one)."""
+    Tables 3-5 (Tables 1-2 always count the sampled evaluation, Table 6 the greedy one).
+    ``random_level`` (the random policy's success per setting, :func:`random_levels`) applies
+    the took-off rule to Table 5: a cell whose mean sampled success is not
+    :data:`TAKEOFF_MARGIN` above it is not comparable (:data:`NO_TAKEOFF`)."""
+    random_level = random_level or {}
     if mode not in TABLE_MODES:
         raise ValueError(f"mode must be one of {', '.join(TABLE_MODES)}, got {mode!r}")
     rows: list[dict] = []
@@ -255,8 +294,12 @@ def table_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                        setting=n.setting, shuffle_goals=True, warm_start=None)  # fmt: skip
             if runs:
                 per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
+                sampled = float(np.mean([r["evaluations"]["sampled/none"]["success_rate"]
+                                         for r in runs]))  # fmt: skip
+                level = random_level.get(n.setting)
                 rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, mode,
-                                 n.value, per_seed, caveat=not_converged(runs)))  # fmt: skip
+                                 n.value, per_seed, caveat=not_converged(runs),
+                                 learned=level is None or took_off(sampled, level)))  # fmt: skip
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table6"], scheme=scheme)
         for n in paper.TABLE_6:
@@ -471,7 +514,7 @@ def summary(
         "tolerances": dict(TOLERANCE),
         "relative_tolerances": dict(RELATIVE_TOLERANCE),
         "protocol_drop": PROTOCOL_DROP,
-        "rows": table_rows(results, mode),
+        "rows": table_rows(results, mode, random_levels(references)),
         "extras": extra_rows(results, mode),
         "references": references or {},
         "skipped": list(skipped or []),
@@ -487,12 +530,6 @@ def _fmt(value: float, metric: str) -> str:
     if metric == "mutual_information_bits":
         return f"{value:.4f}"
     return f"{value:.2f}"
-
-
-def _verdict_cell(row: dict) -> str:
-    if row.get("paper") is None:
-        return "–"
-    return row["verdict"] if row.get("comparable", True) else "not comparable"
 
 
 def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4", "6")) -> str:
@@ -512,7 +549,7 @@ def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4",
             f"| {r['table']} | {r['scheme']} | {r.get('evaluation', '–')} | {r['setting']} | "
             f"{m} | {r['condition']} | {_fmt(r['paper'], m)} | {_fmt(r['mean'], m)} "
             f"[{_fmt(r['ci_low'], m)}, {_fmt(r['ci_high'], m)}] | {seeds} | "
-            f"{_verdict_cell(r)} |"
+            f"{verdict_text(r)} |"
         )
     return "\n".join(lines)
 
@@ -606,7 +643,7 @@ def headline_table(report: dict) -> str:
                 continue
             cells.append(
                 f"{_fmt(r['mean'], metric)} [{_fmt(r['ci_low'], metric)}, "
-                f"{_fmt(r['ci_high'], metric)}] *{_verdict_cell(r)}*"
+                f"{_fmt(r['ci_high'], metric)}] *{verdict_text(r)}*"
             )
         paper_value = next(iter(by_scheme.values()))["paper"]
         lines.append(

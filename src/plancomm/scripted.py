@@ -7,7 +7,7 @@ import torch
 from .agents.common import AgentOutput, TeamAgent
 from .env.core import GridConfig, GridCore
 from .names import NUM_ACTIONS
-from .rollout import play_episodes
+from .rollout import RandomPolicy, play_episodes
 
 
 def _step_towards(pos: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -324,6 +324,14 @@ def scripted_references(config: GridConfig, episodes: int, seed: int = 0) -> dic
         summary = play_episodes(policy, config, episodes, seed=seed).summary()
         out[name] = {k: summary[k] for k in ("success_rate", "avg_steps", "episodes")}
     return out
+
+
+def random_reference(config: GridConfig, episodes: int, seed: int = 0) -> dict[str, float]:
+    """Success rate and mean steps to success of uniformly random actions on ``episodes``
+    layouts: the level below which a trained policy has learned nothing (same keys as
+    :func:`scripted_references`' entries)."""
+    summary = play_episodes(RandomPolicy(seed), config, episodes, seed=seed).summary()
+    return {k: summary[k] for k in ("success_rate", "avg_steps", "episodes")}
 
 
 class GoalCellAnnouncer(TeamAgent):
