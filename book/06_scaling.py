@@ -733,8 +733,11 @@ if results:
 # 95% CI over seeds and the number of seeds committed; beside it the paper's number for the
 # row's grid, and the verdict of `report` (the paper's cells and the paper's learner are rows
 # of `report.table_rows`; the curriculum and fixed-order rows are compared with the paper's
-# number for their grid by the same `report.verdict`; the forced variant is a task the paper
-# did not report). A cell whose seeds have not all flattened carries "not converged".
+# number for their grid by the same rule, `report.success_verdict`; the forced variant is a task
+# the paper did not report). Every cell is judged by that one rule: no verdict where its mean
+# sampled success is less than `report.TAKEOFF_MARGIN` above the random policy's on its grid,
+# else `report.verdict` of its CI. A cell whose seeds have not all flattened carries "not
+# converged".
 
 # %%
 report_rows = {mode: table_rows(results, mode, random_level) for mode in TABLE_MODES}
