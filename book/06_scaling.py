@@ -659,6 +659,7 @@ def plateau_of(result: dict) -> dict:
 if results:
     plat = pd.DataFrame([
         {"row": row_of(r), "model": NAMES[r["spec"]["model"]], "seed": r["spec"]["seed"],
+         "sampled": r["evaluations"]["sampled/none"]["success_rate"],
          **{k: plateau_of(r)[k] for k in ("success_before", "success_last", "change",
                                            "flattened")}}
         for r in results
@@ -668,9 +669,14 @@ if results:
     check = plat.pivot(index=["row", "model"], columns="seed", values="check")
     check.columns = [f"seed {s}" for s in check.columns]
     cell_flat = plat.groupby(["row", "model"])["flattened"].agg(["sum", "size"])
-    check["cell"] = [f"converged ({k} of {n} flattened)" if k == n
-                     else f"not converged ({k} of {n} flattened)"
-                     for k, n in cell_flat.loc[check.index].itertuples(index=False)]  # fmt: skip
+    # A cell flat at the random level has met the criterion without learning anything.
+    flat_at_random = {(row, m): not report.took_off(s, random_level[ROW_SETTING[row]])
+                      for (row, m), s in plat.groupby(["row", "model"])["sampled"].mean().items()}
+    check["cell"] = [("flat at the random level" if flat_at_random[key] and k == n
+                      else "converged" if k == n else "not converged")
+                     + f" ({k} of {n} flattened)"
+                     for key, (k, n) in zip(check.index, cell_flat.loc[check.index].itertuples(
+                         index=False), strict=True)]  # fmt: skip
     order = [(label, NAMES[m]) for label, m in CELLS]
     check = check.reindex([i for i in order if i in check.index]).fillna("-")
     display(check)
@@ -678,7 +684,10 @@ if results:
 # %% [markdown]
 # Each entry is a run's change of training success over the last 20% of its training (the
 # last tenth against the tenth that ends at 80%), in points, and whether it is under the
-# criterion's 2 points; the last column is the cell's mark in the tables below.
+# criterion's 2 points; the last column is the cell's mark in the tables below. A cell whose
+# seeds have all flattened but whose mean sampled evaluation success is less than
+# `report.TAKEOFF_MARGIN` above the random policy's reads "flat at the random level": its
+# curves are flat because nothing was learned, not because learning has finished.
 
 # %%
 if results:
@@ -693,6 +702,8 @@ if results:
     long_enough = all(cell_flat.loc[(row, m), "sum"] == cell_flat.loc[(row, m), "size"]
                       for row, m in best.items())  # fmt: skip
     unconverged = [f"{m} ({row})" for (row, m), (k, n) in cell_flat.iterrows() if k < n]
+    at_random = [f"{m} ({row})" for (row, m), (k, n) in cell_flat.iterrows()
+                 if k == n and flat_at_random[(row, m)]]  # fmt: skip
     display(Markdown(
         f"The criterion ({100 * PLATEAU_TOLERANCE:.0f} points over the last "
         f"{PLATEAU_SPAN:.0%} of training, windows of {PLATEAU_WINDOW:.0%}) asks of the best "
@@ -702,6 +713,8 @@ if results:
         f"**{'long enough' if long_enough else 'not long enough'}** for the rows committed so "
         f"far. Cells with a seed that has not flattened: {len(unconverged)} of "
         f"{len(cell_flat)}" + (f" ({', '.join(unconverged)})." if unconverged else ".")
+        + f" Cells whose flat curves sit at the random level: {len(at_random)} of "
+        f"{len(cell_flat)}" + (f" ({', '.join(at_random)})." if at_random else ".")
     ))  # fmt: skip
 
 # %% [markdown]

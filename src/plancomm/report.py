@@ -164,7 +164,7 @@ def verdict_text(row: dict) -> str:
         return "–"
     if row.get("comparable", True):
         return row["verdict"]
-    return NO_TAKEOFF if row.get("caveat") == NO_TAKEOFF else "not comparable"
+    return row.get("verdict") or "not comparable"  # a NO_TAKEOFF row carries it as its verdict
 
 
 def _row(table, setting, model, metric, condition, scheme, evaluation, paper_value, per_seed,
