@@ -162,8 +162,6 @@ def verdict_text(row: dict) -> str:
     took off, "not comparable" for another row without one, "–" without a paper number."""
     if row.get("paper") is None:
         return "–"
-    if row.get("comparable", True):
-        return row["verdict"]
     return row.get("verdict") or "not comparable"  # a NO_TAKEOFF row carries it as its verdict
 
 
@@ -183,9 +181,8 @@ def _row(table, setting, model, metric, condition, scheme, evaluation, paper_val
         comparable, caveat = False, NO_VALUE
     elif comparable and not learned:  # learned nothing: a match says nothing (NO_TAKEOFF)
         comparable, caveat = False, NO_TAKEOFF
-    shown = verdict(metric, paper_value, low, high) if comparable else None
-    if caveat == NO_TAKEOFF:
-        shown = NO_TAKEOFF
+    shown = (verdict(metric, paper_value, low, high) if comparable
+             else NO_TAKEOFF if caveat == NO_TAKEOFF else None)  # fmt: skip
     return {
         "table": table,
         "setting": setting,
