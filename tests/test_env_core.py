@@ -592,6 +592,39 @@ def test_forced_communication_own_goal_masked_even_within_vision():
             assert row[10] == 0
 
 
+def test_forced_communication_teammate_goal_seen_at_any_distance():
+    core = make(grid_size=10, vision_range=2, forced_communication=True, normalize=False)
+    place(core, agents=[(0, 0), (9, 9)], goals=[(0, 9), (9, 0)])
+    # the teammate (distance 9) is hidden, its goal (9 cells away) is shown all the same
+    rows = obs_rows(core)
+    assert rows[0][2:4] == [0, 0] and rows[0][8] == 0  # mate hidden
+    assert rows[0][4:6] == [9, 0] and rows[0][9] == 1  # goal 1, agent 1's goal, at (9, 0)
+    assert rows[1][4:6] == [-9, 0] and rows[1][9] == 1  # goal 0 at (0, 9) from (9, 9)
+
+
+# --------------------------------------------------------------------------- intention variant
+
+
+def test_goals_visible_shows_both_goals_and_hides_a_distant_teammate():
+    core = make(grid_size=10, vision_range=1, goals_visible=True, shuffle_goals=False,
+                normalize=False)  # fmt: skip
+    place(core, agents=[(0, 0), (9, 9)], goals=[(0, 9), (9, 0)])
+    assert obs_rows(core) == [
+        [0, 0, 0, 0, 0, 9, 9, 0, 0, 1, 1],
+        [9, 9, 0, 0, -9, 0, 0, -9, 0, 1, 1],
+    ]
+    place(core, agents=[(4, 4), (5, 5)], goals=[(0, 9), (9, 0)])  # the teammate within 1
+    assert [row[8] for row in obs_rows(core)] == [1, 1]
+    assert obs_rows(core)[0][2:4] == [1, 1]
+
+
+@pytest.mark.parametrize("kw", [{"vision_range": None},
+                                {"vision_range": 2, "forced_communication": True}])  # fmt: skip
+def test_goals_visible_needs_a_vision_range_and_no_forced_goals(kw):
+    with pytest.raises(ValueError, match=r"goals_visible=True .* needs an int vision_range"):
+        GridConfig(grid_size=6, goals_visible=True, **kw)
+
+
 def test_forced_communication_success_only_on_own_goals():
     layout = [(2, 2), (3, 3)], [(2, 3), (3, 2)]
     # wrong goals: a0 -> (3, 2) = goal 1, a1 -> (2, 3) = goal 0

@@ -23,14 +23,20 @@ def episodes(draw, vision=None, encodings=("relative", "absolute"), forced=None)
     """(config, layout or None, seed, actions); ``vision``: None any, True an int, False none."""
     x = draw(st.integers(2, 9))
     ranges = {None: st.none() | st.integers(0, x), True: st.integers(0, x), False: st.none()}
+    vision_range = draw(ranges[vision])
+    forced_communication = draw(st.booleans()) if forced is None else forced
+    # the intention variant (both goals always seen) needs a vision range and no forced goals
+    goals_visible = (vision_range is not None and not forced_communication
+                     and draw(st.booleans()))  # fmt: skip
     cfg = GridConfig(
         grid_size=x,
-        vision_range=draw(ranges[vision]),
+        vision_range=vision_range,
         max_cycles=draw(st.integers(1, 40)),
         obs_encoding=draw(st.sampled_from(encodings)),
         shuffle_goals=draw(st.booleans()),
-        forced_communication=draw(st.booleans()) if forced is None else forced,
+        forced_communication=forced_communication,
         normalize=draw(st.booleans()),
+        goals_visible=goals_visible,
     )
     if draw(st.booleans()):  # a placed layout
         cells = draw(st.lists(st.integers(0, x * x - 1), min_size=4, max_size=4, unique=True))
@@ -228,7 +234,8 @@ def test_full_relative_view_reconstructs_the_state(ep):
 @given(episodes())
 def test_observation_matches_the_spec(ep):
     # Every entry, derived from the rules: own absolute, others as offsets or coordinates,
-    # shown only within the Chebyshev window (or per the forced variant), 0 where hidden.
+    # shown only within the Chebyshev window (or per the forced or intention variant), 0 where
+    # hidden.
     cfg, *_ = ep
     start, records = run(*ep)
     for rec in [start, *records]:
@@ -239,11 +246,9 @@ def test_observation_matches_the_spec(ep):
                 if cfg.forced_communication and k == 2:
                     seen = False
                 elif cfg.forced_communication and k == 1:
-                    # the teammate's goal is the one goal it is shown; whether vision_range
-                    # also limits it is left open by the spec, so only in range is asserted
-                    seen = True
-                    if cfg.vision_range is not None and cheb(me, other) > cfg.vision_range:
-                        continue
+                    seen = True  # the teammate's goal, at any distance, whatever the vision
+                elif cfg.goals_visible and k >= 1:
+                    seen = True  # the intention variant: both goals at any distance
                 elif cfg.vision_range is None:
                     seen = True
                 else:
@@ -273,8 +278,8 @@ def test_partial_view_shows_exactly_what_is_in_range(ep):
             assert set(flags) <= {0.0, 1.0}
             mate = (a1, a0)[i]
             assert (flags[0] == 1.0) == (cheb(me, mate) <= vr)
-            n_visible_goals = sum(cheb(me, g) <= vr for g in (g0, g1))
-            assert flags[1] + flags[2] == n_visible_goals
+            in_range = [cfg.goals_visible or cheb(me, g) <= vr for g in (g0, g1)]
+            assert flags[1] + flags[2] == sum(in_range)
             for k in range(3):
                 xy = v[2 + 2 * k : 4 + 2 * k]
                 if flags[k] == 0.0:
@@ -284,7 +289,7 @@ def test_partial_view_shows_exactly_what_is_in_range(ep):
                         me[0] + xy[0], me[1] + xy[1]
                     )  # fmt: skip
                     assert target in ((mate,) if k == 0 else (g0, g1))
-                    assert cheb(me, target) <= vr
+                    assert cheb(me, target) <= vr or (k > 0 and cfg.goals_visible)
 
 
 @SETTINGS

@@ -252,7 +252,7 @@ def time_to_solve(
     from .a2c import train
     from .config import Config
     from .experiments import SETTINGS
-    from .rollout import evaluate
+    from .solve import SolveWatch
 
     if model not in SOLVE_TASKS:
         raise ValueError(f"model must be one of {', '.join(SOLVE_TASKS)}, got {model!r}")
@@ -263,32 +263,17 @@ def time_to_solve(
     setting, extra = SOLVE_TASKS[model]
     cfg = Config(model=model, scheme="rolling", total_env_steps=cap_env_steps, seed=seed,
                  device=device, **SETTINGS[setting], **extra)  # fmt: skip
-    curve: list[tuple[int, float]] = []
-    state = {"next": interval, "eval_s": 0.0, "solved": None}
-
-    def check(row: dict, agent) -> bool:
-        if row["env_steps"] < state["next"] and row["env_steps"] < cap_env_steps:
-            return False
-        state["next"] += interval
-        trained_s = row["wall_s"] - state["eval_s"]  # the row's clock ran through past evals
-        start = time.perf_counter()
-        success = evaluate(agent, cfg, episodes, greedy=True)["success_rate"]
-        state["eval_s"] += time.perf_counter() - start
-        curve.append((int(row["env_steps"]), float(success)))
-        if success >= SOLVE_TARGET:
-            state["solved"] = (int(row["env_steps"]), trained_s)
-            return True
-        return False
-
-    train(cfg, progress=progress, on_update=check)
-    steps, wall = state["solved"] or (None, None)
+    watch = SolveWatch(cfg, SOLVE_TARGET, interval, episodes, extend=1.0)
+    train(cfg, progress=progress, on_update=watch)
+    found = watch.record()
     return {
         "model": model, "setting": setting, "settings": extra, "target": SOLVE_TARGET,
-        "solve_env_steps": steps, "solve_wall_s": None if wall is None else round(wall, 3),
+        "solve_env_steps": found["solve_env_steps"], "solve_wall_s": found["solve_wall_s"],
         "cap_env_steps": cap_env_steps, "interval": interval, "eval_episodes": episodes,
-        "eval_wall_s": round(state["eval_s"], 1),
-        "best_greedy_success": max((s for _, s in curve), default=None), "curve": curve,
-    }
+        "eval_wall_s": round(found["eval_wall_s"], 1),
+        "best_greedy_success": found["best_greedy_success"],
+        "curve": [tuple(c) for c in found["curve"]],
+    }  # fmt: skip
 
 
 def run_solve(

@@ -46,6 +46,9 @@ class Budget:
     checks the plateau criterion of :func:`plancomm.results.plateau` on every run)."""
     agent_eval_episodes: int
     """Evaluation episodes per trained agent and evaluation condition."""
+    plans_scale: float = 1.0
+    """The plans-versus-percepts sweep's step caps (set per grid at ``paper``) times this; below
+    ``paper`` that sweep trains only the smallest grid of each task."""
 
     def train_env_steps(self, grid_size: int) -> int:
         """Training length for a grid of side ``grid_size``."""
@@ -66,6 +69,7 @@ BUDGETS: dict[str, Budget] = {
         long_env_steps=20_000,
         table5_env_steps=20_000,
         agent_eval_episodes=64,
+        plans_scale=0.005,
     ),
     "quick": Budget(
         name="quick",
@@ -81,6 +85,7 @@ BUDGETS: dict[str, Budget] = {
         long_env_steps=600_000,
         table5_env_steps=300_000,
         agent_eval_episodes=500,
+        plans_scale=0.5,
     ),
     "paper": Budget(
         name="paper",

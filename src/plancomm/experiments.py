@@ -240,6 +240,14 @@ class Experiment:
     """Names ``reproduce --only`` accepts for it (the paper's tables it feeds)."""
     scripted_references: bool = False
     """Whether its summary needs the scripted floor and ceiling (Table 5's settings)."""
+    solve_target: Callable[[RunSpec], float] | None = None
+    """Greedy success that counts as solved for a run: its runs check greedy success as they
+    train (:class:`plancomm.solve.SolveWatch`) and record the steps it took; None: no checks."""
+    stop_when_solved: Callable[[RunSpec], float | None] = lambda s: None
+    """For a checked run, stop at this multiple of its solving step (None: train to the cap)."""
+    channel_measures: bool = False
+    """Whether a talking run also records what its messages are (saturation, the speakers'
+    information, listening: :func:`plancomm.analysis.protocol.channel_measures`)."""
 
 
 def _simple(name: str, model: str, settings: tuple[str, ...]):
@@ -364,6 +372,160 @@ def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
     ]  # fmt: skip
 
 
+#: Plans versus percepts: two tasks where talking pays, on grids of growing size, each with the
+#: time limit named in its setting. ``forced``: goal i is agent i's and each sees only its
+#: teammate's goal, so the helpful message is a percept; the limit, 10 (X - 1) steps, is five
+#: times the longest shortest path. ``intention``: both goals seen at any distance, the
+#: teammate never (vision 0), so the helpful message is an intention (which goal I take); the
+#: limit, X - 1 steps, is where the choice of assignment decides success most often (book
+#: chapter 09 measures the scripted teams on it).
+PLANS_FORCED = {3: 2_000_000, 4: 5_000_000, 5: 8_000_000, 6: 12_000_000}
+PLANS_INTENTION = {4: 3_000_000, 6: 5_000_000}
+
+
+def forced_setting(x: int) -> str:
+    """The forced task's setting on an ``x`` by ``x`` grid (registered in :data:`SETTINGS`)."""
+    return f"{x}x{x} FO forced T{10 * (x - 1)}"
+
+
+def intention_setting(x: int) -> str:
+    """The intention task's setting on an ``x`` by ``x`` grid (registered in :data:`SETTINGS`)."""
+    return f"{x}x{x} intention vision 0 T{x - 1}"
+
+
+for _x in PLANS_FORCED:
+    SETTINGS[forced_setting(_x)] = {"grid_size": _x, "vision_range": None,
+                                    "forced_communication": True, "max_cycles": 10 * (_x - 1)}
+for _x in PLANS_INTENTION:
+    SETTINGS[intention_setting(_x)] = {"grid_size": _x, "vision_range": 0, "goals_visible": True,
+                                       "max_cycles": _x - 1}
+#: Bits per step of every talking arm: a goal cell of the largest grid (6 x 6) takes 5.2.
+PLANS_BITS = 6
+_ST = (("channel", "straight-through"),)
+#: The arms: (model, message space, settings). Every talking arm sends discrete bits while it
+#: trains: the straight-through channel, or DIAL with its noise (sigma = 2, Foerster et al.
+#: 2016), which pushes the code to saturate; ``ic-h1`` imagines one step only (no plan).
+PLANS_ARMS: dict[str, tuple[str, tuple[int, int] | None, tuple[tuple[str, object], ...]]] = {
+    "nocomm": ("nocomm", None, ()),
+    "ldc": ("ldc", (2, PLANS_BITS), _ST),
+    "ic": ("ic", (2, PLANS_BITS), _ST),
+    "ic-h1": ("ic", (2, PLANS_BITS), (*_ST, ("horizon", 1))),
+    "ldc-dial": ("ldc", (2, PLANS_BITS), (("channel", "dial"),)),
+    "ic-dial": ("ic", (2, PLANS_BITS), (("channel", "dial"),)),
+}
+#: Where each arm runs beyond the arms every grid has (nocomm, ldc, ic): the no-plan ablation
+#: on the smaller grid of each task, DIAL on the forced task's 4 x 4 (the middle of its sizes).
+PLANS_EXTRA_ARMS = {"ic-h1": (forced_setting(4), intention_setting(4)),
+                    "ldc-dial": (forced_setting(4),), "ic-dial": (forced_setting(4),)}
+PLANS_MAIN_ARMS = ("nocomm", "ldc", "ic")
+#: The learning-rate search: every arm, these rates, seeds 0 and 1, on the smallest grid of
+#: each task; :func:`plancomm.judgement.pick_learning_rate` chooses.
+PLANS_TUNING_LRS = (1e-3, 3e-3)
+PLANS_TUNING_SEEDS = 2
+#: The conditions of every plans run: the plain modes, greedy actions with sampled messages,
+#: and another episode's messages under each.
+PLANS_CONDITIONS = (
+    ("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
+    ("sampled", "shuffle"), ("greedy", "shuffle"), ("greedy-actions", "shuffle"),
+)  # fmt: skip
+
+
+def plans_task(setting: str) -> str:
+    """``forced`` or ``intention``: the task of a plans setting (ValueError for another)."""
+    cfg = SETTINGS[setting]
+    if cfg.get("forced_communication"):
+        return "forced"
+    if cfg.get("goals_visible"):
+        return "intention"
+    raise ValueError(f"{setting!r} is not a setting of the plans sweep")
+
+
+def plans_settings(budget: Budget) -> list[str]:
+    """The sweep's settings at ``budget``: every grid at ``paper``, the smallest of each task
+    below it."""
+    forced, intention = sorted(PLANS_FORCED), sorted(PLANS_INTENTION)
+    if budget.name != "paper":
+        forced, intention = forced[:1], intention[:1]
+    return [forced_setting(x) for x in forced] + [intention_setting(x) for x in intention]
+
+
+def plans_cap(setting: str, budget: Budget) -> int:
+    """The step cap of a plans setting at ``budget``."""
+    x = SETTINGS[setting]["grid_size"]
+    caps = PLANS_FORCED if plans_task(setting) == "forced" else PLANS_INTENTION
+    return max(int(caps[x] * budget.plans_scale), 1_000)
+
+
+def plans_spec(experiment: str, arm: str, setting: str, seed: int, budget: Budget,
+               lr: float) -> RunSpec:  # fmt: skip
+    """One plans run: ``arm`` on ``setting`` with learning rate ``lr``."""
+    model, space, extra = PLANS_ARMS[arm]
+    return spec(experiment, model, setting, "rolling", seed, plans_cap(setting, budget), space,
+                lr=lr, settings=extra)  # fmt: skip
+
+
+def plans_arm(s: RunSpec | dict) -> str:
+    """The arm of :data:`PLANS_ARMS` a plans run belongs to."""
+    sp = s if isinstance(s, dict) else dataclasses.asdict(s)
+    settings = tuple(tuple(p) for p in sp["settings"])
+    for arm, (model, _, extra) in PLANS_ARMS.items():
+        if model == sp["model"] and settings == extra:
+            return arm
+    raise ValueError(f"run {sp.get('model')} with settings {settings} is no plans arm")
+
+
+_COST_ORDER = ("ic", "ic-dial", "ic-h1", "ldc", "ldc-dial", "nocomm")  # slowest first
+
+
+def _arm_tasks(arm: str) -> set[str]:
+    """The tasks an arm of the sweep plays."""
+    if arm in PLANS_MAIN_ARMS:
+        return {"forced", "intention"}
+    return {plans_task(s) for s in PLANS_EXTRA_ARMS[arm]}
+
+
+def _plans_tuning(budget: Budget, seeds: int) -> list[RunSpec]:
+    smallest = {"forced": forced_setting(min(PLANS_FORCED)),
+                "intention": intention_setting(min(PLANS_INTENTION))}
+    return [plans_spec("plans_tuning", arm, setting, seed, budget, lr)
+            for arm in _COST_ORDER for task, setting in smallest.items()
+            if task in _arm_tasks(arm)
+            for lr in PLANS_TUNING_LRS for seed in range(min(seeds, PLANS_TUNING_SEEDS))]
+
+
+def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
+    out = []
+    for setting in plans_settings(budget):  # smallest grids first
+        for arm in _COST_ORDER:
+            if arm not in PLANS_MAIN_ARMS and setting not in PLANS_EXTRA_ARMS[arm]:
+                continue
+            key = (plans_task(setting), arm)
+            if key not in PLANS_LRS:
+                raise ValueError(f"no learning rate chosen for arm {arm!r} on the "
+                                 f"{key[0]} task yet: run the plans_tuning sweep and record "
+                                 "its choice in experiments.PLANS_LRS")  # fmt: skip
+            lr = PLANS_LRS[key]
+            out += [plans_spec("plans", arm, setting, seed, budget, lr) for seed in range(seeds)]
+    return out
+
+
+def _plans_target(s: RunSpec) -> float:
+    """90% greedy success on the forced task; the convention team's success on the intention
+    task (a team that gets there has learned what a silent team can; beyond it, talking)."""
+    if plans_task(s.setting) == "forced":
+        return 0.9
+    from .config import Config
+    from .intention_task import intention_references
+
+    cfg = Config(model="nocomm", **SETTINGS[s.setting])
+    return intention_references(cfg, 4096)["convention"]["success_rate"]
+
+
+#: The learning rate of each (task, arm), chosen by the tuning sweep's rule
+#: (:func:`plancomm.judgement.pick_learning_rate` on ``plans_tuning``; a test checks it).
+PLANS_LRS: dict[tuple[str, str], float] = {}
+
+
 # region: registry
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
@@ -396,6 +558,18 @@ EXPERIMENTS: dict[str, Experiment] = {
                    _control, CONTROL_CONDITIONS, tables=("control",)),
         Experiment("control_long", "the positive control at the long runs' length (6 x 6)",
                    _control_long, CONTROL_CONDITIONS, tables=("control_long",)),
+        Experiment("plans_tuning", "plans versus percepts: the learning-rate search, every arm "
+                   "on the smallest grid of each task", _plans_tuning, PLANS_CONDITIONS,
+                   keep_checkpoint=lambda s: True, tables=("plans_tuning",),
+                   solve_target=_plans_target,
+                   stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
+                   channel_measures=True),
+        Experiment("plans", "plans versus percepts: every arm on the forced and intention "
+                   "tasks as the grid grows", _plans, PLANS_CONDITIONS,
+                   keep_checkpoint=lambda s: True, tables=("plans",),
+                   solve_target=_plans_target,
+                   stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
+                   channel_measures=True),
     )
 }  # fmt: skip
 # endregion

@@ -97,8 +97,40 @@ def binned_curves(curves: pd.DataFrame, bins: int = 40, by: tuple[str, ...] = ()
 #: The plateau criterion: a run has flattened when its training success changes by less than
 #: ``PLATEAU_TOLERANCE`` over the last ``PLATEAU_SPAN`` of its training (the success of the
 #: last ``PLATEAU_WINDOW`` of env steps against that of the window ending where the span
-#: starts, each weighted by the episodes it finished).
+#: starts, each weighted by the episodes it finished). :func:`plancomm.judgement.plateau_label`
+#: reads these windows (and the one ending at 60% of the run) together with the task's random
+#: level: a flat curve is "converged" only once it has taken off.
 PLATEAU_SPAN, PLATEAU_WINDOW, PLATEAU_TOLERANCE = 0.2, 0.1, 0.02
+#: Where the windows :func:`success_windows` measures end, as fractions of the run.
+WINDOW_ENDS = (0.6, 0.8, 1.0)
+
+
+def success_windows(curves: pd.DataFrame, ends: tuple[float, ...] = WINDOW_ENDS,
+                    window: float = PLATEAU_WINDOW) -> pd.DataFrame:  # fmt: skip
+    """Per run of ``curves`` (as :func:`curves_frame` gives them), the training success in the
+    ``window`` of env steps ending at each fraction of ``ends`` of the run, each update weighted
+    by the episodes it finished; NaN where a window finished no episode. Columns ``run_id`` and
+    ``success_at_<end>`` (e.g. ``success_at_0.8``)."""
+    if not 0 < window <= 1:
+        raise ValueError(f"window must be in (0, 1], got {window!r}")
+    bad = [e for e in ends if not window - 1e-12 <= e <= 1]
+    if bad:
+        raise ValueError(f"window ends {bad} do not fit a window of {window!r} in the run: "
+                         f"each must be in [{window}, 1]")  # fmt: skip
+    rows = []
+    for run_id, run in curves.groupby("run_id", sort=True):
+        run = run.sort_values("env_steps")
+        finished = run["episodes"].diff().fillna(run["episodes"]).clip(lower=0)
+        success = run["success_rate"].fillna(0.0) * finished
+        steps = run["env_steps"] / float(run["env_steps"].max())  # fraction of the run
+        row = {"run_id": run_id}
+        for end in ends:
+            inside = (steps > end - window + 1e-9) & (steps <= end + 1e-9)
+            weight = float(finished[inside].sum())
+            row[f"success_at_{end:g}"] = (float(success[inside].sum()) / weight
+                                          if weight > 0 else float("nan"))  # fmt: skip
+        rows.append(row)
+    return pd.DataFrame(rows, columns=["run_id", *(f"success_at_{e:g}" for e in ends)])
 
 
 def plateau(curves: pd.DataFrame, span: float = PLATEAU_SPAN, window: float = PLATEAU_WINDOW,
@@ -106,28 +138,19 @@ def plateau(curves: pd.DataFrame, span: float = PLATEAU_SPAN, window: float = PL
     """Per run of ``curves`` (as :func:`curves_frame` gives them): training success in the
     window ending at ``1 - span`` of the run and in the last window, their difference, and
     whether the run has flattened (``|change| < tolerance``). A run whose windows hold no
-    finished episode has NaN success and does not count as flattened."""
+    finished episode has NaN success and does not count as flattened. Flattened is not
+    converged: a curve flat at the random level has not taken off
+    (:func:`plancomm.judgement.plateau_label` tells the two apart)."""
     for name, value in (("span", span), ("window", window)):
         if not 0 < value <= 1:
             raise ValueError(f"{name} must be in (0, 1], got {value!r}")
     if window > 1 - span + 1e-12 and span < 1:
         raise ValueError(f"window {window!r} does not fit before the span's start {1 - span!r}")
-    rows = []
-    for run_id, run in curves.groupby("run_id", sort=True):
-        run = run.sort_values("env_steps")
-        top = float(run["env_steps"].max())
-        finished = run["episodes"].diff().fillna(run["episodes"]).clip(lower=0)
-        success = run["success_rate"].fillna(0.0) * finished
-
-        steps = run["env_steps"] / top  # the fraction of the run each update ended at
-        rates = []
-        for end in (1 - span, 1.0):
-            inside = (steps > end - window + 1e-9) & (steps <= end + 1e-9)
-            weight = float(finished[inside].sum())
-            rates.append(float(success[inside].sum()) / weight if weight > 0 else float("nan"))
-        before, last = rates
-        change = last - before
-        rows.append({"run_id": run_id, "success_before": before, "success_last": last,
-                     "change": change, "flattened": bool(abs(change) < tolerance)})  # fmt: skip
-    return pd.DataFrame(rows, columns=["run_id", "success_before", "success_last", "change",
-                                       "flattened"])  # fmt: skip
+    found = success_windows(curves, (1 - span, 1.0), window)
+    before, last = found[f"success_at_{1 - span:g}"], found["success_at_1"]
+    change = last - before
+    return pd.DataFrame({"run_id": found["run_id"], "success_before": before,
+                         "success_last": last, "change": change,
+                         "flattened": (change.abs() < tolerance).astype(bool)},
+                        columns=["run_id", "success_before", "success_last", "change",
+                                 "flattened"])  # fmt: skip

@@ -54,7 +54,16 @@ def run_one(
         seed_everything(cfg.seed)
         evaluations["greedy/init"] = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
     start = time.perf_counter()
-    result = train(cfg, progress=progress, agent=warm_start_agent(spec, root, cfg))
+    watch = None
+    if experiment.solve_target is not None:
+        from .solve import SolveWatch
+
+        interval = max(spec.env_steps // SOLVE_CHECKS, 1)
+        watch = SolveWatch(cfg, experiment.solve_target(spec), interval,
+                           max(budget.agent_eval_episodes // 4, 16),
+                           extend=experiment.stop_when_solved(spec))  # fmt: skip
+    result = train(cfg, progress=progress, agent=warm_start_agent(spec, root, cfg),
+                   on_update=watch)  # fmt: skip
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     for mode, ablate in conditions:
         greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
@@ -72,6 +81,13 @@ def run_one(
         "evaluations": evaluations,
         "plateau": run_plateau(result.metrics),
     }
+    if watch is not None:
+        summary["solve"] = watch.record()
+    if experiment.channel_measures and talks(spec.model):
+        from .analysis.protocol import channel_measures
+
+        summary["channel"] = channel_measures(result.agent, cfg,
+                                              min(cfg.eval_episodes, 500))  # fmt: skip
     with atomic_dir(Path(root) / spec.run_id) as tmp:
         save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
         write_json(tmp / "result.json", summary)  # the record: spec, evaluations, compute
@@ -79,6 +95,11 @@ def run_one(
 
 
 # endregion
+
+
+#: Greedy-success checks over a run whose experiment watches for solving (one every 1/25 of
+#: its step cap).
+SOLVE_CHECKS = 25
 
 
 def warm_start_agent(spec: RunSpec, root: Path, cfg):
@@ -108,11 +129,17 @@ def run_plateau(metrics: list[dict]) -> dict:
     from .results import plateau
 
     curve = pd.DataFrame(metrics, columns=list(metrics[0])).assign(run_id="run")
+    from .results import success_windows
+
     row = plateau(curve).iloc[0]
+    early = success_windows(curve, (0.6,)).iloc[0]["success_at_0.6"]
+
     def num(x):
         return None if pd.isna(x) else round(float(x), 6)
+
     return {"success_before": num(row["success_before"]), "success_last": num(row["success_last"]),
-            "change": num(row["change"]), "flattened": bool(row["flattened"])}  # fmt: skip
+            "change": num(row["change"]), "flattened": bool(row["flattened"]),
+            "success_at_0.6": num(early)}  # fmt: skip
 
 
 def waves(todo: list[RunSpec]) -> list[list[RunSpec]]:

@@ -300,3 +300,76 @@ def listening_distance(agent: TeamAgent, cfg: Config, episodes: int = 256, steps
 
 
 # endregion
+
+
+# region: channel-measures
+#: A token is saturated when its most likely symbol has at least this probability (for a bit:
+#: P(1) outside (0.05, 0.95)): such a code survives being rounded to discrete symbols.
+SATURATION = 0.95
+
+
+@torch.no_grad()
+def message_saturation(agent: TeamAgent, cfg: Config, episodes: int = 500,
+                       seed: int = EVAL_SEED) -> float:  # fmt: skip
+    """The fraction of sent tokens, over every step of ``episodes`` sampled evaluation
+    episodes, whose most likely symbol has probability at least :data:`SATURATION`: near 1, the
+    code is discrete (argmax messages say what sampled ones say); near 0 it is analog, and
+    rounding it to symbols loses what it carried."""
+    caught: list[torch.Tensor] = []
+    hook = agent.register_forward_hook(
+        lambda module, args, out: caught.append(torch.softmax(out.message_logits, -1).amax(-1))
+    )
+    try:
+        trace = play_episodes(agent, cfg, episodes, seed, observe=lambda: {"top": caught[-1]})
+    finally:
+        hook.remove()
+    return float((trace["top"] >= SATURATION).mean())
+
+
+def _labels(goals: np.ndarray, grid_size: int) -> np.ndarray:
+    """Per episode, whether goal 1 comes before goal 0 in reading order, ``(E,)``: with it a
+    goal's index becomes a label both agents can compute from what they see."""
+    cells = goals[..., 0] * grid_size + goals[..., 1]
+    return (cells[:, 1] < cells[:, 0]).astype(np.int64)
+
+
+def intention_information(trace: Trace) -> list[float]:
+    """Signalling, for the intention variant: per speaker, the mutual information in bits
+    between its message (all tokens, as one symbol) and the goal it ends the episode on
+    (labelled in reading order, the labels both agents can agree on), over every recorded step
+    of the successful episodes. Needs ``record=("sent",)``."""
+    won = trace.success[trace.episode]
+    e, t = trace.episode[won], trace.sent[won]
+    label = trace.final_goal ^ _labels(trace.goals, trace.grid_size)[:, None]  # (E, 2)
+    k = int(t.max()) + 1 if t.size else 1
+    out = []
+    for speaker in range(NUM_AGENTS):
+        symbol = np.zeros(len(t), dtype=np.int64)
+        for j in range(t.shape[-1]):
+            symbol = symbol * k + t[:, speaker, j]
+        out.append(mutual_information(symbol, label[e, speaker]) if len(t) else 0.0)
+    return out
+
+
+def channel_measures(agent: TeamAgent, cfg: Config, episodes: int = 500,
+                     seed: int = EVAL_SEED) -> dict:  # fmt: skip
+    """What a trained talking team's messages are, on ``episodes`` sampled episodes: their
+    saturation, each speaker's information about what its teammate needs (the teammate's goal
+    cell on the forced variant, the speaker's own final goal on the intention variant, None on
+    other tasks) and how much hearing a message moves the receiver's actions (listening)."""
+    trace = play_episodes(agent, cfg, episodes, seed, record=("sent",))
+    if cfg.forced_communication:
+        speaker = speaker_goal_information(trace)
+    elif cfg.goals_visible:
+        speaker = intention_information(trace)
+    else:
+        speaker = None
+    return {
+        "saturation": message_saturation(agent, cfg, episodes, seed),
+        "speaker_bits": speaker,
+        "listening": listening_distance(agent, cfg, episodes=min(episodes, 256), seed=seed),
+        "episodes": episodes,
+    }
+
+
+# endregion

@@ -36,8 +36,11 @@ Arguments of ``parallel_env`` / ``env``:
 * ``shuffle_goals`` (bool, default True).
 * ``forced_communication`` (bool, default False): the appendix's variant in which goal i belongs
   to agent i, success needs each agent on its own goal, and each agent sees only its teammate's
-  goal (slot goal_a; slot goal_b, its own goal, is always masked).
+  goal (slot goal_a, at any distance; slot goal_b, its own goal, is always masked).
 * ``normalize`` (bool, default True).
+* ``goals_visible`` (bool, default False; needs a ``vision_range``): the intention variant, in
+  which both goals are seen at any distance and the teammate only within ``vision_range``, so
+  the agents must agree who takes which goal.
 
 ``reset(seed=None, options={"layout": {"agents": [(r, c), (r, c)], "goals": [(r, c), (r, c)]}})``
 places a given layout. The rules are implemented once, in :mod:`plancomm.env.core`

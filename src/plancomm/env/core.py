@@ -65,9 +65,14 @@ class GridConfig:
     symmetry breaking); off, both agents see goal 0 first and "agent i takes goal i" works."""
     forced_communication: bool = False
     """The appendix's variant: goal i belongs to agent i, success needs each agent on its own
-    goal, and each agent sees only its teammate's goal, so success needs communication."""
+    goal, and each agent sees only its teammate's goal (at any distance, whatever
+    ``vision_range`` says), so success needs communication."""
     normalize: bool = True
     """Divide coordinates and offsets by ``grid_size - 1`` so observations lie in [-1, 1]."""
+    goals_visible: bool = False
+    """The intention variant: both goals are seen at any distance, the teammate only within
+    ``vision_range``, so the agents know where the goals are but not who is nearer to which:
+    they must agree who takes which goal. Needs a ``vision_range``."""
 
     def __post_init__(self) -> None:
         if isinstance(self.grid_size, bool) or not isinstance(self.grid_size, int):
@@ -96,6 +101,13 @@ class GridConfig:
             raise ValueError(
                 f"obs_encoding must be one of {', '.join(OBS_ENCODINGS)}, "
                 f"got {self.obs_encoding!r}"
+            )
+        if self.goals_visible and (self.vision_range is None or self.forced_communication):
+            raise ValueError(
+                f"goals_visible=True shows both goals while the teammate stays hidden beyond "
+                f"vision_range: it needs an int vision_range and forced_communication=False, "
+                f"got vision_range={self.vision_range!r}, "
+                f"forced_communication={self.forced_communication!r}"
             )
 
     @property
@@ -365,9 +377,12 @@ class GridCore:
                 visible = torch.ones(b, 2, 3, dtype=torch.bool, device=self.device)
             else:
                 visible = offsets.abs().amax(-1) <= cfg.vision_range  # Chebyshev window
-            if cfg.forced_communication:
+            if cfg.forced_communication:  # at any distance, whatever vision_range says
                 visible = visible.clone()
                 visible[:, :, 1:] = self._forced_goal_flags
+            elif cfg.goals_visible:  # both goals at any distance, the teammate within range
+                visible = visible.clone()
+                visible[:, :, 1:] = True
             coords = torch.where(visible.unsqueeze(-1), coords, 0.0)  # hide unseen entities
             frame = torch.cat(
                 (own.reshape(b, 2, 2), coords.reshape(b, 2, 6), visible.float()), dim=-1

@@ -43,6 +43,7 @@ class GridWorldParallelEnv(ParallelEnv):
         shuffle_goals: bool = True,
         forced_communication: bool = False,
         normalize: bool = True,
+        goals_visible: bool = False,
     ) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(
@@ -56,6 +57,7 @@ class GridWorldParallelEnv(ParallelEnv):
             shuffle_goals=shuffle_goals,
             forced_communication=forced_communication,
             normalize=normalize,
+            goals_visible=goals_visible,
         )
         self.render_mode = render_mode
         self.core = GridCore(self.config, num_envs=1)

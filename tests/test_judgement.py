@@ -1,0 +1,101 @@
+"""The plateau label: a curve flat at the random level has not taken off, a rising one has not
+converged; on synthetic curves and on committed learning curves cut short."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from plancomm.env.core import GridConfig
+from plancomm.judgement import (
+    CONVERGED,
+    NOT_CONVERGED,
+    NOT_TAKEN_OFF,
+    curve_label,
+    plateau_label,
+    takeoff_level,
+    took_off,
+)
+from plancomm.results import paper_results_dir
+from plancomm.scripted import random_reference
+
+PAPER = paper_results_dir()
+
+
+def curve(success, steps=1_000_000, episodes_per_update=50):
+    """A learning curve with the given training success per update (equal episodes each)."""
+    n = len(success)
+    return pd.DataFrame({
+        "env_steps": np.linspace(steps / n, steps, n).astype(int),
+        "episodes": episodes_per_update * np.arange(1, n + 1),
+        "success_rate": success,
+    })  # fmt: skip
+
+
+def test_takeoff_level_is_a_share_of_the_way_to_the_ceiling():
+    assert takeoff_level(0.0, 1.0) == pytest.approx(0.1)
+    assert takeoff_level(0.2, 0.8) == pytest.approx(0.26)
+    assert took_off(0.27, 0.2, 0.8) and not took_off(0.25, 0.2, 0.8)
+    assert not took_off(float("nan"), 0.0, 1.0)
+
+
+@pytest.mark.parametrize("bad", [{"random_level": 1.2}, {"ceiling": 0.1}, {"share": 0.0}])
+def test_takeoff_level_rejects_bad_values_by_name(bad):
+    args = {"random_level": 0.2, "ceiling": 0.9, "share": 0.1} | bad
+    name = next(iter(bad))
+    with pytest.raises(ValueError, match=name if name != "ceiling" else "above the random"):
+        takeoff_level(**args)
+
+
+def test_synthetic_curves_get_each_label():
+    flat_low = np.full(100, 0.03)
+    rising = np.linspace(0.03, 0.9, 100)
+    saturated = np.concatenate((np.linspace(0.03, 0.95, 40), np.full(60, 0.95)))
+    assert curve_label(curve(flat_low), 0.03, 1.0) == NOT_TAKEN_OFF
+    assert curve_label(curve(rising), 0.03, 1.0) == NOT_CONVERGED
+    assert curve_label(curve(saturated), 0.03, 1.0) == CONVERGED
+    # under 2 points over the last fifth, but 4.4 points since 60% of the run: still climbing
+    assert plateau_label(0.50, 0.525, 0.544, 0.03, 1.0) == NOT_CONVERGED
+    assert plateau_label(0.52, 0.525, 0.544, 0.03, 1.0) == CONVERGED
+    # the same flat curve is "converged" on a task whose random level is far below it
+    assert curve_label(curve(np.full(100, 0.5)), 0.03, 1.0) == CONVERGED
+
+
+def test_label_from_windows_without_episodes_is_not_converged():
+    assert plateau_label(float("nan"), 0.9, 0.9, 0.0, 1.0) == NOT_CONVERGED
+    assert plateau_label(0.9, 0.9, float("nan"), 0.0, 1.0) == NOT_TAKEN_OFF
+
+
+def _committed(run: str, cut: float | None = None) -> list[pd.DataFrame]:
+    paths = sorted((PAPER / run).glob("seed*/metrics.csv"))
+    assert len(paths) == 5, f"expected 5 committed seeds of {run}, found {len(paths)}"
+    frames = [pd.read_csv(p) for p in paths]
+    return [f[f["env_steps"] <= cut] if cut else f for f in frames]
+
+
+def test_15x15_curves_cut_at_4M_have_not_taken_off_though_they_later_rise():
+    # Table 5's 15 x 15 runs from scratch: flat near the random level (0.6%) at 4M steps...
+    for run in ("table5/nocomm_15x15-PO-vision-2_rolling",
+                "table5/ldc_15x15-PO-vision-2_rolling_K2M1"):  # fmt: skip
+        assert [curve_label(c, 0.00625, 1.0) for c in _committed(run, 4e6)] == [NOT_TAKEN_OFF] * 5
+    # ... and at their full 12M steps they climb (63-89% training success), not yet flat
+    full = _committed("table5/nocomm_15x15-PO-vision-2_rolling")
+    assert [curve_label(c, 0.00625, 1.0) for c in full] == [NOT_CONVERGED] * 5
+
+
+def test_forced_6x6_dial_cut_at_3M_has_not_taken_off():
+    run = "control_long/ldc_6x6-FO-forced_rolling_K2M8_channel=dial"
+    config = GridConfig(grid_size=6, vision_range=None, forced_communication=True)
+    level = random_reference(config, 4096)["success_rate"]  # about 11% within 200 steps
+    assert 0.05 < level < 0.2
+    cut = [curve_label(c, level, 1.0) for c in _committed(run, 3e6)]
+    assert cut == [NOT_TAKEN_OFF] * 5
+    assert NOT_TAKEN_OFF not in [curve_label(c, level, 1.0) for c in _committed(run)]
+
+
+def test_the_papers_learner_on_10x10_is_not_converged_at_12M():
+    # its curves rise a little every decile near the random level (3.1%): never "converged"
+    labels = [curve_label(c, 0.0311, 1.0)
+              for c in _committed("table5/nocomm_10x10-PO-vision-2_episode")]  # fmt: skip
+    assert CONVERGED not in labels
+    rolling = _committed("table5/nocomm_10x10-PO-vision-2_rolling")
+    assert [curve_label(c, 0.0311, 1.0) for c in rolling] == [CONVERGED] * 5
