@@ -310,8 +310,12 @@ _ = plot_curves(runs, ARMS, "The control's learners on the forced 6 x 6 grid", b
 # reaches.
 #
 # The same experiment runs on the $10 \times 10$ grid with vision 2 (Table 5's board, goals
-# forced the same way): each agent sees its teammate's goal only when it is within two cells,
-# so even a perfect speaker must first find the goal it is to announce.
+# forced the same way): each agent sees its teammate's goal wherever it is (the forced variant
+# shows it at any distance, whatever the vision range), but its teammate and everything else
+# only within two cells. A message must then name one of 100 cells, and a receiver hears only
+# the latest one: 2 tokens of 6 symbols (36 values) can at best narrow its goal to about three
+# cells, and Table 5's one bit to half the grid. The 10 x 10 rows are limited by the channel's
+# capacity by construction; they cannot be read as a verdict on whether a team learns to talk.
 
 # %%
 big = "10x10 PO vision 2 forced"

@@ -99,3 +99,19 @@ def test_the_papers_learner_on_10x10_is_not_converged_at_12M():
     assert CONVERGED not in labels
     rolling = _committed("table5/nocomm_10x10-PO-vision-2_rolling")
     assert [curve_label(c, 0.0311, 1.0) for c in rolling] == [CONVERGED] * 5
+
+
+def test_pick_learning_rate_takes_the_best_success_then_the_fastest():
+    from plancomm.judgement import pick_learning_rate
+
+    # 3e-3 clearly better
+    assert pick_learning_rate([(1e-3, 0.5, 2e6), (1e-3, 0.6, 2e6),
+                               (3e-3, 0.9, 1e6), (3e-3, 0.95, 1e6)]) == 3e-3  # fmt: skip
+    # within 2 points: the one that solved sooner
+    assert pick_learning_rate([(1e-3, 0.95, 5e5), (3e-3, 0.96, 9e5)]) == 1e-3
+    # a full tie: the smaller rate
+    assert pick_learning_rate([(3e-3, 0.5, 1e6), (1e-3, 0.5, 1e6)]) == 1e-3
+    with pytest.raises(ValueError, match="at least one"):
+        pick_learning_rate([])
+    with pytest.raises(ValueError, match="success"):
+        pick_learning_rate([(1e-3, 1.5, 1e6)])

@@ -2,59 +2,29 @@
 outputs, to its paired ``.ipynb`` (``python -m plancomm book``).
 
 Each executed notebook records in its metadata (``plancomm.source_digest``) a digest of what
-produced it: the chapter's source and every module of the package. :func:`stale_chapters`
+produced it (:func:`plancomm.freshness.source_digest`: the behaviour of the chapter's code and
+of the modules it uses, and the data it reads). :func:`~plancomm.freshness.stale_chapters`
 compares it with today's sources, so a committed notebook whose outputs no longer come from the
 code beside it is found (a test runs it) with the command that refreshes it."""
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import time
 from pathlib import Path
 
 from .budgets import ENV_VAR, get_budget
+from .freshness import source_digest, stale_chapters
 from .paths import repo_root
+
+__all__ = ["source_digest", "stale_chapters"]  # re-exported: the book's freshness check
 
 
 def chapters(book_dir: Path | None = None) -> list[Path]:
     """The chapter sources, ``book/NN_*.py``, in reading order."""
     book_dir = book_dir or repo_root() / "book"
     return sorted(p for p in book_dir.glob("[0-9][0-9]_*.py"))
-
-
-def source_digest(chapter: Path, package_dir: Path | None = None) -> str:
-    """SHA-256 of a chapter's source and of every ``.py`` file of the package (path and
-    bytes, in sorted order): what a notebook's outputs come from."""
-    package_dir = package_dir or Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    h.update(Path(chapter).read_bytes())
-    for path in sorted(package_dir.rglob("*.py")):
-        if "__pycache__" in path.parts:
-            continue
-        h.update(path.relative_to(package_dir).as_posix().encode() + b"\0")
-        h.update(path.read_bytes() + b"\0")
-    return h.hexdigest()
-
-
-def stale_chapters(book_dir: Path | None = None, package_dir: Path | None = None) -> list[str]:
-    """One line per chapter whose committed notebook does not come from today's sources
-    (missing, never stamped, or stamped with another digest), naming the refresh command."""
-    import json
-
-    problems = []
-    for source in chapters(book_dir):
-        notebook = source.with_suffix(".ipynb")
-        command = f"python -m plancomm book --budget quick --only {source.name[:2]}"
-        if not notebook.is_file():
-            problems.append(f"{notebook.name}: missing; run `{command}`")
-            continue
-        stamp = json.loads(notebook.read_text()).get("metadata", {}).get("plancomm", {})
-        if stamp.get("source_digest") != source_digest(source, package_dir):
-            why = "never stamped" if not stamp else "its chapter or the package changed since"
-            problems.append(f"{notebook.name}: outputs stale ({why}); run `{command}`")
-    return problems
 
 
 #: Terminal control sequences (cursor moves, line clears) that progress bars write.

@@ -79,3 +79,25 @@ def curve_label(curve, random_level: float, ceiling: float) -> str:
     w = success_windows(curve.assign(run_id="run")).iloc[0]
     return plateau_label(w["success_at_0.6"], w["success_at_0.8"], w["success_at_1"],
                          random_level, ceiling)  # fmt: skip
+
+
+#: Two learning rates whose mean final greedy success differs by less than this are a tie,
+#: settled by the steps they took to solve.
+LR_TIE = 0.02
+
+
+def pick_learning_rate(trials: list[tuple[float, float, float]], tie: float = LR_TIE) -> float:
+    """The learning rate of a search, from ``(lr, final greedy success, env steps to solve)``
+    per run (a run that never solved counts its step cap): the highest mean final greedy
+    success over the seeds wins; rates within ``tie`` of the best are a tie, and the one that
+    solved in the fewest mean steps among them wins (then the smaller rate)."""
+    if not trials:
+        raise ValueError("pick_learning_rate needs at least one (lr, success, steps) trial")
+    by: dict[float, list[tuple[float, float]]] = {}
+    for lr, success, steps in trials:
+        by.setdefault(float(lr), []).append((_rate("success", success), float(steps)))
+    mean = {lr: (sum(s for s, _ in v) / len(v), sum(n for _, n in v) / len(v))
+            for lr, v in by.items()}  # fmt: skip
+    best = max(m[0] for m in mean.values())
+    tied = [lr for lr, m in mean.items() if m[0] > best - tie]
+    return min(tied, key=lambda lr: (mean[lr][1], lr))
