@@ -95,9 +95,11 @@ table5.pivot(index="model", columns="setting", values="success_rate").map("{:.1%
 
 # %%
 fig = plots.plot_success_bars(
-    table5, xlabel="grid (partially observable, vision range 2)",
-    ylabel="success rate reported in the paper", title="The paper's Table 5",
-)  # fmt: skip
+    table5,
+    xlabel="grid (partially observable, vision range 2)",
+    ylabel="success rate reported in the paper",
+    title="The paper's Table 5",
+)
 
 # %% [markdown]
 # **Figure 1.** The paper's headline result (its Table 5), drawn from `plancomm.paper.table5()`:
@@ -345,8 +347,9 @@ print(
 # %%
 root = paper_results_dir()
 paper_budget = BUDGETS["paper"]
-T5_COMMAND = ("python -m plancomm reproduce --budget paper --only table5 --jobs 2 "
-              "--out data/results/paper")  # fmt: skip
+T5_COMMAND = (
+    "python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper"
+)
 t5_cells = table5_cells(load_results(root, "table5"), paper_budget)  # (row, model) -> cell
 
 
@@ -383,21 +386,35 @@ def cell_text(cell, condition: str = "greedy/none") -> str:
     notes = [] if cell.complete else [f"{len(cell.runs)} of {len(cell.planned)} seeds"]
     if cell.seeds_flattened < len(cell.runs):
         notes.append(f"{len(cell.runs) - cell.seeds_flattened} not flattened")
-    return f"{success(list(cell.runs), condition):.1%}" + (f" ({'; '.join(notes)})" if notes else "")
+    return f"{success(list(cell.runs), condition):.1%}" + (
+        f" ({'; '.join(notes)})" if notes else ""
+    )
 
 
 t5_paper = paper.table5()
 t5_rows = []
 for row in TABLE5_ROWS:
     if row.is_paper_cell:
-        t5_rows.append({"row": f"{grid_words(row.setting)}: reported by the paper", **{
-            paper.MODEL_NAMES[m]: f"{t5_paper[(row.setting, m)]:.1%}" for m in MODELS}})  # fmt: skip
-    t5_rows.append({"row": row.name, **{
-        paper.MODEL_NAMES[m]: cell_text(t5_cells[(row, m)]) if m in row.models else "–"
-        for m in MODELS}})  # fmt: skip
+        t5_rows.append(
+            {
+                "row": f"{grid_words(row.setting)}: reported by the paper",
+                **{paper.MODEL_NAMES[m]: f"{t5_paper[(row.setting, m)]:.1%}" for m in MODELS},
+            }
+        )
+    t5_rows.append(
+        {
+            "row": row.name,
+            **{
+                paper.MODEL_NAMES[m]: cell_text(t5_cells[(row, m)]) if m in row.models else "–"
+                for m in MODELS
+            },
+        }
+    )
 ours_t5 = pd.DataFrame(t5_rows).set_index("row")
-print(f"Table 5 at {paper_budget.table5_env_steps:,} environment steps per run, "
-      f"{paper_budget.seeds} seeds per cell at the paper budget; greedy success:")
+print(
+    f"Table 5 at {paper_budget.table5_env_steps:,} environment steps per run, "
+    f"{paper_budget.seeds} seeds per cell at the paper budget; greedy success:"
+)
 with pd.option_context("display.max_colwidth", None):
     display(ours_t5)
 missing = int((ours_t5 == "not trained yet").to_numpy().sum())
@@ -406,8 +423,9 @@ if missing:
 
 # %%
 summary_path = root / "summary.json"
-scripted = (json.loads(summary_path.read_text()).get("references", {})
-            if summary_path.is_file() else {})  # fmt: skip
+scripted = (
+    json.loads(summary_path.read_text()).get("references", {}) if summary_path.is_file() else {}
+)
 SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
 GRID10 = TABLE5_SETTINGS[0]
 paper_rows = {row.setting: row for row in TABLE5_ROWS if row.is_paper_cell}
@@ -420,17 +438,22 @@ parts = [
 ]
 if GRID10 in scripted:
     silent_team = scripted[GRID10]["scripted_nocomm"]
-    parts[-1] += (f", and a scripted team that never communicates succeeds in "
-                  f"{silent_team['success_rate']:.1%} of {silent_team['episodes']:,} episodes "
-                  f"(Chapters 1 and 6)")  # fmt: skip
+    parts[-1] += (
+        f", and a scripted team that never communicates succeeds in "
+        f"{silent_team['success_rate']:.1%} of {silent_team['episodes']:,} episodes "
+        f"(Chapters 1 and 6)"
+    )
 parts[-1] += "."
 
 # Table 5 at the paper budget's earlier length, with the paper's literal learner
 short = load_results(root, "table5_3M")
 if short:
     short_ev = evaluations_frame(short)
-    short_cells = (short_ev[short_ev["ablate"] == "none"]
-                   .groupby(["mode", "model", "setting"])["success_rate"].mean())  # fmt: skip
+    short_cells = (
+        short_ev[short_ev["ablate"] == "none"]
+        .groupby(["mode", "model", "setting"])["success_rate"]
+        .mean()
+    )
     parts.append(
         f"Trained with the paper's literal learner (an update at the end of each episode) for "
         f"{short[0]['spec']['env_steps']:,} environment steps, every model ends on both grids "
@@ -440,22 +463,26 @@ if short:
         f"{max(t5_paper.values()):.1%} (Chapter 6)."
     )
 else:
-    parts.append("Table 5 at the paper budget's earlier length with the paper's literal "
-                 "learner (the `table5_3M` runs) is not committed in this checkout.")  # fmt: skip
+    parts.append(
+        "Table 5 at the paper budget's earlier length with the paper's literal "
+        "learner (the `table5_3M` runs) is not committed in this checkout."
+    )
 
 # Table 5 at its own length, the corrected learner, the paper's cells
 measured = []
 for grid, row in paper_rows.items():
     if any(t5_cells[(row, m)].runs for m in MODELS):
-        cells = ", ".join(f"{SHORT[m]} {cell_text(t5_cells[(row, m)])} against the paper's "
-                          f"{t5[(grid, m)]:.1%}" for m in MODELS)  # fmt: skip
+        cells = ", ".join(
+            f"{SHORT[m]} {cell_text(t5_cells[(row, m)])} against the paper's {t5[(grid, m)]:.1%}"
+            for m in MODELS
+        )
     else:
         cells = "not trained yet for any model"
     measured.append(f"on {grid_math(grid)} {cells}")
 parts.append(
     f"With the corrected learner and {paper_budget.table5_env_steps:,} steps, Table 5's length, "
     f"greedy success is " + "; ".join(measured) + " (Chapter 6)."
-)  # fmt: skip
+)
 
 # Do the talking models use what they hear? The shuffle ablation, and its positive control
 heard, control, found = [], [], []
@@ -467,42 +494,60 @@ for m in ("ldc", "ic"):
     runs = list(t5_cells[(forced_row, m)].runs)
     if runs:
         gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
-        control.append(f"{success(runs, 'sampled/none'):.1%} sampled success, "
-                       f"{points(gap)} under greedy actions with another episode's messages "
-                       f"({SHORT[m]}, {seeds(len(runs))})")  # fmt: skip
-        formed = [r["evaluations"]["sampled/none"]["success_rate"]
-                  - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
-                  for r in runs]  # the shuffle costs a seed PROTOCOL_DROP of sampled success
+        control.append(
+            f"{success(runs, 'sampled/none'):.1%} sampled success, "
+            f"{points(gap)} under greedy actions with another episode's messages "
+            f"({SHORT[m]}, {seeds(len(runs))})"
+        )
+        formed = [
+            r["evaluations"]["sampled/none"]["success_rate"]
+            - r["evaluations"]["sampled/shuffle"]["success_rate"]
+            >= PROTOCOL_DROP
+            for r in runs
+        ]  # the shuffle costs a seed PROTOCOL_DROP of sampled success
         if 2 * sum(formed) > len(formed):
             found.append(SHORT[m])
 if heard:
     parts.append(
         "On $10 \\times 10$, hearing another episode's messages instead of the teammate's "
-        "changes greedy-action success by " + " and ".join(heard) + " (Chapters 5 and 6).")
+        "changes greedy-action success by " + " and ".join(heard) + " (Chapters 5 and 6)."
+    )
 if control:
     silent_runs = list(t5_cells[(forced_row, "nocomm")].runs)
-    silent = (f" (without a channel: {success(silent_runs, 'sampled/none'):.1%})"
-              if silent_runs else "")  # fmt: skip
+    silent = (
+        f" (without a channel: {success(silent_runs, 'sampled/none'):.1%})" if silent_runs else ""
+    )
     parts.append(
         "Where a message is the only way to learn the goal (Table 5's forced-communication "
-        "row), the same models reach " + "; ".join(control) + silent + ": "
-        + (f"most seeds of {' and '.join(found)} lose {PROTOCOL_DROP:.0%} of sampled "
-           f"success or more with another episode's messages, so they talk where they must."
-           if found else
-           f"no model's seeds lose {PROTOCOL_DROP:.0%} of sampled success with another "
-           f"episode's messages; with Table 5's discrete channels neither model learns to "
-           f"talk even where it must (Chapter 8 shows a channel with which one does)."))
+        "row), the same models reach "
+        + "; ".join(control)
+        + silent
+        + ": "
+        + (
+            f"most seeds of {' and '.join(found)} lose {PROTOCOL_DROP:.0%} of sampled "
+            f"success or more with another episode's messages, so they talk where they must."
+            if found
+            else f"no model's seeds lose {PROTOCOL_DROP:.0%} of sampled success with another "
+            f"episode's messages; with Table 5's discrete channels neither model learns to "
+            f"talk even where it must (Chapter 8 shows a channel with which one does)."
+        )
+    )
 else:
-    parts.append("Table 5's forced-communication row, where a message is the only way to "
-                 "learn the goal, so that a team that succeeds must use its messages, is not "
-                 f"trained yet (`{T5_COMMAND}`).")  # fmt: skip
+    parts.append(
+        "Table 5's forced-communication row, where a message is the only way to "
+        "learn the goal, so that a team that succeeds must use its messages, is not "
+        f"trained yet (`{T5_COMMAND}`)."
+    )
 
 timelimits = load_results(root, "timelimits")
 if timelimits:
     tl_ev = evaluations_frame(timelimits)
-    tl_ev["learner"] = tl_ev["run_id"].map({
-        r["run_id"]: tuple(sorted(dict(map(tuple, r["spec"]["settings"])).items()))
-        for r in timelimits})  # fmt: skip
+    tl_ev["learner"] = tl_ev["run_id"].map(
+        {
+            r["run_id"]: tuple(sorted(dict(map(tuple, r["spec"]["settings"])).items()))
+            for r in timelimits
+        }
+    )
     tl_sampled = tl_ev[(tl_ev["mode"] == "sampled")].groupby("learner")["success_rate"].mean()
     paper_reading = (("bootstrap_truncation", False), ("lr_schedule", "linear"))
     corrected = (("bootstrap_truncation", True), ("lr_schedule", "constant"))
@@ -511,5 +556,5 @@ if timelimits:
         f"rate, alone takes the no-communication agent on $10 \\times 10$ from "
         f"{tl_sampled[paper_reading]:.1%} to {tl_sampled[corrected]:.1%} sampled success in "
         f"{timelimits[0]['spec']['env_steps']:,} steps (Chapter 2)."
-    )  # fmt: skip
+    )
 display(Markdown(" ".join(parts)))

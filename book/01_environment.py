@@ -345,8 +345,10 @@ while True:
     if bool(swap_env.core.swap[0]):
         break
     swap_seed += 1
-print(f"seed {swap_seed}: swap = True; goal 0 at {demo_layout['goals'][0]}, goal 1 at "
-      f"{demo_layout['goals'][1]}")  # fmt: skip
+print(
+    f"seed {swap_seed}: swap = True; goal 0 at {demo_layout['goals'][0]}, goal 1 at "
+    f"{demo_layout['goals'][1]}"
+)
 display(pd.DataFrame(swap_obs, index=GridConfig().obs_fields).T)
 
 # %% [markdown]
@@ -409,11 +411,17 @@ for name, (scene_layout, (a0, a1)) in scenes.items():
     before.append(scene_env.state())
     _, rew, term, trunc, _ = scene_env.step({"agent_0": A[a0], "agent_1": A[a1]})
     after.append(scene_env.state())
-    rows.append({
-        "scene": name, "agent 0": a0, "agent 1": a1, "reward": rew["agent_0"],
-        "terminated": term["agent_0"], "truncated": trunc["agent_0"],
-        "agent 0 moved": not np.array_equal(before[-1][:2], after[-1][:2]),
-    })  # fmt: skip
+    rows.append(
+        {
+            "scene": name,
+            "agent 0": a0,
+            "agent 1": a1,
+            "reward": rew["agent_0"],
+            "terminated": term["agent_0"],
+            "truncated": trunc["agent_0"],
+            "agent 0 moved": not np.array_equal(before[-1][:2], after[-1][:2]),
+        }
+    )
 reward_scenes = pd.DataFrame(rows).set_index("scene")
 display(reward_scenes)
 
@@ -458,9 +466,13 @@ for view, vision in views.items():
         view_obs[(view, agent)] = pd.Series(obs[agent], index=view_env.config.obs_fields)
 print("agent 1 sees the goals swapped:", bool(view_env.core.swap[0]))
 fig = plots.plot_boards(
-    [view_state, view_state], 10, list(views.values()), titles=list(views), legend=True,
+    [view_state, view_state],
+    10,
+    list(views.values()),
+    titles=list(views),
+    legend=True,
     panel_inches=3.2,
-)  # fmt: skip
+)
 
 # %% [markdown]
 # **Figure 2.** One $10 \times 10$ layout in the fully observable setting (left) and with
@@ -554,29 +566,43 @@ for i, x in enumerate(GRIDS):
     for j, (view, vision) in enumerate(VIEWS.items()):
         setting_seed = 100 + 10 * i + j
         stats = play_episodes(
-            RandomPolicy(seed=setting_seed), GridConfig(grid_size=x, vision_range=vision),
-            budget.eval_episodes, seed=setting_seed,
-        )  # fmt: skip
+            RandomPolicy(seed=setting_seed),
+            GridConfig(grid_size=x, vision_range=vision),
+            budget.eval_episodes,
+            seed=setting_seed,
+        )
         p = stats.success_rate
-        random_rows.append({
-            "grid": f"{x}x{x}", "view": view, "episodes": len(stats.success),
-            "success rate": p, "std. error": np.sqrt(p * (1 - p) / len(stats.success)),
-            "truncated": float((stats.length >= T_MAX).mean()),
-            "mean length": float(stats.length.mean()),
-            "mean steps to success": stats.avg_steps,
-            "stationary estimate": 1 - (1 - 2 / x**4) ** T_MAX,
-        })  # fmt: skip
-        random_lengths.append(pd.DataFrame({"grid": f"{x}x{x}", "view": view,
-                                            "length": stats.length}))  # fmt: skip
+        random_rows.append(
+            {
+                "grid": f"{x}x{x}",
+                "view": view,
+                "episodes": len(stats.success),
+                "success rate": p,
+                "std. error": np.sqrt(p * (1 - p) / len(stats.success)),
+                "truncated": float((stats.length >= T_MAX).mean()),
+                "mean length": float(stats.length.mean()),
+                "mean steps to success": stats.avg_steps,
+                "stationary estimate": 1 - (1 - 2 / x**4) ** T_MAX,
+            }
+        )
+        random_lengths.append(
+            pd.DataFrame({"grid": f"{x}x{x}", "view": view, "length": stats.length})
+        )
 random_table = pd.DataFrame(random_rows).set_index(["grid", "view"])
 display(random_table)
 
 # %%
 fig = plots.plot_histograms(
-    pd.concat(random_lengths, ignore_index=True), "length", "grid", "view", binwidth=5,
-    log_y=True, references={f"{x}x{x}": [(T_MAX, f"truncated at {T_MAX}")] for x in GRIDS},
-    xlabel="episode length (steps)", ylabel="share of episodes (log scale)",
-)  # fmt: skip
+    pd.concat(random_lengths, ignore_index=True),
+    "length",
+    "grid",
+    "view",
+    binwidth=5,
+    log_y=True,
+    references={f"{x}x{x}": [(T_MAX, f"truncated at {T_MAX}")] for x in GRIDS},
+    xlabel="episode length (steps)",
+    ylabel="share of episodes (log scale)",
+)
 for ax in fig.axes:  # shares as percentages, on the log scale too
     ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{100 * v:g}%"))
 for ax in fig.axes[:-1]:  # one legend, beside the panels rather than over the bars
@@ -651,14 +677,18 @@ for x in GRIDS:
     layouts.reset()
     best = optimal_steps(layouts.agents, layouts.goals).numpy()
     optimum.append(pd.DataFrame({"grid": f"{x}x{x}", "optimal steps": best}))
-    oracle_rows.append({
-        "grid": f"{x}x{x}", "oracle success rate": stats.success_rate,
-        "oracle mean steps": float(stats.length.mean()),
-        "E[optimal steps]": float(best.mean()),
-        "oracle = optimum in every episode": bool(np.array_equal(stats.length, best)),
-        "random: mean steps to success": random_table.loc[(f"{x}x{x}", "full"),
-                                                          "mean steps to success"],
-    })  # fmt: skip
+    oracle_rows.append(
+        {
+            "grid": f"{x}x{x}",
+            "oracle success rate": stats.success_rate,
+            "oracle mean steps": float(stats.length.mean()),
+            "E[optimal steps]": float(best.mean()),
+            "oracle = optimum in every episode": bool(np.array_equal(stats.length, best)),
+            "random: mean steps to success": random_table.loc[
+                (f"{x}x{x}", "full"), "mean steps to success"
+            ],
+        }
+    )
 oracle_table = pd.DataFrame(oracle_rows).set_index("grid")
 display(oracle_table)
 
@@ -672,15 +702,23 @@ ldc = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
 ldc_steps, ldc_success = ldc[("avg_steps", "messages")], ldc[("success_rate", "messages")]
 best_6 = optimum[0]["optimal steps"].to_numpy()
 fig = plots.plot_histograms(
-    pd.concat(optimum, ignore_index=True), "optimal steps", "grid",
+    pd.concat(optimum, ignore_index=True),
+    "optimal steps",
+    "grid",
     references={
-        "6x6": [(best_6.mean(), f"optimum, mean {best_6.mean():.2f}"),
-                (ldc_steps, f"paper's LDC, {ldc_steps}")],
-        **{f"{x}x{x}": [(o["optimal steps"].mean(), f"mean {o['optimal steps'].mean():.2f}")]
-           for x, o in zip(GRIDS[1:], optimum[1:], strict=True)},
+        "6x6": [
+            (best_6.mean(), f"optimum, mean {best_6.mean():.2f}"),
+            (ldc_steps, f"paper's LDC, {ldc_steps}"),
+        ],
+        **{
+            f"{x}x{x}": [(o["optimal steps"].mean(), f"mean {o['optimal steps'].mean():.2f}")]
+            for x, o in zip(GRIDS[1:], optimum[1:], strict=True)
+        },
     },
-    discrete=True, xlabel="fewest steps to success", ylabel="share of layouts",
-)  # fmt: skip
+    discrete=True,
+    xlabel="fewest steps to success",
+    ylabel="share of layouts",
+)
 for ax in fig.axes:
     ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 
@@ -750,10 +788,13 @@ while pz_env.agents and n_steps < 100:
     n_steps += 1
     identical &= (
         np.array_equal(pz_env.state(), batched.state()[0].numpy())
-        and all(np.array_equal(pz_obs[ag], core_obs[0, k].numpy())
-                for k, ag in enumerate(pz_env.possible_agents))
-        and pz_rew["agent_0"] == float(reward[0]) and pz_term["agent_0"] == bool(term[0])
-    )  # fmt: skip
+        and all(
+            np.array_equal(pz_obs[ag], core_obs[0, k].numpy())
+            for k, ag in enumerate(pz_env.possible_agents)
+        )
+        and pz_rew["agent_0"] == float(reward[0])
+        and pz_term["agent_0"] == bool(term[0])
+    )
 print(f"identical states, observations, rewards and flags over {n_steps} steps: {identical}")
 assert identical, "the batched core and the PettingZoo wrapper disagree"
 
@@ -795,36 +836,44 @@ print(
 swap_share = float(shuffle_core.swap.float().mean())
 full_random = random_table.xs("full", level="view")["success rate"]
 views_apart = max(  # how far the full and partial view's random success lie apart, in SEs
-    abs(random_table.loc[(g, "full"), "success rate"]
-        - random_table.loc[(g, "partial (vision 2)"), "success rate"])
-    / np.hypot(random_table.loc[(g, "full"), "std. error"],
-               random_table.loc[(g, "partial (vision 2)"), "std. error"])
+    abs(
+        random_table.loc[(g, "full"), "success rate"]
+        - random_table.loc[(g, "partial (vision 2)"), "success rate"]
+    )
+    / np.hypot(
+        random_table.loc[(g, "full"), "std. error"],
+        random_table.loc[(g, "partial (vision 2)"), "std. error"],
+    )
     for g in (f"{x}x{x}" for x in GRIDS)
-)  # fmt: skip
-display(Markdown(
-    f"The paper's Dec-POMDP maps one to one onto the code, and one observation frame is "
-    f"{variants['full view'].obs_dim} numbers in the full view and "
-    f"{variants['partial view (vision_range=2)'].obs_dim} with a vision range (three visibility "
-    f"flags added), {F * variants['full view'].obs_dim} and "
-    f"{F * variants['partial view (vision_range=2)'].obs_dim} for Table 7's stack of {F} "
-    f"frames, where the paper's literal $4 \\times F$ would be {4 * F}. Agent 1 sees the goals "
-    f"in swapped order in {swap_share:.1%} of {budget.eval_episodes:,} episodes, so \"agent $i$ "
-    f"takes goal $i$\" is not a convention the agents get for free. A uniformly random policy "
-    f"succeeds in "
-    + ", ".join(f"{full_random[f'{x}x{x}']:.2%} of the ${x} \\times {x}$ episodes" for x in GRIDS)
-    + f" (full view; the partial view's rates lie within {views_apart:.1f} standard errors of "
-    f"these), so the paper's "
-    f"trained no-communication baseline, {baseline_10:.1%} on $10 \\times 10$ with vision 2, "
-    f"is below the {random_10:.2%} of random actions there. The oracle succeeds in "
-    f"{oracle_table['oracle success rate'].min():.1%} of episodes, its length equal to the "
-    f"exact optimum episode by episode on {oracle_table['oracle = optimum in every episode'].sum()}"
-    f" of the {len(oracle_table)} grids, on average "
-    + ", ".join(f"{v:.2f}" for v in oracle_table["E[optimal steps]"])
-    + f" steps. The batched core that the trainers use gives the PettingZoo wrapper's states, "
-    f"observations and rewards over {n_steps} checked steps and steps "
-    f"{speed_up.iloc[-1]:,.0f} times as many environments per second at B = "
-    f"{BATCH_SIZES[-1]:,}."
-))  # fmt: skip
+)
+display(
+    Markdown(
+        f"The paper's Dec-POMDP maps one to one onto the code, and one observation frame is "
+        f"{variants['full view'].obs_dim} numbers in the full view and "
+        f"{variants['partial view (vision_range=2)'].obs_dim} with a vision range (three visibility "
+        f"flags added), {F * variants['full view'].obs_dim} and "
+        f"{F * variants['partial view (vision_range=2)'].obs_dim} for Table 7's stack of {F} "
+        f"frames, where the paper's literal $4 \\times F$ would be {4 * F}. Agent 1 sees the goals "
+        f'in swapped order in {swap_share:.1%} of {budget.eval_episodes:,} episodes, so "agent $i$ '
+        f'takes goal $i$" is not a convention the agents get for free. A uniformly random policy '
+        f"succeeds in "
+        + ", ".join(
+            f"{full_random[f'{x}x{x}']:.2%} of the ${x} \\times {x}$ episodes" for x in GRIDS
+        )
+        + f" (full view; the partial view's rates lie within {views_apart:.1f} standard errors of "
+        f"these), so the paper's "
+        f"trained no-communication baseline, {baseline_10:.1%} on $10 \\times 10$ with vision 2, "
+        f"is below the {random_10:.2%} of random actions there. The oracle succeeds in "
+        f"{oracle_table['oracle success rate'].min():.1%} of episodes, its length equal to the "
+        f"exact optimum episode by episode on {oracle_table['oracle = optimum in every episode'].sum()}"
+        f" of the {len(oracle_table)} grids, on average "
+        + ", ".join(f"{v:.2f}" for v in oracle_table["E[optimal steps]"])
+        + f" steps. The batched core that the trainers use gives the PettingZoo wrapper's states, "
+        f"observations and rewards over {n_steps} checked steps and steps "
+        f"{speed_up.iloc[-1]:,.0f} times as many environments per second at B = "
+        f"{BATCH_SIZES[-1]:,}."
+    )
+)
 
 # %% [markdown]
 # Every learned agent in this book lives between the random and the oracle rows. Next,

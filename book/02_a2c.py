@@ -167,10 +167,12 @@ torch.manual_seed(0)
 agent = make_agent(agent_cfg)
 display(
     pd.DataFrame(
-        [{"parameter": name, "shape": tuple(p.shape), "numbers per agent": p[0].numel()}
-         for name, p in agent.named_parameters()]
+        [
+            {"parameter": name, "shape": tuple(p.shape), "numbers per agent": p[0].numel()}
+            for name, p in agent.named_parameters()
+        ]
     ).set_index("parameter")
-)  # fmt: skip
+)
 per_agent = sum(p[0].numel() for p in agent.parameters())
 print(
     f"input: {agent_cfg.frames} frames x {agent_cfg.env_config().obs_dim} entries = "
@@ -278,19 +280,30 @@ source.show("train-update")
 
 # %%
 TABLE7_KEYS = {  # Config field -> Table 7 entry (plancomm.paper.HYPERPARAMETERS)
-    "lr": "lr_initial", "lr_final": "lr_final", "gamma": "gamma",
-    "critic_coef": "critic_coef", "max_cycles": "max_episode_length", "frames": "frame_stack",
-    "hidden": "hidden_dim", "layers": "hidden_layers", "message_coef": "message_coef",
+    "lr": "lr_initial",
+    "lr_final": "lr_final",
+    "gamma": "gamma",
+    "critic_coef": "critic_coef",
+    "max_cycles": "max_episode_length",
+    "frames": "frame_stack",
+    "hidden": "hidden_dim",
+    "layers": "hidden_layers",
+    "message_coef": "message_coef",
     "horizon": "itgm_horizon",
-}  # fmt: skip
+}
 FROM_TEXT = {
-    "model": "text (Sections 4-5)", "grid_size": "text (Section 3.2)",
-    "vision_range": "text (Sections 3.2, 4.4, 6)", "obs_encoding": "text (appendix)",
-    "shuffle_goals": "text (Section 3.2)", "forced_communication": "text (appendix)",
-    "scheme": "text (Section 3.3): 'episode'", "message_range": "text (Section 4), Table 6",
-    "message_count": "text (Section 4), Table 6", "straight_through": "text (Section 5.3)",
+    "model": "text (Sections 4-5)",
+    "grid_size": "text (Section 3.2)",
+    "vision_range": "text (Sections 3.2, 4.4, 6)",
+    "obs_encoding": "text (appendix)",
+    "shuffle_goals": "text (Section 3.2)",
+    "forced_communication": "text (appendix)",
+    "scheme": "text (Section 3.3): 'episode'",
+    "message_range": "text (Section 4), Table 6",
+    "message_count": "text (Section 4), Table 6",
+    "straight_through": "text (Section 5.3)",
     "lr_schedule": "text (Section 3.3): 'linear'",
-}  # fmt: skip
+}
 FIELDS = {f.name for f in dataclasses.fields(Config)}
 TABLE7_KEYS = {k: v for k, v in TABLE7_KEYS.items() if k in FIELDS}
 
@@ -314,12 +327,16 @@ for f in dataclasses.fields(Config):
         origin = "Table 7"
     else:
         origin = "ours (not in the paper)"
-    rows.append({
-        "field": f.name, "default": repr(default),
-        **{f"this chapter ({s})": repr(getattr(c, f.name)) for s, c in chapter_cfgs.items()},
-        "source": origin, "Table 7": repr(table7) if table7 != "" else "",
-        "description": docs.get(f.name, ""),
-    })  # fmt: skip
+    rows.append(
+        {
+            "field": f.name,
+            "default": repr(default),
+            **{f"this chapter ({s})": repr(getattr(c, f.name)) for s, c in chapter_cfgs.items()},
+            "source": origin,
+            "Table 7": repr(table7) if table7 != "" else "",
+            "description": docs.get(f.name, ""),
+        }
+    )
 config_table = pd.DataFrame(rows).set_index("field")
 with pd.option_context("display.max_colwidth", 90):
     display(config_table)
@@ -375,17 +392,23 @@ schedules = {
         lr=T7_LR0, lr_final=TEXT_FLOOR
     ),
     f"Table 7: lr_0 = {T7_LR0:g}, final {T7_LRF:g}": Config(lr=T7_LR0, lr_final=T7_LRF),
-    f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at {TEXT_FLOOR:g}":
-        Config(scheme="episode", lr_final=TEXT_FLOOR),
+    f"episode scheme: lr_0 = {SCHEME_SETTINGS['episode']['lr']:g}, clipped at {TEXT_FLOOR:g}": Config(
+        scheme="episode", lr_final=TEXT_FLOOR
+    ),
     f"rolling scheme: constant lr_0 = {SCHEME_SETTINGS['rolling']['lr']:g}": Config(
         scheme="rolling"
     ),
-}  # fmt: skip
+}
 lr_frame = pd.concat(
-    pd.DataFrame({"progress": progress, "schedule": name,
-                  "lr": [learning_rate(c, p * c.total_env_steps) for p in progress]})
+    pd.DataFrame(
+        {
+            "progress": progress,
+            "schedule": name,
+            "lr": [learning_rate(c, p * c.total_env_steps) for p in progress],
+        }
+    )
     for name, c in schedules.items()
-)  # fmt: skip
+)
 fig = plots.plot_lr_schedules(lr_frame, xlabel="training progress (share of the env-step budget)")
 fig.set_size_inches(11.0, 3.6)  # room for the legend beside the panel, off the lines
 fig.axes[0].xaxis.set_major_formatter(PercentFormatter(1.0))
@@ -490,13 +513,19 @@ adv = {lam: gae(rewards, values, dones, last_value, gamma, lam)[:, 0, 0] for lam
 G_hand = [sum(gamma**k * r[t + k] for k in range(T - t)) for t in range(T)]
 delta = [r[t] + (gamma * v[t + 1] if t + 1 < T else 0.0) - v[t] for t in range(T)]
 A_hand = [sum((gamma * 0.95) ** k * delta[t + k] for k in range(T - t)) for t in range(T)]
-hand_table = pd.DataFrame({
-    "r_t": r, "V(h_t)": v,
-    "G_t by hand": G_hand, "G_t discounted_returns": G_code.numpy(),
-    "delta_t by hand": delta,
-    "A_t GAE(0.95) by hand": A_hand, "A_t gae(λ=0.95)": adv[0.95].numpy(),
-    "A_t gae(λ=1)": adv[1.0].numpy(), "G_t − V(h_t)": G_code.numpy() - np.array(v),
-}).rename_axis("t")  # fmt: skip
+hand_table = pd.DataFrame(
+    {
+        "r_t": r,
+        "V(h_t)": v,
+        "G_t by hand": G_hand,
+        "G_t discounted_returns": G_code.numpy(),
+        "delta_t by hand": delta,
+        "A_t GAE(0.95) by hand": A_hand,
+        "A_t gae(λ=0.95)": adv[0.95].numpy(),
+        "A_t gae(λ=1)": adv[1.0].numpy(),
+        "G_t − V(h_t)": G_code.numpy() - np.array(v),
+    }
+).rename_axis("t")
 display(hand_table.style.format("{:+.6f}"))
 print(
     "the code agrees with the hand computation:",
@@ -633,10 +662,14 @@ G_terminal = discounted_returns(fail, in_episode, gamma)[:, 0]
 G_boot = discounted_returns(fail, in_episode, gamma, bootstrap=v_cut_off)[:, 0]
 at = [0, 50, 100, 150, 190, 199]
 display(
-    pd.DataFrame({"G_t, time-out as terminal": G_terminal[at].numpy(),
-                  "G_t, time-out bootstrapped": G_boot[at].numpy()},
-                 index=pd.Index(at, name="step t")).style.format("{:+.4f}")
-)  # fmt: skip
+    pd.DataFrame(
+        {
+            "G_t, time-out as terminal": G_terminal[at].numpy(),
+            "G_t, time-out bootstrapped": G_boot[at].numpy(),
+        },
+        index=pd.Index(at, name="step t"),
+    ).style.format("{:+.4f}")
+)
 print(
     f"time-out as terminal: targets from {float(G_terminal.min()):+.3f} to "
     f"{float(G_terminal.max()):+.3f}; bootstrapped: {float(G_boot.min()):+.3f} at every step "
@@ -697,11 +730,15 @@ print(inspect.getsource(learning_rate))
 CORRECTIONS = ("bootstrap_truncation", "lr_schedule")
 display(
     pd.DataFrame(
-        {"the paper's reading": {"bootstrap_truncation": False, "lr_schedule": "linear"},
-         **{f"{scheme} scheme": {k: getattr(Config(scheme=scheme), k) for k in CORRECTIONS}
-            for scheme in SCHEME_SETTINGS}}
+        {
+            "the paper's reading": {"bootstrap_truncation": False, "lr_schedule": "linear"},
+            **{
+                f"{scheme} scheme": {k: getattr(Config(scheme=scheme), k) for k in CORRECTIONS}
+                for scheme in SCHEME_SETTINGS
+            },
+        }
     ).T
-)  # fmt: skip
+)
 
 # %% [markdown]
 # ### What each correction does: a $2 \times 2$ study
@@ -772,17 +809,27 @@ if tl_runs:
     tl_rows = []
     for (b, schedule), cell in CELL_NAMES.items():
         for mode in ("sampled", "greedy"):
-            g = tl_evals[(tl_evals["cell"] == cell) & (tl_evals["mode"] == mode)
-                         & (tl_evals["ablate"] == "none")].sort_values("seed")  # fmt: skip
+            g = tl_evals[
+                (tl_evals["cell"] == cell)
+                & (tl_evals["mode"] == mode)
+                & (tl_evals["ablate"] == "none")
+            ].sort_values("seed")
             if g.empty:
                 continue
             ci = bootstrap_ci(g["success_rate"].to_numpy())
-            tl_rows.append({
-                "cell": cell, "mode": mode, "bootstrap_truncation": b, "lr_schedule": schedule,
-                "seeds": len(g), "success rate": ci.estimate, "95% CI low": ci.low,
-                "95% CI high": ci.high,
-                "per seed": ", ".join(f"{x:.1%}" for x in g["success_rate"]),
-            })  # fmt: skip
+            tl_rows.append(
+                {
+                    "cell": cell,
+                    "mode": mode,
+                    "bootstrap_truncation": b,
+                    "lr_schedule": schedule,
+                    "seeds": len(g),
+                    "success rate": ci.estimate,
+                    "95% CI low": ci.low,
+                    "95% CI high": ci.high,
+                    "per seed": ", ".join(f"{x:.1%}" for x in g["success_rate"]),
+                }
+            )
     tl_table = pd.DataFrame(tl_rows).set_index(["cell", "mode"])
     display(tl_table)
 else:
@@ -801,19 +848,24 @@ if tl_table is not None and set(CELL_NAMES.values()) <= set(tl_table.index.get_l
     paper_cell, both_cell = by_key[(False, "linear")], by_key[(True, "constant")]
     boot_only, const_only = by_key[(True, "linear")], by_key[(False, "constant")]
     total_gain = both_cell - paper_cell
-    gains = pd.DataFrame({
-        "bootstrap alone": boot_only - paper_cell,
-        "constant lr alone": const_only - paper_cell,
-        "bootstrap, added to constant lr": both_cell - const_only,
-        "constant lr, added to bootstrap": both_cell - boot_only,
-        "both": total_gain,
-        "interaction (both minus the two alone)":
-            total_gain - (boot_only - paper_cell) - (const_only - paper_cell),
-    }).T  # fmt: skip
+    gains = pd.DataFrame(
+        {
+            "bootstrap alone": boot_only - paper_cell,
+            "constant lr alone": const_only - paper_cell,
+            "bootstrap, added to constant lr": both_cell - const_only,
+            "constant lr, added to bootstrap": both_cell - boot_only,
+            "both": total_gain,
+            "interaction (both minus the two alone)": total_gain
+            - (boot_only - paper_cell)
+            - (const_only - paper_cell),
+        }
+    ).T
     shares = gains.div(total_gain)
-    display(pd.concat({"gain (points)": gains * 100, "share of both": shares}, axis=1)
-            .style.format("{:+.1f}", subset="gain (points)")
-            .format("{:.0%}", subset="share of both"))  # fmt: skip
+    display(
+        pd.concat({"gain (points)": gains * 100, "share of both": shares}, axis=1)
+        .style.format("{:+.1f}", subset="gain (points)")
+        .format("{:.0%}", subset="share of both")
+    )
 else:
     gains = None
     print("not every cell is present: the shares are skipped")
@@ -842,11 +894,14 @@ def draw_levels(fig, levels: dict, extra: tuple = ((), ())) -> None:
     names = [name for name in LEVEL_STYLES if name in drawn]
     ax = fig.axes[-1]
     legend = ax.get_legend()
-    ax.legend([*legend.legend_handles, *(Line2D([], [], **LEVEL_STYLES[n]) for n in names),
-               *extra[0]],
-              [*(t.get_text() for t in legend.get_texts()), *names, *extra[1]],
-              title=legend.get_title().get_text(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
-              frameon=False)  # fmt: skip
+    ax.legend(
+        [*legend.legend_handles, *(Line2D([], [], **LEVEL_STYLES[n]) for n in names), *extra[0]],
+        [*(t.get_text() for t in legend.get_texts()), *names, *extra[1]],
+        title=legend.get_title().get_text(),
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        frameon=False,
+    )
 
 
 if tl_runs:
@@ -857,12 +912,17 @@ if tl_runs:
     tl_binned = tl_binned.sort_values("cell", key=lambda c: c.map(order), kind="stable")
     tl_binned["panel"] = f"no-comm, {TL_SETTING}, rolling scheme"
     fig = plots.plot_learning_curves(
-        tl_binned, col="panel", hue="cell", panel_inches=7.0,
-        xlabel="environment steps", ylabel="training success rate (sampled actions)",
-    )  # fmt: skip
+        tl_binned,
+        col="panel",
+        hue="cell",
+        panel_inches=7.0,
+        xlabel="environment steps",
+        ylabel="training success rate (sampled actions)",
+    )
     draw_levels(fig, {tl_binned["panel"].iloc[0]: [(tl_random, "random policy")]})
-    fig.suptitle("Time-outs bootstrapped or not, learning rate decayed or constant",
-                 fontsize="medium")  # fmt: skip
+    fig.suptitle(
+        "Time-outs bootstrapped or not, learning rate decayed or constant", fontsize="medium"
+    )
 else:
     print("no committed time-limit runs: Figure 2 is skipped")
 
@@ -880,22 +940,35 @@ else:
 # %%
 if tl_runs:
     crossed = tl_binned[tl_binned["success_rate"] > 0.5].groupby("run_id")["env_steps"].min()
-    paper_schedule = Config(scheme="rolling", lr_schedule="linear",
-                            total_env_steps=int(tl_curves["env_steps"].max()))  # fmt: skip
+    paper_schedule = Config(
+        scheme="rolling", lr_schedule="linear", total_env_steps=int(tl_curves["env_steps"].max())
+    )
     takeoff = []
     for cell in CELL_NAMES.values():
-        ids = sorted({i for i, c in zip(tl_binned["run_id"], tl_binned["cell"], strict=True)
-                      if c == cell})  # fmt: skip
+        ids = sorted(
+            {i for i, c in zip(tl_binned["run_id"], tl_binned["cell"], strict=True) if c == cell}
+        )
         steps = crossed.reindex(ids).dropna()
-        takeoff.append({
-            "cell": cell, "seeds": len(ids), "seeds above 50%": len(steps),
-            "median step of crossing": steps.median() if len(steps) else math.nan,
-            "linear lr there / lr_0": (learning_rate(paper_schedule, steps.median())
-                                       / paper_schedule.lr) if len(steps) else math.nan,
-        })  # fmt: skip
+        takeoff.append(
+            {
+                "cell": cell,
+                "seeds": len(ids),
+                "seeds above 50%": len(steps),
+                "median step of crossing": steps.median() if len(steps) else math.nan,
+                "linear lr there / lr_0": (
+                    learning_rate(paper_schedule, steps.median()) / paper_schedule.lr
+                )
+                if len(steps)
+                else math.nan,
+            }
+        )
     takeoff = pd.DataFrame(takeoff).set_index("cell")
-    display(takeoff.style.format({"median step of crossing": "{:,.0f}",
-                                  "linear lr there / lr_0": "{:.0%}"}, na_rep="never"))  # fmt: skip
+    display(
+        takeoff.style.format(
+            {"median step of crossing": "{:,.0f}", "linear lr there / lr_0": "{:.0%}"},
+            na_rep="never",
+        )
+    )
 
 # %% [markdown]
 # The committed Table 5 runs of the no-communication agent under the rolling scheme (Chapter 6)
@@ -904,12 +977,17 @@ if tl_runs:
 # last cell goes with more steps:
 
 # %%
-t5_runs = [r for r in load_results(tl_root, "table5")
-          if (r["spec"]["model"], r["spec"]["setting"], r["spec"]["scheme"])
-          == ("nocomm", TL_SETTING, "rolling")]  # fmt: skip
+t5_runs = [
+    r
+    for r in load_results(tl_root, "table5")
+    if (r["spec"]["model"], r["spec"]["setting"], r["spec"]["scheme"])
+    == ("nocomm", TL_SETTING, "rolling")
+]
 if t5_runs:
-    learners = {tuple(getattr(read_config(tl_root / r["run_id"] / "config.json"), k)
-                      for k in CORRECTIONS) for r in t5_runs}  # fmt: skip
+    learners = {
+        tuple(getattr(read_config(tl_root / r["run_id"] / "config.json"), k) for k in CORRECTIONS)
+        for r in t5_runs
+    }
     t5_steps = int(np.median([r["env_steps"] for r in t5_runs]))
     t5_ev = evaluations_frame(t5_runs)
     t5_means = t5_ev[t5_ev["ablate"] == "none"].groupby("mode")["success_rate"].mean()
@@ -937,8 +1015,9 @@ def ci_text(cell: str, mode: str) -> str:
 
 def seed_range(cell: str, mode: str) -> str:
     """The lowest and highest seed of a cell, as text."""
-    g = tl_evals[(tl_evals["cell"] == cell) & (tl_evals["mode"] == mode)
-                 & (tl_evals["ablate"] == "none")]["success_rate"]  # fmt: skip
+    g = tl_evals[
+        (tl_evals["cell"] == cell) & (tl_evals["mode"] == mode) & (tl_evals["ablate"] == "none")
+    ]["success_rate"]
     return f"{g.min():.1%} to {g.max():.1%}"
 
 
@@ -966,22 +1045,27 @@ if gains is not None:
     display(Markdown("\n".join(lines)))
 
     boot_name, const_name = singles
-    longer = (f" Trained for {t5_steps:,} steps (Table 5, Chapter 6), the same learner "
-              f"reaches {t5_means['sampled']:.1%} sampled and {t5_means['greedy']:.1%} greedy."
-              if t5_runs else "")  # fmt: skip
-    display(Markdown(
-        f"**Under the paper's reading the no-communication agent does not learn this grid in "
-        f"{max(steps_run):,} steps.** Its seeds reach {seed_range(paper_name, 'sampled')} "
-        f"sampled success, beside the random policy's {tl_random:.1%}, and "
-        f"{seed_range(paper_name, 'greedy')} greedy.\n\n"
-        f"**Either correction alone helps some seeds, not all.** With bootstrapped time-outs "
-        f"alone the seeds reach {seed_range(boot_name, 'sampled')}, with a constant learning "
-        f"rate alone {seed_range(const_name, 'sampled')} (sampled).\n\n"
-        f"**With both, every seed learns.** The seeds reach {seed_range(both_name, 'sampled')} "
-        f"sampled success, {inter * 100:.1f} points more than the two separate gains add up "
-        f"to, and {seed_range(both_name, 'greedy')} greedy, below sampled (Section 7 says "
-        f"why a deterministic policy can lose to a sampled one).{longer}"
-    ))  # fmt: skip
+    longer = (
+        f" Trained for {t5_steps:,} steps (Table 5, Chapter 6), the same learner "
+        f"reaches {t5_means['sampled']:.1%} sampled and {t5_means['greedy']:.1%} greedy."
+        if t5_runs
+        else ""
+    )
+    display(
+        Markdown(
+            f"**Under the paper's reading the no-communication agent does not learn this grid in "
+            f"{max(steps_run):,} steps.** Its seeds reach {seed_range(paper_name, 'sampled')} "
+            f"sampled success, beside the random policy's {tl_random:.1%}, and "
+            f"{seed_range(paper_name, 'greedy')} greedy.\n\n"
+            f"**Either correction alone helps some seeds, not all.** With bootstrapped time-outs "
+            f"alone the seeds reach {seed_range(boot_name, 'sampled')}, with a constant learning "
+            f"rate alone {seed_range(const_name, 'sampled')} (sampled).\n\n"
+            f"**With both, every seed learns.** The seeds reach {seed_range(both_name, 'sampled')} "
+            f"sampled success, {inter * 100:.1f} points more than the two separate gains add up "
+            f"to, and {seed_range(both_name, 'greedy')} greedy, below sampled (Section 7 says "
+            f"why a deterministic policy can lose to a sampled one).{longer}"
+        )
+    )
 
 # %% [markdown]
 # The curves of Figure 2 suggest why the two corrections matter together: successes stay rare
@@ -1047,11 +1131,16 @@ for spec in tqdm(specs, desc="baseline runs", unit="run"):
         f"{mode}/none": evaluate(result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy")
         for mode in ("sampled", "greedy")
     }
-    live_results.append({  # the same fields as a committed result.json
-        "spec": dataclasses.asdict(spec), "run_id": spec.run_id, "budget": budget.name,
-        "train_wall_s": result.wall_s, "env_steps": result.metrics[-1]["env_steps"],
-        "evaluations": evaluations,
-    })  # fmt: skip
+    live_results.append(
+        {  # the same fields as a committed result.json
+            "spec": dataclasses.asdict(spec),
+            "run_id": spec.run_id,
+            "budget": budget.name,
+            "train_wall_s": result.wall_s,
+            "env_steps": result.metrics[-1]["env_steps"],
+            "evaluations": evaluations,
+        }
+    )
     live_curves.append(
         pd.DataFrame(result.metrics).assign(
             run_id=spec.run_id, setting=spec.setting, scheme=spec.scheme, seed=spec.seed
@@ -1073,19 +1162,25 @@ for i, setting in enumerate(SETTINGS_HERE):
     env_cfg = GridConfig(**SETTINGS[setting])
     for name, policy in (("random", RandomPolicy(seed=300 + i)), ("oracle", OraclePolicy())):
         stats = play_episodes(policy, env_cfg, budget.eval_episodes, seed=300 + i)
-        yardsticks.append({
-            "setting": setting, "policy": name, "episodes": budget.eval_episodes,
-            "success rate": stats.success_rate,
-            "avg steps to success": stats.avg_steps,
-        })  # fmt: skip
+        yardsticks.append(
+            {
+                "setting": setting,
+                "policy": name,
+                "episodes": budget.eval_episodes,
+                "success rate": stats.success_rate,
+                "avg steps to success": stats.avg_steps,
+            }
+        )
 yardsticks = pd.DataFrame(yardsticks).set_index(["setting", "policy"])
 display(yardsticks)
 random_rate = {s: yardsticks.loc[(s, "random"), "success rate"] for s in SETTINGS_HERE}
 oracle_rate = {s: yardsticks.loc[(s, "oracle"), "success rate"] for s in SETTINGS_HERE}
 t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
 t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
-PAPER_LDC = {"6x6 FO": t3[("success_rate", "messages")],  # the paper reports LDC only here
-             "6x6 PO vision 3": t4[("success_rate", "messages")]}  # fmt: skip
+PAPER_LDC = {
+    "6x6 FO": t3[("success_rate", "messages")],  # the paper reports LDC only here
+    "6x6 PO vision 3": t4[("success_rate", "messages")],
+}
 
 # %% [markdown]
 # ### Learning curves
@@ -1157,12 +1252,24 @@ def seed_table(evals: pd.DataFrame) -> pd.DataFrame:
     """Success and average steps to success per run, greedy and sampled side by side."""
     evals = evals.assign(avg_steps=pd.to_numeric(evals["avg_steps"]))
     wide = evals.pivot_table(
-        index=["setting", "scheme", "seed"], columns="mode",
-        values=["success_rate", "avg_steps"], sort=False,
-    )  # fmt: skip
+        index=["setting", "scheme", "seed"],
+        columns="mode",
+        values=["success_rate", "avg_steps"],
+        sort=False,
+    )
     wide.columns = [f"{mode} {metric.replace('_', ' ')}" for metric, mode in wide.columns]
-    return wide[[c for c in ("greedy success rate", "sampled success rate",
-                             "greedy avg steps", "sampled avg steps") if c in wide]]  # fmt: skip
+    return wide[
+        [
+            c
+            for c in (
+                "greedy success rate",
+                "sampled success rate",
+                "greedy avg steps",
+                "sampled avg steps",
+            )
+            if c in wide
+        ]
+    ]
 
 
 def mean_table(evals: pd.DataFrame) -> pd.DataFrame:
@@ -1172,11 +1279,18 @@ def mean_table(evals: pd.DataFrame) -> pd.DataFrame:
     for (setting, scheme, mode), g in evals.groupby(["setting", "scheme", "mode"], sort=False):
         ci = bootstrap_ci(g["success_rate"].to_numpy())
         steps = g["avg_steps"].dropna()
-        out.append({
-            "setting": setting, "scheme": scheme, "mode": mode, "seeds": len(g),
-            "success rate": ci.estimate, "95% CI low": ci.low, "95% CI high": ci.high,
-            "avg steps to success": steps.mean() if len(steps) else math.nan,
-        })  # fmt: skip
+        out.append(
+            {
+                "setting": setting,
+                "scheme": scheme,
+                "mode": mode,
+                "seeds": len(g),
+                "success rate": ci.estimate,
+                "95% CI low": ci.low,
+                "95% CI high": ci.high,
+                "avg steps to success": steps.mean() if len(steps) else math.nan,
+            }
+        )
     return pd.DataFrame(out).set_index(["setting", "scheme", "mode"])
 
 
@@ -1205,8 +1319,11 @@ def mark_levels(fig) -> None:
             if tick.get_text() in PAPER_LDC:
                 ax.hlines(PAPER_LDC[tick.get_text()], i - 0.42, i + 0.42, zorder=4, **PAPER_STYLE)
     both = [(pooled_random, "random policy"), (pooled_oracle, "oracle")]
-    draw_levels(fig, {ax.get_title(): both for ax in fig.axes},
-                ([Line2D([], [], **PAPER_STYLE)], ["the paper's LDC,\nwith messages"]))  # fmt: skip
+    draw_levels(
+        fig,
+        {ax.get_title(): both for ax in fig.axes},
+        ([Line2D([], [], **PAPER_STYLE)], ["the paper's LDC,\nwith messages"]),
+    )
 
 
 fig = plots.plot_seed_results(
@@ -1226,10 +1343,15 @@ mark_levels(fig)
 # %%
 for setting in SETTINGS_HERE:
     for mode in ("sampled", "greedy"):
-        parts = [f"{scheme} {live_means.loc[(setting, scheme, mode), 'success rate']:.1%}"
-                 for scheme in SCHEME_SETTINGS]  # fmt: skip
-        print(f"{setting}, {mode}: " + ", ".join(parts)
-              + f"; random {random_rate[setting]:.1%}, oracle {oracle_rate[setting]:.0%}")  # fmt: skip
+        parts = [
+            f"{scheme} {live_means.loc[(setting, scheme, mode), 'success rate']:.1%}"
+            for scheme in SCHEME_SETTINGS
+        ]
+        print(
+            f"{setting}, {mode}: "
+            + ", ".join(parts)
+            + f"; random {random_rate[setting]:.1%}, oracle {oracle_rate[setting]:.0%}"
+        )
 print(
     f"for orientation, the paper's LDC (Tables 3-4): {t3[('success_rate', 'messages')]:.1%} on "
     f"6x6 FO, {t4[('success_rate', 'messages')]:.1%} on 6x6 PO vision 3"
@@ -1275,22 +1397,34 @@ else:
 
 # %%
 if paper_runs:
-    trained_with = pd.DataFrame([
-        {"scheme": r["spec"]["scheme"],
-         **{f"trained with {k}": getattr(read_config(paper_root / r["run_id"] / "config.json"), k)
-            for k in CORRECTIONS},
-         **{f"today's {k}": SCHEME_SETTINGS[r["spec"]["scheme"]][k] for k in CORRECTIONS}}
-        for r in paper_runs
-    ])  # fmt: skip
+    trained_with = pd.DataFrame(
+        [
+            {
+                "scheme": r["spec"]["scheme"],
+                **{
+                    f"trained with {k}": getattr(
+                        read_config(paper_root / r["run_id"] / "config.json"), k
+                    )
+                    for k in CORRECTIONS
+                },
+                **{f"today's {k}": SCHEME_SETTINGS[r["spec"]["scheme"]][k] for k in CORRECTIONS},
+            }
+            for r in paper_runs
+        ]
+    )
     display(trained_with.value_counts(sort=False).rename("runs").to_frame())
-    current = sum(all(row[f"trained with {k}"] == row[f"today's {k}"] for k in CORRECTIONS)
-                  for row in trained_with.to_dict("records"))  # fmt: skip
-    display(Markdown(
-        f"{current} of {len(trained_with)} committed runs were trained with their scheme's "
-        f"settings of today: the episode runs with the paper's reading (time-outs terminal, "
-        f"the learning rate decayed over the run), the rolling runs with the corrected learner "
-        f"that Section 5 trains live (time-outs bootstrapped, a constant learning rate)."
-    ))  # fmt: skip
+    current = sum(
+        all(row[f"trained with {k}"] == row[f"today's {k}"] for k in CORRECTIONS)
+        for row in trained_with.to_dict("records")
+    )
+    display(
+        Markdown(
+            f"{current} of {len(trained_with)} committed runs were trained with their scheme's "
+            f"settings of today: the episode runs with the paper's reading (time-outs terminal, "
+            f"the learning rate decayed over the run), the rolling runs with the corrected learner "
+            f"that Section 5 trains live (time-outs bootstrapped, a constant learning rate)."
+        )
+    )
 
 # %%
 if paper_runs:
@@ -1303,8 +1437,10 @@ if paper_runs:
         for ax in fig.axes:
             ax.axvspan(0.9 * live_end, live_end, color="0.85", zorder=0)
             ax.axvline(live_end, zorder=1, **end_style)
-        extra = ([Line2D([], [], **end_style), Patch(color="0.85")],
-                 [f"end of the {budget.name} runs", "their last tenth (Section 7)"])  # fmt: skip
+        extra = (
+            [Line2D([], [], **end_style), Patch(color="0.85")],
+            [f"end of the {budget.name} runs", "their last tenth (Section 7)"],
+        )
     draw_levels(fig, refs, extra)
 else:
     print("no committed paper-budget runs: Figure 5 is skipped")
@@ -1343,19 +1479,28 @@ else:
 
 # %%
 if paper_runs:
-    wall = pd.DataFrame([
-        {"setting": r["spec"]["setting"], "scheme": r["spec"]["scheme"],
-         "seed": r["spec"]["seed"], "train wall-clock (min)": r["train_wall_s"] / 60,
-         "env steps": r["env_steps"], "env steps/s": r["env_steps"] / r["train_wall_s"]}
-        for r in paper_runs
-    ])  # fmt: skip
+    wall = pd.DataFrame(
+        [
+            {
+                "setting": r["spec"]["setting"],
+                "scheme": r["spec"]["scheme"],
+                "seed": r["spec"]["seed"],
+                "train wall-clock (min)": r["train_wall_s"] / 60,
+                "env steps": r["env_steps"],
+                "env steps/s": r["env_steps"] / r["train_wall_s"],
+            }
+            for r in paper_runs
+        ]
+    )
     display(wall.set_index(["setting", "scheme", "seed"]))
     print(
         f"{len(wall)} runs, {wall['train wall-clock (min)'].sum() / 60:.1f} h of training in "
         f"all; mean per run: "
-        + ", ".join(f"{s} {m:.1f} min" for s, m in
-                    wall.groupby("scheme")["train wall-clock (min)"].mean().items())
-    )  # fmt: skip
+        + ", ".join(
+            f"{s} {m:.1f} min"
+            for s, m in wall.groupby("scheme")["train wall-clock (min)"].mean().items()
+        )
+    )
 else:
     print("no committed paper-budget runs: no wall-clock times to report")
 
@@ -1384,8 +1529,9 @@ print(
 
 def compare(means: pd.DataFrame, label: str) -> None:
     """Print, per setting and evaluation mode, the rolling minus episode success gap."""
-    for setting, mode in itertools.product(pd.unique(means.index.get_level_values(0)),
-                                           ("sampled", "greedy")):  # fmt: skip
+    for setting, mode in itertools.product(
+        pd.unique(means.index.get_level_values(0)), ("sampled", "greedy")
+    ):
         try:
             e = means.loc[(setting, "episode", mode)]
             r = means.loc[(setting, "rolling", mode)]
@@ -1397,8 +1543,11 @@ def compare(means: pd.DataFrame, label: str) -> None:
         lead = "level" if abs(gap) < 5e-4 else f"{'rolling' if gap > 0 else 'episode'} ahead"
         by = "" if lead == "level" else f" by {abs(gap):.1%}"
         overlap = "do not overlap" if separated else "overlap"
-        intervals = ("one seed, no interval" if min(e["seeds"], r["seeds"]) < 2
-                     else f"the CIs over seeds {overlap}")  # fmt: skip
+        intervals = (
+            "one seed, no interval"
+            if min(e["seeds"], r["seeds"]) < 2
+            else f"the CIs over seeds {overlap}"
+        )
         print(
             f"{label}, {setting}, {mode}: episode {e['success rate']:.1%}, rolling "
             f"{r['success rate']:.1%} ({lead}{by}; {intervals})"
@@ -1457,8 +1606,12 @@ def greedy_vs_sampled(evals: pd.DataFrame) -> dict[str, int]:
         index=["setting", "scheme", "seed"], columns="mode", values="success_rate"
     )
     diff = wide["greedy"] - wide["sampled"]
-    return {"runs": len(wide), "below": int((diff < 0).sum()), "equal": int((diff == 0).sum()),
-            "above": int((diff > 0).sum())}  # fmt: skip
+    return {
+        "runs": len(wide),
+        "below": int((diff < 0).sum()),
+        "equal": int((diff == 0).sum()),
+        "above": int((diff > 0).sum()),
+    }
 
 
 def read_out(evals: pd.DataFrame, label: str) -> None:
@@ -1573,29 +1726,31 @@ if gains is not None and paper_means is not None:
     paper_s = paper_means["success rate"].xs("sampled", level="mode")
     fo, po = SETTINGS_HERE
     n_live, n_paper = greedy_vs_sampled(live_evals), greedy_vs_sampled(paper_evals)
-    display(Markdown(
-        f"On the $10 \\times 10$ grid with vision 2, the paper's reading of time-outs and of "
-        f"the schedule leaves the no-communication agent at {tl_sampled[paper_name]:.1%} "
-        f"sampled success after {max(steps_run):,} steps, beside the random policy's "
-        f"{tl_random:.1%}; bootstrapping time-outs alone gives {tl_sampled[boot_name]:.1%}, a "
-        f"constant learning rate alone {tl_sampled[const_name]:.1%}, and both together "
-        f"{tl_sampled[both_name]:.1%}, with seeds from {seed_range(both_name, 'sampled')}. "
-        f"On $6 \\times 6$ at this run's budget "
-        f"({budget.name}: {budget.train_env_steps(6):,} steps, {budget.seeds} seed(s)), the "
-        f"corrected rolling scheme reaches {live_s[(fo, 'rolling')]:.1%} sampled success on the "
-        f"fully observable grid and {live_s[(po, 'rolling')]:.1%} with vision 3, the paper's "
-        f"episode scheme {live_s[(fo, 'episode')]:.1%} and {live_s[(po, 'episode')]:.1%}, "
-        f"beside {random_rate[fo]:.1%} and {random_rate[po]:.1%} for the random policy. At the "
-        f"paper budget (the committed runs, {paper_budget.train_env_steps(6):,} steps) the "
-        f"episode scheme reaches "
-        f"{paper_s[(fo, 'episode')]:.1%} and {paper_s[(po, 'episode')]:.1%}, the rolling "
-        f"scheme {paper_s[(fo, 'rolling')]:.1%} and {paper_s[(po, 'rolling')]:.1%}: without "
-        f"any messages our baseline is ahead of the paper's LDC "
-        f"({t3[('success_rate', 'messages')]:.1%} and {t4[('success_rate', 'messages')]:.1%}). "
-        f"Greedy actions beat sampled ones in {n_live['above']} of {n_live['runs']} runs at "
-        f"this budget and {n_paper['above']} of {n_paper['runs']} at the paper budget, and fall "
-        f"below them in {n_live['below']} and {n_paper['below']}."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"On the $10 \\times 10$ grid with vision 2, the paper's reading of time-outs and of "
+            f"the schedule leaves the no-communication agent at {tl_sampled[paper_name]:.1%} "
+            f"sampled success after {max(steps_run):,} steps, beside the random policy's "
+            f"{tl_random:.1%}; bootstrapping time-outs alone gives {tl_sampled[boot_name]:.1%}, a "
+            f"constant learning rate alone {tl_sampled[const_name]:.1%}, and both together "
+            f"{tl_sampled[both_name]:.1%}, with seeds from {seed_range(both_name, 'sampled')}. "
+            f"On $6 \\times 6$ at this run's budget "
+            f"({budget.name}: {budget.train_env_steps(6):,} steps, {budget.seeds} seed(s)), the "
+            f"corrected rolling scheme reaches {live_s[(fo, 'rolling')]:.1%} sampled success on the "
+            f"fully observable grid and {live_s[(po, 'rolling')]:.1%} with vision 3, the paper's "
+            f"episode scheme {live_s[(fo, 'episode')]:.1%} and {live_s[(po, 'episode')]:.1%}, "
+            f"beside {random_rate[fo]:.1%} and {random_rate[po]:.1%} for the random policy. At the "
+            f"paper budget (the committed runs, {paper_budget.train_env_steps(6):,} steps) the "
+            f"episode scheme reaches "
+            f"{paper_s[(fo, 'episode')]:.1%} and {paper_s[(po, 'episode')]:.1%}, the rolling "
+            f"scheme {paper_s[(fo, 'rolling')]:.1%} and {paper_s[(po, 'rolling')]:.1%}: without "
+            f"any messages our baseline is ahead of the paper's LDC "
+            f"({t3[('success_rate', 'messages')]:.1%} and {t4[('success_rate', 'messages')]:.1%}). "
+            f"Greedy actions beat sampled ones in {n_live['above']} of {n_live['runs']} runs at "
+            f"this budget and {n_paper['above']} of {n_paper['runs']} at the paper budget, and fall "
+            f"below them in {n_live['below']} and {n_paper['below']}."
+        )
+    )
 else:
     print("the committed time-limit or baseline runs are not all present: no findings")
 

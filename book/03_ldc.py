@@ -111,8 +111,10 @@ print(inspect.getsource(LDCAgent.forward))
 # %%
 logit = torch.linspace(-4.0, 4.0, 9)
 as_categorical = torch.softmax(torch.stack((torch.zeros_like(logit), logit), -1), -1)[:, 1]
-print("softmax((0, l))[1] == sigmoid(l) for l in -4..4:",
-      torch.allclose(as_categorical, torch.sigmoid(logit)))  # fmt: skip
+print(
+    "softmax((0, l))[1] == sigmoid(l) for l in -4..4:",
+    torch.allclose(as_categorical, torch.sigmoid(logit)),
+)
 
 # %% [markdown]
 # **The message input.** The received bit enters the network as the number itself, 0.0 or 1.0,
@@ -132,15 +134,19 @@ received = torch.tensor(
     [[[0], [1]]]
 )  # (environments, agents, tokens): agent 0 hears 0, agent 1 hears 1
 print("message_features:", message_features(received, 2).tolist())
-print("message_features of SILENCE (nothing heard yet):",
-      message_features(torch.tensor([[[SILENCE], [SILENCE]]]), 2).tolist())  # fmt: skip
+print(
+    "message_features of SILENCE (nothing heard yet):",
+    message_features(torch.tensor([[[SILENCE], [SILENCE]]]), 2).tolist(),
+)
 print(
     f"input width: {cfg0.frames} frames x {obs_dim} entries + "
     f"{message_input_dim(1, 2)} message input = {demo_agent.trunk.layers[0].in_features}"
 )
 per_agent = sum(p[0].numel() for p in demo_agent.parameters())
-print(f"parameters per agent: {per_agent:,} (speaker head: "
-      f"{demo_agent.speaker.weight[0].numel() + demo_agent.speaker.bias[0].numel()})")  # fmt: skip
+print(
+    f"parameters per agent: {per_agent:,} (speaker head: "
+    f"{demo_agent.speaker.weight[0].numel() + demo_agent.speaker.bias[0].numel()})"
+)
 
 # %% [markdown]
 # **The one-step delay.** "Broadcast to agent $j$ for use at timestep $t+1$": the `Runner` that
@@ -170,11 +176,14 @@ timing = pd.DataFrame(steps).set_index("t")
 display(timing)
 crossed = all(
     timing.loc[t, f"agent {j} hears"] == timing.loc[t - 1, f"agent {i} sends"]
-    for t in timing.index[1:] for i, j in ((0, 1), (1, 0))
-)  # fmt: skip
+    for t in timing.index[1:]
+    for i, j in ((0, 1), (1, 0))
+)
 silent_start = bool((timing.loc[0, ["agent 0 hears", "agent 1 hears"]] == SILENCE).all())
-print(f"nothing heard (SILENCE) at t = 0: {silent_start}; heard at t = sent by the teammate at "
-      f"t - 1 for every later step: {crossed}")  # fmt: skip
+print(
+    f"nothing heard (SILENCE) at t = 0: {silent_start}; heard at t = sent by the teammate at "
+    f"t - 1 for every later step: {crossed}"
+)
 
 # %% [markdown]
 # The paper's Figure 2, "The LDC architecture", is an empty `\includegraphics{ }` in its source.
@@ -217,8 +226,14 @@ fig = plots.plot_ldc_architecture()
 # `a2c_terms` computes the term and `a2c_loss` weights it; these are the lines:
 
 # %%
-print("Table 7:", paper.HYPERPARAMETERS["message_coef"], "| Config().message_coef:",
-      cfg0.message_coef, "| Config().message_entropy_coef:", cfg0.message_entropy_coef)  # fmt: skip
+print(
+    "Table 7:",
+    paper.HYPERPARAMETERS["message_coef"],
+    "| Config().message_coef:",
+    cfg0.message_coef,
+    "| Config().message_entropy_coef:",
+    cfg0.message_entropy_coef,
+)
 source.show("message-terms")  # in a2c_terms
 source.show("message-loss")  # in a2c_loss
 
@@ -299,27 +314,36 @@ display(adam_table)
 
 # the trunk: the message term's pull against the other terms, and what it does to the step
 terms, _ = a2c_terms(demo_agent, batch, cfg0)
-rest = (terms["actor_loss"] + cfg0.critic_coef * terms["critic_loss"]
-        - cfg0.entropy_coef * terms["entropy"])  # fmt: skip
+rest = (
+    terms["actor_loss"]
+    + cfg0.critic_coef * terms["critic_loss"]
+    - cfg0.entropy_coef * terms["entropy"]
+)
 trunk_params = list(demo_agent.trunk.parameters())
-g_msg = torch.cat([g.flatten() for g in torch.autograd.grad(
-    terms["message_loss"], trunk_params, retain_graph=True)])  # fmt: skip
+g_msg = torch.cat(
+    [
+        g.flatten()
+        for g in torch.autograd.grad(terms["message_loss"], trunk_params, retain_graph=True)
+    ]
+)
 g_rest = torch.cat([g.flatten() for g in torch.autograd.grad(rest, trunk_params)])
 pull = {beta: float(beta * g_msg.norm() / g_rest.norm()) for beta in updates}
 trunk_steps = [part(updates[beta][1], "trunk.") for beta in (0.1, 1.0)]
 flipped = float((torch.sign(trunk_steps[0]) != torch.sign(trunk_steps[1])).float().mean())
 ratio = adam_table["beta = 1 / beta = 0.1"]
-display(Markdown(
-    f"Raising $\\beta$ tenfold multiplies the speaker head's gradient by "
-    f"{ratio['speaker head: mean |gradient|']:.2f} and its Adam step by "
-    f"{ratio['speaker head: mean |Adam step|']:.3f}: under Adam the speaker does not learn "
-    f"ten times more slowly at $\\beta = 0.1$ than at $\\beta = 1$. The actor head's step "
-    f"changes by a factor {ratio['actor head: mean |Adam step|']:.3f}, and the trunk's by "
-    f"{ratio['shared trunk: mean |Adam step|']:.3f} in size. In the trunk $\\beta$ moves the "
-    f"direction instead: the message term's gradient there is {pull[0.1]:.3f} times the norm "
-    f"of the other terms' at $\\beta = 0.1$ and {pull[1.0]:.3f} times at $\\beta = 1$, and "
-    f"{flipped:.1%} of the trunk's weights step the other way."
-))  # fmt: skip
+display(
+    Markdown(
+        f"Raising $\\beta$ tenfold multiplies the speaker head's gradient by "
+        f"{ratio['speaker head: mean |gradient|']:.2f} and its Adam step by "
+        f"{ratio['speaker head: mean |Adam step|']:.3f}: under Adam the speaker does not learn "
+        f"ten times more slowly at $\\beta = 0.1$ than at $\\beta = 1$. The actor head's step "
+        f"changes by a factor {ratio['actor head: mean |Adam step|']:.3f}, and the trunk's by "
+        f"{ratio['shared trunk: mean |Adam step|']:.3f} in size. In the trunk $\\beta$ moves the "
+        f"direction instead: the message term's gradient there is {pull[0.1]:.3f} times the norm "
+        f"of the other terms' at $\\beta = 0.1$ and {pull[1.0]:.3f} times at $\\beta = 1$, and "
+        f"{flipped:.1%} of the trunk's weights step the other way."
+    )
+)
 
 # %% [markdown]
 # So Table 7's $\beta$ is not a learning rate for the speaker. Under Adam it is the weight of
@@ -354,24 +378,33 @@ for seed in range(budget.seeds):
 
 # %%
 curves = pd.concat(
-    [pd.DataFrame(r.metrics).assign(run_id=s.run_id, seed=s.seed, setting=s.setting,
-                                    scheme=s.scheme) for s, r in live],
+    [
+        pd.DataFrame(r.metrics).assign(
+            run_id=s.run_id, seed=s.seed, setting=s.setting, scheme=s.scheme
+        )
+        for s, r in live
+    ],
     ignore_index=True,
-)  # fmt: skip
+)
 binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
 t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
 t4 = {(n.metric, n.condition): n.value for n in paper.TABLE_4}
-random_rate = play_episodes(RandomPolicy(0), GridConfig(**experiments.SETTINGS["6x6 FO"]),
-                            budget.eval_episodes, seed=300).success_rate  # fmt: skip
+random_rate = play_episodes(
+    RandomPolicy(0), GridConfig(**experiments.SETTINGS["6x6 FO"]), budget.eval_episodes, seed=300
+).success_rate
 
 
 def add_to_legend(ax, handles: list, labels: list[str]) -> None:
     """Append entries to the legend beside ``ax`` (kept in its place and with its title)."""
     legend = ax.get_legend()
-    ax.legend([*legend.legend_handles, *handles],
-              [*(t.get_text() for t in legend.get_texts()), *labels],
-              title=legend.get_title().get_text(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
-              frameon=False)  # fmt: skip
+    ax.legend(
+        [*legend.legend_handles, *handles],
+        [*(t.get_text() for t in legend.get_texts()), *labels],
+        title=legend.get_title().get_text(),
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        frameon=False,
+    )
 
 
 LEVEL_STYLES = {  # reference lines, named in the legend rather than over the curves
@@ -380,14 +413,19 @@ LEVEL_STYLES = {  # reference lines, named in the legend rather than over the cu
 }
 LIVE_PANEL = "6x6 FO, rolling scheme"
 fig = plots.plot_learning_curves(
-    binned.assign(model=paper.MODEL_NAMES["ldc"], panel=LIVE_PANEL), col="panel", hue="model",
+    binned.assign(model=paper.MODEL_NAMES["ldc"], panel=LIVE_PANEL),
+    col="panel",
+    hue="model",
     panel_inches=5.5,
 )
-for y, name in ((t3[("success_rate", "messages")], "the paper's LDC (Table 3)"),
-                (random_rate, "random policy")):  # fmt: skip
+for y, name in (
+    (t3[("success_rate", "messages")], "the paper's LDC (Table 3)"),
+    (random_rate, "random policy"),
+):
     fig.axes[0].axhline(y, zorder=1, **LEVEL_STYLES[name])
-add_to_legend(fig.axes[0], [Line2D([], [], **st) for st in LEVEL_STYLES.values()],
-              list(LEVEL_STYLES))  # fmt: skip
+add_to_legend(
+    fig.axes[0], [Line2D([], [], **st) for st in LEVEL_STYLES.values()], list(LEVEL_STYLES)
+)
 print(f"random policy on 6x6 FO: {random_rate:.1%} success over {budget.eval_episodes:,} episodes")
 
 # %% [markdown]
@@ -404,17 +442,25 @@ live_results = []
 for spec, result in live:
     cfg = spec.config(budget)
     evaluations = {
-        f"{mode}/{ablate}": evaluate(result.agent, cfg, cfg.eval_episodes,
-                                     greedy=mode == "greedy", ablate=ablate)
-        for mode in ("sampled", "greedy") for ablate in ("none", "zero")
-    }  # fmt: skip
-    live_results.append({"spec": dataclasses.asdict(spec), "run_id": spec.run_id,
-                         "train_wall_s": result.wall_s, "evaluations": evaluations})  # fmt: skip
+        f"{mode}/{ablate}": evaluate(
+            result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy", ablate=ablate
+        )
+        for mode in ("sampled", "greedy")
+        for ablate in ("none", "zero")
+    }
+    live_results.append(
+        {
+            "spec": dataclasses.asdict(spec),
+            "run_id": spec.run_id,
+            "train_wall_s": result.wall_s,
+            "evaluations": evaluations,
+        }
+    )
 live_evals = evaluations_frame(live_results)
 live_evals["condition"] = live_evals["ablate"].map({"none": "messages", "zero": "ablated (0)"})
 live_table = live_evals.pivot_table(
     index=["mode", "seed"], columns="condition", values=["success_rate", "avg_steps"], sort=False
-)  # fmt: skip
+)
 display(live_table)
 for mode, g in live_evals.groupby("mode", sort=False):
     wide = g.pivot(index="seed", columns="condition", values="success_rate")
@@ -425,8 +471,10 @@ for mode, g in live_evals.groupby("mode", sort=False):
         + ", ".join(f"{v:+.1%}" for v in gap)
     )
 n_eval = budget.agent_eval_episodes
-print(f"the standard error of one success rate over {n_eval} episodes is at most "
-      f"{0.5 / np.sqrt(n_eval):.1%} (at a rate of 50%)")  # fmt: skip
+print(
+    f"the standard error of one success rate over {n_eval} episodes is at most "
+    f"{0.5 / np.sqrt(n_eval):.1%} (at a rate of 50%)"
+)
 
 # %% [markdown]
 # At a classroom budget a seed or two are a glimpse, not a measurement: compare the gaps with
@@ -453,8 +501,10 @@ print(f"the standard error of one success rate over {n_eval} episodes is at most
 # CPU, and writes the runs one by one as they finish, so the folder may hold only some of them):
 
 # %%
-REPRODUCE = ("python -m plancomm reproduce --budget paper --only table3,table4 --jobs 2 "
-             "--out data/results/paper")  # fmt: skip
+REPRODUCE = (
+    "python -m plancomm reproduce --budget paper --only table3,table4 --jobs 2 "
+    "--out data/results/paper"
+)
 print(REPRODUCE)
 paper_budget = get_budget("paper")
 ROOT = paper_results_dir()
@@ -464,9 +514,12 @@ for exp in ("table3", "table4", "baseline"):
     print(f"{exp}: {len(runs[exp])} of {expected[exp]} expected runs present")
 ldc_runs = runs["table3"] + runs["table4"]
 if ldc_runs:
-    print("evaluation episodes per run and condition:",
-          sorted({r["evaluations"]["sampled/none"]["episodes"] for r in ldc_runs}),
-          "| env steps per run:", sorted({r["spec"]["env_steps"] for r in ldc_runs}))  # fmt: skip
+    print(
+        "evaluation episodes per run and condition:",
+        sorted({r["evaluations"]["sampled/none"]["episodes"] for r in ldc_runs}),
+        "| env steps per run:",
+        sorted({r["spec"]["env_steps"] for r in ldc_runs}),
+    )
 
 
 # %% [markdown]
@@ -489,13 +542,21 @@ def rows_frame(rows: list[dict], mode: str) -> pd.DataFrame:
     for r in rows:
         pct = r["metric"] != "avg_steps"
         f = (lambda v: f"{v:.1%}") if pct else (lambda v: f"{v:.2f}")
-        out.append({
-            "mode": mode, "table": r["table"], "scheme": r["scheme"], "metric": r["metric"],
-            "condition": r["condition"], "paper": f(r["paper"]),
-            "ours (mean)": f(r["mean"]), "95% CI": f"[{f(r['ci_low'])}, {f(r['ci_high'])}]",
-            "seeds": r["n_seeds"], "per seed": fmt_seeds(r["per_seed"], pct),
-            "verdict": r["verdict"],
-        })  # fmt: skip
+        out.append(
+            {
+                "mode": mode,
+                "table": r["table"],
+                "scheme": r["scheme"],
+                "metric": r["metric"],
+                "condition": r["condition"],
+                "paper": f(r["paper"]),
+                "ours (mean)": f(r["mean"]),
+                "95% CI": f"[{f(r['ci_low'])}, {f(r['ci_high'])}]",
+                "seeds": r["n_seeds"],
+                "per seed": fmt_seeds(r["per_seed"], pct),
+                "verdict": r["verdict"],
+            }
+        )
     return pd.DataFrame(out)
 
 
@@ -514,8 +575,11 @@ if not ldc_runs:
 # %%
 for mode, rows in table34.items():
     tally = pd.Series([r["verdict"] for r in rows]).value_counts()
-    print(f"{mode}: " + ", ".join(f"{k} {v}" for k, v in tally.items()) if rows else
-          f"{mode}: no rows")  # fmt: skip
+    print(
+        f"{mode}: " + ", ".join(f"{k} {v}" for k, v in tally.items())
+        if rows
+        else f"{mode}: no rows"
+    )
 
 # %% [markdown]
 # The verdicts judge each cell alone. The paper's claim is about a *difference*: success with
@@ -534,13 +598,22 @@ if not evals.empty:
     PAPER_PAIR = {PANEL["table3"]: t3, PANEL["table4"]: t4}  # the paper's two conditions
     PAPER_STYLE = {"color": "0.45", "ls": "--", "lw": 1.6, "marker": "s", "ms": 6}
     fig = plots.plot_paired_seeds(
-        pair_data, "condition", row="mode", col="panel", order=["messages", "ablated (0)"],
-        xlabel="evaluation condition", ylabel="evaluation success rate",
-    )  # fmt: skip
+        pair_data,
+        "condition",
+        row="mode",
+        col="panel",
+        order=["messages", "ablated (0)"],
+        xlabel="evaluation condition",
+        ylabel="evaluation success rate",
+    )
     for ax in fig.axes:  # the paper's number in each condition, joined like a seed
         table = next(name for name in PAPER_PAIR if name in ax.get_title())
-        ax.plot([0, 1], [PAPER_PAIR[table][("success_rate", c)] for c in ("messages",
-                "ablated (0)")], zorder=2, **PAPER_STYLE)  # fmt: skip
+        ax.plot(
+            [0, 1],
+            [PAPER_PAIR[table][("success_rate", c)] for c in ("messages", "ablated (0)")],
+            zorder=2,
+            **PAPER_STYLE,
+        )
     legend = fig.legends[0]
     handles = [*legend.legend_handles, Line2D([], [], **PAPER_STYLE)]
     labels = [*(t.get_text() for t in legend.get_texts()), "the paper (Tables 3 and 4)"]
@@ -566,11 +639,17 @@ for (panel, mode), g in evals.groupby(["panel", "mode"]) if not evals.empty else
         continue
     gap = (wide["none"] - wide["zero"]).dropna().to_numpy()
     ci = bootstrap_ci(gap)
-    gap_rows.append({
-        "panel": panel, "mode": mode, "seeds": len(gap),
-        "mean gap (messages - ablated)": ci.estimate, "95% CI low": ci.low,
-        "95% CI high": ci.high, "seeds with gap > 0": int((gap > 0).sum()),
-    })  # fmt: skip
+    gap_rows.append(
+        {
+            "panel": panel,
+            "mode": mode,
+            "seeds": len(gap),
+            "mean gap (messages - ablated)": ci.estimate,
+            "95% CI low": ci.low,
+            "95% CI high": ci.high,
+            "seeds with gap > 0": int((gap > 0).sum()),
+        }
+    )
 paper_gap = {
     PANEL["table3"]: t3[("success_rate", "messages")] - t3[("success_rate", "ablated (0)")],
     PANEL["table4"]: paper.TABLE_4[0].value - paper.TABLE_4[1].value,
@@ -580,14 +659,18 @@ if gap_rows:
     display(gaps)
     print("the paper's gaps: " + ", ".join(f"{k}: {v:+.1%}" for k, v in paper_gap.items()))
     excl = gaps[(gaps["95% CI low"] > 0) | (gaps["95% CI high"] < 0)]
-    print(f"{len(excl)} of {len(gaps)} (panel, mode) gaps have a 95% CI that excludes zero"
-          + (": " + "; ".join(f"{p} {m}" for p, m in excl.index) if len(excl) else ""))  # fmt: skip
+    print(
+        f"{len(excl)} of {len(gaps)} (panel, mode) gaps have a 95% CI that excludes zero"
+        + (": " + "; ".join(f"{p} {m}" for p, m in excl.index) if len(excl) else "")
+    )
 
 # %%
 for exp, numbers in (("Table 3", paper.TABLE_3), ("Table 4", paper.TABLE_4)):
     rate = next(n.value for n in numbers if n.metric == "success_rate")
-    ses = ", ".join(f"{n:,} episodes: {np.sqrt(rate * (1 - rate) / n):.1%}"
-                    for n in (1000, paper_budget.agent_eval_episodes))  # fmt: skip
+    ses = ", ".join(
+        f"{n:,} episodes: {np.sqrt(rate * (1 - rate) / n):.1%}"
+        for n in (1000, paper_budget.agent_eval_episodes)
+    )
     print(f"{exp}: standard error of one success rate at the paper's {rate:.1%}, with {ses}")
 
 # %% [markdown]
@@ -629,8 +712,12 @@ for panel, g in sampled.groupby("panel") if not sampled.empty else []:
     for ablate in ABL_ORDER:
         if ablate not in wide:
             continue
-        row = {"panel": panel, "ablation": ablate, "seeds": int(wide[ablate].notna().sum()),
-               "success (mean)": wide[ablate].mean()}  # fmt: skip
+        row = {
+            "panel": panel,
+            "ablation": ablate,
+            "seeds": int(wide[ablate].notna().sum()),
+            "success (mean)": wide[ablate].mean(),
+        }
         if ablate != "none":
             diff = (wide[ablate] - wide["none"]).dropna().to_numpy()
             ci = bootstrap_ci(diff)
@@ -661,15 +748,22 @@ for exp in ("table3", "table4"):
             for model, frame in (("ldc", evals), ("nocomm", base)):
                 if frame.empty:
                     continue
-                sel = frame[(frame["setting"] == setting) & (frame["scheme"] == scheme)
-                            & (frame["mode"] == mode) & (frame["ablate"] == "none")]  # fmt: skip
+                sel = frame[
+                    (frame["setting"] == setting)
+                    & (frame["scheme"] == scheme)
+                    & (frame["mode"] == mode)
+                    & (frame["ablate"] == "none")
+                ]
                 if len(sel):
                     groups[model] = sel["success_rate"].to_numpy()
             row = {"panel": panel, "mode": mode}
             for model, values in groups.items():
                 ci = bootstrap_ci(values)
-                row |= {f"{model} seeds": len(values), f"{model} mean": ci.estimate,
-                        f"{model} 95% CI": f"[{ci.low:.1%}, {ci.high:.1%}]"}  # fmt: skip
+                row |= {
+                    f"{model} seeds": len(values),
+                    f"{model} mean": ci.estimate,
+                    f"{model} 95% CI": f"[{ci.low:.1%}, {ci.high:.1%}]",
+                }
             if len(groups) == 2:
                 ldc_ci, base_ci = bootstrap_ci(groups["ldc"]), bootstrap_ci(groups["nocomm"])
                 row["LDC - no-comm"] = groups["ldc"].mean() - groups["nocomm"].mean()
@@ -687,10 +781,15 @@ else:
 # %%
 if not sampled.empty:
     fig = plots.plot_paired_seeds(
-        sampled.assign(table=sampled["experiment"].map(PANEL)), "ablate", row="table",
-        col="scheme", order=ABL_ORDER, xlabel="what the receiver hears",
-        ylabel="sampled success rate", panel_inches=4.0,
-    )  # fmt: skip
+        sampled.assign(table=sampled["experiment"].map(PANEL)),
+        "ablate",
+        row="table",
+        col="scheme",
+        order=ABL_ORDER,
+        xlabel="what the receiver hears",
+        ylabel="sampled success rate",
+        panel_inches=4.0,
+    )
     BASE_STYLE = {"color": "0.35", "ls": "--", "lw": 1.3}
     for ax in fig.axes:  # titles "Table 3 | episode", the panels "Table 3, episode"
         for level, _ in nocomm_ref.get(ax.get_title().replace(" | ", ", "), []):
@@ -717,13 +816,17 @@ if abl_rows:
         g = g.droplevel("panel").drop(index="none", errors="ignore")
         hurt = [a for a, r in g.iterrows() if r["95% CI high"] < 0]
         helped = [a for a, r in g.iterrows() if r["95% CI low"] > 0]
-        print(f"{panel}: ablations with a 95% CI below zero: {hurt or 'none'}; above zero: "
-              f"{helped or 'none'}")  # fmt: skip
+        print(
+            f"{panel}: ablations with a 95% CI below zero: {hurt or 'none'}; above zero: "
+            f"{helped or 'none'}"
+        )
 if cmp_rows:
     for (panel, mode), r in comparison.iterrows():
         if "LDC - no-comm" in r and pd.notna(r["LDC - no-comm"]):
-            print(f"{panel}, {mode}: LDC minus no-comm {r['LDC - no-comm']:+.1%} "
-                  f"(CIs overlap: {r['CIs overlap']})")  # fmt: skip
+            print(
+                f"{panel}, {mode}: LDC minus no-comm {r['LDC - no-comm']:+.1%} "
+                f"(CIs overlap: {r['CIs overlap']})"
+            )
 
 # %% [markdown]
 # How to read the lines. An ablation that does not hurt says the receivers do not use what it
@@ -740,17 +843,19 @@ if abl_rows and cmp_rows:
     hurt_pairs = drops[drops["95% CI high"] < 0]
     shuffle = drops.xs("shuffle", level="ablation")
     ldc_gain = comparison["LDC - no-comm"].dropna()
-    display(Markdown(
-        f"No ablation hurts the sampled policies: of the {len(drops)} (panel, ablation) pairs, "
-        f"{len(hurt_pairs)} have a 95% interval below zero, the mean change of success ranges "
-        f"from {drops['minus none'].min():+.2%} to {drops['minus none'].max():+.2%}, and hearing "
-        f"another episode's messages (`shuffle`) changes it by "
-        f"{shuffle['minus none'].min():+.2%} to {shuffle['minus none'].max():+.2%}. LDC minus "
-        f"no-comm ranges from {ldc_gain.min():+.1%} to {ldc_gain.max():+.1%} over the "
-        f"{len(ldc_gain)} (panel, mode) cells, with overlapping intervals in "
-        f"{int(comparison['CIs overlap'].sum())} of them: "
-        f"the team that talks does no better than the team that cannot."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"No ablation hurts the sampled policies: of the {len(drops)} (panel, ablation) pairs, "
+            f"{len(hurt_pairs)} have a 95% interval below zero, the mean change of success ranges "
+            f"from {drops['minus none'].min():+.2%} to {drops['minus none'].max():+.2%}, and hearing "
+            f"another episode's messages (`shuffle`) changes it by "
+            f"{shuffle['minus none'].min():+.2%} to {shuffle['minus none'].max():+.2%}. LDC minus "
+            f"no-comm ranges from {ldc_gain.min():+.1%} to {ldc_gain.max():+.1%} over the "
+            f"{len(ldc_gain)} (panel, mode) cells, with overlapping intervals in "
+            f"{int(comparison['CIs overlap'].sum())} of them: "
+            f"the team that talks does no better than the team that cannot."
+        )
+    )
 
 # %% [markdown]
 # ## 6. Tables 1 and 2: what the receiver does with what it hears
@@ -781,8 +886,12 @@ for name, (numbers, receiver) in TABLES.items():
     sources = [("paper", paper_conditional(numbers))]
     for r in runs["table3"]:
         counts = np.asarray(r["evaluations"]["sampled/none"]["protocol_counts"][receiver])
-        sources.append((f"{r['spec']['scheme']} seed {r['spec']['seed']}",
-                        conditional_distribution(counts)[:, PAPER_COLS]))  # fmt: skip
+        sources.append(
+            (
+                f"{r['spec']['scheme']} seed {r['spec']['seed']}",
+                conditional_distribution(counts)[:, PAPER_COLS],
+            )
+        )
     for origin, cond in sources:
         for m in range(2):
             cells = dict(zip(paper.ACTIONS_IN_PAPER_ORDER, cond[m], strict=True))
@@ -790,13 +899,20 @@ for name, (numbers, receiver) in TABLES.items():
     for r in runs["table3"]:
         counts = np.asarray(r["evaluations"]["sampled/none"]["protocol_counts"][receiver])
         test = independence(counts)
-        dep_rows.append({
-            "table": name, "scheme": r["spec"]["scheme"], "seed": r["spec"]["seed"],
-            "steps counted": int(counts.sum()), "P(hears 1)": counts[1].sum() / counts.sum(),
-            "chi2": test.chi2, "dof": test.dof, "p": test.p_value,
-            "MI bits": test.mutual_information_bits,
-            "plug-in bias bits": protocol.plugin_bias_bits(counts),
-        })  # fmt: skip
+        dep_rows.append(
+            {
+                "table": name,
+                "scheme": r["spec"]["scheme"],
+                "seed": r["spec"]["seed"],
+                "steps counted": int(counts.sum()),
+                "P(hears 1)": counts[1].sum() / counts.sum(),
+                "chi2": test.chi2,
+                "dof": test.dof,
+                "p": test.p_value,
+                "MI bits": test.mutual_information_bits,
+                "plug-in bias bits": protocol.plugin_bias_bits(counts),
+            }
+        )
 conditional = pd.DataFrame(cond_rows).set_index(["table", "source", "message"])
 display(conditional.style.format("{:.1%}", na_rep="-"))
 
@@ -821,8 +937,10 @@ paper_mi = {}
 for name, (numbers, _) in TABLES.items():
     joint = 0.5 * paper_conditional(numbers)  # P(m) = 1/2, an assumption
     paper_mi[name] = independence(joint * 1e6).mutual_information_bits  # MI of the proportions
-    print(f"{name}: I(message; action) implied by the paper = {paper_mi[name]:.4f} bits "
-          f"(if both messages were equally frequent)")  # fmt: skip
+    print(
+        f"{name}: I(message; action) implied by the paper = {paper_mi[name]:.4f} bits "
+        f"(if both messages were equally frequent)"
+    )
 
 # %%
 dependence = pd.DataFrame(dep_rows)
@@ -856,13 +974,25 @@ if runs["table3"]:
             if origin == "paper":
                 paper_rows.append({"table": name, "action": action, "difference": v})
             else:
-                diff_rows.append({"table": name, "action": action, "difference": v,
-                                  "scheme": origin.split(" ")[0]})  # fmt: skip
+                diff_rows.append(
+                    {
+                        "table": name,
+                        "action": action,
+                        "difference": v,
+                        "scheme": origin.split(" ")[0],
+                    }
+                )
     fig = plots.plot_against_paper(
-        pd.DataFrame(diff_rows), pd.DataFrame(paper_rows), "action", "difference", "scheme",
-        "table", order=list(paper.ACTIONS_IN_PAPER_ORDER), xlabel="receiver's action",
+        pd.DataFrame(diff_rows),
+        pd.DataFrame(paper_rows),
+        "action",
+        "difference",
+        "scheme",
+        "table",
+        order=list(paper.ACTIONS_IN_PAPER_ORDER),
+        xlabel="receiver's action",
         ylabel="P(action | heard 1) - P(action | heard 0)",
-    )  # fmt: skip
+    )
     for ax in fig.axes:  # differences of probabilities, in percentage points
         ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 else:
@@ -893,12 +1023,18 @@ def mark_per_category(fig, levels: dict, style: dict, label: str) -> None:
 
 if not dependence.empty:
     fig = plots.plot_seed_results(
-        dependence, x="table", y="MI bits", hue="scheme",
-        xlabel="receiver", ylabel="I(message heard; action) in bits", percent=False,
+        dependence,
+        x="table",
+        y="MI bits",
+        hue="scheme",
+        xlabel="receiver",
+        ylabel="I(message heard; action) in bits",
+        percent=False,
         panel_inches=5.0,
-    )  # fmt: skip
-    mark_per_category(fig, paper_mi, PAPER_MI_STYLE,
-                      "the paper's table, if both\nmessages were equally frequent")  # fmt: skip
+    )
+    mark_per_category(
+        fig, paper_mi, PAPER_MI_STYLE, "the paper's table, if both\nmessages were equally frequent"
+    )
     bias_floor = 3 * dependence.groupby("table")["plug-in bias bits"].median()
     mark_per_category(fig, bias_floor.to_dict(), BIAS_STYLE, "3 x plug-in bias (median run)")
 else:
@@ -917,10 +1053,13 @@ if not dependence.empty:
     for (name, scheme), g in dependence.groupby(["table", "scheme"]):
         above, small_p = int((g["MI bits"] > paper_mi[name]).sum()), int((g["p"] < 0.01).sum())
         clear = int((g["MI bits"] > 3 * g["plug-in bias bits"]).sum())
-        print(f"{name}, {scheme}: MI per seed " + ", ".join(f"{v:.4f}" for v in g["MI bits"])
-              + f" bits; {above} of {len(g)} seeds above the paper's implied "
-              f"{paper_mi[name]:.4f}; {clear} above three times their plug-in bias; "
-              f"p < 0.01 in {small_p} of {len(g)}")  # fmt: skip
+        print(
+            f"{name}, {scheme}: MI per seed "
+            + ", ".join(f"{v:.4f}" for v in g["MI bits"])
+            + f" bits; {above} of {len(g)} seeds above the paper's implied "
+            f"{paper_mi[name]:.4f}; {clear} above three times their plug-in bias; "
+            f"p < 0.01 in {small_p} of {len(g)}"
+        )
 
 # %% [markdown]
 # Even the paper's own numbers imply a weak dependence (printed above: hundredths of a bit or
@@ -930,15 +1069,18 @@ if not dependence.empty:
 
 # %%
 if not dependence.empty:
-    below = sum(int((g["MI bits"] < paper_mi[name]).sum())
-                for name, g in dependence.groupby("table"))  # fmt: skip
-    display(Markdown(
-        f"Our receivers' actions depend on what they hear by a median of "
-        f"{dependence['MI bits'].median():.4f} bits (largest {dependence['MI bits'].max():.4f}) "
-        f"over the {len(dependence)} (receiver, run) pairs, below the value the paper's table "
-        f"implies in {below} of them; {int((dependence['p'] < 0.01).sum())} of them have "
-        f"p < 0.01."
-    ))  # fmt: skip
+    below = sum(
+        int((g["MI bits"] < paper_mi[name]).sum()) for name, g in dependence.groupby("table")
+    )
+    display(
+        Markdown(
+            f"Our receivers' actions depend on what they hear by a median of "
+            f"{dependence['MI bits'].median():.4f} bits (largest {dependence['MI bits'].max():.4f}) "
+            f"over the {len(dependence)} (receiver, run) pairs, below the value the paper's table "
+            f"implies in {below} of them; {int((dependence['p'] < 0.01).sum())} of them have "
+            f"p < 0.01."
+        )
+    )
 
 # %% [markdown]
 # ## 7. What the messages mean
@@ -972,8 +1114,9 @@ if not dependence.empty:
 calib_cfg = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, 1).config(budget)
 calib = {}
 for announce in (True, False):
-    trace = protocol.record_episodes(protocol.GoalAnnouncer(6, announce), calib_cfg,
-                                     budget.agent_eval_episodes, seed=7)  # fmt: skip
+    trace = protocol.record_episodes(
+        protocol.GoalAnnouncer(6, announce), calib_cfg, budget.agent_eval_episodes, seed=7
+    )
     info = protocol.message_information(trace).set_index(["sender", "target"])
     calib["announces its goal slot" if announce else "flips a coin"] = info["MI bits"]
     print(f"announce={announce}: success {trace.success.mean():.1%}")
@@ -995,13 +1138,15 @@ for r in ldc_runs:
     run_dir = ROOT / r["run_id"]
     if (run_dir / "checkpoint.pt").is_file():
         agent, cfg = load_run(run_dir)
-        agents_to_read.append((PANEL[r["spec"]["experiment"]], r["spec"]["scheme"],
-                               r["spec"]["seed"], agent, cfg))  # fmt: skip
+        agents_to_read.append(
+            (PANEL[r["spec"]["experiment"]], r["spec"]["scheme"], r["spec"]["seed"], agent, cfg)
+        )
 source_note = f"{len(agents_to_read)} committed runs with checkpoints"
 if not agents_to_read:
     source_note = "no committed checkpoints yet: the live-trained agents of Section 3"
-    agents_to_read = [(PANEL["table3"] + " (live)", s.scheme, s.seed, r.agent,
-                       s.config(budget)) for s, r in live]  # fmt: skip
+    agents_to_read = [
+        (PANEL["table3"] + " (live)", s.scheme, s.seed, r.agent, s.config(budget)) for s, r in live
+    ]
 print(source_note)
 
 info_rows, first_rows, traces = [], [], {}
@@ -1013,12 +1158,11 @@ for panel, scheme, seed, agent, cfg in agents_to_read:
         (protocol.message_information(trace), info_rows),
         (protocol.message_information(trace, first_step_only=True), first_rows),
     ):
-        rows.extend({**meta, **row} for row in frame.to_dict("records"))  # fmt: skip
+        rows.extend({**meta, **row} for row in frame.to_dict("records"))
 info_all = pd.DataFrame(info_rows)
 first_all = pd.DataFrame(first_rows)
 SENDER_KEYS = ["panel", "scheme", "seed", "sender"]
-mi_table = info_all.pivot_table(index=SENDER_KEYS, columns="target", values="MI bits",
-                                sort=False)  # fmt: skip
+mi_table = info_all.pivot_table(index=SENDER_KEYS, columns="target", values="MI bits", sort=False)
 sender_entropy = info_all.groupby(SENDER_KEYS, sort=False)["H(message) bits"].first()
 mi_table.insert(0, "H(message)", sender_entropy)
 display(mi_table.style.format("{:.3f}"))
@@ -1039,22 +1183,38 @@ display(mi_table.style.format("{:.3f}"))
 SHORT = {
     "goal side from teammate (horizontal)": "goal L/R of mate",
     "goal side from teammate (vertical)": "goal U/D of mate",
-    "goal nearer to sender": "goal nearer me", "teammate's next action": "mate's next action",
-}  # fmt: skip
-plot_info = info_all.assign(target=info_all["target"].replace(SHORT),
-                            runs=info_all["panel"] + ", " + info_all["scheme"])  # fmt: skip
+    "goal nearer to sender": "goal nearer me",
+    "teammate's next action": "mate's next action",
+}
+plot_info = info_all.assign(
+    target=info_all["target"].replace(SHORT), runs=info_all["panel"] + ", " + info_all["scheme"]
+)
 fig = plots.plot_seed_results(
-    plot_info, x="target", y="MI bits", hue="runs",
-    xlabel="what the sent message is compared with", ylabel="mutual information (bits)",
-    percent=False, panel_inches=9.0,
-)  # fmt: skip
+    plot_info,
+    x="target",
+    y="MI bits",
+    hue="runs",
+    xlabel="what the sent message is compared with",
+    ylabel="mutual information (bits)",
+    percent=False,
+    panel_inches=9.0,
+)
 fig.axes[0].get_legend().set_title("table, scheme")
-mark_per_category(fig, (3 * plot_info.groupby("target")["plug-in bias bits"].median()).to_dict(),
-                  BIAS_STYLE, "3 x plug-in bias (median sender)")  # fmt: skip
+mark_per_category(
+    fig,
+    (3 * plot_info.groupby("target")["plug-in bias bits"].median()).to_dict(),
+    BIAS_STYLE,
+    "3 x plug-in bias (median sender)",
+)
 slot_bits = calib["announces its goal slot"].xs("goal slot", level="target")
-add_to_legend(fig.axes[0], [Line2D([], [], ls="none")],  # the calibration, far off the scale
-              [f"scripted announcer, goal slot:\n{slot_bits.min():.2f}-{slot_bits.max():.2f} "
-               f"bits (off the scale)"])  # fmt: skip
+add_to_legend(
+    fig.axes[0],
+    [Line2D([], [], ls="none")],  # the calibration, far off the scale
+    [
+        f"scripted announcer, goal slot:\n{slot_bits.min():.2f}-{slot_bits.max():.2f} "
+        f"bits (off the scale)"
+    ],
+)
 fig.axes[0].tick_params(axis="x", labelrotation=30)
 
 # %% [markdown]
@@ -1068,27 +1228,39 @@ fig.axes[0].tick_params(axis="x", labelrotation=30)
 # is given in the legend; it lies far off the scale).
 
 # %%
-GOAL_TARGETS = ["goal slot", "goal side from teammate (horizontal)",
-                "goal side from teammate (vertical)", "goal nearer to sender"]  # fmt: skip
+GOAL_TARGETS = [
+    "goal slot",
+    "goal side from teammate (horizontal)",
+    "goal side from teammate (vertical)",
+    "goal nearer to sender",
+]
 best = info_all[info_all["target"].isin(GOAL_TARGETS)].sort_values("MI bits", ascending=False)
 top = best.iloc[0]
-print(f"largest MI between a sent message and anything about the sender's eventual goal: "
-      f"{top['MI bits']:.4f} bits ({top['panel']}, {top['scheme']} seed {top['seed']}, "
-      f"{top['sender']}, {top['target']})")  # fmt: skip
+print(
+    f"largest MI between a sent message and anything about the sender's eventual goal: "
+    f"{top['MI bits']:.4f} bits ({top['panel']}, {top['scheme']} seed {top['seed']}, "
+    f"{top['sender']}, {top['target']})"
+)
 for target in ("goal slot", "own action", "teammate's next action"):
     v = info_all.loc[info_all["target"] == target, "MI bits"]
     print(f"{target}: median {v.median():.4f} bits, max {v.max():.4f} over {len(v)} senders")
 silent = info_all.groupby(["panel", "scheme", "seed", "sender"])["H(message) bits"].first()
-print(f"senders whose messages have entropy below 0.1 bit (nearly constant): "
-      f"{int((silent < 0.1).sum())} of {len(silent)}")  # fmt: skip
+print(
+    f"senders whose messages have entropy below 0.1 bit (nearly constant): "
+    f"{int((silent < 0.1).sum())} of {len(silent)}"
+)
 clear = info_all["MI bits"] > 3 * info_all["plug-in bias bits"]
-print(f"(sender, target) pairs whose MI exceeds three times its plug-in bias: {int(clear.sum())} "
-      f"of {len(info_all)}; their largest MI: "
-      f"{info_all.loc[clear, 'MI bits'].max() if clear.any() else float('nan'):.4f} bits")  # fmt: skip
+print(
+    f"(sender, target) pairs whose MI exceeds three times its plug-in bias: {int(clear.sum())} "
+    f"of {len(info_all)}; their largest MI: "
+    f"{info_all.loc[clear, 'MI bits'].max() if clear.any() else float('nan'):.4f} bits"
+)
 fs = first_all[first_all["target"] == "goal slot"]
-print(f"first message of each episode vs the goal slot (one sample per episode): median MI "
-      f"{fs['MI bits'].median():.4f} bits; p < 0.01 for {int((fs['p'] < 0.01).sum())} of "
-      f"{len(fs)} senders")  # fmt: skip
+print(
+    f"first message of each episode vs the goal slot (one sample per episode): median MI "
+    f"{fs['MI bits'].median():.4f} bits; p < 0.01 for {int((fs['p'] < 0.01).sum())} of "
+    f"{len(fs)} senders"
+)
 
 # %% [markdown]
 # **The first step.** At each episode's first step nothing has been received and the input is
@@ -1104,17 +1276,27 @@ for (panel, scheme, seed), trace in traces.items():
     for name, (_, receiver) in TABLES.items():
         with_first = independence(protocol.action_given_received(trace, receiver))
         without = independence(protocol.action_given_received(trace, receiver, skip_first=True))
-        first_step_rows.append({
-            "panel": panel, "scheme": scheme, "seed": seed, "table": name,
-            "share of steps that are t = 0": trace.episodes / trace.alive.sum(),
-            "MI bits, all steps": with_first.mutual_information_bits,
-            "MI bits, without t = 0": without.mutual_information_bits,
-        })  # fmt: skip
+        first_step_rows.append(
+            {
+                "panel": panel,
+                "scheme": scheme,
+                "seed": seed,
+                "table": name,
+                "share of steps that are t = 0": trace.episodes / trace.alive.sum(),
+                "MI bits, all steps": with_first.mutual_information_bits,
+                "MI bits, without t = 0": without.mutual_information_bits,
+            }
+        )
 first_step = pd.DataFrame(first_step_rows).set_index(["panel", "scheme", "seed", "table"])
 display(first_step)
-print("median over runs: MI {:.4f} bits with the first step, {:.4f} without; first steps are "
-      "{:.1%} of the counted steps".format(*first_step[["MI bits, all steps",
-      "MI bits, without t = 0", "share of steps that are t = 0"]].median()))  # fmt: skip
+print(
+    "median over runs: MI {:.4f} bits with the first step, {:.4f} without; first steps are "
+    "{:.1%} of the counted steps".format(
+        *first_step[
+            ["MI bits, all steps", "MI bits, without t = 0", "share of steps that are t = 0"]
+        ].median()
+    )
+)
 
 # %% [markdown]
 # What to take from this section. The paper's hypothesis, a bit that names the sender's target,
@@ -1130,20 +1312,22 @@ sender_h = info_all.groupby(SENDER_KEYS, sort=False)["H(message) bits"].first()
 goal_mi = info_all.loc[info_all["target"] == "goal slot", "MI bits"]
 own_mi = info_all.loc[info_all["target"] == "own action", "MI bits"]
 strongest = info_all.loc[info_all["MI bits"].idxmax()]
-display(Markdown(
-    f"The announcer's messages carry {announcer_bits.min():.3f} to {announcer_bits.max():.3f} "
-    f"bits about its goal slot. The {len(sender_h)} trained senders send bits with a median "
-    f"entropy of {sender_h.median():.2f} bits (lowest {sender_h.min():.2f}, of at most 1): "
-    f"they talk all the time. Yet their messages carry a median {goal_mi.median():.4f} bits "
-    f"about the sender's goal slot (at most {goal_mi.max():.4f}), and at most "
-    f"{top['MI bits']:.4f} bits about any aspect of its eventual goal we measured: the senders "
-    f"babble. The strongest dependence of all, {strongest['MI bits']:.4f} bits, is on "
-    f"the sender's {strongest['target']} ({strongest['panel']}, {strongest['scheme']} seed "
-    f"{strongest['seed']}, {strongest['sender']}); over all senders the message tells a median "
-    f"{own_mi.median():.4f} bits about the sender's own action. So the weak dependence of "
-    f"Tables 1 and 2 is a message that drifts a little with what the sender is doing, picked up "
-    f"by a receiver that sees the same situation, not a plan put into words."
-))  # fmt: skip
+display(
+    Markdown(
+        f"The announcer's messages carry {announcer_bits.min():.3f} to {announcer_bits.max():.3f} "
+        f"bits about its goal slot. The {len(sender_h)} trained senders send bits with a median "
+        f"entropy of {sender_h.median():.2f} bits (lowest {sender_h.min():.2f}, of at most 1): "
+        f"they talk all the time. Yet their messages carry a median {goal_mi.median():.4f} bits "
+        f"about the sender's goal slot (at most {goal_mi.max():.4f}), and at most "
+        f"{top['MI bits']:.4f} bits about any aspect of its eventual goal we measured: the senders "
+        f"babble. The strongest dependence of all, {strongest['MI bits']:.4f} bits, is on "
+        f"the sender's {strongest['target']} ({strongest['panel']}, {strongest['scheme']} seed "
+        f"{strongest['seed']}, {strongest['sender']}); over all senders the message tells a median "
+        f"{own_mi.median():.4f} bits about the sender's own action. So the weak dependence of "
+        f"Tables 1 and 2 is a message that drifts a little with what the sender is doing, picked up "
+        f"by a receiver that sees the same situation, not a plan put into words."
+    )
+)
 
 # %% [markdown]
 # ## What we found
@@ -1152,32 +1336,34 @@ display(Markdown(
 if ldc_runs and gap_rows and abl_rows and cmp_rows and not dependence.empty:
     plain_evals = evals[evals["ablate"] == "none"]
     ldc_mean = plain_evals.groupby(["experiment", "mode"])["success_rate"].mean()
-    display(Markdown(
-        f"At the paper budget our LDC agents succeed in {ldc_mean[('table3', 'sampled')]:.1%} "
-        f"of the episodes on the fully observable $6 \\times 6$ grid and "
-        f"{ldc_mean[('table4', 'sampled')]:.1%} with vision 3 (sampled actions, mean over both "
-        f"update schemes and their seeds; {ldc_mean[('table3', 'greedy')]:.1%} and "
-        f"{ldc_mean[('table4', 'greedy')]:.1%} greedy), against the paper's "
-        f"{t3[('success_rate', 'messages')]:.1%} and {t4[('success_rate', 'messages')]:.1%}. "
-        f"Setting every received message to 0 changes success by "
-        f"{gaps['mean gap (messages - ablated)'].min():+.1%} to "
-        f"{gaps['mean gap (messages - ablated)'].max():+.1%} (per table, scheme and mode, paired "
-        f"over seeds, {len(excl)} of {len(gaps)} with a 95% interval that excludes zero), where "
-        f"the paper reports drops of {paper_gap[PANEL['table3']]:.1%} and "
-        f"{paper_gap[PANEL['table4']]:.1%}, and {len(hurt_pairs)} of the {len(drops)} sampled "
-        f"ablations of Section 5 have a 95% interval below zero. The agents without a channel "
-        f"do as well: LDC minus no-comm lies between {ldc_gain.min():+.1%} and "
-        f"{ldc_gain.max():+.1%}, with overlapping intervals in "
-        f"{int(comparison['CIs overlap'].sum())} of {len(comparison)} cells. The senders "
-        f"babble, with bits of a "
-        f"median entropy of {sender_h.median():.2f} bits that carry a median "
-        f"{goal_mi.median():.4f} bits about the goal the sender ends on, where the announcer's "
-        f"carry {announcer_bits.min():.2f}; and what the receivers do depends on what they hear "
-        f"by a median {dependence['MI bits'].median():.4f} bits, below the value the paper's "
-        f"Tables 1 and 2 imply in {below} of {len(dependence)} runs. Table 7's "
-        f"$\\beta = 0.1$ does not slow the speaker down under Adam: a tenfold $\\beta$ changes "
-        f"the speaker head's step by a factor {ratio['speaker head: mean |Adam step|']:.3f}."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"At the paper budget our LDC agents succeed in {ldc_mean[('table3', 'sampled')]:.1%} "
+            f"of the episodes on the fully observable $6 \\times 6$ grid and "
+            f"{ldc_mean[('table4', 'sampled')]:.1%} with vision 3 (sampled actions, mean over both "
+            f"update schemes and their seeds; {ldc_mean[('table3', 'greedy')]:.1%} and "
+            f"{ldc_mean[('table4', 'greedy')]:.1%} greedy), against the paper's "
+            f"{t3[('success_rate', 'messages')]:.1%} and {t4[('success_rate', 'messages')]:.1%}. "
+            f"Setting every received message to 0 changes success by "
+            f"{gaps['mean gap (messages - ablated)'].min():+.1%} to "
+            f"{gaps['mean gap (messages - ablated)'].max():+.1%} (per table, scheme and mode, paired "
+            f"over seeds, {len(excl)} of {len(gaps)} with a 95% interval that excludes zero), where "
+            f"the paper reports drops of {paper_gap[PANEL['table3']]:.1%} and "
+            f"{paper_gap[PANEL['table4']]:.1%}, and {len(hurt_pairs)} of the {len(drops)} sampled "
+            f"ablations of Section 5 have a 95% interval below zero. The agents without a channel "
+            f"do as well: LDC minus no-comm lies between {ldc_gain.min():+.1%} and "
+            f"{ldc_gain.max():+.1%}, with overlapping intervals in "
+            f"{int(comparison['CIs overlap'].sum())} of {len(comparison)} cells. The senders "
+            f"babble, with bits of a "
+            f"median entropy of {sender_h.median():.2f} bits that carry a median "
+            f"{goal_mi.median():.4f} bits about the goal the sender ends on, where the announcer's "
+            f"carry {announcer_bits.min():.2f}; and what the receivers do depends on what they hear "
+            f"by a median {dependence['MI bits'].median():.4f} bits, below the value the paper's "
+            f"Tables 1 and 2 imply in {below} of {len(dependence)} runs. Table 7's "
+            f"$\\beta = 0.1$ does not slow the speaker down under Adam: a tenfold $\\beta$ changes "
+            f"the speaker head's step by a factor {ratio['speaker head: mean |Adam step|']:.3f}."
+        )
+    )
 else:
     print("the committed Table 3, Table 4 and baseline runs are not all present: no findings")
 
@@ -1221,8 +1407,9 @@ else:
 # %%
 ex2_spec = experiments.spec("table3", "ldc", "6x6 FO", "rolling", 0, budget.train_env_steps(6))
 ex2_agents = {0.1: live[0][1].agent}  # Section 3's seed 0
-ex2_agents[0.0] = train(dataclasses.replace(ex2_spec.config(budget), message_coef=0.0),
-                        progress=False).agent  # fmt: skip
+ex2_agents[0.0] = train(
+    dataclasses.replace(ex2_spec.config(budget), message_coef=0.0), progress=False
+).agent
 ex2_rows = []
 for beta, ex2_agent in sorted(ex2_agents.items()):
     ex2_cfg = dataclasses.replace(ex2_spec.config(budget), message_coef=beta)
@@ -1230,13 +1417,20 @@ for beta, ex2_agent in sorted(ex2_agents.items()):
         protocol.record_episodes(ex2_agent, ex2_cfg, budget.agent_eval_episodes, seed=2024)
     )
     ex2_mi = ex2_info.groupby("target")["MI bits"].mean()
-    ex2_rows.append({
-        "beta": beta,
-        **{f"success, {a}": evaluate(ex2_agent, ex2_cfg, budget.agent_eval_episodes,
-                                     ablate=a)["success_rate"] for a in ("none", "zero")},
-        "H(message) bits": ex2_info.groupby("sender")["H(message) bits"].first().mean(),
-        "MI goal slot": ex2_mi["goal slot"], "MI own action": ex2_mi["own action"],
-    })  # fmt: skip
+    ex2_rows.append(
+        {
+            "beta": beta,
+            **{
+                f"success, {a}": evaluate(ex2_agent, ex2_cfg, budget.agent_eval_episodes, ablate=a)[
+                    "success_rate"
+                ]
+                for a in ("none", "zero")
+            },
+            "H(message) bits": ex2_info.groupby("sender")["H(message) bits"].first().mean(),
+            "MI goal slot": ex2_mi["goal slot"],
+            "MI own action": ex2_mi["own action"],
+        }
+    )
 ex2 = pd.DataFrame(ex2_rows).set_index("beta")
 display(ex2)
 
@@ -1246,18 +1440,20 @@ def ex2_added(column: str) -> float:
     return round(ex2.loc[0.1, column] - ex2.loc[0.0, column], 4) + 0.0
 
 
-display(Markdown(
-    f"With a speaker that never learnt ($\\beta = 0$), the team succeeds in "
-    f"{ex2.loc[0.0, 'success, none']:.1%} of the episodes ({ex2.loc[0.0, 'success, zero']:.1%} "
-    f"with every message set to 0) and its messages tell {ex2.loc[0.0, 'MI own action']:.4f} "
-    f"bits about the sender's own action and {ex2.loc[0.0, 'MI goal slot']:.4f} about its goal "
-    f"slot (mean over the two senders); with $\\beta = 0.1$, {ex2.loc[0.1, 'success, none']:.1%} "
-    f"({ex2.loc[0.1, 'success, zero']:.1%}), {ex2.loc[0.1, 'MI own action']:.4f} and "
-    f"{ex2.loc[0.1, 'MI goal slot']:.4f} bits. Training the speaker added "
-    f"{ex2_added('MI own action'):+.4f} bits about the own action and "
-    f"{ex2_added('MI goal slot'):+.4f} about the goal slot, and "
-    f"{ex2.loc[0.1, 'success, none'] - ex2.loc[0.0, 'success, none']:+.1%} of success."
-))  # fmt: skip
+display(
+    Markdown(
+        f"With a speaker that never learnt ($\\beta = 0$), the team succeeds in "
+        f"{ex2.loc[0.0, 'success, none']:.1%} of the episodes ({ex2.loc[0.0, 'success, zero']:.1%} "
+        f"with every message set to 0) and its messages tell {ex2.loc[0.0, 'MI own action']:.4f} "
+        f"bits about the sender's own action and {ex2.loc[0.0, 'MI goal slot']:.4f} about its goal "
+        f"slot (mean over the two senders); with $\\beta = 0.1$, {ex2.loc[0.1, 'success, none']:.1%} "
+        f"({ex2.loc[0.1, 'success, zero']:.1%}), {ex2.loc[0.1, 'MI own action']:.4f} and "
+        f"{ex2.loc[0.1, 'MI goal slot']:.4f} bits. Training the speaker added "
+        f"{ex2_added('MI own action'):+.4f} bits about the own action and "
+        f"{ex2_added('MI goal slot'):+.4f} about the goal slot, and "
+        f"{ex2.loc[0.1, 'success, none'] - ex2.loc[0.0, 'success, none']:+.1%} of success."
+    )
+)
 
 # %% [markdown]
 # <details><summary>Solution</summary>

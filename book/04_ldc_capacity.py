@@ -151,15 +151,20 @@ rows = []
 for k in CAPACITY_RANGES:
     for m in CAPACITY_COUNTS:
         agent = LDCAgent(GridConfig(grid_size=6).obs_dim, message_range=k, message_count=m)
-        rows.append({
-            "message range": f"0-{k - 1}", "K": k, "M": m, "|space| = K^M": size_text(k**m),
-            "bits = M log2 K": m * math.log2(k),
-            "input width": OBS_WIDTH + message_input_dim(m, k),
-            "speaker outputs": 1 if agent.binary else m * k,
-            "log-prob terms": m,
-            "parameters per agent": sum(p.numel() for p in agent.parameters()) // 2,
-            "in the paper's Table 6": (k, m) in paper.TABLE_6_CONVERGED,
-        })  # fmt: skip
+        rows.append(
+            {
+                "message range": f"0-{k - 1}",
+                "K": k,
+                "M": m,
+                "|space| = K^M": size_text(k**m),
+                "bits = M log2 K": m * math.log2(k),
+                "input width": OBS_WIDTH + message_input_dim(m, k),
+                "speaker outputs": 1 if agent.binary else m * k,
+                "log-prob terms": m,
+                "parameters per agent": sum(p.numel() for p in agent.parameters()) // 2,
+                "in the paper's Table 6": (k, m) in paper.TABLE_6_CONVERGED,
+            }
+        )
 spaces = pd.DataFrame(rows)
 spaces.style.format({"bits = M log2 K": "{:.2f}", "parameters per agent": "{:,}"}).hide()
 
@@ -185,12 +190,17 @@ print(
 # order with the paper's labels:
 
 # %%
-printed = pd.DataFrame([
-    {"Message Range": "0-1" if (k, m) == (3, 10) else f"0-{k - 1}",
-     "Message Count Per Step": m, "Converged to >1% Success Rate": "Yes" if v else "No",
-     "our reading (K, M)": f"({k}, {m})"}
-    for (k, m), v in paper.TABLE_6_CONVERGED.items()
-])  # fmt: skip
+printed = pd.DataFrame(
+    [
+        {
+            "Message Range": "0-1" if (k, m) == (3, 10) else f"0-{k - 1}",
+            "Message Count Per Step": m,
+            "Converged to >1% Success Rate": "Yes" if v else "No",
+            "our reading (K, M)": f"({k}, {m})",
+        }
+        for (k, m), v in paper.TABLE_6_CONVERGED.items()
+    ]
+)
 display(printed.style.hide())
 print(paper.TABLE_6_NOTES)
 
@@ -232,8 +242,9 @@ init_rows = []
 for k in CAPACITY_RANGES:
     for m in CAPACITY_COUNTS:
         for seed in range(budget.seeds):
-            cfg = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed,
-                          budget.capacity_env_steps, k, m).config(budget)  # fmt: skip
+            cfg = RunSpec(
+                "table6", "ldc", "6x6 FO", "rolling", seed, budget.capacity_env_steps, k, m
+            ).config(budget)
             seed_everything(cfg.seed)  # the weights a run of this seed starts from
             untrained = make_agent(cfg)
             greedy = evaluate(untrained, cfg, cfg.eval_episodes, greedy=True)["success_rate"]
@@ -301,13 +312,18 @@ def run_live(k, m, seed, scheme="rolling", label=None, plain=True, run_budget=No
     result = train(cfg, progress=False)
     label = label or f"K={k}, M={m}" + ("" if scheme == "rolling" else f", {scheme} scheme")
     row = {
-        "run": label, "K": k, "M": m, "scheme": scheme, "seed": seed,
+        "run": label,
+        "K": k,
+        "M": m,
+        "scheme": scheme,
+        "seed": seed,
         "greedy": evaluate(result.agent, cfg, cfg.eval_episodes, greedy=True)["success_rate"],
         "sampled": evaluate(result.agent, cfg, cfg.eval_episodes)["success_rate"],
-        "greedy/init": before, "train s": result.wall_s, "agent": type(result.agent).__name__,
-    }  # fmt: skip
-    curve = pd.DataFrame(result.metrics).assign(run_id=f"{label}/seed{seed}", seed=seed,
-                                                run=label)  # fmt: skip
+        "greedy/init": before,
+        "train s": result.wall_s,
+        "agent": type(result.agent).__name__,
+    }
+    curve = pd.DataFrame(result.metrics).assign(run_id=f"{label}/seed{seed}", seed=seed, run=label)
     return row, curve
 
 
@@ -393,14 +409,19 @@ def draw_levels(ax, levels: dict, legend: bool = True) -> None:
         ax.axhline(y, zorder=1, **LEVEL_STYLES[name])
     if legend:
         old = ax.get_legend()
-        ax.legend([*old.legend_handles, *level_handles(levels)],
-                  [*(t.get_text() for t in old.get_texts()), *levels],
-                  title=old.get_title().get_text(), loc="upper left", bbox_to_anchor=(1.0, 1.0),
-                  frameon=False)  # fmt: skip
+        ax.legend(
+            [*old.legend_handles, *level_handles(levels)],
+            [*(t.get_text() for t in old.get_texts()), *levels],
+            title=old.get_title().get_text(),
+            loc="upper left",
+            bbox_to_anchor=(1.0, 1.0),
+            frameon=False,
+        )
 
 
-rolling_cfg = RunSpec("table6", "ldc", "6x6 FO", "rolling", 0, budget.capacity_env_steps, 2,
-                      1).config(budget)  # fmt: skip
+rolling_cfg = RunSpec(
+    "table6", "ldc", "6x6 FO", "rolling", 0, budget.capacity_env_steps, 2, 1
+).config(budget)
 print(
     f"the first time-outs of a rolling run come after {rolling_cfg.num_envs} environments x "
     f"{rolling_cfg.max_cycles} steps = {rolling_cfg.num_envs * rolling_cfg.max_cycles:,} env "
@@ -410,13 +431,19 @@ print(
 live_binned = binned_curves(pd.concat(live_curves, ignore_index=True), bins=20, by=("run",))
 live_binned = after_first_bin(live_binned)
 run_order = list(dict.fromkeys(c["run"].iloc[0] for c in live_curves))  # order of training
-live_binned = live_binned.sort_values(["run", "env_steps"], key=lambda col: col.map(
-    {name: i for i, name in enumerate(run_order)}) if col.name == "run" else col)  # fmt: skip
+live_binned = live_binned.sort_values(
+    ["run", "env_steps"],
+    key=lambda col: (
+        col.map({name: i for i, name in enumerate(run_order)}) if col.name == "run" else col
+    ),
+)
 fig = plots.plot_learning_curves(
     live_binned.assign(panel=f"6x6 fully observable, {budget.name} budget"),
-    col="panel", hue="run", panel_inches=6.5,
+    col="panel",
+    hue="run",
+    panel_inches=6.5,
     ylabel="training success rate (sampled)",
-)  # fmt: skip
+)
 draw_levels(fig.axes[0], {"uniformly random policy": random_rate})
 
 # %% [markdown]
@@ -480,14 +507,17 @@ if have_runs:
     ev = ev[ev["ablate"].isin(["none", "init"])]
     ev["condition"] = ev["mode"] + "/" + ev["ablate"]
     runs = ev.pivot_table(
-        index=["run_id", "message_range", "message_count", "seed"], columns="condition",
+        index=["run_id", "message_range", "message_count", "seed"],
+        columns="condition",
         values="success_rate",
-    ).reset_index()  # fmt: skip
+    ).reset_index()
     runs = runs.rename(columns={"greedy/none": "greedy", "sampled/none": "sampled"})
     runs["converged"] = (runs["greedy"] > 0.01).astype(float)
     runs["message_bits"] = runs["message_count"] * np.log2(runs["message_range"])
-    runs["input_width"] = [OBS_WIDTH + message_input_dim(m, k) for k, m in
-                           zip(runs["message_range"], runs["message_count"], strict=True)]  # fmt: skip
+    runs["input_width"] = [
+        OBS_WIDTH + message_input_dim(m, k)
+        for k, m in zip(runs["message_range"], runs["message_count"], strict=True)
+    ]
     cells = runs.groupby(["message_range", "message_count"])
     per_cell = cells[["greedy", "sampled", "greedy/init", "converged"]].mean()
     per_cell["seeds"] = cells.size()
@@ -495,17 +525,23 @@ if have_runs:
         {True: "Yes", False: "No"}.get(paper.TABLE_6_CONVERGED.get(key), "not in paper")
         for key in per_cell.index
     ]
-    display(per_cell.style.format({c: "{:.1%}" for c in ("greedy", "sampled", "greedy/init")}
-                                  | {"converged": "{:.2f}"}))  # fmt: skip
+    display(
+        per_cell.style.format(
+            {c: "{:.1%}" for c in ("greedy", "sampled", "greedy/init")} | {"converged": "{:.2f}"}
+        )
+    )
 else:
     print("no table6 runs yet: the figures and tables of Sections 4 and 5 are skipped")
 
 # %%
 if have_runs:
     fig = plots.plot_capacity_grid(
-        runs, paper.TABLE_6_CONVERGED, value="greedy",
-        notes={(3, 1): " *", (3, 10): " †"}, count_label="seeds",
-    )  # fmt: skip
+        runs,
+        paper.TABLE_6_CONVERGED,
+        value="greedy",
+        notes={(3, 1): " *", (3, 10): " †"},
+        count_label="seeds",
+    )
 
 # %% [markdown]
 # **Figure 2.** Left: our paper-budget sweep, one cell per message space (rows: the token's
@@ -543,8 +579,13 @@ if have_runs:
 # run in a group (so a group's band covers both seeds and message spaces).
 
 # %%
-SIZE_GROUPS = [(0.0, 1.0, "1 bit"), (1.0, 4.0, "1.6-4 bits"), (4.0, 10.0, "4.6-10 bits"),
-               (10.0, 30.0, "13-27 bits"), (30.0, 70.0, "33-66 bits")]  # fmt: skip
+SIZE_GROUPS = [
+    (0.0, 1.0, "1 bit"),
+    (1.0, 4.0, "1.6-4 bits"),
+    (4.0, 10.0, "4.6-10 bits"),
+    (10.0, 30.0, "13-27 bits"),
+    (30.0, 70.0, "33-66 bits"),
+]
 
 
 def size_group(bits: float) -> str:
@@ -554,17 +595,22 @@ def size_group(bits: float) -> str:
 
 if have_runs:
     curves = curves_frame(root, found)
-    curves["size"] = [size_group(m * math.log2(k)) for k, m in
-                      zip(curves["message_range"], curves["message_count"], strict=True)]  # fmt: skip
+    curves["size"] = [
+        size_group(m * math.log2(k))
+        for k, m in zip(curves["message_range"], curves["message_count"], strict=True)
+    ]
     binned = after_first_bin(binned_curves(curves, bins=40, by=("size",)))
     order = [label for *_, label in SIZE_GROUPS if label in set(binned["size"])]
     binned["size"] = pd.Categorical(binned["size"], order, ordered=True)
     binned = binned.sort_values(["size", "env_steps"])
     panel = "6x6 fully observable, paper budget"
     fig = plots.plot_learning_curves(
-        binned.assign(panel=panel, size=binned["size"].astype(str)), col="panel", hue="size",
-        panel_inches=6.5, ylabel="training success rate (sampled)",
-    )  # fmt: skip
+        binned.assign(panel=panel, size=binned["size"].astype(str)),
+        col="panel",
+        hue="size",
+        panel_inches=6.5,
+        ylabel="training success rate (sampled)",
+    )
     draw_levels(fig.axes[0], {"uniformly random policy": random_rate})
 
 # %% [markdown]
@@ -577,8 +623,11 @@ if have_runs:
 # %%
 if have_runs:
     init_level = runs["greedy/init"].mean()
-    capacity_levels = {"uniformly random policy": random_rate, "the paper's 1% criterion": 0.01,
-                       "mean greedy success before training": init_level}  # fmt: skip
+    capacity_levels = {
+        "uniformly random policy": random_rate,
+        "the paper's 1% criterion": 0.01,
+        "mean greedy success before training": init_level,
+    }
     fig = plots.plot_capacity_scatter(runs, x="message_bits", y="greedy")
     draw_levels(fig.axes[0], capacity_levels)
     fig.axes[0].yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
@@ -619,8 +668,10 @@ for k in CAPACITY_RANGES:
             runner = Runner(agent, cfg, cfg.num_envs, seed=cfg.seed)
             runner.reset()
             batch = collect_rollout(runner)
-            flat = {key: getattr(batch.steps, key).flatten(0, 1)
-                    for key in ("stack", "received", "actions", "messages")}  # fmt: skip
+            flat = {
+                key: getattr(batch.steps, key).flatten(0, 1)
+                for key in ("stack", "received", "actions", "messages")
+            }
             flat["returns"] = batch.returns.flatten(0, 1)
             out = agent(flat["stack"], flat["received"])
             advantage = (flat["returns"] - out.value).detach()
@@ -628,22 +679,29 @@ for k in CAPACITY_RANGES:
             m_logp, _ = log_prob_entropy(out.message_logits, flat["messages"])
             shared = list(agent.trunk.parameters())
             norms = []
-            for term in (-(advantage * logp).mean(),
-                         -cfg.message_coef * (advantage * m_logp.sum(-1)).mean()):  # fmt: skip
+            for term in (
+                -(advantage * logp).mean(),
+                -cfg.message_coef * (advantage * m_logp.sum(-1)).mean(),
+            ):
                 grads = torch.autograd.grad(term, shared, retain_graph=True)
                 norms.append(float(torch.sqrt(sum((g**2).sum() for g in grads))))
             with torch.no_grad():  # first layer: observation part and message part
                 weight = agent.trunk.layers[0].weight  # (agents, inputs, units)
                 from_obs = torch.einsum("nai,aio->nao", flat["stack"], weight[:, :OBS_WIDTH])
                 noise = torch.randint(0, k, flat["received"].shape)
-                from_msg = torch.einsum("nai,aio->nao", message_features(noise, k),
-                                        weight[:, OBS_WIDTH:])  # fmt: skip
+                from_msg = torch.einsum(
+                    "nai,aio->nao", message_features(noise, k), weight[:, OBS_WIDTH:]
+                )
                 var_obs, var_msg = from_obs.var(0).mean(), from_msg.var(0).mean()
-            structure_rows.append({
-                "K": k, "M": m, "seed": seed,
-                "message share of first-layer variance": float(var_msg / (var_obs + var_msg)),
-                "message / action gradient norm": norms[1] / norms[0],
-            })  # fmt: skip
+            structure_rows.append(
+                {
+                    "K": k,
+                    "M": m,
+                    "seed": seed,
+                    "message share of first-layer variance": float(var_msg / (var_obs + var_msg)),
+                    "message / action gradient norm": norms[1] / norms[0],
+                }
+            )
 structure = pd.DataFrame(structure_rows).groupby(["K", "M"]).mean().drop(columns="seed")
 structure.unstack("M").style.format("{:.2f}")
 
@@ -656,14 +714,19 @@ for name in structure.columns:
         f"averaged over K; from {by_k[name].iloc[0]:.2f} (K=2) to {by_k[name].iloc[-1]:.2f} "
         f"(K=100) averaged over M"
     )
-growth = {name: (by_m[name].iloc[-1] / by_m[name].iloc[0], by_k[name].iloc[-1] / by_k[name].iloc[0])
-          for name in structure.columns}  # fmt: skip
-display(Markdown(
-    "From one token to ten, " + " and ".join(
-        f"the {name} grows {g_m:.1f}-fold" for name, (g_m, _) in growth.items())
-    + "; from 2 symbols to 100 they grow "
-    + " and ".join(f"{g_k:.1f}-fold" for _, g_k in growth.values()) + "."
-))  # fmt: skip
+growth = {
+    name: (by_m[name].iloc[-1] / by_m[name].iloc[0], by_k[name].iloc[-1] / by_k[name].iloc[0])
+    for name in structure.columns
+}
+display(
+    Markdown(
+        "From one token to ten, "
+        + " and ".join(f"the {name} grows {g_m:.1f}-fold" for name, (g_m, _) in growth.items())
+        + "; from 2 symbols to 100 they grow "
+        + " and ".join(f"{g_k:.1f}-fold" for _, g_k in growth.values())
+        + "."
+    )
+)
 
 # %% [markdown]
 # Both structural quantities grow more with the number of tokens $M$ than with the number of
@@ -687,8 +750,9 @@ if have_runs:
         sns.move_legend(ax, "upper left", bbox_to_anchor=(1.01, 1), frameon=False)
         draw_levels(ax, capacity_levels, legend=False)
         ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
-    fig.legend(handles=level_handles(capacity_levels), loc="outside lower center", ncols=3,
-               frameon=False)  # fmt: skip
+    fig.legend(
+        handles=level_handles(capacity_levels), loc="outside lower center", ncols=3, frameon=False
+    )
 
 # %% [markdown]
 # **Figure 5.** Greedy success rate of the paper-budget sweep. Left: against the tokens per
@@ -712,8 +776,9 @@ if have_runs:
 def capacity_slopes(data: pd.DataFrame, y: str, resamples: int = 2000, seed: int = 0):
     """OLS slopes of ``y`` on log2 K and log2 M with a stratified bootstrap over seeds (the
     seeds of each message space are resampled within it)."""
-    X = np.column_stack([np.ones(len(data)), np.log2(data["message_range"]),
-                         np.log2(data["message_count"])])  # fmt: skip
+    X = np.column_stack(
+        [np.ones(len(data)), np.log2(data["message_range"]), np.log2(data["message_count"])]
+    )
     values = data[y].to_numpy(dtype=float)
     groups = [
         np.asarray(ix) for ix in data.groupby(["message_range", "message_count"]).indices.values()
@@ -723,10 +788,12 @@ def capacity_slopes(data: pd.DataFrame, y: str, resamples: int = 2000, seed: int
     def fit(rows: np.ndarray) -> np.ndarray:
         return np.linalg.lstsq(X[rows], values[rows], rcond=None)[0][1:]
 
-    draws = np.array([
-        fit(np.concatenate([g[rng.integers(0, g.size, g.size)] for g in groups]))
-        for _ in range(resamples)
-    ])  # fmt: skip
+    draws = np.array(
+        [
+            fit(np.concatenate([g[rng.integers(0, g.size, g.size)] for g in groups]))
+            for _ in range(resamples)
+        ]
+    )
     estimate = fit(np.arange(len(data)))
     low, high = np.quantile(draws, [0.025, 0.975], axis=0)
     return {name: (estimate[i], low[i], high[i]) for i, name in enumerate(("b_K", "b_M"))}
@@ -776,13 +843,26 @@ if have_runs:
     rows = []
     for (width, k, m), g in same_width.groupby(["input_width", "message_range", "message_count"]):
         ci = bootstrap_ci(g["greedy"].to_numpy())
-        rows.append({"message width": width - OBS_WIDTH, "K": k, "M": m, "seeds": len(g),
-                     "greedy": ci.estimate, "ci low": ci.low, "ci high": ci.high,
-                     "converged": g["converged"].mean()})  # fmt: skip
+        rows.append(
+            {
+                "message width": width - OBS_WIDTH,
+                "K": k,
+                "M": m,
+                "seeds": len(g),
+                "greedy": ci.estimate,
+                "ci low": ci.low,
+                "ci high": ci.high,
+                "converged": g["converged"].mean(),
+            }
+        )
     if rows:
-        display(pd.DataFrame(rows).style.format(
-            {"greedy": "{:.1%}", "ci low": "{:.1%}", "ci high": "{:.1%}", "converged": "{:.2f}"}
-        ).hide())  # fmt: skip
+        display(
+            pd.DataFrame(rows)
+            .style.format(
+                {"greedy": "{:.1%}", "ci low": "{:.1%}", "ci high": "{:.1%}", "converged": "{:.2f}"}
+            )
+            .hide()
+        )
 
 # %% [markdown]
 # ### Separating input from output: a live intervention
@@ -852,8 +932,10 @@ summary = intervention.groupby("run")[["greedy", "sampled"]].agg(["mean", "min",
 summary
 
 # %%
-spreads = {mode: live.groupby("run")[mode].agg(lambda s: s.max() - s.min()).mean()
-           for mode in ("greedy", "sampled")}  # fmt: skip
+spreads = {
+    mode: live.groupby("run")[mode].agg(lambda s: s.max() - s.min()).mean()
+    for mode in ("greedy", "sampled")
+}
 means = intervention.groupby("run")[["greedy", "sampled"]].mean().loc[order]
 trained = intervention.groupby("run")["agent"].first().loc[order]
 print("classes trained:", "; ".join(f"{run}: {cls}" for run, cls in trained.items()))
@@ -896,33 +978,35 @@ if enough and {(2, 1), (3, 1), (max(CAPACITY_RANGES), max(CAPACITY_COUNTS))} <= 
     b_k, b_m = slopes["greedy"]["b_K"], slopes["greedy"]["b_M"]
     widest_cell = per_cell.loc[(max(CAPACITY_RANGES), max(CAPACITY_COUNTS))]
     (share_m, share_k), (grad_m, grad_k) = growth.values()
-    display(Markdown(
-        f"On our paper-budget sweep the paper's Table 6 is not reproduced: {len(majority)} of "
-        f"the {len(per_cell)} message spaces converge (greedy success above 1%) in a majority "
-        f"of their seeds, the 1-bit agent in {per_cell.loc[(2, 1), 'converged']:.0%} of its "
-        f"{int(per_cell.loc[(2, 1), 'seeds'])}, and {not_reproduced} of the table's {len(t6)} "
-        f"rows are not reproduced; \"0-2, 1\", No in the table and converged in the text, "
-        f"converges in {per_cell.loc[(3, 1), 'converged']:.0%} of its seeds. The criterion "
-        f"hardly tests learning: {(init['greedy'] > 0.01).mean():.0%} of the untrained greedy "
-        f"policies of Section 2 already pass it, and untrained sampled policies succeed in "
-        f"{init['sampled'].min():.1%} to {init['sampled'].max():.1%} of the episodes, beside "
-        f"the random policy's {random_rate:.1%}. Capacity does cost success: mean greedy "
-        f"success is {per_cell.loc[(2, 1), 'greedy']:.1%} for the single bit and "
-        f"{widest_cell['greedy']:.1%} for {max(CAPACITY_COUNTS)} tokens of "
-        f"{max(CAPACITY_RANGES)} symbols, and it changes by {ci_text(b_m)} of the tokens per "
-        f"step $M$ and by {ci_text(b_k)} of the symbols per token $K$, so a doubling of $M$ "
-        f"costs {b_m[0] / b_k[0]:.1f} times as much as a doubling of $K$, where the input "
-        f"width $M \\cdot K$ alone would make the two equal. At initialisation the message's "
-        f"share of the first layer's variance and its term's share of the gradient grow "
-        f"{share_m:.1f}- and {grad_m:.1f}-fold from one token to ten, and {share_k:.1f}- and "
-        f"{grad_k:.1f}-fold from 2 symbols to 100. In the live intervention at this budget "
-        f"({budget.seeds} seed(s) of {budget.capacity_env_steps:,} steps, with $K = 10$), "
-        f"sampled success is {means.loc[order[0], 'sampled']:.1%} with one token, "
-        f"{means.loc[order[1], 'sampled']:.1%} with four, "
-        f"{means.loc[order[2], 'sampled']:.1%} when all four are heard but one is learnt and "
-        f"{means.loc[order[3], 'sampled']:.1%} when all four are learnt but one is heard, "
-        f"against a mean seed-to-seed spread of {spreads['sampled']:.1%}."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"On our paper-budget sweep the paper's Table 6 is not reproduced: {len(majority)} of "
+            f"the {len(per_cell)} message spaces converge (greedy success above 1%) in a majority "
+            f"of their seeds, the 1-bit agent in {per_cell.loc[(2, 1), 'converged']:.0%} of its "
+            f"{int(per_cell.loc[(2, 1), 'seeds'])}, and {not_reproduced} of the table's {len(t6)} "
+            f'rows are not reproduced; "0-2, 1", No in the table and converged in the text, '
+            f"converges in {per_cell.loc[(3, 1), 'converged']:.0%} of its seeds. The criterion "
+            f"hardly tests learning: {(init['greedy'] > 0.01).mean():.0%} of the untrained greedy "
+            f"policies of Section 2 already pass it, and untrained sampled policies succeed in "
+            f"{init['sampled'].min():.1%} to {init['sampled'].max():.1%} of the episodes, beside "
+            f"the random policy's {random_rate:.1%}. Capacity does cost success: mean greedy "
+            f"success is {per_cell.loc[(2, 1), 'greedy']:.1%} for the single bit and "
+            f"{widest_cell['greedy']:.1%} for {max(CAPACITY_COUNTS)} tokens of "
+            f"{max(CAPACITY_RANGES)} symbols, and it changes by {ci_text(b_m)} of the tokens per "
+            f"step $M$ and by {ci_text(b_k)} of the symbols per token $K$, so a doubling of $M$ "
+            f"costs {b_m[0] / b_k[0]:.1f} times as much as a doubling of $K$, where the input "
+            f"width $M \\cdot K$ alone would make the two equal. At initialisation the message's "
+            f"share of the first layer's variance and its term's share of the gradient grow "
+            f"{share_m:.1f}- and {grad_m:.1f}-fold from one token to ten, and {share_k:.1f}- and "
+            f"{grad_k:.1f}-fold from 2 symbols to 100. In the live intervention at this budget "
+            f"({budget.seeds} seed(s) of {budget.capacity_env_steps:,} steps, with $K = 10$), "
+            f"sampled success is {means.loc[order[0], 'sampled']:.1%} with one token, "
+            f"{means.loc[order[1], 'sampled']:.1%} with four, "
+            f"{means.loc[order[2], 'sampled']:.1%} when all four are heard but one is learnt and "
+            f"{means.loc[order[3], 'sampled']:.1%} when all four are learnt but one is heard, "
+            f"against a mean seed-to-seed spread of {spreads['sampled']:.1%}."
+        )
+    )
     if len(found) < len(expected):
         print(f"(from {len(found)} of {len(expected)} runs: the sweep is not finished)")
 else:
@@ -946,13 +1030,19 @@ if have_runs:
     changed = ex1[ex1["converged"] != ex1["honest"]]
     if len(changed):
         display(changed)
-    display(Markdown(
-        f"Under the honest criterion {int(honest['honest'].sum())} of {len(honest)} runs "
-        f"converge, against {int(honest['converged'].sum())} under the paper's; "
-        f"{len(changed)} of the {len(ex1)} message spaces change"
-        + (": " + ", ".join(space_label(k, m) for k, m in changed.index) if len(changed) else "")
-        + "."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"Under the honest criterion {int(honest['honest'].sum())} of {len(honest)} runs "
+            f"converge, against {int(honest['converged'].sum())} under the paper's; "
+            f"{len(changed)} of the {len(ex1)} message spaces change"
+            + (
+                ": " + ", ".join(space_label(k, m) for k, m in changed.index)
+                if len(changed)
+                else ""
+            )
+            + "."
+        )
+    )
 
 # %% [markdown]
 # <details><summary>Solution</summary>
@@ -975,8 +1065,9 @@ if have_runs:
 # %%
 ex2_budget = get_budget("paper")
 ex2_runs = 4 * ex2_budget.seeds  # M = 1, M = 4 and the two half-way agents
-ex2_seconds = (intervention["train s"].mean() * ex2_budget.capacity_env_steps
-               / budget.capacity_env_steps)  # fmt: skip
+ex2_seconds = (
+    intervention["train s"].mean() * ex2_budget.capacity_env_steps / budget.capacity_env_steps
+)
 print(
     f"{ex2_runs} runs of {ex2_budget.capacity_env_steps:,} steps; training alone about "
     f"{ex2_seconds:.0f} s per run on this machine, {ex2_runs * ex2_seconds / 60:.0f} min in "
@@ -1026,27 +1117,40 @@ print(
 ex3_rows = []
 for ex3_k, ex3_m in [(2, 1), (10, 4)]:
     for ex3_seed in range(budget.seeds):
-        ex3_row, ex3_curve = run_live(ex3_k, ex3_m, ex3_seed, label=f"K={ex3_k}, M={ex3_m}",
-                                      overrides={"message_entropy_coef": 0.01})  # fmt: skip
+        ex3_row, ex3_curve = run_live(
+            ex3_k,
+            ex3_m,
+            ex3_seed,
+            label=f"K={ex3_k}, M={ex3_m}",
+            overrides={"message_entropy_coef": 0.01},
+        )
         ex3_rows.append(
             {**ex3_row, "message entropy (last update)": ex3_curve["message_entropy"].iloc[-1]}
         )
-ex3 = pd.DataFrame(ex3_rows).groupby("run")[["greedy", "sampled",
-                                             "message entropy (last update)"]].mean()  # fmt: skip
+ex3 = (
+    pd.DataFrame(ex3_rows)
+    .groupby("run")[["greedy", "sampled", "message entropy (last update)"]]
+    .mean()
+)
 ex3_base = live.groupby("run")[["greedy", "sampled"]].mean().loc[ex3.index]
 ex3_change = ex3[["greedy", "sampled"]] - ex3_base
-display(pd.concat({"with the bonus": ex3, "without (Section 3)": ex3_base,
-                   "change": ex3_change}, axis=1))  # fmt: skip
-display(Markdown(
-    "With `message_entropy_coef=0.01` greedy success changes by "
-    + " and ".join(f"{ex3_change.loc[run, 'greedy']:+.1%} ({run})" for run in ex3.index)
-    + ", sampled success by "
-    + " and ".join(f"{ex3_change.loc[run, 'sampled']:+.1%} ({run})" for run in ex3.index)
-    + f", against a mean seed-to-seed spread of {spreads['greedy']:.1%} (greedy) and "
-    f"{spreads['sampled']:.1%} (sampled) among the runs of Section 3: "
-    f"{int((ex3_change.abs() > pd.Series(spreads)).to_numpy().sum())} of the "
-    f"{ex3_change.size} changes are larger than that spread."
-))  # fmt: skip
+display(
+    pd.concat(
+        {"with the bonus": ex3, "without (Section 3)": ex3_base, "change": ex3_change}, axis=1
+    )
+)
+display(
+    Markdown(
+        "With `message_entropy_coef=0.01` greedy success changes by "
+        + " and ".join(f"{ex3_change.loc[run, 'greedy']:+.1%} ({run})" for run in ex3.index)
+        + ", sampled success by "
+        + " and ".join(f"{ex3_change.loc[run, 'sampled']:+.1%} ({run})" for run in ex3.index)
+        + f", against a mean seed-to-seed spread of {spreads['greedy']:.1%} (greedy) and "
+        f"{spreads['sampled']:.1%} (sampled) among the runs of Section 3: "
+        f"{int((ex3_change.abs() > pd.Series(spreads)).to_numpy().sum())} of the "
+        f"{ex3_change.size} changes are larger than that spread."
+    )
+)
 
 # %% [markdown]
 # <details><summary>Solution</summary>

@@ -84,9 +84,11 @@ pd.set_option("display.precision", 3)
 
 budget = get_budget()
 print(f"budget: {budget.name} ({budget.summary})")
-print(f"live training if needed: {budget.table5_env_steps:,} env steps (Table 5's length at "
-      f"this budget); "
-      f"{budget.agent_eval_episodes} episodes per evaluation and per recording")  # fmt: skip
+print(
+    f"live training if needed: {budget.table5_env_steps:,} env steps (Table 5's length at "
+    f"this budget); "
+    f"{budget.agent_eval_episodes} episodes per evaluation and per recording"
+)
 
 # %% [markdown]
 # ## 1. The architecture in one picture
@@ -112,9 +114,11 @@ print(f"live training if needed: {budget.table5_env_steps:,} env steps (Table 5'
 # > 7. The entire model is trained end-to-end using the A2C loss function. [...]
 
 # %%
-fig = plots.plot_ic_architecture(horizon=paper.HYPERPARAMETERS["itgm_horizon"],
-                                 n_comp=paper.HYPERPARAMETERS["message_components"],
-                                 n_sym=paper.HYPERPARAMETERS["symbol_vocabulary"])  # fmt: skip
+fig = plots.plot_ic_architecture(
+    horizon=paper.HYPERPARAMETERS["itgm_horizon"],
+    n_comp=paper.HYPERPARAMETERS["message_components"],
+    n_sym=paper.HYPERPARAMETERS["symbol_vocabulary"],
+)
 
 # %% [markdown]
 # **Figure 1.** Our drawing of Intention Communication for agent $i$ at step $t$ (Section 5 of
@@ -134,8 +138,20 @@ fig = plots.plot_ic_architecture(horizon=paper.HYPERPARAMETERS["itgm_horizon"],
 # Table 7's architectural settings, as the package stores them:
 
 # %%
-print({k: paper.HYPERPARAMETERS[k] for k in ("hidden_dim", "frame_stack", "itgm_horizon",
-       "attention_heads", "message_components", "symbol_vocabulary", "message_coef")})  # fmt: skip
+print(
+    {
+        k: paper.HYPERPARAMETERS[k]
+        for k in (
+            "hidden_dim",
+            "frame_stack",
+            "itgm_horizon",
+            "attention_heads",
+            "message_components",
+            "symbol_vocabulary",
+            "message_coef",
+        )
+    }
+)
 
 # %% [markdown]
 # ## 2. The agent we look at
@@ -156,9 +172,16 @@ paper_budget = get_budget("paper")
 
 def table5_ic_spec(b, seeds=None):
     """Intention Communication's seed-0 run of Table 5's 10 x 10 row at budget ``b``."""
-    return next(s for s in registry(b, ["table5"], seeds=seeds)
-                if s.model == "ic" and s.setting == "10x10 PO vision 2" and s.seed == 0
-                and s.scheme == "rolling" and s.shuffle_goals and s.warm_start is None)  # fmt: skip
+    return next(
+        s
+        for s in registry(b, ["table5"], seeds=seeds)
+        if s.model == "ic"
+        and s.setting == "10x10 PO vision 2"
+        and s.seed == 0
+        and s.scheme == "rolling"
+        and s.shuffle_goals
+        and s.warm_start is None
+    )
 
 
 paper_spec = table5_ic_spec(paper_budget)
@@ -169,62 +192,96 @@ if committed:
     agent, cfg = load_run(run_dir)
     curves = pd.read_csv(run_dir / "metrics.csv")
     result_json = run_dir / "result.json"
-    committed_evals = json.loads(result_json.read_text())["evaluations"] if (
-        result_json.is_file()) else {}  # fmt: skip
-    SOURCE = (f"the committed paper-budget checkpoint {paper_spec.run_id} "
-              f"({int(curves['env_steps'].iloc[-1]):,} env steps)")  # fmt: skip
+    committed_evals = (
+        json.loads(result_json.read_text())["evaluations"] if (result_json.is_file()) else {}
+    )
+    SOURCE = (
+        f"the committed paper-budget checkpoint {paper_spec.run_id} "
+        f"({int(curves['env_steps'].iloc[-1]):,} env steps)"
+    )
 else:
     live_spec = table5_ic_spec(budget, seeds=1)
     trained = train(live_spec.config(budget))
     agent, cfg = trained.agent, trained.config
     curves = pd.DataFrame(trained.metrics)
     committed_evals = {}
-    SOURCE = (f"an agent trained live at the {budget.name} budget "
-              f"({cfg.total_env_steps:,} env steps, {trained.wall_s:.0f} s), because "
-              f"{paper_spec.run_id} has no committed checkpoint yet (it is made by `python -m "
-              f"plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/"
-              f"paper`)")  # fmt: skip
+    SOURCE = (
+        f"an agent trained live at the {budget.name} budget "
+        f"({cfg.total_env_steps:,} env steps, {trained.wall_s:.0f} s), because "
+        f"{paper_spec.run_id} has no committed checkpoint yet (it is made by `python -m "
+        f"plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/"
+        f"paper`)"
+    )
 agent.eval()
 print("this chapter looks at", SOURCE)
-cell = [r for r in load_results(paper_results_dir(), "table5")
-        if r["run_id"].rsplit("/", 1)[0] == paper_spec.run_id.rsplit("/", 1)[0]]  # fmt: skip
-learner = ("the corrected learner (time-outs bootstrapped, constant learning rate)"
-           if cfg.bootstrap_truncation and cfg.lr_schedule == "constant" else
-           f"time-outs bootstrapped: {cfg.bootstrap_truncation}, learning-rate schedule "
-           f"{cfg.lr_schedule!r}")  # fmt: skip
-display(Markdown(
-    f"At the paper budget Table 5 trains each run for {paper_budget.table5_env_steps:,} "
-    f"environment steps, {paper_budget.seeds} seeds per cell; {len(cell)} of the "
-    f"{paper_budget.seeds} seeds of this cell {'is' if len(cell) == 1 else 'are'} committed. "
-    f"The agent opened here was trained "
-    f"with {learner}, scheme `{cfg.scheme}`, for {cfg.total_env_steps:,} steps."
-))  # fmt: skip
-print(f"grid {cfg.grid_size}x{cfg.grid_size}, vision {cfg.vision_range}, scheme {cfg.scheme}, "
-      f"{cfg.num_envs} environments, lr {cfg.lr:g}, straight-through {cfg.straight_through}")  # fmt: skip
+cell = [
+    r
+    for r in load_results(paper_results_dir(), "table5")
+    if r["run_id"].rsplit("/", 1)[0] == paper_spec.run_id.rsplit("/", 1)[0]
+]
+learner = (
+    "the corrected learner (time-outs bootstrapped, constant learning rate)"
+    if cfg.bootstrap_truncation and cfg.lr_schedule == "constant"
+    else f"time-outs bootstrapped: {cfg.bootstrap_truncation}, learning-rate schedule "
+    f"{cfg.lr_schedule!r}"
+)
+display(
+    Markdown(
+        f"At the paper budget Table 5 trains each run for {paper_budget.table5_env_steps:,} "
+        f"environment steps, {paper_budget.seeds} seeds per cell; {len(cell)} of the "
+        f"{paper_budget.seeds} seeds of this cell {'is' if len(cell) == 1 else 'are'} committed. "
+        f"The agent opened here was trained "
+        f"with {learner}, scheme `{cfg.scheme}`, for {cfg.total_env_steps:,} steps."
+    )
+)
+print(
+    f"grid {cfg.grid_size}x{cfg.grid_size}, vision {cfg.vision_range}, scheme {cfg.scheme}, "
+    f"{cfg.num_envs} environments, lr {cfg.lr:g}, straight-through {cfg.straight_through}"
+)
 per_agent = sum(p[0].numel() for p in agent.parameters())
 print(f"parameters per agent: {per_agent:,}")
 
 # %%
-curves = curves.assign(run_id="ic", seed=0, setting=f"{cfg.grid_size}x{cfg.grid_size} PO vision "
-                       f"{cfg.vision_range}", scheme=cfg.scheme)  # fmt: skip
+curves = curves.assign(
+    run_id="ic",
+    seed=0,
+    setting=f"{cfg.grid_size}x{cfg.grid_size} PO vision {cfg.vision_range}",
+    scheme=cfg.scheme,
+)
 binned = binned_curves(curves, bins=25, by=("setting", "scheme"))
 paper_ic = paper.table5()[("10x10 PO vision 2", "ic")]
 table5_steps = paper_budget.table5_env_steps  # where Table 5's training ends
-paper_length = next(s.env_steps for s in registry(paper_budget, ["table5_3M"])
-                    if s.setting == paper_spec.setting)  # the paper-length runs (table5_3M)
-random_success = play_episodes(RandomPolicy(0), cfg.env_config(),
-                               max(budget.eval_episodes, 8192), seed=0).success_rate  # fmt: skip
+paper_length = next(
+    s.env_steps for s in registry(paper_budget, ["table5_3M"]) if s.setting == paper_spec.setting
+)  # the paper-length runs (table5_3M)
+random_success = play_episodes(
+    RandomPolicy(0), cfg.env_config(), max(budget.eval_episodes, 8192), seed=0
+).success_rate
 fig, ax = plt.subplots(figsize=(6.4, 3.6), layout="constrained")
-ax.plot(binned["env_steps"], binned["success_rate"], color=plots.MODEL_COLORS["ic"], lw=2,
-        label=paper.MODEL_NAMES["ic"])  # fmt: skip
-for y, label, ls in ((paper_ic, "the paper's Table 5", "--"), (random_success, "random policy", ":")):
+ax.plot(
+    binned["env_steps"],
+    binned["success_rate"],
+    color=plots.MODEL_COLORS["ic"],
+    lw=2,
+    label=paper.MODEL_NAMES["ic"],
+)
+for y, label, ls in (
+    (paper_ic, "the paper's Table 5", "--"),
+    (random_success, "random policy", ":"),
+):
     ax.axhline(y, color="0.3", ls=ls, lw=1.2, label=label)  # named in the legend, off the data
-for x, label, ls in ((paper_length, "end of the paper-length runs", (0, (1, 3))),
-                     (table5_steps, "end of Table 5's training", "-.")):
+for x, label, ls in (
+    (paper_length, "end of the paper-length runs", (0, (1, 3))),
+    (table5_steps, "end of Table 5's training", "-."),
+):
     if binned["env_steps"].max() >= 0.98 * x:
         ax.axvline(x, color="0.15", ls=ls, lw=1.2, label=label)
-ax.set(ylim=(-0.02, 1.05), xlabel="environment steps", ylabel="training success rate",
-       title=f"{binned['setting'].iloc[0]}, {cfg.scheme} scheme")  # fmt: skip
+ax.set(
+    ylim=(-0.02, 1.05),
+    xlabel="environment steps",
+    ylabel="training success rate",
+    title=f"{binned['setting'].iloc[0]}, {cfg.scheme} scheme",
+)
 ax.yaxis.set_major_formatter(PercentFormatter(1.0))
 ax.xaxis.set_major_formatter(EngFormatter(sep=""))
 ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
@@ -246,20 +303,37 @@ plt.show()
 
 # %%
 n_eval = budget.agent_eval_episodes
-CONDITIONS = [("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
-              ("sampled", "shuffle"), ("greedy", "shuffle"), ("greedy-actions", "shuffle"),
-              ("sampled", "zero"), ("sampled", "random")]  # fmt: skip
+CONDITIONS = [
+    ("sampled", "none"),
+    ("greedy", "none"),
+    ("greedy-actions", "none"),
+    ("sampled", "shuffle"),
+    ("greedy", "shuffle"),
+    ("greedy-actions", "shuffle"),
+    ("sampled", "zero"),
+    ("sampled", "random"),
+]
 evals = {
-    (mode, ablate): evaluate(agent, cfg, n_eval, greedy=EVAL_MODE_FLAGS[mode][0],
-                             greedy_messages=EVAL_MODE_FLAGS[mode][1], ablate=ablate)
+    (mode, ablate): evaluate(
+        agent,
+        cfg,
+        n_eval,
+        greedy=EVAL_MODE_FLAGS[mode][0],
+        greedy_messages=EVAL_MODE_FLAGS[mode][1],
+        ablate=ablate,
+    )
     for mode, ablate in CONDITIONS
 }
 success = {key: ev["success_rate"] for key, ev in evals.items()}
-print(f"success over {n_eval} episodes: sampled {success[('sampled', 'none')]:.1%}, greedy "
-      f"{success[('greedy', 'none')]:.1%}; the paper reports {paper_ic:.1%}")  # fmt: skip
+print(
+    f"success over {n_eval} episodes: sampled {success[('sampled', 'none')]:.1%}, greedy "
+    f"{success[('greedy', 'none')]:.1%}; the paper reports {paper_ic:.1%}"
+)
 if committed_evals:
-    print("the run's own evaluations at the paper budget:",
-          {k: f"{v['success_rate']:.1%} of {v['episodes']}" for k, v in committed_evals.items()})  # fmt: skip
+    print(
+        "the run's own evaluations at the paper budget:",
+        {k: f"{v['success_rate']:.1%} of {v['episodes']}" for k, v in committed_evals.items()},
+    )
 
 # %% [markdown]
 # Keep this number in mind through the rest of the chapter: the probes below describe *this*
@@ -290,8 +364,12 @@ print("heard:", heard[0].tolist())
 display(frame.round(2).T)
 
 # %%
-fig = plots.plot_boards([state], cfg.grid_size, [cfg.vision_range],
-                        titles=[f"the walk-through's state at t = {WALK_STEPS}"])  # fmt: skip
+fig = plots.plot_boards(
+    [state],
+    cfg.grid_size,
+    [cfg.vision_range],
+    titles=[f"the walk-through's state at t = {WALK_STEPS}"],
+)
 
 # %% [markdown]
 # **Figure 3.** The state whose observations we follow: agents blue (0) and red (1), goals
@@ -326,8 +404,10 @@ with torch.no_grad():
     show("o (+) embed(m)", x, "[o_t (+) embed(m_{t-1}^(j))]")
     z = torch.relu(enc.linear.major(x))  # z_t = ReLU(W_enc [...] + b_enc)
     show("z_t", z, "z_t = ReLU(W_enc [o_t (+) embed(m_{t-1}^(j))] + b_enc)")
-print(f"W_enc per agent: {tuple(enc.linear.weight.shape[1:])}; z_t has "
-      f"{int((z == 0).sum())} of {z.numel()} units at zero (the ReLU)")  # fmt: skip
+print(
+    f"W_enc per agent: {tuple(enc.linear.weight.shape[1:])}; z_t has "
+    f"{int((z == 0).sum())} of {z.numel()} units at zero (the ReLU)"
+)
 
 # %% [markdown]
 # **Step 3: the real action.** "$\pi_{act}(a_t^{(i)} | z_t^{(i)})$. An action $a_t^{(i)}$ is
@@ -343,8 +423,11 @@ with torch.no_grad():
     show("a_t", a_t, "a_t ~ pi_act(. | z_t)")
 probs = torch.softmax(logits_a, -1)
 for i in (0, 1):
-    print(f"agent {i}: " + ", ".join(f"{n} {p:.2f}" for n, p in zip(ACTION_NAMES, probs[i, 0],
-          strict=True)) + f"  -> sampled {ACTION_NAMES[int(a_t[i, 0])]}")  # fmt: skip
+    print(
+        f"agent {i}: "
+        + ", ".join(f"{n} {p:.2f}" for n, p in zip(ACTION_NAMES, probs[i, 0], strict=True))
+        + f"  -> sampled {ACTION_NAMES[int(a_t[i, 0])]}"
+    )
 
 # %% [markdown]
 # **Step 4: the ITGM's latent rollout.** For $k = 0, \dots, H-1$:
@@ -369,8 +452,11 @@ with torch.no_grad():
         zk = torch.relu(itgm.trans.major(torch.cat((zk, emb_a), -1)))  # z_{t+k+1}
         show(f"a~_(t+{k})", a_k, f"a~_(t+{k}) ~ pi_act(. | z_(t+{k}))")
         show(f"embed(a~_(t+{k}))", emb_a, "an 8-number row of the action table")
-        show(f"z_(t+{k + 1})", zk,
-             f"z_(t+{k + 1}) = ReLU(W_trans [z_(t+{k}) (+) embed(a~_(t+{k}))] + b_trans)")  # fmt: skip
+        show(
+            f"z_(t+{k + 1})",
+            zk,
+            f"z_(t+{k + 1}) = ReLU(W_trans [z_(t+{k}) (+) embed(a~_(t+{k}))] + b_trans)",
+        )
         plan.append(zk)
         imagined.append(a_k)
     tau = torch.stack(plan, dim=2)  # tau = <z_{t+1}, ..., z_{t+H}>
@@ -456,17 +542,26 @@ grad_runner.reset()
 batch = collect_rollout(grad_runner)
 loss, parts, _ = a2c_loss(agent, batch, cfg)
 term = probes.message_term(agent, batch, cfg)
-print(f"message term: a2c_loss {parts['message_loss']:+.6f}, probes.message_term "
-      f"{float(term.detach()):+.6f}")  # fmt: skip
+print(
+    f"message term: a2c_loss {parts['message_loss']:+.6f}, probes.message_term "
+    f"{float(term.detach()):+.6f}"
+)
 params = dict(agent.named_parameters())
-whole = torch.autograd.grad(loss, [params[p] for p in probes.GRADIENT_TARGETS.values()],
-                            allow_unused=True)  # fmt: skip
-grad_table = pd.DataFrame({
-    "message term, straight-through": probes.message_gradient_norms(agent, batch, cfg, True),
-    "message term, no straight-through": probes.message_gradient_norms(agent, batch, cfg, False),
-    "whole A2C loss": {n: 0.0 if w is None else float(w.norm())
-                       for n, w in zip(probes.GRADIENT_TARGETS, whole, strict=True)},
-})  # fmt: skip
+whole = torch.autograd.grad(
+    loss, [params[p] for p in probes.GRADIENT_TARGETS.values()], allow_unused=True
+)
+grad_table = pd.DataFrame(
+    {
+        "message term, straight-through": probes.message_gradient_norms(agent, batch, cfg, True),
+        "message term, no straight-through": probes.message_gradient_norms(
+            agent, batch, cfg, False
+        ),
+        "whole A2C loss": {
+            n: 0.0 if w is None else float(w.norm())
+            for n, w in zip(probes.GRADIENT_TARGETS, whole, strict=True)
+        },
+    }
+)
 grad_table.index.name = "gradient norm of"
 display(grad_table.style.format("{:.2e}"))
 
@@ -477,15 +572,20 @@ print("the message term's gradient reaches: " + ", ".join(reached))
 print("it does not reach: " + ", ".join(n for n in grad_table.index if n not in reached))
 pol = "pi_act output layer"
 share = cfg.message_coef * grad_table.loc[pol, st] / grad_table.loc[pol, "whole A2C loss"]
-print(f"pi_act output layer: {grad_table.loc[pol, st]:.2e} with straight-through, "
-      f"{grad_table.loc[pol, plain]:.2e} without; beta x the message term's gradient is "
-      f"{100 * share:.2g}% of the whole loss's on this batch")  # fmt: skip
+print(
+    f"pi_act output layer: {grad_table.loc[pol, st]:.2e} with straight-through, "
+    f"{grad_table.loc[pol, plain]:.2e} without; beta x the message term's gradient is "
+    f"{100 * share:.2g}% of the whole loss's on this batch"
+)
 only_message = ["W_trans (ITGM)", "W_Q, W_K, W_V (MGN)", "W_head (MGN)"]
 ratios = grad_table.loc[only_message, "whole A2C loss"] / grad_table.loc[only_message, st]
 others = float(np.max(np.abs(ratios / cfg.message_coef - 1)))
-print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in ratios.items())
-      + f" (beta = {cfg.message_coef}): beta x the message term is these weights' gradient, up "
-      f"to {100 * others:.2f}% from the other terms")  # fmt: skip
+print(
+    "whole loss / message term, for "
+    + ", ".join(f"{n}: {r:.4f}" for n, r in ratios.items())
+    + f" (beta = {cfg.message_coef}): beta x the message term is these weights' gradient, up "
+    f"to {100 * others:.2f}% from the other terms"
+)
 
 # %% [markdown]
 # So the paper's sentence holds in our implementation, with one condition it does not state:
@@ -534,18 +634,22 @@ print("whole loss / message term, for " + ", ".join(f"{n}: {r:.4f}" for n, r in 
 record_cfg = dataclasses.replace(cfg, bootstrap_truncation=False)  # the acting pass only
 trace = probes.record_ic_episodes(agent, record_cfg, n_eval, seed=2024)
 test = regression.episode_split(trace.episode, test_fraction=0.3, seed=0)
-print(f"{trace.episodes} episodes ({trace.success.mean():.1%} successful), {trace.rows:,} steps; "
-      f"{len(np.unique(trace.episode[test]))} episodes ({int(test.sum()):,} steps) held out")  # fmt: skip
+print(
+    f"{trace.episodes} episodes ({trace.success.mean():.1%} successful), {trace.rows:,} steps; "
+    f"{len(np.unique(trace.episode[test]))} episodes ({int(test.sum()):,} steps) held out"
+)
 plan_probe = probes.plan_position_probes(trace, test)
-plan_wide = plan_probe.pivot_table(index=["k", "source"], columns="agent",
-                                   values=["accuracy", "R2"], sort=False)  # fmt: skip
+plan_wide = plan_probe.pivot_table(
+    index=["k", "source"], columns="agent", values=["accuracy", "R2"], sort=False
+)
 display(plan_wide.style.format("{:.3f}"))
 
 # %%
 SOURCES = ["imagined z_(t+k)", "current z_t", "imagined actions walked", "has not moved"]
 bars = plan_probe[plan_probe["k"] > 0].assign(agent=lambda d: "agent " + d["agent"].astype(str))
-fig = plots.plot_probe_bars(bars, x="k", hue="source", col="agent",
-                            xlabel="steps ahead k (position at t + k)")  # fmt: skip
+fig = plots.plot_probe_bars(
+    bars, x="k", hue="source", col="agent", xlabel="steps ahead k (position at t + k)"
+)
 
 # %% [markdown]
 # **Figure 4.** Held-out accuracy of predicting each agent's real cell $k$ steps ahead, from the
@@ -561,13 +665,19 @@ acc = {s: [mean.loc[(k, s), "accuracy"] for k in horizons] for s in SOURCES}
 r2 = {s: [mean.loc[(k, s), "R2"] for k in horizons] for s in SOURCES}
 imagined_beats_now = sum(a > b for a, b in zip(acc[SOURCES[0]], acc[SOURCES[1]], strict=True))
 best = [max(SOURCES, key=lambda s, i=i: acc[s][i]) for i in range(plan_steps)]
-print(f"present position from z_t (k = 0): accuracy {mean.loc[(0, 'current z_t'), 'accuracy']:.1%},"
-      f" R2 {mean.loc[(0, 'current z_t'), 'R2']:.3f} (mean of the two agents)")  # fmt: skip
+print(
+    f"present position from z_t (k = 0): accuracy {mean.loc[(0, 'current z_t'), 'accuracy']:.1%},"
+    f" R2 {mean.loc[(0, 'current z_t'), 'R2']:.3f} (mean of the two agents)"
+)
 for i, k in enumerate(horizons):
-    print(f"k = {k}: " + "; ".join(f"{s} {acc[s][i]:.1%} (R2 {r2[s][i]:.2f})" for s in SOURCES)
-          + f"  -> best: {best[i]}")  # fmt: skip
-print(f"the imagined z_(t+k) beats the present z_t at {imagined_beats_now} of {plan_steps} "
-      f"horizons")  # fmt: skip
+    print(
+        f"k = {k}: "
+        + "; ".join(f"{s} {acc[s][i]:.1%} (R2 {r2[s][i]:.2f})" for s in SOURCES)
+        + f"  -> best: {best[i]}"
+    )
+print(
+    f"the imagined z_(t+k) beats the present z_t at {imagined_beats_now} of {plan_steps} horizons"
+)
 
 # %% [markdown]
 # Is the probe able to see a forecast at all? A control: copy the true future positions into
@@ -581,8 +691,10 @@ for k in horizons:
     planted.plan[:, :, k - 1, :2] = future
 control = probes.plan_position_probes(planted, test)
 control = control[control["source"] == "imagined z_(t+k)"]
-print(f"planted forecast: held-out accuracy {control['accuracy'].min():.1%} to "
-      f"{control['accuracy'].max():.1%} over agents and k")  # fmt: skip
+print(
+    f"planted forecast: held-out accuracy {control['accuracy'].min():.1%} to "
+    f"{control['accuracy'].max():.1%} over agents and k"
+)
 
 # %% [markdown]
 # **A counterfactual test.** The probes above compare forecasts on the plans the agent made.
@@ -601,15 +713,19 @@ for a, sub in moves.groupby("agent"):
     real = np.r_[sub["real d_row"], sub["real d_col"]]
     decoded = np.r_[sub["decoded d_row"], sub["decoded d_col"]]
     slopes[a] = float(np.polyfit(real, decoded, 1)[0])
-print("slope of decoded on real displacement (all k and actions): "
-      + ", ".join(f"agent {a} {s:+.3f}" for a, s in slopes.items()))  # fmt: skip
-display(Markdown(
-    f"On this agent, the probe from the imagined $z_{{t+k}}$ beats the same probe from the "
-    f"present $z_t$ at {imagined_beats_now} of {plan_steps} horizons, and the decoded "
-    f"displacement follows the real one with slope "
-    + " and ".join(f"{v:+.2f} (agent {a})" for a, v in slopes.items())
-    + ", where a world model would give 1 and a transition that ignores its action 0."
-))  # fmt: skip
+print(
+    "slope of decoded on real displacement (all k and actions): "
+    + ", ".join(f"agent {a} {s:+.3f}" for a, s in slopes.items())
+)
+display(
+    Markdown(
+        f"On this agent, the probe from the imagined $z_{{t+k}}$ beats the same probe from the "
+        f"present $z_t$ at {imagined_beats_now} of {plan_steps} horizons, and the decoded "
+        f"displacement follows the real one with slope "
+        + " and ".join(f"{v:+.2f} (agent {a})" for a, v in slopes.items())
+        + ", where a world model would give 1 and a transition that ignores its action 0."
+    )
+)
 
 # %% [markdown]
 # "Has not moved" uses the true present position, so it is not limited by how well a linear
@@ -639,8 +755,11 @@ att_mean = probes.mean_attention(trace)
 rng = np.random.default_rng(0)
 picked = rng.choice(trace.rows, size=3, replace=False)
 maps = [*att_mean, *(trace.attention[r, 0] for r in picked)]
-titles = ["agent 0, mean over steps", "agent 1, mean over steps",
-          *(f"agent 0, episode {trace.episode[r]}, t = {trace.step[r]}" for r in picked)]  # fmt: skip
+titles = [
+    "agent 0, mean over steps",
+    "agent 1, mean over steps",
+    *(f"agent 0, episode {trace.episode[r]}, t = {trace.step[r]}" for r in picked),
+]
 fig = plots.plot_attention_maps(maps, titles, ncols=5)
 
 # %% [markdown]
@@ -660,21 +779,36 @@ with torch.no_grad():  # the pre-softmax scores Q K^T / sqrt(D) of the recorded 
     q_s, k_s, _ = agent.mgn.qkv.major(sample.transpose(0, 1)).chunk(3, dim=-1)
     scores = (q_s @ k_s.transpose(-1, -2) / q_s.shape[-1] ** 0.5).numpy()  # (2, n, H, H)
 spread = (scores.max(-1) - scores.min(-1)).mean(axis=(1, 2))  # per agent
-attention = pd.DataFrame([
-    {"agent": a, "row entropy (bits)": row_entropy[:, a].mean(),
-     "largest weight of a row": row_max[:, a].mean(),
-     "most attended step": f"z_(t+{np.bincount(favourite[:, a].ravel(), minlength=h).argmax() + 1})",
-     "share of rows it wins": np.bincount(favourite[:, a].ravel(), minlength=h).max()
-     / favourite[:, a].size,
-     "score spread in a row": spread[a], "weight ratio it allows": np.exp(spread[a])}
-    for a in (0, 1)
-]).set_index("agent")  # fmt: skip
-display(attention.style.format({"row entropy (bits)": "{:.3f}", "largest weight of a row": "{:.3f}",
-                                "share of rows it wins": "{:.1%}",
-                                "score spread in a row": "{:.2f}",
-                                "weight ratio it allows": "{:,.3g}"}))  # fmt: skip
-print(f"uniform attention: every weight 1/{h} = {1 / h:.3f}, row entropy log2({h}) = "
-      f"{np.log2(h):.3f} bits; attention on one step alone: largest weight 1, entropy 0")  # fmt: skip
+attention = pd.DataFrame(
+    [
+        {
+            "agent": a,
+            "row entropy (bits)": row_entropy[:, a].mean(),
+            "largest weight of a row": row_max[:, a].mean(),
+            "most attended step": f"z_(t+{np.bincount(favourite[:, a].ravel(), minlength=h).argmax() + 1})",
+            "share of rows it wins": np.bincount(favourite[:, a].ravel(), minlength=h).max()
+            / favourite[:, a].size,
+            "score spread in a row": spread[a],
+            "weight ratio it allows": np.exp(spread[a]),
+        }
+        for a in (0, 1)
+    ]
+).set_index("agent")
+display(
+    attention.style.format(
+        {
+            "row entropy (bits)": "{:.3f}",
+            "largest weight of a row": "{:.3f}",
+            "share of rows it wins": "{:.1%}",
+            "score spread in a row": "{:.2f}",
+            "weight ratio it allows": "{:,.3g}",
+        }
+    )
+)
+print(
+    f"uniform attention: every weight 1/{h} = {1 / h:.3f}, row entropy log2({h}) = "
+    f"{np.log2(h):.3f} bits; attention on one step alone: largest weight 1, entropy 0"
+)
 
 
 def cosine(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -684,8 +818,9 @@ def cosine(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 steps = [trace.z] + [trace.plan[:, :, j] for j in range(h)]  # z_t, z_(t+1), ..., z_(t+H)
 names = ["z_t"] + [f"z_(t+{j + 1})" for j in range(h)]
-sim = pd.DataFrame([[cosine(a_, b_).mean() for b_ in steps] for a_ in steps], index=names,
-                   columns=names)  # fmt: skip
+sim = pd.DataFrame(
+    [[cosine(a_, b_).mean() for b_ in steps] for a_ in steps], index=names, columns=names
+)
 print("mean cosine similarity between the present state and the plan's states (both agents):")
 display(sim.round(3))
 
@@ -702,22 +837,24 @@ display(sim.round(3))
 
 # %%
 plan_cos = sim.iloc[1:, 1:].to_numpy()[np.triu_indices(h, 1)]
-display(Markdown(
-    " ".join(
-        f"Agent {a}'s largest attention weight averages "
-        f"**{attention.loc[a, 'largest weight of a row']:.3f}** (row entropy "
-        f"{attention.loc[a, 'row entropy (bits)']:.3f} of {np.log2(h):.3f} bits); it goes to "
-        f"{attention.loc[a, 'most attended step']} in {attention.loc[a, 'share of rows it wins']:.1%}"
-        f" of rows, and the scores of a row differ by {attention.loc[a, 'score spread in a row']:.2f}"
-        f" on average."
-        for a in (0, 1)
+display(
+    Markdown(
+        " ".join(
+            f"Agent {a}'s largest attention weight averages "
+            f"**{attention.loc[a, 'largest weight of a row']:.3f}** (row entropy "
+            f"{attention.loc[a, 'row entropy (bits)']:.3f} of {np.log2(h):.3f} bits); it goes to "
+            f"{attention.loc[a, 'most attended step']} in {attention.loc[a, 'share of rows it wins']:.1%}"
+            f" of rows, and the scores of a row differ by {attention.loc[a, 'score spread in a row']:.2f}"
+            f" on average."
+            for a in (0, 1)
+        )
+        + f" The plan's three states are close to each other (cosine {plan_cos.min():.3f} to "
+        f"{plan_cos.max():.3f}) and far from the present state (cosine "
+        f"{sim.iloc[0, 1:].min():.3f} to {sim.iloc[0, 1:].max():.3f}). Whether a step the "
+        f"attention singles out reaches the teammate is a question for the message itself, in "
+        f"the next two sections."
     )
-    + f" The plan's three states are close to each other (cosine {plan_cos.min():.3f} to "
-    f"{plan_cos.max():.3f}) and far from the present state (cosine "
-    f"{sim.iloc[0, 1:].min():.3f} to {sim.iloc[0, 1:].max():.3f}). Whether a step the "
-    f"attention singles out reaches the teammate is a question for the message itself, in "
-    f"the next two sections."
-))  # fmt: skip
+)
 
 # %% [markdown]
 # ## 7. How the channel is used
@@ -744,15 +881,18 @@ fig = plots.plot_message_usage(freq, channel)
 
 # %%
 totals = channel.groupby("sender")[["H(M) bits", "H(M | plan) bits", "I(M; plan) bits"]].sum()
-channel_wide = channel.pivot(index="component", columns="sender",
-                             values=["H(M) bits", "H(M | plan) bits", "I(M; plan) bits"])  # fmt: skip
+channel_wide = channel.pivot(
+    index="component", columns="sender", values=["H(M) bits", "H(M | plan) bits", "I(M; plan) bits"]
+)
 display(channel_wide.style.format("{:.4f}"))
 for a, row in totals.iterrows():
     top = channel[channel["sender"] == a].sort_values("I(M; plan) bits").iloc[-1]
-    print(f"sender {a}: H(M) summed over components {row['H(M) bits']:.2f} of 24 bits; "
-          f"I(M; plan) summed {row['I(M; plan) bits']:.4f} bits; the most informative component"
-          f" ({int(top['component'])}) carries {top['I(M; plan) bits']:.4f} bits; its most "
-          f"frequent symbol takes {top['most frequent symbol share']:.1%} of steps")  # fmt: skip
+    print(
+        f"sender {a}: H(M) summed over components {row['H(M) bits']:.2f} of 24 bits; "
+        f"I(M; plan) summed {row['I(M; plan) bits']:.4f} bits; the most informative component"
+        f" ({int(top['component'])}) carries {top['I(M; plan) bits']:.4f} bits; its most "
+        f"frequent symbol takes {top['most frequent symbol share']:.1%} of steps"
+    )
 
 # %% [markdown]
 # (The sum over components counts each component's information separately; the components of
@@ -768,6 +908,7 @@ for a, row in totals.iterrows():
 # message is then a function of the sender's plan. We record the same episodes greedily and
 # count the distinct messages each sender uses.
 
+
 # %%
 def count(n: int, noun: str) -> str:
     """``n`` and ``noun``, plural unless ``n`` is 1."""
@@ -779,26 +920,43 @@ usage = []
 for a in (0, 1):
     messages, counts = np.unique(greedy_trace.sent[:, a], axis=0, return_counts=True)
     sampled_messages = np.unique(trace.sent[:, a], axis=0)
-    usage.append({"sender": a, "distinct messages, sampled": len(sampled_messages),
-                  "distinct messages, greedy": len(messages),
-                  "most frequent greedy message": messages[counts.argmax()].tolist(),
-                  "its share of greedy steps": counts.max() / counts.sum(),
-                  "greedy steps": int(counts.sum())})  # fmt: skip
+    usage.append(
+        {
+            "sender": a,
+            "distinct messages, sampled": len(sampled_messages),
+            "distinct messages, greedy": len(messages),
+            "most frequent greedy message": messages[counts.argmax()].tolist(),
+            "its share of greedy steps": counts.max() / counts.sum(),
+            "greedy steps": int(counts.sum()),
+        }
+    )
 usage = pd.DataFrame(usage).set_index("sender")
-display(usage.style.format({"its share of greedy steps": "{:.1%}",
-                            "distinct messages, sampled": "{:,}",
-                            "distinct messages, greedy": "{:,}", "greedy steps": "{:,}"}))  # fmt: skip
-display(Markdown(" ".join(
-    f"Under greedy evaluation sender {a} sends "
-    f"**{count(int(usage.loc[a, 'distinct messages, greedy']), 'distinct message')}** in "
-    f"{usage.loc[a, 'greedy steps']:,} steps; its most frequent one, "
-    f"{usage.loc[a, 'most frequent greedy message']}, fills "
-    f"{usage.loc[a, 'its share of greedy steps']:.1%} of them (with sampled symbols: "
-    f"{count(int(usage.loc[a, 'distinct messages, sampled']), 'distinct message')}, "
-    f"H(M) = {totals.loc[a, 'H(M) bits']:.2f} bits)."
-    for a in (0, 1)
-) + " A message that is the same at every step tells the teammate nothing, and the shuffle "
-    "ablation of the next section, which swaps it for another episode's, swaps it for itself."))  # fmt: skip
+display(
+    usage.style.format(
+        {
+            "its share of greedy steps": "{:.1%}",
+            "distinct messages, sampled": "{:,}",
+            "distinct messages, greedy": "{:,}",
+            "greedy steps": "{:,}",
+        }
+    )
+)
+display(
+    Markdown(
+        " ".join(
+            f"Under greedy evaluation sender {a} sends "
+            f"**{count(int(usage.loc[a, 'distinct messages, greedy']), 'distinct message')}** in "
+            f"{usage.loc[a, 'greedy steps']:,} steps; its most frequent one, "
+            f"{usage.loc[a, 'most frequent greedy message']}, fills "
+            f"{usage.loc[a, 'its share of greedy steps']:.1%} of them (with sampled symbols: "
+            f"{count(int(usage.loc[a, 'distinct messages, sampled']), 'distinct message')}, "
+            f"H(M) = {totals.loc[a, 'H(M) bits']:.2f} bits)."
+            for a in (0, 1)
+        )
+        + " A message that is the same at every step tells the teammate nothing, and the shuffle "
+        "ablation of the next section, which swaps it for another episode's, swaps it for itself."
+    )
+)
 #
 # ## 8. What the messages say, and whether the teammate needs them
 #
@@ -823,20 +981,37 @@ display(Markdown(" ".join(
 # %%
 said = probes.message_probes(trace, test)
 said["best constant"] = said[["majority", "mean cell"]].max(axis=1)
-display(said.set_index(["sender", "target"]).drop(columns="kind").style.format(
-    {c: "{:.3f}" for c in said.columns if c not in ("sender", "target", "kind", "n_test")}
-    | {"n_test": "{:,}"}, na_rep="-"))  # fmt: skip
+display(
+    said.set_index(["sender", "target"])
+    .drop(columns="kind")
+    .style.format(
+        {c: "{:.3f}" for c in said.columns if c not in ("sender", "target", "kind", "n_test")}
+        | {"n_test": "{:,}"},
+        na_rep="-",
+    )
+)
 
 # %%
-SHORT = {"goal_a position (when seen)": "goal_a cell", "goal_b position (when seen)":
-         "goal_b cell", "own position at t": "own cell t", f"own position at t+{h}":
-         f"own cell t+{h}", "own action at t": "action t", "own action at t+1": "action t+1"}  # fmt: skip
-long = said.melt(id_vars=["sender", "target"], value_vars=["from message", "from z_t",
-                 "best constant"], var_name="source", value_name="accuracy")  # fmt: skip
-long = long.assign(target=long["target"].map(SHORT),
-                   sender="sender: agent " + long["sender"].astype(str))  # fmt: skip
-fig = plots.plot_probe_bars(long, x="target", hue="source", col="sender",
-                            xlabel="what is predicted", panel_inches=6.0)  # fmt: skip
+SHORT = {
+    "goal_a position (when seen)": "goal_a cell",
+    "goal_b position (when seen)": "goal_b cell",
+    "own position at t": "own cell t",
+    f"own position at t+{h}": f"own cell t+{h}",
+    "own action at t": "action t",
+    "own action at t+1": "action t+1",
+}
+long = said.melt(
+    id_vars=["sender", "target"],
+    value_vars=["from message", "from z_t", "best constant"],
+    var_name="source",
+    value_name="accuracy",
+)
+long = long.assign(
+    target=long["target"].map(SHORT), sender="sender: agent " + long["sender"].astype(str)
+)
+fig = plots.plot_probe_bars(
+    long, x="target", hue="source", col="sender", xlabel="what is predicted", panel_inches=6.0
+)
 
 # %% [markdown]
 # **Figure 7.** Held-out accuracy of linear probes from the sent message (one-hot of its eight
@@ -848,16 +1023,24 @@ fig = plots.plot_probe_bars(long, x="target", hue="source", col="sender",
 over_constant = said["from message"] - said["best constant"]
 z_over_message = said["from z_t"] - said["from message"]
 cells = said[said["kind"] == "cell"]
-print(f"probes from the message: largest gain over the best constant answer "
-      f"{over_constant.max():+.1%} ({said.loc[over_constant.idxmax(), 'target']}, sender "
-      f"{said.loc[over_constant.idxmax(), 'sender']}); median {over_constant.median():+.1%}")  # fmt: skip
-print(f"R2 of the position probes from the message: {cells['R2 from message'].min():.3f} to "
-      f"{cells['R2 from message'].max():.3f}; from z_t: {cells['R2 from z_t'].min():.3f} to "
-      f"{cells['R2 from z_t'].max():.3f}")  # fmt: skip
-print(f"the sender's z_t beats its message on {int((z_over_message > 0).sum())} of "
-      f"{len(said)} targets")  # fmt: skip
-print(f"uniform chance, for reference: 1 cell in {cfg.grid_size**2} = {1 / cfg.grid_size**2:.0%}, "
-      f"1 action in {len(ACTION_NAMES)} = {1 / len(ACTION_NAMES):.0%}")  # fmt: skip
+print(
+    f"probes from the message: largest gain over the best constant answer "
+    f"{over_constant.max():+.1%} ({said.loc[over_constant.idxmax(), 'target']}, sender "
+    f"{said.loc[over_constant.idxmax(), 'sender']}); median {over_constant.median():+.1%}"
+)
+print(
+    f"R2 of the position probes from the message: {cells['R2 from message'].min():.3f} to "
+    f"{cells['R2 from message'].max():.3f}; from z_t: {cells['R2 from z_t'].min():.3f} to "
+    f"{cells['R2 from z_t'].max():.3f}"
+)
+print(
+    f"the sender's z_t beats its message on {int((z_over_message > 0).sum())} of "
+    f"{len(said)} targets"
+)
+print(
+    f"uniform chance, for reference: 1 cell in {cfg.grid_size**2} = {1 / cfg.grid_size**2:.0%}, "
+    f"1 action in {len(ACTION_NAMES)} = {1 / len(ACTION_NAMES):.0%}"
+)
 
 # %% [markdown]
 # **Does the teammate need them?** A probe says what a message *contains*; only an
@@ -872,28 +1055,44 @@ print(f"uniform chance, for reference: 1 cell in {cfg.grid_size**2} = {1 / cfg.g
 # layouts.
 
 # %%
-abl = pd.DataFrame([
-    {"mode": mode, "ablation": ablate, "success": success[(mode, ablate)],
-     "minus no ablation": success[(mode, ablate)] - success[(mode, "none")],
-     "avg steps (successes)": evals[(mode, ablate)]["avg_steps"]}
-    for mode, ablate in CONDITIONS
-]).set_index(["mode", "ablation"])  # fmt: skip
-display(abl.style.format({"success": "{:.1%}", "minus no ablation": "{:+.1%}",
-                          "avg steps (successes)": "{:.1f}"}, na_rep="-"))  # fmt: skip
+abl = pd.DataFrame(
+    [
+        {
+            "mode": mode,
+            "ablation": ablate,
+            "success": success[(mode, ablate)],
+            "minus no ablation": success[(mode, ablate)] - success[(mode, "none")],
+            "avg steps (successes)": evals[(mode, ablate)]["avg_steps"],
+        }
+        for mode, ablate in CONDITIONS
+    ]
+).set_index(["mode", "ablation"])
+display(
+    abl.style.format(
+        {"success": "{:.1%}", "minus no ablation": "{:+.1%}", "avg steps (successes)": "{:.1f}"},
+        na_rep="-",
+    )
+)
 p = success[("sampled", "none")]
 se = np.sqrt(max(p * (1 - p), 1e-12) / n_eval)
 shuffle_gap = success[("sampled", "shuffle")] - success[("sampled", "none")]
 greedy_gap = success[("greedy-actions", "shuffle")] - success[("greedy-actions", "none")]
-print(f"shuffle changes sampled success by {shuffle_gap:+.1%} (standard error of one rate "
-      f"here: {se:.1%}); greedy by "
-      f"{success[('greedy', 'shuffle')] - success[('greedy', 'none')]:+.1%}; greedy actions "
-      f"with sampled messages by {greedy_gap:+.1%}")  # fmt: skip
+print(
+    f"shuffle changes sampled success by {shuffle_gap:+.1%} (standard error of one rate "
+    f"here: {se:.1%}); greedy by "
+    f"{success[('greedy', 'shuffle')] - success[('greedy', 'none')]:+.1%}; greedy actions "
+    f"with sampled messages by {greedy_gap:+.1%}"
+)
 for mode in ("sampled", "greedy-actions"):
     if committed_evals and f"{mode}/shuffle" in committed_evals:
-        c_gap = (committed_evals[f"{mode}/shuffle"]["success_rate"]
-                 - committed_evals[f"{mode}/none"]["success_rate"])  # fmt: skip
-        print(f"at the paper budget's {committed_evals[f'{mode}/none']['episodes']} evaluation "
-              f"episodes ({mode}), the committed run's shuffle gap is {c_gap:+.1%}")  # fmt: skip
+        c_gap = (
+            committed_evals[f"{mode}/shuffle"]["success_rate"]
+            - committed_evals[f"{mode}/none"]["success_rate"]
+        )
+        print(
+            f"at the paper budget's {committed_evals[f'{mode}/none']['episodes']} evaluation "
+            f"episodes ({mode}), the committed run's shuffle gap is {c_gap:+.1%}"
+        )
 
 # %% [markdown]
 # A gap near zero can mean two things: the receiver ignores what it hears, or the ablation
@@ -905,15 +1104,25 @@ for mode in ("sampled", "greedy-actions"):
 # (the book's test of a protocol):
 
 # %%
-forced_of = {m: list(c.runs) for (row, m), c in table5_cells(
-    load_results(paper_results_dir(), "table5"), paper_budget).items()
-    if row.setting == "10x10 PO vision 2 forced"}  # the forced row's runs, by model
+forced_of = {
+    m: list(c.runs)
+    for (row, m), c in table5_cells(
+        load_results(paper_results_dir(), "table5"), paper_budget
+    ).items()
+    if row.setting == "10x10 PO vision 2 forced"
+}  # the forced row's runs, by model
 forced = forced_of["ic"]
-forced_gaps = [r["evaluations"]["greedy-actions/shuffle"]["success_rate"]
-               - r["evaluations"]["greedy-actions/none"]["success_rate"] for r in forced]  # fmt: skip
-forced_formed = sum(r["evaluations"]["sampled/none"]["success_rate"]
-                    - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
-                    for r in forced)  # fmt: skip
+forced_gaps = [
+    r["evaluations"]["greedy-actions/shuffle"]["success_rate"]
+    - r["evaluations"]["greedy-actions/none"]["success_rate"]
+    for r in forced
+]
+forced_formed = sum(
+    r["evaluations"]["sampled/none"]["success_rate"]
+    - r["evaluations"]["sampled/shuffle"]["success_rate"]
+    >= PROTOCOL_DROP
+    for r in forced
+)
 
 
 def mean_success(runs: list[dict], condition: str) -> float:
@@ -922,8 +1131,11 @@ def mean_success(runs: list[dict], condition: str) -> float:
 
 
 if forced:
-    silent = (f", beside {mean_success(forced_of['nocomm'], 'sampled/none'):.1%} for the "
-              f"silent team" if forced_of["nocomm"] else "")  # fmt: skip
+    silent = (
+        f", beside {mean_success(forced_of['nocomm'], 'sampled/none'):.1%} for the silent team"
+        if forced_of["nocomm"]
+        else ""
+    )
     forced_text = (
         f"on Table 5's forced-communication row, where a message is the only way to learn the "
         f"goal, the same model succeeds in {mean_success(forced, 'sampled/none'):.1%} of "
@@ -932,15 +1144,19 @@ if forced:
         f"episode's messages changes greedy-action success by {100 * np.mean(forced_gaps):+.1f} "
         f"points, and {forced_formed} of its {len(forced)} seeds there lose "
         f"{PROTOCOL_DROP:.0%} or more of sampled success to them"
-        + (": the ablation registers a dependence where there is one"
-           if 2 * forced_formed > len(forced) else
-           ": there too it has not learned to talk, so this control cannot show that the "
-           "ablation would register a dependence (Chapter 8 shows it does, on a scripted "
-           "announcer and on senders trained through a gradient channel)")
-    )  # fmt: skip
+        + (
+            ": the ablation registers a dependence where there is one"
+            if 2 * forced_formed > len(forced)
+            else ": there too it has not learned to talk, so this control cannot show that the "
+            "ablation would register a dependence (Chapter 8 shows it does, on a scripted "
+            "announcer and on senders trained through a gradient channel)"
+        )
+    )
 else:
-    forced_text = ("Table 5's forced-communication row, the positive control of this "
-                   "ablation, is not trained yet (Chapter 6 names the command that trains it)")
+    forced_text = (
+        "Table 5's forced-communication row, the positive control of this "
+        "ablation, is not trained yet (Chapter 6 names the command that trains it)"
+    )
 print(forced_text)
 
 # %% [markdown]
@@ -973,6 +1189,7 @@ print(forced_text)
 #
 # ## What we found
 
+
 # %%
 def bits(v: float) -> str:
     """An amount of information for a sentence: four decimals, or 'under 0.0001'."""
@@ -985,35 +1202,38 @@ def distinct(a: int) -> str:
     return "one constant message" if n == 1 else f"{n:,} distinct messages"
 
 
-display(Markdown(
-    f"The agent we opened, {SOURCE}, succeeds in {success[('sampled', 'none')]:.1%} of "
-    f"episodes with sampled actions and messages and {success[('greedy', 'none')]:.1%} with "
-    f"greedy ones; the paper reports {paper_ic:.1%}. "
-    f"A linear probe from the imagined $z_{{t+k}}$ beats the same probe from the present $z_t$ at "
-    f"{imagined_beats_now} of {h} horizons (at $k = {h}$, {acc[SOURCES[0]][-1]:.1%} against "
-    f"{acc[SOURCES[1]][-1]:.1%} of cells right), and the displacement decoded from a plan of "
-    f"repeated actions follows the real one with slopes "
-    + " and ".join(f"{v:+.2f}" for v in slopes.values())
-    + ", where a world model would give about 1. "
-    f"Agent 0's attention gives its largest weight {attention.loc[0, 'largest weight of a row']:.3f}"
-    f" on average (uniform: {1 / h:.3f}); agent 1's gives "
-    f"{attention.loc[1, 'largest weight of a row']:.3f}, to "
-    f"{attention.loc[1, 'most attended step']} in {attention.loc[1, 'share of rows it wins']:.1%} "
-    f"of rows. "
-    f"The messages carry " + " and ".join(bits(v) for v in totals["I(M; plan) bits"])
-    + f" bits about the plan for the two senders, of at most 24, and under greedy evaluation, "
-    f"where Table 5's numbers come from, sender 0 sends **{distinct(0)}** and sender 1 sends "
-    f"**{distinct(1)}** over {usage.loc[0, 'greedy steps']:,} steps (their most frequent "
-    f"messages fill {usage.loc[0, 'its share of greedy steps']:.1%} and "
-    f"{usage.loc[1, 'its share of greedy steps']:.1%} of them). "
-    f"The best probe from a message beats the best constant answer by "
-    f"{100 * over_constant.max():.1f} points, and hearing another episode's messages changes "
-    f"success by {100 * shuffle_gap:+.1f} points with sampled actions (standard error "
-    f"{100 * se:.2f} points) and by "
-    f"{100 * (success[('greedy', 'shuffle')] - success[('greedy', 'none')]):+.1f} with greedy "
-    f"ones ({100 * greedy_gap:+.1f} with greedy actions and sampled messages); "
-    f"{forced_text}."
-))  # fmt: skip
+display(
+    Markdown(
+        f"The agent we opened, {SOURCE}, succeeds in {success[('sampled', 'none')]:.1%} of "
+        f"episodes with sampled actions and messages and {success[('greedy', 'none')]:.1%} with "
+        f"greedy ones; the paper reports {paper_ic:.1%}. "
+        f"A linear probe from the imagined $z_{{t+k}}$ beats the same probe from the present $z_t$ at "
+        f"{imagined_beats_now} of {h} horizons (at $k = {h}$, {acc[SOURCES[0]][-1]:.1%} against "
+        f"{acc[SOURCES[1]][-1]:.1%} of cells right), and the displacement decoded from a plan of "
+        f"repeated actions follows the real one with slopes "
+        + " and ".join(f"{v:+.2f}" for v in slopes.values())
+        + ", where a world model would give about 1. "
+        f"Agent 0's attention gives its largest weight {attention.loc[0, 'largest weight of a row']:.3f}"
+        f" on average (uniform: {1 / h:.3f}); agent 1's gives "
+        f"{attention.loc[1, 'largest weight of a row']:.3f}, to "
+        f"{attention.loc[1, 'most attended step']} in {attention.loc[1, 'share of rows it wins']:.1%} "
+        f"of rows. "
+        f"The messages carry "
+        + " and ".join(bits(v) for v in totals["I(M; plan) bits"])
+        + f" bits about the plan for the two senders, of at most 24, and under greedy evaluation, "
+        f"where Table 5's numbers come from, sender 0 sends **{distinct(0)}** and sender 1 sends "
+        f"**{distinct(1)}** over {usage.loc[0, 'greedy steps']:,} steps (their most frequent "
+        f"messages fill {usage.loc[0, 'its share of greedy steps']:.1%} and "
+        f"{usage.loc[1, 'its share of greedy steps']:.1%} of them). "
+        f"The best probe from a message beats the best constant answer by "
+        f"{100 * over_constant.max():.1f} points, and hearing another episode's messages changes "
+        f"success by {100 * shuffle_gap:+.1f} points with sampled actions (standard error "
+        f"{100 * se:.2f} points) and by "
+        f"{100 * (success[('greedy', 'shuffle')] - success[('greedy', 'none')]):+.1f} with greedy "
+        f"ones ({100 * greedy_gap:+.1f} with greedy actions and sampled messages); "
+        f"{forced_text}."
+    )
+)
 
 # %% [markdown]
 # ## Exercises

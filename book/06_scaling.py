@@ -120,15 +120,19 @@ FORCED = f"{s10} forced"  # the variant where only a message tells an agent its 
 
 def pct(frame: pd.DataFrame, columns, digits: int = 1) -> pd.DataFrame:
     """``frame`` with ``columns`` written as percentages, so that no rate prints as 8e-04."""
-    return frame.assign(**{c: frame[c].map(lambda v: "-" if pd.isna(v) else f"{v:.{digits}%}")
-                           for c in columns})  # fmt: skip
+    return frame.assign(
+        **{c: frame[c].map(lambda v: "-" if pd.isna(v) else f"{v:.{digits}%}") for c in columns}
+    )
 
 
 def in_model_order(frame: pd.DataFrame) -> pd.DataFrame:
     """Rows sorted by the book's model order (then scheme and seed, where present)."""
     keys = ["_order"] + [c for c in ("setting", "scheme", "seed") if c in frame]
-    return (frame.assign(_order=frame["model"].map(MODEL_ORDER.index)).sort_values(keys)
-            .drop(columns="_order"))  # fmt: skip
+    return (
+        frame.assign(_order=frame["model"].map(MODEL_ORDER.index))
+        .sort_values(keys)
+        .drop(columns="_order")
+    )
 
 
 # %% [markdown]
@@ -155,24 +159,44 @@ def in_model_order(frame: pd.DataFrame) -> pd.DataFrame:
 # %%
 RANDOM_EPISODES = max(budget.eval_episodes, experiments.RANDOM_EPISODES)
 references = scripted_reference_table(budget)  # the random policy at RANDOM_EPISODES
-scripted = pd.DataFrame([
-    {"setting": setting, "policy": name.replace("_", " "), "success_rate": r["success_rate"],
-     "avg_steps": r["avg_steps"], "episodes": r["episodes"]}
-    for setting, refs in references.items() for name, r in refs.items()
-])  # fmt: skip
+scripted = pd.DataFrame(
+    [
+        {
+            "setting": setting,
+            "policy": name.replace("_", " "),
+            "success_rate": r["success_rate"],
+            "avg_steps": r["avg_steps"],
+            "episodes": r["episodes"],
+        }
+        for setting, refs in references.items()
+        for name, r in refs.items()
+    ]
+)
 random_level = report.random_levels(references)
-display(pct(scripted, ["success_rate"]).pivot(index="policy", columns="setting",
-                                              values=["success_rate", "avg_steps"]))  # fmt: skip
+display(
+    pct(scripted, ["success_rate"]).pivot(
+        index="policy", columns="setting", values=["success_rate", "avg_steps"]
+    )
+)
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(11.5, 3.6), layout="constrained")
 order = ["random", "scripted nocomm", "scripted perfectcomm", "oracle"]
-sns.barplot(data=scripted, x="policy", y="success_rate", hue="setting", order=order,
-            palette="deep", ax=axes[0], legend=False)  # fmt: skip
+sns.barplot(
+    data=scripted,
+    x="policy",
+    y="success_rate",
+    hue="setting",
+    order=order,
+    palette="deep",
+    ax=axes[0],
+    legend=False,
+)
 axes[0].set_ylabel("success rate")
 axes[0].yaxis.set_major_formatter(PercentFormatter(1.0))
-sns.barplot(data=scripted, x="policy", y="avg_steps", hue="setting", order=order,
-            palette="deep", ax=axes[1])  # fmt: skip
+sns.barplot(
+    data=scripted, x="policy", y="avg_steps", hue="setting", order=order, palette="deep", ax=axes[1]
+)
 axes[1].set_ylabel("steps to success (successful episodes)")
 sns.move_legend(axes[1], "upper left", bbox_to_anchor=(1.0, 1.0), title=None, frameon=False)
 for ax in axes:
@@ -196,7 +220,8 @@ def ref(setting: str, name: str, key: str = "success_rate") -> float:
 def steps_saved(setting: str) -> float:
     """Steps per successful episode that perfect communication saves over silence."""
     return ref(setting, "scripted_nocomm", "avg_steps") - ref(
-        setting, "scripted_perfectcomm", "avg_steps")  # fmt: skip
+        setting, "scripted_perfectcomm", "avg_steps"
+    )
 
 
 display(
@@ -241,23 +266,26 @@ live_root = Path(tempfile.mkdtemp(prefix="plancomm-ch06-"))
 live = run_all(live_specs, budget, live_root, jobs=1).results
 live_eval = evaluations_frame(live)
 live_eval["model"] = live_eval["model"].map(NAMES)
-live_table = live_eval.pivot_table(index="model", columns=["mode", "ablate"],
-                                   values="success_rate").reindex(MODEL_ORDER)  # fmt: skip
+live_table = live_eval.pivot_table(
+    index="model", columns=["mode", "ablate"], values="success_rate"
+).reindex(MODEL_ORDER)
 display(live_table.apply(lambda col: col.map(lambda v: "-" if pd.isna(v) else f"{v:.1%}")))
-print(f"{live_steps:,} environment steps per run ({live_steps / TABLE5_STEPS:.0%} of Table 5's "
-      f"{TABLE5_STEPS:,}); wall-clock per run (s):",
-      {NAMES[r["spec"]["model"]]: round(r["train_wall_s"], 1) for r in live})  # fmt: skip
+print(
+    f"{live_steps:,} environment steps per run ({live_steps / TABLE5_STEPS:.0%} of Table 5's "
+    f"{TABLE5_STEPS:,}); wall-clock per run (s):",
+    {NAMES[r["spec"]["model"]]: round(r["train_wall_s"], 1) for r in live},
+)
 
 
 # %%
 #: The reference lines of the figures, as (label, colour, line style, width): drawn on every
 #: panel and named once in the legend.
-LEVEL_LINES = {"random": ("random policy", "0.3", ":", 1.4),
-               "scripted": ("scripted no-comm team", "0.3", "--", 1.2),
-               "paper": (f"the paper's length ({PAPER_STEPS / 1e6:g}M steps)", "tab:red", "-",
-                         1.0),
-               "table5": (f"Table 5's length ({TABLE5_STEPS / 1e6:g}M steps)", "0.1", "-.",
-                          1.2)}  # fmt: skip
+LEVEL_LINES = {
+    "random": ("random policy", "0.3", ":", 1.4),
+    "scripted": ("scripted no-comm team", "0.3", "--", 1.2),
+    "paper": (f"the paper's length ({PAPER_STEPS / 1e6:g}M steps)", "tab:red", "-", 1.0),
+    "table5": (f"Table 5's length ({TABLE5_STEPS / 1e6:g}M steps)", "0.1", "-.", 1.2),
+}
 
 
 def draw_levels(ax, setting: str) -> list[str]:
@@ -274,12 +302,20 @@ def draw_levels(ax, setting: str) -> list[str]:
 
 def level_handles(keys) -> list[Line2D]:
     """Legend entries for the reference lines ``keys`` (in ``LEVEL_LINES`` order)."""
-    return [Line2D([], [], color=c, ls=ls, lw=lw, label=label)
-            for key, (label, c, ls, lw) in LEVEL_LINES.items() if key in set(keys)]  # fmt: skip
+    return [
+        Line2D([], [], color=c, ls=ls, lw=lw, label=label)
+        for key, (label, c, ls, lw) in LEVEL_LINES.items()
+        if key in set(keys)
+    ]
 
 
-def plot_curves(curves: pd.DataFrame, panel: str = "setting", setting_of: dict | None = None,
-                panel_order: list | None = None, ncols: int = 3):  # fmt: skip
+def plot_curves(
+    curves: pd.DataFrame,
+    panel: str = "setting",
+    setting_of: dict | None = None,
+    panel_order: list | None = None,
+    ncols: int = 3,
+):
     """Training success against environment steps: one panel per value of ``panel`` (its grid
     ``setting_of[value]``, default the value itself), one colour per model (the book's
     palette) with the mean over seeds and a 95% bootstrap band; on every panel the random
@@ -291,14 +327,29 @@ def plot_curves(curves: pd.DataFrame, panel: str = "setting", setting_of: dict |
     hue_order = [m for m in MODEL_ORDER if m in set(curves["model"])]
     ncols = min(ncols, len(panels))
     nrows = math.ceil(len(panels) / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.3 * ncols + 2.6, 3.3 * nrows + 0.2),
-                             squeeze=False, sharey=True, layout="constrained")  # fmt: skip
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(4.3 * ncols + 2.6, 3.3 * nrows + 0.2),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
     top = curves["env_steps"].max()
     shown: list[str] = []
     for ax, value in zip(axes.flat, panels, strict=False):
-        sns.lineplot(data=curves[curves[panel] == value], x="env_steps", y="success_rate",
-                     hue="model", hue_order=hue_order, palette=PALETTE, errorbar=("ci", 95),
-                     seed=0, ax=ax, legend=False)  # fmt: skip
+        sns.lineplot(
+            data=curves[curves[panel] == value],
+            x="env_steps",
+            y="success_rate",
+            hue="model",
+            hue_order=hue_order,
+            palette=PALETTE,
+            errorbar=("ci", 95),
+            seed=0,
+            ax=ax,
+            legend=False,
+        )
         shown += draw_levels(ax, setting_of[value])
         for key, x in (("paper", PAPER_STEPS), ("table5", TABLE5_STEPS)):
             if top >= 0.98 * x:
@@ -312,7 +363,7 @@ def plot_curves(curves: pd.DataFrame, panel: str = "setting", setting_of: dict |
         ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel("environment steps")
         ax.set_ylabel("training success rate")
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     handles = [Line2D([], [], color=PALETTE[m], lw=2, label=m) for m in hue_order]
     fig.legend(handles=handles + level_handles(shown), loc="outside right upper", frameon=False)
@@ -324,8 +375,7 @@ first_timeout = live_cfg.num_envs * live_cfg.env_config().max_cycles  # no time-
 live_curves = binned_curves(curves_frame(live_root, live), bins=30, by=("model",))
 # Before the first time-out only successes can end an episode, so those bins would read 100%.
 live_curves = live_curves[live_curves["env_steps"] > first_timeout]
-live_curves = in_model_order(live_curves.assign(model=live_curves["model"].map(NAMES),
-                                                setting=s10))  # fmt: skip
+live_curves = in_model_order(live_curves.assign(model=live_curves["model"].map(NAMES), setting=s10))
 fig = plot_curves(live_curves)
 plt.show()
 
@@ -340,12 +390,14 @@ plt.show()
 
 # %%
 live_sampled = live_table[("sampled", "none")]
-display(Markdown(
-    f"After {live_steps:,} steps the live runs succeed in {live_sampled.min():.1%} to "
-    f"{live_sampled.max():.1%} of episodes with sampled actions, against the random policy's "
-    f"{random_level[s10]:.1%}, and in at most {live_table[('greedy', 'none')].max():.1%} with "
-    f"greedy ones. These runs show the machinery; the numbers that answer Table 5 come next."
-))  # fmt: skip
+display(
+    Markdown(
+        f"After {live_steps:,} steps the live runs succeed in {live_sampled.min():.1%} to "
+        f"{live_sampled.max():.1%} of episodes with sampled actions, against the random policy's "
+        f"{random_level[s10]:.1%}, and in at most {live_table[('greedy', 'none')].max():.1%} with "
+        f"greedy ones. These runs show the machinery; the numbers that answer Table 5 come next."
+    )
+)
 
 # %% [markdown]
 # ## 3. Table 5 at the paper's length
@@ -376,10 +428,14 @@ results = load_results(root, "table5")
 expected_3m = registry(paper_budget, ["table5_3M"])
 expected = registry(paper_budget, ["table5"])
 PAPER = paper.table5()  # {(setting, model): the paper's success rate}
-REPRODUCE = "python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper"
-print(f"table5_3M: {len(results_3m)} of {len(expected_3m)} runs present, "
-      f"{PAPER_STEPS:,} environment steps each; table5: {len(results)} of {len(expected)} runs "
-      f"present, {TABLE5_STEPS:,} environment steps each (in {root})")  # fmt: skip
+REPRODUCE = (
+    "python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper"
+)
+print(
+    f"table5_3M: {len(results_3m)} of {len(expected_3m)} runs present, "
+    f"{PAPER_STEPS:,} environment steps each; table5: {len(results)} of {len(expected)} runs "
+    f"present, {TABLE5_STEPS:,} environment steps each (in {root})"
+)
 
 
 def find_row(rows: list[dict], **match) -> dict | None:
@@ -391,12 +447,18 @@ def ci_text(row: dict | None, digits: int = 1) -> str:
     """A report row's mean [95% CI] and its number of seeds, or "not trained yet"."""
     if row is None or row["n_seeds"] == 0:
         return "not trained yet"
-    return (f"{row['mean']:.{digits}%} [{row['ci_low']:.{digits}%}, {row['ci_high']:.{digits}%}]"
-            f" ({row['n_seeds']} of {SEEDS} seeds)")  # fmt: skip
+    return (
+        f"{row['mean']:.{digits}%} [{row['ci_low']:.{digits}%}, {row['ci_high']:.{digits}%}]"
+        f" ({row['n_seeds']} of {SEEDS} seeds)"
+    )
 
 
-def compare(row: dict | None, paper_value: float | None, sampled: dict | None = None,
-            level: float | None = None) -> str:  # fmt: skip
+def compare(
+    row: dict | None,
+    paper_value: float | None,
+    sampled: dict | None = None,
+    level: float | None = None,
+) -> str:
     """``report.success_verdict`` of a row against a paper number ("-" without one): no
     verdict where the cell's sampled row is not ``report.TAKEOFF_MARGIN`` above the random
     level ``level``; ``report.verdict`` alone without them."""
@@ -406,8 +468,9 @@ def compare(row: dict | None, paper_value: float | None, sampled: dict | None = 
         return "-"
     if sampled is None or level is None:
         return report.verdict("success_rate", paper_value, row["ci_low"], row["ci_high"])
-    return report.success_verdict(paper_value, row["ci_low"], row["ci_high"], sampled["mean"],
-                                  level)  # fmt: skip
+    return report.success_verdict(
+        paper_value, row["ci_low"], row["ci_high"], sampled["mean"], level
+    )
 
 
 extras_3m = {mode: extra_rows(results_3m, mode) for mode in TABLE_MODES}
@@ -415,52 +478,81 @@ extras_3m = {mode: extra_rows(results_3m, mode) for mode in TABLE_MODES}
 
 def row_3m(setting: str, model: str, mode: str = "greedy") -> dict | None:
     """The report row of one table5_3M cell (success, evaluated in ``mode``)."""
-    return find_row(extras_3m[mode], table="5 at 3M", setting=setting, model=model,
-                    metric="success_rate", condition="goal order shuffled", evaluation=mode)
+    return find_row(
+        extras_3m[mode],
+        table="5 at 3M",
+        setting=setting,
+        model=model,
+        metric="success_rate",
+        condition="goal order shuffled",
+        evaluation=mode,
+    )
 
 
 def verdict_3m(setting: str, model: str) -> str:
     """A table5_3M cell's verdict (greedy), or ``report.NO_TAKEOFF`` where its sampled success
     is not ``report.TAKEOFF_MARGIN`` above the random policy's: runs that learned nothing."""
-    return compare(row_3m(setting, model), PAPER[(setting, model)],
-                   row_3m(setting, model, "sampled"), random_level[setting])
+    return compare(
+        row_3m(setting, model),
+        PAPER[(setting, model)],
+        row_3m(setting, model, "sampled"),
+        random_level[setting],
+    )
 
 
-t3 = pd.DataFrame([
-    {"grid": s, "model": NAMES[m], "paper": f"{PAPER[(s, m)]:.1%}",
-     "ours, greedy": ci_text(row_3m(s, m), 2), "ours, sampled": ci_text(row_3m(s, m, "sampled"), 2),
-     "random policy": f"{random_level[s]:.2%}", "verdict": verdict_3m(s, m)}
-    for s in TABLE5_SETTINGS for m in TABLE5_MODELS
-]).set_index(["grid", "model"])  # fmt: skip
+t3 = pd.DataFrame(
+    [
+        {
+            "grid": s,
+            "model": NAMES[m],
+            "paper": f"{PAPER[(s, m)]:.1%}",
+            "ours, greedy": ci_text(row_3m(s, m), 2),
+            "ours, sampled": ci_text(row_3m(s, m, "sampled"), 2),
+            "random policy": f"{random_level[s]:.2%}",
+            "verdict": verdict_3m(s, m),
+        }
+        for s in TABLE5_SETTINGS
+        for m in TABLE5_MODELS
+    ]
+).set_index(["grid", "model"])
 display(t3)
 print(f"tolerance: {100 * TOLERANCE['success_rate']:.0f} points of success")
 
 # %%
-cells_3m = [(s, m, row_3m(s, m), row_3m(s, m, "sampled")) for s in TABLE5_SETTINGS
-            for m in TABLE5_MODELS if row_3m(s, m) is not None]  # fmt: skip
+cells_3m = [
+    (s, m, row_3m(s, m), row_3m(s, m, "sampled"))
+    for s in TABLE5_SETTINGS
+    for m in TABLE5_MODELS
+    if row_3m(s, m) is not None
+]
 gap_3m = max((abs(sm["mean"] - random_level[s]) for s, _, _, sm in cells_3m), default=np.nan)
 if cells_3m:
     greedy_top = max(g["mean"] for _, _, g, _ in cells_3m)
     sampled_lo = min(sm["mean"] for _, _, _, sm in cells_3m)
     sampled_hi = max(sm["mean"] for _, _, _, sm in cells_3m)
-    matched = [f"{SHORT[m]} on {s.split()[0]}" for s, m, g, _ in cells_3m
-               if compare(g, PAPER[(s, m)]) == "reproduced"]  # fmt: skip
+    matched = [
+        f"{SHORT[m]} on {s.split()[0]}"
+        for s, m, g, _ in cells_3m
+        if compare(g, PAPER[(s, m)]) == "reproduced"
+    ]
     grounded = sum(verdict_3m(s, m) == report.NO_TAKEOFF for s, m, _, _ in cells_3m)
-    display(Markdown(
-        f"At the paper's {PAPER_STEPS / 1e6:g}M steps, with the paper's learner, all "
-        f"{len(cells_3m)} committed cells (of {len(TABLE5_SETTINGS) * len(TABLE5_MODELS)}) are "
-        f"at the random policy's level: mean sampled success lies between {sampled_lo:.2%} and "
-        f"{sampled_hi:.2%}, no cell more than **{100 * gap_3m:.1f} points** from the random "
-        f"policy on its grid ({random_level[s10]:.2%} and {random_level[s15]:.2%}), and mean "
-        f"greedy success is at most {greedy_top:.2%}, below the random level (an argmax policy "
-        f"that has learned nothing repeats itself; Exercise 2 looks at such loops). "
-        f"{grounded} of the {len(cells_3m)} cells are less than "
-        f"{100 * report.TAKEOFF_MARGIN:.0f} points of sampled success above the random policy "
-        f"and get no verdict: a run that never took off answers nothing. Compared regardless, "
-        f"the cells that would match the paper ({', '.join(matched) or 'none'}) are its 0.0% "
-        f"for the silent baseline, matched by agents that have learned nothing; none of the "
-        f"paper's LDC and Intention Communication numbers would be."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"At the paper's {PAPER_STEPS / 1e6:g}M steps, with the paper's learner, all "
+            f"{len(cells_3m)} committed cells (of {len(TABLE5_SETTINGS) * len(TABLE5_MODELS)}) are "
+            f"at the random policy's level: mean sampled success lies between {sampled_lo:.2%} and "
+            f"{sampled_hi:.2%}, no cell more than **{100 * gap_3m:.1f} points** from the random "
+            f"policy on its grid ({random_level[s10]:.2%} and {random_level[s15]:.2%}), and mean "
+            f"greedy success is at most {greedy_top:.2%}, below the random level (an argmax policy "
+            f"that has learned nothing repeats itself; Exercise 2 looks at such loops). "
+            f"{grounded} of the {len(cells_3m)} cells are less than "
+            f"{100 * report.TAKEOFF_MARGIN:.0f} points of sampled success above the random policy "
+            f"and get no verdict: a run that never took off answers nothing. Compared regardless, "
+            f"the cells that would match the paper ({', '.join(matched) or 'none'}) are its 0.0% "
+            f"for the silent baseline, matched by agents that have learned nothing; none of the "
+            f"paper's LDC and Intention Communication numbers would be."
+        )
+    )
 else:
     print("no table5_3M runs committed: run the command above")
 
@@ -475,32 +567,46 @@ else:
 # corrections is the learner of every rolling row of Table 5 in the sections that follow.
 
 # %%
-CORRECTIONS = {(False, "linear"): "neither (the paper's reading)",
-               (True, "linear"): "time-outs bootstrapped only",
-               (False, "constant"): "constant lr only",
-               (True, "constant"): "both (the rolling scheme, Table 5's learner)"}  # fmt: skip
+CORRECTIONS = {
+    (False, "linear"): "neither (the paper's reading)",
+    (True, "linear"): "time-outs bootstrapped only",
+    (False, "constant"): "constant lr only",
+    (True, "constant"): "both (the rolling scheme, Table 5's learner)",
+}
 tl_runs = load_results(root, "timelimits")
 if tl_runs:
     tl = evaluations_frame(tl_runs)
-    tl["learner"] = tl["run_id"].map({
-        r["run_id"]: CORRECTIONS[tuple(dict(map(tuple, r["spec"]["settings"]))[k]
-                                       for k in ("bootstrap_truncation", "lr_schedule"))]
-        for r in tl_runs})  # fmt: skip
-    tl_table = (tl[tl["ablate"] == "none"].pivot_table(index="learner", columns="mode",
-                values="success_rate", aggfunc="mean").reindex(list(CORRECTIONS.values())))  # fmt: skip
+    tl["learner"] = tl["run_id"].map(
+        {
+            r["run_id"]: CORRECTIONS[
+                tuple(
+                    dict(map(tuple, r["spec"]["settings"]))[k]
+                    for k in ("bootstrap_truncation", "lr_schedule")
+                )
+            ]
+            for r in tl_runs
+        }
+    )
+    tl_table = (
+        tl[tl["ablate"] == "none"]
+        .pivot_table(index="learner", columns="mode", values="success_rate", aggfunc="mean")
+        .reindex(list(CORRECTIONS.values()))
+    )
     tl_table["seeds"] = tl[tl["mode"] == "greedy"].groupby("learner")["seed"].nunique()
     display(pct(tl_table, ["greedy", "sampled"]))
     fixed_nc = tl_table.loc[CORRECTIONS[(True, "constant")]]
     paper_reading = tl_table.loc[CORRECTIONS[(False, "linear")]]
-    display(Markdown(
-        f"With both corrections the no-communication agent succeeds in "
-        f"**{fixed_nc['sampled']:.1%}** of episodes with sampled actions and "
-        f"{fixed_nc['greedy']:.1%} with greedy ones after the paper's {PAPER_STEPS / 1e6:g}M "
-        f"steps; with neither it stays at {paper_reading['sampled']:.1%} / "
-        f"{paper_reading['greedy']:.1%}, beside the random policy's {random_level[s10]:.1%}. "
-        f"So the zeros of Table 5 at the paper's length say more about how time-outs and the "
-        f"learning rate were handled than about what the agents can learn."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"With both corrections the no-communication agent succeeds in "
+            f"**{fixed_nc['sampled']:.1%}** of episodes with sampled actions and "
+            f"{fixed_nc['greedy']:.1%} with greedy ones after the paper's {PAPER_STEPS / 1e6:g}M "
+            f"steps; with neither it stays at {paper_reading['sampled']:.1%} / "
+            f"{paper_reading['greedy']:.1%}, beside the random policy's {random_level[s10]:.1%}. "
+            f"So the zeros of Table 5 at the paper's length say more about how time-outs and the "
+            f"learning rate were handled than about what the agents can learn."
+        )
+    )
 else:
     print("the time-limit study is not committed: see Chapter 2")
 
@@ -518,25 +624,37 @@ else:
 
 # %%
 tuning = load_results(root, "tuning")
-base = [r for r in results_3m if r["spec"]["seed"] == 0 and r["spec"]["setting"] == s10
-        and r["spec"]["scheme"] in TUNING_LRS]  # fmt: skip
+base = [
+    r
+    for r in results_3m
+    if r["spec"]["seed"] == 0 and r["spec"]["setting"] == s10 and r["spec"]["scheme"] in TUNING_LRS
+]
 if tuning and base:
-    t = in_model_order(pd.DataFrame([
-        {"scheme": r["spec"]["scheme"], "model": NAMES[r["spec"]["model"]],
-         "lr_0": r["spec"].get("lr") or SCHEME_SETTINGS[r["spec"]["scheme"]]["lr"],
-         "greedy": r["evaluations"]["greedy/none"]["success_rate"],
-         "sampled": r["evaluations"]["sampled/none"]["success_rate"]}
-        for r in tuning + base
-    ]))  # fmt: skip
+    t = in_model_order(
+        pd.DataFrame(
+            [
+                {
+                    "scheme": r["spec"]["scheme"],
+                    "model": NAMES[r["spec"]["model"]],
+                    "lr_0": r["spec"].get("lr") or SCHEME_SETTINGS[r["spec"]["scheme"]]["lr"],
+                    "greedy": r["evaluations"]["greedy/none"]["success_rate"],
+                    "sampled": r["evaluations"]["sampled/none"]["success_rate"],
+                }
+                for r in tuning + base
+            ]
+        )
+    )
     t["lr_0"] = t["lr_0"].map("{:g}".format)
     display(pct(t, ["greedy", "sampled"], digits=2).set_index(["scheme", "model", "lr_0"]))
-    display(Markdown(
-        f"Every one of the {len(t)} runs ends between {t['sampled'].min():.1%} and "
-        f"{t['sampled'].max():.1%} sampled success (the random policy: "
-        f"{random_level[s10]:.1%}) and at most {t['greedy'].max():.2%} greedy: at the paper's "
-        f"length neither learning rate takes any model off the random level, so the search "
-        f"cannot prefer one."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"Every one of the {len(t)} runs ends between {t['sampled'].min():.1%} and "
+            f"{t['sampled'].max():.1%} sampled success (the random policy: "
+            f"{random_level[s10]:.1%}) and at most {t['greedy'].max():.2%} greedy: at the paper's "
+            f"length neither learning rate takes any model off the random level, so the search "
+            f"cannot prefer one."
+        )
+    )
 else:
     print("the tuning runs or table5_3M's seed 0 are not committed yet: run the commands above")
 
@@ -577,12 +695,18 @@ else:
 # python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper
 # ```
 
+
 # %%
-def table5_row(setting: str, scheme: str = "rolling", shuffle: bool = True,
-               warm: bool = False) -> Table5Row:
+def table5_row(
+    setting: str, scheme: str = "rolling", shuffle: bool = True, warm: bool = False
+) -> Table5Row:
     """The registry's Table 5 row with these settings (``warm``: a curriculum row)."""
-    return next(r for r in TABLE5_ROWS if (r.setting, r.scheme, r.shuffle, r.source is not None)
-                == (setting, scheme, shuffle, warm))  # fmt: skip
+    return next(
+        r
+        for r in TABLE5_ROWS
+        if (r.setting, r.scheme, r.shuffle, r.source is not None)
+        == (setting, scheme, shuffle, warm)
+    )
 
 
 #: Table 5's rows in the order the tables show them (the paper's cells first), by short label.
@@ -593,7 +717,7 @@ ROW_LABELS = {
     table5_row(s15, warm=True): "15 x 15, curriculum from 10 x 10",
     table5_row(FORCED): "10 x 10, forced communication",
     table5_row(s10, shuffle=False): "10 x 10, goal order fixed",
-}  # fmt: skip
+}
 assert set(ROW_LABELS) == set(TABLE5_ROWS), "the chapter's rows must be the registry's"
 ROW_ORDER = list(ROW_LABELS.values())
 ROW_KEY = {label: row for row, label in ROW_LABELS.items()}
@@ -614,10 +738,18 @@ planned = {(ROW_LABELS[row], m): len(c.planned) for (row, m), c in cells.items()
 by_cell = {(ROW_LABELS[row], m): list(c.runs) for (row, m), c in cells.items() if c.runs}
 CELLS = [(label, m) for label in ROW_ORDER for m in TABLE5_MODELS if m in ROW_MODELS[label]]
 committed = pd.DataFrame(
-    [[f"{len(by_cell.get((label, m), []))} of {planned[(label, m)]}"
-      if m in ROW_MODELS[label] else "-" for m in TABLE5_MODELS] for label in ROW_ORDER],
-    index=pd.Index(ROW_ORDER, name="row"), columns=[NAMES[m] for m in TABLE5_MODELS],
-)  # fmt: skip
+    [
+        [
+            f"{len(by_cell.get((label, m), []))} of {planned[(label, m)]}"
+            if m in ROW_MODELS[label]
+            else "-"
+            for m in TABLE5_MODELS
+        ]
+        for label in ROW_ORDER
+    ],
+    index=pd.Index(ROW_ORDER, name="row"),
+    columns=[NAMES[m] for m in TABLE5_MODELS],
+)
 display(committed)
 print(f"{sum(len(v) for v in by_cell.values())} of {sum(planned.values())} runs committed")
 
@@ -628,8 +760,9 @@ print(f"{sum(len(v) for v in by_cell.values())} of {sum(planned.values())} runs 
 # bootstrap 95% band.
 
 # %%
-random_level[FORCED] = random_reference(GridConfig(**SETTINGS[FORCED]),
-                                        RANDOM_EPISODES)["success_rate"]  # fmt: skip
+random_level[FORCED] = random_reference(GridConfig(**SETTINGS[FORCED]), RANDOM_EPISODES)[
+    "success_rate"
+]
 if results:
     cf = curves_frame(root, results)
     cf["row"] = cf["run_id"].map({r["run_id"]: row_of(r) for r in results})
@@ -647,6 +780,7 @@ else:
 # panel's grid (dotted) and the scripted no-communication team's (dashed; it has no
 # forced-communication counterpart); vertical lines: the paper's training length and Table 5's.
 
+
 # %%
 def plateau_of(result: dict) -> dict:
     """The plateau check a run recorded, or, for one recorded without it, computed from its
@@ -657,26 +791,46 @@ def plateau_of(result: dict) -> dict:
 
 
 if results:
-    plat = pd.DataFrame([
-        {"row": row_of(r), "model": NAMES[r["spec"]["model"]], "seed": r["spec"]["seed"],
-         "sampled": r["evaluations"]["sampled/none"]["success_rate"],
-         **{k: plateau_of(r)[k] for k in ("success_before", "success_last", "change",
-                                           "flattened")}}
-        for r in results
-    ])  # fmt: skip
-    plat["check"] = [f"{100 * c:+.2f} pts, {'flattened' if f else 'not flattened'}"
-                     for c, f in zip(plat["change"], plat["flattened"], strict=True)]
+    plat = pd.DataFrame(
+        [
+            {
+                "row": row_of(r),
+                "model": NAMES[r["spec"]["model"]],
+                "seed": r["spec"]["seed"],
+                "sampled": r["evaluations"]["sampled/none"]["success_rate"],
+                **{
+                    k: plateau_of(r)[k]
+                    for k in ("success_before", "success_last", "change", "flattened")
+                },
+            }
+            for r in results
+        ]
+    )
+    plat["check"] = [
+        f"{100 * c:+.2f} pts, {'flattened' if f else 'not flattened'}"
+        for c, f in zip(plat["change"], plat["flattened"], strict=True)
+    ]
     check = plat.pivot(index=["row", "model"], columns="seed", values="check")
     check.columns = [f"seed {s}" for s in check.columns]
     cell_flat = plat.groupby(["row", "model"])["flattened"].agg(["sum", "size"])
     # A cell flat at the random level has met the criterion without learning anything.
-    flat_at_random = {(row, m): not report.took_off(s, random_level[ROW_SETTING[row]])
-                      for (row, m), s in plat.groupby(["row", "model"])["sampled"].mean().items()}
-    check["cell"] = [("flat at the random level" if flat_at_random[key] and k == n
-                      else "converged" if k == n else "not converged")
-                     + f" ({k} of {n} flattened)"
-                     for key, (k, n) in zip(check.index, cell_flat.loc[check.index].itertuples(
-                         index=False), strict=True)]  # fmt: skip
+    flat_at_random = {
+        (row, m): not report.took_off(s, random_level[ROW_SETTING[row]])
+        for (row, m), s in plat.groupby(["row", "model"])["sampled"].mean().items()
+    }
+    check["cell"] = [
+        (
+            "flat at the random level"
+            if flat_at_random[key] and k == n
+            else "converged"
+            if k == n
+            else "not converged"
+        )
+        + f" ({k} of {n} flattened)"
+        for key, (k, n) in zip(
+            check.index, cell_flat.loc[check.index].itertuples(index=False), strict=True
+        )
+    ]
     order = [(label, NAMES[m]) for label, m in CELLS]
     check = check.reindex([i for i in order if i in check.index]).fillna("-")
     display(check)
@@ -698,24 +852,31 @@ if results:
         f"{int(cell_flat.loc[(row, model), 'size'])} seeds flattened, training success "
         f"{last[(row, model)]:.1%} in the last tenth)"
         for row, model in best.items()
-    ]  # fmt: skip
-    long_enough = all(cell_flat.loc[(row, m), "sum"] == cell_flat.loc[(row, m), "size"]
-                      for row, m in best.items())  # fmt: skip
+    ]
+    long_enough = all(
+        cell_flat.loc[(row, m), "sum"] == cell_flat.loc[(row, m), "size"] for row, m in best.items()
+    )
     unconverged = [f"{m} ({row})" for (row, m), (k, n) in cell_flat.iterrows() if k < n]
-    at_random = [f"{m} ({row})" for (row, m), (k, n) in cell_flat.iterrows()
-                 if k == n and flat_at_random[(row, m)]]  # fmt: skip
-    display(Markdown(
-        f"The criterion ({100 * PLATEAU_TOLERANCE:.0f} points over the last "
-        f"{PLATEAU_SPAN:.0%} of training, windows of {PLATEAU_WINDOW:.0%}) asks of the best "
-        f"model of each row that all its seeds have flattened. The best model of each row "
-        f"with committed runs (rows: {len(best)}): " + "; ".join(best_text) + ". "
-        f"By that criterion {TABLE5_STEPS / 1e6:g}M steps are "
-        f"**{'long enough' if long_enough else 'not long enough'}** for the rows committed so "
-        f"far. Cells with a seed that has not flattened: {len(unconverged)} of "
-        f"{len(cell_flat)}" + (f" ({', '.join(unconverged)})." if unconverged else ".")
-        + f" Cells whose flat curves sit at the random level: {len(at_random)} of "
-        f"{len(cell_flat)}" + (f" ({', '.join(at_random)})." if at_random else ".")
-    ))  # fmt: skip
+    at_random = [
+        f"{m} ({row})"
+        for (row, m), (k, n) in cell_flat.iterrows()
+        if k == n and flat_at_random[(row, m)]
+    ]
+    display(
+        Markdown(
+            f"The criterion ({100 * PLATEAU_TOLERANCE:.0f} points over the last "
+            f"{PLATEAU_SPAN:.0%} of training, windows of {PLATEAU_WINDOW:.0%}) asks of the best "
+            f"model of each row that all its seeds have flattened. The best model of each row "
+            f"with committed runs (rows: {len(best)}): " + "; ".join(best_text) + ". "
+            f"By that criterion {TABLE5_STEPS / 1e6:g}M steps are "
+            f"**{'long enough' if long_enough else 'not long enough'}** for the rows committed so "
+            f"far. Cells with a seed that has not flattened: {len(unconverged)} of "
+            f"{len(cell_flat)}"
+            + (f" ({', '.join(unconverged)})." if unconverged else ".")
+            + f" Cells whose flat curves sit at the random level: {len(at_random)} of "
+            f"{len(cell_flat)}" + (f" ({', '.join(at_random)})." if at_random else ".")
+        )
+    )
 
 # %% [markdown]
 # The curves also say how fast each model learns. The table gives, per cell, the environment
@@ -727,14 +888,21 @@ if results:
     reach = {}
     for level in (0.5, 0.9):
         hit = per_run[per_run["success_rate"] >= level].groupby("run_id")["env_steps"].min()
-        reach[level] = per_run.groupby("run_id")[["row", "model"]].first().assign(
-            steps=hit).reset_index()  # fmt: skip
-    speed = pd.DataFrame({
-        f"steps to {level:.0%}": frame.groupby(["row", "model"])["steps"].agg(
-            lambda s: "never" if s.isna().all() else
-            f"{s.median() / 1e6:.2f}M ({s.notna().sum()} of {len(s)})")
-        for level, frame in reach.items()
-    })  # fmt: skip
+        reach[level] = (
+            per_run.groupby("run_id")[["row", "model"]].first().assign(steps=hit).reset_index()
+        )
+    speed = pd.DataFrame(
+        {
+            f"steps to {level:.0%}": frame.groupby(["row", "model"])["steps"].agg(
+                lambda s: (
+                    "never"
+                    if s.isna().all()
+                    else f"{s.median() / 1e6:.2f}M ({s.notna().sum()} of {len(s)})"
+                )
+            )
+            for level, frame in reach.items()
+        }
+    )
     speed = speed.reindex([i for i in order if i in speed.index])
     display(speed)
 
@@ -769,10 +937,24 @@ def cell_row(label: str, model: str, mode: str = "greedy") -> dict | None:
     row = ROW_KEY[label]
     setting, scheme = row.setting, row.scheme
     if row.paper_grid:
-        return find_row(report_rows[mode], table="5", setting=setting, model=model,
-                        scheme=scheme, metric="success_rate")  # fmt: skip
-    return find_row(report_extras[mode], table="5", setting=setting, model=model, scheme=scheme,
-                    metric="success_rate", condition=condition_of(label), evaluation=mode)
+        return find_row(
+            report_rows[mode],
+            table="5",
+            setting=setting,
+            model=model,
+            scheme=scheme,
+            metric="success_rate",
+        )
+    return find_row(
+        report_extras[mode],
+        table="5",
+        setting=setting,
+        model=model,
+        scheme=scheme,
+        metric="success_rate",
+        condition=condition_of(label),
+        evaluation=mode,
+    )
 
 
 def paper_of(label: str, model: str) -> float | None:
@@ -782,25 +964,32 @@ def paper_of(label: str, model: str) -> float | None:
 
 def verdict_of(label: str, model: str, mode: str = "greedy") -> str:
     """The cell's verdict against the paper's number, with "not converged" where due."""
-    text = compare(cell_row(label, model, mode), paper_of(label, model),
-                   cell_row(label, model, "sampled"), random_level[ROW_SETTING[label]])
+    text = compare(
+        cell_row(label, model, mode),
+        paper_of(label, model),
+        cell_row(label, model, "sampled"),
+        random_level[ROW_SETTING[label]],
+    )
     runs = by_cell.get((label, model), [])
     return text + (", not converged" if runs and report.not_converged(runs) else "")
 
 
 def table5_frame(mode: str) -> pd.DataFrame:
     """Table 5 at Table 5's length, evaluated in ``mode``."""
-    columns = pd.MultiIndex.from_product([[NAMES[m] for m in TABLE5_MODELS],
-                                          ["ours", "paper", "verdict"]])  # fmt: skip
+    columns = pd.MultiIndex.from_product(
+        [[NAMES[m] for m in TABLE5_MODELS], ["ours", "paper", "verdict"]]
+    )
     rows = []
     for label in ROW_ORDER:
         line = []
         for m in TABLE5_MODELS:
             inside = m in ROW_MODELS[label]
             p = paper_of(label, m)
-            line += [ci_text(cell_row(label, m, mode)) if inside else "-",
-                     "-" if p is None or not inside else f"{p:.1%}",
-                     verdict_of(label, m, mode) if inside else "-"]  # fmt: skip
+            line += [
+                ci_text(cell_row(label, m, mode)) if inside else "-",
+                "-" if p is None or not inside else f"{p:.1%}",
+                verdict_of(label, m, mode) if inside else "-",
+            ]
         rows.append(line)
     return pd.DataFrame(rows, index=pd.Index(ROW_ORDER, name="row"), columns=columns)
 
@@ -808,8 +997,11 @@ def table5_frame(mode: str) -> pd.DataFrame:
 print(f"greedy evaluation, {TABLE5_STEPS:,} environment steps per run")
 display(table5_frame("greedy"))
 missing = [f"{NAMES[m]} ({label})" for label, m in CELLS if not by_cell.get((label, m))]
-print(f"not trained yet: {', '.join(missing)}; {REPRODUCE}" if missing
-      else "every cell has committed runs")  # fmt: skip
+print(
+    f"not trained yet: {', '.join(missing)}; {REPRODUCE}"
+    if missing
+    else "every cell has committed runs"
+)
 
 # %% [markdown]
 # The same table with sampled actions: each action drawn from the policy, as during training.
@@ -822,32 +1014,65 @@ display(table5_frame("sampled"))
 # paper's bars, with the paper-length runs of Section 3 beside them.
 
 # %%
-HUE = {ROW_ORDER[0]: "from scratch (the paper's cells)",
-       ROW_ORDER[1]: "from scratch (the paper's cells)",
-       ROW_ORDER[2]: "the paper's learner", ROW_ORDER[3]: "curriculum from 10 x 10",
-       ROW_ORDER[5]: "goal order fixed"}  # fmt: skip
+HUE = {
+    ROW_ORDER[0]: "from scratch (the paper's cells)",
+    ROW_ORDER[1]: "from scratch (the paper's cells)",
+    ROW_ORDER[2]: "the paper's learner",
+    ROW_ORDER[3]: "curriculum from 10 x 10",
+    ROW_ORDER[5]: "goal order fixed",
+}
 TRAINING = "training"
 dots = pd.DataFrame(
-    [{"setting": ROW_GRID[row_of(r)], "model": NAMES[r["spec"]["model"]],
-      TRAINING: f"{TABLE5_STEPS / 1e6:g}M, {HUE[row_of(r)]}",
-      "success_rate": r["evaluations"]["greedy/none"]["success_rate"]}
-     for r in results if row_of(r) in HUE]
-    + [{"setting": r["spec"]["setting"], "model": NAMES[r["spec"]["model"]],
-        TRAINING: f"{PAPER_STEPS / 1e6:g}M, the paper's learner",
-        "success_rate": r["evaluations"]["greedy/none"]["success_rate"]} for r in results_3m],
+    [
+        {
+            "setting": ROW_GRID[row_of(r)],
+            "model": NAMES[r["spec"]["model"]],
+            TRAINING: f"{TABLE5_STEPS / 1e6:g}M, {HUE[row_of(r)]}",
+            "success_rate": r["evaluations"]["greedy/none"]["success_rate"],
+        }
+        for r in results
+        if row_of(r) in HUE
+    ]
+    + [
+        {
+            "setting": r["spec"]["setting"],
+            "model": NAMES[r["spec"]["model"]],
+            TRAINING: f"{PAPER_STEPS / 1e6:g}M, the paper's learner",
+            "success_rate": r["evaluations"]["greedy/none"]["success_rate"],
+        }
+        for r in results_3m
+    ],
     columns=["setting", "model", TRAINING, "success_rate"],
-)  # fmt: skip
+)
 if not dots.empty:
-    hue_rank = {h: i for i, h in enumerate(
-        [f"{TABLE5_STEPS / 1e6:g}M, {h}" for h in dict.fromkeys(HUE.values())]
-        + [f"{PAPER_STEPS / 1e6:g}M, the paper's learner"])}  # fmt: skip
-    dots = dots.assign(_grid=dots["setting"].map(TABLE5_SETTINGS.index),
-                       _hue=dots[TRAINING].map(hue_rank)).sort_values(["_hue", "_grid"])  # fmt: skip
-    paper_df = pd.DataFrame([{"setting": n.setting, "model": NAMES[n.model],
-                              "success_rate": n.value} for n in paper.TABLE_5])  # fmt: skip
-    fig = plots.plot_against_paper(dots, paper_df, x="model", y="success_rate", hue=TRAINING,
-                                   col="setting", order=MODEL_ORDER, xlabel="model",
-                                   ylabel="greedy success rate", panel_inches=5.2)  # fmt: skip
+    hue_rank = {
+        h: i
+        for i, h in enumerate(
+            [f"{TABLE5_STEPS / 1e6:g}M, {h}" for h in dict.fromkeys(HUE.values())]
+            + [f"{PAPER_STEPS / 1e6:g}M, the paper's learner"]
+        )
+    }
+    dots = dots.assign(
+        _grid=dots["setting"].map(TABLE5_SETTINGS.index), _hue=dots[TRAINING].map(hue_rank)
+    ).sort_values(["_hue", "_grid"])
+    paper_df = pd.DataFrame(
+        [
+            {"setting": n.setting, "model": NAMES[n.model], "success_rate": n.value}
+            for n in paper.TABLE_5
+        ]
+    )
+    fig = plots.plot_against_paper(
+        dots,
+        paper_df,
+        x="model",
+        y="success_rate",
+        hue=TRAINING,
+        col="setting",
+        order=MODEL_ORDER,
+        xlabel="model",
+        ylabel="greedy success rate",
+        panel_inches=5.2,
+    )
     shown = []
     for ax, setting in zip(fig.axes, dict.fromkeys(dots["setting"]), strict=False):
         ax.set_ylim(-0.02, 1.05)
@@ -858,8 +1083,13 @@ if not dots.empty:
     labels = [t.get_text() for t in legend.get_texts()]
     legend.remove()
     extra = level_handles(shown)
-    fig.legend(handles=handles + extra, labels=labels + [h.get_label() for h in extra],
-               loc="outside right center", frameon=False, title=title)  # fmt: skip
+    fig.legend(
+        handles=handles + extra,
+        labels=labels + [h.get_label() for h in extra],
+        loc="outside right center",
+        frameon=False,
+        title=title,
+    )
     plots.wrap_xticklabels(fig, width=13)
     plt.show()
 
@@ -874,17 +1104,21 @@ if not dots.empty:
 scratch = [(s, m, cell_row(SCRATCH[s], m)) for s in TABLE5_SETTINGS for m in TABLE5_MODELS]
 measured = [(s, m, r) for s, m, r in scratch if r is not None]
 if measured:
-    display(Markdown(
-        f"From scratch, at {TABLE5_STEPS / 1e6:g}M steps with the corrected learner, the "
-        f"paper's cells read: "
-        + "; ".join(f"{SHORT[m]} on {s.split()[0]} {r['mean']:.1%} greedy ({r['n_seeds']} of "
-                    f"{SEEDS} seeds; the paper {PAPER[(s, m)]:.1%}, {verdict_of(SCRATCH[s], m)})"
-                    for s, m, r in measured)
-        + f". The random policy succeeds in {random_level[s10]:.1%} and "
-        f"{random_level[s15]:.1%} of episodes on the two grids, the scripted silent team in "
-        f"{ref(s10, 'scripted_nocomm'):.1%} and {ref(s15, 'scripted_nocomm'):.1%}. "
-        f"{len(missing)} of {len(CELLS)} cells of Table 5 have no committed run yet."
-    ))  # fmt: skip
+    display(
+        Markdown(
+            f"From scratch, at {TABLE5_STEPS / 1e6:g}M steps with the corrected learner, the "
+            f"paper's cells read: "
+            + "; ".join(
+                f"{SHORT[m]} on {s.split()[0]} {r['mean']:.1%} greedy ({r['n_seeds']} of "
+                f"{SEEDS} seeds; the paper {PAPER[(s, m)]:.1%}, {verdict_of(SCRATCH[s], m)})"
+                for s, m, r in measured
+            )
+            + f". The random policy succeeds in {random_level[s10]:.1%} and "
+            f"{random_level[s15]:.1%} of episodes on the two grids, the scripted silent team in "
+            f"{ref(s10, 'scripted_nocomm'):.1%} and {ref(s15, 'scripted_nocomm'):.1%}. "
+            f"{len(missing)} of {len(CELLS)} cells of Table 5 have no committed run yet."
+        )
+    )
 else:
     print(f"no cell of the paper's grids trained yet: {REPRODUCE}")
 
@@ -906,19 +1140,36 @@ else:
 
 # %%
 talk_runs = [r for r in results if talks(r["spec"]["model"])]
-ABLATIONS = [("greedy-actions", "none"), ("greedy-actions", "shuffle"), ("greedy-actions", "zero"),
-             ("sampled", "none"), ("sampled", "shuffle"), ("sampled", "zero")]  # fmt: skip
-COLUMN = {("greedy-actions", "none"): "greedy actions", ("greedy-actions", "shuffle"):
-          "greedy actions, shuffled", ("greedy-actions", "zero"): "greedy actions, zeroed",
-          ("sampled", "none"): "sampled", ("sampled", "shuffle"): "sampled, shuffled",
-          ("sampled", "zero"): "sampled, zeroed"}  # fmt: skip
+ABLATIONS = [
+    ("greedy-actions", "none"),
+    ("greedy-actions", "shuffle"),
+    ("greedy-actions", "zero"),
+    ("sampled", "none"),
+    ("sampled", "shuffle"),
+    ("sampled", "zero"),
+]
+COLUMN = {
+    ("greedy-actions", "none"): "greedy actions",
+    ("greedy-actions", "shuffle"): "greedy actions, shuffled",
+    ("greedy-actions", "zero"): "greedy actions, zeroed",
+    ("sampled", "none"): "sampled",
+    ("sampled", "shuffle"): "sampled, shuffled",
+    ("sampled", "zero"): "sampled, zeroed",
+}
 
 
 def formed(label: str, model: str) -> tuple[int, int]:
     """How many of a cell's seeds formed a protocol (``report.extra_rows``), of how many."""
     setting, scheme = ROW_KEY[label].setting, ROW_KEY[label].scheme
-    row = find_row(report_extras["greedy"], table="5", setting=setting, model=model,
-                   scheme=scheme, metric="formed_protocol", condition=condition_of(label))
+    row = find_row(
+        report_extras["greedy"],
+        table="5",
+        setting=setting,
+        model=model,
+        scheme=scheme,
+        metric="formed_protocol",
+        condition=condition_of(label),
+    )
     return (0, 0) if row is None else (int(sum(row["per_seed"])), row["n_seeds"])
 
 
@@ -929,68 +1180,91 @@ n_forced = sum(planned[(forced_label, m)] for m in TABLE5_MODELS if talks(m))
 k_formed = sum(formed(*c)[0] for c in talk_cells if c[0] != forced_label)
 n_formed = sum(formed(*c)[1] for c in talk_cells if c[0] != forced_label)
 
+
 def forced_words() -> str:
     """The forced row in a few sentences: each model's success there, against the silent
     team's; what shuffling the messages costs each talking model; and whether the shuffle found
     a message that matters (the positive control of every "messages carry nothing" reading in
     this chapter)."""
+
     def mean(runs, condition):
         return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
 
     cells = {m: by_cell.get((forced_label, m), []) for m in TABLE5_MODELS}
     talking = [m for m in TABLE5_MODELS if talks(m) and cells[m]]
     if not talking:
-        return (f"The forced row, where a message is the only way to learn the goal and which "
-                f"would show that these ablations can detect a message that matters, has none "
-                f"of its {n_forced} talking runs committed yet; until it has, small ablation "
-                f"effects show only that the ablations found no use of the messages, not that "
-                f"the messages carry nothing.")  # fmt: skip
+        return (
+            f"The forced row, where a message is the only way to learn the goal and which "
+            f"would show that these ablations can detect a message that matters, has none "
+            f"of its {n_forced} talking runs committed yet; until it has, small ablation "
+            f"effects show only that the ablations found no use of the messages, not that "
+            f"the messages carry nothing."
+        )
     greedy_key = {m: "greedy-actions/none" if talks(m) else "greedy/none" for m in TABLE5_MODELS}
-    success = [f"{mean(runs, 'sampled/none'):.1%} sampled and "
-               f"{mean(runs, greedy_key[m]):.1%} with greedy actions ({SHORT[m]}, {len(runs)} of "
-               f"{planned[(forced_label, m)]} seeds)" for m, runs in cells.items() if runs]
-    shuffled = {m: 100 * (mean(cells[m], "sampled/shuffle") - mean(cells[m], "sampled/none"))
-                for m in talking}  # fmt: skip
+    success = [
+        f"{mean(runs, 'sampled/none'):.1%} sampled and "
+        f"{mean(runs, greedy_key[m]):.1%} with greedy actions ({SHORT[m]}, {len(runs)} of "
+        f"{planned[(forced_label, m)]} seeds)"
+        for m, runs in cells.items()
+        if runs
+    ]
+    shuffled = {
+        m: 100 * (mean(cells[m], "sampled/shuffle") - mean(cells[m], "sampled/none"))
+        for m in talking
+    }
     found = [m for m in talking if 2 * formed(forced_label, m)[0] > formed(forced_label, m)[1]]
     silent = mean(cells["nocomm"], "sampled/none") if cells["nocomm"] else None
-    over = ("" if silent is None else "; against the silent team, sampled success differs by "
-            + ", ".join(
-        f"{round(100 * (mean(cells[m], 'sampled/none') - silent), 1) + 0.0:+.1f} points "
-        f"({SHORT[m]})"
-        for m in talking))  # fmt: skip
+    over = (
+        ""
+        if silent is None
+        else "; against the silent team, sampled success differs by "
+        + ", ".join(
+            f"{round(100 * (mean(cells[m], 'sampled/none') - silent), 1) + 0.0:+.1f} points "
+            f"({SHORT[m]})"
+            for m in talking
+        )
+    )
     verdict = (
         f"So the shuffle finds a message that matters where one is used (most seeds of "
         f"{' and '.join(SHORT[m] for m in found)}), and its small effects elsewhere mean the "
-        f"messages there are not used." if found else
-        f"Within Table 5's {TABLE5_STEPS / 1e6:g}M steps no talking model learned to talk even "
+        f"messages there are not used."
+        if found
+        else f"Within Table 5's {TABLE5_STEPS / 1e6:g}M steps no talking model learned to talk even "
         f"where it must, so this row cannot show that the ablations would detect a message that "
         f"matters; Chapter 8's positive controls (a scripted announcer, and a channel that "
         f"passes the receiver's gradient to the sender) show that they do."
-    )  # fmt: skip
+    )
     return (
         "In the forced row, where a message is the only way to learn the goal, success is "
-        + "; ".join(success) + over + ". Shuffling the messages changes sampled success by "
+        + "; ".join(success)
+        + over
+        + ". Shuffling the messages changes sampled success by "
         + ", ".join(f"{round(v, 1) + 0.0:+.1f} points ({SHORT[m]})" for m, v in shuffled.items())
-        + ", and " + ", ".join(f"{formed(forced_label, m)[0]} of {formed(forced_label, m)[1]} "
-                               f"{SHORT[m]} seeds" for m in talking)
-        + " formed a protocol. " + verdict
-    )  # fmt: skip
+        + ", and "
+        + ", ".join(
+            f"{formed(forced_label, m)[0]} of {formed(forced_label, m)[1]} {SHORT[m]} seeds"
+            for m in talking
+        )
+        + " formed a protocol. "
+        + verdict
+    )
 
 
 if talk_runs:
     ev_talk = evaluations_frame(talk_runs)
     ev_talk["row"] = ev_talk["run_id"].map({r["run_id"]: row_of(r) for r in talk_runs})
     ev_talk["condition"] = list(zip(ev_talk["mode"], ev_talk["ablate"], strict=True))
-    heard = (ev_talk[ev_talk["condition"].isin(ABLATIONS)]
-             .pivot_table(index=["row", "model"], columns="condition", values="success_rate",
-                          aggfunc="mean"))  # fmt: skip
+    heard = ev_talk[ev_talk["condition"].isin(ABLATIONS)].pivot_table(
+        index=["row", "model"], columns="condition", values="success_rate", aggfunc="mean"
+    )
     heard = heard.reindex(columns=ABLATIONS).rename(columns=COLUMN)
     heard.columns = list(heard.columns)
     heard = heard.reindex(talk_cells)
     heard["seeds"] = [len(by_cell[c]) for c in talk_cells]
     heard["formed a protocol"] = [f"{formed(*c)[0]} of {formed(*c)[1]}" for c in talk_cells]
-    heard.index = pd.MultiIndex.from_tuples([(label, NAMES[m]) for label, m in talk_cells],
-                                            names=["row", "model"])  # fmt: skip
+    heard.index = pd.MultiIndex.from_tuples(
+        [(label, NAMES[m]) for label, m in talk_cells], names=["row", "model"]
+    )
     display(pct(heard, list(COLUMN.values())))
 else:
     print(f"no talking model's Table 5 run is committed yet: {REPRODUCE}")
@@ -1005,24 +1279,46 @@ if talk_runs:
     effect = ev_talk[ev_talk["ablate"] != "none"].copy()
     effect["change (points)"] = 100 * (
         effect["success_rate"].to_numpy()
-        - plain.loc[list(zip(effect["run_id"], effect["mode"], strict=True))].to_numpy())  # fmt: skip
+        - plain.loc[list(zip(effect["run_id"], effect["mode"], strict=True))].to_numpy()
+    )
     effect["ablation"] = effect["condition"].map(COLUMN)
-    effect = effect.assign(model=effect["model"].map(NAMES),
-                           _m=effect["model"].map(plots.MODEL_ORDER.index),
-                           _row=effect["row"].map(ROW_ORDER.index),
-                           _abl=effect["condition"].map(ABLATIONS.index))
+    effect = effect.assign(
+        model=effect["model"].map(NAMES),
+        _m=effect["model"].map(plots.MODEL_ORDER.index),
+        _row=effect["row"].map(ROW_ORDER.index),
+        _abl=effect["condition"].map(ABLATIONS.index),
+    )
     effect = effect.sort_values(["_m", "_row", "_abl", "seed"])
-    ticks = dict(zip(ROW_ORDER, ["10 x 10\nfrom scratch", "15 x 15\nfrom scratch",
-                                 "10 x 10\npaper's\nlearner", "15 x 15\ncurriculum",
-                                 "10 x 10\nforced", "10 x 10\norder fixed"], strict=True))
+    ticks = dict(
+        zip(
+            ROW_ORDER,
+            [
+                "10 x 10\nfrom scratch",
+                "15 x 15\nfrom scratch",
+                "10 x 10\npaper's\nlearner",
+                "15 x 15\ncurriculum",
+                "10 x 10\nforced",
+                "10 x 10\norder fixed",
+            ],
+            strict=True,
+        )
+    )
     effect["row"] = effect["row"].map(ticks)
     fig = plots.plot_seed_results(
-        effect, x="row", y="change (points)", hue="ablation", col="model", percent=False,
-        references={NAMES[m]: [(-100 * PROTOCOL_DROP, "formed-protocol threshold")]
-                    for m in TABLE5_MODELS},
-        xlabel="Table 5 row", ylabel="change in success (points)", panel_inches=7.0,
+        effect,
+        x="row",
+        y="change (points)",
+        hue="ablation",
+        col="model",
+        percent=False,
+        references={
+            NAMES[m]: [(-100 * PROTOCOL_DROP, "formed-protocol threshold")] for m in TABLE5_MODELS
+        },
+        xlabel="Table 5 row",
+        ylabel="change in success (points)",
+        panel_inches=7.0,
         references_in_legend=True,
-    )  # fmt: skip
+    )
     plt.show()
 
 # %% [markdown]
@@ -1040,14 +1336,18 @@ if talk_runs:
     forced_drops = drops[drops.index.get_level_values("row") == forced_label]
     free = drops.drop(forced_drops.index)
     control = forced_words()
-    display(Markdown(
-        f"Outside the forced row (talking-model cells: "
-        f"{len(free.index.droplevel('ablation').unique())}), the mean change an ablation makes "
-        f"ranges from "
-        f"{free.min():+.1f} to {free.max():+.1f} points, and {k_formed} of {n_formed} seeds "
-        f"formed a protocol (a loss of {100 * PROTOCOL_DROP:.0f} points or more of sampled "
-        f"success when the messages are shuffled). " + control
-    ) if len(free) else Markdown(control))  # fmt: skip
+    display(
+        Markdown(
+            f"Outside the forced row (talking-model cells: "
+            f"{len(free.index.droplevel('ablation').unique())}), the mean change an ablation makes "
+            f"ranges from "
+            f"{free.min():+.1f} to {free.max():+.1f} points, and {k_formed} of {n_formed} seeds "
+            f"formed a protocol (a loss of {100 * PROTOCOL_DROP:.0f} points or more of sampled "
+            f"success when the messages are shuffled). " + control
+        )
+        if len(free)
+        else Markdown(control)
+    )
 
 # %% [markdown]
 # ## 7. Wall-clock
@@ -1060,46 +1360,73 @@ if talk_runs:
 # %%
 wall_runs = [(row_of(r), r) for r in results] + [
     (f"{PAPER_STEPS / 1e6:g}M, the paper's learner, {r['spec']['setting'].split()[0]}", r)
-    for r in results_3m]  # fmt: skip
+    for r in results_3m
+]
 if wall_runs:
-    wall = pd.DataFrame([
-        {"row": label, "model": NAMES[r["spec"]["model"]], "env_steps": r["env_steps"],
-         "train_wall_s": r["train_wall_s"], "run_wall_s": r.get("run_wall_s", r["train_wall_s"]),
-         "env_steps_per_s": r["env_steps"] / r["train_wall_s"]}
-        for label, r in wall_runs
-    ])  # fmt: skip
+    wall = pd.DataFrame(
+        [
+            {
+                "row": label,
+                "model": NAMES[r["spec"]["model"]],
+                "env_steps": r["env_steps"],
+                "train_wall_s": r["train_wall_s"],
+                "run_wall_s": r.get("run_wall_s", r["train_wall_s"]),
+                "env_steps_per_s": r["env_steps"] / r["train_wall_s"],
+            }
+            for label, r in wall_runs
+        ]
+    )
     rows_order = ROW_ORDER + list(dict.fromkeys(w for w in wall["row"] if w not in ROW_ORDER))
     per_cell = wall.groupby(["row", "model"]).agg(
-        runs=("env_steps", "size"), **{"train wall per run (min)": ("train_wall_s", "mean"),
-                                       "env steps per second": ("env_steps_per_s", "mean")})
+        runs=("env_steps", "size"),
+        **{
+            "train wall per run (min)": ("train_wall_s", "mean"),
+            "env steps per second": ("env_steps_per_s", "mean"),
+        },
+    )
     per_cell["train wall per run (min)"] /= 60
-    per_cell = per_cell.reindex([(row, m) for row in rows_order for m in MODEL_ORDER
-                                 if (row, m) in per_cell.index])  # fmt: skip
+    per_cell = per_cell.reindex(
+        [(row, m) for row in rows_order for m in MODEL_ORDER if (row, m) in per_cell.index]
+    )
     display(per_cell.round(1))
     at_length = wall[wall["row"].isin(ROW_ORDER)]  # Table 5's runs, all of Table 5's length
-    per_model = (at_length.groupby("model")["env_steps_per_s"].mean()
-                 .reindex([m for m in MODEL_ORDER if m in set(at_length["model"])]))  # fmt: skip
+    per_model = (
+        at_length.groupby("model")["env_steps_per_s"]
+        .mean()
+        .reindex([m for m in MODEL_ORDER if m in set(at_length["model"])])
+    )
     total = wall["run_wall_s"].sum()
     nocomm_speed = per_model.get(NAMES["nocomm"], np.nan)
     speed_text = (
-        f"Mean environment steps per second of training over the {len(at_length)} committed "
-        f"runs of Table 5's length: "
-        + ", ".join(f"{m} {v:,.0f}" for m, v in per_model.items())
-        + (" (time per step relative to no-comm: "
-           + ", ".join(f"{m} {nocomm_speed / v:.1f}x" for m, v in per_model.items())
-           + ")" if not np.isnan(nocomm_speed) else "")
-        + f". At that speed one {TABLE5_STEPS / 1e6:g}M-step run takes "
-        + ", ".join(f"{TABLE5_STEPS / v / 60:.0f} min ({m})" for m, v in per_model.items())
-        + ". "
-    ) if len(per_model) else "No run of Table 5's length is committed yet. "  # fmt: skip
-    display(Markdown(
-        speed_text + f"All {len(wall)} committed runs of this chapter took "
-        f"{total / 3600:.1f} h of single-thread time ({total / 2 / 3600:.1f} h on 2 cores), "
-        f"evaluations included."
-    ))  # fmt: skip
+        (
+            f"Mean environment steps per second of training over the {len(at_length)} committed "
+            f"runs of Table 5's length: "
+            + ", ".join(f"{m} {v:,.0f}" for m, v in per_model.items())
+            + (
+                " (time per step relative to no-comm: "
+                + ", ".join(f"{m} {nocomm_speed / v:.1f}x" for m, v in per_model.items())
+                + ")"
+                if not np.isnan(nocomm_speed)
+                else ""
+            )
+            + f". At that speed one {TABLE5_STEPS / 1e6:g}M-step run takes "
+            + ", ".join(f"{TABLE5_STEPS / v / 60:.0f} min ({m})" for m, v in per_model.items())
+            + ". "
+        )
+        if len(per_model)
+        else "No run of Table 5's length is committed yet. "
+    )
+    display(
+        Markdown(
+            speed_text + f"All {len(wall)} committed runs of this chapter took "
+            f"{total / 3600:.1f} h of single-thread time ({total / 2 / 3600:.1f} h on 2 cores), "
+            f"evaluations included."
+        )
+    )
 
 # %% [markdown]
 # ## What we found
+
 
 # %%
 def other_verdicts(model: str, setting: str) -> list[tuple[str, str]]:
@@ -1110,19 +1437,26 @@ def other_verdicts(model: str, setting: str) -> list[tuple[str, str]]:
     p = PAPER[(setting, model)]
     out = []
     for label in ROW_ORDER:
-        if ROW_GRID[label] != setting or label == SCRATCH[setting] or model not in ROW_MODELS[label]:
+        if (
+            ROW_GRID[label] != setting
+            or label == SCRATCH[setting]
+            or model not in ROW_MODELS[label]
+        ):
             continue
         r, sampled = cell_row(label, model), cell_row(label, model, "sampled")
         if r is None:
             continue
         name = f"{label.split(', ', 1)[1]} at {TABLE5_STEPS / 1e6:g}M steps"
         if sampled is not None:
-            name += (f", where its agents succeed in {sampled['mean']:.1%} of episodes with "
-                     f"sampled actions against the random policy's {random_level[setting]:.1%}")
+            name += (
+                f", where its agents succeed in {sampled['mean']:.1%} of episodes with "
+                f"sampled actions against the random policy's {random_level[setting]:.1%}"
+            )
         out.append((name, compare(r, p, sampled, random_level[setting])))
     if row_3m(setting, model) is not None:  # no verdict where those runs never took off
-        out.append((f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps",
-                    verdict_3m(setting, model)))
+        out.append(
+            (f"the paper's learner at {PAPER_STEPS / 1e6:g}M steps", verdict_3m(setting, model))
+        )
     return out
 
 
@@ -1134,10 +1468,15 @@ def status(model: str, setting: str) -> str:
     if row is None:
         return f"not yet measured (0 of {SEEDS} seeds)"
     under = [name for name, v in other_verdicts(model, setting) if v == "reproduced"]
-    only = (f"; reproduced only under {' and '.join(under)}"
-            if under and row["verdict"] != "reproduced" else "")  # fmt: skip
-    ours = (f"ours {row['mean']:.1%} [{row['ci_low']:.1%}, {row['ci_high']:.1%}] over "
-            f"{row['n_seeds']} of {SEEDS} seeds")  # fmt: skip
+    only = (
+        f"; reproduced only under {' and '.join(under)}"
+        if under and row["verdict"] != "reproduced"
+        else ""
+    )
+    ours = (
+        f"ours {row['mean']:.1%} [{row['ci_low']:.1%}, {row['ci_high']:.1%}] over "
+        f"{row['n_seeds']} of {SEEDS} seeds"
+    )
     return f"{verdict_of(SCRATCH[setting], model)} ({ours}{only})"
 
 
@@ -1147,27 +1486,36 @@ def to_90(model: str, setting: str) -> tuple[float, int, int]:
         return np.nan, 0, 0
     frame = reach[0.9]
     steps = frame[(frame["row"] == SCRATCH[setting]) & (frame["model"] == NAMES[model])]["steps"]
-    return (float(steps.median()) if steps.notna().any() else np.nan, int(steps.notna().sum()),
-            len(steps))  # fmt: skip
+    return (
+        float(steps.median()) if steps.notna().any() else np.nan,
+        int(steps.notna().sum()),
+        len(steps),
+    )
 
 
 efficiency = {s: {m: to_90(m, s) for m in TABLE5_MODELS} for s in TABLE5_SETTINGS}
 compared = [s for s in TABLE5_SETTINGS if all(efficiency[s][m][2] for m in TABLE5_MODELS)]
-ic_first = [s for s in compared
-            if efficiency[s]["ic"][0] <= min(efficiency[s][m][0] for m in TABLE5_MODELS)]
+ic_first = [
+    s for s in compared if efficiency[s]["ic"][0] <= min(efficiency[s][m][0] for m in TABLE5_MODELS)
+]
 fewest = min((efficiency[s][m][2] for s in compared for m in TABLE5_MODELS), default=0)
 efficiency_verdict = (
     f"not yet measured ({len(by_cell.get((SCRATCH[s10], 'ic'), []))} of {SEEDS} seeds of "
-    f"Intention Communication on 10 x 10)" if not compared else
-    ("reproduced" if len(ic_first) == len(compared) else "not reproduced")
-    + (f" so far ({fewest} of {SEEDS} seeds in the least-trained cell)" if fewest < SEEDS
-       else "")
-)  # fmt: skip
+    f"Intention Communication on 10 x 10)"
+    if not compared
+    else ("reproduced" if len(ic_first) == len(compared) else "not reproduced")
+    + (f" so far ({fewest} of {SEEDS} seeds in the least-trained cell)" if fewest < SEEDS else "")
+)
 efficiency_numbers = "; ".join(
-    f"on {s.split()[0]}, " + ", ".join(
+    f"on {s.split()[0]}, "
+    + ", ".join(
         f"{SHORT[m]} {v / 1e6:.2f}M ({k} of {n} runs)" if k else f"{SHORT[m]} never ({n} runs)"
-        for m, (v, k, n) in efficiency[s].items() if n)
-    for s in TABLE5_SETTINGS if any(efficiency[s][m][2] for m in TABLE5_MODELS))  # fmt: skip
+        for m, (v, k, n) in efficiency[s].items()
+        if n
+    )
+    for s in TABLE5_SETTINGS
+    if any(efficiency[s][m][2] for m in TABLE5_MODELS)
+)
 findings = [
     f"The paper's {PAPER[(s10, 'nocomm')]:.1%} for the silent baseline is "
     f"{status('nocomm', s10)} on $10 \\times 10$ and {status('nocomm', s15)} on "
@@ -1202,19 +1550,29 @@ from plancomm.scripted import ScriptedNoCommPolicy, ScriptedPerfectCommPolicy
 
 g = {}
 for setting in TABLE5_SETTINGS:
-    g[setting] = {name: play_episodes(policy, GridConfig(**SETTINGS[setting]), budget.eval_episodes,
-                                seed=0).summary()["mean_return"]
-            for name, policy in (("no-comm", ScriptedNoCommPolicy(seed=0)),
-                                 ("perfect-comm", ScriptedPerfectCommPolicy()))}
-    print(f"{setting}: mean return {g[setting]}; a perfect channel adds "
-          f"{g[setting]['perfect-comm'] - g[setting]['no-comm']:+.3f}")
-learned = next(r for r in results if r["run_id"] ==
-               "table5/nocomm_10x10-PO-vision-2_rolling/seed0")["evaluations"]
+    g[setting] = {
+        name: play_episodes(
+            policy, GridConfig(**SETTINGS[setting]), budget.eval_episodes, seed=0
+        ).summary()["mean_return"]
+        for name, policy in (
+            ("no-comm", ScriptedNoCommPolicy(seed=0)),
+            ("perfect-comm", ScriptedPerfectCommPolicy()),
+        )
+    }
+    print(
+        f"{setting}: mean return {g[setting]}; a perfect channel adds "
+        f"{g[setting]['perfect-comm'] - g[setting]['no-comm']:+.3f}"
+    )
+learned = next(
+    r for r in results if r["run_id"] == "table5/nocomm_10x10-PO-vision-2_rolling/seed0"
+)["evaluations"]
 for mode in ("greedy", "sampled"):
     e = learned[f"{mode}/none"]
-    print(f"Table 5's no-comm agent, {mode}: success {e['success_rate']:.1%}, "
-          f"{e['avg_steps']:.1f} steps, mean return {e['mean_return']:+.3f}, "
-          f"{e['mean_return'] - g[s10]['no-comm']:+.3f} against the scripted team")
+    print(
+        f"Table 5's no-comm agent, {mode}: success {e['success_rate']:.1%}, "
+        f"{e['avg_steps']:.1f} steps, mean return {e['mean_return']:+.3f}, "
+        f"{e['mean_return'] - g[s10]['no-comm']:+.3f} against the scripted team"
+    )
 
 # %% [markdown]
 # <details><summary>Solution</summary>
@@ -1247,16 +1605,26 @@ from plancomm.runio import load_run
 
 ex_agent, ex_cfg = load_run(root / "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
 for greedy in (True, False):
-    tr = play_episodes(ex_agent, ex_cfg, budget.agent_eval_episodes, seed=1, greedy=greedy,
-                       record=("positions",))  # fmt: skip
+    tr = play_episodes(
+        ex_agent, ex_cfg, budget.agent_eval_episodes, seed=1, greedy=greedy, record=("positions",)
+    )
     failed = ~tr.success
-    last = tr.dense("positions")[failed, -50:]            # (failures, 50, agent, (row, col))
+    last = tr.dense("positions")[failed, -50:]  # (failures, 50, agent, (row, col))
     cells = np.array([[len({tuple(p) for p in ep[:, a]}) for a in (0, 1)] for ep in last])
     on = (last[:, -1, :, None, :] == tr.goals[failed][:, None, :, :]).all(-1)
-    print("greedy" if greedy else "sampled", f"success {tr.success_rate:.1%},",
-          f"failures {int(failed.sum())}", *(
-              [f"failed agents in at most 2 cells {(cells <= 2).mean():.0%}, both on one goal "
-               f"{(on[:, 0] & on[:, 1]).any(-1).mean():.0%}"] if failed.any() else []))
+    print(
+        "greedy" if greedy else "sampled",
+        f"success {tr.success_rate:.1%},",
+        f"failures {int(failed.sum())}",
+        *(
+            [
+                f"failed agents in at most 2 cells {(cells <= 2).mean():.0%}, both on one goal "
+                f"{(on[:, 0] & on[:, 1]).any(-1).mean():.0%}"
+            ]
+            if failed.any()
+            else []
+        ),
+    )
 
 # %% [markdown]
 # <details><summary>Solution</summary>
@@ -1284,11 +1652,14 @@ for greedy in (True, False):
 
 # %%
 print(t3.xs(NAMES["nocomm"], level="model"))
-print("report.verdict alone:", {s: compare(row_3m(s, "nocomm"), PAPER[(s, "nocomm")])
-                                for s in TABLE5_SETTINGS})
+print(
+    "report.verdict alone:",
+    {s: compare(row_3m(s, "nocomm"), PAPER[(s, "nocomm")]) for s in TABLE5_SETTINGS},
+)
 print("scripted no-comm:", {s: f"{ref(s, 'scripted_nocomm'):.1%}" for s in TABLE5_SETTINGS})
-print("Table 5, from scratch:", {s: ci_text(cell_row(SCRATCH[s], "nocomm"))
-                                 for s in TABLE5_SETTINGS})
+print(
+    "Table 5, from scratch:", {s: ci_text(cell_row(SCRATCH[s], "nocomm")) for s in TABLE5_SETTINGS}
+)
 
 # %% [markdown]
 # <details><summary>Solution</summary>

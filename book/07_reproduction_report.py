@@ -89,8 +89,9 @@ pd.set_option("display.max_colwidth", 120)
 
 budget = get_budget()
 print(f"budget: {budget.name} ({budget.summary})")
-T5_COMMAND = ("python -m plancomm reproduce --budget paper --only table5 --jobs 2 "
-              "--out data/results/paper")  # fmt: skip
+T5_COMMAND = (
+    "python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper"
+)
 NAME = {"nocomm": "no communication", "ldc": "LDC", "ic": "Intention Communication"}  # in prose
 
 # %% [markdown]
@@ -111,13 +112,18 @@ if budget.name == "smoke":
     live = reproduce("smoke", only=["table4"], seeds=1, out=slice_dir, progress=False)
     on_disk = json.loads((slice_dir / "summary.json").read_text())
     print(f"{len(live['rows'])} rows; keys of summary.json: {sorted(on_disk)}")
-    display(pd.DataFrame(live["rows"])[["table", "scheme", "evaluation", "metric", "condition",
-                                        "paper", "mean", "verdict"]])  # fmt: skip
+    display(
+        pd.DataFrame(live["rows"])[
+            ["table", "scheme", "evaluation", "metric", "condition", "paper", "mean", "verdict"]
+        ]
+    )
     gone = registry(BUDGETS["smoke"], ["table4"], seeds=1)[-1].run_id
     shutil.rmtree(slice_dir / gone)
     again = reproduce("smoke", only=["table4"], seeds=1, out=slice_dir, train=False)
-    print(f"without training: {again['compute']['runs']} run summarised, "
-          f"{len(again['skipped'])} left out, {len(again['rows'])} rows")  # fmt: skip
+    print(
+        f"without training: {again['compute']['runs']} run summarised, "
+        f"{len(again['skipped'])} left out, {len(again['rows'])} rows"
+    )
 else:
     print("not at the smoke budget: the live slice is skipped")
 
@@ -128,20 +134,47 @@ else:
 
 # %%
 t5_paper = paper.table5()
-claims = pd.DataFrame([
-    ("C1", "LDC learns a protocol that is used", "Tables 1-2: actions depend on the message "
-     "received; Tables 3-4: ablating the message to 0 lowers success", "03"),
-    ("C2", "communication helps under partial observability", "Table 4 (6 x 6, vision 3) "
-     "against Table 3", "03"),
-    ("C3", "more message capacity prevents LDC from converging", "Table 6: only the smallest "
-     "message spaces converge to > 1% success", "04"),
-    ("C4", "without communication the large grids are unsolvable; LDC collapses with size; "
-     "Intention Communication scales", "Table 5: " + "; ".join(
-         " / ".join(f"{t5_paper[(s, m)]:.1%}" for m in MODELS) + f" ({s.split(' ')[0]})"
-         for s in TABLE5_SETTINGS), "06"),
-    ("C5", "the ITGM is a world model whose plan the MGN summarises", "Section 5 (no table)",
-     "05"),
-], columns=["claim", "statement", "evidence in the paper", "chapter"])  # fmt: skip
+claims = pd.DataFrame(
+    [
+        (
+            "C1",
+            "LDC learns a protocol that is used",
+            "Tables 1-2: actions depend on the message "
+            "received; Tables 3-4: ablating the message to 0 lowers success",
+            "03",
+        ),
+        (
+            "C2",
+            "communication helps under partial observability",
+            "Table 4 (6 x 6, vision 3) against Table 3",
+            "03",
+        ),
+        (
+            "C3",
+            "more message capacity prevents LDC from converging",
+            "Table 6: only the smallest message spaces converge to > 1% success",
+            "04",
+        ),
+        (
+            "C4",
+            "without communication the large grids are unsolvable; LDC collapses with size; "
+            "Intention Communication scales",
+            "Table 5: "
+            + "; ".join(
+                " / ".join(f"{t5_paper[(s, m)]:.1%}" for m in MODELS) + f" ({s.split(' ')[0]})"
+                for s in TABLE5_SETTINGS
+            ),
+            "06",
+        ),
+        (
+            "C5",
+            "the ITGM is a world model whose plan the MGN summarises",
+            "Section 5 (no table)",
+            "05",
+        ),
+    ],
+    columns=["claim", "statement", "evidence in the paper", "chapter"],
+)
 display(claims.set_index("claim"))
 
 # %% [markdown]
@@ -156,33 +189,38 @@ summary_path = root / "summary.json"
 summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
 pb = BUDGETS["paper"]
 short_steps = sorted({s.env_steps for s in registry(pb, ["table5_3M"])})
-display(pd.DataFrame({
-    "ours (paper budget)": {
-        "seeds per cell": pb.seeds,
-        "env steps per run, 6 x 6": f"{pb.train_env_steps(6):,}",
-        "env steps per run, Table 5 (10 x 10 and 15 x 15)":
-            f"{pb.table5_env_steps:,}, where the learning curves flatten (checked per run)",
-        "env steps per run, Table 5 at the earlier length (table5_3M)":
-            ", ".join(f"{n:,}" for n in short_steps) + ", the paper's learner only",
-        "env steps per run, Table 6 sweep": f"{pb.capacity_env_steps:,}",
-        "evaluation episodes per condition": pb.agent_eval_episodes,
-        "evaluation actions": "sampled for Tables 1-2; greedy for Tables 3-6, with sampled "
-                              "beside them; Table 5's ablations also with greedy actions and "
-                              "sampled messages (Section 3 lists each table's)",
-        "update schemes": "episode (the paper's) and rolling (modern A2C, with chapter 02's "
-                          "time-limit correction); below: which runs used which learner",
-    },
-    "the paper": {
-        "seeds per cell": "not stated",
-        "env steps per run, 6 x 6": "not stated",
-        "env steps per run, Table 5 (10 x 10 and 15 x 15)": "not stated",
-        "env steps per run, Table 5 at the earlier length (table5_3M)": "not stated",
-        "env steps per run, Table 6 sweep": "not stated",
-        "evaluation episodes per condition": "not stated",
-        "evaluation actions": "not stated",
-        "update schemes": "end of each episode",
-    },
-}))  # fmt: skip
+display(
+    pd.DataFrame(
+        {
+            "ours (paper budget)": {
+                "seeds per cell": pb.seeds,
+                "env steps per run, 6 x 6": f"{pb.train_env_steps(6):,}",
+                "env steps per run, Table 5 (10 x 10 and 15 x 15)": f"{pb.table5_env_steps:,}, where the learning curves flatten (checked per run)",
+                "env steps per run, Table 5 at the earlier length (table5_3M)": ", ".join(
+                    f"{n:,}" for n in short_steps
+                )
+                + ", the paper's learner only",
+                "env steps per run, Table 6 sweep": f"{pb.capacity_env_steps:,}",
+                "evaluation episodes per condition": pb.agent_eval_episodes,
+                "evaluation actions": "sampled for Tables 1-2; greedy for Tables 3-6, with sampled "
+                "beside them; Table 5's ablations also with greedy actions and "
+                "sampled messages (Section 3 lists each table's)",
+                "update schemes": "episode (the paper's) and rolling (modern A2C, with chapter 02's "
+                "time-limit correction); below: which runs used which learner",
+            },
+            "the paper": {
+                "seeds per cell": "not stated",
+                "env steps per run, 6 x 6": "not stated",
+                "env steps per run, Table 5 (10 x 10 and 15 x 15)": "not stated",
+                "env steps per run, Table 5 at the earlier length (table5_3M)": "not stated",
+                "env steps per run, Table 6 sweep": "not stated",
+                "evaluation episodes per condition": "not stated",
+                "evaluation actions": "not stated",
+                "update schemes": "end of each episode",
+            },
+        }
+    )
+)
 print("Table 7 hyperparameters, used as printed:", paper.HYPERPARAMETERS)
 
 # %% [markdown]
@@ -230,24 +268,33 @@ print("modes (argmax actions, argmax messages):", EVAL_MODE_FLAGS)
 # %%
 paper_values = {m: [n.value for n in paper.ALL_NUMBERS if n.metric == m] for m in TOLERANCE}
 paper_values["mutual_information_bits"] = [paper.implied_mutual_information(t) for t in "12"]
-tolerances = pd.DataFrame({
-    "floor": TOLERANCE, "relative": RELATIVE_TOLERANCE,
-    "paper's values": {m: f"{min(v):.4g} to {max(v):.4g}" for m, v in paper_values.items()},
-    "tol at the smallest": {m: tolerance(m, min(v)) for m, v in paper_values.items()},
-    "tol at the largest": {m: tolerance(m, max(v)) for m, v in paper_values.items()},
-})  # fmt: skip
+tolerances = pd.DataFrame(
+    {
+        "floor": TOLERANCE,
+        "relative": RELATIVE_TOLERANCE,
+        "paper's values": {m: f"{min(v):.4g} to {max(v):.4g}" for m, v in paper_values.items()},
+        "tol at the smallest": {m: tolerance(m, min(v)) for m, v in paper_values.items()},
+        "tol at the largest": {m: tolerance(m, max(v)) for m, v in paper_values.items()},
+    }
+)
 display(tolerances)
-counted = [int(np.sum(r["evaluations"]["sampled/none"]["protocol_counts"][0]))
-           for r in load_results(root, "table3")]  # fmt: skip
+counted = [
+    int(np.sum(r["evaluations"]["sampled/none"]["protocol_counts"][0]))
+    for r in load_results(root, "table3")
+]
 if counted:
     bias = (2 - 1) * (5 - 1) / (2 * np.median(counted) * np.log(2))
-    print(f"a protocol table of the committed Table 3 runs counts {min(counted):,} to "
-          f"{max(counted):,} steps: a plug-in bias of {bias:.5f} bits, and the floor is "
-          f"{TOLERANCE['mutual_information_bits'] / bias:.1f} times that")  # fmt: skip
+    print(
+        f"a protocol table of the committed Table 3 runs counts {min(counted):,} to "
+        f"{max(counted):,} steps: a plug-in bias of {bias:.5f} bits, and the floor is "
+        f"{TOLERANCE['mutual_information_bits'] / bias:.1f} times that"
+    )
 else:
     print("no Table 3 run is committed: the plug-in bias is not computed")
-print(f"A seed 'formed a protocol' when the shuffle ablation costs it >= {PROTOCOL_DROP:.0%} "
-      f"sampled success.")  # fmt: skip
+print(
+    f"A seed 'formed a protocol' when the shuffle ablation costs it >= {PROTOCOL_DROP:.0%} "
+    f"sampled success."
+)
 
 # %% [markdown]
 # **Comparability.** A verdict needs the paper's number and ours to measure the same thing.
@@ -271,21 +318,34 @@ print(f"A seed 'formed a protocol' when the shuffle ablation costs it >= {PROTOC
 # `config.json` the learner it was trained with:
 
 # %%
-experiments = ["baseline", "table3", "table4", "table5", "table5_3M", "table6", "tuning",
-               "timelimits"]  # fmt: skip
+experiments = [
+    "baseline",
+    "table3",
+    "table4",
+    "table5",
+    "table5_3M",
+    "table6",
+    "tuning",
+    "timelimits",
+]
 wanted = registry(pb, experiments)
 current, left_out = finished_runs(wanted, pb, root)
 state = pd.DataFrame(
     [{"run": r["run_id"], "state": "current"} for r in current]
     + [{"run": s["run_id"], "state": s["reason"].split(" (")[0]} for s in left_out]
-)  # fmt: skip
+)
 state["experiment"] = state["run"].str.split("/").str[0]
 state["scheme"] = np.where(state["run"].str.contains("_rolling"), "rolling", "episode")
-display(state.pivot_table(index=["experiment", "scheme"], columns="state", values="run",
-                          aggfunc="count", fill_value=0))  # fmt: skip
+display(
+    state.pivot_table(
+        index=["experiment", "scheme"], columns="state", values="run", aggfunc="count", fill_value=0
+    )
+)
 
-LEARNERS = {(True, "constant"): "the corrected learner",
-            (False, "linear"): "the paper's reading of the learner"}  # fmt: skip
+LEARNERS = {
+    (True, "constant"): "the corrected learner",
+    (False, "linear"): "the paper's reading of the learner",
+}
 
 
 def learner_of(run_id: str) -> str:
@@ -297,25 +357,43 @@ def learner_of(run_id: str) -> str:
 
 def learners(experiment: str, scheme: str) -> str:
     """The learners of an experiment's current runs under one scheme, in words."""
-    found = sorted({learner_of(r["run_id"]) for r in current
-                    if r["spec"]["experiment"] == experiment and r["spec"]["scheme"] == scheme})
+    found = sorted(
+        {
+            learner_of(r["run_id"])
+            for r in current
+            if r["spec"]["experiment"] == experiment and r["spec"]["scheme"] == scheme
+        }
+    )
     return " and ".join(found) if found else "no current run yet"
 
 
-learner_table = pd.DataFrame(
-    [{"experiment": r["spec"]["experiment"], "scheme": r["spec"]["scheme"],
-      "learner": learner_of(r["run_id"])} for r in current]
-    or [{"experiment": "", "scheme": "", "learner": ""}]
-).value_counts().rename("current runs").to_frame()  # fmt: skip
+learner_table = (
+    pd.DataFrame(
+        [
+            {
+                "experiment": r["spec"]["experiment"],
+                "scheme": r["spec"]["scheme"],
+                "learner": learner_of(r["run_id"]),
+            }
+            for r in current
+        ]
+        or [{"experiment": "", "scheme": "", "learner": ""}]
+    )
+    .value_counts()
+    .rename("current runs")
+    .to_frame()
+)
 display(learner_table)
 counts_by_state = state["state"].value_counts()
-display(Markdown(
-    f"Of the {len(state)} runs the registry lists for these experiments, "
-    + ", ".join(f"{n} are {name}" for name, n in counts_by_state.items())
-    + ". Every number below comes from the current runs (a run made with other settings "
-    "is left out, as `--no-train` leaves it out of the summary); each conclusion names the "
-    "learner its evidence was trained with, and a cell without a current run says so."
-))  # fmt: skip
+display(
+    Markdown(
+        f"Of the {len(state)} runs the registry lists for these experiments, "
+        + ", ".join(f"{n} are {name}" for name, n in counts_by_state.items())
+        + ". Every number below comes from the current runs (a run made with other settings "
+        "is left out, as `--no-train` leaves it out of the summary); each conclusion names the "
+        "learner its evidence was trained with, and a cell without a current run says so."
+    )
+)
 
 # %% [markdown]
 # ## 3. Results
@@ -332,14 +410,36 @@ refs = summary.get("references", {})
 if not all("random" in refs.get(s, {}) for s in TABLE5_SETTINGS):
     refs = scripted_reference_table(budget)
 random_level = report.random_levels(refs)
-rows = pd.DataFrame(table_rows(results, random_level=random_level), columns=["table", "setting", "model", "metric",
-                    "condition", "scheme", "evaluation", "paper", "mean", "ci_low", "ci_high",
-                    "iqm", "iqm_ci_low", "iqm_ci_high", "n_seeds", "per_seed", "verdict",
-                    "comparable", "caveat"])  # fmt: skip
+rows = pd.DataFrame(
+    table_rows(results, random_level=random_level),
+    columns=[
+        "table",
+        "setting",
+        "model",
+        "metric",
+        "condition",
+        "scheme",
+        "evaluation",
+        "paper",
+        "mean",
+        "ci_low",
+        "ci_high",
+        "iqm",
+        "iqm_ci_low",
+        "iqm_ci_high",
+        "n_seeds",
+        "per_seed",
+        "verdict",
+        "comparable",
+        "caveat",
+    ],
+)
 rows["comparable"] = rows["comparable"].astype(bool)
 extras = pd.DataFrame(extra_rows(results), columns=rows.columns)
-print(f"{len(results)} current runs; {len(rows)} rows for the paper's numbers, "
-      f"{int(rows['comparable'].sum())} of them comparable; {len(extras)} rows beyond them")  # fmt: skip
+print(
+    f"{len(results)} current runs; {len(rows)} rows for the paper's numbers, "
+    f"{int(rows['comparable'].sum())} of them comparable; {len(extras)} rows beyond them"
+)
 display(rows.groupby("table")["evaluation"].unique().map(", ".join).to_frame("evaluation"))
 
 # %% [markdown]
@@ -348,10 +448,13 @@ display(rows.groupby("table")["evaluation"].unique().map(", ".join).to_frame("ev
 
 # %%
 comparable = rows[rows["comparable"]]
-counts = (comparable.groupby(["table", "scheme"])["verdict"].value_counts()
-          .unstack(fill_value=0))  # fmt: skip
-counts["not comparable"] = (rows[~rows["comparable"]].groupby(["table", "scheme"]).size()
-                            .reindex(counts.index, fill_value=0))  # fmt: skip
+counts = comparable.groupby(["table", "scheme"])["verdict"].value_counts().unstack(fill_value=0)
+counts["not comparable"] = (
+    rows[~rows["comparable"]]
+    .groupby(["table", "scheme"])
+    .size()
+    .reindex(counts.index, fill_value=0)
+)
 display(counts)
 totals = tally(rows.to_dict("records"))
 print(", ".join(f"{k}: {v}" for k, v in totals.items()))
@@ -367,8 +470,22 @@ def show(table: str, metric: str | None = None) -> None:
         print(f"Table {table}: no current run")
         return
     print(f"Table {table} ({', '.join(sub['evaluation'].unique())} evaluation)")
-    cols = ["scheme", "evaluation", "setting", "model", "metric", "condition", "paper", "mean",
-            "ci_low", "ci_high", "iqm", "n_seeds", "verdict", "caveat"]  # fmt: skip
+    cols = [
+        "scheme",
+        "evaluation",
+        "setting",
+        "model",
+        "metric",
+        "condition",
+        "paper",
+        "mean",
+        "ci_low",
+        "ci_high",
+        "iqm",
+        "n_seeds",
+        "verdict",
+        "caveat",
+    ]
     display(sub[cols].reset_index(drop=True))
 
 
@@ -386,7 +503,9 @@ for t in ("3", "4", "5"):
 show("1", "mutual_information_bits")
 show("2", "mutual_information_bits")
 cells = rows[rows["metric"] == "p_action_given_message"]
-print(f"cell-by-cell rows of Tables 1-2: {len(cells)}, comparable: {int(cells['comparable'].sum())}")
+print(
+    f"cell-by-cell rows of Tables 1-2: {len(cells)}, comparable: {int(cells['comparable'].sum())}"
+)
 
 # %% [markdown]
 # Table 6 asks, for each of its message spaces, whether LDC "converged to > 1% success"; we
@@ -400,13 +519,16 @@ t6 = rows[rows["table"] == "6"].assign(
 t6c = t6[t6["comparable"]]
 if len(t6c):
     agree = (t6c["ours_converged"] == t6c["paper_converged"]).mean()
-    print(f"Table 6 (greedy evaluation): {len(t6)} message spaces, {len(t6c)} comparable; ours "
-          f"and the paper agree on converged / not converged (majority of seeds) for "
-          f"{agree:.0%} of the comparable ones")  # fmt: skip
+    print(
+        f"Table 6 (greedy evaluation): {len(t6)} message spaces, {len(t6c)} comparable; ours "
+        f"and the paper agree on converged / not converged (majority of seeds) for "
+        f"{agree:.0%} of the comparable ones"
+    )
 else:
     print("Table 6: no comparable message space has a current run")
-display(t6[["scheme", "evaluation", "condition", "paper", "mean", "per_seed", "verdict",
-            "comparable"]])  # fmt: skip
+display(
+    t6[["scheme", "evaluation", "condition", "paper", "mean", "per_seed", "verdict", "comparable"]]
+)
 
 # %% [markdown]
 # ### Table 5, every row
@@ -464,45 +586,74 @@ def cell_text(cell: dict, condition: str = "greedy/none") -> str:
 
 def gap(cell: dict, ablate: str, mode: str = "greedy-actions") -> list[float]:
     """Per seed, success under an ablation minus success with the real messages."""
-    return [a - b for a, b in zip(success_of(cell.runs, f"{mode}/{ablate}"),
-                                  success_of(cell.runs, f"{mode}/none"), strict=True)]
+    return [
+        a - b
+        for a, b in zip(
+            success_of(cell.runs, f"{mode}/{ablate}"),
+            success_of(cell.runs, f"{mode}/none"),
+            strict=True,
+        )
+    ]
 
 
-t5_frame = pd.DataFrame([
-    {"row": c.row.name, "model": paper.MODEL_NAMES[m], "greedy success": cell_text(c),
-     "messages shuffled": points(gap(c, "shuffle")) if c.runs and talks(m) else "–",
-     "messages zeroed": points(gap(c, "zero")) if c.runs and talks(m) else "–"}
-    for (row, m), c in t5_cells.items()
-])  # fmt: skip
+t5_frame = pd.DataFrame(
+    [
+        {
+            "row": c.row.name,
+            "model": paper.MODEL_NAMES[m],
+            "greedy success": cell_text(c),
+            "messages shuffled": points(gap(c, "shuffle")) if c.runs and talks(m) else "–",
+            "messages zeroed": points(gap(c, "zero")) if c.runs and talks(m) else "–",
+        }
+        for (row, m), c in t5_cells.items()
+    ]
+)
 with pd.option_context("display.max_colwidth", None):
-    display(t5_frame.pivot(index="row", columns="model", values="greedy success")
-            .reindex(index=list(dict.fromkeys(t5_frame["row"])),
-                     columns=[paper.MODEL_NAMES[m] for m in MODELS]).fillna("–"))  # fmt: skip
-    display(t5_frame[t5_frame["messages shuffled"] != "–"].set_index(["row", "model"])[
-        ["messages shuffled", "messages zeroed"]])  # fmt: skip
-untrained = [c.row.name + ", " + paper.MODEL_NAMES[c.model] for c in t5_cells.values()
-             if not c.runs]  # fmt: skip
-print(f"Table 5 at {pb.table5_env_steps:,} env steps per run; {len(untrained)} of "
-      f"{len(t5_cells)} cells not trained yet" + (f" (`{T5_COMMAND}` trains them)"
-                                                   if untrained else ""))  # fmt: skip
+    display(
+        t5_frame.pivot(index="row", columns="model", values="greedy success")
+        .reindex(
+            index=list(dict.fromkeys(t5_frame["row"])),
+            columns=[paper.MODEL_NAMES[m] for m in MODELS],
+        )
+        .fillna("–")
+    )
+    display(
+        t5_frame[t5_frame["messages shuffled"] != "–"].set_index(["row", "model"])[
+            ["messages shuffled", "messages zeroed"]
+        ]
+    )
+untrained = [
+    c.row.name + ", " + paper.MODEL_NAMES[c.model] for c in t5_cells.values() if not c.runs
+]
+print(
+    f"Table 5 at {pb.table5_env_steps:,} env steps per run; {len(untrained)} of "
+    f"{len(t5_cells)} cells not trained yet"
+    + (f" (`{T5_COMMAND}` trains them)" if untrained else "")
+)
 
 # %% [markdown]
 # ### The headline, Table 5, with error bars
 
 # %%
 t5 = rows[rows["table"] == "5"].assign(model=lambda d: d["model"].map(paper.MODEL_NAMES))
-at_3m = extras[(extras["table"] == "5 at 3M") & (extras["metric"] == "success_rate")
-               & (extras["condition"] == "goal order shuffled")
-               & (extras["evaluation"] == "greedy")].assign(
-    model=lambda d: d["model"].map(paper.MODEL_NAMES))  # fmt: skip
+at_3m = extras[
+    (extras["table"] == "5 at 3M")
+    & (extras["metric"] == "success_rate")
+    & (extras["condition"] == "goal order shuffled")
+    & (extras["evaluation"] == "greedy")
+].assign(model=lambda d: d["model"].map(paper.MODEL_NAMES))
 order = [paper.MODEL_NAMES[m] for m in MODELS]
-SERIES = (("rolling", t5, "ours, rolling, Table 5's length"),
-          ("episode", t5, "ours, episode, Table 5's length"),
-          ("episode", at_3m, "ours, episode, the earlier length"))  # fmt: skip
-fig, axes = plt.subplots(1, len(TABLE5_SETTINGS), figsize=(12, 3.9), sharey=True,
-                         layout="constrained", squeeze=False)  # fmt: skip
-palette = dict(zip([label for *_, label in SERIES], sns.color_palette("deep", len(SERIES)),
-                   strict=True))  # fmt: skip
+SERIES = (
+    ("rolling", t5, "ours, rolling, Table 5's length"),
+    ("episode", t5, "ours, episode, Table 5's length"),
+    ("episode", at_3m, "ours, episode, the earlier length"),
+)
+fig, axes = plt.subplots(
+    1, len(TABLE5_SETTINGS), figsize=(12, 3.9), sharey=True, layout="constrained", squeeze=False
+)
+palette = dict(
+    zip([label for *_, label in SERIES], sns.color_palette("deep", len(SERIES)), strict=True)
+)
 for ax, setting in zip(axes.flat, TABLE5_SETTINGS, strict=True):
     ref = pd.Series({paper.MODEL_NAMES[m]: t5_paper[(setting, m)] for m in MODELS}).reindex(order)
     ax.bar(range(3), ref.to_numpy(), color="0.85", edgecolor="0.45", label="paper")
@@ -514,8 +665,15 @@ for ax, setting in zip(axes.flat, TABLE5_SETTINGS, strict=True):
             continue
         x = np.arange(3) + (k - 1) * 0.25
         err = np.vstack([s["mean"] - s["ci_low"], s["ci_high"] - s["mean"]])
-        ax.errorbar(x[have], s["mean"].to_numpy()[have], yerr=err[:, have], fmt="D",
-                    capsize=4, color=palette[label], label=label)  # fmt: skip
+        ax.errorbar(
+            x[have],
+            s["mean"].to_numpy()[have],
+            yerr=err[:, have],
+            fmt="D",
+            capsize=4,
+            color=palette[label],
+            label=label,
+        )
     if refs.get(setting):
         level = refs[setting]["scripted_nocomm"]["success_rate"]
         ax.axhline(level, ls="--", color="0.35", lw=1, label="scripted no-comm")
@@ -526,8 +684,9 @@ for ax, setting in zip(axes.flat, TABLE5_SETTINGS, strict=True):
     ax.set_ylim(-0.03, 1.05)
     ax.yaxis.set_major_formatter(PercentFormatter(1.0))
 handles = {h.get_label(): h for ax in axes.flat for h in ax.get_legend_handles_labels()[0]}
-axes.flat[-1].legend(handles.values(), handles.keys(), loc="upper left",
-                     bbox_to_anchor=(1.0, 1.0), frameon=False)  # fmt: skip
+axes.flat[-1].legend(
+    handles.values(), handles.keys(), loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False
+)
 plots.wrap_xticklabels(fig, width=13)
 plt.show()
 
@@ -546,17 +705,35 @@ plt.show()
 
 # %%
 bad = comparable[comparable["verdict"] != "reproduced"]
-out = bad[["table", "scheme", "evaluation", "setting", "model", "metric", "condition", "paper",
-           "mean", "ci_low", "ci_high", "verdict"]].copy()  # fmt: skip
+out = bad[
+    [
+        "table",
+        "scheme",
+        "evaluation",
+        "setting",
+        "model",
+        "metric",
+        "condition",
+        "paper",
+        "mean",
+        "ci_low",
+        "ci_high",
+        "verdict",
+    ]
+].copy()
 
 
 def reason(row) -> str:
     """Why a row differs, in words computed from the row and the runs behind it."""
-    words = ["ours higher" if row["mean"] > row["paper"] else "ours lower",
-             learners(TABLE_EXPERIMENTS[f"table{row['table']}"], row["scheme"])]
+    words = [
+        "ours higher" if row["mean"] > row["paper"] else "ours lower",
+        learners(TABLE_EXPERIMENTS[f"table{row['table']}"], row["scheme"]),
+    ]
     if row["table"] == "5" and refs.get(row["setting"]):
-        words.append(f"a scripted team without messages succeeds in "
-                     f"{refs[row['setting']]['scripted_nocomm']['success_rate']:.1%}")
+        words.append(
+            f"a scripted team without messages succeeds in "
+            f"{refs[row['setting']]['scripted_nocomm']['success_rate']:.1%}"
+        )
     if row["caveat"]:
         words.append(row["caveat"])
     return "; ".join(words)
@@ -570,8 +747,23 @@ with pd.option_context("display.max_colwidth", None):
 # ### Beyond the paper's numbers
 
 # %%
-display(extras[["table", "scheme", "evaluation", "setting", "model", "metric", "condition",
-                "mean", "ci_low", "ci_high", "per_seed"]])  # fmt: skip
+display(
+    extras[
+        [
+            "table",
+            "scheme",
+            "evaluation",
+            "setting",
+            "model",
+            "metric",
+            "condition",
+            "mean",
+            "ci_low",
+            "ci_high",
+            "per_seed",
+        ]
+    ]
+)
 if refs:
     display(pd.DataFrame({(s, k): v for s, d in refs.items() for k, v in d.items()}).T)
 
@@ -589,6 +781,7 @@ if refs:
 # are per seed, with a bootstrap 95% CI over seeds. Where a claim rests on messages carrying
 # nothing, Table 5's forced-communication row is the positive control: there a team can only
 # succeed through its messages, so the same ablation must find them.
+
 
 # %%
 def pick(frame: pd.DataFrame, **match) -> pd.DataFrame:
@@ -635,8 +828,9 @@ def conclude(parts: dict[str, str]) -> str:
     return "partly reproduced" + so_far
 
 
-def claim_text(label: str, statement: str, parts: dict[str, str], evidence: dict[str, str],
-               after: str = "") -> str:  # fmt: skip
+def claim_text(
+    label: str, statement: str, parts: dict[str, str], evidence: dict[str, str], after: str = ""
+) -> str:
     """A claim's conclusion: the verdict, then each part with its status and evidence."""
     lines = [f"**{label}, {statement}: {conclude(parts)}.**", ""]
     lines += [f"- *{part}*: {s}. {evidence[part]}" for part, s in parts.items()]
@@ -652,25 +846,31 @@ def forced_control(model: str) -> str:
     """The positive control: a model on Table 5's forced row, with and without the messages."""
     cell = t5_cells[(forced_row, model)]
     if not cell.runs:
-        return (f"On Table 5's forced-communication row, the positive control, "
-                f"{NAME[model]} is not trained yet (`{T5_COMMAND}`).")  # fmt: skip
+        return (
+            f"On Table 5's forced-communication row, the positive control, "
+            f"{NAME[model]} is not trained yet (`{T5_COMMAND}`)."
+        )
     found = sum(-g >= PROTOCOL_DROP for g in gap(cell, "shuffle", mode="sampled"))
-    verdict = (f"there {found} of {len(cell.runs)} seeds formed a protocol (the shuffle "
-               f"costs them {PROTOCOL_DROP:.0%} of sampled success or more), so the ablation "
-               "finds a protocol where one is used" if 2 * found > len(cell.runs) else
-               f"{found} of {len(cell.runs)} seeds formed a protocol there: "
-               "even where talking is necessary this model has not learned a protocol the "
-               "ablation could find, so on the other rows its silence does not tell an unused "
-               "protocol from none")  # fmt: skip
+    verdict = (
+        f"there {found} of {len(cell.runs)} seeds formed a protocol (the shuffle "
+        f"costs them {PROTOCOL_DROP:.0%} of sampled success or more), so the ablation "
+        "finds a protocol where one is used"
+        if 2 * found > len(cell.runs)
+        else f"{found} of {len(cell.runs)} seeds formed a protocol there: "
+        "even where talking is necessary this model has not learned a protocol the "
+        "ablation could find, so on the other rows its silence does not tell an unused "
+        "protocol from none"
+    )
     silent = t5_cells[(forced_row, "nocomm")]
-    floor = (f" (the silent team: {ci_text(silent.success('sampled/none'))})"
-             if silent.runs else "")  # fmt: skip
-    return (f"On Table 5's forced-communication row, the positive control, "
-            f"{NAME[model]} succeeds in {ci_text(cell.success('sampled/none'))} of episodes "
-            f"with sampled actions{floor} and {cell_text(cell, 'greedy-actions/none')} under "
-            f"greedy actions, and "
-            f"hearing another episode's messages changes that by {points(gap(cell, 'shuffle'))}"
-            f" (all-zero messages: {points(gap(cell, 'zero'))}): {verdict}.")  # fmt: skip
+    floor = f" (the silent team: {ci_text(silent.success('sampled/none'))})" if silent.runs else ""
+    return (
+        f"On Table 5's forced-communication row, the positive control, "
+        f"{NAME[model]} succeeds in {ci_text(cell.success('sampled/none'))} of episodes "
+        f"with sampled actions{floor} and {cell_text(cell, 'greedy-actions/none')} under "
+        f"greedy actions, and "
+        f"hearing another episode's messages changes that by {points(gap(cell, 'shuffle'))}"
+        f" (all-zero messages: {points(gap(cell, 'zero'))}): {verdict}."
+    )
 
 
 def controlled(part_status: str, model: str) -> str:
@@ -682,12 +882,16 @@ def controlled(part_status: str, model: str) -> str:
         return part_status
     if not cell.runs:
         note = "its positive control, Table 5's forced row, not yet measured"
-    elif 2 * sum(-g >= PROTOCOL_DROP for g in gap(cell, "shuffle", mode="sampled")) > len(cell.runs):
+    elif 2 * sum(-g >= PROTOCOL_DROP for g in gap(cell, "shuffle", mode="sampled")) > len(
+        cell.runs
+    ):
         return part_status
     else:
-        note = ("on Table 5's forced row the model did not learn to talk either, so the "
-                "measure's positive controls are Chapter 8's scripted and gradient-trained "
-                "senders")  # fmt: skip
+        note = (
+            "on Table 5's forced row the model did not learn to talk either, so the "
+            "measure's positive controls are Chapter 8's scripted and gradient-trained "
+            "senders"
+        )
     if part_status.endswith(")"):
         return f"{part_status[:-1]}; {note})"
     return f"{part_status} ({note})"
@@ -705,47 +909,100 @@ def formed_share(scheme: str) -> tuple[int, int]:
     return int(sum(map(sum, sub["per_seed"]))), int(sub["n_seeds"].sum())
 
 
-mi_text = "; ".join(f"Table {r.table}, {r.scheme}: {r.mean:.4f} bits [{r.ci_low:.4f}, "
-                    f"{r.ci_high:.4f}] against {r.paper:.4f}" for r in mi.itertuples())  # fmt: skip
-gaps = {(t, s): np.subtract(per_seed(t, s, "messages"), per_seed(t, s, "ablated (0)"))
-        for t in ("3", "4") for s in schemes if per_seed(t, s, "messages")}  # fmt: skip
-gap_text = {t: ", ".join(f"{points(gaps[(t, s)])} ({s} scheme)" for s in schemes
-                        if (t, s) in gaps) or "not measured" for t in ("3", "4")}  # fmt: skip
+mi_text = "; ".join(
+    f"Table {r.table}, {r.scheme}: {r.mean:.4f} bits [{r.ci_low:.4f}, "
+    f"{r.ci_high:.4f}] against {r.paper:.4f}"
+    for r in mi.itertuples()
+)
+gaps = {
+    (t, s): np.subtract(per_seed(t, s, "messages"), per_seed(t, s, "ablated (0)"))
+    for t in ("3", "4")
+    for s in schemes
+    if per_seed(t, s, "messages")
+}
+gap_text = {
+    t: ", ".join(f"{points(gaps[(t, s)])} ({s} scheme)" for s in schemes if (t, s) in gaps)
+    or "not measured"
+    for t in ("3", "4")
+}
 c1_parts = {
-    "the receiver's action depends on the message as much as the paper's Tables 1-2 imply":
-        status({s: (bool((pick(mi, scheme=s)["verdict"] == "reproduced").all())
-                    if len(pick(mi, scheme=s)) else None) for s in c1_schemes}),
+    "the receiver's action depends on the message as much as the paper's Tables 1-2 imply": status(
+        {
+            s: (
+                bool((pick(mi, scheme=s)["verdict"] == "reproduced").all())
+                if len(pick(mi, scheme=s))
+                else None
+            )
+            for s in c1_schemes
+        }
+    ),
     f"hearing another episode's messages costs most seeds {PROTOCOL_DROP:.0%} of sampled "
-    "success or more (Tables 3-4)":
-        controlled(status({s: (2 * formed_share(s)[0] > formed_share(s)[1]
-                               if formed_share(s)[1] else None) for s in c1_schemes}), "ldc"),
-}  # fmt: skip
-c1_evidence = dict(zip(c1_parts, (
-    f"The mutual information between the message received and the action, sampled "
-    f"evaluation: {mi_text or 'not measured'}.",
-    "; ".join(f"{k} of {n} seeds formed a protocol ({s} scheme)" for s in c1_schemes
-              for k, n in [formed_share(s)] if n) + ". Setting the message to 0 changes "
-    f"greedy success by {gap_text['3']} on the fully observable grid (Table 3) and by "
-    f"{gap_text['4']} with vision 3 (Table 4). " + forced_control("ldc"),
-), strict=True))  # fmt: skip
+    "success or more (Tables 3-4)": controlled(
+        status(
+            {
+                s: (2 * formed_share(s)[0] > formed_share(s)[1] if formed_share(s)[1] else None)
+                for s in c1_schemes
+            }
+        ),
+        "ldc",
+    ),
+}
+c1_evidence = dict(
+    zip(
+        c1_parts,
+        (
+            f"The mutual information between the message received and the action, sampled "
+            f"evaluation: {mi_text or 'not measured'}.",
+            "; ".join(
+                f"{k} of {n} seeds formed a protocol ({s} scheme)"
+                for s in c1_schemes
+                for k, n in [formed_share(s)]
+                if n
+            )
+            + ". Setting the message to 0 changes "
+            f"greedy success by {gap_text['3']} on the fully observable grid (Table 3) and by "
+            f"{gap_text['4']} with vision 3 (Table 4). " + forced_control("ldc"),
+        ),
+        strict=True,
+    )
+)
 control = [r for r in load_results(root, "control_long") if r["spec"]["model"] == "ldc"]
-arms = {"discrete": [r for r in control if not r["spec"]["settings"]],
-        "DIAL": [r for r in control if dict(map(tuple, r["spec"]["settings"]))
-                 == {"channel": "dial", "channel_noise": 0.0}]}  # fmt: skip
+arms = {
+    "discrete": [r for r in control if not r["spec"]["settings"]],
+    "DIAL": [
+        r
+        for r in control
+        if dict(map(tuple, r["spec"]["settings"])) == {"channel": "dial", "channel_noise": 0.0}
+    ],
+}
 trained_arms = [a for a in arms if arms[a]]
 c1_after = (
     f"On chapter 08's forced-communication $6 \\times 6$ grid "
     f"({arms[trained_arms[0]][0]['spec']['env_steps']:,} steps), LDC reaches "
-    + " and ".join(f"{ci_text(success_of(arms[a], 'greedy/none'))} greedy success with its {a} "
-                   f"channel ({len(arms[a])} seeds)" for a in trained_arms) + ". "
-    if trained_arms else "") + " ".join(f"Tables 1-4's {s}-scheme runs were trained with {learners('table3', s)}."
-                   for s in c1_schemes)  # fmt: skip
+    + " and ".join(
+        f"{ci_text(success_of(arms[a], 'greedy/none'))} greedy success with its {a} "
+        f"channel ({len(arms[a])} seeds)"
+        for a in trained_arms
+    )
+    + ". "
+    if trained_arms
+    else ""
+) + " ".join(
+    f"Tables 1-4's {s}-scheme runs were trained with {learners('table3', s)}." for s in c1_schemes
+)
 verdicts["C1"] = conclude(c1_parts)
 
 # C2: LDC beside the silent baseline on 6 x 6 vision 3, and the ablation there
-silent = {s: [r["evaluations"]["greedy/none"]["success_rate"] for r in results
-              if r["spec"]["experiment"] == "baseline" and r["spec"]["scheme"] == s
-              and r["spec"]["setting"] == "6x6 PO vision 3"] for s in schemes}  # fmt: skip
+silent = {
+    s: [
+        r["evaluations"]["greedy/none"]["success_rate"]
+        for r in results
+        if r["spec"]["experiment"] == "baseline"
+        and r["spec"]["scheme"] == s
+        and r["spec"]["setting"] == "6x6 PO vision 3"
+    ]
+    for s in schemes
+}
 
 
 def beats_silence(s: str) -> bool | None:
@@ -757,33 +1014,70 @@ def beats_silence(s: str) -> bool | None:
 
 
 t4_paper = pick(rows, table="4", metric="success_rate").drop_duplicates("condition")
-paper_gap = (float(t4_paper["paper"].iloc[0] - t4_paper["paper"].iloc[1]) if len(t4_paper) > 1
-             else paper.TABLE_4[0].value - paper.TABLE_4[1].value)  # fmt: skip
+paper_gap = (
+    float(t4_paper["paper"].iloc[0] - t4_paper["paper"].iloc[1])
+    if len(t4_paper) > 1
+    else paper.TABLE_4[0].value - paper.TABLE_4[1].value
+)
 c2_parts = {
     "with messages LDC succeeds more often than the silent baseline on 6 x 6 vision 3 (its "
     "CI above the baseline's)": status({s: beats_silence(s) for s in SCHEMES}),
-    "setting the message to 0 costs success on 6 x 6 vision 3 (paired CI above 0)":
-        status({s: (bool(bootstrap_ci(gaps[("4", s)]).low > 0) if ("4", s) in gaps else None)
-                for s in SCHEMES}),
-}  # fmt: skip
-c2_evidence = dict(zip(c2_parts, (
-    "LDC's greedy success: " + (", ".join(
-        f"{ci_text(per_seed('4', s, 'messages'))} ({s}, {len(per_seed('4', s, 'messages'))} "
-        "seeds)" for s in schemes if per_seed("4", s, "messages")) or "not measured")
-    + "; the no-communication baseline's: " + (", ".join(
-        f"{ci_text(silent[s])} ({s}, {len(silent[s])} seeds)" for s in schemes if silent.get(s))
-        or "not measured") + ".",
-    f"Messages minus messages set to 0: {gap_text['4']}. The paper's own evidence is a gap of "
-    f"{paper_gap:.1%} between its two Table 4 numbers, "
-    f"{paper_gap / TOLERANCE['success_rate']:.0%} of the floor of a success-rate verdict.",
-), strict=True))  # fmt: skip
-c2_after = " ".join(f"Table 4's {s}-scheme runs were trained with {learners('table4', s)}."
-                    for s in schemes if per_seed("4", s, "messages"))  # fmt: skip
+    "setting the message to 0 costs success on 6 x 6 vision 3 (paired CI above 0)": status(
+        {
+            s: (bool(bootstrap_ci(gaps[("4", s)]).low > 0) if ("4", s) in gaps else None)
+            for s in SCHEMES
+        }
+    ),
+}
+c2_evidence = dict(
+    zip(
+        c2_parts,
+        (
+            "LDC's greedy success: "
+            + (
+                ", ".join(
+                    f"{ci_text(per_seed('4', s, 'messages'))} ({s}, {len(per_seed('4', s, 'messages'))} "
+                    "seeds)"
+                    for s in schemes
+                    if per_seed("4", s, "messages")
+                )
+                or "not measured"
+            )
+            + "; the no-communication baseline's: "
+            + (
+                ", ".join(
+                    f"{ci_text(silent[s])} ({s}, {len(silent[s])} seeds)"
+                    for s in schemes
+                    if silent.get(s)
+                )
+                or "not measured"
+            )
+            + ".",
+            f"Messages minus messages set to 0: {gap_text['4']}. The paper's own evidence is a gap of "
+            f"{paper_gap:.1%} between its two Table 4 numbers, "
+            f"{paper_gap / TOLERANCE['success_rate']:.0%} of the floor of a success-rate verdict.",
+        ),
+        strict=True,
+    )
+)
+c2_after = " ".join(
+    f"Table 4's {s}-scheme runs were trained with {learners('table4', s)}."
+    for s in schemes
+    if per_seed("4", s, "messages")
+)
 verdicts["C2"] = conclude(c2_parts)
-display(Markdown(claim_text("C1", "LDC learns a protocol that is used", c1_parts, c1_evidence,
-                            c1_after)))  # fmt: skip
-display(Markdown(claim_text("C2", "communication helps under partial observability", c2_parts,
-                            c2_evidence, c2_after)))  # fmt: skip
+display(
+    Markdown(
+        claim_text("C1", "LDC learns a protocol that is used", c1_parts, c1_evidence, c1_after)
+    )
+)
+display(
+    Markdown(
+        claim_text(
+            "C2", "communication helps under partial observability", c2_parts, c2_evidence, c2_after
+        )
+    )
+)
 
 # %%
 # C3: Table 6, and what the number of tokens does to greedy success
@@ -791,14 +1085,27 @@ capacity = evaluations_frame([r for r in results if r["spec"]["experiment"] == "
 t6_schemes = list(TABLE6_SCHEMES)
 c3_parts = {
     "the message spaces the paper marks converged converge (most seeds above 1% greedy "
-    "success)": status({s: (bool(pick(t6c, scheme=s, paper_converged=True)["ours_converged"]
-                                 .all()) if len(pick(t6c, scheme=s, paper_converged=True))
-                            else None) for s in t6_schemes}),
-    "the message spaces the paper marks not converged do not": status({
-        s: (not bool(pick(t6c, scheme=s, paper_converged=False)["ours_converged"].any())
-            if len(pick(t6c, scheme=s, paper_converged=False)) else None)
-        for s in t6_schemes}),
-}  # fmt: skip
+    "success)": status(
+        {
+            s: (
+                bool(pick(t6c, scheme=s, paper_converged=True)["ours_converged"].all())
+                if len(pick(t6c, scheme=s, paper_converged=True))
+                else None
+            )
+            for s in t6_schemes
+        }
+    ),
+    "the message spaces the paper marks not converged do not": status(
+        {
+            s: (
+                not bool(pick(t6c, scheme=s, paper_converged=False)["ours_converged"].any())
+                if len(pick(t6c, scheme=s, paper_converged=False))
+                else None
+            )
+            for s in t6_schemes
+        }
+    ),
+}
 if len(capacity):
     trained = pick(capacity, mode="greedy", ablate="none")
     by_tokens = trained.groupby("message_count")["success_rate"].mean()
@@ -808,29 +1115,47 @@ if len(capacity):
         f"average (greedy), so passing is learning. Greedy success after training goes from "
         f"{by_tokens.iloc[0]:.1%} with {by_tokens.index[0]} token per step to "
         f"{by_tokens.iloc[-1]:.1%} with {by_tokens.index[-1]} (means over symbol ranges and "
-        f"seeds).")  # fmt: skip
+        f"seeds)."
+    )
 else:
     tokens_text = "No Table 6 run is current."
 ours_yes, paper_yes = int(t6c["ours_converged"].sum()), int(t6c["paper_converged"].sum())
 marked = {flag: t6c[t6c["paper_converged"] == flag] for flag in (True, False)}
-c3_evidence = dict(zip(c3_parts, (
-    f"Most seeds pass the criterion in {int(marked[True]['ours_converged'].sum())} of the "
-    f"{len(marked[True])} comparable message spaces the paper marks converged.",
-    f"Most seeds pass it in {int(marked[False]['ours_converged'].sum())} of the "
-    f"{len(marked[False])} the paper marks not converged ({ours_yes} of {len(t6c)} comparable "
-    f"spaces in all, where the paper has {paper_yes}). {tokens_text}",
-), strict=True))  # fmt: skip
-c3_after = " ".join(f"The sweep's {s}-scheme runs were trained with {learners('table6', s)}."
-                    for s in t6_schemes)  # fmt: skip
+c3_evidence = dict(
+    zip(
+        c3_parts,
+        (
+            f"Most seeds pass the criterion in {int(marked[True]['ours_converged'].sum())} of the "
+            f"{len(marked[True])} comparable message spaces the paper marks converged.",
+            f"Most seeds pass it in {int(marked[False]['ours_converged'].sum())} of the "
+            f"{len(marked[False])} the paper marks not converged ({ours_yes} of {len(t6c)} comparable "
+            f"spaces in all, where the paper has {paper_yes}). {tokens_text}",
+        ),
+        strict=True,
+    )
+)
+c3_after = " ".join(
+    f"The sweep's {s}-scheme runs were trained with {learners('table6', s)}." for s in t6_schemes
+)
 verdicts["C3"] = conclude(c3_parts)
-display(Markdown(claim_text("C3", "more message capacity prevents LDC from converging",
-                            c3_parts, c3_evidence, c3_after)))  # fmt: skip
+display(
+    Markdown(
+        claim_text(
+            "C3",
+            "more message capacity prevents LDC from converging",
+            c3_parts,
+            c3_evidence,
+            c3_after,
+        )
+    )
+)
 
 # %%
 # C4: Table 5's paper cells at Table 5's length, under each scheme that has them
 t5_rows = pick(rows, table="5")
-expected_grids = {s: [row.setting for row in TABLE5_ROWS if row.paper_grid and row.scheme == s]
-                  for s in SCHEMES}  # fmt: skip
+expected_grids = {
+    s: [row.setting for row in TABLE5_ROWS if row.paper_grid and row.scheme == s] for s in SCHEMES
+}
 
 
 def cells_hold(model: str, scheme: str) -> bool | None:
@@ -862,58 +1187,96 @@ def paper_cells_text(model: str) -> str:
         if row.paper_grid and model in row.models:
             cell = t5_cells[(row, model)]
             verdict = pick(t5_rows, model=model, scheme=row.scheme, setting=row.setting)["verdict"]
-            sampled = (f" and {ci_text(cell.success('sampled/none'))} with sampled actions, "
-                       f"against the random policy's {random_level[row.setting]:.1%}"
-                       if row.scheme == "episode" and cell.runs else "")  # fmt: skip
-            parts.append(f"{row.name}, {cell_text(cell)}{sampled}"
-                         + (f", *{verdict.iloc[0]}*" if len(verdict) else "")
-                         + f" (the paper: {t5_paper[(row.setting, model)]:.1%})")  # fmt: skip
+            sampled = (
+                f" and {ci_text(cell.success('sampled/none'))} with sampled actions, "
+                f"against the random policy's {random_level[row.setting]:.1%}"
+                if row.scheme == "episode" and cell.runs
+                else ""
+            )
+            parts.append(
+                f"{row.name}, {cell_text(cell)}{sampled}"
+                + (f", *{verdict.iloc[0]}*" if len(verdict) else "")
+                + f" (the paper: {t5_paper[(row.setting, model)]:.1%})"
+            )
     return "; ".join(parts)
 
 
 c4_schemes = [s for s in SCHEMES if expected_grids[s]]
 c4_parts = {
-    "without communication neither grid is solved (the paper's 0.0%)":
-        status({s: cells_hold("nocomm", s) for s in c4_schemes}),
-    "LDC's success falls with the grid's size (its 15 x 15 CI below its 10 x 10 CI)":
-        status({s: falls_with_size(s) for s in c4_schemes
-                if set(TABLE5_SETTINGS) <= set(expected_grids[s])}),
-    "Intention Communication stays near the top on both grids (the paper's numbers)":
-        status({s: cells_hold("ic", s) for s in c4_schemes}),
-}  # fmt: skip
-c4_evidence = dict(zip(c4_parts, (
-    "Greedy success without communication. " + paper_cells_text("nocomm") + ".",
-    "LDC's greedy success. " + paper_cells_text("ldc") + ".",
-    "Intention Communication's greedy success. " + paper_cells_text("ic") + ".",
-), strict=True))  # fmt: skip
+    "without communication neither grid is solved (the paper's 0.0%)": status(
+        {s: cells_hold("nocomm", s) for s in c4_schemes}
+    ),
+    "LDC's success falls with the grid's size (its 15 x 15 CI below its 10 x 10 CI)": status(
+        {
+            s: falls_with_size(s)
+            for s in c4_schemes
+            if set(TABLE5_SETTINGS) <= set(expected_grids[s])
+        }
+    ),
+    "Intention Communication stays near the top on both grids (the paper's numbers)": status(
+        {s: cells_hold("ic", s) for s in c4_schemes}
+    ),
+}
+c4_evidence = dict(
+    zip(
+        c4_parts,
+        (
+            "Greedy success without communication. " + paper_cells_text("nocomm") + ".",
+            "LDC's greedy success. " + paper_cells_text("ldc") + ".",
+            "Intention Communication's greedy success. " + paper_cells_text("ic") + ".",
+        ),
+        strict=True,
+    )
+)
 short = [r for r in results if r["spec"]["experiment"] == "table5_3M"]
 more = []
 if refs:
-    more.append("A scripted team that never communicates succeeds in "
-                + " and ".join(f"{refs[s]['scripted_nocomm']['success_rate']:.1%} "
-                               f"({s.split(' ')[0]})" for s in TABLE5_SETTINGS if s in refs)
-                + ".")  # fmt: skip
+    more.append(
+        "A scripted team that never communicates succeeds in "
+        + " and ".join(
+            f"{refs[s]['scripted_nocomm']['success_rate']:.1%} ({s.split(' ')[0]})"
+            for s in TABLE5_SETTINGS
+            if s in refs
+        )
+        + "."
+    )
 if short:
     ev = evaluations_frame(short)
     top = pick(ev, ablate="none").groupby("mode")["success_rate"].max()
-    more.append(f"With the paper's literal learner at the paper budget's earlier length "
-                f"({short[0]['spec']['env_steps']:,} steps, {len(short)} runs), no cell exceeds "
-                f"{top['greedy']:.1%} greedy and {top['sampled']:.1%} sampled success.")  # fmt: skip
+    more.append(
+        f"With the paper's literal learner at the paper budget's earlier length "
+        f"({short[0]['spec']['env_steps']:,} steps, {len(short)} runs), no cell exceeds "
+        f"{top['greedy']:.1%} greedy and {top['sampled']:.1%} sampled success."
+    )
 for row in TABLE5_ROWS:
     if row.paper_grid:
         continue  # the paper's cells, above
     if not any(t5_cells[(row, m)].runs for m in row.models):
         more.append(f"Table 5's row {row.name}: not trained yet.")
         continue
-    more.append(f"Table 5's row {row.name}: " + ", ".join(
-        f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row.models) + ".")
-more.append(f"Every Table 5 run is {pb.table5_env_steps:,} steps long; the learner of its "
-            f"rolling-scheme runs: {learners('table5', 'rolling')}; of its episode-scheme "
-            f"runs: {learners('table5', 'episode')}.")  # fmt: skip
+    more.append(
+        f"Table 5's row {row.name}: "
+        + ", ".join(f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row.models)
+        + "."
+    )
+more.append(
+    f"Every Table 5 run is {pb.table5_env_steps:,} steps long; the learner of its "
+    f"rolling-scheme runs: {learners('table5', 'rolling')}; of its episode-scheme "
+    f"runs: {learners('table5', 'episode')}."
+)
 verdicts["C4"] = conclude(c4_parts)
-display(Markdown(claim_text("C4", "without communication the large grids are unsolvable, LDC "
-                            "collapses with size, Intention Communication scales", c4_parts,
-                            c4_evidence, " ".join(more))))  # fmt: skip
+display(
+    Markdown(
+        claim_text(
+            "C4",
+            "without communication the large grids are unsolvable, LDC "
+            "collapses with size, Intention Communication scales",
+            c4_parts,
+            c4_evidence,
+            " ".join(more),
+        )
+    )
+)
 
 # %% [markdown]
 # For C5 we open the committed Intention Communication agent of chapter 05 (seed 0 of Table
@@ -926,9 +1289,14 @@ display(Markdown(claim_text("C4", "without communication the large grids are uns
 # plan, on every committed seed of Table 5's paper cells, with the forced row as the control.
 
 # %%
-ic_spec = next(s for s in registry(pb, ["table5"]) if s.model == "ic" and s.seed == 0
-               and s.setting == GRID10 and (s.scheme, s.shuffle_goals, s.warm_start)
-               == PAPER_CELL)  # fmt: skip
+ic_spec = next(
+    s
+    for s in registry(pb, ["table5"])
+    if s.model == "ic"
+    and s.seed == 0
+    and s.setting == GRID10
+    and (s.scheme, s.shuffle_goals, s.warm_start) == PAPER_CELL
+)
 assert keeps_checkpoint(ic_spec), f"{ic_spec.run_id} keeps no weights"
 has_agent = (root / ic_spec.run_id / "checkpoint.pt").is_file()
 if has_agent:
@@ -942,9 +1310,16 @@ if has_agent:
     readout = plan_position_probes(trace, held_out).groupby(["k", "source"])["accuracy"].mean()
     horizon = ic_cfg.horizon
     moves = counterfactual_moves(ic_agent, trace, held_out)
-    slopes = [float(np.polyfit(np.r_[m["real d_row"], m["real d_col"]],
-                               np.r_[m["decoded d_row"], m["decoded d_col"]], 1)[0])
-              for _, m in moves.groupby("agent")]  # fmt: skip
+    slopes = [
+        float(
+            np.polyfit(
+                np.r_[m["real d_row"], m["real d_col"]],
+                np.r_[m["decoded d_row"], m["decoded d_col"]],
+                1,
+            )[0]
+        )
+        for _, m in moves.groupby("agent")
+    ]
     imagined = readout.loc[(horizon, "imagined z_(t+k)")]
     present = readout.loc[(horizon, "current z_t")]
     print(f"{ic_spec.run_id}: {trace.episodes} episodes, {trace.rows:,} steps")
@@ -953,37 +1328,70 @@ else:
 SLOPE_ABOVE = 0.5  # nearer a world model's 1 than an action-blind transition's 0
 ic_paper_cells = [t5_cells[(row, "ic")] for row in TABLE5_ROWS if row.is_paper_cell]
 ic_seeds = [r for c in ic_paper_cells for r in c.runs]
-ic_formed = [r["evaluations"]["sampled/none"]["success_rate"]
-             - r["evaluations"]["sampled/shuffle"]["success_rate"] >= PROTOCOL_DROP
-             for r in ic_seeds]  # fmt: skip
+ic_formed = [
+    r["evaluations"]["sampled/none"]["success_rate"]
+    - r["evaluations"]["sampled/shuffle"]["success_rate"]
+    >= PROTOCOL_DROP
+    for r in ic_seeds
+]
 c5_parts = {
     "a linear readout finds the agent's cell H steps ahead better in the imagined state than "
     "in the present one": status({"rolling": bool(imagined > present) if has_agent else None}),
     f"imagining a fixed action moves the decoded position as the action does (slope above "
-    f"{SLOPE_ABOVE:g} for both agents)":
-        status({"rolling": all(v > SLOPE_ABOVE for v in slopes) if has_agent else None}),
+    f"{SLOPE_ABOVE:g} for both agents)": status(
+        {"rolling": all(v > SLOPE_ABOVE for v in slopes) if has_agent else None}
+    ),
     f"the teammate uses the messages (hearing another episode's costs most seeds "
-    f"{PROTOCOL_DROP:.0%} of sampled success or more)":
-        controlled(status({"rolling": 2 * sum(ic_formed) > len(ic_formed) if ic_formed
-                           else None}), "ic"),
-}  # fmt: skip
-agent_words = (f"On {ic_spec.run_id} (trained with {learner_of(ic_spec.run_id)}), "
-               if has_agent else "")  # fmt: skip
-c5_evidence = dict(zip(c5_parts, (
-    (f"{agent_words}held-out accuracy {imagined:.1%} from the imagined state and "
-     f"{present:.1%} from the present one, {horizon} steps ahead." if has_agent else
-     f"The agent is not trained yet (`{T5_COMMAND}`)."),
-    ("Slopes " + " and ".join(f"{v:+.2f}" for v in slopes) + " (the two agents; chapter 05 "
-     "has the full analysis)." if has_agent else "Not measured without the agent."),
-    (f"{sum(ic_formed)} of {len(ic_formed)} seeds of Table 5's paper cells formed a protocol; "
-     "hearing another episode's messages changes greedy-action success by "
-     + "; ".join(f"{points(gap(c, 'shuffle'))} ({c.row.name}, {seeds_text(c)})"
-                 for c in ic_paper_cells if c.runs) + ". " if ic_formed else
-     "No seed of Table 5's paper cells is trained yet. ") + forced_control("ic"),
-), strict=True))  # fmt: skip
+    f"{PROTOCOL_DROP:.0%} of sampled success or more)": controlled(
+        status({"rolling": 2 * sum(ic_formed) > len(ic_formed) if ic_formed else None}), "ic"
+    ),
+}
+agent_words = (
+    f"On {ic_spec.run_id} (trained with {learner_of(ic_spec.run_id)}), " if has_agent else ""
+)
+c5_evidence = dict(
+    zip(
+        c5_parts,
+        (
+            (
+                f"{agent_words}held-out accuracy {imagined:.1%} from the imagined state and "
+                f"{present:.1%} from the present one, {horizon} steps ahead."
+                if has_agent
+                else f"The agent is not trained yet (`{T5_COMMAND}`)."
+            ),
+            (
+                "Slopes "
+                + " and ".join(f"{v:+.2f}" for v in slopes)
+                + " (the two agents; chapter 05 "
+                "has the full analysis)."
+                if has_agent
+                else "Not measured without the agent."
+            ),
+            (
+                f"{sum(ic_formed)} of {len(ic_formed)} seeds of Table 5's paper cells formed a protocol; "
+                "hearing another episode's messages changes greedy-action success by "
+                + "; ".join(
+                    f"{points(gap(c, 'shuffle'))} ({c.row.name}, {seeds_text(c)})"
+                    for c in ic_paper_cells
+                    if c.runs
+                )
+                + ". "
+                if ic_formed
+                else "No seed of Table 5's paper cells is trained yet. "
+            )
+            + forced_control("ic"),
+        ),
+        strict=True,
+    )
+)
 verdicts["C5"] = conclude(c5_parts)
-display(Markdown(claim_text("C5", "the ITGM is a world model whose plan the MGN summarises",
-                            c5_parts, c5_evidence)))  # fmt: skip
+display(
+    Markdown(
+        claim_text(
+            "C5", "the ITGM is a world model whose plan the MGN summarises", c5_parts, c5_evidence
+        )
+    )
+)
 
 # %% [markdown]
 # ## 4. Ambiguity log
@@ -1021,31 +1429,49 @@ display(log[["key", "where", "paper", "reading", "setting", "effect", "chapter"]
 
 # %%
 macs = macs_per_model({m: spec("table5", m, GRID10, "rolling", 0, 1).config(pb) for m in MODELS})
-timed = [r for row in TABLE5_ROWS if row.is_paper_cell
-         for m in row.models for r in t5_cells[(row, m)].runs]  # fmt: skip
-step_time = pd.DataFrame([{"model": r["spec"]["model"],
-                           "us": 1e6 * r["train_wall_s"] / r["env_steps"]} for r in timed],
-                         columns=["model", "us"])  # fmt: skip
-cost = pd.DataFrame({
-    "multiply-adds per agent-step": pd.Series(macs),
-    "training time per env step (us, Table 5 runs)": step_time.groupby("model")["us"].mean(),
-    "runs timed": step_time.groupby("model").size(),
-}).reindex(list(MODELS)).fillna({"runs timed": 0})  # fmt: skip
+timed = [
+    r
+    for row in TABLE5_ROWS
+    if row.is_paper_cell
+    for m in row.models
+    for r in t5_cells[(row, m)].runs
+]
+step_time = pd.DataFrame(
+    [{"model": r["spec"]["model"], "us": 1e6 * r["train_wall_s"] / r["env_steps"]} for r in timed],
+    columns=["model", "us"],
+)
+cost = (
+    pd.DataFrame(
+        {
+            "multiply-adds per agent-step": pd.Series(macs),
+            "training time per env step (us, Table 5 runs)": step_time.groupby("model")[
+                "us"
+            ].mean(),
+            "runs timed": step_time.groupby("model").size(),
+        }
+    )
+    .reindex(list(MODELS))
+    .fillna({"runs timed": 0})
+)
 display(cost.rename(index=paper.MODEL_NAMES))
 ratio_macs = macs["ic"] / macs["ldc"]
 per_step = cost["training time per env step (us, Table 5 runs)"]
-timing = (f"A training step of the committed runs took {per_step['ic'] / per_step['ldc']:.1f} "
-          f"times as long ({int(cost.loc['ic', 'runs timed'])} and "
-          f"{int(cost.loc['ldc', 'runs timed'])} runs): the environment and the bookkeeping cost "
-          f"the same for every model and dilute the gap."
-          if per_step[["ic", "ldc"]].notna().all() else
-          "The training time per step of the two is not measured yet: Table 5's runs of both "
-          "are not all committed.")  # fmt: skip
-display(Markdown(
-    f"Intention Communication's forward pass costs {macs['ic']:,.0f} multiply-adds per agent "
-    f"and step, {ratio_macs:.1f} times LDC's {macs['ldc']:,.0f}: its imagined steps "
-    f"and the MGN's attention over them come on top of a network of LDC's size. {timing}"
-))  # fmt: skip
+timing = (
+    f"A training step of the committed runs took {per_step['ic'] / per_step['ldc']:.1f} "
+    f"times as long ({int(cost.loc['ic', 'runs timed'])} and "
+    f"{int(cost.loc['ldc', 'runs timed'])} runs): the environment and the bookkeeping cost "
+    f"the same for every model and dilute the gap."
+    if per_step[["ic", "ldc"]].notna().all()
+    else "The training time per step of the two is not measured yet: Table 5's runs of both "
+    "are not all committed."
+)
+display(
+    Markdown(
+        f"Intention Communication's forward pass costs {macs['ic']:,.0f} multiply-adds per agent "
+        f"and step, {ratio_macs:.1f} times LDC's {macs['ldc']:,.0f}: its imagined steps "
+        f"and the MGN's attention over them come on top of a network of LDC's size. {timing}"
+    )
+)
 
 # %% [markdown]
 # ## 6. Compute
@@ -1054,17 +1480,29 @@ display(Markdown(
 # by experiment:
 
 # %%
-wall = pd.DataFrame([{"experiment": r["spec"]["experiment"],
-                      "hours": r.get("run_wall_s", r["train_wall_s"]) / 3600} for r in results],
-                    columns=["experiment", "hours"])  # fmt: skip
-by_experiment = wall.groupby("experiment")["hours"].agg(["count", "sum"]).rename(
-    columns={"count": "runs", "sum": "single-thread hours"})  # fmt: skip
+wall = pd.DataFrame(
+    [
+        {
+            "experiment": r["spec"]["experiment"],
+            "hours": r.get("run_wall_s", r["train_wall_s"]) / 3600,
+        }
+        for r in results
+    ],
+    columns=["experiment", "hours"],
+)
+by_experiment = (
+    wall.groupby("experiment")["hours"]
+    .agg(["count", "sum"])
+    .rename(columns={"count": "runs", "sum": "single-thread hours"})
+)
 display(by_experiment)
-display(Markdown(
-    f"The current runs are {len(wall)} runs, **{wall['hours'].sum():.1f} hours** of "
-    f"single-thread time, about **{wall['hours'].sum() / 2:.1f} hours** with two runs in "
-    f"parallel."
-))  # fmt: skip
+display(
+    Markdown(
+        f"The current runs are {len(wall)} runs, **{wall['hours'].sum():.1f} hours** of "
+        f"single-thread time, about **{wall['hours'].sum() / 2:.1f} hours** with two runs in "
+        f"parallel."
+    )
+)
 
 # %% [markdown]
 # ## What we found
@@ -1077,39 +1515,72 @@ display(Markdown(
 # %%
 paper_cells = {row.setting: row for row in TABLE5_ROWS if row.is_paper_cell}
 t5_words = "; ".join(
-    f"on {row.name.split(':')[0]} " + (", ".join(
-        f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row.models)
-        if any(t5_cells[(row, m)].runs for m in row.models) else "not trained yet for any model")
+    f"on {row.name.split(':')[0]} "
+    + (
+        ", ".join(f"{NAME[m]} {cell_text(t5_cells[(row, m)])}" for m in row.models)
+        if any(t5_cells[(row, m)].runs for m in row.models)
+        else "not trained yet for any model"
+    )
     for grid, row in paper_cells.items()
-)  # fmt: skip
-listening = [f"{NAME[m]} {points(gap(t5_cells[(paper_cells[GRID10], m)], 'shuffle'))}"
-             for m in MODELS if talks(m) and t5_cells[(paper_cells[GRID10], m)].runs]  # fmt: skip
-forced_words = [f"{NAME[m]} {points(gap(t5_cells[(forced_row, m)], 'shuffle'))}"
-                for m in forced_row.models if talks(m) and t5_cells[(forced_row, m)].runs]  # fmt: skip
-display(Markdown(
-    f"Of the {len(rows) - totals['not comparable']} comparable paper numbers of Tables 1-6 "
-    f"(each counted once per update scheme), {totals['reproduced']} "
-    f"{'is' if totals['reproduced'] == 1 else 'are'} reproduced, "
-    f"{totals['partly']} partly and {totals['not reproduced']} not; "
-    f"{totals['not comparable']} more rows, the {len(cells)} cell-by-cell rows of Tables 1-2 "
-    f"among them, are not comparable and have no verdict. By claim: "
-    + "; ".join(f"{c} {v}" for c, v in verdicts.items()) + ". "
-    f"Trained for Table 5's {pb.table5_env_steps:,} steps with the corrected learner, greedy "
-    f"success on the paper's cells is {t5_words}, where the paper reports "
-    + "; ".join(f"{table5_row_name(s, *PAPER_CELL).split(':')[0]} "
-                + ", ".join(f"{NAME[m]} {t5_paper[(s, m)]:.1%}" for m in MODELS)
-                for s in TABLE5_SETTINGS)
-    + ("; a scripted team that never communicates succeeds in "
-       + " and ".join(f"{refs[s]['scripted_nocomm']['success_rate']:.1%} "
-                      f"({table5_row_name(s, *PAPER_CELL).split(':')[0]})"
-                      for s in TABLE5_SETTINGS if s in refs) if refs else "") + ". "
-    + ("Hearing another episode's messages changes greedy-action success on 10 x 10 by "
-       + ", ".join(listening) + ". " if listening else "")
-    + ("On the forced-communication row, where only the messages tell an agent its goal, it "
-       "changes it by " + ", ".join(forced_words) + ". " if forced_words else
-       "The forced-communication row, the positive control, is not trained yet. ")
-    + (f"Intention Communication's imagined state finds the agent's cell {horizon} steps ahead "
-       f"in {imagined:.1%} of held-out steps, its present state in {present:.1%}, and "
-       if has_agent else "In Intention Communication, ")
-    + f"each forward pass costs {ratio_macs:.1f} times LDC's multiply-adds."
-))  # fmt: skip
+)
+listening = [
+    f"{NAME[m]} {points(gap(t5_cells[(paper_cells[GRID10], m)], 'shuffle'))}"
+    for m in MODELS
+    if talks(m) and t5_cells[(paper_cells[GRID10], m)].runs
+]
+forced_words = [
+    f"{NAME[m]} {points(gap(t5_cells[(forced_row, m)], 'shuffle'))}"
+    for m in forced_row.models
+    if talks(m) and t5_cells[(forced_row, m)].runs
+]
+display(
+    Markdown(
+        f"Of the {len(rows) - totals['not comparable']} comparable paper numbers of Tables 1-6 "
+        f"(each counted once per update scheme), {totals['reproduced']} "
+        f"{'is' if totals['reproduced'] == 1 else 'are'} reproduced, "
+        f"{totals['partly']} partly and {totals['not reproduced']} not; "
+        f"{totals['not comparable']} more rows, the {len(cells)} cell-by-cell rows of Tables 1-2 "
+        f"among them, are not comparable and have no verdict. By claim: "
+        + "; ".join(f"{c} {v}" for c, v in verdicts.items())
+        + ". "
+        f"Trained for Table 5's {pb.table5_env_steps:,} steps with the corrected learner, greedy "
+        f"success on the paper's cells is {t5_words}, where the paper reports "
+        + "; ".join(
+            f"{table5_row_name(s, *PAPER_CELL).split(':')[0]} "
+            + ", ".join(f"{NAME[m]} {t5_paper[(s, m)]:.1%}" for m in MODELS)
+            for s in TABLE5_SETTINGS
+        )
+        + (
+            "; a scripted team that never communicates succeeds in "
+            + " and ".join(
+                f"{refs[s]['scripted_nocomm']['success_rate']:.1%} "
+                f"({table5_row_name(s, *PAPER_CELL).split(':')[0]})"
+                for s in TABLE5_SETTINGS
+                if s in refs
+            )
+            if refs
+            else ""
+        )
+        + ". "
+        + (
+            "Hearing another episode's messages changes greedy-action success on 10 x 10 by "
+            + ", ".join(listening)
+            + ". "
+            if listening
+            else ""
+        )
+        + (
+            "On the forced-communication row, where only the messages tell an agent its goal, it "
+            "changes it by " + ", ".join(forced_words) + ". "
+            if forced_words
+            else "The forced-communication row, the positive control, is not trained yet. "
+        )
+        + (
+            f"Intention Communication's imagined state finds the agent's cell {horizon} steps ahead "
+            f"in {imagined:.1%} of held-out steps, its present state in {present:.1%}, and "
+            if has_agent
+            else "In Intention Communication, "
+        )
+        + f"each forward pass costs {ratio_macs:.1f} times LDC's multiply-adds."
+    )
+)

@@ -72,11 +72,14 @@ pd.set_option("display.precision", 3)
 budget = get_budget()
 print(f"budget: {budget.name} ({budget.summary})")
 K, M = CONTROL_SPACE
-cfg = Config(model="ldc", **SETTINGS["6x6 FO forced"], scheme="rolling", message_range=K,
-             message_count=M)  # fmt: skip
+cfg = Config(
+    model="ldc", **SETTINGS["6x6 FO forced"], scheme="rolling", message_range=K, message_count=M
+)
 env = cfg.env_config()
-print(f"forced communication, {env.grid_size} x {env.grid_size}, fully observable otherwise; "
-      f"message space: {M} tokens of {K} symbols")  # fmt: skip
+print(
+    f"forced communication, {env.grid_size} x {env.grid_size}, fully observable otherwise; "
+    f"message space: {M} tokens of {K} symbols"
+)
 
 # %% [markdown]
 # ## 1. A task where silence fails
@@ -116,29 +119,34 @@ announcer = GoalCellAnnouncer(env)
 rows = []
 for ablate in ("none", "shuffle", "zero", "random"):
     r = evaluate(announcer, cfg, budget.eval_episodes, ablate=ablate)
-    rows.append({"messages": ablate, "success_rate": r["success_rate"],
-                 "avg_steps": r["avg_steps"]})  # fmt: skip
+    rows.append(
+        {"messages": ablate, "success_rate": r["success_rate"], "avg_steps": r["avg_steps"]}
+    )
 control_table = pd.DataFrame(rows).set_index("messages")
 display(control_table)
 trace = play_episodes(announcer, cfg, budget.eval_episodes, seed=1, record=("sent",))
 announcer_bits = speaker_goal_information(trace)
 announcer_listening = listening_distance(announcer, cfg, episodes=128, steps=10)
-print(f"signalling: I(message; teammate's goal cell) = {announcer_bits[0]:.2f} and "
-      f"{announcer_bits[1]:.2f} bits (naming one of {env.grid_size ** 2} cells uniformly takes "
-      f"{np.log2(env.grid_size ** 2):.2f}); "
-      f"listening: mean L1 distance of the action distribution, heard vs silence = "
-      f"{announcer_listening:.2f} (at most 2)")  # fmt: skip
+print(
+    f"signalling: I(message; teammate's goal cell) = {announcer_bits[0]:.2f} and "
+    f"{announcer_bits[1]:.2f} bits (naming one of {env.grid_size**2} cells uniformly takes "
+    f"{np.log2(env.grid_size**2):.2f}); "
+    f"listening: mean L1 distance of the action distribution, heard vs silence = "
+    f"{announcer_listening:.2f} (at most 2)"
+)
 
 # %%
-display(Markdown(
-    f"All three measures see the protocol: the announcer succeeds in "
-    f"{control_table.loc['none', 'success_rate']:.1%} of the episodes with its messages and in "
-    f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's (the random "
-    f"policy: {random_rate:.1%}); a message carries {min(announcer_bits):.2f} bits or more about "
-    f"the teammate's goal cell, and hearing it moves the receiver's action distribution by "
-    f"{announcer_listening:.2f} in L1. The next sections read the same measures off learned "
-    f"agents."
-))  # fmt: skip
+display(
+    Markdown(
+        f"All three measures see the protocol: the announcer succeeds in "
+        f"{control_table.loc['none', 'success_rate']:.1%} of the episodes with its messages and in "
+        f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's (the random "
+        f"policy: {random_rate:.1%}); a message carries {min(announcer_bits):.2f} bits or more about "
+        f"the teammate's goal cell, and hearing it moves the receiver's action distribution by "
+        f"{announcer_listening:.2f} in L1. The next sections read the same measures off learned "
+        f"agents."
+    )
+)
 
 # %% [markdown]
 # ## 3. The learners at the paper budget
@@ -163,9 +171,16 @@ display(Markdown(
 root = paper_results_dir()
 LDC_ARM, IC_ARM = f"LDC, {M} x {K} symbols", f"Intention Comm., {M} x {K} symbols"
 MODEL_NAMES = {"nocomm": "No communication", "ldc": "LDC", "ic": "Intention Comm."}
-ALL_ARMS = ("No communication", LDC_ARM, IC_ARM, "LDC, DIAL channel (8 bits)",
-            "LDC, DIAL channel (8 bits), no noise", "Intention Comm., DIAL channel (8 bits), no noise",
-            "LDC, straight-through bits (8)", "Intention Comm., straight-through bits (8)")  # fmt: skip
+ALL_ARMS = (
+    "No communication",
+    LDC_ARM,
+    IC_ARM,
+    "LDC, DIAL channel (8 bits)",
+    "LDC, DIAL channel (8 bits), no noise",
+    "Intention Comm., DIAL channel (8 bits), no noise",
+    "LDC, straight-through bits (8)",
+    "Intention Comm., straight-through bits (8)",
+)
 
 
 def arm(spec: dict) -> str:
@@ -181,8 +196,9 @@ def arm(spec: dict) -> str:
     return name if spec["model"] == "nocomm" else f"{name}, {M} x {K} symbols"
 
 
-def control_runs(experiment: str, setting: str = "6x6 FO forced"
-                 ) -> tuple[list[dict], pd.DataFrame, list[str]]:  # fmt: skip
+def control_runs(
+    experiment: str, setting: str = "6x6 FO forced"
+) -> tuple[list[dict], pd.DataFrame, list[str]]:
     """The committed runs of a control experiment on one grid, their evaluations with each
     run's arm and condition, and the arms present (in the book's order)."""
     found = [r for r in load_results(root, experiment) if r["spec"]["setting"] == setting]
@@ -202,9 +218,11 @@ def millions(steps: float) -> str:
 runs, ev, ARMS = control_runs("control")
 seeds_per_arm = ev.drop_duplicates("run_id")["arm"].value_counts()
 steps_3m = sorted({r["env_steps"] for r in runs})
-print(f"{len(runs)} committed control runs on the 6 x 6 grid, "
-      f"{', '.join(f'{n:,}' for n in steps_3m)} env steps each: "
-      + ", ".join(f"{a} ({seeds_per_arm[a]} seeds)" for a in ARMS))  # fmt: skip
+print(
+    f"{len(runs)} committed control runs on the 6 x 6 grid, "
+    f"{', '.join(f'{n:,}' for n in steps_3m)} env steps each: "
+    + ", ".join(f"{a} ({seeds_per_arm[a]} seeds)" for a in ARMS)
+)
 
 
 def ci_cell(values) -> str:
@@ -212,8 +230,9 @@ def ci_cell(values) -> str:
     return f"{ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}]"
 
 
-table = ev.pivot_table(index="arm", columns="condition", values="success_rate",
-                       aggfunc=ci_cell).reindex(ARMS)  # fmt: skip
+table = ev.pivot_table(
+    index="arm", columns="condition", values="success_rate", aggfunc=ci_cell
+).reindex(ARMS)
 display(table)
 
 # %%
@@ -222,25 +241,46 @@ ANNOUNCER_STYLE = {"color": "0.3", "ls": "--", "lw": 1.2}
 ANNOUNCER = "scripted announcer"
 conds = [f"{m} / {a}" for m, a in CONTROL_CONDITIONS]
 announcer_rows = pd.DataFrame(  # the scripted team, under the conditions it was evaluated in
-    [{"arm": ANNOUNCER, "condition": f"sampled / {a}", "success_rate": r["success_rate"]}
-     for a, r in control_table.iterrows() if f"sampled / {a}" in conds]
-)  # fmt: skip
+    [
+        {"arm": ANNOUNCER, "condition": f"sampled / {a}", "success_rate": r["success_rate"]}
+        for a, r in control_table.iterrows()
+        if f"sampled / {a}" in conds
+    ]
+)
 fig, ax = plt.subplots(figsize=(10.5, 4.0), layout="constrained")
-sns.barplot(data=pd.concat([announcer_rows, ev], ignore_index=True), x="arm", y="success_rate",
-            hue="condition", order=[ANNOUNCER, *ARMS], hue_order=conds, palette="deep",
-            errorbar=("ci", 95), ax=ax)  # fmt: skip
+sns.barplot(
+    data=pd.concat([announcer_rows, ev], ignore_index=True),
+    x="arm",
+    y="success_rate",
+    hue="condition",
+    order=[ANNOUNCER, *ARMS],
+    hue_order=conds,
+    palette="deep",
+    errorbar=("ci", 95),
+    ax=ax,
+)
 ax.axhline(random_rate, zorder=1, **RANDOM_STYLE)
 ax.set_ylim(0, 1.05)
 ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
-seed_text = (f"{seeds_per_arm.min()}" if seeds_per_arm.min() == seeds_per_arm.max()
-             else f"{seeds_per_arm.min()} to {seeds_per_arm.max()}")  # fmt: skip
-ax.set_xlabel(f"team (the learners: {seed_text} seeds, "
-              f"{'/'.join(millions(n) for n in steps_3m)} env steps)")  # fmt: skip
+seed_text = (
+    f"{seeds_per_arm.min()}"
+    if seeds_per_arm.min() == seeds_per_arm.max()
+    else f"{seeds_per_arm.min()} to {seeds_per_arm.max()}"
+)
+ax.set_xlabel(
+    f"team (the learners: {seed_text} seeds, {'/'.join(millions(n) for n in steps_3m)} env steps)"
+)
 ax.set_ylabel("success rate")
 handles, labels = ax.get_legend_handles_labels()
-ax.legend([*handles, Line2D([], [], **RANDOM_STYLE)], [*labels, "random policy"],
-          title="mode / messages", bbox_to_anchor=(1.01, 1), loc="upper left",
-          fontsize="small", frameon=False)  # fmt: skip
+ax.legend(
+    [*handles, Line2D([], [], **RANDOM_STYLE)],
+    [*labels, "random policy"],
+    title="mode / messages",
+    bbox_to_anchor=(1.01, 1),
+    loc="upper left",
+    fontsize="small",
+    frameon=False,
+)
 plots.wrap_xticklabels(fig)
 plt.show()
 
@@ -253,6 +293,7 @@ plt.show()
 # messages. The dotted line is the random policy's level measured above. A team that uses its
 # messages loses success when the receiver hears another episode's messages (`shuffle`) or
 # only zeros (`zero`), as the announcer does; the table above gives every number.
+
 
 # %%
 def arm_model(a: str) -> str:
@@ -276,16 +317,34 @@ def plot_curves(found: list[dict], arms: list[str], title: str, bins: int) -> pd
     binned = binned_curves(curves, bins=bins, by=("arm",))
     _, ax = plt.subplots(figsize=(10.0, 3.8), layout="constrained")
     for a in arms:
-        sns.lineplot(data=binned[binned["arm"] == a], x="env_steps", y="success_rate",
-                     color=plots.MODEL_COLORS[arm_model(a)], linestyle=arm_style(a), lw=1.8,
-                     errorbar=("ci", 95), seed=0, ax=ax, label=a)  # fmt: skip
+        sns.lineplot(
+            data=binned[binned["arm"] == a],
+            x="env_steps",
+            y="success_rate",
+            color=plots.MODEL_COLORS[arm_model(a)],
+            linestyle=arm_style(a),
+            lw=1.8,
+            errorbar=("ci", 95),
+            seed=0,
+            ax=ax,
+            label=a,
+        )
     ax.axhline(random_rate, zorder=1, label="random policy", **RANDOM_STYLE)
-    ax.axhline(control_table.loc["none", "success_rate"], zorder=1,
-               label="scripted announcer (evaluation)", **ANNOUNCER_STYLE)  # fmt: skip
+    ax.axhline(
+        control_table.loc["none", "success_rate"],
+        zorder=1,
+        label="scripted announcer (evaluation)",
+        **ANNOUNCER_STYLE,
+    )
     paper_steps = BUDGETS["paper"].train_env_steps(env.grid_size)
     if binned["env_steps"].max() > paper_steps:
-        ax.axvline(paper_steps, color="tab:red", ls="-", lw=1.0,
-                   label=f"the paper budget's length ({millions(paper_steps)} steps)")  # fmt: skip
+        ax.axvline(
+            paper_steps,
+            color="tab:red",
+            ls="-",
+            lw=1.0,
+            label=f"the paper budget's length ({millions(paper_steps)} steps)",
+        )
     ax.set_ylim(-0.02, 1.05)
     ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
     ax.xaxis.set_major_formatter(EngFormatter(sep=""))
@@ -320,13 +379,19 @@ _ = plot_curves(runs, ARMS, "The control's learners on the forced 6 x 6 grid", b
 # %%
 big = "10x10 PO vision 2 forced"
 runs10, ev10, ARMS10 = control_runs("control", big)
-random10 = play_episodes(RandomPolicy(0), Config(**SETTINGS[big]).env_config(),
-                         budget.eval_episodes, seed=0).success_rate  # fmt: skip
-print(f"{len(runs10)} committed control runs on the 10 x 10 grid; the random policy there: "
-      f"{random10:.1%}")  # fmt: skip
+random10 = play_episodes(
+    RandomPolicy(0), Config(**SETTINGS[big]).env_config(), budget.eval_episodes, seed=0
+).success_rate
+print(
+    f"{len(runs10)} committed control runs on the 10 x 10 grid; the random policy there: "
+    f"{random10:.1%}"
+)
 if runs10:
-    display(ev10.pivot_table(index="arm", columns="condition", values="success_rate",
-                             aggfunc=ci_cell).reindex(ARMS10))  # fmt: skip
+    display(
+        ev10.pivot_table(
+            index="arm", columns="condition", values="success_rate", aggfunc=ci_cell
+        ).reindex(ARMS10)
+    )
 
 # %% [markdown]
 # Table 5's forced row (Chapter 6) is the same grid trained for Table 5's length (printed
@@ -335,15 +400,22 @@ if runs10:
 
 # %%
 paper_budget = BUDGETS["paper"]
-forced_cells = {m: c for (row, m), c in table5_cells(load_results(root, "table5"),
-                                                      paper_budget).items()
-                if row.setting == big}  # fmt: skip
-forced_words = [f"{paper.MODEL_NAMES[m]}: {np.mean(c.success('sampled/none')):.1%} sampled "
-                f"success ({len(c.runs)} of {len(c.planned)} seeds)"
-                for m, c in forced_cells.items() if c.runs]  # fmt: skip
-print(f"Table 5's forced row, {paper_budget.table5_env_steps:,} env steps per run: "
-      + ("; ".join(forced_words) if forced_words else "not trained yet")
-      + f" (the random policy: {random10:.1%})")  # fmt: skip
+forced_cells = {
+    m: c
+    for (row, m), c in table5_cells(load_results(root, "table5"), paper_budget).items()
+    if row.setting == big
+}
+forced_words = [
+    f"{paper.MODEL_NAMES[m]}: {np.mean(c.success('sampled/none')):.1%} sampled "
+    f"success ({len(c.runs)} of {len(c.planned)} seeds)"
+    for m, c in forced_cells.items()
+    if c.runs
+]
+print(
+    f"Table 5's forced row, {paper_budget.table5_env_steps:,} env steps per run: "
+    + ("; ".join(forced_words) if forced_words else "not trained yet")
+    + f" (the random policy: {random10:.1%})"
+)
 
 # %% [markdown]
 # ## 4. At the long runs' length
@@ -373,27 +445,38 @@ print(f"Table 5's forced row, {paper_budget.table5_env_steps:,} env steps per ru
 
 # %%
 long_runs, long_ev, LONG_ARMS = control_runs("control_long")
-print(f"{len(long_runs)} committed runs at {long_runs[0]['env_steps'] if long_runs else 0:,} "
-      f"env steps: " + ", ".join(f"{a} ({(long_ev.drop_duplicates('run_id')['arm'] == a).sum()})"
-                                for a in LONG_ARMS))  # fmt: skip
-display(long_ev.pivot_table(index="arm", columns="condition", values="success_rate",
-                            aggfunc=ci_cell).reindex(LONG_ARMS))  # fmt: skip
+print(
+    f"{len(long_runs)} committed runs at {long_runs[0]['env_steps'] if long_runs else 0:,} "
+    f"env steps: "
+    + ", ".join(f"{a} ({(long_ev.drop_duplicates('run_id')['arm'] == a).sum()})" for a in LONG_ARMS)
+)
+display(
+    long_ev.pivot_table(
+        index="arm", columns="condition", values="success_rate", aggfunc=ci_cell
+    ).reindex(LONG_ARMS)
+)
 
 # %%
 long_steps = max((r["env_steps"] for r in long_runs), default=0)
-per_run = plot_curves(long_runs, LONG_ARMS, f"The control at {millions(long_steps)} steps",
-                      bins=40)  # fmt: skip
+per_run = plot_curves(long_runs, LONG_ARMS, f"The control at {millions(long_steps)} steps", bins=40)
 
 # %% [markdown]
 # **Figure 3.** As Figure 2, for the runs at the long runs' length (40 bins); the red vertical
 # line marks where the paper budget's training, the length of Figure 2's runs, ends.
 
 # %%
-take_off = (per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min()
-            .unstack("seed") / 1e6).round(2)  # fmt: skip
+take_off = (
+    per_run[per_run["success_rate"] > 0.5]
+    .groupby(["arm", "seed"])["env_steps"]
+    .min()
+    .unstack("seed")
+    / 1e6
+).round(2)
 display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]))
-print("take-off, in millions of env steps: the first of 40 equal env-step bins whose training "
-      "success passes 50%, per seed (an arm without a row never took off)")  # fmt: skip
+print(
+    "take-off, in millions of env steps: the first of 40 equal env-step bins whose training "
+    "success passes 50%, per seed (an arm without a row never took off)"
+)
 
 # %% [markdown]
 # Has the long runs' length been long enough? A run has flattened when its training success
@@ -403,10 +486,16 @@ print("take-off, in millions of env steps: the first of 40 equal env-step bins w
 # %%
 flat = plateau(curves_frame(root, long_runs))
 flat["arm"] = flat["run_id"].map({r["run_id"]: arm(r["spec"]) for r in long_runs})
-flat_by_arm = flat.groupby("arm").agg(
-    runs=("flattened", "size"), flattened=("flattened", "sum"),
-    success_at_80pct=("success_before", "mean"), success_at_end=("success_last", "mean"),
-).reindex([a for a in LONG_ARMS if a in set(flat["arm"])])  # fmt: skip
+flat_by_arm = (
+    flat.groupby("arm")
+    .agg(
+        runs=("flattened", "size"),
+        flattened=("flattened", "sum"),
+        success_at_80pct=("success_before", "mean"),
+        success_at_end=("success_last", "mean"),
+    )
+    .reindex([a for a in LONG_ARMS if a in set(flat["arm"])])
+)
 display(flat_by_arm)
 
 # %% [markdown]
@@ -426,17 +515,27 @@ for r in runs + long_runs:
     agent, run_cfg = load_run(root / r["run_id"])
     tr = play_episodes(agent, run_cfg, budget.eval_episodes, seed=1, record=("sent",))
     bits = speaker_goal_information(tr)
-    rows.append({"arm": f"{arm(spec)}, {r['env_steps'] / 1e6:.0f}M steps",
-                 "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
-                 "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10)})  # fmt: skip
+    rows.append(
+        {
+            "arm": f"{arm(spec)}, {r['env_steps'] / 1e6:.0f}M steps",
+            "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
+            "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10),
+        }
+    )
 PAPER_LEN = BUDGETS["paper"].train_env_steps(env.grid_size)  # Figure 2's runs' length
 short = [row for row in rows if row["arm"].endswith(f" {PAPER_LEN / 1e6:.0f}M steps")]
-learned_bits = max((float(b) for row in short for b in row["signalling bits (agent 0, 1)"].split(", ")),
-                   default=float("nan"))  # fmt: skip
+learned_bits = max(
+    (float(b) for row in short for b in row["signalling bits (agent 0, 1)"].split(", ")),
+    default=float("nan"),
+)
 learned_listening = max((row["listening L1"] for row in short), default=float("nan"))
-rows.append({"arm": "scripted announcer",
-             "signalling bits (agent 0, 1)": f"{announcer_bits[0]:.3f}, {announcer_bits[1]:.3f}",
-             "listening L1": announcer_listening})  # fmt: skip
+rows.append(
+    {
+        "arm": "scripted announcer",
+        "signalling bits (agent 0, 1)": f"{announcer_bits[0]:.3f}, {announcer_bits[1]:.3f}",
+        "listening L1": announcer_listening,
+    }
+)
 measures = pd.DataFrame(rows).set_index("arm")
 display(measures)
 
@@ -448,8 +547,13 @@ display(measures)
 
 # %%
 docs = field_docs(Config)
-for name in ("message_entropy_coef", "signalling_coef", "listening_coef", "autoencoder_coef",
-             "channel"):  # fmt: skip
+for name in (
+    "message_entropy_coef",
+    "signalling_coef",
+    "listening_coef",
+    "autoencoder_coef",
+    "channel",
+):
     print(f"{name}: {docs[name]}")
 
 # %% [markdown]
@@ -472,14 +576,22 @@ for name, extra in arms.items():
     run_cfg = Config(**{**cfg.to_dict(), "total_env_steps": steps, **extra})
     agent = train(run_cfg, progress=False).agent
     for ablate in ("none", "shuffle"):
-        live.append({"ingredient": name, "messages": ablate, "success_rate": evaluate(
-            agent, run_cfg, budget.agent_eval_episodes, ablate=ablate)["success_rate"]})  # fmt: skip
+        live.append(
+            {
+                "ingredient": name,
+                "messages": ablate,
+                "success_rate": evaluate(agent, run_cfg, budget.agent_eval_episodes, ablate=ablate)[
+                    "success_rate"
+                ],
+            }
+        )
 live = pd.DataFrame(live).pivot(index="ingredient", columns="messages", values="success_rate")
 display(live.reindex(arms))
 print(f"trained {steps:,} env steps each; the random policy: {random_rate:.1%}")
 
 # %% [markdown]
 # ## What we found
+
 
 # %%
 def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
@@ -519,11 +631,14 @@ found = [
     f"{plain.get(nocomm, float('nan')):.1%} without communication and "
     f"{random_rate:.1%} for the random policy, and its messages carry at most "
     f"{learned_bits:.3f} bits (Sections 3 and 5)"
-    + (f"; at {millions(long_steps)} steps no communication stays on the floor "
-       f"({long_sampled[nocomm]:.1%} sampled, {long_greedy[nocomm]:.1%} greedy), and so does "
-       f"LDC's discrete channel trained by the policy gradient ({LDC_ARM}: "
-       f"{long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
-       if nocomm in long_greedy.index else "."),
+    + (
+        f"; at {millions(long_steps)} steps no communication stays on the floor "
+        f"({long_sampled[nocomm]:.1%} sampled, {long_greedy[nocomm]:.1%} greedy), and so does "
+        f"LDC's discrete channel trained by the policy gradient ({LDC_ARM}: "
+        f"{long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
+        if nocomm in long_greedy.index
+        else "."
+    ),
 ]
 if top is not None:
     found.append(
@@ -549,23 +664,32 @@ if st is not None:
         f"{int((st_greedy['success_rate'] >= 0.9).sum())} of {len(st_greedy)} seeds above 90%, "
         f"and {int(st_flat['flattened'].sum())} of {len(st_flat)} runs flattened by "
         f"{millions(long_steps)} steps (the criterion above)"
-        + (f": for this arm {millions(long_steps)} steps is not yet a converged budget."
-           if st_flat["flattened"].sum() < len(st_flat) else ".")
+        + (
+            f": for this arm {millions(long_steps)} steps is not yet a converged budget."
+            if st_flat["flattened"].sum() < len(st_flat)
+            else "."
+        )
     )
 if runs10:
     plain10 = mean_success(ev10, "sampled / none")
-    longer = [f"{paper.MODEL_NAMES[m]} {np.mean(c.success('sampled/none')):.1%}"
-              for m, c in forced_cells.items() if c.runs and m != "nocomm"]  # fmt: skip
+    longer = [
+        f"{paper.MODEL_NAMES[m]} {np.mean(c.success('sampled/none')):.1%}"
+        for m, c in forced_cells.items()
+        if c.runs and m != "nocomm"
+    ]
     found.append(
         f"On the 10 x 10 grid with vision 2 at {millions(PAPER_LEN)} steps every arm's sampled "
         f"success lies between {plain10.min():.1%} and {plain10.max():.1%} (random policy "
         f"{random10:.1%})"
-        + (f", and at Table 5's {millions(paper_budget.table5_env_steps)} steps the talking "
-           f"models of its forced row are still near the random level ({', '.join(longer)})"
-           if longer else "")
+        + (
+            f", and at Table 5's {millions(paper_budget.table5_env_steps)} steps the talking "
+            f"models of its forced row are still near the random level ({', '.join(longer)})"
+            if longer
+            else ""
+        )
         + "."
     )
-display(Markdown(" ".join(found)))  # fmt: skip
+display(Markdown(" ".join(found)))
 
 # %% [markdown]
 #

@@ -12,9 +12,15 @@ from plancomm.rollout import Runner, Transition
 def tiny(**kw) -> Config:
     """A small, fast configuration."""
     base = dict(
-        model="ldc", grid_size=4, max_cycles=20, num_envs=8, total_env_steps=1000,
-        frames=2, hidden=16, eval_episodes=16,
-    )  # fmt: skip
+        model="ldc",
+        grid_size=4,
+        max_cycles=20,
+        num_envs=8,
+        total_env_steps=1000,
+        frames=2,
+        hidden=16,
+        eval_episodes=16,
+    )
     base.update(kw)
     return Config(**base)
 

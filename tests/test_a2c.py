@@ -109,9 +109,17 @@ def _loss_batch(m_count=2, k=3, seed=0, talks=True):
     returns[~valid] = 1e6
     stack[~valid] = 1e3
     zeros = torch.zeros(T, B)
-    steps = Transition(stack, received if talks else None, actions, messages if talks else None,
-                       None, zeros.unsqueeze(-1).expand(T, B, 2), zeros, zeros.bool(),
-                       zeros.bool())  # fmt: skip
+    steps = Transition(
+        stack,
+        received if talks else None,
+        actions,
+        messages if talks else None,
+        None,
+        zeros.unsqueeze(-1).expand(T, B, 2),
+        zeros,
+        zeros.bool(),
+        zeros.bool(),
+    )
     return Batch(steps, valid, returns)
 
 
@@ -129,9 +137,18 @@ def _grads(agent):
 
 
 def test_a2c_loss_matches_the_formula_for_ldc():
-    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, message_range=3, message_count=2,
-                 critic_coef=0.5, message_coef=0.1, entropy_coef=0.01,
-                 message_entropy_coef=0.02)  # fmt: skip
+    cfg = Config(
+        model="ldc",
+        grid_size=3,
+        frames=1,
+        hidden=8,
+        message_range=3,
+        message_count=2,
+        critic_coef=0.5,
+        message_coef=0.1,
+        entropy_coef=0.01,
+        message_entropy_coef=0.02,
+    )
     torch.manual_seed(0)
     agent = make_agent(cfg)
     batch = _loss_batch()
@@ -169,8 +186,7 @@ def test_a2c_loss_matches_the_formula_for_ldc():
 
 
 def test_a2c_loss_matches_the_formula_for_nocomm():
-    cfg = Config(model="nocomm", grid_size=3, frames=1, hidden=8, critic_coef=0.5,
-                 entropy_coef=0.0)  # fmt: skip
+    cfg = Config(model="nocomm", grid_size=3, frames=1, hidden=8, critic_coef=0.5, entropy_coef=0.0)
     torch.manual_seed(1)
     agent = make_agent(cfg)
     batch = _loss_batch(m_count=1, k=2, seed=3, talks=False)
@@ -188,8 +204,7 @@ def test_a2c_loss_matches_the_formula_for_nocomm():
 
 def test_a2c_loss_advantage_is_detached_from_the_critic():
     # without the critic and entropy terms the critic head gets no gradient at all
-    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, critic_coef=0.0,
-                 entropy_coef=0.0)  # fmt: skip
+    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, critic_coef=0.0, entropy_coef=0.0)
     torch.manual_seed(0)
     agent = make_agent(cfg)
     loss, _, _ = a2c_loss(agent, _loss_batch(m_count=1, k=2), cfg)
@@ -221,8 +236,9 @@ def test_collect_episodes_marks_each_episode_and_its_returns():
 
 
 def test_collect_rollout_returns_are_the_reward_at_an_episode_end():
-    runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling",
-                         bootstrap_truncation=False)  # fmt: skip
+    runner = make_runner(
+        num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling", bootstrap_truncation=False
+    )
     runner.reset()
     batch = collect_rollout(runner)
     assert batch.steps.reward.shape == (10, 8)
@@ -236,8 +252,15 @@ def test_collect_rollout_returns_are_the_reward_at_an_episode_end():
 
 
 def test_collect_rollout_bootstraps_a_time_out_from_the_last_states_value():
-    runner = make_runner(num_envs=8, max_cycles=4, rollout_steps=10, scheme="rolling",
-                         bootstrap_truncation=True, gae_lambda=1.0, training=True)  # fmt: skip
+    runner = make_runner(
+        num_envs=8,
+        max_cycles=4,
+        rollout_steps=10,
+        scheme="rolling",
+        bootstrap_truncation=True,
+        gae_lambda=1.0,
+        training=True,
+    )
     runner.reset()
     s = [runner.step(autoreset=True) for _ in range(10)]  # collect_rollout's steps
     trunc = torch.stack([t.truncated for t in s])
@@ -287,8 +310,9 @@ def test_gae_by_hand_with_a_truncated_and_a_terminated_episode():
     # t=0 env 1: A0 = 1.4 + 0.45 * 1 = 1.85
     expected = torch.tensor([[3.065, 1.85], [3.7, 1.0], [4.6, 4.6]]).unsqueeze(-1)
     torch.testing.assert_close(got, expected)
-    torch.testing.assert_close(gae(rewards, values, dones, last, gamma, lam)[1, 0],
-                               torch.tensor([1.0]))  # without it: the time-out scored as an end
+    torch.testing.assert_close(
+        gae(rewards, values, dones, last, gamma, lam)[1, 0], torch.tensor([1.0])
+    )  # without it: the time-out scored as an end
 
 
 def test_discounted_returns_bootstrap_a_truncated_episode_by_hand():
@@ -298,10 +322,12 @@ def test_discounted_returns_bootstrap_a_truncated_episode_by_hand():
     boot = torch.zeros(2, 2, 2)
     boot[1, 0] = torch.tensor([5.0, 6.0])  # V(s_T) per agent
     got = discounted_returns(rewards, valid, g, boot)
-    expected = torch.tensor([
-        [[1 + g * (2 + g * 5.0), 1 + g * (2 + g * 6.0)], [1 + g * 2, 1 + g * 2]],
-        [[2 + g * 5.0, 2 + g * 6.0], [2.0, 2.0]],
-    ])  # fmt: skip
+    expected = torch.tensor(
+        [
+            [[1 + g * (2 + g * 5.0), 1 + g * (2 + g * 6.0)], [1 + g * 2, 1 + g * 2]],
+            [[2 + g * 5.0, 2 + g * 6.0], [2.0, 2.0]],
+        ]
+    )
     torch.testing.assert_close(got, expected)
 
 
@@ -334,7 +360,6 @@ def test_linear_lr_schedule():
     assert linear_lr(floor, 0.7) == pytest.approx(4e-4)
 
 
-
 # ---------------------------------------------------------------------------- the loop
 def _metrics_json(metrics):
     return json.dumps([{k: v for k, v in row.items() if k != "wall_s"} for row in metrics])
@@ -343,8 +368,15 @@ def _metrics_json(metrics):
 @pytest.mark.parametrize("scheme", ["episode", "rolling"])
 @pytest.mark.parametrize("model", ["ldc", "nocomm"])
 def test_train_is_deterministic_given_the_seed(scheme, model):
-    cfg = tiny(model=model, scheme=scheme, grid_size=3, max_cycles=10, num_envs=8,
-               rollout_steps=10, total_env_steps=2000)  # fmt: skip
+    cfg = tiny(
+        model=model,
+        scheme=scheme,
+        grid_size=3,
+        max_cycles=10,
+        num_envs=8,
+        rollout_steps=10,
+        total_env_steps=2000,
+    )
     a, b = train(cfg, progress=False), train(cfg, progress=False)
     assert _metrics_json(a.metrics) == _metrics_json(b.metrics)
     sa, sb = a.agent.state_dict(), b.agent.state_dict()
@@ -355,8 +387,15 @@ def test_train_is_deterministic_given_the_seed(scheme, model):
 
 
 def test_train_metrics_follow_the_schedule_and_count_steps():
-    cfg = tiny(scheme="rolling", grid_size=3, max_cycles=10, num_envs=8, rollout_steps=5,
-               total_env_steps=1000, lr_schedule="linear")  # fmt: skip
+    cfg = tiny(
+        scheme="rolling",
+        grid_size=3,
+        max_cycles=10,
+        num_envs=8,
+        rollout_steps=5,
+        total_env_steps=1000,
+        lr_schedule="linear",
+    )
     result = train(cfg, progress=False)
     rows = result.metrics
     assert len(rows) == 1000 // 40  # 40 env steps per update
@@ -376,7 +415,6 @@ def test_train_metrics_follow_the_schedule_and_count_steps():
     assert ep[-1]["env_steps"] >= 1000
 
 
-
 # ---------------------------------------------------------------------------- learning
 def test_rolling_a2c_nocomm_learns_a_3x3_grid():
     """A2C on the 3x3 fully observable grid beats the random policy clearly in 60k steps."""
@@ -384,9 +422,20 @@ def test_rolling_a2c_nocomm_learns_a_3x3_grid():
     rand = play_episodes(RandomPolicy(0), env, 1000, seed=100)
     assert 0.3 < rand.success_rate < 0.8  # the random baseline leaves room above it
     for seed in range(3):
-        cfg = Config(model="nocomm", grid_size=3, max_cycles=50, scheme="rolling", num_envs=32,
-                     rollout_steps=5, lr=3e-3, gamma=0.9, max_grad_norm=None,
-                     total_env_steps=60_000, seed=seed, eval_episodes=1000)  # fmt: skip
+        cfg = Config(
+            model="nocomm",
+            grid_size=3,
+            max_cycles=50,
+            scheme="rolling",
+            num_envs=32,
+            rollout_steps=5,
+            lr=3e-3,
+            gamma=0.9,
+            max_grad_norm=None,
+            total_env_steps=60_000,
+            seed=seed,
+            eval_episodes=1000,
+        )
         agent = train(cfg, progress=False).agent
         sampled = evaluate(agent, cfg, 1000, seed=100)
         greedy = evaluate(agent, cfg, 1000, seed=100, greedy=True)
@@ -394,8 +443,6 @@ def test_rolling_a2c_nocomm_learns_a_3x3_grid():
         assert greedy["success_rate"] > rand.success_rate + 0.15, (seed, greedy)
         assert sampled["mean_return"] > rand.ret.mean() + 0.4, (seed, sampled)
         assert sampled["avg_steps"] < rand.avg_steps - 5, (seed, sampled)
-
-
 
 
 def test_learning_rate_schedules():
@@ -422,18 +469,33 @@ def test_learning_rate_schedules():
 
 # ---------------------------------------------------------------------------- ingredients
 def _ingredient_grads(**coefs):
-    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, message_range=3, message_count=2,
-                 critic_coef=0.0, entropy_coef=0.0, message_coef=0.0, **coefs)  # fmt: skip
+    cfg = Config(
+        model="ldc",
+        grid_size=3,
+        frames=1,
+        hidden=8,
+        message_range=3,
+        message_count=2,
+        critic_coef=0.0,
+        entropy_coef=0.0,
+        message_coef=0.0,
+        **coefs,
+    )
     torch.manual_seed(0)
     agent = make_agent(cfg)
     batch = _loss_batch()
     parts, _ = a2c_terms(agent, batch, cfg)
-    name = {"signalling_coef": "signalling", "listening_coef": "listening",
-            "autoencoder_coef": "autoencoder"}[next(iter(coefs))]  # fmt: skip
+    name = {
+        "signalling_coef": "signalling",
+        "listening_coef": "listening",
+        "autoencoder_coef": "autoencoder",
+    }[next(iter(coefs))]
     agent.zero_grad()
     parts[name].backward()
-    grads = {n: (p.grad is not None and float(p.grad.abs().sum()) > 0)
-             for n, p in agent.named_parameters()}  # fmt: skip
+    grads = {
+        n: (p.grad is not None and float(p.grad.abs().sum()) > 0)
+        for n, p in agent.named_parameters()
+    }
     return parts, grads
 
 
@@ -459,14 +521,22 @@ def test_autoencoder_gradient_reaches_the_decoder_and_the_speaker():
 
 
 def test_ingredients_join_the_loss_with_their_signs():
-    cfg = Config(model="ldc", grid_size=3, frames=1, hidden=8, message_range=3, message_count=2,
-                 signalling_coef=0.3, listening_coef=0.2, autoencoder_coef=0.5)  # fmt: skip
+    cfg = Config(
+        model="ldc",
+        grid_size=3,
+        frames=1,
+        hidden=8,
+        message_range=3,
+        message_count=2,
+        signalling_coef=0.3,
+        listening_coef=0.2,
+        autoencoder_coef=0.5,
+    )
     torch.manual_seed(0)
     agent = make_agent(cfg)
     batch = _loss_batch()
     loss, parts, _ = a2c_loss(agent, batch, cfg)
-    plain = dataclasses.replace(cfg, signalling_coef=0.0, listening_coef=0.0,
-                                autoencoder_coef=0.0)  # fmt: skip
+    plain = dataclasses.replace(cfg, signalling_coef=0.0, listening_coef=0.0, autoencoder_coef=0.0)
     torch.manual_seed(0)
     base, _, _ = a2c_loss(make_agent(plain), batch, plain)
     expected = base - 0.3 * parts["signalling"] - 0.2 * parts["listening"]
@@ -474,8 +544,9 @@ def test_ingredients_join_the_loss_with_their_signs():
     assert float(loss.detach()) == pytest.approx(float(expected.detach()), rel=1e-5)
 
 
-@pytest.mark.parametrize("name", ["signalling_coef", "listening_coef", "autoencoder_coef",
-                                  "message_entropy_coef"])  # fmt: skip
+@pytest.mark.parametrize(
+    "name", ["signalling_coef", "listening_coef", "autoencoder_coef", "message_entropy_coef"]
+)
 def test_an_ingredient_on_a_silent_model_is_an_error(name):
     with pytest.raises(ValueError, match=f"{name}=0.1 needs a model that talks"):
         Config(model="nocomm", **{name: 0.1})
@@ -485,9 +556,22 @@ def test_an_ingredient_on_a_silent_model_is_an_error(name):
 
 # ---------------------------------------------------------------------------- DIAL's channel
 def _dial_runner(channel: str, model: str = "ldc", **extra):
-    cfg = Config(model=model, grid_size=4, max_cycles=8, frames=2, hidden=16, message_count=3,
-                 message_range=2, scheme="rolling", num_envs=6, rollout_steps=6,
-                 channel=channel, message_coef=0.0, entropy_coef=0.0, **extra)  # fmt: skip
+    cfg = Config(
+        model=model,
+        grid_size=4,
+        max_cycles=8,
+        frames=2,
+        hidden=16,
+        message_count=3,
+        message_range=2,
+        scheme="rolling",
+        num_envs=6,
+        rollout_steps=6,
+        channel=channel,
+        message_coef=0.0,
+        entropy_coef=0.0,
+        **extra,
+    )
     torch.manual_seed(0)
     from plancomm.rollout import Runner
 
@@ -530,11 +614,18 @@ def test_dial_evaluates_with_discrete_bits_and_needs_ldc_rolling():
     cfg, runner = _dial_runner("dial")
     trace = play_episodes(runner.agent, cfg, 8, record=("sent",))
     assert set(trace.sent.ravel().tolist()) <= {0, 1}
-    for bad in ({"model": "nocomm", "message_range": None}, {"scheme": "episode"},
-                {"message_range": 3}):  # fmt: skip
+    for bad in (
+        {"model": "nocomm", "message_range": None},
+        {"scheme": "episode"},
+        {"message_range": 3},
+    ):
         with pytest.raises(ValueError, match="channel='dial'"):
-            Config(**({"model": "ldc", "scheme": "rolling", "channel": "dial",
-                       "message_range": 2} | bad))  # fmt: skip
+            Config(
+                **(
+                    {"model": "ldc", "scheme": "rolling", "channel": "dial", "message_range": 2}
+                    | bad
+                )
+            )
 
 
 def _speaker_grad(agent) -> float:

@@ -17,8 +17,17 @@ from plancomm.rollout import Runner, Trace, play_episodes
 
 torch.set_num_threads(1)
 
-CFG = Config(model="ic", grid_size=6, vision_range=2, max_cycles=25, message_range=8,
-             message_count=8, scheme="rolling", num_envs=8, rollout_steps=5)  # fmt: skip
+CFG = Config(
+    model="ic",
+    grid_size=6,
+    vision_range=2,
+    max_cycles=25,
+    message_range=8,
+    message_count=8,
+    scheme="rolling",
+    num_envs=8,
+    rollout_steps=5,
+)
 
 
 def untrained(cfg: Config = CFG):
@@ -74,8 +83,7 @@ def test_recorder_positions_match_the_core_and_its_dynamics(trace):
     moved = np.clip(trace.positions + np.asarray(MOVES)[trace.actions], 0, CFG.grid_size - 1)
     np.testing.assert_array_equal(trace.next_positions, moved)
     # the observation's own position is the core's (scaled by 1 / (X - 1))
-    np.testing.assert_allclose(trace.obs[..., :2] * (CFG.grid_size - 1), trace.positions,
-                               atol=1e-5)  # fmt: skip
+    np.testing.assert_allclose(trace.obs[..., :2] * (CFG.grid_size - 1), trace.positions, atol=1e-5)
     nxt, valid = probes.future_positions(trace, 1)
     np.testing.assert_array_equal(nxt, trace.next_positions)
     assert valid.all()
@@ -99,8 +107,9 @@ def test_recorder_internals_are_the_models_and_hooks_are_removed():
     stack, heard = runner.stack.buffer.clone(), runner.received()
     first = greedy.step == 0
     out = agent(stack, heard, replay=torch.as_tensor(greedy.imagined[first]))
-    np.testing.assert_allclose(out.message_logits.detach().numpy(),
-                               greedy.message_logits[first], rtol=1e-5, atol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(
+        out.message_logits.detach().numpy(), greedy.message_logits[first], rtol=1e-5, atol=1e-6
+    )
 
 
 def test_recording_is_deterministic_per_seed(trace):

@@ -160,8 +160,9 @@ def test_mutual_information_hand_cases():
 def test_plugin_bias_matches_independent_samples():
     rng = np.random.default_rng(1)
     n = 4000
-    measured = [mutual_information(rng.integers(0, 2, n), rng.integers(0, 5, n))
-                for _ in range(200)]  # fmt: skip
+    measured = [
+        mutual_information(rng.integers(0, 2, n), rng.integers(0, 5, n)) for _ in range(200)
+    ]
     table = contingency(rng.integers(0, 2, n), rng.integers(0, 5, n))
     assert plugin_bias_bits(table) == pytest.approx(4 / (2 * n * np.log(2)))
     assert np.mean(measured) == pytest.approx(plugin_bias_bits(table), rel=0.2)
@@ -225,8 +226,14 @@ def test_lowe_measures_find_the_announcers_protocol_and_not_a_babbler():
     from plancomm.config import make_agent
     from plancomm.scripted import GoalCellAnnouncer
 
-    cfg = Config(model="ldc", grid_size=5, forced_communication=True, message_range=5,
-                 message_count=2, scheme="rolling")  # fmt: skip
+    cfg = Config(
+        model="ldc",
+        grid_size=5,
+        forced_communication=True,
+        message_range=5,
+        message_count=2,
+        scheme="rolling",
+    )
     team = GoalCellAnnouncer(cfg.env_config())
     trace = play_episodes(team, cfg, 300, seed=1, record=("sent",))
     info = speaker_goal_information(trace)

@@ -75,8 +75,22 @@ def test_bad_arguments_of_acting_ops():
 
 
 def test_bench_ops_json_prints_the_keys(capsys):
-    code, out, err = run_cli(["bench", "--ops", "--json", "--ops-envs", "4", "--ops-steps", "2",
-                              "--grid-size", "4", "--vision-range", "1"], capsys)  # fmt: skip
+    code, out, err = run_cli(
+        [
+            "bench",
+            "--ops",
+            "--json",
+            "--ops-envs",
+            "4",
+            "--ops-steps",
+            "2",
+            "--grid-size",
+            "4",
+            "--vision-range",
+            "1",
+        ],
+        capsys,
+    )
     assert code == 0, err
     lines = out.strip().splitlines()
     assert [line.split()[0] for line in lines[2:-1]] == list(bench.OPS_MODELS)  # a row each

@@ -24,8 +24,9 @@ def _stamped_copy(tmp_path, chapter_index: int):
     """A copy of the package, of one chapter (stamped with its digest) and of a results folder
     with one experiment the chapter reads and one it does not."""
     book, package, results = tmp_path / "book", tmp_path / "plancomm", tmp_path / "results"
-    shutil.copytree(ROOT / "src" / "plancomm", package,
-                    ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+    shutil.copytree(
+        ROOT / "src" / "plancomm", package, ignore=shutil.ignore_patterns("__pycache__")
+    )
     book.mkdir()
     first = chapters()[chapter_index]
     for suffix in (".py", ".ipynb"):
@@ -104,7 +105,9 @@ def test_stored_progress_bars_keep_their_last_state_only():
     nb = nbformat.v4.new_notebook(cells=[cell])
     assert clean_outputs(nb) == 3
     assert [(o["name"], o["text"]) for o in nb.cells[0].outputs] == [
-        ("stderr", "train: 100%\n"), ("stdout", "success 91.7%\n")]
+        ("stderr", "train: 100%\n"),
+        ("stdout", "success 91.7%\n"),
+    ]
 
 
 def test_the_student_edition_drops_every_solution_and_nothing_else(tmp_path, capsys):

@@ -51,9 +51,10 @@ def test_budgets_grow_from_smoke_to_paper():
         assert quick.train_env_steps(grid) <= full.train_env_steps(grid)
     # every count of steps, seeds or episodes grows (fields added later are covered too)
     sized = [
-        f.name for f in dataclasses.fields(smoke)
+        f.name
+        for f in dataclasses.fields(smoke)
         if any(w in f.name for w in ("steps", "seeds", "episodes"))
-    ]  # fmt: skip
+    ]
     assert {"seeds", "eval_episodes", "train_env_steps_small", "train_env_steps_large"} <= set(
         sized
     )
@@ -119,9 +120,13 @@ def test_table5_is_the_papers_table():
     t5 = paper.table5()
     assert len(t5) == 6
     expected = {
-        ("10x10", "nocomm"): 0.0, ("10x10", "ldc"): 0.308, ("10x10", "ic"): 0.999,
-        ("15x15", "nocomm"): 0.0, ("15x15", "ldc"): 0.122, ("15x15", "ic"): 0.965,
-    }  # fmt: skip
+        ("10x10", "nocomm"): 0.0,
+        ("10x10", "ldc"): 0.308,
+        ("10x10", "ic"): 0.999,
+        ("15x15", "nocomm"): 0.0,
+        ("15x15", "ldc"): 0.122,
+        ("15x15", "ic"): 0.965,
+    }
     got = {(setting.split()[0], model): v for (setting, model), v in t5.items()}
     assert got == pytest.approx(expected)
     assert all("vision 2" in setting for setting, _ in t5)  # Section 6: vision_range 2
@@ -129,10 +134,14 @@ def test_table5_is_the_papers_table():
 
 def test_tables_3_and_4():
     t3 = {(n.metric, n.condition): n.value for n in paper.numbers("3")}
-    assert t3 == pytest.approx({
-        ("success_rate", "messages"): 0.894, ("avg_steps", "messages"): 4.39,
-        ("success_rate", "ablated (0)"): 0.886, ("avg_steps", "ablated (0)"): 4.43,
-    })  # fmt: skip
+    assert t3 == pytest.approx(
+        {
+            ("success_rate", "messages"): 0.894,
+            ("avg_steps", "messages"): 4.39,
+            ("success_rate", "ablated (0)"): 0.886,
+            ("avg_steps", "ablated (0)"): 4.43,
+        }
+    )
     t4 = {n.condition: n.value for n in paper.numbers("4")}
     assert t4 == pytest.approx({"messages": 0.3189, "ablated (0)": 0.3026})
     assert all("vision 3" in n.setting for n in paper.numbers("4"))

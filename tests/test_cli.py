@@ -29,8 +29,10 @@ torch.set_num_threads(1)
         (["train", "--model", "ldc"], "--out"),
         (["train", "--model", "ldc", "--message-range", "1", "--out", "X"], "message_range"),
         (["train", "--model", "ldc", "--num-envs", "0", "--out", "X"], "num_envs"),
-        (["train", "--model", "nocomm", "--listening-coef", "0.1", "--out", "X"],
-         ("listening_coef", "nocomm")),
+        (
+            ["train", "--model", "nocomm", "--listening-coef", "0.1", "--out", "X"],
+            ("listening_coef", "nocomm"),
+        ),
         (["train", "--model", "ic", "--channel", "dial", "--out", "X"], "channel='dial'"),
         (["train", "--model", "ldc", "--lr-schedule", "cosine", "--out", "X"], "cosine"),
         (["train", "--model", "ldc", "--bootstrap-truncation", "yes", "--out", "X"], "yes"),
@@ -44,7 +46,7 @@ torch.set_num_threads(1)
         (["bench", "--solve", "--solve-interval", "2.5"], ("--solve-interval", "2.5")),
         (["bench", "--ops", "--ops-envs", "nan"], ("--ops-envs", "nan")),
     ],
-)  # fmt: skip
+)
 def test_bad_arguments_are_one_line_and_status_2(argv, needle, capsys, tmp_path):
     argv = [str(tmp_path / a) if a == "X" else a for a in argv]
     code, out, err = run_cli(argv, capsys)
@@ -86,10 +88,22 @@ def test_bench_rejects_infinite_seconds(capsys, monkeypatch):
 
 def test_bad_budget_through_the_real_entry_point(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "plancomm", "train", "--model", "ldc", "--budget", "nope",
-         "--out", str(tmp_path / "run")],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "plancomm",
+            "train",
+            "--model",
+            "ldc",
+            "--budget",
+            "nope",
+            "--out",
+            str(tmp_path / "run"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1
@@ -154,9 +168,19 @@ def test_bench_json_last_line(capsys):
 
 def test_demo_runs(capsys):
     code, out, err = run_cli(
-        ["demo", "--policy", "random", "--grid-size", "3", "--vision-range", "none",
-         "--episodes", "20"], capsys,
-    )  # fmt: skip
+        [
+            "demo",
+            "--policy",
+            "random",
+            "--grid-size",
+            "3",
+            "--vision-range",
+            "none",
+            "--episodes",
+            "20",
+        ],
+        capsys,
+    )
     assert code == 0, err
     assert "step 0" in out
     assert "success rate" in out

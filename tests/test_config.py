@@ -24,13 +24,27 @@ def test_config_defaults_are_table7():
 @pytest.mark.parametrize(
     ("field", "value"),
     [
-        ("model", "transformer"), ("scheme", "online"), ("num_envs", 0),
-        ("total_env_steps", 0), ("rollout_steps", 0), ("gamma", 1.5), ("gamma", -0.1),
-        ("gae_lambda", 1.01), ("lr", 0.0), ("lr_final", 5e-3), ("lr_final", -1e-5),
-        ("frames", 0), ("message_range", 1), ("message_count", 0), ("eval_episodes", 0),
-        ("grid_size", 1), ("vision_range", -1), ("max_cycles", 0), ("obs_encoding", "polar"),
+        ("model", "transformer"),
+        ("scheme", "online"),
+        ("num_envs", 0),
+        ("total_env_steps", 0),
+        ("rollout_steps", 0),
+        ("gamma", 1.5),
+        ("gamma", -0.1),
+        ("gae_lambda", 1.01),
+        ("lr", 0.0),
+        ("lr_final", 5e-3),
+        ("lr_final", -1e-5),
+        ("frames", 0),
+        ("message_range", 1),
+        ("message_count", 0),
+        ("eval_episodes", 0),
+        ("grid_size", 1),
+        ("vision_range", -1),
+        ("max_cycles", 0),
+        ("obs_encoding", "polar"),
     ],
-)  # fmt: skip
+)
 def test_config_rejects_bad_values(field, value):
     with pytest.raises(ValueError, match=field):
         Config(**{field: value})
@@ -46,8 +60,15 @@ def test_config_rejects_unusable_network_settings(field, value):
 
 
 def test_config_round_trips_through_a_dict_and_json():
-    cfg = Config(model="nocomm", grid_size=10, vision_range=2, scheme="rolling", num_envs=7,
-                 max_grad_norm=None, seed=3)  # fmt: skip
+    cfg = Config(
+        model="nocomm",
+        grid_size=10,
+        vision_range=2,
+        scheme="rolling",
+        num_envs=7,
+        max_grad_norm=None,
+        seed=3,
+    )
     data = cfg.to_dict()
     assert data["vision_range"] == 2
     assert data["max_grad_norm"] is None
@@ -63,15 +84,15 @@ def test_config_from_dict_rejects_unknown_keys():
 
 
 def test_make_agent_builds_the_named_model():
-    ldc = make_agent(Config(model="ldc", grid_size=5, vision_range=1, message_range=4,
-                            message_count=2))  # fmt: skip
+    ldc = make_agent(
+        Config(model="ldc", grid_size=5, vision_range=1, message_range=4, message_count=2)
+    )
     assert isinstance(ldc, LDCAgent)
     assert (ldc.message_range, ldc.message_count) == (4, 2)
     assert ldc.obs_dim == 11  # partial view: 8 coordinates + 3 flags
     nocomm = make_agent(Config(model="nocomm", grid_size=5))
     assert isinstance(nocomm, NoCommAgent)
     assert nocomm.obs_dim == 8
-
 
 
 def test_none_takes_the_scheme_and_model_settings():
@@ -100,8 +121,15 @@ def test_every_environment_argument_is_a_config_field():
 
     env_fields = {f.name for f in dataclasses.fields(GridConfig)}
     assert env_fields <= {f.name for f in dataclasses.fields(Config)}
-    cfg = Config(grid_size=7, vision_range=1, max_cycles=9, obs_encoding="absolute",
-                 shuffle_goals=False, forced_communication=True, normalize=False)  # fmt: skip
+    cfg = Config(
+        grid_size=7,
+        vision_range=1,
+        max_cycles=9,
+        obs_encoding="absolute",
+        shuffle_goals=False,
+        forced_communication=True,
+        normalize=False,
+    )
     env = cfg.env_config()
     assert {n: getattr(env, n) for n in env_fields} == {n: getattr(cfg, n) for n in env_fields}
 
@@ -128,10 +156,31 @@ def test_the_train_command_line_defaults_are_configs():
 def test_every_config_field_is_a_train_flag():
     from plancomm.cli import build_parser
 
-    argv = ["train", "--out", "x", "--model", "ic", "--scheme", "rolling", "--grid-size", "8",
-            "--vision-range", "none", "--forced-communication", "--no-shuffle-goals",
-            "--no-normalize", "--max-grad-norm", "none", "--lr", "2e-4", "--horizon", "2",
-            "--message-range", "4", "--no-straight-through"]  # fmt: skip
+    argv = [
+        "train",
+        "--out",
+        "x",
+        "--model",
+        "ic",
+        "--scheme",
+        "rolling",
+        "--grid-size",
+        "8",
+        "--vision-range",
+        "none",
+        "--forced-communication",
+        "--no-shuffle-goals",
+        "--no-normalize",
+        "--max-grad-norm",
+        "none",
+        "--lr",
+        "2e-4",
+        "--horizon",
+        "2",
+        "--message-range",
+        "4",
+        "--no-straight-through",
+    ]
     args = build_parser().parse_args(argv)
     cfg = Config(**{f.name: getattr(args, f.name) for f in dataclasses.fields(Config)})
     assert (cfg.model, cfg.scheme, cfg.grid_size, cfg.vision_range) == ("ic", "rolling", 8, None)

@@ -46,11 +46,14 @@ def test_the_runner_keeps_every_tensor_on_the_configs_device():
 
 
 @pytest.mark.skipif(not NO_CUDA, reason="this machine has CUDA")
-@pytest.mark.parametrize("argv", [
-    ["train", "--model", "nocomm", "--device", "cuda", "--out", "{tmp}/r"],
-    ["bench", "--device", "cuda", "--seconds", "0.01"],
-    ["evaluate", "--run", "{tmp}/r", "--device", "cuda"],
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["train", "--model", "nocomm", "--device", "cuda", "--out", "{tmp}/r"],
+        ["bench", "--device", "cuda", "--seconds", "0.01"],
+        ["evaluate", "--run", "{tmp}/r", "--device", "cuda"],
+    ],
+)
 def test_device_cuda_without_cuda_is_one_line_and_status_2(argv, tmp_path, capsys):
     code, _, err = run_cli([a.format(tmp=tmp_path) for a in argv], capsys)
     assert code == 2 and "needs CUDA" in err and len(err.strip().splitlines()) == 1
@@ -77,8 +80,9 @@ def test_a_run_made_on_another_device_is_the_same_run(tmp_path):
 
 # ---------------------------------------------------------------------------- time to solve
 def test_time_to_solve_gives_null_when_the_cap_comes_first():
-    r = bench.time_to_solve("nocomm", cap_env_steps=2560, interval=1280, episodes=16,
-                            progress=False)  # fmt: skip
+    r = bench.time_to_solve(
+        "nocomm", cap_env_steps=2560, interval=1280, episodes=16, progress=False
+    )
     assert r["solve_env_steps"] is None and r["solve_wall_s"] is None
     assert [steps for steps, _ in r["curve"]] == [1280, 2560]  # evaluated at every interval
     assert r["best_greedy_success"] == max(s for _, s in r["curve"]) < bench.SOLVE_TARGET
@@ -86,8 +90,9 @@ def test_time_to_solve_gives_null_when_the_cap_comes_first():
 
 def test_time_to_solve_stops_at_the_first_evaluation_past_the_target(monkeypatch):
     monkeypatch.setattr(bench, "SOLVE_TARGET", 0.0)  # any policy "solves" it
-    r = bench.time_to_solve("nocomm", cap_env_steps=50_000, interval=1280, episodes=16,
-                            progress=False)  # fmt: skip
+    r = bench.time_to_solve(
+        "nocomm", cap_env_steps=50_000, interval=1280, episodes=16, progress=False
+    )
     assert r["solve_env_steps"] == 1280 and len(r["curve"]) == 1  # stopped there
     assert 0 < r["solve_wall_s"] < 60
     with pytest.raises(ValueError, match="model must be one of nocomm, ldc, ic, got 'x'"):
@@ -97,12 +102,25 @@ def test_time_to_solve_stops_at_the_first_evaluation_past_the_target(monkeypatch
 
 
 def test_bench_solve_prints_one_json_line_with_the_solve_keys(capsys):
-    code, out, _ = run_cli(["bench", "--solve", "--solve-models", "nocomm", "--solve-cap",
-                            "1280", "--solve-interval", "1280", "--json"], capsys)  # fmt: skip
+    code, out, _ = run_cli(
+        [
+            "bench",
+            "--solve",
+            "--solve-models",
+            "nocomm",
+            "--solve-cap",
+            "1280",
+            "--solve-interval",
+            "1280",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0
     result = json.loads(out.strip().splitlines()[-1])
     assert result["solve_env_steps"] == {"nocomm": None} and result["solve_wall_s"] == {
-        "nocomm": None}
+        "nocomm": None
+    }
     assert "not solved within 1,280 env steps" in out
     code, _, err = run_cli(["bench", "--solve", "--solve-models", "nocomm,zz"], capsys)
     assert code == 2 and "--solve-models names ['zz']" in err

@@ -391,9 +391,14 @@ def test_goal_order_shuffle_across_episodes_of_one_copy():
 def test_no_goal_order_shuffle_when_off_or_in_the_forced_variant(forced):
     n = 2000
     core = make(
-        num_envs=n, seed=7, grid_size=6, obs_encoding="absolute", normalize=False,
-        shuffle_goals=forced, forced_communication=forced,
-    )  # fmt: skip
+        num_envs=n,
+        seed=7,
+        grid_size=6,
+        obs_encoding="absolute",
+        normalize=False,
+        shuffle_goals=forced,
+        forced_communication=forced,
+    )
     for _ in range(3):
         core.reset()
         obs = core.observe()
@@ -478,9 +483,12 @@ PARTIAL = {
 @pytest.mark.parametrize("vision_range", [2, 3, 5])
 def test_partial_observation_exact_values(vision_range, encoding, normalize):
     core = make(
-        grid_size=6, vision_range=vision_range, obs_encoding=encoding, normalize=normalize,
+        grid_size=6,
+        vision_range=vision_range,
+        obs_encoding=encoding,
+        normalize=normalize,
         shuffle_goals=False,
-    )  # fmt: skip
+    )
     obs = core.reset(layout=LAYOUT)
     assert tuple(obs.shape) == (1, 2, 11)
     assert core.config.obs_dim == 11
@@ -515,9 +523,12 @@ def test_vision_window_edge(vision_range, entity, encoding):
                 "goals": [entities["goal_a"], entities["goal_b"]],
             }
             core = make(
-                grid_size=x, vision_range=vision_range, obs_encoding=encoding, normalize=False,
+                grid_size=x,
+                vision_range=vision_range,
+                obs_encoding=encoding,
+                normalize=False,
                 shuffle_goals=False,
-            )  # fmt: skip
+            )
             row = core.reset(layout=layout)[0, 0].tolist()
             visible = max(abs(dr), abs(dc)) <= vision_range
             want = (dr, dc) if encoding == "relative" else cell
@@ -532,8 +543,9 @@ def test_vision_window_edge(vision_range, entity, encoding):
 
 
 def test_vision_range_zero_sees_only_its_own_cell():
-    core = make(grid_size=6, vision_range=0, obs_encoding="absolute", normalize=False,
-                shuffle_goals=False)  # fmt: skip
+    core = make(
+        grid_size=6, vision_range=0, obs_encoding="absolute", normalize=False, shuffle_goals=False
+    )
     place(core, agents=[(2, 2), (2, 3)], goals=[(3, 2), (3, 3)])
     rows = obs_rows(core)
     # everything is adjacent, nothing is seen
@@ -566,8 +578,9 @@ def test_forced_communication_observation_layout():
         [1, 1, 3, 3, 3, 0, 0, 0, 1, 1, 0],
         [4, 4, -3, -3, -3, 0, 0, 0, 1, 1, 0],
     ]
-    absolute = make(grid_size=6, forced_communication=True, obs_encoding="absolute",
-                    normalize=False)  # fmt: skip
+    absolute = make(
+        grid_size=6, forced_communication=True, obs_encoding="absolute", normalize=False
+    )
     place(absolute, agents=[(1, 1), (4, 4)], goals=[(1, 4), (4, 1)])
     assert obs_rows(absolute) == [
         [1, 1, 4, 4, 4, 1, 0, 0, 1, 1, 0],
@@ -606,8 +619,9 @@ def test_forced_communication_teammate_goal_seen_at_any_distance():
 
 
 def test_goals_visible_shows_both_goals_and_hides_a_distant_teammate():
-    core = make(grid_size=10, vision_range=1, goals_visible=True, shuffle_goals=False,
-                normalize=False)  # fmt: skip
+    core = make(
+        grid_size=10, vision_range=1, goals_visible=True, shuffle_goals=False, normalize=False
+    )
     place(core, agents=[(0, 0), (9, 9)], goals=[(0, 9), (9, 0)])
     assert obs_rows(core) == [
         [0, 0, 0, 0, 0, 9, 9, 0, 0, 1, 1],
@@ -618,8 +632,9 @@ def test_goals_visible_shows_both_goals_and_hides_a_distant_teammate():
     assert obs_rows(core)[0][2:4] == [1, 1]
 
 
-@pytest.mark.parametrize("kw", [{"vision_range": None},
-                                {"vision_range": 2, "forced_communication": True}])  # fmt: skip
+@pytest.mark.parametrize(
+    "kw", [{"vision_range": None}, {"vision_range": 2, "forced_communication": True}]
+)
 def test_goals_visible_needs_a_vision_range_and_no_forced_goals(kw):
     with pytest.raises(ValueError, match=r"goals_visible=True .* needs an int vision_range"):
         GridConfig(grid_size=6, goals_visible=True, **kw)
@@ -733,8 +748,9 @@ def _rollout(seed, steps=500, n=4):
     trace = [(core.reset().clone(), core.state().clone())]
     for _ in range(steps):
         obs, reward, term, trunc = core.step_autoreset(torch.randint(0, 5, (n, 2), generator=gen))
-        trace.append((obs.clone(), reward.clone(), term.clone(), trunc.clone(),
-                      core.state().clone()))  # fmt: skip
+        trace.append(
+            (obs.clone(), reward.clone(), term.clone(), trunc.clone(), core.state().clone())
+        )
     return trace
 
 

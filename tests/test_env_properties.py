@@ -26,8 +26,7 @@ def episodes(draw, vision=None, encodings=("relative", "absolute"), forced=None)
     vision_range = draw(ranges[vision])
     forced_communication = draw(st.booleans()) if forced is None else forced
     # the intention variant (both goals always seen) needs a vision range and no forced goals
-    goals_visible = (vision_range is not None and not forced_communication
-                     and draw(st.booleans()))  # fmt: skip
+    goals_visible = vision_range is not None and not forced_communication and draw(st.booleans())
     cfg = GridConfig(
         grid_size=x,
         vision_range=vision_range,
@@ -285,9 +284,11 @@ def test_partial_view_shows_exactly_what_is_in_range(ep):
                 if flags[k] == 0.0:
                     assert xy == [0, 0]  # hidden: coordinates 0
                 else:  # visible: an entity within vision_range
-                    target = tuple(xy) if cfg.obs_encoding == "absolute" else (
-                        me[0] + xy[0], me[1] + xy[1]
-                    )  # fmt: skip
+                    target = (
+                        tuple(xy)
+                        if cfg.obs_encoding == "absolute"
+                        else (me[0] + xy[0], me[1] + xy[1])
+                    )
                     assert target in ((mate,) if k == 0 else (g0, g1))
                     assert cheb(me, target) <= vr or (k > 0 and cfg.goals_visible)
 

@@ -142,8 +142,12 @@ def test_message_gradient_reaches_encoder_transition_and_policy(straight_through
     logp, _ = log_prob_entropy(out.message_logits, torch.zeros(6, 2, 8, dtype=torch.long))
     logp.sum().backward()
     grads = {n: p.grad for n, p in a.named_parameters()}
-    for name in ("encoder.linear.weight", "itgm.trans.weight", "mgn.qkv.weight",
-                 "mgn.heads.weight"):  # fmt: skip
+    for name in (
+        "encoder.linear.weight",
+        "itgm.trans.weight",
+        "mgn.qkv.weight",
+        "mgn.heads.weight",
+    ):
         assert grads[name] is not None and grads[name].abs().sum() > 0, name
     policy_grad = grads["policy.out.weight"]
     if straight_through:  # the paper's step 7: the message term updates pi_act
@@ -176,16 +180,25 @@ def test_message_timing_in_the_runner():
 
 
 def test_ic_trains_deterministically_per_seed():
-    kw = dict(model="ic", grid_size=4, scheme="rolling", num_envs=8, total_env_steps=1600,
-              message_range=8, message_count=8, eval_episodes=16)  # fmt: skip
+    kw = dict(
+        model="ic",
+        grid_size=4,
+        scheme="rolling",
+        num_envs=8,
+        total_env_steps=1600,
+        message_range=8,
+        message_count=8,
+        eval_episodes=16,
+    )
     a, b = train(Config(**kw), progress=False), train(Config(**kw), progress=False)
 
     def strip(rows):  # wall-clock differs; NaN != NaN, so compare as JSON text
         return json.dumps([{k: v for k, v in r.items() if k != "wall_s"} for r in rows])
 
     assert strip(a.metrics) == strip(b.metrics)
-    for (n, p), (_, q) in zip(a.agent.state_dict().items(), b.agent.state_dict().items(),
-                              strict=True):  # fmt: skip
+    for (n, p), (_, q) in zip(
+        a.agent.state_dict().items(), b.agent.state_dict().items(), strict=True
+    ):
         assert torch.equal(p, q), n
     assert evaluate(a.agent, a.config, 16, seed=5) == evaluate(b.agent, b.config, 16, seed=5)
 

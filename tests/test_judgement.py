@@ -24,11 +24,13 @@ PAPER = paper_results_dir()
 def curve(success, steps=1_000_000, episodes_per_update=50):
     """A learning curve with the given training success per update (equal episodes each)."""
     n = len(success)
-    return pd.DataFrame({
-        "env_steps": np.linspace(steps / n, steps, n).astype(int),
-        "episodes": episodes_per_update * np.arange(1, n + 1),
-        "success_rate": success,
-    })  # fmt: skip
+    return pd.DataFrame(
+        {
+            "env_steps": np.linspace(steps / n, steps, n).astype(int),
+            "episodes": episodes_per_update * np.arange(1, n + 1),
+            "success_rate": success,
+        }
+    )
 
 
 def test_takeoff_level_is_a_share_of_the_way_to_the_ceiling():
@@ -74,8 +76,10 @@ def _committed(run: str, cut: float | None = None) -> list[pd.DataFrame]:
 
 def test_15x15_curves_cut_at_4M_have_not_taken_off_though_they_later_rise():
     # Table 5's 15 x 15 runs from scratch: flat near the random level (0.6%) at 4M steps...
-    for run in ("table5/nocomm_15x15-PO-vision-2_rolling",
-                "table5/ldc_15x15-PO-vision-2_rolling_K2M1"):  # fmt: skip
+    for run in (
+        "table5/nocomm_15x15-PO-vision-2_rolling",
+        "table5/ldc_15x15-PO-vision-2_rolling_K2M1",
+    ):
         assert [curve_label(c, 0.00625, 1.0) for c in _committed(run, 4e6)] == [NOT_TAKEN_OFF] * 5
     # ... and at their full 12M steps they climb (63-89% training success), not yet flat
     full = _committed("table5/nocomm_15x15-PO-vision-2_rolling")
@@ -94,8 +98,9 @@ def test_forced_6x6_dial_cut_at_3M_has_not_taken_off():
 
 def test_the_papers_learner_on_10x10_is_not_converged_at_12M():
     # its curves rise a little every decile near the random level (3.1%): never "converged"
-    labels = [curve_label(c, 0.0311, 1.0)
-              for c in _committed("table5/nocomm_10x10-PO-vision-2_episode")]  # fmt: skip
+    labels = [
+        curve_label(c, 0.0311, 1.0) for c in _committed("table5/nocomm_10x10-PO-vision-2_episode")
+    ]
     assert CONVERGED not in labels
     rolling = _committed("table5/nocomm_10x10-PO-vision-2_rolling")
     assert [curve_label(c, 0.0311, 1.0) for c in rolling] == [CONVERGED] * 5
@@ -105,8 +110,12 @@ def test_pick_learning_rate_takes_the_best_success_then_the_fastest():
     from plancomm.judgement import pick_learning_rate
 
     # 3e-3 clearly better
-    assert pick_learning_rate([(1e-3, 0.5, 2e6), (1e-3, 0.6, 2e6),
-                               (3e-3, 0.9, 1e6), (3e-3, 0.95, 1e6)]) == 3e-3  # fmt: skip
+    assert (
+        pick_learning_rate(
+            [(1e-3, 0.5, 2e6), (1e-3, 0.6, 2e6), (3e-3, 0.9, 1e6), (3e-3, 0.95, 1e6)]
+        )
+        == 3e-3
+    )
     # within 2 points: the one that solved sooner
     assert pick_learning_rate([(1e-3, 0.95, 5e5), (3e-3, 0.96, 9e5)]) == 1e-3
     # a full tie: the smaller rate

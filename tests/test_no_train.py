@@ -14,8 +14,11 @@ ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "3"]
 
 def _stamps(root):
     """Every run file's modification time (not the lock's or the summary's)."""
-    return {p: p.stat().st_mtime_ns for p in sorted(root.rglob("*")) if p.is_file()
-            and not p.name.startswith((".reproduce", "summary."))}  # fmt: skip
+    return {
+        p: p.stat().st_mtime_ns
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and not p.name.startswith((".reproduce", "summary."))
+    }
 
 
 def test_no_train_summarises_the_finished_runs_and_lists_the_others(tmp_path, capsys):
@@ -38,10 +41,14 @@ def test_no_train_summarises_the_finished_runs_and_lists_the_others(tmp_path, ca
     left_out = [line for line in printed if line.startswith("left out ")]
     assert len(left_out) == 3  # one line each
     assert any(missing in line and "missing" in line for line in left_out)
-    assert any(str(damaged.relative_to(out)) in line and "damaged (result.json" in line
-               for line in left_out)  # fmt: skip
-    assert any(str(stale.relative_to(out)) in line and "other settings" in line
-               and "gamma" in line for line in left_out)  # fmt: skip
+    assert any(
+        str(damaged.relative_to(out)) in line and "damaged (result.json" in line
+        for line in left_out
+    )
+    assert any(
+        str(stale.relative_to(out)) in line and "other settings" in line and "gamma" in line
+        for line in left_out
+    )
     assert _stamps(out) == before  # nothing trained, moved, rewritten or deleted
     assert not (out / "damaged").exists() and not (out / "superseded").exists()
     assert not (out / missing).exists()
@@ -49,7 +56,9 @@ def test_no_train_summarises_the_finished_runs_and_lists_the_others(tmp_path, ca
     summary = json.loads((out / "summary.json").read_text())
     assert summary["compute"]["runs"] == 3 and summary["compute"]["runs_skipped"] == 3
     assert {s["run_id"] for s in summary["skipped"]} == {
-        missing, str(damaged.relative_to(out)), str(stale.relative_to(out))
+        missing,
+        str(damaged.relative_to(out)),
+        str(stale.relative_to(out)),
     }
     rows = {(r["scheme"], r["condition"]): r for r in summary["rows"]}
     reference = {(r["scheme"], r["condition"]): r for r in full["rows"]}
@@ -66,8 +75,15 @@ def test_no_train_writes_the_readme_table_and_an_empty_folder_is_a_summary_of_no
     readme = tmp_path / "README.md"
     readme.write_text(f"head\n{README_START}\nold\n{README_END}\ntail\n")
     lines = []
-    report = reproduce("smoke", ["table4"], seeds=1, out=tmp_path / "empty", readme=readme,
-                       train=False, report=lines.append)  # fmt: skip
+    report = reproduce(
+        "smoke",
+        ["table4"],
+        seeds=1,
+        out=tmp_path / "empty",
+        readme=readme,
+        train=False,
+        report=lines.append,
+    )
     assert report["rows"] == [] and len(lines) == 2 and all("missing" in x for x in lines)
     assert not list((tmp_path / "empty").glob("table4"))  # nothing was trained
     text = readme.read_text()
@@ -107,7 +123,11 @@ def test_estimate_measures_the_finished_runs_and_prices_the_rest(tmp_path, capsy
     total = e["total"]
     assert total["wall_s_at_jobs"] == (total["measured_s"] + total["estimated_s"]) / 2
     assert _stamps(out) == before  # read only
-    assert main(["reproduce", "--budget", "smoke", "--only", "table4", "--out", str(out),
-                 "--estimate"]) == 0  # fmt: skip
+    assert (
+        main(
+            ["reproduce", "--budget", "smoke", "--only", "table4", "--out", str(out), "--estimate"]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "table4" in printed and "estimate" in printed

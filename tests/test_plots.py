@@ -131,9 +131,15 @@ def test_plot_histograms_one_panel_per_value_with_reference_lines():
         }
     )
     fig = plots.plot_histograms(
-        data, "length", "grid", "view", binwidth=10, log_y=True,
-        references={"10x10": [(200, "truncated")]}, xlabel="episode length",
-    )  # fmt: skip
+        data,
+        "length",
+        "grid",
+        "view",
+        binwidth=10,
+        log_y=True,
+        references={"10x10": [(200, "truncated")]},
+        xlabel="episode length",
+    )
     assert [ax.get_title() for ax in fig.axes] == ["6x6", "10x10"]
     for ax in fig.axes:
         assert ax.get_xlabel() == "episode length"
@@ -185,13 +191,18 @@ def _curves_frame() -> pd.DataFrame:
     """Two settings x two schemes x three seeds; seed s of scheme k at step x has success
     0.1 s + 0.2 k + 0.05 x / 1000, so the mean over seeds is 0.1 + 0.2 k + 0.05 x / 1000."""
     rows = [
-        {"setting": setting, "scheme": scheme, "seed": seed, "env_steps": 1000.0 * x,
-         "success_rate": 0.1 * seed + 0.2 * k + 0.05 * x}
+        {
+            "setting": setting,
+            "scheme": scheme,
+            "seed": seed,
+            "env_steps": 1000.0 * x,
+            "success_rate": 0.1 * seed + 0.2 * k + 0.05 * x,
+        }
         for setting in ("6x6 FO", "6x6 PO vision 3")
         for k, scheme in enumerate(("episode", "rolling"))
         for seed in range(3)
         for x in range(4)
-    ]  # fmt: skip
+    ]
     return pd.DataFrame(rows)
 
 
@@ -203,10 +214,15 @@ def _data_lines(ax) -> list:
 def test_plot_lr_schedules_draws_each_schedule_on_a_log_scale():
     progress = np.linspace(0, 1, 11)
     data = pd.concat(
-        pd.DataFrame({"progress": progress, "lr": np.maximum(1e-3 * (1 - progress), floor),
-                      "schedule": f"floor {floor:g}"})
+        pd.DataFrame(
+            {
+                "progress": progress,
+                "lr": np.maximum(1e-3 * (1 - progress), floor),
+                "schedule": f"floor {floor:g}",
+            }
+        )
         for floor in (1e-5, 1e-4)
-    )  # fmt: skip
+    )
     fig = plots.plot_lr_schedules(data)
     (ax,) = fig.axes
     assert ax.get_yscale() == "log"
@@ -280,8 +296,12 @@ def test_plot_seed_results_one_dot_per_row_and_the_mean_beside_them():
 def test_plot_seed_results_can_name_its_reference_lines_in_the_legend():
     final = _curves_frame().query("env_steps == 3000")
     refs = {"a": [(0.2, "random"), (0.9, "oracle")], "b": [(0.2, "random")]}
-    fig = plots.plot_seed_results(final.assign(panel=np.where(final["seed"] == 2, "b", "a")),
-                                  col="panel", references=refs, references_in_legend=True)
+    fig = plots.plot_seed_results(
+        final.assign(panel=np.where(final["seed"] == 2, "b", "a")),
+        col="panel",
+        references=refs,
+        references_in_legend=True,
+    )
     assert all(len(ax.texts) == 0 for ax in fig.axes)  # nothing written over the data
     assert [len([ln for ln in ax.lines if ln.get_linestyle() == "--"]) for ax in fig.axes] == [2, 1]
     labels = [t.get_text() for t in fig.axes[-1].get_legend().get_texts()]
@@ -301,8 +321,9 @@ def test_plot_seed_results_with_a_single_scheme_keeps_dots_on_the_mean():
 
 
 def test_chapter_02_figure_functions_refuse_empty_data():
-    empty = pd.DataFrame(columns=["progress", "lr", "schedule", "setting", "scheme",
-                                  "env_steps", "success_rate"])  # fmt: skip
+    empty = pd.DataFrame(
+        columns=["progress", "lr", "schedule", "setting", "scheme", "env_steps", "success_rate"]
+    )
     for fn in (plots.plot_lr_schedules, plots.plot_learning_curves, plots.plot_seed_results):
         with pytest.raises(ValueError, match="at least one row"):
             fn(empty)
@@ -331,17 +352,29 @@ def _paired_frame() -> pd.DataFrame:
     for panel in ("Table 3", "Table 4"):
         for seed in range(3):
             for k, condition in enumerate(("messages", "ablated (0)")):
-                rows.append({"panel": panel, "mode": "greedy", "seed": seed,
-                             "condition": condition, "success_rate": 0.5 + 0.1 * seed - 0.05 * k})  # fmt: skip
+                rows.append(
+                    {
+                        "panel": panel,
+                        "mode": "greedy",
+                        "seed": seed,
+                        "condition": condition,
+                        "success_rate": 0.5 + 0.1 * seed - 0.05 * k,
+                    }
+                )
     return pd.DataFrame(rows)
 
 
 def test_plot_paired_seeds_one_line_per_seed_and_the_mean():
     data = _paired_frame()
     fig = plots.plot_paired_seeds(
-        data, "condition", col="panel", row="mode", order=["messages", "ablated (0)"],
-        references={"Table 3": [(0.894, "paper")]}, xlabel="condition",
-    )  # fmt: skip
+        data,
+        "condition",
+        col="panel",
+        row="mode",
+        order=["messages", "ablated (0)"],
+        references={"Table 3": [(0.894, "paper")]},
+        xlabel="condition",
+    )
     axes = [ax for ax in fig.axes if ax.lines]
     assert [ax.get_title() for ax in axes] == ["greedy | Table 3", "greedy | Table 4"]
     first = axes[0]
@@ -369,17 +402,25 @@ def test_plot_paired_seeds_skips_missing_conditions_of_a_seed():
 
 def test_plot_against_paper_bars_for_the_paper_and_dots_for_us():
     actions = list(paper.ACTIONS_IN_PAPER_ORDER)
-    ours = pd.DataFrame([
-        {"table": t, "action": a, "scheme": s, "seed": k, "diff": 0.01 * k}
-        for t in ("Table 1", "Table 2") for a in actions for s in ("episode", "rolling")
-        for k in range(2)
-    ])  # fmt: skip
+    ours = pd.DataFrame(
+        [
+            {"table": t, "action": a, "scheme": s, "seed": k, "diff": 0.01 * k}
+            for t in ("Table 1", "Table 2")
+            for a in actions
+            for s in ("episode", "rolling")
+            for k in range(2)
+        ]
+    )
     ref = pd.DataFrame(
-        [{"table": t, "action": a, "diff": 0.1 * i} for t in ("Table 1", "Table 2")
-         for i, a in enumerate(actions)]
-    )  # fmt: skip
-    fig = plots.plot_against_paper(ours, ref, "action", "diff", "scheme", "table", order=actions,
-                                   ylabel="difference")  # fmt: skip
+        [
+            {"table": t, "action": a, "diff": 0.1 * i}
+            for t in ("Table 1", "Table 2")
+            for i, a in enumerate(actions)
+        ]
+    )
+    fig = plots.plot_against_paper(
+        ours, ref, "action", "diff", "scheme", "table", order=actions, ylabel="difference"
+    )
     axes = [ax for ax in fig.axes if ax.patches]
     assert [ax.get_title() for ax in axes] == ["Table 1", "Table 2"]
     heights = [bar.get_height() for bar in axes[0].patches]
@@ -395,10 +436,16 @@ def _capacity_runs() -> pd.DataFrame:
     rows = []
     for k, m, values in ((2, 1, [0.3, 0.5]), (2, 4, [0.0, 0.02]), (10, 1, [0.004, 0.0])):
         for seed, v in enumerate(values):
-            rows.append({
-                "message_range": k, "message_count": m, "seed": seed, "success_rate": v,
-                "converged": float(v > 0.01), "message_bits": m * np.log2(k),
-            })  # fmt: skip
+            rows.append(
+                {
+                    "message_range": k,
+                    "message_count": m,
+                    "seed": seed,
+                    "success_rate": v,
+                    "converged": float(v > 0.01),
+                    "message_bits": m * np.log2(k),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -514,7 +561,12 @@ def test_tables_write_rates_out_and_keep_scientific_notation_for_tiny_numbers():
     from plancomm.plots.style import plain_float
 
     assert [plain_float(x) for x in (0.0008, 0.9999, 5.327, 0.0, 1.0)] == [
-        "0.0008", "0.9999", "5.327", "0", "1"]
+        "0.0008",
+        "0.9999",
+        "5.327",
+        "0",
+        "1",
+    ]
     assert plain_float(1.698e-23) == "1.70e-23" and plain_float(12_345_678.0) == "12,345,678"
     assert plain_float(float("nan")) == "nan"
     # a difference of two rates that is 1e-4 up to rounding reads as the rate it is

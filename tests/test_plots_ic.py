@@ -23,8 +23,18 @@ def _texts(fig) -> list[str]:
 def test_ic_architecture_names_every_module_and_the_plan_steps():
     fig = plots.plot_ic_architecture(horizon=3, n_comp=8, n_sym=8)
     text = "\n".join(_texts(fig))
-    for needle in ("encoder", "critic", "ITGM", "MGN", "self-attention", "mean pool",
-                   "8 heads", "teammate $j$ at step $t+1$", "$W_{trans}$", "real action"):  # fmt: skip
+    for needle in (
+        "encoder",
+        "critic",
+        "ITGM",
+        "MGN",
+        "self-attention",
+        "mean pool",
+        "8 heads",
+        "teammate $j$ at step $t+1$",
+        "$W_{trans}$",
+        "real action",
+    ):
         assert needle in text, needle
     assert "$z_{t+3}^{(i)}$" in text and "$z_{t+4}^{(i)}$" not in text
     assert "8 × 8 logits" in text and "of 0..7" in text
@@ -56,10 +66,13 @@ def test_attention_maps_show_each_matrix_with_its_values():
 def _usage():
     rng = np.random.default_rng(1)
     freq = rng.dirichlet(np.ones(8), size=(2, 8))
-    entropy = pd.DataFrame([
-        {"sender": a, "component": c, "H(M) bits": 2.0 + 0.1 * c, "H(M | plan) bits": 1.0 + a}
-        for a in (0, 1) for c in range(8)
-    ])  # fmt: skip
+    entropy = pd.DataFrame(
+        [
+            {"sender": a, "component": c, "H(M) bits": 2.0 + 0.1 * c, "H(M | plan) bits": 1.0 + a}
+            for a in (0, 1)
+            for c in range(8)
+        ]
+    )
     return freq, entropy
 
 
@@ -73,8 +86,10 @@ def test_message_usage_draws_frequencies_and_entropies():
         assert ax.get_xlabel() == "symbol" and "component" in ax.get_ylabel()
     bars_ax = next(ax for ax in fig.axes if ax.get_ylabel() == "entropy (bits)")
     heights = sorted(round(p.get_height(), 6) for p in bars_ax.patches)
-    expected = sorted([round(v, 6) for v in entropy["H(M) bits"]]
-                      + [round(v, 6) for v in entropy["H(M | plan) bits"]])  # fmt: skip
+    expected = sorted(
+        [round(v, 6) for v in entropy["H(M) bits"]]
+        + [round(v, 6) for v in entropy["H(M | plan) bits"]]
+    )
     assert heights == expected
     assert bars_ax.get_lines()[0].get_ydata()[0] == pytest.approx(3.0)  # log2 8
     with pytest.raises(ValueError, match="senders"):
@@ -84,10 +99,14 @@ def test_message_usage_draws_frequencies_and_entropies():
 
 
 def test_probe_bars_one_panel_per_column_value_with_the_data():
-    data = pd.DataFrame({
-        "agent": ["agent 0"] * 4 + ["agent 1"] * 4, "k": [1, 1, 2, 2] * 2,
-        "source": ["probe", "baseline"] * 4, "accuracy": np.linspace(0.1, 0.8, 8),
-    })  # fmt: skip
+    data = pd.DataFrame(
+        {
+            "agent": ["agent 0"] * 4 + ["agent 1"] * 4,
+            "k": [1, 1, 2, 2] * 2,
+            "source": ["probe", "baseline"] * 4,
+            "accuracy": np.linspace(0.1, 0.8, 8),
+        }
+    )
     fig = plots.plot_probe_bars(data, x="k", hue="source", col="agent", xlabel="steps ahead k")
     panels = [ax for ax in fig.axes if ax.patches]
     assert [ax.get_title() for ax in panels] == ["agent 0", "agent 1"]

@@ -89,7 +89,8 @@ def test_bad_probe_inputs_are_value_errors():
     with pytest.raises(ValueError, match=r"symbols in 0\.\.7"):
         regression.one_hot(np.array([[8]]), 8)
     with pytest.raises(ValueError, match="labels must lie"):
-        regression.probe_classes(np.ones((4, 1)), np.array([0, 1, 2, 9]),
-                                 np.array([0, 0, 1, 1]) > 0, 5)  # fmt: skip
+        regression.probe_classes(
+            np.ones((4, 1)), np.array([0, 1, 2, 9]), np.array([0, 0, 1, 1]) > 0, 5
+        )
     with pytest.raises(ValueError, match="training and test"):
         regression.probe_cells(np.ones((4, 1)), np.ones((4, 2)), np.ones(4, dtype=bool), 4)

@@ -33,8 +33,13 @@ def fake(model, setting, scheme, seed, success, shuffled=None, fixed_order=False
     if model != "nocomm":
         heard = {"success_rate": success if shuffled is None else shuffled, "avg_steps": 21.0}
         evaluations |= {"sampled/shuffle": heard, "greedy/shuffle": heard}
-    return {"spec": asdict(spec), "run_id": spec.run_id, "train_wall_s": 1.0,
-            "env_steps": 1000, "evaluations": evaluations}  # fmt: skip
+    return {
+        "spec": asdict(spec),
+        "run_id": spec.run_id,
+        "train_wall_s": 1.0,
+        "env_steps": 1000,
+        "evaluations": evaluations,
+    }
 
 
 S10 = "10x10 PO vision 2"
@@ -63,8 +68,9 @@ def test_table5_rows_follow_the_paper_numbers(results):
 
 def test_extras_hold_fixed_order_and_protocols(results):
     extras = extra_rows(results)
-    fixed = [e for e in extras if e["condition"] == "goal order fixed"
-             and e["metric"] == "success_rate"]  # fmt: skip
+    fixed = [
+        e for e in extras if e["condition"] == "goal order fixed" and e["metric"] == "success_rate"
+    ]
     assert len(fixed) == 1 and fixed[0]["model"] == "ic" and fixed[0]["mean"] == pytest.approx(0.7)
     assert fixed[0]["table"] == "5" and fixed[0]["n_seeds"] == 4
     formed = {(e["model"], e["condition"]): e for e in extras if e["metric"] == "formed_protocol"}
@@ -109,13 +115,22 @@ def test_plateau_tells_a_flat_curve_from_a_rising_one():
     steps = list(range(1, 101))
 
     def run(run_id, success):
-        return pd.DataFrame({"run_id": run_id, "env_steps": [1000 * s for s in steps],
-                             "episodes": [10 * s for s in steps],
-                             "success_rate": [success(s) for s in steps]})  # fmt: skip
+        return pd.DataFrame(
+            {
+                "run_id": run_id,
+                "env_steps": [1000 * s for s in steps],
+                "episodes": [10 * s for s in steps],
+                "success_rate": [success(s) for s in steps],
+            }
+        )
 
-    curves = pd.concat([run("flat", lambda s: 0.9 + 0.001 * (s % 2)),
-                        run("rising", lambda s: s / 100),
-                        run("late", lambda s: 0.0 if s < 90 else 1.0)])  # fmt: skip
+    curves = pd.concat(
+        [
+            run("flat", lambda s: 0.9 + 0.001 * (s % 2)),
+            run("rising", lambda s: s / 100),
+            run("late", lambda s: 0.0 if s < 90 else 1.0),
+        ]
+    )
     out = plateau(curves).set_index("run_id")
     assert out.loc["flat", "flattened"] and abs(out.loc["flat", "change"]) < 0.01
     assert not out.loc["rising", "flattened"]
@@ -149,22 +164,35 @@ def protocol_run(scheme, seed, success, counts, steps=5.0, experiment="table3"):
     """A finished Table 3 run (a Table 4 run with ``experiment``) with protocol counts."""
     spec = RunSpec(experiment, "ldc", "6x6 FO", scheme, seed, 1000, 2, 1)
     ev = {"success_rate": success, "avg_steps": steps}
-    evaluations = {f"{m}/{a}": dict(ev) for m in ("greedy", "sampled")
-                   for a in ("none", "zero", "shuffle")}  # fmt: skip
+    evaluations = {
+        f"{m}/{a}": dict(ev) for m in ("greedy", "sampled") for a in ("none", "zero", "shuffle")
+    }
     evaluations["sampled/none"]["protocol_counts"] = [counts, counts]
     evaluations["sampled/shuffle"]["success_rate"] = success - 0.1
-    return {"spec": asdict(spec), "run_id": spec.run_id, "train_wall_s": 1.0,
-            "env_steps": 1000, "evaluations": evaluations}  # fmt: skip
+    return {
+        "spec": asdict(spec),
+        "run_id": spec.run_id,
+        "train_wall_s": 1.0,
+        "env_steps": 1000,
+        "evaluations": evaluations,
+    }
 
 
 def capacity_run(k, m, seed, before, after):
     """A finished Table 6 run with greedy success ``before`` and ``after`` training."""
     spec = RunSpec("table6", "ldc", "6x6 FO", "rolling", seed, 1000, k, m)
-    evaluations = {"greedy/init": {"success_rate": before, "avg_steps": None},
-                   "greedy/none": {"success_rate": after, "avg_steps": 9.0},
-                   "sampled/none": {"success_rate": after, "avg_steps": 9.0}}  # fmt: skip
-    return {"spec": asdict(spec), "run_id": spec.run_id, "train_wall_s": 1.0,
-            "env_steps": 1000, "evaluations": evaluations}  # fmt: skip
+    evaluations = {
+        "greedy/init": {"success_rate": before, "avg_steps": None},
+        "greedy/none": {"success_rate": after, "avg_steps": 9.0},
+        "sampled/none": {"success_rate": after, "avg_steps": 9.0},
+    }
+    return {
+        "spec": asdict(spec),
+        "run_id": spec.run_id,
+        "train_wall_s": 1.0,
+        "env_steps": 1000,
+        "evaluations": evaluations,
+    }
 
 
 def test_ill_posed_rows_keep_their_numbers_but_get_no_verdict_and_no_tally():
@@ -191,8 +219,7 @@ def test_ill_posed_rows_keep_their_numbers_but_get_no_verdict_and_no_tally():
 
 
 def test_a_row_without_any_value_is_not_comparable():
-    results = [protocol_run("episode", s, 0.0, [[1, 1, 1, 1, 1]] * 2, steps=None)
-               for s in range(2)]  # fmt: skip
+    results = [protocol_run("episode", s, 0.0, [[1, 1, 1, 1, 1]] * 2, steps=None) for s in range(2)]
     steps = [r for r in table_rows(results) if r["metric"] == "avg_steps"]
     assert steps and all(not r["comparable"] and r["caveat"] == NO_VALUE for r in steps)
     assert all(r["verdict"] is None and r["n_seeds"] == 0 for r in steps)
@@ -205,8 +232,13 @@ def test_each_row_names_the_evaluation_its_numbers_come_from(results):
         by_table = {}
         for r in table_rows(results, mode):
             by_table.setdefault(r["table"], set()).add(r["evaluation"])
-        assert by_table == {"1": {"sampled"}, "2": {"sampled"}, "3": {mode}, "5": {mode},
-                            "6": {"greedy"}}  # fmt: skip
+        assert by_table == {
+            "1": {"sampled"},
+            "2": {"sampled"},
+            "3": {mode},
+            "5": {mode},
+            "6": {"greedy"},
+        }
     extras = {(e["metric"], e["condition"]): e["evaluation"] for e in extra_rows(results)}
     assert extras[("success_rate", "goal order fixed, sampled actions")] == "sampled"
     assert extras[("formed_protocol", "goal order shuffled")] == "sampled"
@@ -220,8 +252,9 @@ def test_each_row_names_the_evaluation_its_numbers_come_from(results):
 
 
 def test_summary_md_states_the_rule_and_lists_rows_not_comparable(tmp_path):
-    results = [protocol_run("rolling", s, 0.9, [[5, 1, 1, 1, 1], [1, 5, 1, 1, 1]])
-               for s in range(2)]  # fmt: skip
+    results = [
+        protocol_run("rolling", s, 0.9, [[5, 1, 1, 1, 1], [1, 5, 1, 1, 1]]) for s in range(2)
+    ]
     report = summary(results, "smoke", [0, 1], {})
     assert report["relative_tolerances"]["mutual_information_bits"] == 0.25
     write_summary(tmp_path, report, "smoke")
@@ -250,8 +283,11 @@ def test_the_took_off_rule_withholds_the_verdict_of_a_cell_at_the_random_level()
     assert random_levels(refs) == {S10: 0.03} and random_levels(None) == {}
     plain = {r["model"]: r for r in table_rows(runs) if r["table"] == "5"}
     assert plain["nocomm"]["verdict"] == "reproduced"  # without the rule: a match of nothing
-    judged = {r["model"]: r for r in table_rows(runs, random_level=random_levels(refs))
-              if r["table"] == "5"}  # fmt: skip
+    judged = {
+        r["model"]: r
+        for r in table_rows(runs, random_level=random_levels(refs))
+        if r["table"] == "5"
+    }
     nocomm, ldc = judged["nocomm"], judged["ldc"]
     assert nocomm["verdict"] == NO_TAKEOFF and not nocomm["comparable"]
     assert nocomm["caveat"] == NO_TAKEOFF and verdict_text(nocomm) == NO_TAKEOFF
@@ -265,7 +301,9 @@ def test_the_took_off_rule_withholds_the_verdict_of_a_cell_at_the_random_level()
     assert success_verdict(0.308, 0.28, 0.32, 0.30, 0.03) == "reproduced"
     report = summary(runs, "smoke", [0, 1, 2], {}, references=refs)
     assert {r["model"]: r["verdict"] for r in report["rows"] if r["table"] == "5"} == {
-        "nocomm": NO_TAKEOFF, "ldc": "reproduced"}
+        "nocomm": NO_TAKEOFF,
+        "ldc": "reproduced",
+    }
 
 
 def test_the_reference_table_holds_the_random_level_on_every_large_grid(monkeypatch):

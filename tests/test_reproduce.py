@@ -26,8 +26,11 @@ def _run(out: Path, jobs: int) -> subprocess.Popen:
     env = dict(os.environ, PYTHONHASHSEED="0")
     return subprocess.Popen(
         [sys.executable, "-m", "plancomm", *ARGS, "--jobs", str(jobs), "--out", str(out)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True,
-    )  # fmt: skip
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
+    )
 
 
 def _finished(out: Path) -> list[Path]:
@@ -131,15 +134,23 @@ def test_table5_registry_covers_the_showdown():
     per_seed = sum(len(row[4]) for row in TABLE5_ROWS)
     assert len(specs) == per_seed * 5 and CURRICULUM
     assert {(s.model, s.message_range, s.message_count) for s in specs} == {
-        ("nocomm", None, None), ("ldc", 2, 1), ("ic", 8, 8),
-    }  # fmt: skip
+        ("nocomm", None, None),
+        ("ldc", 2, 1),
+        ("ic", 8, 8),
+    }
     assert len({s.run_id for s in specs}) == len(specs)
     assert all(s.env_steps == paper_budget.table5_env_steps for s in specs)
     # the paper's cells: every model, both grids, from scratch, goal order shuffled
-    cells = {(s.model, s.setting) for s in specs
-             if s.scheme == "rolling" and s.shuffle_goals and s.warm_start is None}
-    assert {("ic", "15x15 PO vision 2"), ("nocomm", "10x10 PO vision 2"),
-            ("ldc", "10x10 PO vision 2 forced")} <= cells  # fmt: skip
+    cells = {
+        (s.model, s.setting)
+        for s in specs
+        if s.scheme == "rolling" and s.shuffle_goals and s.warm_start is None
+    }
+    assert {
+        ("ic", "15x15 PO vision 2"),
+        ("nocomm", "10x10 PO vision 2"),
+        ("ldc", "10x10 PO vision 2 forced"),
+    } <= cells
     # the curriculum starts each 15 x 15 run from the same model and seed's 10 x 10 run,
     # whose weights are kept
     by_id = {s.run_id: s for s in specs}
@@ -147,8 +158,7 @@ def test_table5_registry_covers_the_showdown():
     assert len(warm) == 3 * 5
     for s in warm:
         source = by_id[s.warm_start]
-        assert (source.model, source.seed, source.setting) == (s.model, s.seed,
-                                                               "10x10 PO vision 2")
+        assert (source.model, source.seed, source.setting) == (s.model, s.seed, "10x10 PO vision 2")
         assert source.warm_start is None and keeps_checkpoint(source)
         assert s.setting == "15x15 PO vision 2"
     fixed = [s for s in specs if not s.shuffle_goals]
@@ -242,16 +252,32 @@ def test_checkpoints_are_kept_for_seed_0_only(tmp_path):
 def _run_ray(out: Path) -> subprocess.Popen:
     env = dict(os.environ, PYTHONHASHSEED="0", RAY_USAGE_STATS_ENABLED="0")
     return subprocess.Popen(
-        [sys.executable, "-m", "plancomm", *ARGS, "--executor", "ray", "--jobs", "2", "--out",
-         str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env, text=True,
+        [
+            sys.executable,
+            "-m",
+            "plancomm",
+            *ARGS,
+            "--executor",
+            "ray",
+            "--jobs",
+            "2",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
         start_new_session=True,  # its own process group: a kill takes Ray's processes too
-    )  # fmt: skip
+    )
 
 
 def _per_run(out: Path) -> dict:
     """Every run's evaluations, keyed by run id (what must not depend on the executor)."""
-    return {p.parent.relative_to(out).as_posix(): json.loads(p.read_text())["evaluations"]
-            for p in _finished(out)}  # fmt: skip
+    return {
+        p.parent.relative_to(out).as_posix(): json.loads(p.read_text())["evaluations"]
+        for p in _finished(out)
+    }
 
 
 def test_ray_executor_matches_jobs_and_resumes_after_a_kill(tmp_path, reference):

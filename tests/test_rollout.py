@@ -88,7 +88,6 @@ def test_autoreset_restarts_the_environment():
     assert runner.core.t.tolist() == [0] * 6
 
 
-
 # ---------------------------------------------------------------------------- ablations
 def test_ablate_zero_and_one_replace_every_received_message():
     for ablate, value in (("zero", 0), ("one", 1)):
@@ -101,16 +100,18 @@ def test_ablate_zero_and_one_replace_every_received_message():
 
 def test_ablate_shuffle_hears_another_environments_messages():
     n = 6
-    runner = make_runner(ablate="shuffle", num_envs=n, message_range=5, message_count=3,
-                         max_cycles=50)  # fmt: skip
+    runner = make_runner(
+        ablate="shuffle", num_envs=n, message_range=5, message_count=3, max_cycles=50
+    )
     recs = play(runner, 8)
     true_heard = [r.messages.flip(1) for r in recs]  # agent i hears agent j's message
     source = {}
     for b in range(n):
         candidates = [
-            c for c in range(n)
+            c
+            for c in range(n)
             if all(torch.equal(recs[t + 1].received[b], true_heard[t][c]) for t in range(7))
-        ]  # fmt: skip
+        ]
         assert len(candidates) == 1, (b, candidates)
         source[b] = candidates[0]
     assert all(source[b] != b for b in range(n))  # a derangement: nobody hears its own
@@ -118,8 +119,9 @@ def test_ablate_shuffle_hears_another_environments_messages():
 
 
 def test_ablate_random_draws_symbols_independent_of_the_true_ones():
-    runner = make_runner(ablate="random", num_envs=32, message_range=5, message_count=3,
-                         max_cycles=50)  # fmt: skip
+    runner = make_runner(
+        ablate="random", num_envs=32, message_range=5, message_count=3, max_cycles=50
+    )
     recs = play(runner, 20)
     got = torch.stack([r.received for r in recs[1:]])
     true = torch.stack([r.messages.flip(1) for r in recs[:-1]])
@@ -156,7 +158,6 @@ def test_evaluate_protocol_counts_follow_the_ablation():
         assert r["ablate"] == ablate
 
 
-
 # ---------------------------------------------------------------------------- evaluation
 def test_evaluate_is_deterministic_given_the_seed():
     cfg = tiny(max_cycles=15)
@@ -172,7 +173,6 @@ def test_evaluate_is_deterministic_given_the_seed():
     assert c != evaluate(agent, cfg, 64, seed=5)
 
 
-
 def test_shuffle_ablation_needs_two_environments():
     cfg = Config(model="ldc", grid_size=4)
     with pytest.raises(ValueError, match="shuffle"):
@@ -184,8 +184,9 @@ def test_play_episodes_records_rows_that_match_the_summary():
 
     cfg = tiny(max_cycles=15)
     torch.manual_seed(0)
-    trace = play_episodes(make_agent(cfg), cfg, 40, seed=3, record=("actions", "sent", "received",
-                                                                    "positions"))  # fmt: skip
+    trace = play_episodes(
+        make_agent(cfg), cfg, 40, seed=3, record=("actions", "sent", "received", "positions")
+    )
     assert trace.rows == int(trace.length.sum())  # one row per step inside an episode
     assert (trace.step[trace.episode == 0] == range(trace.length[0])).all()  # contiguous, in order
     dense = trace.dense("actions")
@@ -215,4 +216,6 @@ def test_nothing_received_is_a_zero_input_for_every_talking_agent():
     with torch.no_grad():
         emb = agent.encoder.embed(torch.full((2, 3, 8), SILENCE))
     assert emb.shape == (2, 3, 64) and float(emb.abs().sum()) == 0.0
-    assert float(agent.encoder.embed(torch.zeros(2, 3, 8, dtype=torch.long)).detach().abs().sum()) > 0
+    assert (
+        float(agent.encoder.embed(torch.zeros(2, 3, 8, dtype=torch.long)).detach().abs().sum()) > 0
+    )

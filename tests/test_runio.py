@@ -23,8 +23,15 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "plancomm"
 
 
 def test_save_and_load_run_round_trip(tmp_path):
-    cfg = tiny(scheme="rolling", grid_size=3, max_cycles=10, rollout_steps=5, message_range=3,
-               message_count=2, total_env_steps=400)  # fmt: skip
+    cfg = tiny(
+        scheme="rolling",
+        grid_size=3,
+        max_cycles=10,
+        rollout_steps=5,
+        message_range=3,
+        message_count=2,
+        total_env_steps=400,
+    )
     result = train(cfg, progress=False)
     evaluation = {"sampled": evaluate(result.agent, cfg, 32, seed=9)}
     run = tmp_path / "run"
@@ -41,8 +48,19 @@ def test_save_and_load_run_round_trip(tmp_path):
         reader = csv.DictReader(fh)
         header = reader.fieldnames
         rows = list(reader)
-    for col in ("env_steps", "episodes", "success_rate", "mean_return", "mean_length", "lr",
-                "actor_loss", "critic_loss", "entropy", "loss", "message_loss"):  # fmt: skip
+    for col in (
+        "env_steps",
+        "episodes",
+        "success_rate",
+        "mean_return",
+        "mean_length",
+        "lr",
+        "actor_loss",
+        "critic_loss",
+        "entropy",
+        "loss",
+        "message_loss",
+    ):
         assert col in header
     assert len(rows) == len(result.metrics)
     assert int(rows[-1]["env_steps"]) == result.metrics[-1]["env_steps"]
@@ -86,15 +104,22 @@ def test_every_torch_load_passes_weights_only_true():
     assert all(ok for _, ok in calls), calls
 
 
-
 def _curve(updates: int) -> list[dict]:
     rows, episodes = [], 0
     for u in range(1, updates + 1):
         finished = u % 3  # 0, 1 or 2 episodes end in an update
         episodes += finished
-        rows.append({"update": u, "env_steps": 64 * u, "episodes": episodes,
-                     "success_rate": float(u > updates // 2) if finished else float("nan"),
-                     "lr": 1e-3, "wall_s": 0.01 * u, "loss": float(u)})  # fmt: skip
+        rows.append(
+            {
+                "update": u,
+                "env_steps": 64 * u,
+                "episodes": episodes,
+                "success_rate": float(u > updates // 2) if finished else float("nan"),
+                "lr": 1e-3,
+                "wall_s": 0.01 * u,
+                "loss": float(u),
+            }
+        )
     return rows
 
 
@@ -112,8 +137,10 @@ def test_compact_metrics_keeps_a_fixed_number_of_rows_that_add_up():
     assert rows[0]["success_rate"] == 0.0 and rows[-1]["success_rate"] == 1.0
     # per-episode columns weigh each update by the episodes it finished: 1 failure + 3
     # successes is 75%, not the 50% of the two updates' plain mean
-    two = [{"update": 1, "env_steps": 10, "episodes": 1, "success_rate": 0.0, "lr": 1.0},
-           {"update": 2, "env_steps": 20, "episodes": 4, "success_rate": 1.0, "lr": 1.0}]
+    two = [
+        {"update": 1, "env_steps": 10, "episodes": 1, "success_rate": 0.0, "lr": 1.0},
+        {"update": 2, "env_steps": 20, "episodes": 4, "success_rate": 1.0, "lr": 1.0},
+    ]
     assert compact_metrics(two, 1)[0]["success_rate"] == pytest.approx(0.75)
     with pytest.raises(ValueError, match="rows must be >= 1, got 0"):
         compact_metrics(long, 0)

@@ -71,8 +71,9 @@ FAULTS = {
 }
 FILES = ("result.json", "metrics.csv", "config.json", "checkpoint.pt")
 TABLE = [(f, n) for f in FILES for n in FAULTS if (f, n) != ("checkpoint.pt", "wrong schema")] + [
-    ("checkpoint.pt", "foreign checkpoint"), ("checkpoint.pt", "does not fit its config"),
-]  # fmt: skip
+    ("checkpoint.pt", "foreign checkpoint"),
+    ("checkpoint.pt", "does not fit its config"),
+]
 EXTRA = {"foreign checkpoint": _foreign_checkpoint, "does not fit its config": _misfit_checkpoint}
 
 

@@ -113,9 +113,11 @@ def test_first_move_ignores_a_goal_out_of_sight():
     # Knowing the goals would send it down in the first layout and up in the second (as the
     # oracle goes); seeing neither, it must make the same move in both.
     layouts = (
-        ((2, 5), (9, 0)), [(8, 5), (9, 9)],
-        ((2, 5), (9, 0)), [(0, 0), (0, 9)],
-    )  # fmt: skip
+        ((2, 5), (9, 0)),
+        [(8, 5), (9, 9)],
+        ((2, 5), (9, 0)),
+        [(0, 0), (0, 9)],
+    )
     firsts, oracle_firsts = [], []
     for agents, goals in zip(layouts[::2], layouts[1::2], strict=True):
         core = GridCore(PO10, num_envs=1, seed=0)
@@ -267,8 +269,14 @@ def test_goal_cell_announcer_needs_its_messages():
     from plancomm.rollout import evaluate
     from plancomm.scripted import GoalCellAnnouncer
 
-    cfg = Config(model="ldc", grid_size=5, forced_communication=True, message_range=5,
-                 message_count=2, scheme="rolling")  # fmt: skip
+    cfg = Config(
+        model="ldc",
+        grid_size=5,
+        forced_communication=True,
+        message_range=5,
+        message_count=2,
+        scheme="rolling",
+    )
     team = GoalCellAnnouncer(cfg.env_config())
     assert evaluate(team, cfg, 300)["success_rate"] == 1.0
     for ablate in ("shuffle", "zero"):  # another episode's goal, or cell (0, 0): lost

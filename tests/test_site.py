@@ -19,8 +19,12 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 def _figures(notebook) -> int:
     """Image outputs of a notebook (what its page must show)."""
-    return sum(1 for c in notebook.cells for o in c.get("outputs", [])
-               if any(k.startswith("image/") for k in o.get("data", {})))  # fmt: skip
+    return sum(
+        1
+        for c in notebook.cells
+        for o in c.get("outputs", [])
+        if any(k.startswith("image/") for k in o.get("data", {}))
+    )
 
 
 @pytest.fixture(scope="module")
@@ -50,23 +54,37 @@ def test_every_chapter_renders_in_headless_chromium(site, tmp_path):
     handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(site))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
-    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,2400",
-             "--virtual-time-budget=5000"]  # fmt: skip
+    flags = [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--window-size=1280,2400",
+        "--virtual-time-budget=5000",
+    ]
     try:
         for source in chapters():
             notebook = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
             url = f"http://127.0.0.1:{server.server_address[1]}/{source.stem}.html"
-            dom = subprocess.run([CHROMIUM, *flags, "--dump-dom", url], capture_output=True,
-                                 text=True, timeout=120).stdout  # fmt: skip
+            dom = subprocess.run(
+                [CHROMIUM, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120
+            ).stdout
             assert chapter_title(notebook).split(".")[0] in dom, source.stem
             assert dom.count("<img") >= _figures(notebook), source.stem
             if "$" in source.read_text():  # a chapter with formulas: typeset, offline
                 assert "<mjx-container" in dom, source.stem
             shot = tmp_path / f"{source.stem}.png"
-            subprocess.run([CHROMIUM, *flags, f"--screenshot={shot}", url], capture_output=True,
-                           timeout=120, check=True)  # fmt: skip
+            subprocess.run(
+                [CHROMIUM, *flags, f"--screenshot={shot}", url],
+                capture_output=True,
+                timeout=120,
+                check=True,
+            )
             assert shot.stat().st_size > 20_000, source.stem  # a page, not a blank
     finally:
         server.shutdown()

@@ -157,9 +157,15 @@ def test_independence_drops_empty_rows_and_columns_and_rejects_bad_tables():
 
 @pytest.mark.parametrize(
     ("x", "dof", "p"),
-    [(3.841459, 1, 0.05), (5.991465, 2, 0.05), (6.634897, 1, 0.01), (9.487729, 4, 0.05),
-     (2.0, 2, math.exp(-1.0)), (0.0, 3, 1.0)],
-)  # fmt: skip
+    [
+        (3.841459, 1, 0.05),
+        (5.991465, 2, 0.05),
+        (6.634897, 1, 0.01),
+        (9.487729, 4, 0.05),
+        (2.0, 2, math.exp(-1.0)),
+        (0.0, 3, 1.0),
+    ],
+)
 def test_chi2_sf_known_quantiles(x, dof, p):
     assert chi2_sf(x, dof) == pytest.approx(p, rel=1e-3)
 

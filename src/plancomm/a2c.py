@@ -62,7 +62,9 @@ def learning_rate(cfg: Config, env_steps: int) -> float:
 
 # region: returns
 def discounted_returns(
-    rewards: torch.Tensor, valid: torch.Tensor, gamma: float,
+    rewards: torch.Tensor,
+    valid: torch.Tensor,
+    gamma: float,
     bootstrap: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Monte-Carlo returns ``G_t = r_t + gamma G_{t+1}`` for ``(T, B)`` rewards of whole
@@ -155,15 +157,22 @@ def collect_episodes(runner: Runner) -> Batch:
 def collect_rollout(runner: Runner) -> Batch:
     """``rolling`` scheme: ``rollout_steps`` steps in every environment (auto-reset), with
     GAE advantages bootstrapped from the value of the state after the last step."""
-    batch = stack_transitions([runner.step(autoreset=True) for _ in range(runner.cfg.rollout_steps)])
+    batch = stack_transitions(
+        [runner.step(autoreset=True) for _ in range(runner.cfg.rollout_steps)]
+    )
     with torch.no_grad():
         last_value = runner.agent(
             runner.stack.buffer, runner.received(), generator=runner.generator
         ).value
     adv = gae(
-        batch.reward, batch.value, batch.done, last_value,
-        runner.cfg.gamma, runner.cfg.gae_lambda, batch.bootstrap,
-    )  # fmt: skip
+        batch.reward,
+        batch.value,
+        batch.done,
+        last_value,
+        runner.cfg.gamma,
+        runner.cfg.gae_lambda,
+        batch.bootstrap,
+    )
     return Batch(batch, torch.ones_like(batch.done), adv + batch.value)
 
 
@@ -194,13 +203,13 @@ def a2c_terms(agent: TeamAgent, batch: Batch, cfg: Config) -> tuple[dict[str, to
         "entropy": ev.entropy.mean(),
     }
     # region: message-terms
-    if ev.message_log_prob is not None:
+    if ev.message_log_prob is not None:  # a team that talks: the message policy's terms
         terms["message_loss"] = -(advantage * ev.message_log_prob).mean()
         terms["message_entropy"] = ev.message_entropy.mean()
+        terms |= ingredient_terms(  # the communication ingredients that are switched on
+            agent, cfg, ev, flat(s.stack), flat(s.actions), flat(s.messages), flat(s.replay)
+        )
     # endregion
-    if ev.message_log_prob is not None:
-        terms |= ingredient_terms(agent, cfg, ev, flat(s.stack), flat(s.actions),
-                                  flat(s.messages), flat(s.replay))  # fmt: skip
     return terms, int(idx.numel())
 
 
@@ -264,23 +273,47 @@ def a2c_loss(
     """The A2C loss of one batch, its parts (for logging) and the entries used."""
     parts, used = a2c_terms(agent, batch, cfg)
     loss = (
-        parts["actor_loss"] + cfg.critic_coef * parts["critic_loss"]
+        parts["actor_loss"]
+        + cfg.critic_coef * parts["critic_loss"]
         - cfg.entropy_coef * parts["entropy"]
-    )  # fmt: skip
+    )
     # region: message-loss
     if "message_loss" in parts:
         loss = (
-            loss + cfg.message_coef * parts["message_loss"]
+            loss
+            + cfg.message_coef * parts["message_loss"]
             - cfg.message_entropy_coef * parts["message_entropy"]
-        )  # fmt: skip
+        )
     # endregion
-    for name, sign, coef in (("signalling", -1, cfg.signalling_coef),
-                             ("listening", -1, cfg.listening_coef),
-                             ("autoencoder", 1, cfg.autoencoder_coef)):  # fmt: skip
+    for name, sign, coef in (
+        ("signalling", -1, cfg.signalling_coef),
+        ("listening", -1, cfg.listening_coef),
+        ("autoencoder", 1, cfg.autoencoder_coef),
+    ):
         if name in parts:  # the communication ingredients that are switched on
             loss = loss + sign * coef * parts[name]
     parts["loss"] = loss
     return loss, {k: float(v.detach()) for k, v in parts.items()}, used
+
+
+# region: train-update
+def update(
+    agent: TeamAgent, optimizer: torch.optim.Optimizer, batch: Batch, cfg: Config, lr: float
+) -> tuple[dict[str, float], int]:
+    """One update at learning rate ``lr``: the A2C loss of ``batch``, its gradient, the
+    gradient-norm clip, one Adam step. Returns the loss's parts and the entries used."""
+    for group in optimizer.param_groups:
+        group["lr"] = lr
+    loss, parts, used = a2c_loss(agent, batch, cfg)
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    if cfg.max_grad_norm is not None:
+        nn.utils.clip_grad_norm_(agent.parameters(), cfg.max_grad_norm)
+    optimizer.step()
+    return parts, used
+
+
+# endregion
 
 
 @dataclass
@@ -321,7 +354,9 @@ class _EpisodeTally:
 
 
 def train(
-    cfg: Config, progress: bool = True, agent: TeamAgent | None = None,
+    cfg: Config,
+    progress: bool = True,
+    agent: TeamAgent | None = None,
     on_update: Callable[[dict, TeamAgent], bool] | None = None,
 ) -> TrainResult:
     """Train ``cfg.model`` with A2C for ``cfg.total_env_steps`` environment steps (or train a
@@ -343,25 +378,19 @@ def train(
     env_steps = episodes = 0
     start = time.perf_counter()
     bar = tqdm(
-        total=cfg.total_env_steps, disable=not progress, unit="step", unit_scale=True,
-        desc=f"{cfg.model} {cfg.grid_size}x{cfg.grid_size} seed {cfg.seed}", leave=False,
+        total=cfg.total_env_steps,
+        disable=not progress,
+        unit="step",
+        unit_scale=True,
+        desc=f"{cfg.model} {cfg.grid_size}x{cfg.grid_size} seed {cfg.seed}",
+        leave=False,
         mininterval=2.0,  # few refreshes: notebooks store every one of them
-    )  # fmt: skip
+    )
     # region: train-schedule
     while env_steps < cfg.total_env_steps:
         lr = learning_rate(cfg, env_steps)
-        for group in optimizer.param_groups:
-            group["lr"] = lr
-        # endregion
-        # region: train-update
         batch = collect(runner)
-        loss, parts, new_steps = a2c_loss(agent, batch, cfg)
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        if cfg.max_grad_norm is not None:
-            nn.utils.clip_grad_norm_(agent.parameters(), cfg.max_grad_norm)
-        optimizer.step()
-        # endregion
+        parts, new_steps = update(agent, optimizer, batch, cfg, lr)
         successes, rets, lens = tally.finished(batch)
         env_steps += new_steps
         episodes += int(successes.numel())
@@ -382,5 +411,6 @@ def train(
             bar.set_postfix(success=f"{row['success_rate']:.2f}")
         if on_update is not None and on_update(row, agent):
             break
+    # endregion
     bar.close()
     return TrainResult(agent, metrics, cfg, time.perf_counter() - start)

@@ -64,8 +64,11 @@ def _committed(experiment: str) -> tuple[dict, ...]:
 
 def _success(runs, condition: str) -> float:
     """Mean success over ``runs`` under one evaluation condition (e.g. ``greedy/none``)."""
-    values = [r["evaluations"][condition]["success_rate"] for r in runs
-              if condition in r.get("evaluations", {})]  # fmt: skip
+    values = [
+        r["evaluations"][condition]["success_rate"]
+        for r in runs
+        if condition in r.get("evaluations", {})
+    ]
     return sum(values) / len(values) if values else float("nan")
 
 
@@ -73,8 +76,10 @@ def _both_modes(runs) -> str:
     """'sampled / greedy' mean success of ``runs``, with the number of seeds."""
     if not runs:
         return "not run"
-    return (f"{_success(runs, 'sampled/none'):.1%} / {_success(runs, 'greedy/none'):.1%} "
-            f"({len(runs)} seeds)")  # fmt: skip
+    return (
+        f"{_success(runs, 'sampled/none'):.1%} / {_success(runs, 'greedy/none'):.1%} "
+        f"({len(runs)} seeds)"
+    )
 
 
 def _select(runs, keep: Callable[[dict], bool]) -> list[dict]:
@@ -95,7 +100,9 @@ def _timelimit_cell(boot: bool, schedule: str) -> str:
     def keep(spec: dict) -> bool:
         settings = dict(map(tuple, spec.get("settings", ())))
         return (settings.get("bootstrap_truncation"), settings.get("lr_schedule")) == (
-            boot, schedule)  # fmt: skip
+            boot,
+            schedule,
+        )
 
     return _both_modes(_select(_TIMELIMITS, keep))
 
@@ -104,16 +111,29 @@ def _learners() -> str:
     """Which committed experiments were trained with which reading of the learner (from each
     run's config.json)."""
     groups: dict[tuple, list[str]] = {}
-    for name in ("baseline", "table3", "table4", "table5", "table5_3M", "table6", "tuning",
-                 "control", "control_long"):  # fmt: skip
-        kinds = {(r["config"].get("bootstrap_truncation"), r["config"].get("lr_schedule"))
-                 for r in _committed(name)}  # fmt: skip
+    for name in (
+        "baseline",
+        "table3",
+        "table4",
+        "table5",
+        "table5_3M",
+        "table6",
+        "tuning",
+        "control",
+        "control_long",
+    ):
+        kinds = {
+            (r["config"].get("bootstrap_truncation"), r["config"].get("lr_schedule"))
+            for r in _committed(name)
+        }
         for kind in kinds:
             groups.setdefault(kind, []).append(name)
     if not groups:
         return "no committed runs in this checkout"
-    words = {(False, "linear"): "time-outs terminal and the lr decayed over the run",
-             (True, "constant"): "both corrections"}  # fmt: skip
+    words = {
+        (False, "linear"): "time-outs terminal and the lr decayed over the run",
+        (True, "constant"): "both corrections",
+    }
     return "; ".join(
         f"{', '.join(names)} trained with {words.get(kind, f'bootstrap={kind[0]}, {kind[1]} lr')}"
         for kind, names in sorted(groups.items(), key=lambda kv: str(kv[0]))
@@ -149,16 +169,25 @@ def _schedule_effect() -> str:
 def _fixed_order_pairs(runs: tuple[dict, ...]) -> list[str]:
     """Per model with runs both ways, greedy success with the goal order shuffled and fixed
     (10 x 10, rolling, from scratch)."""
+
     def pick(model: str, shuffled: bool) -> list[dict]:
-        return _select(runs, lambda s: s["model"] == model and s["scheme"] == "rolling"
-                       and s["setting"] == "10x10 PO vision 2" and s.get("warm_start") is None
-                       and s.get("shuffle_goals", True) == shuffled)  # fmt: skip
+        return _select(
+            runs,
+            lambda s: (
+                s["model"] == model
+                and s["scheme"] == "rolling"
+                and s["setting"] == "10x10 PO vision 2"
+                and s.get("warm_start") is None
+                and s.get("shuffle_goals", True) == shuffled
+            ),
+        )
 
     return [
         f"{name} {_success(pick(m, True), 'greedy/none'):.1%} shuffled "
         f"({len(pick(m, True))} seeds), {_success(pick(m, False), 'greedy/none'):.1%} fixed "
         f"({len(pick(m, False))} seeds)"
-        for m, name in _MODEL.items() if pick(m, True) and pick(m, False)
+        for m, name in _MODEL.items()
+        if pick(m, True) and pick(m, False)
     ]
 
 
@@ -166,8 +195,10 @@ def _shuffle_effect() -> str:
     pairs = _fixed_order_pairs(_TABLE5)
     if pairs:
         steps = _TABLE5[0]["spec"]["env_steps"]
-        return (f"measured by Table 5's fixed-order row (10 x 10 vision 2, rolling, {steps:,} "
-                f"steps, chapter 06), greedy success: " + "; ".join(pairs))  # fmt: skip
+        return (
+            f"measured by Table 5's fixed-order row (10 x 10 vision 2, rolling, {steps:,} "
+            f"steps, chapter 06), greedy success: " + "; ".join(pairs)
+        )
     return "measured by Table 5's fixed-order row (chapter 06), not in this checkout"
 
 
@@ -203,11 +234,17 @@ def _length_effect() -> str:
     scratch = {}
     for r in _TABLE5:
         s = r["spec"]
-        if (s["scheme"], s.get("shuffle_goals", True), s.get("warm_start"),
-                s["setting"]) == ("rolling", True, None, "10x10 PO vision 2"):  # fmt: skip
+        if (s["scheme"], s.get("shuffle_goals", True), s.get("warm_start"), s["setting"]) == (
+            "rolling",
+            True,
+            None,
+            "10x10 PO vision 2",
+        ):
             scratch.setdefault(s["model"], []).append(r)
-    later = "; ".join(f"{_MODEL[m]} {_success(rs, 'greedy/none'):.1%} ({len(rs)} seeds)"
-                      for m, rs in sorted(scratch.items()))  # fmt: skip
+    later = "; ".join(
+        f"{_MODEL[m]} {_success(rs, 'greedy/none'):.1%} ({len(rs)} seeds)"
+        for m, rs in sorted(scratch.items())
+    )
     length = f"{_TABLE5[0]['spec']['env_steps']:,}" if _TABLE5 else "Table 5's"
     return (
         f"with the paper's learner (the episode scheme) at the paper's {steps:,} steps the "
@@ -219,8 +256,12 @@ def _length_effect() -> str:
 
 
 def _mode_effect() -> str:
-    runs = [r for r in _TABLE5 if r["spec"]["scheme"] == "rolling"
-            and r["spec"]["setting"] in ("10x10 PO vision 2", "15x15 PO vision 2")]  # fmt: skip
+    runs = [
+        r
+        for r in _TABLE5
+        if r["spec"]["scheme"] == "rolling"
+        and r["spec"]["setting"] in ("10x10 PO vision 2", "15x15 PO vision 2")
+    ]
     gaps = [_success([r], "sampled/none") - _success([r], "greedy/none") for r in runs]
     if not gaps:
         return "both modes are evaluated in chapters 03 and 06"
@@ -236,14 +277,21 @@ def _greedy_messages_effect() -> str:
     and the control): how much picking the argmax message changes success."""
     parts = []
     for name, runs in (("Table 5", _TABLE5), ("the 12M control", _committed("control_long"))):
-        both = [r for r in runs if r["spec"]["model"] != "nocomm"
-                and {"greedy/none", "greedy-actions/none"} <= set(r["evaluations"])]
+        both = [
+            r
+            for r in runs
+            if r["spec"]["model"] != "nocomm"
+            and {"greedy/none", "greedy-actions/none"} <= set(r["evaluations"])
+        ]
         if both:
-            gaps = [_success([r], "greedy-actions/none") - _success([r], "greedy/none")
-                    for r in both]  # fmt: skip
-            parts.append(f"in {name}'s {len(both)} talking runs greedy-actions success minus "
-                         f"greedy success is {100 * min(gaps):.1f} to {100 * max(gaps):.1f} "
-                         "points")  # fmt: skip
+            gaps = [
+                _success([r], "greedy-actions/none") - _success([r], "greedy/none") for r in both
+            ]
+            parts.append(
+                f"in {name}'s {len(both)} talking runs greedy-actions success minus "
+                f"greedy success is {100 * min(gaps):.1f} to {100 * max(gaps):.1f} "
+                "points"
+            )
     if not parts:
         return "measured where greedy-actions is evaluated (Table 5, the control): not committed"
     return "; ".join(parts)

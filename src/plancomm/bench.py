@@ -71,7 +71,9 @@ def bench_batched(
 
 
 def run_benchmarks(
-    config: GridConfig, seconds: float = 1.5, batch_sizes: tuple[int, ...] = BATCH_SIZES,
+    config: GridConfig,
+    seconds: float = 1.5,
+    batch_sizes: tuple[int, ...] = BATCH_SIZES,
     device: str = "cpu",
 ) -> dict:
     """All environment benchmarks, measured in one run, with the machine they ran on. The
@@ -79,8 +81,9 @@ def run_benchmarks(
     torch.set_num_threads(1)
     loop = bench_train_loop(config, seconds)
     batched = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH, device=device)
-    batched_ic = bench_train_batched(config, seconds, num_envs=TRAIN_BATCH, model="ic",
-                                     device=device)  # fmt: skip
+    batched_ic = bench_train_batched(
+        config, seconds, num_envs=TRAIN_BATCH, model="ic", device=device
+    )
     return {
         "env_pettingzoo_steps_per_s": round(bench_pettingzoo(config, seconds)),
         "env_batched_steps_per_s": {
@@ -139,8 +142,13 @@ def format_table(result: dict) -> str:
 def _train_config(config: GridConfig, num_envs: int, model: str = "ldc", device: str = "cpu"):
     from .config import Config
 
-    return Config(**dataclasses.asdict(config), model=model, scheme="episode", num_envs=num_envs,
-                  device=device)  # fmt: skip
+    return Config(
+        **dataclasses.asdict(config),
+        model=model,
+        scheme="episode",
+        num_envs=num_envs,
+        device=device,
+    )
 
 
 def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float:
@@ -176,11 +184,19 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
             obs, rewards, _, _, _ = env.step(
                 {"agent_0": int(actions[0, 0]), "agent_1": int(actions[0, 1])}
             )
-            records.append(Transition(
-                stack.buffer, heard, actions, messages, None, out.value,
-                torch.tensor([rewards["agent_0"]]), torch.zeros(1, dtype=torch.bool),
-                torch.zeros(1, dtype=torch.bool),
-            ))  # fmt: skip
+            records.append(
+                Transition(
+                    stack.buffer,
+                    heard,
+                    actions,
+                    messages,
+                    None,
+                    out.value,
+                    torch.tensor([rewards["agent_0"]]),
+                    torch.zeros(1, dtype=torch.bool),
+                    torch.zeros(1, dtype=torch.bool),
+                )
+            )
             stack.push(torch.as_tensor(np.stack([obs["agent_0"], obs["agent_1"]]))[None])
             heard = messages.flip(1)
         steps = stack_transitions(records)
@@ -197,7 +213,11 @@ def bench_train_loop(config: GridConfig, seconds: float, seed: int = 0) -> float
 
 
 def bench_train_batched(
-    config: GridConfig, seconds: float, num_envs: int = 4096, seed: int = 0, model: str = "ldc",
+    config: GridConfig,
+    seconds: float,
+    num_envs: int = 4096,
+    seed: int = 0,
+    model: str = "ldc",
     device: str = "cpu",
 ) -> float:
     """Env-steps per second of the same agent and update on the batched core: ``num_envs``
@@ -231,19 +251,28 @@ def bench_train_batched(
 #: under the corrected (rolling) learner.
 SOLVE_TASKS: dict[str, tuple[str, dict]] = {
     "nocomm": ("10x10 PO vision 2", {}),
-    "ldc": ("6x6 FO forced", {"message_range": 2, "message_count": 8, "channel": "dial",
-                              "channel_noise": 0.0}),
-    "ic": ("6x6 FO forced", {"message_range": 2, "message_count": 8, "channel": "dial",
-                             "channel_noise": 0.0}),
-}  # fmt: skip
+    "ldc": (
+        "6x6 FO forced",
+        {"message_range": 2, "message_count": 8, "channel": "dial", "channel_noise": 0.0},
+    ),
+    "ic": (
+        "6x6 FO forced",
+        {"message_range": 2, "message_count": 8, "channel": "dial", "channel_noise": 0.0},
+    ),
+}
 SOLVE_TARGET = 0.95
 """Greedy success (greedy actions and messages) that counts as solved."""
 SOLVE_EVAL_EPISODES = 1000
 
 
 def time_to_solve(
-    model: str, cap_env_steps: int, interval: int = 100_000, episodes: int = SOLVE_EVAL_EPISODES,
-    seed: int = 0, device: str = "cpu", progress: bool = True,
+    model: str,
+    cap_env_steps: int,
+    interval: int = 100_000,
+    episodes: int = SOLVE_EVAL_EPISODES,
+    seed: int = 0,
+    device: str = "cpu",
+    progress: bool = True,
 ) -> dict:
     """Train ``model`` on its :data:`SOLVE_TASKS` task, evaluating greedy success on
     ``episodes`` episodes every ``interval`` env steps, until it first reaches
@@ -256,57 +285,85 @@ def time_to_solve(
 
     if model not in SOLVE_TASKS:
         raise ValueError(f"model must be one of {', '.join(SOLVE_TASKS)}, got {model!r}")
-    for name, value in (("cap_env_steps", cap_env_steps), ("interval", interval),
-                        ("episodes", episodes)):  # fmt: skip
+    for name, value in (
+        ("cap_env_steps", cap_env_steps),
+        ("interval", interval),
+        ("episodes", episodes),
+    ):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value!r}")
     setting, extra = SOLVE_TASKS[model]
-    cfg = Config(model=model, scheme="rolling", total_env_steps=cap_env_steps, seed=seed,
-                 device=device, **SETTINGS[setting], **extra)  # fmt: skip
+    cfg = Config(
+        model=model,
+        scheme="rolling",
+        total_env_steps=cap_env_steps,
+        seed=seed,
+        device=device,
+        **SETTINGS[setting],
+        **extra,
+    )
     watch = SolveWatch(cfg, SOLVE_TARGET, interval, episodes, extend=1.0)
     train(cfg, progress=progress, on_update=watch)
     found = watch.record()
     return {
-        "model": model, "setting": setting, "settings": extra, "target": SOLVE_TARGET,
-        "solve_env_steps": found["solve_env_steps"], "solve_wall_s": found["solve_wall_s"],
-        "cap_env_steps": cap_env_steps, "interval": interval, "eval_episodes": episodes,
+        "model": model,
+        "setting": setting,
+        "settings": extra,
+        "target": SOLVE_TARGET,
+        "solve_env_steps": found["solve_env_steps"],
+        "solve_wall_s": found["solve_wall_s"],
+        "cap_env_steps": cap_env_steps,
+        "interval": interval,
+        "eval_episodes": episodes,
         "eval_wall_s": round(found["eval_wall_s"], 1),
         "best_greedy_success": found["best_greedy_success"],
         "curve": [tuple(c) for c in found["curve"]],
-    }  # fmt: skip
+    }
 
 
 def run_solve(
-    models: tuple[str, ...], cap_env_steps: int, interval: int = 100_000, seed: int = 0,
+    models: tuple[str, ...],
+    cap_env_steps: int,
+    interval: int = 100_000,
+    seed: int = 0,
     device: str = "cpu",
 ) -> dict:
     """:func:`time_to_solve` for each of ``models``, with the machine it ran on; the JSON
     line of ``bench --solve`` (keys ``solve_env_steps`` and ``solve_wall_s`` per model)."""
     torch.set_num_threads(1)
-    runs = {m: time_to_solve(m, cap_env_steps, interval, seed=seed, device=device)
-            for m in models}  # fmt: skip
+    runs = {m: time_to_solve(m, cap_env_steps, interval, seed=seed, device=device) for m in models}
     return {
         "solve_env_steps": {m: r["solve_env_steps"] for m, r in runs.items()},
         "solve_wall_s": {m: r["solve_wall_s"] for m, r in runs.items()},
-        "solve": runs, "device": device, "cpu_count": os.cpu_count(),
-        "torch_threads": torch.get_num_threads(), "torch_version": torch.__version__,
-        "machine": platform.machine(), "python": platform.python_version(),
+        "solve": runs,
+        "device": device,
+        "cpu_count": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "torch_version": torch.__version__,
+        "machine": platform.machine(),
+        "python": platform.python_version(),
     }
 
 
 def format_solve(result: dict) -> str:
     """``bench --solve``'s table: one line per model."""
-    lines = [f"time to {SOLVE_TARGET:.0%} greedy success ({result['device']}, "
-             f"{result['cpu_count']} cores, {result['torch_threads']} torch thread)"]  # fmt: skip
+    lines = [
+        f"time to {SOLVE_TARGET:.0%} greedy success ({result['device']}, "
+        f"{result['cpu_count']} cores, {result['torch_threads']} torch thread)"
+    ]
     for model, r in result["solve"].items():
         where = f"{model:>6} on {r['setting']:<18}"
         if r["solve_env_steps"] is None:
             best = r["best_greedy_success"]
-            lines.append(f"{where} not solved within {r['cap_env_steps']:,} env steps (best "
-                         f"greedy success {best:.1%})")  # fmt: skip
+            lines.append(
+                f"{where} not solved within {r['cap_env_steps']:,} env steps (best "
+                f"greedy success {best:.1%})"
+            )
         else:
-            lines.append(f"{where} {r['solve_env_steps']:>10,} env steps, "
-                         f"{r['solve_wall_s']:7.1f} s of training")  # fmt: skip
+            lines.append(
+                f"{where} {r['solve_env_steps']:>10,} env steps, "
+                f"{r['solve_wall_s']:7.1f} s of training"
+            )
     return "\n".join(lines)
 
 
@@ -368,8 +425,10 @@ def _op_counter():
                 self.parts.pop()
 
             handles = [agent.register_forward_pre_hook(enter("forward"))]
-            handles += [child.register_forward_pre_hook(enter(f"forward.{name}"))
-                        for name, child in agent.named_children()]  # fmt: skip
+            handles += [
+                child.register_forward_pre_hook(enter(f"forward.{name}"))
+                for name, child in agent.named_children()
+            ]
             return handles + [m.register_forward_hook(leave) for m in (agent, *agent.children())]
 
     return OpCounter()
@@ -386,8 +445,13 @@ def _by(counts, index: int) -> dict[str, int]:
 
 
 def acting_ops(
-    model: str, num_envs: int = 64, grid_size: int = 10, vision_range: int | None = 2,
-    steps: int = 20, seed: int = 0, **settings,
+    model: str,
+    num_envs: int = 64,
+    grid_size: int = 10,
+    vision_range: int | None = 2,
+    steps: int = 20,
+    seed: int = 0,
+    **settings,
 ) -> dict:
     """The torch (aten) operators the batched trainer of ``model`` dispatches, under the
     ``rolling`` scheme with the model's default message space (``settings``: any further
@@ -418,8 +482,15 @@ def acting_ops(
         raise ValueError(f"model must be one of {', '.join(OPS_MODELS)}, got {model!r}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ValueError(f"steps must be an int >= 1, got {steps!r}")
-    cfg = Config(model=model, scheme="rolling", grid_size=grid_size, vision_range=vision_range,
-                 num_envs=num_envs, seed=seed, **settings)  # fmt: skip
+    cfg = Config(
+        model=model,
+        scheme="rolling",
+        grid_size=grid_size,
+        vision_range=vision_range,
+        num_envs=num_envs,
+        seed=seed,
+        **settings,
+    )
     seed_everything(cfg.seed)
     agent = make_agent(cfg).to(cfg.device)
     optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
@@ -478,29 +549,39 @@ def acting_ops(
         "ops_per_update_returns": spent.get("returns", 0),
         "ops_per_step_acting_mean": round(sum(c.total() for c in per_step) / steps, 2),
         "steps_ending_episodes": ended,
-        "num_envs": cfg.num_envs, "steps": steps, "rollout_steps": cfg.rollout_steps,
-        "grid_size": cfg.grid_size, "vision_range": cfg.vision_range,
+        "num_envs": cfg.num_envs,
+        "steps": steps,
+        "rollout_steps": cfg.rollout_steps,
+        "grid_size": cfg.grid_size,
+        "vision_range": cfg.vision_range,
         "message_space": [cfg.message_range, cfg.message_count] if cfg.talks else None,
-        "seed": seed, "device": cfg.device,
-    }  # fmt: skip
+        "seed": seed,
+        "device": cfg.device,
+    }
 
 
 def run_ops(
-    models: tuple[str, ...] = OPS_MODELS, num_envs: int = 64, steps: int = 20, seed: int = 0,
+    models: tuple[str, ...] = OPS_MODELS,
+    num_envs: int = 64,
+    steps: int = 20,
+    seed: int = 0,
     **settings,
 ) -> dict:
     """:func:`acting_ops` for each of ``models`` (one torch thread), with the machine it ran
     on; the JSON line of ``bench --ops`` (``ops_per_step_acting``, ``ops_per_step_env`` and
     ``ops_per_update`` per model, and every model's full result under ``ops``)."""
     torch.set_num_threads(1)  # counts do not depend on it; the wall time on a busy CPU does
-    runs = {m: acting_ops(m, num_envs=num_envs, steps=steps, seed=seed, **settings)
-            for m in models}  # fmt: skip
+    runs = {m: acting_ops(m, num_envs=num_envs, steps=steps, seed=seed, **settings) for m in models}
     return {
-        **{key: {m: r[key] for m, r in runs.items()}
-           for key in ("ops_per_step_acting", "ops_per_step_env", "ops_per_update")},
-        "ops": runs, "torch_version": torch.__version__, "machine": platform.machine(),
+        **{
+            key: {m: r[key] for m, r in runs.items()}
+            for key in ("ops_per_step_acting", "ops_per_step_env", "ops_per_update")
+        },
+        "ops": runs,
+        "torch_version": torch.__version__,
+        "machine": platform.machine(),
         "python": platform.python_version(),
-    }  # fmt: skip
+    }
 
 
 def format_ops(result: dict) -> str:
@@ -515,8 +596,8 @@ def format_ops(result: dict) -> str:
     ]
     for model, r in result["ops"].items():
         top = ", ".join(f"{op.removeprefix('aten::')} {n}" for op, n in r["top_ops"][:4])
-        lines.append(f"{model:>6}{r['ops_per_step_acting']:>13,}{r['ops_per_step_env']:>10,}"
-                     f"{r['ops_per_update']:>9,}   {top}")  # fmt: skip
+        lines.append(
+            f"{model:>6}{r['ops_per_step_acting']:>13,}{r['ops_per_step_env']:>10,}"
+            f"{r['ops_per_update']:>9,}   {top}"
+        )
     return "\n".join(lines)
-
-

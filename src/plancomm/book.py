@@ -39,7 +39,7 @@ def terminal_text(text: str) -> str:
     for raw in _ANSI.sub("", text).split("\n"):
         shown = ""
         for part in raw.split("\r"):
-            shown = part + shown[len(part):]
+            shown = part + shown[len(part) :]
         if shown.strip():
             lines.append(shown.rstrip())
     end = "\n" if text.endswith("\n") and lines else ""
@@ -58,8 +58,12 @@ def clean_outputs(notebook) -> int:
         merged: list = []
         for out in outputs:
             last = merged[-1] if merged else None
-            if (out.get("output_type") == "stream" and last is not None
-                    and last.get("output_type") == "stream" and last["name"] == out["name"]):
+            if (
+                out.get("output_type") == "stream"
+                and last is not None
+                and last.get("output_type") == "stream"
+                and last["name"] == out["name"]
+            ):
                 last["text"] = last["text"] + out["text"]
             else:
                 merged.append(out)
@@ -83,9 +87,14 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
 
     get_budget(budget)  # validate before spending any time
     notebook = jupytext.read(source)
-    notebook.metadata.setdefault("kernelspec", {
-        "name": "python3", "display_name": "Python 3", "language": "python",
-    })  # fmt: skip
+    notebook.metadata.setdefault(
+        "kernelspec",
+        {
+            "name": "python3",
+            "display_name": "Python 3",
+            "language": "python",
+        },
+    )
     # The pairing is declared once, in jupytext.toml, not in each notebook's metadata.
     notebook.metadata.get("jupytext", {}).pop("formats", None)
     previous = os.environ.get(ENV_VAR)
@@ -93,9 +102,11 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
     start = time.perf_counter()
     try:
         NotebookClient(
-            notebook, timeout=timeout, kernel_name="python3",
+            notebook,
+            timeout=timeout,
+            kernel_name="python3",
             resources={"metadata": {"path": str(source.parent)}},
-        ).execute()  # fmt: skip
+        ).execute()
     finally:
         if previous is None:
             os.environ.pop(ENV_VAR, None)
@@ -103,8 +114,12 @@ def execute_chapter(source: Path, budget: str, timeout: int = 3600) -> float:
             os.environ[ENV_VAR] = previous
     clean_outputs(notebook)
     seconds = time.perf_counter() - start
-    notebook.metadata["plancomm"] = {"source_digest": source_digest(source), "budget": budget,
-                                     "seconds": round(seconds), "cpus": os.cpu_count()}  # fmt: skip
+    notebook.metadata["plancomm"] = {
+        "source_digest": source_digest(source),
+        "budget": budget,
+        "seconds": round(seconds),
+        "cpus": os.cpu_count(),
+    }
     jupytext.write(notebook, source.with_suffix(".ipynb"))
     return seconds
 
@@ -122,8 +137,10 @@ def runtime_table(book_dir: Path | None = None) -> str:
         nb = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
         stamp = nb.metadata.get("plancomm", {})
         minutes = f"{stamp['seconds'] / 60:.1f}" if "seconds" in stamp else "not recorded"
-        lines.append(f"| [{chapter_title(nb)}]({source.stem}.ipynb) | "
-                     f"{stamp.get('budget', '?')} | {minutes} | {stamp.get('cpus', '?')} |")  # fmt: skip
+        lines.append(
+            f"| [{chapter_title(nb)}]({source.stem}.ipynb) | "
+            f"{stamp.get('budget', '?')} | {minutes} | {stamp.get('cpus', '?')} |"
+        )
     return "\n".join(lines)
 
 
@@ -189,8 +206,9 @@ def chapter_title(notebook) -> str:
 
 
 def _landing_page(titles: dict[str, str]) -> str:
-    roadmap = "\n".join(f"{i}. [{title}]({stem}.ipynb)" for i, (stem, title)
-                         in enumerate(titles.items()))  # fmt: skip
+    roadmap = "\n".join(
+        f"{i}. [{title}]({stem}.ipynb)" for i, (stem, title) in enumerate(titles.items())
+    )
     return f"""# plancomm: communicating plans, not percepts, reproduced
 
 A Jupyter-first tutorial and reproduction book for *Communicating Plans, Not Percepts:
@@ -286,10 +304,19 @@ def build_html(out_dir: Path | None = None, book_dir: Path | None = None) -> Pat
     )
     target = out_dir / "jupyter-book"
     result = subprocess.run(
-        [sys.executable, "-c", "from jupyter_book.cli.main import main; main()", "build",
-         str(stage), "--path-output", str(target), "--keep-going"],
-        capture_output=True, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-c",
+            "from jupyter_book.cli.main import main; main()",
+            "build",
+            str(stage),
+            "--path-output",
+            str(target),
+            "--keep-going",
+        ],
+        capture_output=True,
+        text=True,
+    )
     built = target / "_build" / "html"
     if result.returncode != 0 or not (built / "index.html").is_file():
         tail = [line for line in (result.stdout + result.stderr).splitlines() if line.strip()]

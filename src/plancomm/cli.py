@@ -90,11 +90,17 @@ def add_dataclass_arguments(
         flag = "--" + f.name.replace("_", "-")
         text = f"{docs.get(f.name, '')} (default: {default})".replace("%", "%%")
         if kind is bool:
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=default,
-                                help=text)  # fmt: skip
+            parser.add_argument(
+                flag, action=argparse.BooleanOptionalAction, default=default, help=text
+            )
         else:
-            parser.add_argument(flag, type=_value_parser(kind, optional), default=default,
-                                choices=choices, help=text)  # fmt: skip
+            parser.add_argument(
+                flag,
+                type=_value_parser(kind, optional),
+                default=default,
+                choices=choices,
+                help=text,
+            )
 
 
 def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
@@ -114,32 +120,55 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     add_dataclass_arguments(bench, GridConfig, board)
     bench.add_argument("--json", action="store_true", help="end with one JSON line")
     bench.add_argument(
-        "--seconds", type=_positive_float, default=None,
+        "--seconds",
+        type=_positive_float,
+        default=None,
         help="seconds per measurement (default: the budget's bench_seconds)",
-    )  # fmt: skip
+    )
     bench.add_argument("--budget", default=None, help="smoke, quick or paper")
     bench.add_argument("--device", default="cpu", help="cpu or cuda[:N] (default cpu)")
     bench.add_argument(
-        "--solve", action="store_true",
+        "--solve",
+        action="store_true",
         help="instead: time to 95%% greedy success of each model on the task it can solve",
-    )  # fmt: skip
-    bench.add_argument("--solve-models", default="nocomm,ldc,ic",
-                       help="comma-separated models for --solve (default nocomm,ldc,ic)")
-    bench.add_argument("--solve-cap", type=_positive_int, default=12_000_000,
-                       help="env steps after which --solve gives up (default 12M)")
-    bench.add_argument("--solve-interval", type=_positive_int, default=100_000,
-                       help="env steps between --solve's greedy evaluations (default 100k)")
+    )
     bench.add_argument(
-        "--ops", action="store_true",
+        "--solve-models",
+        default="nocomm,ldc,ic",
+        help="comma-separated models for --solve (default nocomm,ldc,ic)",
+    )
+    bench.add_argument(
+        "--solve-cap",
+        type=_positive_int,
+        default=12_000_000,
+        help="env steps after which --solve gives up (default 12M)",
+    )
+    bench.add_argument(
+        "--solve-interval",
+        type=_positive_int,
+        default=100_000,
+        help="env steps between --solve's greedy evaluations (default 100k)",
+    )
+    bench.add_argument(
+        "--ops",
+        action="store_true",
         help="instead: count the torch operators each model dispatches per acting step and "
         "per update of the rolling trainer (exact counts, not times)",
-    )  # fmt: skip
-    bench.add_argument("--ops-models", default="nocomm,ldc,ic",
-                       help="comma-separated models for --ops (default nocomm,ldc,ic)")
-    bench.add_argument("--ops-envs", type=_positive_int, default=64,
-                       help="environments stepped together for --ops (default 64)")
-    bench.add_argument("--ops-steps", type=_positive_int, default=20,
-                       help="acting steps --ops counts (default 20)")
+    )
+    bench.add_argument(
+        "--ops-models",
+        default="nocomm,ldc,ic",
+        help="comma-separated models for --ops (default nocomm,ldc,ic)",
+    )
+    bench.add_argument(
+        "--ops-envs",
+        type=_positive_int,
+        default=64,
+        help="environments stepped together for --ops (default 64)",
+    )
+    bench.add_argument(
+        "--ops-steps", type=_positive_int, default=20, help="acting steps --ops counts (default 20)"
+    )
 
     demo = sub.add_parser("demo", help="play and print one episode")
     add_dataclass_arguments(demo, GridConfig, board)
@@ -150,10 +179,11 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     train = sub.add_parser("train", help="train one agent with A2C (flags: every Config field)")
     add_dataclass_arguments(train, Config, train_defaults)
     train.add_argument(
-        "--budget", default=None,
+        "--budget",
+        default=None,
         help=f"smoke, quick or paper: take {' and '.join(BUDGET_PRESET)} from that budget "
         "(default: Config's)",
-    )  # fmt: skip
+    )
     train.add_argument("--out", required=True, help="run directory to write")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -167,41 +197,52 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
     repro = sub.add_parser("reproduce", help="run the paper's experiments, resumably")
     repro.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
     repro.add_argument(
-        "--only", default=None,
+        "--only",
+        default=None,
         help="comma-separated tables: table1, ..., table6 (tables 1-2 come from table3's "
         "runs), baseline, table5_3M, tuning, timelimits, control, control_long (default: all)",
-    )  # fmt: skip
+    )
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
     repro.add_argument("--out", default=None, help="results folder (default runs/<budget>)")
-    repro.add_argument("--device", default="cpu",
-                       help="cpu or cuda[:N] for every run (default cpu)")  # fmt: skip
     repro.add_argument(
-        "--executor", choices=("jobs", "ray"), default="jobs",
+        "--device", default="cpu", help="cpu or cuda[:N] for every run (default cpu)"
+    )
+    repro.add_argument(
+        "--executor",
+        choices=("jobs", "ray"),
+        default="jobs",
         help="jobs: --jobs local processes (default); ray: Ray tasks (pip install -e '.[ray]')",
-    )  # fmt: skip
-    repro.add_argument("--address", default=None,
-                       help="with --executor ray: the Ray cluster's address (default: start "
-                       "a local Ray of --jobs CPUs)")  # fmt: skip
+    )
     repro.add_argument(
-        "--wait", action="store_true",
+        "--address",
+        default=None,
+        help="with --executor ray: the Ray cluster's address (default: start "
+        "a local Ray of --jobs CPUs)",
+    )
+    repro.add_argument(
+        "--wait",
+        action="store_true",
         help="if another reproduce holds --out, wait for it instead of exiting",
-    )  # fmt: skip
+    )
     repro.add_argument(
-        "--update-readme", action="store_true",
+        "--update-readme",
+        action="store_true",
         help="write the paper-vs-ours table into README.md between its results markers",
-    )  # fmt: skip
+    )
     repro.add_argument(
-        "--no-train", action="store_true",
+        "--no-train",
+        action="store_true",
         help="train nothing: summarise the finished runs in --out; a run missing, damaged or "
         "made with other settings is left out (named in one line), never moved or deleted",
-    )  # fmt: skip
+    )
 
     repro.add_argument(
-        "--estimate", action="store_true",
+        "--estimate",
+        action="store_true",
         help="train nothing, write nothing: print each experiment's compute, measured for its "
         "finished runs in --out and estimated for the rest from their cost per step",
-    )  # fmt: skip
+    )
 
     book = sub.add_parser("book", help="re-execute the book's chapters into their notebooks")
     book.add_argument("--budget", default="quick", help="smoke, quick or paper (default quick)")
@@ -209,18 +250,22 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--only", default=None, help="comma-separated chapter numbers, e.g. 00,01 (default all)"
     )
     book.add_argument(
-        "--check", action="store_true",
+        "--check",
+        action="store_true",
         help="execute nothing: list the notebooks whose outputs are not from today's sources",
-    )  # fmt: skip
+    )
     book.add_argument(
-        "--html", action="store_true",
+        "--html",
+        action="store_true",
         help="execute nothing: build the offline HTML site (Jupyter Book 1) into _build/html",
-    )  # fmt: skip
+    )
     book.add_argument(
-        "--student", default=None, metavar="DIR",
+        "--student",
+        default=None,
+        metavar="DIR",
         help="execute nothing: write the student edition (the committed notebooks without "
         "the exercise solutions) into DIR",
-    )  # fmt: skip
+    )
     return parser
 
 
@@ -240,8 +285,10 @@ def _budget_preset(argv: Sequence[str]) -> dict:
 
     budget = get_budget(known.budget)
     grid = known.grid_size if known.grid_size is not None else Config.grid_size
-    return {"total_env_steps": budget.train_env_steps(grid),
-            "eval_episodes": budget.agent_eval_episodes}  # fmt: skip
+    return {
+        "total_env_steps": budget.train_env_steps(grid),
+        "eval_episodes": budget.agent_eval_episodes,
+    }
 
 
 def _book(args: argparse.Namespace) -> None:
@@ -261,8 +308,10 @@ def _book(args: argparse.Namespace) -> None:
         from .book import write_student_edition
 
         removed = write_student_edition(Path(args.student))
-        print(f"student edition in {args.student}: {sum(removed.values())} solutions removed "
-              f"from {len(removed)} chapters")  # fmt: skip
+        print(
+            f"student edition in {args.student}: {sum(removed.values())} solutions removed "
+            f"from {len(removed)} chapters"
+        )
         return
     if args.check:
         problems = stale_chapters()
@@ -332,8 +381,15 @@ def _evaluate(args: argparse.Namespace) -> None:
     out = {}
     for mode in modes:
         greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
-        out[mode] = evaluate(agent, cfg, args.episodes, seed=args.seed, greedy=greedy,
-                             ablate=args.ablate, greedy_messages=greedy_messages)  # fmt: skip
+        out[mode] = evaluate(
+            agent,
+            cfg,
+            args.episodes,
+            seed=args.seed,
+            greedy=greedy,
+            ablate=args.ablate,
+            greedy_messages=greedy_messages,
+        )
     for mode, r in out.items():
         print(
             f"{mode:>14}: success {r['success_rate']:.1%}, average steps to success "
@@ -355,18 +411,32 @@ def _reproduce(args: argparse.Namespace) -> None:
         from .paths import repo_root
 
         readme = repo_root() / "README.md"
-    report = reproduce(args.budget, names, args.seeds, args.jobs, args.out, readme,
-                       wait=args.wait, executor=args.executor, address=args.address,
-                       device=args.device, train=not args.no_train)  # fmt: skip
+    report = reproduce(
+        args.budget,
+        names,
+        args.seeds,
+        args.jobs,
+        args.out,
+        readme,
+        wait=args.wait,
+        executor=args.executor,
+        address=args.address,
+        device=args.device,
+        train=not args.no_train,
+    )
     c = report["compute"]
     where = args.out or "runs/" + report["budget"]
     if args.no_train:
-        print(f"summarised {c['runs']} finished runs in {where}, trained none; left out "
-              f"{c['runs_skipped']} (listed above)")  # fmt: skip
+        print(
+            f"summarised {c['runs']} finished runs in {where}, trained none; left out "
+            f"{c['runs_skipped']} (listed above)"
+        )
     else:
-        print(f"{c['runs']} runs in {where} "
-              f"({c['this_call_wall_s']:.0f} s this call; redone: {c['damaged_runs_redone']} "
-              f"damaged, {c['superseded_runs_redone']} made with other settings)")  # fmt: skip
+        print(
+            f"{c['runs']} runs in {where} "
+            f"({c['this_call_wall_s']:.0f} s this call; redone: {c['damaged_runs_redone']} "
+            f"damaged, {c['superseded_runs_redone']} made with other settings)"
+        )
     for r in report["rows"]:
         print(
             f"table {r['table']:>2} {r['scheme']:>8} {r['setting']:<17} {r['model']:<6} "
@@ -383,14 +453,20 @@ def _estimate(args: argparse.Namespace, names: list[str] | None) -> None:
     print(f"{'experiment':<14} {'runs':>5} {'done':>5} {'measured h':>11} {'to go h (est.)':>15}")
     for name, r in e["experiments"].items():
         unknown = f"  ({r['unknown']} runs of unknown cost)" if r["unknown"] else ""
-        print(f"{name:<14} {r['runs']:>5} {r['finished']:>5} {r['measured_s'] / 3600:>11.2f} "
-              f"{r['estimated_s'] / 3600:>15.2f}{unknown}")  # fmt: skip
+        print(
+            f"{name:<14} {r['runs']:>5} {r['finished']:>5} {r['measured_s'] / 3600:>11.2f} "
+            f"{r['estimated_s'] / 3600:>15.2f}{unknown}"
+        )
     t = e["total"]
-    print(f"{'all':<14} {t['runs']:>5} {t['finished']:>5} {t['measured_s'] / 3600:>11.2f} "
-          f"{t['estimated_s'] / 3600:>15.2f}")  # fmt: skip
-    print(f"single-thread hours in all (measured + estimated) / --jobs {e['jobs']}: "
-          f"{t['wall_s_at_jobs'] / 3600:.1f} h of wall-clock; run times were measured with other "
-          "work on the machine, so this is an estimate, not a benchmark")  # fmt: skip
+    print(
+        f"{'all':<14} {t['runs']:>5} {t['finished']:>5} {t['measured_s'] / 3600:>11.2f} "
+        f"{t['estimated_s'] / 3600:>15.2f}"
+    )
+    print(
+        f"single-thread hours in all (measured + estimated) / --jobs {e['jobs']}: "
+        f"{t['wall_s_at_jobs'] / 3600:.1f} h of wall-clock; run times were measured with other "
+        "work on the machine, so this is an estimate, not a benchmark"
+    )
 
 
 def _bench(args: argparse.Namespace) -> None:
@@ -415,11 +491,13 @@ def _bench(args: argparse.Namespace) -> None:
         models = tuple(m.strip() for m in args.ops_models.split(",") if m.strip())
         unknown = [m for m in models if m not in OPS_MODELS]
         if unknown or not models:
-            raise ValueError(f"--ops-models names {unknown or 'no model'}: known are "
-                             f"{', '.join(OPS_MODELS)}")  # fmt: skip
+            raise ValueError(
+                f"--ops-models names {unknown or 'no model'}: known are {', '.join(OPS_MODELS)}"
+            )
         env = {f.name: getattr(args, f.name) for f in dataclasses.fields(GridConfig)}
-        result = run_ops(models, num_envs=args.ops_envs, steps=args.ops_steps,
-                         device=args.device, **env)  # fmt: skip
+        result = run_ops(
+            models, num_envs=args.ops_envs, steps=args.ops_steps, device=args.device, **env
+        )
         print(format_ops(result))
         if args.json:
             print(json.dumps(result))
@@ -428,8 +506,9 @@ def _bench(args: argparse.Namespace) -> None:
         models = tuple(m.strip() for m in args.solve_models.split(",") if m.strip())
         unknown = [m for m in models if m not in SOLVE_TASKS]
         if unknown or not models:
-            raise ValueError(f"--solve-models names {unknown or 'no model'}: known are "
-                             f"{', '.join(SOLVE_TASKS)}")  # fmt: skip
+            raise ValueError(
+                f"--solve-models names {unknown or 'no model'}: known are {', '.join(SOLVE_TASKS)}"
+            )
         result = run_solve(models, args.solve_cap, args.solve_interval, device=args.device)
         print(format_solve(result))
         if args.json:
@@ -496,8 +575,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except OSError as err:  # a write that failed mid-way: finished runs are kept
         where = f" ({err.filename})" if err.filename else ""
-        print(f"plancomm {args.command}: error: {err.strerror or err}{where}; finished runs "
-              "are kept, run the same command again to resume", file=sys.stderr)  # fmt: skip
+        print(
+            f"plancomm {args.command}: error: {err.strerror or err}{where}; finished runs "
+            "are kept, run the same command again to resume",
+            file=sys.stderr,
+        )
         return 2
     return 0
 

@@ -31,11 +31,14 @@ from .names import MESSAGE_SPACE, MODELS, SCHEMES
 #: ``episode`` keeps the paper's reading of time-outs and of the schedule; ``rolling`` is the
 #: corrected learner: a time-out bootstrapped with V(s_T) and a constant learning rate.
 SCHEME_SETTINGS: dict[str, dict[str, float | int | bool | str]] = {
-    "episode": {"num_envs": 16, "lr": 3e-3, "bootstrap_truncation": False,
-                "lr_schedule": "linear"},
-    "rolling": {"num_envs": 64, "lr": 1e-3, "bootstrap_truncation": True,
-                "lr_schedule": "constant"},
-}  # fmt: skip
+    "episode": {"num_envs": 16, "lr": 3e-3, "bootstrap_truncation": False, "lr_schedule": "linear"},
+    "rolling": {
+        "num_envs": 64,
+        "lr": 1e-3,
+        "bootstrap_truncation": True,
+        "lr_schedule": "constant",
+    },
+}
 #: The communication ingredients: loss terms that help messages mean something and receivers
 #: listen, the same for every model that talks (each 0, off, by default).
 INGREDIENTS = ("signalling_coef", "listening_coef", "autoencoder_coef")
@@ -52,9 +55,12 @@ CHANNELS = ("discrete", "dial", "straight-through")
 #: The channels that carry the receiver's gradient to the sender (bits only, rolling scheme).
 GRADIENT_CHANNELS = ("dial", "straight-through")
 #: Fields that take one of a fixed list of values (the command line offers them as choices).
-CHOICES: dict[str, tuple[str, ...]] = {"model": MODELS, "scheme": SCHEMES,
-                                       "lr_schedule": LR_SCHEDULES,
-                                       "channel": CHANNELS}  # fmt: skip
+CHOICES: dict[str, tuple[str, ...]] = {
+    "model": MODELS,
+    "scheme": SCHEMES,
+    "lr_schedule": LR_SCHEDULES,
+    "channel": CHANNELS,
+}
 
 
 # region: config
@@ -158,8 +164,9 @@ class Config(GridConfig):
                     if getattr(self, field_name) is None:
                         object.__setattr__(self, field_name, value)
         space = MESSAGE_SPACE[self.model]
-        for name, value in zip(("message_range", "message_count"), space or (None, None),
-                               strict=True):  # fmt: skip
+        for name, value in zip(
+            ("message_range", "message_count"), space or (None, None), strict=True
+        ):
             if space is None and getattr(self, name) is not None:
                 raise ValueError(
                     f"{name}={getattr(self, name)!r} is set, but model {self.model!r} sends no "
@@ -204,16 +211,19 @@ class Config(GridConfig):
             "channel_noise": (self.channel_noise >= 0, ">= 0"),
             "num_envs": (_is_int(self.num_envs) and self.num_envs >= 1, "an int >= 1"),
             "total_env_steps": (
-                _is_int(self.total_env_steps) and self.total_env_steps >= 1, "an int >= 1"
+                _is_int(self.total_env_steps) and self.total_env_steps >= 1,
+                "an int >= 1",
             ),
             "rollout_steps": (self.rollout_steps >= 1, ">= 1"),
             "gamma": (0.0 <= self.gamma <= 1.0, "in [0, 1]"),
             "gae_lambda": (0.0 <= self.gae_lambda <= 1.0, "in [0, 1]"),
             "lr": (self.lr > 0, "> 0"),
             "lr_final": (0 <= self.lr_final <= self.lr, "in [0, lr]"),
-            "lr_decay_env_steps": (self.lr_decay_env_steps is None
-                                   or (_is_int(self.lr_decay_env_steps)
-                                       and self.lr_decay_env_steps >= 1), "None or an int >= 1"),
+            "lr_decay_env_steps": (
+                self.lr_decay_env_steps is None
+                or (_is_int(self.lr_decay_env_steps) and self.lr_decay_env_steps >= 1),
+                "None or an int >= 1",
+            ),
             "frames": (self.frames >= 1, ">= 1"),
             "hidden": (self.hidden >= 1, ">= 1"),
             "layers": (self.layers >= 1, ">= 1"),
@@ -306,8 +316,9 @@ def check_device(device: str) -> torch.device:
             )
         index = int(device.partition(":")[2] or 0)
         if index >= torch.cuda.device_count():
-            raise ValueError(f"device={device!r}: this machine has "
-                             f"{torch.cuda.device_count()} CUDA devices")  # fmt: skip
+            raise ValueError(
+                f"device={device!r}: this machine has {torch.cuda.device_count()} CUDA devices"
+            )
     return torch.device(device)
 
 
@@ -319,6 +330,7 @@ def make_agent(cfg: Config) -> nn.Module:
 
     agent = AGENT_CLASSES[cfg.model].from_config(cfg)
     if cfg.autoencoder_coef > 0:  # the grounding ingredient's decoder, part of the agent
-        agent.decoder = MessageDecoder(cfg.message_count * cfg.message_range, cfg.hidden,
-                                       cfg.env_config().obs_dim)  # fmt: skip
+        agent.decoder = MessageDecoder(
+            cfg.message_count * cfg.message_range, cfg.hidden, cfg.env_config().obs_dim
+        )
     return agent

@@ -24,9 +24,8 @@ SETTINGS: dict[str, dict] = {
     "15x15 PO vision 2": {"grid_size": 15, "vision_range": 2},
     # the positive control: goal i belongs to agent i and each sees only its teammate's goal
     "6x6 FO forced": {"grid_size": 6, "vision_range": None, "forced_communication": True},
-    "10x10 PO vision 2 forced": {"grid_size": 10, "vision_range": 2,
-                                 "forced_communication": True},
-}  # fmt: skip
+    "10x10 PO vision 2 forced": {"grid_size": 10, "vision_range": 2, "forced_communication": True},
+}
 #: Table 6's grid: symbols per token K (message range 0..K-1) x tokens per step M.
 CAPACITY_RANGES = (2, 3, 5, 10, 100)
 CAPACITY_COUNTS = (1, 2, 4, 10)
@@ -45,22 +44,34 @@ TABLE6_SCHEMES = ("rolling",)
 PLAIN_CONDITIONS = (("sampled", "none"), ("greedy", "none"))
 #: ... a talking team of Tables 3-4 also every ablation.
 EVAL_CONDITIONS = (
-    ("sampled", "none"), ("greedy", "none"), ("sampled", "zero"), ("greedy", "zero"),
-    ("sampled", "one"), ("sampled", "shuffle"), ("sampled", "random"),
-)  # fmt: skip
+    ("sampled", "none"),
+    ("greedy", "none"),
+    ("sampled", "zero"),
+    ("greedy", "zero"),
+    ("sampled", "one"),
+    ("sampled", "shuffle"),
+    ("sampled", "random"),
+)
 #: The shorter list of the paper-length Table 5 runs and the tuning runs: the plain modes and
 #: the shuffle ablation, which asks whether the messages carry anything about *this* episode.
 TABLE5_3M_CONDITIONS = (
-    ("sampled", "none"), ("greedy", "none"), ("sampled", "shuffle"), ("greedy", "shuffle"),
-)  # fmt: skip
+    ("sampled", "none"),
+    ("greedy", "none"),
+    ("sampled", "shuffle"),
+    ("greedy", "shuffle"),
+)
 #: Table 5's evaluations: the plain modes, greedy actions with sampled messages (a greedy
 #: message is constant and cannot test what messages do), and the two ablations (another
 #: episode's messages, all-zero messages) under sampled and greedy-action evaluation.
 TABLE5_CONDITIONS = (
-    ("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
-    ("sampled", "shuffle"), ("greedy-actions", "shuffle"),
-    ("sampled", "zero"), ("greedy-actions", "zero"),
-)  # fmt: skip
+    ("sampled", "none"),
+    ("greedy", "none"),
+    ("greedy-actions", "none"),
+    ("sampled", "shuffle"),
+    ("greedy-actions", "shuffle"),
+    ("sampled", "zero"),
+    ("greedy-actions", "zero"),
+)
 
 
 class Table5Row(NamedTuple):
@@ -99,10 +110,13 @@ class Table5Row(NamedTuple):
     def holds(self, spec: RunSpec | dict) -> bool:
         """Whether a run (a :class:`RunSpec` or the ``spec`` dict of a result) is in the row."""
         sp = spec if isinstance(spec, dict) else dataclasses.asdict(spec)
-        return (sp["experiment"] == "table5" and sp["model"] in self.models
-                and (sp["setting"], sp["scheme"], sp.get("shuffle_goals", True))
-                == (self.setting, self.scheme, self.shuffle)
-                and (sp.get("warm_start") is None) == (self.source is None))  # fmt: skip
+        return (
+            sp["experiment"] == "table5"
+            and sp["model"] in self.models
+            and (sp["setting"], sp["scheme"], sp.get("shuffle_goals", True))
+            == (self.setting, self.scheme, self.shuffle)
+            and (sp.get("warm_start") is None) == (self.source is None)
+        )
 
 
 #: Table 5's rows, the paper's cells and the rows beyond them, in the order the sweep trains
@@ -119,7 +133,7 @@ TABLE5_ROWS: tuple[Table5Row, ...] = (
     Table5Row("15x15 PO vision 2", "rolling", True, "10x10 PO vision 2", MODELS),
     Table5Row("10x10 PO vision 2", "rolling", False, None, ("nocomm", "ic")),
     Table5Row("10x10 PO vision 2", "episode", True, None, MODELS),
-)  # fmt: skip
+)
 #: The curriculum's name in tables and prose.
 CURRICULUM = "warm start from the model's own 10 x 10 run"
 
@@ -152,9 +166,11 @@ def table5_row_of(spec: RunSpec | dict) -> Table5Row:
         if row.holds(spec):
             return row
     sp = spec if isinstance(spec, dict) else dataclasses.asdict(spec)
-    raise ValueError(f"run {sp.get('experiment')}/{sp.get('model')} on {sp.get('setting')!r} "
-                     f"({sp.get('scheme')}) is in no row of Table 5; its rows: "
-                     + "; ".join(r.name for r in TABLE5_ROWS))  # fmt: skip
+    raise ValueError(
+        f"run {sp.get('experiment')}/{sp.get('model')} on {sp.get('setting')!r} "
+        f"({sp.get('scheme')}) is in no row of Table 5; its rows: "
+        + "; ".join(r.name for r in TABLE5_ROWS)
+    )
 
 
 @dataclass(frozen=True)
@@ -192,10 +208,14 @@ class RunSpec:
         msg = "" if self.message_range is None else f"_K{self.message_range}M{self.message_count}"
         order = "" if self.shuffle_goals else "_fixed-order"
         lr = "" if self.lr is None else f"_lr{self.lr:g}"
-        extra = "".join(f"_{k}={v:g}" if isinstance(v, float) else f"_{k}={v}"
-                        for k, v in self.settings)  # fmt: skip
-        warm = "" if self.warm_start is None else "_warm-" + self.warm_start.split("/")[1].split(
-            "_")[1]  # the source run's setting (the same model, scheme and seed)
+        extra = "".join(
+            f"_{k}={v:g}" if isinstance(v, float) else f"_{k}={v}" for k, v in self.settings
+        )
+        warm = (
+            ""
+            if self.warm_start is None
+            else "_warm-" + self.warm_start.split("/")[1].split("_")[1]
+        )  # the source run's setting (the same model, scheme and seed)
         name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}{extra}{warm}"
         return f"{self.experiment}/{name}/seed{self.seed}"
 
@@ -204,16 +224,31 @@ class RunSpec:
         from .config import Config
 
         return Config(
-            model=self.model, scheme=self.scheme, total_env_steps=self.env_steps,
-            message_range=self.message_range, message_count=self.message_count,
-            seed=self.seed, shuffle_goals=self.shuffle_goals, lr=self.lr,
-            eval_episodes=budget.agent_eval_episodes, device=device, **SETTINGS[self.setting],
+            model=self.model,
+            scheme=self.scheme,
+            total_env_steps=self.env_steps,
+            message_range=self.message_range,
+            message_count=self.message_count,
+            seed=self.seed,
+            shuffle_goals=self.shuffle_goals,
+            lr=self.lr,
+            eval_episodes=budget.agent_eval_episodes,
+            device=device,
+            **SETTINGS[self.setting],
             **dict(self.settings),
-        )  # fmt: skip
+        )
 
 
-def spec(experiment: str, model: str, setting: str, scheme: str, seed: int, steps: int,
-         space: tuple[int, int] | None = None, **kw) -> RunSpec:  # fmt: skip
+def spec(
+    experiment: str,
+    model: str,
+    setting: str,
+    scheme: str,
+    seed: int,
+    steps: int,
+    space: tuple[int, int] | None = None,
+    **kw,
+) -> RunSpec:
     """A :class:`RunSpec` with the model's default message space unless ``space`` is given."""
     k, m = space or MESSAGE_SPACE[model] or (None, None)
     return RunSpec(experiment, model, setting, scheme, seed, steps, k, m, **kw)
@@ -253,8 +288,12 @@ class Experiment:
 def _simple(name: str, model: str, settings: tuple[str, ...]):
     def runs(budget: Budget, seeds: int) -> list[RunSpec]:
         steps = budget.train_env_steps(6)
-        return [spec(name, model, setting, scheme, seed, steps)
-                for scheme in SCHEMES for seed in range(seeds) for setting in settings]  # fmt: skip
+        return [
+            spec(name, model, setting, scheme, seed, steps)
+            for scheme in SCHEMES
+            for seed in range(seeds)
+            for setting in settings
+        ]
 
     return runs
 
@@ -267,57 +306,85 @@ def _table5(budget: Budget, seeds: int) -> list[RunSpec]:
             for model in models:
                 warm = None
                 if source is not None:
-                    warm = spec("table5", model, source, scheme, seed, steps,
-                                shuffle_goals=shuffle).run_id  # fmt: skip
-                runs.append(spec("table5", model, setting, scheme, seed, steps,
-                                 shuffle_goals=shuffle, warm_start=warm))  # fmt: skip
+                    warm = spec(
+                        "table5", model, source, scheme, seed, steps, shuffle_goals=shuffle
+                    ).run_id
+                runs.append(
+                    spec(
+                        "table5",
+                        model,
+                        setting,
+                        scheme,
+                        seed,
+                        steps,
+                        shuffle_goals=shuffle,
+                        warm_start=warm,
+                    )
+                )
     return runs
 
 
 def _table5_keeps(s: RunSpec) -> bool:
     """Table 5 keeps seed 0's weights and those of every run a curriculum starts from."""
     sources = {row[3] for row in TABLE5_ROWS if row[3] is not None}
-    return s.seed == 0 or (s.warm_start is None and s.setting in sources
-                           and s.scheme == "rolling" and s.shuffle_goals)  # fmt: skip
+    return s.seed == 0 or (
+        s.warm_start is None and s.setting in sources and s.scheme == "rolling" and s.shuffle_goals
+    )
 
 
 def _table5_3m(budget: Budget, seeds: int) -> list[RunSpec]:
     return [
-        spec("table5_3M", model, setting, "episode", seed,
-             budget.train_env_steps(SETTINGS[setting]["grid_size"]))
-        for seed in range(seeds) for setting in TABLE5_SETTINGS for model in TABLE5_MODELS
-    ]  # fmt: skip
+        spec(
+            "table5_3M",
+            model,
+            setting,
+            "episode",
+            seed,
+            budget.train_env_steps(SETTINGS[setting]["grid_size"]),
+        )
+        for seed in range(seeds)
+        for setting in TABLE5_SETTINGS
+        for model in TABLE5_MODELS
+    ]
 
 
 def _table6(budget: Budget, seeds: int) -> list[RunSpec]:
     return [
         spec("table6", "ldc", "6x6 FO", scheme, seed, budget.capacity_env_steps, (k, m))
-        for scheme in TABLE6_SCHEMES for seed in range(seeds)
-        for k in CAPACITY_RANGES for m in CAPACITY_COUNTS
-    ]  # fmt: skip
+        for scheme in TABLE6_SCHEMES
+        for seed in range(seeds)
+        for k in CAPACITY_RANGES
+        for m in CAPACITY_COUNTS
+    ]
 
 
 def _tuning(budget: Budget, seeds: int) -> list[RunSpec]:
     steps = budget.train_env_steps(SETTINGS[TABLE5_SETTINGS[0]]["grid_size"])
     return [
         spec("tuning", model, TABLE5_SETTINGS[0], scheme, 0, steps, lr=lr)
-        for scheme, lrs in TUNING_LRS.items() for lr in lrs for model in TABLE5_MODELS
-    ]  # fmt: skip
+        for scheme, lrs in TUNING_LRS.items()
+        for lr in lrs
+        for model in TABLE5_MODELS
+    ]
 
 
 #: The time-limit study: no-comm on 10 x 10 vision 2 under the rolling scheme, each of the two
 #: corrections of the learner on and off (a 2 x 2 table, the budget's seeds per cell).
 TIMELIMIT_CELLS = tuple(
     (("bootstrap_truncation", boot), ("lr_schedule", schedule))
-    for boot in (False, True) for schedule in ("linear", "constant")
-)  # fmt: skip
+    for boot in (False, True)
+    for schedule in ("linear", "constant")
+)
 
 
 def _timelimits(budget: Budget, seeds: int) -> list[RunSpec]:
     setting = TABLE5_SETTINGS[0]
     steps = budget.train_env_steps(SETTINGS[setting]["grid_size"])
-    return [spec("timelimits", "nocomm", setting, "rolling", seed, steps, settings=cell)
-            for cell in TIMELIMIT_CELLS for seed in range(seeds)]  # fmt: skip
+    return [
+        spec("timelimits", "nocomm", setting, "rolling", seed, steps, settings=cell)
+        for cell in TIMELIMIT_CELLS
+        for seed in range(seeds)
+    ]
 
 
 #: The positive control, where no message means no success: every model at equal bandwidth
@@ -334,18 +401,31 @@ CONTROL_ARMS: tuple[tuple[str, tuple[int, int] | None, tuple[tuple[str, object],
 #: The control's evaluations: the plain modes, greedy actions with sampled messages, and the
 #: ablations that ask whether the receiver uses *this* episode's messages.
 CONTROL_CONDITIONS = (
-    ("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
-    ("sampled", "shuffle"), ("greedy-actions", "shuffle"), ("sampled", "zero"),
-)  # fmt: skip
+    ("sampled", "none"),
+    ("greedy", "none"),
+    ("greedy-actions", "none"),
+    ("sampled", "shuffle"),
+    ("greedy-actions", "shuffle"),
+    ("sampled", "zero"),
+)
 
 
 def _control(budget: Budget, seeds: int) -> list[RunSpec]:
     return [
-        spec("control", model, setting, "rolling", seed,
-             budget.train_env_steps(SETTINGS[setting]["grid_size"]), space, settings=extra)
-        for setting in CONTROL_SETTINGS for model, space, extra in CONTROL_ARMS
+        spec(
+            "control",
+            model,
+            setting,
+            "rolling",
+            seed,
+            budget.train_env_steps(SETTINGS[setting]["grid_size"]),
+            space,
+            settings=extra,
+        )
+        for setting in CONTROL_SETTINGS
+        for model, space, extra in CONTROL_ARMS
         for seed in range(seeds)
-    ]  # fmt: skip
+    ]
 
 
 #: The control again at the long runs' length (``Budget.long_env_steps``), on 6 x 6: at the
@@ -366,10 +446,19 @@ CONTROL_LONG_ARMS = (
 
 def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
     return [
-        spec("control_long", model, CONTROL_SETTINGS[0], "rolling", seed,
-             budget.long_env_steps, space, settings=extra)
-        for model, space, extra in CONTROL_LONG_ARMS for seed in range(seeds)
-    ]  # fmt: skip
+        spec(
+            "control_long",
+            model,
+            CONTROL_SETTINGS[0],
+            "rolling",
+            seed,
+            budget.long_env_steps,
+            space,
+            settings=extra,
+        )
+        for model, space, extra in CONTROL_LONG_ARMS
+        for seed in range(seeds)
+    ]
 
 
 #: Plans versus percepts: two tasks where talking pays, on grids of growing size, each with the
@@ -394,11 +483,19 @@ def intention_setting(x: int) -> str:
 
 
 for _x in PLANS_FORCED:
-    SETTINGS[forced_setting(_x)] = {"grid_size": _x, "vision_range": None,
-                                    "forced_communication": True, "max_cycles": 10 * (_x - 1)}
+    SETTINGS[forced_setting(_x)] = {
+        "grid_size": _x,
+        "vision_range": None,
+        "forced_communication": True,
+        "max_cycles": 10 * (_x - 1),
+    }
 for _x in PLANS_INTENTION:
-    SETTINGS[intention_setting(_x)] = {"grid_size": _x, "vision_range": 0, "goals_visible": True,
-                                       "max_cycles": _x - 1}
+    SETTINGS[intention_setting(_x)] = {
+        "grid_size": _x,
+        "vision_range": 0,
+        "goals_visible": True,
+        "max_cycles": _x - 1,
+    }
 #: Bits per step of every talking arm: a goal cell of the largest grid (6 x 6) takes 5.2.
 PLANS_BITS = 6
 _ST = (("channel", "straight-through"),)
@@ -415,8 +512,11 @@ PLANS_ARMS: dict[str, tuple[str, tuple[int, int] | None, tuple[tuple[str, object
 }
 #: Where each arm runs beyond the arms every grid has (nocomm, ldc, ic): the no-plan ablation
 #: on the smaller grid of each task, DIAL on the forced task's 4 x 4 (the middle of its sizes).
-PLANS_EXTRA_ARMS = {"ic-h1": (forced_setting(4), intention_setting(4)),
-                    "ldc-dial": (forced_setting(4),), "ic-dial": (forced_setting(4),)}
+PLANS_EXTRA_ARMS = {
+    "ic-h1": (forced_setting(4), intention_setting(4)),
+    "ldc-dial": (forced_setting(4),),
+    "ic-dial": (forced_setting(4),),
+}
 PLANS_MAIN_ARMS = ("nocomm", "ldc", "ic")
 #: The learning-rate search: every arm, these rates, seeds 0 and 1, on the smallest grid of
 #: each task; :func:`plancomm.judgement.pick_learning_rate` chooses.
@@ -425,9 +525,13 @@ PLANS_TUNING_SEEDS = 2
 #: The conditions of every plans run: the plain modes, greedy actions with sampled messages,
 #: and another episode's messages under each.
 PLANS_CONDITIONS = (
-    ("sampled", "none"), ("greedy", "none"), ("greedy-actions", "none"),
-    ("sampled", "shuffle"), ("greedy", "shuffle"), ("greedy-actions", "shuffle"),
-)  # fmt: skip
+    ("sampled", "none"),
+    ("greedy", "none"),
+    ("greedy-actions", "none"),
+    ("sampled", "shuffle"),
+    ("greedy", "shuffle"),
+    ("greedy-actions", "shuffle"),
+)
 
 
 def plans_task(setting: str) -> str:
@@ -456,12 +560,22 @@ def plans_cap(setting: str, budget: Budget) -> int:
     return max(int(caps[x] * budget.plans_scale), 1_000)
 
 
-def plans_spec(experiment: str, arm: str, setting: str, seed: int, budget: Budget,
-               lr: float) -> RunSpec:  # fmt: skip
+def plans_spec(
+    experiment: str, arm: str, setting: str, seed: int, budget: Budget, lr: float
+) -> RunSpec:
     """One plans run: ``arm`` on ``setting`` with learning rate ``lr``."""
     model, space, extra = PLANS_ARMS[arm]
-    return spec(experiment, model, setting, "rolling", seed, plans_cap(setting, budget), space,
-                lr=lr, settings=extra)  # fmt: skip
+    return spec(
+        experiment,
+        model,
+        setting,
+        "rolling",
+        seed,
+        plans_cap(setting, budget),
+        space,
+        lr=lr,
+        settings=extra,
+    )
 
 
 def plans_arm(s: RunSpec | dict) -> str:
@@ -485,12 +599,18 @@ def _arm_tasks(arm: str) -> set[str]:
 
 
 def _plans_tuning(budget: Budget, seeds: int) -> list[RunSpec]:
-    smallest = {"forced": forced_setting(min(PLANS_FORCED)),
-                "intention": intention_setting(min(PLANS_INTENTION))}
-    return [plans_spec("plans_tuning", arm, setting, seed, budget, lr)
-            for arm in _COST_ORDER for task, setting in smallest.items()
-            if task in _arm_tasks(arm)
-            for lr in PLANS_TUNING_LRS for seed in range(min(seeds, PLANS_TUNING_SEEDS))]
+    smallest = {
+        "forced": forced_setting(min(PLANS_FORCED)),
+        "intention": intention_setting(min(PLANS_INTENTION)),
+    }
+    return [
+        plans_spec("plans_tuning", arm, setting, seed, budget, lr)
+        for arm in _COST_ORDER
+        for task, setting in smallest.items()
+        if task in _arm_tasks(arm)
+        for lr in PLANS_TUNING_LRS
+        for seed in range(min(seeds, PLANS_TUNING_SEEDS))
+    ]
 
 
 def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
@@ -501,9 +621,11 @@ def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
                 continue
             key = (plans_task(setting), arm)
             if key not in PLANS_LRS:
-                raise ValueError(f"no learning rate chosen for arm {arm!r} on the "
-                                 f"{key[0]} task yet: run the plans_tuning sweep and record "
-                                 "its choice in experiments.PLANS_LRS")  # fmt: skip
+                raise ValueError(
+                    f"no learning rate chosen for arm {arm!r} on the "
+                    f"{key[0]} task yet: run the plans_tuning sweep and record "
+                    "its choice in experiments.PLANS_LRS"
+                )
             lr = PLANS_LRS[key]
             out += [plans_spec("plans", arm, setting, seed, budget, lr) for seed in range(seeds)]
     return out
@@ -530,48 +652,108 @@ PLANS_LRS: dict[tuple[str, str], float] = {}
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
     for e in (
-        Experiment("baseline", "no-communication baseline of the 6 x 6 chapters",
-                   _simple("baseline", "nocomm", ("6x6 FO", "6x6 PO vision 3")),
-                   tables=("baseline",)),
-        Experiment("table3", "LDC on 6 x 6 fully observable: Tables 1-3",
-                   _simple("table3", "ldc", ("6x6 FO",)),
-                   keep_checkpoint=lambda s: True, tables=("table1", "table2", "table3")),
-        Experiment("table4", "LDC on 6 x 6 vision 3: Table 4",
-                   _simple("table4", "ldc", ("6x6 PO vision 3",)),
-                   keep_checkpoint=lambda s: True, tables=("table4",)),
-        Experiment("table5", "the scaling showdown: every model on 10 x 10 and 15 x 15, at a "
-                   "length where the curves flatten, with the forced, fixed-order, curriculum "
-                   "and paper-learner rows", _table5, TABLE5_CONDITIONS,
-                   keep_checkpoint=_table5_keeps, tables=("table5",), scripted_references=True),
-        Experiment("table5_3M", "Table 5 at the paper's 3M steps with the paper's literal "
-                   "learner (the episode scheme)", _table5_3m, TABLE5_3M_CONDITIONS,
-                   tables=("table5_3M",), scripted_references=True),
-        Experiment("table6", "LDC's message capacity: 20 message spaces", _table6,
-                   PLAIN_CONDITIONS, evaluate_untrained=True, tables=("table6",)),
-        Experiment("tuning", "the paper's lr beside the episode scheme's, on Table 5's grids",
-                   _tuning,
-                   TABLE5_3M_CONDITIONS, keep_checkpoint=lambda s: False, tables=("tuning",)),
-        Experiment("timelimits", "time-outs bootstrapped or not x lr decayed or constant",
-                   _timelimits, PLAIN_CONDITIONS, keep_checkpoint=lambda s: False,
-                   tables=("timelimits",)),
-        Experiment("control", "the positive control: forced communication, every model",
-                   _control, CONTROL_CONDITIONS, tables=("control",)),
-        Experiment("control_long", "the positive control at the long runs' length (6 x 6)",
-                   _control_long, CONTROL_CONDITIONS, tables=("control_long",)),
-        Experiment("plans_tuning", "plans versus percepts: the learning-rate search, every arm "
-                   "on the smallest grid of each task", _plans_tuning, PLANS_CONDITIONS,
-                   keep_checkpoint=lambda s: True, tables=("plans_tuning",),
-                   solve_target=_plans_target,
-                   stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
-                   channel_measures=True),
-        Experiment("plans", "plans versus percepts: every arm on the forced and intention "
-                   "tasks as the grid grows", _plans, PLANS_CONDITIONS,
-                   keep_checkpoint=lambda s: True, tables=("plans",),
-                   solve_target=_plans_target,
-                   stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
-                   channel_measures=True),
+        Experiment(
+            "baseline",
+            "no-communication baseline of the 6 x 6 chapters",
+            _simple("baseline", "nocomm", ("6x6 FO", "6x6 PO vision 3")),
+            tables=("baseline",),
+        ),
+        Experiment(
+            "table3",
+            "LDC on 6 x 6 fully observable: Tables 1-3",
+            _simple("table3", "ldc", ("6x6 FO",)),
+            keep_checkpoint=lambda s: True,
+            tables=("table1", "table2", "table3"),
+        ),
+        Experiment(
+            "table4",
+            "LDC on 6 x 6 vision 3: Table 4",
+            _simple("table4", "ldc", ("6x6 PO vision 3",)),
+            keep_checkpoint=lambda s: True,
+            tables=("table4",),
+        ),
+        Experiment(
+            "table5",
+            "the scaling showdown: every model on 10 x 10 and 15 x 15, at a "
+            "length where the curves flatten, with the forced, fixed-order, curriculum "
+            "and paper-learner rows",
+            _table5,
+            TABLE5_CONDITIONS,
+            keep_checkpoint=_table5_keeps,
+            tables=("table5",),
+            scripted_references=True,
+        ),
+        Experiment(
+            "table5_3M",
+            "Table 5 at the paper's 3M steps with the paper's literal learner (the episode scheme)",
+            _table5_3m,
+            TABLE5_3M_CONDITIONS,
+            tables=("table5_3M",),
+            scripted_references=True,
+        ),
+        Experiment(
+            "table6",
+            "LDC's message capacity: 20 message spaces",
+            _table6,
+            PLAIN_CONDITIONS,
+            evaluate_untrained=True,
+            tables=("table6",),
+        ),
+        Experiment(
+            "tuning",
+            "the paper's lr beside the episode scheme's, on Table 5's grids",
+            _tuning,
+            TABLE5_3M_CONDITIONS,
+            keep_checkpoint=lambda s: False,
+            tables=("tuning",),
+        ),
+        Experiment(
+            "timelimits",
+            "time-outs bootstrapped or not x lr decayed or constant",
+            _timelimits,
+            PLAIN_CONDITIONS,
+            keep_checkpoint=lambda s: False,
+            tables=("timelimits",),
+        ),
+        Experiment(
+            "control",
+            "the positive control: forced communication, every model",
+            _control,
+            CONTROL_CONDITIONS,
+            tables=("control",),
+        ),
+        Experiment(
+            "control_long",
+            "the positive control at the long runs' length (6 x 6)",
+            _control_long,
+            CONTROL_CONDITIONS,
+            tables=("control_long",),
+        ),
+        Experiment(
+            "plans_tuning",
+            "plans versus percepts: the learning-rate search, every arm "
+            "on the smallest grid of each task",
+            _plans_tuning,
+            PLANS_CONDITIONS,
+            keep_checkpoint=lambda s: True,
+            tables=("plans_tuning",),
+            solve_target=_plans_target,
+            stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
+            channel_measures=True,
+        ),
+        Experiment(
+            "plans",
+            "plans versus percepts: every arm on the forced and intention tasks as the grid grows",
+            _plans,
+            PLANS_CONDITIONS,
+            keep_checkpoint=lambda s: True,
+            tables=("plans",),
+            solve_target=_plans_target,
+            stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
+            channel_measures=True,
+        ),
     )
-}  # fmt: skip
+}
 # endregion
 #: What ``reproduce --only`` accepts, and the experiment behind each name.
 TABLE_EXPERIMENTS = {t: e.name for e in EXPERIMENTS.values() for t in e.tables}

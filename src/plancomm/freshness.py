@@ -29,10 +29,13 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     """``tree`` without the docstring of its module, classes and functions."""
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
-        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
-                and body and isinstance(body[0], ast.Expr)
-                and isinstance(body[0].value, ast.Constant)
-                and isinstance(body[0].value.value, str)):  # fmt: skip
+        if (
+            isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+            and body
+            and isinstance(body[0], ast.Expr)
+            and isinstance(body[0].value, ast.Constant)
+            and isinstance(body[0].value.value, str)
+        ):
             node.body = body[1:] or [ast.Pass()]
     return tree
 
@@ -124,24 +127,31 @@ def data_read(code: list[str], results_dir: Path) -> list[Path]:
             tree = ast.parse(source)
         except SyntaxError:
             continue
-        strings |= {n.value for n in ast.walk(tree)
-                    if isinstance(n, ast.Constant) and isinstance(n.value, str)}  # fmt: skip
+        strings |= {
+            n.value
+            for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str)
+        }
     files: list[Path] = []
     if not results_dir.is_dir():
         return files
     for folder in sorted(p for p in results_dir.iterdir() if p.is_dir()):
         if folder.name in strings:
-            files += sorted(p for p in folder.rglob("*") if p.is_file()
-                            and not any(part.startswith(".") for part in
-                                        p.relative_to(results_dir).parts))  # fmt: skip
+            files += sorted(
+                p
+                for p in folder.rglob("*")
+                if p.is_file()
+                and not any(part.startswith(".") for part in p.relative_to(results_dir).parts)
+            )
     summary = results_dir / "summary.json"
     if any("summary.json" in s for s in strings) and summary.is_file():
         files.append(summary)
     return files
 
 
-def source_digest(chapter: Path, package_dir: Path | None = None,
-                  results_dir: Path | None = None) -> str:  # fmt: skip
+def source_digest(
+    chapter: Path, package_dir: Path | None = None, results_dir: Path | None = None
+) -> str:
     """SHA-256 of what a chapter's outputs come from: the behaviour of its code cells and of
     every package module it uses, and the bytes of the data it reads."""
     from .paths import data_dir
@@ -162,8 +172,9 @@ def source_digest(chapter: Path, package_dir: Path | None = None,
     return h.hexdigest()
 
 
-def stale_chapters(book_dir: Path | None = None, package_dir: Path | None = None,
-                   results_dir: Path | None = None) -> list[str]:  # fmt: skip
+def stale_chapters(
+    book_dir: Path | None = None, package_dir: Path | None = None, results_dir: Path | None = None
+) -> list[str]:
     """One line per chapter whose committed notebook does not come from today's sources
     (missing, never stamped, or stamped with another digest), naming the refresh command."""
     from .book import chapters
@@ -177,7 +188,10 @@ def stale_chapters(book_dir: Path | None = None, package_dir: Path | None = None
             continue
         stamp = json.loads(notebook.read_text()).get("metadata", {}).get("plancomm", {})
         if stamp.get("source_digest") != source_digest(source, package_dir, results_dir):
-            why = ("never stamped" if not stamp
-                   else "its code, a module it uses or the data it reads changed since")  # fmt: skip
+            why = (
+                "never stamped"
+                if not stamp
+                else "its code, a module it uses or the data it reads changed since"
+            )
             problems.append(f"{notebook.name}: outputs stale ({why}); run `{command}`")
     return problems

@@ -76,8 +76,9 @@ class IntentAnnouncer(TeamAgent):
     def __init__(self, config: GridConfig) -> None:
         super().__init__()
         if not config.goals_visible:
-            raise ValueError(f"IntentAnnouncer plays the intention variant (goals_visible=True), "
-                             f"got {config}")  # fmt: skip
+            raise ValueError(
+                f"IntentAnnouncer plays the intention variant (goals_visible=True), got {config}"
+            )
         self.config = config
         self.message_range, self.message_count = max(2, 2 * config.grid_size - 1), 2
         self._unused = torch.nn.Parameter(torch.zeros(()))  # so that .parameters() is not empty
@@ -126,8 +127,9 @@ class IntentAnnouncer(TeamAgent):
         self._state = (target, said, decided)
         pick = lambda k: goals.gather(-2, k.view(*k.shape, 1, 1).expand(-1, -1, 1, 2)).squeeze(-2)  # noqa: E731
         target_cell, other_cell = pick(target), pick(1 - target)
-        action = torch.where(decided, _step_towards(own, target_cell),
-                             _first_move(own, target_cell, other_cell))  # fmt: skip
+        action = torch.where(
+            decided, _step_towards(own, target_cell), _first_move(own, target_cell, other_cell)
+        )
         action_logits = _SURE * torch.nn.functional.one_hot(action, NUM_ACTIONS).float()
         message_logits = _SURE * torch.nn.functional.one_hot(said, self.message_range).float()
         return AgentOutput(action_logits, torch.zeros(action.shape), message_logits)
@@ -141,17 +143,22 @@ def intention_references(config, episodes: int, seed: int = 0) -> dict[str, dict
     from .config import Config
 
     if not isinstance(config, Config) or not config.goals_visible:
-        raise ValueError(f"intention_references needs a Config of the intention variant "
-                         f"(goals_visible=True), got {config!r}")  # fmt: skip
+        raise ValueError(
+            f"intention_references needs a Config of the intention variant "
+            f"(goals_visible=True), got {config!r}"
+        )
     env = config.env_config()
     announcer = IntentAnnouncer.from_config(config)
     traces = {
         "random": play_episodes(RandomPolicy(seed), env, episodes, seed=seed),
         "convention": play_episodes(ConventionPolicy(), env, episodes, seed=seed),
         "announcer": play_episodes(announcer, config, episodes, seed=seed),
-        "announcer_shuffled": play_episodes(announcer, config, episodes, seed=seed,
-                                            ablate="shuffle"),
+        "announcer_shuffled": play_episodes(
+            announcer, config, episodes, seed=seed, ablate="shuffle"
+        ),
         "oracle": play_episodes(OraclePolicy(), env, episodes, seed=seed),
-    }  # fmt: skip
-    return {name: {k: t.summary()[k] for k in ("success_rate", "avg_steps", "episodes")}
-            for name, t in traces.items()}  # fmt: skip
+    }
+    return {
+        name: {k: t.summary()[k] for k in ("success_rate", "avg_steps", "episodes")}
+        for name, t in traces.items()
+    }

@@ -44,8 +44,9 @@ def takeoff_level(random_level: float, ceiling: float, share: float = TAKEOFF_SH
     return lo + share * (hi - lo)
 
 
-def took_off(success: float, random_level: float, ceiling: float,
-             share: float = TAKEOFF_SHARE) -> bool:  # fmt: skip
+def took_off(
+    success: float, random_level: float, ceiling: float, share: float = TAKEOFF_SHARE
+) -> bool:
     """Whether ``success`` has covered ``share`` of the way from ``random_level`` to
     ``ceiling`` (NaN, a window with no finished episode, has not)."""
     if success is None or (isinstance(success, float) and math.isnan(success)):
@@ -53,9 +54,14 @@ def took_off(success: float, random_level: float, ceiling: float,
     return _rate("success", success) >= takeoff_level(random_level, ceiling, share)
 
 
-def plateau_label(success_at_06: float, success_at_08: float, success_last: float,
-                  random_level: float, ceiling: float,
-                  tolerance: float = PLATEAU_TOLERANCE) -> str:  # fmt: skip
+def plateau_label(
+    success_at_06: float,
+    success_at_08: float,
+    success_last: float,
+    random_level: float,
+    ceiling: float,
+    tolerance: float = PLATEAU_TOLERANCE,
+) -> str:
     """``"not taken off"`` unless the last tenth's training success has taken off
     (:func:`took_off`); then ``"converged"`` if it is within ``tolerance`` of the tenth ending
     at 80% of the run and less than ``2 * tolerance`` above the tenth ending at 60%, else
@@ -65,8 +71,9 @@ def plateau_label(success_at_06: float, success_at_08: float, success_last: floa
     windows = (success_at_06, success_at_08)
     if any(w is None or (isinstance(w, float) and math.isnan(w)) for w in windows):
         return NOT_CONVERGED  # a window without a finished episode shows no plateau
-    s06, s08 = (_rate(n, w) for n, w in zip(("success_at_06", "success_at_08"), windows,
-                                             strict=True))  # fmt: skip
+    s06, s08 = (
+        _rate(n, w) for n, w in zip(("success_at_06", "success_at_08"), windows, strict=True)
+    )
     flat = abs(success_last - s08) < tolerance and success_last - s06 < 2 * tolerance
     return CONVERGED if flat else NOT_CONVERGED
 
@@ -77,8 +84,9 @@ def curve_label(curve, random_level: float, ceiling: float) -> str:
     from .results import success_windows
 
     w = success_windows(curve.assign(run_id="run")).iloc[0]
-    return plateau_label(w["success_at_0.6"], w["success_at_0.8"], w["success_at_1"],
-                         random_level, ceiling)  # fmt: skip
+    return plateau_label(
+        w["success_at_0.6"], w["success_at_0.8"], w["success_at_1"], random_level, ceiling
+    )
 
 
 #: Two learning rates whose mean final greedy success differs by less than this are a tie,
@@ -96,8 +104,9 @@ def pick_learning_rate(trials: list[tuple[float, float, float]], tie: float = LR
     by: dict[float, list[tuple[float, float]]] = {}
     for lr, success, steps in trials:
         by.setdefault(float(lr), []).append((_rate("success", success), float(steps)))
-    mean = {lr: (sum(s for s, _ in v) / len(v), sum(n for _, n in v) / len(v))
-            for lr, v in by.items()}  # fmt: skip
+    mean = {
+        lr: (sum(s for s, _ in v) / len(v), sum(n for _, n in v) / len(v)) for lr, v in by.items()
+    }
     best = max(m[0] for m in mean.values())
     tied = [lr for lr, m in mean.items() if m[0] > best - tie]
     return min(tied, key=lambda lr: (mean[lr][1], lr))

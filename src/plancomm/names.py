@@ -32,8 +32,10 @@ ABLATIONS = ("none", "zero", "one", "shuffle", "random")
 EVAL_MODES = ("sampled", "greedy", "greedy-actions")
 #: Each mode's (argmax actions, argmax messages).
 EVAL_MODE_FLAGS: dict[str, tuple[bool, bool]] = {
-    "sampled": (False, False), "greedy": (True, True), "greedy-actions": (True, False),
-}  # fmt: skip
+    "sampled": (False, False),
+    "greedy": (True, True),
+    "greedy-actions": (True, False),
+}
 
 
 def talks(model: str) -> bool:

@@ -36,22 +36,28 @@ def _conditional(table: str, receiver: str, rows: dict[int, tuple[float, ...]]) 
         for action, p in zip(ACTIONS_IN_PAPER_ORDER, probs, strict=True):
             out.append(
                 PaperNumber(
-                    table, "6x6 FO", "ldc", "p_action_given_message", p / 100,
+                    table,
+                    "6x6 FO",
+                    "ldc",
+                    "p_action_given_message",
+                    p / 100,
                     condition=f"{receiver} receives {message}, action {action}",
                 )
-            )  # fmt: skip
+            )
     return out
 
 
 # Tables 1-2: P(action of the receiver | message it received), LDC, fully observable 6x6.
 TABLE_1 = _conditional(
-    "1", "agent 1",
+    "1",
+    "agent 1",
     {0: (31.47, 16.98, 19.21, 13.54, 18.80), 1: (33.95, 22.86, 14.76, 4.53, 23.90)},
-)  # fmt: skip
+)
 TABLE_2 = _conditional(
-    "2", "agent 2",
+    "2",
+    "agent 2",
     {0: (13.04, 21.61, 38.08, 22.83, 4.44), 1: (13.81, 24.55, 29.18, 24.75, 7.71)},
-)  # fmt: skip
+)
 
 TABLE_3 = [
     PaperNumber("3", "6x6 FO", "ldc", "success_rate", 0.894, "messages"),
@@ -76,12 +82,24 @@ TABLE_5 = [
 #: row "0-1, 10" twice (the second time inside the 0-2 block, where "0-2, 10" was presumably
 #: meant) and its text says 0-2 with one token "reliably converged" while the table says No.
 TABLE_6_CONVERGED: dict[tuple[int, int], bool] = {
-    (2, 1): True, (2, 2): False, (2, 4): False, (2, 10): False,
-    (3, 1): False, (3, 2): False, (3, 4): False, (3, 10): False,  # printed as "0-1, 10"
-    (5, 1): False, (5, 2): False, (5, 4): False,
-    (10, 1): False, (10, 2): False, (10, 4): False,
-    (100, 1): False, (100, 2): False, (100, 4): False,
-}  # fmt: skip
+    (2, 1): True,
+    (2, 2): False,
+    (2, 4): False,
+    (2, 10): False,
+    (3, 1): False,
+    (3, 2): False,
+    (3, 4): False,
+    (3, 10): False,  # printed as "0-1, 10"
+    (5, 1): False,
+    (5, 2): False,
+    (5, 4): False,
+    (10, 1): False,
+    (10, 2): False,
+    (10, 4): False,
+    (100, 1): False,
+    (100, 2): False,
+    (100, 4): False,
+}
 TABLE_6_NOTES = (
     "The table prints the row '0-1, 10' twice, the second time in the 0-2 block; we read it "
     "as '0-2, 10' (No). The text says 'only configurations with ... a single token with a "
@@ -89,12 +107,16 @@ TABLE_6_NOTES = (
 )
 TABLE_6 = [
     PaperNumber(
-        "6", "6x6 FO", "ldc", "converged", float(v),
+        "6",
+        "6x6 FO",
+        "ldc",
+        "converged",
+        float(v),
         condition=f"range 0-{k - 1}, {m} token(s)",
         note=TABLE_6_NOTES if (k, m) in ((3, 1), (3, 10)) else "",
     )
     for (k, m), v in TABLE_6_CONVERGED.items()
-]  # fmt: skip
+]
 
 #: Table 7: training and architectural hyperparameters, as printed.
 HYPERPARAMETERS: dict[str, float | int | str] = {

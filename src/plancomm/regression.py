@@ -116,8 +116,11 @@ def probe_cells(
         raise ValueError("probe_cells needs both training and test rows")
     probe = fit_ridge(x[~test], cells[~test], alpha)
     pred = probe.predict(x[test])
-    return {"accuracy": cell_accuracy(cells[test], pred, grid_size),
-            "R2": r2_score(cells[test], pred), "n_test": int(test.sum())}  # fmt: skip
+    return {
+        "accuracy": cell_accuracy(cells[test], pred, grid_size),
+        "R2": r2_score(cells[test], pred),
+        "n_test": int(test.sum()),
+    }
 
 
 def probe_classes(
@@ -137,8 +140,11 @@ def probe_classes(
     probe = fit_ridge(x[~test], np.eye(n_classes)[labels[~test]], alpha)
     pred = probe.predict(x[test]).argmax(-1)
     majority = np.bincount(labels[~test], minlength=n_classes).argmax()
-    return {"accuracy": float((pred == labels[test]).mean()),
-            "majority": float((labels[test] == majority).mean()), "n_test": int(test.sum())}  # fmt: skip
+    return {
+        "accuracy": float((pred == labels[test]).mean()),
+        "majority": float((labels[test] == majority).mean()),
+        "n_test": int(test.sum()),
+    }
 
 
 def mean_cell_accuracy(cells: np.ndarray, test: np.ndarray, grid_size: int) -> float:

@@ -91,10 +91,26 @@ LABELS_ARBITRARY = (
 NO_VALUE = "no seed has a value (steps to success are undefined without a success)"
 #: The columns of every row of the summary, in order.
 ROW_KEYS = (
-    "table", "setting", "model", "metric", "condition", "scheme", "evaluation", "paper", "mean",
-    "ci_low", "ci_high", "iqm", "iqm_ci_low", "iqm_ci_high", "n_seeds", "per_seed", "verdict",
-    "comparable", "caveat",
-)  # fmt: skip
+    "table",
+    "setting",
+    "model",
+    "metric",
+    "condition",
+    "scheme",
+    "evaluation",
+    "paper",
+    "mean",
+    "ci_low",
+    "ci_high",
+    "iqm",
+    "iqm_ci_low",
+    "iqm_ci_high",
+    "n_seeds",
+    "per_seed",
+    "verdict",
+    "comparable",
+    "caveat",
+)
 #: The verdicts a comparable row can get.
 VERDICTS = ("reproduced", "partly", "not reproduced")
 
@@ -103,8 +119,9 @@ def tolerance(metric: str, paper_value: float) -> float:
     """The tolerance around ``paper_value`` for ``metric``: ``max(TOLERANCE[metric],
     RELATIVE_TOLERANCE[metric] * |paper_value|)``."""
     if metric not in TOLERANCE:
-        raise ValueError(f"unknown metric {metric!r}: tolerances are fixed for "
-                         f"{', '.join(TOLERANCE)}")  # fmt: skip
+        raise ValueError(
+            f"unknown metric {metric!r}: tolerances are fixed for {', '.join(TOLERANCE)}"
+        )
     return max(TOLERANCE[metric], RELATIVE_TOLERANCE[metric] * abs(paper_value))
 
 
@@ -142,12 +159,20 @@ def random_levels(references: dict | None) -> dict[str, float]:
     """The random policy's success per setting, from a reference table
     (:func:`plancomm.experiments.scripted_reference_table`, or a summary's ``references``);
     settings without a random entry are left out."""
-    return {setting: float(refs["random"]["success_rate"])
-            for setting, refs in (references or {}).items() if "random" in refs}  # fmt: skip
+    return {
+        setting: float(refs["random"]["success_rate"])
+        for setting, refs in (references or {}).items()
+        if "random" in refs
+    }
 
 
-def success_verdict(paper_value: float, low: float, high: float, sampled_success: float,
-                    random_success: float | None) -> str:  # fmt: skip
+def success_verdict(
+    paper_value: float,
+    low: float,
+    high: float,
+    sampled_success: float,
+    random_success: float | None,
+) -> str:
     """The verdict of a success cell: :data:`NO_TAKEOFF` where its mean sampled success is not
     :data:`TAKEOFF_MARGIN` above ``random_success`` (no check when that is None), else
     :func:`verdict` of its greedy or sampled CI ``[low, high]``. The one rule every Table 5
@@ -165,8 +190,20 @@ def verdict_text(row: dict) -> str:
     return row.get("verdict") or "not comparable"  # a NO_TAKEOFF row carries it as its verdict
 
 
-def _row(table, setting, model, metric, condition, scheme, evaluation, paper_value, per_seed,
-         comparable: bool = True, caveat: str = "", learned: bool = True) -> dict:  # fmt: skip
+def _row(
+    table,
+    setting,
+    model,
+    metric,
+    condition,
+    scheme,
+    evaluation,
+    paper_value,
+    per_seed,
+    comparable: bool = True,
+    caveat: str = "",
+    learned: bool = True,
+) -> dict:
     values = [v for v in per_seed if v is not None and not math.isnan(v)]
     if values:
         ci = bootstrap_ci(values)
@@ -181,8 +218,13 @@ def _row(table, setting, model, metric, condition, scheme, evaluation, paper_val
         comparable, caveat = False, NO_VALUE
     elif comparable and not learned:  # learned nothing: a match says nothing (NO_TAKEOFF)
         comparable, caveat = False, NO_TAKEOFF
-    shown = (verdict(metric, paper_value, low, high) if comparable
-             else NO_TAKEOFF if caveat == NO_TAKEOFF else None)  # fmt: skip
+    shown = (
+        verdict(metric, paper_value, low, high)
+        if comparable
+        else NO_TAKEOFF
+        if caveat == NO_TAKEOFF
+        else None
+    )
     return {
         "table": table,
         "setting": setting,
@@ -229,8 +271,9 @@ def _by(results: list[dict], **match) -> list[dict]:
     return sorted(out, key=lambda r: r["spec"]["seed"])
 
 
-def table_rows(results: list[dict], mode: str = "greedy",
-               random_level: dict[str, float] | None = None) -> list[dict]:  # fmt: skip
+def table_rows(
+    results: list[dict], mode: str = "greedy", random_level: dict[str, float] | None = None
+) -> list[dict]:
     """Rows for Tables 1-6 from run results; ``mode`` (greedy or sampled) is the evaluation of
     Tables 3-5 (Tables 1-2 always count the sampled evaluation, Table 6 the greedy one).
     ``random_level`` (the random policy's success per setting, :func:`random_levels`) applies
@@ -253,8 +296,19 @@ def table_rows(results: list[dict], mode: str = "greedy",
                 ablate = "none" if n.condition == "messages" else "zero"
                 key = f"{mode}/{ablate}"
                 per_seed = [r["evaluations"][key][n.metric] for r in runs]
-                rows.append(_row(table, setting, n.model, n.metric, n.condition, scheme, mode,
-                                 n.value, per_seed))  # fmt: skip
+                rows.append(
+                    _row(
+                        table,
+                        setting,
+                        n.model,
+                        n.metric,
+                        n.condition,
+                        scheme,
+                        mode,
+                        n.value,
+                        per_seed,
+                    )
+                )
         # Tables 1-2: P(action | message received), from the sampled evaluation.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table1"], scheme=scheme)
         if runs:
@@ -268,9 +322,21 @@ def table_rows(results: list[dict], mode: str = "greedy",
                             r["evaluations"]["sampled/none"]["protocol_counts"][receiver]
                         )
                         per_seed.append(float(conditional_distribution(counts)[message, action]))
-                    rows.append(_row(table, n.setting, n.model, n.metric, n.condition, scheme,
-                                     "sampled", n.value, per_seed, comparable=False,
-                                     caveat=LABELS_ARBITRARY))  # fmt: skip
+                    rows.append(
+                        _row(
+                            table,
+                            n.setting,
+                            n.model,
+                            n.metric,
+                            n.condition,
+                            scheme,
+                            "sampled",
+                            n.value,
+                            per_seed,
+                            comparable=False,
+                            caveat=LABELS_ARBITRARY,
+                        )
+                    )
                 # The labelling-free comparison: how much the action depends on the message.
                 mi = [
                     independence(
@@ -278,38 +344,84 @@ def table_rows(results: list[dict], mode: str = "greedy",
                     ).mutual_information_bits
                     for r in runs
                 ]
-                rows.append(_row(table, numbers[0].setting, numbers[0].model,
-                                 "mutual_information_bits",
-                                 f"agent {receiver + 1}: message vs action", scheme, "sampled",
-                                 paper.implied_mutual_information(table), mi,
-                                 caveat=f"the paper's value is implied by its Table {table} if "
-                                 "both messages were received equally often"))  # fmt: skip
+                rows.append(
+                    _row(
+                        table,
+                        numbers[0].setting,
+                        numbers[0].model,
+                        "mutual_information_bits",
+                        f"agent {receiver + 1}: message vs action",
+                        scheme,
+                        "sampled",
+                        paper.implied_mutual_information(table),
+                        mi,
+                        caveat=f"the paper's value is implied by its Table {table} if "
+                        "both messages were received equally often",
+                    )
+                )
         # Table 5: success of each model on the large partially observable grids, trained
         # from scratch with the goal order shuffled (the paper's cells).
         for n in paper.TABLE_5:
-            runs = _by(results, experiment=TABLE_EXPERIMENTS["table5"], scheme=scheme, model=n.model,
-                       setting=n.setting, shuffle_goals=True, warm_start=None)  # fmt: skip
+            runs = _by(
+                results,
+                experiment=TABLE_EXPERIMENTS["table5"],
+                scheme=scheme,
+                model=n.model,
+                setting=n.setting,
+                shuffle_goals=True,
+                warm_start=None,
+            )
             if runs:
                 per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
-                sampled = float(np.mean([r["evaluations"]["sampled/none"]["success_rate"]
-                                         for r in runs]))  # fmt: skip
+                sampled = float(
+                    np.mean([r["evaluations"]["sampled/none"]["success_rate"] for r in runs])
+                )
                 level = random_level.get(n.setting)
-                rows.append(_row("5", n.setting, n.model, "success_rate", "", scheme, mode,
-                                 n.value, per_seed, caveat=not_converged(runs),
-                                 learned=level is None or took_off(sampled, level)))  # fmt: skip
+                rows.append(
+                    _row(
+                        "5",
+                        n.setting,
+                        n.model,
+                        "success_rate",
+                        "",
+                        scheme,
+                        mode,
+                        n.value,
+                        per_seed,
+                        caveat=not_converged(runs),
+                        learned=level is None or took_off(sampled, level),
+                    )
+                )
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table6"], scheme=scheme)
         for n in paper.TABLE_6:
             k = int(n.condition.split("0-")[1].split(",")[0]) + 1
             m = int(n.condition.split(", ")[1].split(" ")[0])
-            cell = [r for r in runs if r["spec"]["message_range"] == k
-                    and r["spec"]["message_count"] == m]  # fmt: skip
+            cell = [
+                r
+                for r in runs
+                if r["spec"]["message_range"] == k and r["spec"]["message_count"] == m
+            ]
             if not cell:
                 continue
-            per_seed = [float(r["evaluations"]["greedy/none"]["success_rate"] > CONVERGED_ABOVE)
-                        for r in cell]  # fmt: skip
-            rows.append(_row("6", n.setting, n.model, "converged", n.condition, scheme,
-                             "greedy", n.value, per_seed, *_untrained_passes(cell)))  # fmt: skip
+            per_seed = [
+                float(r["evaluations"]["greedy/none"]["success_rate"] > CONVERGED_ABOVE)
+                for r in cell
+            ]
+            rows.append(
+                _row(
+                    "6",
+                    n.setting,
+                    n.model,
+                    "converged",
+                    n.condition,
+                    scheme,
+                    "greedy",
+                    n.value,
+                    per_seed,
+                    *_untrained_passes(cell),
+                )
+            )
     return rows
 
 
@@ -319,9 +431,11 @@ def _untrained_passes(cell: list[dict]) -> tuple[bool, str]:
     before = [r["evaluations"].get("greedy/init", {}).get("success_rate") for r in cell]
     passed = sum(b is not None and b > CONVERGED_ABOVE for b in before)
     if 2 * passed > len(cell):
-        return False, (f"the untrained policy already passes > {CONVERGED_ABOVE:.0%} greedy "
-                       f"success in {passed} of {len(cell)} seeds: the criterion cannot tell "
-                       "training from none")  # fmt: skip
+        return False, (
+            f"the untrained policy already passes > {CONVERGED_ABOVE:.0%} greedy "
+            f"success in {passed} of {len(cell)} seeds: the criterion cannot tell "
+            "training from none"
+        )
     return True, ""
 
 
@@ -344,9 +458,11 @@ def not_converged(runs: list[dict]) -> str:
         return ""
     from .results import PLATEAU_SPAN, PLATEAU_TOLERANCE
 
-    return (f"not converged: {int(sum(flags))} of {len(flags)} seeds flattened (training "
-            f"success changed by {100 * PLATEAU_TOLERANCE:g} points or more over the last "
-            f"{PLATEAU_SPAN:.0%} of training)")  # fmt: skip
+    return (
+        f"not converged: {int(sum(flags))} of {len(flags)} seeds flattened (training "
+        f"success changed by {100 * PLATEAU_TOLERANCE:g} points or more over the last "
+        f"{PLATEAU_SPAN:.0%} of training)"
+    )
 
 
 @dataclass(frozen=True)
@@ -374,21 +490,29 @@ class Table5Cell:
         return [r["evaluations"][condition]["success_rate"] for r in self.runs]
 
 
-def table5_cells(results: list[dict], budget: Budget | str) -> dict[tuple[Table5Row, str], Table5Cell]:
+def table5_cells(
+    results: list[dict], budget: Budget | str
+) -> dict[tuple[Table5Row, str], Table5Cell]:
     """Every cell of Table 5 at ``budget`` (a :class:`~plancomm.budgets.Budget` or its name),
     keyed by (row, model) in the registry's order, with its finished runs from ``results``:
     the one grouping chapters 00 and 05 to 08 read Table 5 through."""
     plan = get_budget(budget) if isinstance(budget, str) else budget
     found = {r["run_id"]: r for r in results}
     planned: dict[tuple[Table5Row, str], list[str]] = {
-        (row, m): [] for row in TABLE5_ROWS for m in row.models}
+        (row, m): [] for row in TABLE5_ROWS for m in row.models
+    }
     for spec in registry(plan, ["table5"]):
         row = table5_row_of(spec)
         planned[(row, spec.model)].append(spec.run_id)
-    return {key: Table5Cell(key[0], key[1], tuple(ids),
-                            tuple(sorted((found[i] for i in ids if i in found),
-                                         key=lambda r: r["spec"]["seed"])))
-            for key, ids in planned.items()}  # fmt: skip
+    return {
+        key: Table5Cell(
+            key[0],
+            key[1],
+            tuple(ids),
+            tuple(sorted((found[i] for i in ids if i in found), key=lambda r: r["spec"]["seed"])),
+        )
+        for key, ids in planned.items()
+    }
 
 
 def _formed_protocol(runs: list[dict]) -> list[float]:
@@ -410,11 +534,27 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
     where the run was evaluated so (a greedy message is constant), else under ``mode``."""
     plain = [r["evaluations"][f"{mode}/none"] for r in runs]
     if not paper_number:  # Table 5's own success rows are paper numbers, in ``table_rows``
-        add(label, setting, model, "success_rate", order, scheme, mode,
-            [e["success_rate"] for e in plain])  # fmt: skip
+        add(
+            label,
+            setting,
+            model,
+            "success_rate",
+            order,
+            scheme,
+            mode,
+            [e["success_rate"] for e in plain],
+        )
         sampled = [r["evaluations"]["sampled/none"]["success_rate"] for r in runs]
-        add(label, setting, model, "success_rate", f"{order}, sampled actions", scheme,
-            "sampled", sampled)  # fmt: skip
+        add(
+            label,
+            setting,
+            model,
+            "success_rate",
+            f"{order}, sampled actions",
+            scheme,
+            "sampled",
+            sampled,
+        )
     add(label, setting, model, "avg_steps", order, scheme, mode, [e["avg_steps"] for e in plain])
     if any(f is not None for f in flattened(runs)):
         add(label, setting, model, "flattened", order, scheme, "training", flattened(runs))
@@ -422,18 +562,32 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
         return
     ablation_mode = "greedy-actions" if "greedy-actions/none" in runs[0]["evaluations"] else mode
     if ablation_mode != mode:
-        add(label, setting, model, "success_rate", f"{order}, greedy actions", scheme,
-            ablation_mode, [r["evaluations"][f"{ablation_mode}/none"]["success_rate"]
-                            for r in runs])  # fmt: skip
+        add(
+            label,
+            setting,
+            model,
+            "success_rate",
+            f"{order}, greedy actions",
+            scheme,
+            ablation_mode,
+            [r["evaluations"][f"{ablation_mode}/none"]["success_rate"] for r in runs],
+        )
     for ablate, words in (("shuffle", "messages shuffled"), ("zero", "messages zeroed")):
         for how in dict.fromkeys((ablation_mode, "sampled")):
             key = f"{how}/{ablate}"
             if all(key in r["evaluations"] for r in runs):
                 suffix = ", sampled actions" if how == "sampled" and how != ablation_mode else ""
-                add(label, setting, model, "success_rate", f"{order}, {words}{suffix}", scheme,
-                    how, [r["evaluations"][key]["success_rate"] for r in runs])  # fmt: skip
-    add(label, setting, model, "formed_protocol", order, scheme, "sampled",
-        _formed_protocol(runs))  # fmt: skip
+                add(
+                    label,
+                    setting,
+                    model,
+                    "success_rate",
+                    f"{order}, {words}{suffix}",
+                    scheme,
+                    how,
+                    [r["evaluations"][key]["success_rate"] for r in runs],
+                )
+    add(label, setting, model, "formed_protocol", order, scheme, "sampled", _formed_protocol(runs))
 
 
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
@@ -447,8 +601,9 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     rows: list[dict] = []
 
     def add(table, setting, model, metric, condition, scheme, evaluation, per_seed):
-        rows.append(_row(table, setting, model, metric, condition, scheme, evaluation, None,
-                         per_seed))  # fmt: skip
+        rows.append(
+            _row(table, setting, model, metric, condition, scheme, evaluation, None, per_seed)
+        )
 
     table5, table5_3m = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["table5_3M"]
     settings = tuple(dict.fromkeys(row[0] for row in TABLE5_ROWS))
@@ -458,36 +613,79 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                 for model in MODELS:
                     for shuffle in (True, False):
                         for warm in (False, True):
-                            runs = [r for r in _by(results, experiment=experiment, scheme=scheme,
-                                                   model=model, setting=setting,
-                                                   shuffle_goals=shuffle)
-                                    if (r["spec"].get("warm_start") is not None) == warm]
+                            runs = [
+                                r
+                                for r in _by(
+                                    results,
+                                    experiment=experiment,
+                                    scheme=scheme,
+                                    model=model,
+                                    setting=setting,
+                                    shuffle_goals=shuffle,
+                                )
+                                if (r["spec"].get("warm_start") is not None) == warm
+                            ]
                             if not runs:
                                 continue
-                            paper_cell = (experiment == table5 and setting in TABLE5_SETTINGS
-                                          and shuffle and not warm)  # fmt: skip
-                            _table5_extras(add, runs, label, setting, model, scheme,
-                                           table5_condition(shuffle, warm), mode, paper_cell)
+                            paper_cell = (
+                                experiment == table5
+                                and setting in TABLE5_SETTINGS
+                                and shuffle
+                                and not warm
+                            )
+                            _table5_extras(
+                                add,
+                                runs,
+                                label,
+                                setting,
+                                model,
+                                scheme,
+                                table5_condition(shuffle, warm),
+                                mode,
+                                paper_cell,
+                            )
         # The learning-rate search (one seed): the tuning runs and Table 5's seed 0 at the
         # same length (the paper's 3M steps).
         for model in MODELS:
             runs = _by(results, experiment=TABLE_EXPERIMENTS["tuning"], scheme=scheme, model=model)
-            base = _by(results, experiment=table5_3m, scheme=scheme, model=model,
-                       setting=TABLE5_SETTINGS[0], shuffle_goals=True, seed=0)  # fmt: skip
+            base = _by(
+                results,
+                experiment=table5_3m,
+                scheme=scheme,
+                model=model,
+                setting=TABLE5_SETTINGS[0],
+                shuffle_goals=True,
+                seed=0,
+            )
             if not runs:
                 continue
             scheme_lr = SCHEME_SETTINGS[scheme]["lr"]
             for r in sorted(runs + base, key=lambda r: r["spec"].get("lr") or scheme_lr):
                 lr = r["spec"].get("lr")
                 label = f"lr {scheme_lr:g} (Table 5 at 3M)" if lr is None else f"lr {lr:g}"
-                add("tuning", r["spec"]["setting"], model, "success_rate",
-                    f"{label}, seed 0", scheme, mode,
-                    [r["evaluations"][f"{mode}/none"]["success_rate"]])  # fmt: skip
+                add(
+                    "tuning",
+                    r["spec"]["setting"],
+                    model,
+                    "success_rate",
+                    f"{label}, seed 0",
+                    scheme,
+                    mode,
+                    [r["evaluations"][f"{mode}/none"]["success_rate"]],
+                )
         for table, setting in (("3", "6x6 FO"), ("4", "6x6 PO vision 3")):
             runs = _by(results, experiment=TABLE_EXPERIMENTS[f"table{table}"], scheme=scheme)
             if runs:
-                add(table, setting, runs[0]["spec"]["model"], "formed_protocol", "messages", scheme,
-                    "sampled", _formed_protocol(runs))  # fmt: skip
+                add(
+                    table,
+                    setting,
+                    runs[0]["spec"]["model"],
+                    "formed_protocol",
+                    "messages",
+                    scheme,
+                    "sampled",
+                    _formed_protocol(runs),
+                )
     return rows
 
 
@@ -521,8 +719,13 @@ def summary(
 def _fmt(value: float, metric: str) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "–"
-    if metric in ("success_rate", "p_action_given_message", "converged", "formed_protocol",
-                  "flattened"):
+    if metric in (
+        "success_rate",
+        "p_action_given_message",
+        "converged",
+        "formed_protocol",
+        "flattened",
+    ):
         return f"{100 * value:.1f}%"
     if metric == "mutual_information_bits":
         return f"{value:.4f}"
@@ -559,8 +762,11 @@ def tolerance_rule(report: dict | None = None) -> str:
     parts = []
     for metric, floor in floors.items():
         rel = relative.get(metric, 0.0)
-        parts.append(f"{metric} ±max({floor:g}, {rel:.0%} of the paper's value)" if rel
-                     else f"{metric} ±{floor:g}")  # fmt: skip
+        parts.append(
+            f"{metric} ±max({floor:g}, {rel:.0%} of the paper's value)"
+            if rel
+            else f"{metric} ±{floor:g}"
+        )
     return ", ".join(parts)
 
 
@@ -589,25 +795,36 @@ def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -
         if not r.get("comparable", True):
             reasons[r["caveat"]] = reasons.get(r["caveat"], 0) + 1
     if reasons:
-        parts.append("Not comparable:\n\n" + "\n".join(
-            f"- {n} rows: {why}" for why, n in reasons.items()))  # fmt: skip
+        parts.append(
+            "Not comparable:\n\n" + "\n".join(f"- {n} rows: {why}" for why, n in reasons.items())
+        )
     if report["extras"]:
         parts += ["## Beyond the paper's numbers", markdown_table(report["extras"], tables=None)]
     if report["references"]:
-        lines = ["## Scripted references", "", "| setting | policy | success | avg steps |",
-                 "|---|---|---|---|"]  # fmt: skip
+        lines = [
+            "## Scripted references",
+            "",
+            "| setting | policy | success | avg steps |",
+            "|---|---|---|---|",
+        ]
         for setting, refs in report["references"].items():
             for name, r in refs.items():
-                lines.append(f"| {setting} | {name} | {_fmt(r['success_rate'], 'success_rate')}"
-                             f" | {_fmt(r['avg_steps'], 'avg_steps')} |")  # fmt: skip
+                lines.append(
+                    f"| {setting} | {name} | {_fmt(r['success_rate'], 'success_rate')}"
+                    f" | {_fmt(r['avg_steps'], 'avg_steps')} |"
+                )
         parts.append("\n".join(lines))
     if report.get("skipped"):
-        parts.append("## Runs not summarised\n\n" + "\n".join(
-            f"- `{s['run_id']}`: {s['reason']}" for s in report["skipped"]))  # fmt: skip
+        parts.append(
+            "## Runs not summarised\n\n"
+            + "\n".join(f"- `{s['run_id']}`: {s['reason']}" for s in report["skipped"])
+        )
     c = report["compute"]
     if c:
-        parts.append(f"Compute: {c.get('runs')} runs, {c.get('wall_s', 0) / 3600:.2f} h of "
-                     f"single-thread run time in all ({c.get('cpu')}).")  # fmt: skip
+        parts.append(
+            f"Compute: {c.get('runs')} runs, {c.get('wall_s', 0) / 3600:.2f} h of "
+            f"single-thread run time in all ({c.get('cpu')})."
+        )
     atomic_write(root / "summary.md", "\n\n".join(parts) + "\n")
 
 
@@ -621,8 +838,14 @@ def headline_table(report: dict) -> str:
     for r in rows:
         if r["metric"] == "p_action_given_message" or r["table"] == "6":
             continue
-        key = (r["table"], r["setting"], r["model"], r["metric"], r["condition"],
-               r.get("evaluation", default_mode))  # fmt: skip
+        key = (
+            r["table"],
+            r["setting"],
+            r["model"],
+            r["metric"],
+            r["condition"],
+            r.get("evaluation", default_mode),
+        )
         keyed.setdefault(key, {})[r["scheme"]] = r
     lines = [
         "| table | setting | model | metric | condition | evaluation | paper "
@@ -659,19 +882,29 @@ def headline_table(report: dict) -> str:
             f"({', '.join(schemes)} only) |"
         )
     beyond = [
-        e for e in report.get("extras", [])
-        if e["table"] in ("5", "5 at 3M") and e["metric"] == "success_rate"
+        e
+        for e in report.get("extras", [])
+        if e["table"] in ("5", "5 at 3M")
+        and e["metric"] == "success_rate"
         and e.get("evaluation", default_mode) == default_mode
-        and (e["condition"].startswith("goal order fixed") or CURRICULUM in e["condition"]
-             or "forced" in e["setting"] or e["table"] == "5 at 3M")
-        and not any(w in e["condition"] for w in ("messages shuffled", "messages zeroed",
-                                                  "sampled actions", "greedy actions"))
-    ]  # fmt: skip
+        and (
+            e["condition"].startswith("goal order fixed")
+            or CURRICULUM in e["condition"]
+            or "forced" in e["setting"]
+            or e["table"] == "5 at 3M"
+        )
+        and not any(
+            w in e["condition"]
+            for w in ("messages shuffled", "messages zeroed", "sampled actions", "greedy actions")
+        )
+    ]
     for e in beyond:
         seeds = f"{e['n_seeds']} seed{'s' if e['n_seeds'] != 1 else ''}"
         what = "Table 5 at the paper's length" if e["table"] == "5 at 3M" else "Table 5 row"
-        cell = (f"{_fmt(e['mean'], 'success_rate')} [{_fmt(e['ci_low'], 'success_rate')}, "
-                f"{_fmt(e['ci_high'], 'success_rate')}]")  # fmt: skip
+        cell = (
+            f"{_fmt(e['mean'], 'success_rate')} [{_fmt(e['ci_low'], 'success_rate')}, "
+            f"{_fmt(e['ci_high'], 'success_rate')}]"
+        )
         cells = [cell, "–"] if e["scheme"] == "episode" else ["–", cell]
         lines.append(
             f"| beyond: {what} ({seeds}) | {e['setting']} | "

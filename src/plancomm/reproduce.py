@@ -71,8 +71,18 @@ def reproduce(
     with folder_lock(root, wait=wait):
         if not train:
             return _summarise(plan, specs, chosen, root, only, readme, report or print, seeds)
-        return _sweep(plan, specs, chosen, root, jobs, progress, only, readme,
-                      {"executor": executor, "address": address, "device": device}, seeds)
+        return _sweep(
+            plan,
+            specs,
+            chosen,
+            root,
+            jobs,
+            progress,
+            only,
+            readme,
+            {"executor": executor, "address": address, "device": device},
+            seeds,
+        )
 
 
 def _others(plan, chosen, root: Path, seeds: int | None) -> tuple[list[dict], list[dict]]:
@@ -86,8 +96,9 @@ def _others(plan, chosen, root: Path, seeds: int | None) -> tuple[list[dict], li
     return found, [s for s in skipped if not s["reason"].startswith("missing")]
 
 
-def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict,
-           seeds: int | None = None) -> dict:  # fmt: skip
+def _sweep(
+    plan, specs, chosen, root, jobs, progress, only, readme, how: dict, seeds: int | None = None
+) -> dict:
     start = time.perf_counter()
     sweep = run_all(specs, plan, root, jobs=jobs, progress=progress, **how)
     prune_checkpoints(root, specs)
@@ -101,9 +112,18 @@ def _sweep(plan, specs, chosen, root, jobs, progress, only, readme, how: dict,
     }
     others, skipped = _others(plan, chosen, root, seeds)
     results = sweep.results + others
-    return _write(plan, chosen, root, readme, results,
-                  sorted({r["spec"]["seed"] for r in results}), compute, start, skipped,
-                  f"--only {','.join(only)}" if only else "")  # fmt: skip
+    return _write(
+        plan,
+        chosen,
+        root,
+        readme,
+        results,
+        sorted({r["spec"]["seed"] for r in results}),
+        compute,
+        start,
+        skipped,
+        f"--only {','.join(only)}" if only else "",
+    )
 
 
 def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
@@ -129,8 +149,9 @@ def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
     return found, skipped
 
 
-def _summarise(plan, specs, chosen, root, only, readme, say: Callable[[str], None],
-               seeds: int | None = None) -> dict:  # fmt: skip
+def _summarise(
+    plan, specs, chosen, root, only, readme, say: Callable[[str], None], seeds: int | None = None
+) -> dict:
     start = time.perf_counter()
     found, skipped = finished_runs(specs, plan, root)
     others, other_skipped = _others(plan, chosen, root, seeds)
@@ -139,12 +160,23 @@ def _summarise(plan, specs, chosen, root, only, readme, say: Callable[[str], Non
         say(f"left out {s['run_id']}: {s['reason']}")
     compute = {"runs": len(found), "runs_skipped": len(skipped), "trained": False}
     extra = " ".join(([f"--only {','.join(only)}"] if only else []) + ["--no-train"])
-    return _write(plan, chosen, root, readme, found, sorted({r["spec"]["seed"] for r in found}),
-                  compute, start, skipped, extra)  # fmt: skip
+    return _write(
+        plan,
+        chosen,
+        root,
+        readme,
+        found,
+        sorted({r["spec"]["seed"] for r in found}),
+        compute,
+        start,
+        skipped,
+        extra,
+    )
 
 
-def _write(plan, chosen, root, readme, results, seeds, compute, start, skipped,
-           extra_args: str) -> dict:  # fmt: skip
+def _write(
+    plan, chosen, root, readme, results, seeds, compute, start, skipped, extra_args: str
+) -> dict:
     """The scripted references, the compute and the summary files of ``results``."""
     present = set(chosen) | {r["spec"]["experiment"] for r in results}
     needs_references = any(EXPERIMENTS[name].scripted_references for name in present)
@@ -167,9 +199,13 @@ def _cost_key(spec) -> tuple:
     return spec.model, SETTINGS[spec.setting]["grid_size"], spec.scheme
 
 
-def estimate(budget: str | None = "quick", only: Sequence[str] | None = None,
-             seeds: int | None = None, out: Path | str | None = None,
-             jobs: int = 1) -> dict:  # fmt: skip
+def estimate(
+    budget: str | None = "quick",
+    only: Sequence[str] | None = None,
+    seeds: int | None = None,
+    out: Path | str | None = None,
+    jobs: int = 1,
+) -> dict:
     """The compute of a sweep: per experiment, the single-thread seconds its finished runs took
     (measured, ``run_wall_s``) and an estimate for its unfinished ones from the finished runs'
     cost per environment step of the same model, grid size and scheme (else the same model,
@@ -190,8 +226,10 @@ def estimate(budget: str | None = "quick", only: Sequence[str] | None = None,
     done = {r["run_id"]: r.get("run_wall_s", r["train_wall_s"]) for r in found}
     rows = {}
     for s in specs:
-        row = rows.setdefault(s.experiment, {"runs": 0, "finished": 0, "measured_s": 0.0,
-                                             "estimated_s": 0.0, "unknown": 0})  # fmt: skip
+        row = rows.setdefault(
+            s.experiment,
+            {"runs": 0, "finished": 0, "measured_s": 0.0, "estimated_s": 0.0, "unknown": 0},
+        )
         row["runs"] += 1
         if s.run_id in done:
             row["finished"] += 1

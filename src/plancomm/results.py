@@ -51,11 +51,17 @@ def evaluations_frame(results: list[dict]) -> pd.DataFrame:
     for r in results:
         for condition, ev in r["evaluations"].items():
             mode, ablate = condition.split("/")
-            rows.append({
-                **_spec_columns(r), "mode": mode, "ablate": ablate,
-                "success_rate": ev["success_rate"], "avg_steps": ev["avg_steps"],
-                "mean_return": ev["mean_return"], "train_wall_s": r["train_wall_s"],
-            })  # fmt: skip
+            rows.append(
+                {
+                    **_spec_columns(r),
+                    "mode": mode,
+                    "ablate": ablate,
+                    "success_rate": ev["success_rate"],
+                    "avg_steps": ev["avg_steps"],
+                    "mean_return": ev["mean_return"],
+                    "train_wall_s": r["train_wall_s"],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -105,8 +111,9 @@ PLATEAU_SPAN, PLATEAU_WINDOW, PLATEAU_TOLERANCE = 0.2, 0.1, 0.02
 WINDOW_ENDS = (0.6, 0.8, 1.0)
 
 
-def success_windows(curves: pd.DataFrame, ends: tuple[float, ...] = WINDOW_ENDS,
-                    window: float = PLATEAU_WINDOW) -> pd.DataFrame:  # fmt: skip
+def success_windows(
+    curves: pd.DataFrame, ends: tuple[float, ...] = WINDOW_ENDS, window: float = PLATEAU_WINDOW
+) -> pd.DataFrame:
     """Per run of ``curves`` (as :func:`curves_frame` gives them), the training success in the
     ``window`` of env steps ending at each fraction of ``ends`` of the run, each update weighted
     by the episodes it finished; NaN where a window finished no episode. Columns ``run_id`` and
@@ -115,8 +122,10 @@ def success_windows(curves: pd.DataFrame, ends: tuple[float, ...] = WINDOW_ENDS,
         raise ValueError(f"window must be in (0, 1], got {window!r}")
     bad = [e for e in ends if not window - 1e-12 <= e <= 1]
     if bad:
-        raise ValueError(f"window ends {bad} do not fit a window of {window!r} in the run: "
-                         f"each must be in [{window}, 1]")  # fmt: skip
+        raise ValueError(
+            f"window ends {bad} do not fit a window of {window!r} in the run: "
+            f"each must be in [{window}, 1]"
+        )
     rows = []
     for run_id, run in curves.groupby("run_id", sort=True):
         run = run.sort_values("env_steps")
@@ -127,14 +136,19 @@ def success_windows(curves: pd.DataFrame, ends: tuple[float, ...] = WINDOW_ENDS,
         for end in ends:
             inside = (steps > end - window + 1e-9) & (steps <= end + 1e-9)
             weight = float(finished[inside].sum())
-            row[f"success_at_{end:g}"] = (float(success[inside].sum()) / weight
-                                          if weight > 0 else float("nan"))  # fmt: skip
+            row[f"success_at_{end:g}"] = (
+                float(success[inside].sum()) / weight if weight > 0 else float("nan")
+            )
         rows.append(row)
     return pd.DataFrame(rows, columns=["run_id", *(f"success_at_{e:g}" for e in ends)])
 
 
-def plateau(curves: pd.DataFrame, span: float = PLATEAU_SPAN, window: float = PLATEAU_WINDOW,
-            tolerance: float = PLATEAU_TOLERANCE) -> pd.DataFrame:  # fmt: skip
+def plateau(
+    curves: pd.DataFrame,
+    span: float = PLATEAU_SPAN,
+    window: float = PLATEAU_WINDOW,
+    tolerance: float = PLATEAU_TOLERANCE,
+) -> pd.DataFrame:
     """Per run of ``curves`` (as :func:`curves_frame` gives them): training success in the
     window ending at ``1 - span`` of the run and in the last window, their difference, and
     whether the run has flattened (``|change| < tolerance``). A run whose windows hold no
@@ -149,8 +163,13 @@ def plateau(curves: pd.DataFrame, span: float = PLATEAU_SPAN, window: float = PL
     found = success_windows(curves, (1 - span, 1.0), window)
     before, last = found[f"success_at_{1 - span:g}"], found["success_at_1"]
     change = last - before
-    return pd.DataFrame({"run_id": found["run_id"], "success_before": before,
-                         "success_last": last, "change": change,
-                         "flattened": (change.abs() < tolerance).astype(bool)},
-                        columns=["run_id", "success_before", "success_last", "change",
-                                 "flattened"])  # fmt: skip
+    return pd.DataFrame(
+        {
+            "run_id": found["run_id"],
+            "success_before": before,
+            "success_last": last,
+            "change": change,
+            "flattened": (change.abs() < tolerance).astype(bool),
+        },
+        columns=["run_id", "success_before", "success_last", "change", "flattened"],
+    )

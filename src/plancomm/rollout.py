@@ -71,7 +71,9 @@ class Transition(NamedTuple):
 
 def stack_transitions(steps: Sequence[Transition]) -> Transition:
     """``T`` transitions of ``(B, ...)`` into one of ``(T, B, ...)`` (None fields stay None)."""
-    return Transition(*(None if xs[0] is None else torch.stack(xs) for xs in zip(*steps, strict=True)))
+    return Transition(
+        *(None if xs[0] is None else torch.stack(xs) for xs in zip(*steps, strict=True))
+    )
 
 
 # endregion
@@ -166,9 +168,17 @@ class Runner:
             self.sent = torch.where(done.view(-1, 1, 1), SILENCE, self.sent)
         talks = self.agent.talks
         return Transition(
-            stack, heard if talks else None, actions, messages, out.replay, out.value,
-            reward, terminated, truncated, bootstrap,
-        )  # fmt: skip
+            stack,
+            heard if talks else None,
+            actions,
+            messages,
+            out.replay,
+            out.value,
+            reward,
+            terminated,
+            truncated,
+            bootstrap,
+        )
 
     # endregion
 
@@ -187,7 +197,9 @@ class Runner:
 
 
 def dial_bits(
-    logits: torch.Tensor, sigma: float, generator: torch.Generator | None = None,
+    logits: torch.Tensor,
+    sigma: float,
+    generator: torch.Generator | None = None,
     noise: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """DIAL's discretise/regularise unit while training: each bit's logit ``l`` (the two-symbol
@@ -200,7 +212,8 @@ def dial_bits(
 
 
 def straight_through_bits(
-    logits: torch.Tensor, generator: torch.Generator | None = None,
+    logits: torch.Tensor,
+    generator: torch.Generator | None = None,
     noise: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """The straight-through channel: each bit is ``1[l + n > 0]`` with logistic noise ``n``
@@ -217,7 +230,9 @@ def straight_through_bits(
 
 
 def channel_bits(
-    logits: torch.Tensor, cfg: Config, generator: torch.Generator | None = None,
+    logits: torch.Tensor,
+    cfg: Config,
+    generator: torch.Generator | None = None,
     noise: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """What ``cfg.channel`` (``dial`` or ``straight-through``) sends for these logits while
@@ -226,16 +241,19 @@ def channel_bits(
         return dial_bits(logits, cfg.channel_noise, generator, noise)
     if cfg.channel == "straight-through":
         return straight_through_bits(logits, generator, noise)
-    raise ValueError(f"channel {cfg.channel!r} sends symbols, not float bits: one of "
-                     f"{', '.join(GRADIENT_CHANNELS)} has float bits")  # fmt: skip
+    raise ValueError(
+        f"channel {cfg.channel!r} sends symbols, not float bits: one of "
+        f"{', '.join(GRADIENT_CHANNELS)} has float bits"
+    )
 
 
 class PolicyRunner:
     """Plays a policy (a callable on observations and the core, e.g. a scripted team) with the
     same interface as :class:`Runner`, so :func:`play_episodes` records both alike."""
 
-    def __init__(self, policy: Policy, config: GridConfig, num_envs: int, seed: int,
-                 device: str = "cpu") -> None:  # fmt: skip
+    def __init__(
+        self, policy: Policy, config: GridConfig, num_envs: int, seed: int, device: str = "cpu"
+    ) -> None:
         self.policy, self.num_envs = policy, num_envs
         self.core = GridCore(config, num_envs=num_envs, device=device, seed=seed)
         self.device = self.core.device
@@ -391,8 +409,9 @@ def play_episodes(
     if isinstance(team, TeamAgent):
         if not isinstance(config, Config):
             raise ValueError("a learned agent plays under a Config (it sets the frame stack)")
-        runner: Runner | PolicyRunner = Runner(team, config, episodes, seed, ablate, greedy,
-                                               greedy_messages)  # fmt: skip
+        runner: Runner | PolicyRunner = Runner(
+            team, config, episodes, seed, ablate, greedy, greedy_messages
+        )
         talks = team.talks
     else:
         if ablate != "none" or greedy:
@@ -418,10 +437,14 @@ def play_episodes(
         tr = runner.step(autoreset=False)
         idx = alive.nonzero().squeeze(1)
         available = {
-            "actions": tr.actions, "sent": tr.messages, "received": tr.received,
-            "positions": before, "next_positions": core.agents.long(), "value": tr.value,
+            "actions": tr.actions,
+            "sent": tr.messages,
+            "received": tr.received,
+            "positions": before,
+            "next_positions": core.agents.long(),
+            "value": tr.value,
             "obs": tr.stack[..., -env_config.obs_dim :],
-        }  # fmt: skip
+        }
         fields = {name: available[name] for name in record}
         if observe is not None:
             fields.update(observe())
@@ -444,11 +467,18 @@ def play_episodes(
     flat = {k: v[order] for k, v in flat.items()}
     episode, step = flat.pop("episode"), flat.pop("step")
     return Trace(
-        success=success.cpu().numpy(), length=length.cpu().numpy(), ret=ret.cpu().numpy(),
-        goals=goals.cpu().numpy(), swap=swap.cpu().numpy(), final_goal=final.cpu().numpy(),
-        episode=episode, step=step, steps=flat, grid_size=env_config.grid_size,
+        success=success.cpu().numpy(),
+        length=length.cpu().numpy(),
+        ret=ret.cpu().numpy(),
+        goals=goals.cpu().numpy(),
+        swap=swap.cpu().numpy(),
+        final_goal=final.cpu().numpy(),
+        episode=episode,
+        step=step,
+        steps=flat,
+        grid_size=env_config.grid_size,
         partially_observable=env_config.partially_observable,
-    )  # fmt: skip
+    )
 
 
 # endregion
@@ -488,10 +518,15 @@ def evaluate(
     protocol = record_protocol and agent.talks
     record = ("received", "actions") if protocol else ()
     greedy_messages = greedy if greedy_messages is None else greedy_messages
-    trace = play_episodes(agent, cfg, episodes, seed, greedy, ablate, record,
-                          greedy_messages=greedy_messages)  # fmt: skip
-    out = {"greedy": greedy, "greedy_messages": greedy_messages, "ablate": ablate,
-           **trace.summary()}  # fmt: skip
+    trace = play_episodes(
+        agent, cfg, episodes, seed, greedy, ablate, record, greedy_messages=greedy_messages
+    )
+    out = {
+        "greedy": greedy,
+        "greedy_messages": greedy_messages,
+        "ablate": ablate,
+        **trace.summary(),
+    }
     if protocol:
         counts = protocol_counts(trace)
         k = max(agent.message_range, 2)

@@ -126,8 +126,11 @@ def compact_metrics(metrics: list[dict], rows: int = METRICS_ROWS) -> list[dict]
                 row[key] = group[-1][key]
             elif key in _PER_EPISODE:
                 ok = ~np.isnan(values) & (weight > 0)
-                row[key] = (float((values[ok] * weight[ok]).sum() / weight[ok].sum())
-                            if ok.any() else float("nan"))  # fmt: skip
+                row[key] = (
+                    float((values[ok] * weight[ok]).sum() / weight[ok].sum())
+                    if ok.any()
+                    else float("nan")
+                )
             else:
                 row[key] = float(np.nanmean(values)) if (~np.isnan(values)).any() else float("nan")
         row["updates"] = len(group)
@@ -160,8 +163,9 @@ def save_run(
         atomic_write(out_dir / "metrics.csv", metrics_csv(result.metrics))
     if checkpoint:
         buf = io.BytesIO()
-        torch.save({"state_dict": result.agent.state_dict(), "config": result.config.to_dict()},
-                   buf)  # fmt: skip
+        torch.save(
+            {"state_dict": result.agent.state_dict(), "config": result.config.to_dict()}, buf
+        )
         atomic_write(out_dir / "checkpoint.pt", buf.getvalue())
     if evaluation is not None:
         write_json(out_dir / "eval.json", evaluation)
@@ -241,8 +245,11 @@ def read_metrics(path: Path, final_env_steps: int | None = None):
     if df.empty or steps.isna().any() or not steps.is_monotonic_increasing:
         raise RunFileError(path, "truncated or edited: env_steps missing or not increasing")
     if final_env_steps is not None and int(steps.iloc[-1]) != int(final_env_steps):
-        raise RunFileError(path, f"ends at {int(steps.iloc[-1])} env steps, the run's record "
-                                 f"says {int(final_env_steps)} (truncated?)")  # fmt: skip
+        raise RunFileError(
+            path,
+            f"ends at {int(steps.iloc[-1])} env steps, the run's record "
+            f"says {int(final_env_steps)} (truncated?)",
+        )
     return df
 
 
@@ -346,10 +353,15 @@ def folder_lock(root: Path, wait: bool = False, report=print) -> Iterator[None]:
             ) from None
         stale = _holder(path)
         if stale.get("pid"):
-            report(f"took over the lock of {root} left by pid {stale['pid']} (started "
-                   f"{stale.get('started', '?')}), which is no longer running")  # fmt: skip
-        me = {"pid": os.getpid(), "host": socket.gethostname(),
-              "started": time.strftime("%Y-%m-%d %H:%M:%S")}  # fmt: skip
+            report(
+                f"took over the lock of {root} left by pid {stale['pid']} (started "
+                f"{stale.get('started', '?')}), which is no longer running"
+            )
+        me = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+        }
         fh.seek(0)
         fh.truncate()
         fh.write(json.dumps(me))

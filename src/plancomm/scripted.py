@@ -346,8 +346,10 @@ class GoalCellAnnouncer(TeamAgent):
     def __init__(self, config: GridConfig) -> None:
         super().__init__()
         if not config.forced_communication or config.vision_range is not None:
-            raise ValueError("GoalCellAnnouncer plays the fully observable forced-communication "
-                             f"variant, got {config}")  # fmt: skip
+            raise ValueError(
+                "GoalCellAnnouncer plays the fully observable forced-communication "
+                f"variant, got {config}"
+            )
         self.config = config
         self.message_range, self.message_count = config.grid_size, 2
         self._unused = torch.nn.Parameter(torch.zeros(()))  # so that .parameters() is not empty

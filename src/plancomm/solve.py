@@ -36,8 +36,8 @@ class SolveWatch:
     _next: int = 0
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.target <= 1.0:
-            raise ValueError(f"target must be a success rate in (0, 1], got {self.target!r}")
+        if not 0.0 <= self.target <= 1.0:
+            raise ValueError(f"target must be a success rate in [0, 1], got {self.target!r}")
         for name in ("interval", "episodes"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -72,10 +72,13 @@ class SolveWatch:
         """The JSON-ready outcome: target, checks, the solving step (None if never) and the
         greedy-success curve."""
         return {
-            "target": self.target, "interval": self.interval, "episodes": self.episodes,
-            "extend": self.extend, "solve_env_steps": self.solved_at,
+            "target": self.target,
+            "interval": self.interval,
+            "episodes": self.episodes,
+            "extend": self.extend,
+            "solve_env_steps": self.solved_at,
             "solve_wall_s": None if self.solved_wall_s is None else round(self.solved_wall_s, 3),
             "eval_wall_s": round(self.eval_s, 3),
             "best_greedy_success": max((s for _, s in self.curve), default=None),
             "curve": [[s, g] for s, g in self.curve],
-        }  # fmt: skip
+        }

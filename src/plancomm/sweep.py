@@ -59,18 +59,26 @@ def run_one(
         from .solve import SolveWatch
 
         interval = max(spec.env_steps // SOLVE_CHECKS, 1)
-        watch = SolveWatch(cfg, experiment.solve_target(spec), interval,
-                           max(budget.agent_eval_episodes // 4, 16),
-                           extend=experiment.stop_when_solved(spec))  # fmt: skip
-    result = train(cfg, progress=progress, agent=warm_start_agent(spec, root, cfg),
-                   on_update=watch)  # fmt: skip
+        watch = SolveWatch(
+            cfg,
+            experiment.solve_target(spec),
+            interval,
+            max(budget.agent_eval_episodes // 4, 16),
+            extend=experiment.stop_when_solved(spec),
+        )
+    result = train(cfg, progress=progress, agent=warm_start_agent(spec, root, cfg), on_update=watch)
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     for mode, ablate in conditions:
         greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
         evaluations[f"{mode}/{ablate}"] = evaluate(
-            result.agent, cfg, cfg.eval_episodes, greedy=greedy, ablate=ablate,
-            record_protocol=ablate == "none", greedy_messages=greedy_messages,
-        )  # fmt: skip
+            result.agent,
+            cfg,
+            cfg.eval_episodes,
+            greedy=greedy,
+            ablate=ablate,
+            record_protocol=ablate == "none",
+            greedy_messages=greedy_messages,
+        )
     summary = {
         "spec": asdict(spec),
         "run_id": spec.run_id,
@@ -86,8 +94,7 @@ def run_one(
     if experiment.channel_measures and talks(spec.model):
         from .analysis.protocol import channel_measures
 
-        summary["channel"] = channel_measures(result.agent, cfg,
-                                              min(cfg.eval_episodes, 500))  # fmt: skip
+        summary["channel"] = channel_measures(result.agent, cfg, min(cfg.eval_episodes, 500))
     with atomic_dir(Path(root) / spec.run_id) as tmp:
         save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
         write_json(tmp / "result.json", summary)  # the record: spec, evaluations, compute
@@ -115,8 +122,10 @@ def warm_start_agent(spec: RunSpec, root: Path, cfg):
     mine = (cfg.model, cfg.message_range, cfg.message_count)
     theirs = (source.model, source.message_range, source.message_count)
     if mine != theirs:
-        raise ValueError(f"warm start {spec.warm_start!r} is a {theirs} run: "
-                         f"{spec.run_id} needs the same model and message space {mine}")
+        raise ValueError(
+            f"warm start {spec.warm_start!r} is a {theirs} run: "
+            f"{spec.run_id} needs the same model and message space {mine}"
+        )
     return agent.to(cfg.device)
 
 
@@ -137,9 +146,13 @@ def run_plateau(metrics: list[dict]) -> dict:
     def num(x):
         return None if pd.isna(x) else round(float(x), 6)
 
-    return {"success_before": num(row["success_before"]), "success_last": num(row["success_last"]),
-            "change": num(row["change"]), "flattened": bool(row["flattened"]),
-            "success_at_0.6": num(early)}  # fmt: skip
+    return {
+        "success_before": num(row["success_before"]),
+        "success_last": num(row["success_last"]),
+        "change": num(row["change"]),
+        "flattened": bool(row["flattened"]),
+        "success_at_0.6": num(early),
+    }
 
 
 def waves(todo: list[RunSpec]) -> list[list[RunSpec]]:
@@ -182,8 +195,11 @@ def load_result(root: Path, spec: RunSpec) -> dict | None:
         raise RunFileError(path, f"its spec is not a RunSpec: {err}") from None
     if stored != spec:
         changed = [k for k, v in asdict(spec).items() if asdict(stored).get(k) != v]
-        raise StaleRunError(path, "finished with other settings: " + ", ".join(
-            f"{k} {asdict(stored)[k]!r} (wanted {asdict(spec)[k]!r})" for k in changed))
+        raise StaleRunError(
+            path,
+            "finished with other settings: "
+            + ", ".join(f"{k} {asdict(stored)[k]!r} (wanted {asdict(spec)[k]!r})" for k in changed),
+        )
     return result
 
 
@@ -201,24 +217,32 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
     experiment = EXPERIMENTS[spec.experiment]
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     missing = [f"{m}/{a}" for m, a in conditions if f"{m}/{a}" not in result["evaluations"]]
-    bad = [k for k, v in result["evaluations"].items()
-           if not isinstance(v, dict) or not isinstance(v.get("success_rate"), int | float)]
+    bad = [
+        k
+        for k, v in result["evaluations"].items()
+        if not isinstance(v, dict) or not isinstance(v.get("success_rate"), int | float)
+    ]
     if missing or bad:
-        raise RunFileError(folder / "result.json",
-                           f"evaluations missing or malformed: {', '.join(missing + bad)}")
+        raise RunFileError(
+            folder / "result.json", f"evaluations missing or malformed: {', '.join(missing + bad)}"
+        )
     cfg, stored = spec.config(budget), read_config(folder / "config.json")
     stored = dataclasses.replace(stored, device=cfg.device)  # the same run on any device
     if stored != cfg:
-        changed = [f"{k} {v!r} (wanted {getattr(cfg, k)!r})"
-                   for k, v in stored.to_dict().items() if getattr(cfg, k) != v]  # fmt: skip
-        raise StaleRunError(folder / "config.json", "made with other settings: "
-                            + ", ".join(changed))  # fmt: skip
+        changed = [
+            f"{k} {v!r} (wanted {getattr(cfg, k)!r})"
+            for k, v in stored.to_dict().items()
+            if getattr(cfg, k) != v
+        ]
+        raise StaleRunError(
+            folder / "config.json", "made with other settings: " + ", ".join(changed)
+        )
     read_metrics(folder / "metrics.csv", result["env_steps"])
     if experiment.keep_checkpoint(spec):
         _, stored = read_checkpoint(folder / "checkpoint.pt")
         if dataclasses.replace(stored, device=cfg.device) != cfg:
             raise RunFileError(folder / "checkpoint.pt", "its config disagrees with the spec")
-    return result  # fmt: skip
+    return result
 
 
 #: Where ``reproduce`` moves a run folder it must redo (kept, never deleted): damaged files
@@ -258,8 +282,15 @@ def check_executor(executor: str, address: str | None = None) -> None:
         raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
 
 
-def _run_on_ray(todo: list[RunSpec], budget: Budget, root: Path, jobs: int, device: str,
-                address: str | None, bar) -> None:  # fmt: skip
+def _run_on_ray(
+    todo: list[RunSpec],
+    budget: Budget,
+    root: Path,
+    jobs: int,
+    device: str,
+    address: str | None,
+    bar,
+) -> None:
     """Each run of ``todo`` as a Ray task of one CPU; a local Ray of ``jobs`` CPUs is started
     (and stopped) when no ``address`` is given. The tasks write the same run folders, so
     ``root`` must be a folder every Ray node sees."""
@@ -271,8 +302,13 @@ def _run_on_ray(todo: list[RunSpec], budget: Budget, root: Path, jobs: int, devi
         ) from None
     started = not ray.is_initialized()
     if started:
-        ray.init(address=address, num_cpus=None if address else jobs, include_dashboard=False,
-                 log_to_driver=False, configure_logging=False)  # fmt: skip
+        ray.init(
+            address=address,
+            num_cpus=None if address else jobs,
+            include_dashboard=False,
+            log_to_driver=False,
+            configure_logging=False,
+        )
     try:
         task = ray.remote(num_cpus=1)(_worker)
         pending = [task.remote((s, budget, str(root), device)) for s in todo]
@@ -296,9 +332,15 @@ class Sweep:
 
 
 def run_all(
-    specs: list[RunSpec], budget: Budget, root: Path, jobs: int = 1, progress: bool = True,
-    report: Callable[[str], None] | None = None, executor: str = "jobs",
-    address: str | None = None, device: str = "cpu",
+    specs: list[RunSpec],
+    budget: Budget,
+    root: Path,
+    jobs: int = 1,
+    progress: bool = True,
+    report: Callable[[str], None] | None = None,
+    executor: str = "jobs",
+    address: str | None = None,
+    device: str = "cpu",
 ) -> Sweep:
     """Run every unfinished spec (``jobs`` processes, one torch thread each, or Ray tasks with
     ``executor='ray'`` at ``address``; on ``device``) and return all records in the order of
@@ -325,15 +367,22 @@ def run_all(
             kind = SUPERSEDED_DIR if stale else DAMAGED_DIR
             where = set_aside(root, s, f"{err.path.name} {err.problem}", kind)
             moved[kind].append(where)
-            say(f"{'superseded' if stale else 'damaged'} run {s.run_id} ({err.path.name}: "
-                f"{err.problem}): moved to {where}, redoing it")  # fmt: skip
+            say(
+                f"{'superseded' if stale else 'damaged'} run {s.run_id} ({err.path.name}: "
+                f"{err.problem}): moved to {where}, redoing it"
+            )
         todo.append(s)
     for s in todo:  # what a killed run left behind: its temporary folder
         final = root / s.run_id
         for stale in final.parent.glob(f".{final.name}.*"):
             shutil.rmtree(stale, ignore_errors=True)
-    with tqdm(total=len(specs), initial=len(specs) - len(todo), desc="runs", unit="run",
-              disable=not progress) as bar:  # fmt: skip
+    with tqdm(
+        total=len(specs),
+        initial=len(specs) - len(todo),
+        desc="runs",
+        unit="run",
+        disable=not progress,
+    ) as bar:
         for wave in waves(todo):  # a curriculum run after the run it starts from
             if executor == "ray":
                 _run_on_ray(wave, budget, root, jobs, device, address, bar)
@@ -346,5 +395,4 @@ def run_all(
                 with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
                     for _ in pool.map(_worker, [(s, budget, str(root), device) for s in wave]):
                         bar.update()
-    return Sweep([load_result(root, s) for s in specs], moved[DAMAGED_DIR],
-                 moved[SUPERSEDED_DIR])  # fmt: skip
+    return Sweep([load_result(root, s) for s in specs], moved[DAMAGED_DIR], moved[SUPERSEDED_DIR])

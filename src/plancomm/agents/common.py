@@ -120,8 +120,12 @@ class TeamAgent(nn.Module):
         """What each agent hears before any message was sent: ``SILENCE`` in every token,
         ``(num_envs, 2, max(M, 1))``, which the agents read as a zero input (an agent that does
         not talk ignores it)."""
-        return torch.full((num_envs, NUM_AGENTS, max(self.message_count, 1)), SILENCE,
-                          dtype=torch.long, device=device)  # fmt: skip
+        return torch.full(
+            (num_envs, NUM_AGENTS, max(self.message_count, 1)),
+            SILENCE,
+            dtype=torch.long,
+            device=device,
+        )
 
     def evaluate_actions(
         self,
@@ -138,8 +142,15 @@ class TeamAgent(nn.Module):
         if out.message_logits is None:
             return Evaluation(out.action_logits, None, logp, entropy, out.value, None, None)
         m_logp, m_entropy = log_prob_entropy(out.message_logits, messages)
-        return Evaluation(out.action_logits, out.message_logits, logp, entropy, out.value,
-                          m_logp.sum(-1), m_entropy)  # fmt: skip
+        return Evaluation(
+            out.action_logits,
+            out.message_logits,
+            logp,
+            entropy,
+            out.value,
+            m_logp.sum(-1),
+            m_entropy,
+        )
 
 
 class MessageDecoder(nn.Module):
@@ -193,7 +204,9 @@ def sample_categorical(
     return (logits - torch.log(-torch.log(u.clamp_min(1e-20)))).argmax(-1)
 
 
-def log_prob_entropy(logits: torch.Tensor, choice: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+def log_prob_entropy(
+    logits: torch.Tensor, choice: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Log-probability of ``choice`` and entropy under the categorical ``logits``.
 
     Normalised as ``logits - logsumexp(logits)``: the same function as ``log_softmax``, and

@@ -62,8 +62,9 @@ class Encoder(nn.Module):
             on = (received >= 0).to(received.dtype)
             x = received.clamp(0.0, 1.0) * on
             soft = torch.stack((on - x, x), dim=-1)  # (2, N, N_comp, 2): the soft one-hot
-            return (soft.flatten(1, 2) @ self.embedding[:, :2]).view(
-                *received.shape, -1).flatten(-2)  # fmt: skip
+            return (
+                (soft.flatten(1, 2) @ self.embedding[:, :2]).view(*received.shape, -1).flatten(-2)
+            )
         agent = torch.arange(NUM_AGENTS, device=received.device).view(-1, 1, 1)
         rows = self.embedding[agent, received.clamp_min(0)]  # agent i's table, row = symbol
         return (rows * (received >= 0).unsqueeze(-1)).flatten(-2)
@@ -191,9 +192,14 @@ class IntentionAgent(TeamAgent):
     def from_config(cls, cfg) -> IntentionAgent:
         """Build from a :class:`plancomm.config.Config` (``horizon``, message fields)."""
         return cls(
-            cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.horizon,
-            cfg.message_count, cfg.message_range, cfg.straight_through,
-        )  # fmt: skip
+            cfg.env_config().obs_dim,
+            cfg.frames,
+            cfg.hidden,
+            cfg.horizon,
+            cfg.message_count,
+            cfg.message_range,
+            cfg.straight_through,
+        )
 
     def forward(
         self,

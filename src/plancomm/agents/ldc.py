@@ -78,8 +78,14 @@ class LDCAgent(TeamAgent):
     @classmethod
     def from_config(cls, cfg) -> LDCAgent:
         """Build from a :class:`plancomm.config.Config` (trunk and message fields)."""
-        return cls(cfg.env_config().obs_dim, cfg.frames, cfg.hidden, cfg.layers,
-                   cfg.message_range, cfg.message_count)  # fmt: skip
+        return cls(
+            cfg.env_config().obs_dim,
+            cfg.frames,
+            cfg.hidden,
+            cfg.layers,
+            cfg.message_range,
+            cfg.message_count,
+        )
 
     def forward(self, obs_stack: torch.Tensor, received: torch.Tensor, **_: object) -> AgentOutput:
         """``obs_stack (N, 2, F*D)``, ``received (N, 2, M)`` -> actions, values, messages."""

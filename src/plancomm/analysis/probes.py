@@ -105,8 +105,9 @@ def record_ic_episodes(
             )
     hooks = _Hooks(agent)
     try:
-        return play_episodes(agent, cfg, episodes, seed, greedy, ablate, record=RECORDED,
-                             observe=hooks.observe)  # fmt: skip
+        return play_episodes(
+            agent, cfg, episodes, seed, greedy, ablate, record=RECORDED, observe=hooks.observe
+        )
     finally:
         hooks.remove()
 
@@ -188,12 +189,20 @@ def plan_position_probes(trace: Trace, test: np.ndarray, alpha: float = 1.0) -> 
                 rows.append({"agent": agent, "k": k, "source": name, **score})
             if k >= 1:
                 now = trace.positions[te, agent]
-                walked = walk_actions(trace.positions[:, agent], trace.imagined[:, agent, :k],
-                                      x_size)[te]  # fmt: skip
+                walked = walk_actions(
+                    trace.positions[:, agent], trace.imagined[:, agent, :k], x_size
+                )[te]
                 for name, pred in (("imagined actions walked", walked), ("has not moved", now)):
-                    rows.append({"agent": agent, "k": k, "source": name,
-                                 "accuracy": cell_accuracy(target[te], pred, x_size),
-                                 "R2": r2_score(target[te], pred), "n_test": int(te.sum())})  # fmt: skip
+                    rows.append(
+                        {
+                            "agent": agent,
+                            "k": k,
+                            "source": name,
+                            "accuracy": cell_accuracy(target[te], pred, x_size),
+                            "R2": r2_score(target[te], pred),
+                            "n_test": int(te.sum()),
+                        }
+                    )
     return pd.DataFrame(rows)
 
 
@@ -228,14 +237,20 @@ def message_probes(trace: Trace, test: np.ndarray, alpha: float = 1.0) -> pd.Dat
             m, c, te = code[mask], cells[mask], test[mask]
             from_m = probe_cells(m, c, te, x_size, alpha)
             from_z = probe_cells(z[mask], c, te, x_size, alpha)
-            rows.append({
-                "sender": agent, "target": target, "kind": "cell",
-                "from message": from_m["accuracy"], "from z_t": from_z["accuracy"],
-                "majority": majority_cell_accuracy(c, te),
-                "mean cell": mean_cell_accuracy(c, te, x_size),
-                "R2 from message": from_m["R2"], "R2 from z_t": from_z["R2"],
-                "n_test": int(te.sum()),
-            })  # fmt: skip
+            rows.append(
+                {
+                    "sender": agent,
+                    "target": target,
+                    "kind": "cell",
+                    "from message": from_m["accuracy"],
+                    "from z_t": from_z["accuracy"],
+                    "majority": majority_cell_accuracy(c, te),
+                    "mean cell": mean_cell_accuracy(c, te, x_size),
+                    "R2 from message": from_m["R2"],
+                    "R2 from z_t": from_z["R2"],
+                    "n_test": int(te.sum()),
+                }
+            )
         action_targets = {
             "own action at t": (trace.actions[:, agent], every),
             "own action at t+1": (trace.actions[nxt, agent], next_valid),
@@ -246,11 +261,17 @@ def message_probes(trace: Trace, test: np.ndarray, alpha: float = 1.0) -> pd.Dat
             m, lab, te = code[mask], labels[mask], test[mask]
             from_m = probe_classes(m, lab, te, NUM_ACTIONS, alpha)
             from_z = probe_classes(z[mask], lab, te, NUM_ACTIONS, alpha)
-            rows.append({
-                "sender": agent, "target": target, "kind": "action",
-                "from message": from_m["accuracy"], "from z_t": from_z["accuracy"],
-                "majority": from_m["majority"], "n_test": from_m["n_test"],
-            })  # fmt: skip
+            rows.append(
+                {
+                    "sender": agent,
+                    "target": target,
+                    "kind": "action",
+                    "from message": from_m["accuracy"],
+                    "from z_t": from_z["accuracy"],
+                    "majority": from_m["majority"],
+                    "n_test": from_m["n_test"],
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -268,22 +289,33 @@ def message_statistics(trace: Trace) -> tuple[np.ndarray, pd.DataFrame]:
     ``I(M^k; plan)`` the component carries about the plan it summarises, in bits: since the
     message depends on the world only through the plan, no probe can find more in it."""
     n_sym = trace.message_logits.shape[-1]
-    freq = np.stack([
-        np.stack([np.bincount(trace.sent[:, a, c], minlength=n_sym) / trace.rows
-                  for c in range(trace.sent.shape[-1])])
-        for a in range(NUM_AGENTS)
-    ])  # fmt: skip
+    freq = np.stack(
+        [
+            np.stack(
+                [
+                    np.bincount(trace.sent[:, a, c], minlength=n_sym) / trace.rows
+                    for c in range(trace.sent.shape[-1])
+                ]
+            )
+            for a in range(NUM_AGENTS)
+        ]
+    )
     logits = torch.as_tensor(trace.message_logits, dtype=torch.float64)
     probs = torch.softmax(logits, -1).numpy()  # (N, 2, C, S)
     marginal = _entropy_bits(probs.mean(0))  # (2, C)
     conditional = _entropy_bits(probs).mean(0)  # (2, C)
     rows = [
-        {"sender": a, "component": c, "H(M) bits": marginal[a, c],
-         "H(M | plan) bits": conditional[a, c],
-         "I(M; plan) bits": marginal[a, c] - conditional[a, c],
-         "most frequent symbol share": freq[a, c].max()}
-        for a in range(NUM_AGENTS) for c in range(marginal.shape[1])
-    ]  # fmt: skip
+        {
+            "sender": a,
+            "component": c,
+            "H(M) bits": marginal[a, c],
+            "H(M | plan) bits": conditional[a, c],
+            "I(M; plan) bits": marginal[a, c] - conditional[a, c],
+            "most frequent symbol share": freq[a, c].max(),
+        }
+        for a in range(NUM_AGENTS)
+        for c in range(marginal.shape[1])
+    ]
     return freq, pd.DataFrame(rows)
 
 
@@ -326,11 +358,17 @@ def counterfactual_moves(
             for a in range(NUM_ACTIONS):
                 decoded = probe.predict(plans[:, agent_index, a, k - 1]) - now
                 walked = walk_actions(now, np.full((len(now), k), a), trace.grid_size) - now
-                rows.append({
-                    "agent": agent_index, "k": k, "action": ACTION_NAMES[a],
-                    "decoded d_row": decoded[:, 0].mean(), "decoded d_col": decoded[:, 1].mean(),
-                    "real d_row": walked[:, 0].mean(), "real d_col": walked[:, 1].mean(),
-                })  # fmt: skip
+                rows.append(
+                    {
+                        "agent": agent_index,
+                        "k": k,
+                        "action": ACTION_NAMES[a],
+                        "decoded d_row": decoded[:, 0].mean(),
+                        "decoded d_col": decoded[:, 1].mean(),
+                        "real d_row": walked[:, 0].mean(),
+                        "real d_col": walked[:, 1].mean(),
+                    }
+                )
     return pd.DataFrame(rows)
 
 

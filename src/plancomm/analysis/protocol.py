@@ -187,14 +187,21 @@ def message_information(
             table = contingency(message, target)
             test = independence(table)
             h_m, h_t = entropy_bits(message[keep]), entropy_bits(target[keep])
-            rows.append({
-                "sender": f"agent {sender}", "target": name, "samples": int(keep.sum()),
-                "H(message) bits": h_m, "H(target) bits": h_t,
-                "MI bits": test.mutual_information_bits,
-                "MI / H(message)": test.mutual_information_bits / h_m if h_m > 0 else math.nan,
-                "plug-in bias bits": plugin_bias_bits(table),
-                "chi2": test.chi2, "dof": test.dof, "p": test.p_value,
-            })  # fmt: skip
+            rows.append(
+                {
+                    "sender": f"agent {sender}",
+                    "target": name,
+                    "samples": int(keep.sum()),
+                    "H(message) bits": h_m,
+                    "H(target) bits": h_t,
+                    "MI bits": test.mutual_information_bits,
+                    "MI / H(message)": test.mutual_information_bits / h_m if h_m > 0 else math.nan,
+                    "plug-in bias bits": plugin_bias_bits(table),
+                    "chi2": test.chi2,
+                    "dof": test.dof,
+                    "p": test.p_value,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -278,8 +285,9 @@ def speaker_goal_information(trace: Trace) -> list[float]:
 
 
 @torch.no_grad()
-def listening_distance(agent: TeamAgent, cfg: Config, episodes: int = 256, steps: int = 30,
-                       seed: int = EVAL_SEED) -> float:
+def listening_distance(
+    agent: TeamAgent, cfg: Config, episodes: int = 256, steps: int = 30, seed: int = EVAL_SEED
+) -> float:
     """Listening (Lowe et al. 2019's causal influence of communication): the mean L1 distance,
     over the steps of ``episodes`` sampled episodes, between a receiver's action distribution
     given the message it heard and given silence (0: the message changes nothing it does; at
@@ -309,8 +317,9 @@ SATURATION = 0.95
 
 
 @torch.no_grad()
-def message_saturation(agent: TeamAgent, cfg: Config, episodes: int = 500,
-                       seed: int = EVAL_SEED) -> float:  # fmt: skip
+def message_saturation(
+    agent: TeamAgent, cfg: Config, episodes: int = 500, seed: int = EVAL_SEED
+) -> float:
     """The fraction of sent tokens, over every step of ``episodes`` sampled evaluation
     episodes, whose most likely symbol has probability at least :data:`SATURATION`: near 1, the
     code is discrete (argmax messages say what sampled ones say); near 0 it is analog, and
@@ -351,8 +360,9 @@ def intention_information(trace: Trace) -> list[float]:
     return out
 
 
-def channel_measures(agent: TeamAgent, cfg: Config, episodes: int = 500,
-                     seed: int = EVAL_SEED) -> dict:  # fmt: skip
+def channel_measures(
+    agent: TeamAgent, cfg: Config, episodes: int = 500, seed: int = EVAL_SEED
+) -> dict:
     """What a trained talking team's messages are, on ``episodes`` sampled episodes: their
     saturation, each speaker's information about what its teammate needs (the teammate's goal
     cell on the forced variant, the speaker's own final goal on the intention variant, None on

@@ -40,9 +40,15 @@ REWARD_COLLISION = STEP_PENALTY + COLLISION_PENALTY  # -0.11 on a step both stan
 
 #: Names of the observation vector's entries, per frame (see ``GridConfig.obs_dim``).
 COORD_FIELDS = (
-    "self_row", "self_col", "mate_row", "mate_col",
-    "goal_a_row", "goal_a_col", "goal_b_row", "goal_b_col",
-)  # fmt: skip
+    "self_row",
+    "self_col",
+    "mate_row",
+    "mate_col",
+    "goal_a_row",
+    "goal_a_col",
+    "goal_b_row",
+    "goal_b_col",
+)
 FLAG_FIELDS = ("mate_visible", "goal_a_visible", "goal_b_visible")
 
 
@@ -99,8 +105,7 @@ class GridConfig:
             raise ValueError(f"max_cycles must be an int >= 1, got {self.max_cycles!r}")
         if self.obs_encoding not in OBS_ENCODINGS:
             raise ValueError(
-                f"obs_encoding must be one of {', '.join(OBS_ENCODINGS)}, "
-                f"got {self.obs_encoding!r}"
+                f"obs_encoding must be one of {', '.join(OBS_ENCODINGS)}, got {self.obs_encoding!r}"
             )
         if self.goals_visible and (self.vision_range is None or self.forced_communication):
             raise ValueError(

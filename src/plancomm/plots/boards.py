@@ -90,9 +90,12 @@ def plot_boards(
     nrows = -(-n // ncols)
     extra = 2.0 if legend else 0.0
     fig, axes = plt.subplots(
-        nrows, ncols, figsize=(panel_inches * ncols + extra, panel_inches * nrows + 0.35),
-        squeeze=False, layout="constrained",
-    )  # fmt: skip
+        nrows,
+        ncols,
+        figsize=(panel_inches * ncols + extra, panel_inches * nrows + 0.35),
+        squeeze=False,
+        layout="constrained",
+    )
     for i, ax in enumerate(axes.flat):
         if i >= n:
             ax.set_axis_off()
@@ -121,9 +124,11 @@ class GifAnimation:
         return f'<img src="{self._data_uri()}" alt="{html.escape(self.caption)}"/>'
 
     def _repr_mimebundle_(self, include=None, exclude=None) -> dict[str, str]:
-        return {"text/html": self._repr_html_(),
-                "image/gif": base64.b64encode(self.gif).decode("ascii"),
-                "text/plain": f"<GIF animation, {self.frames} frames>"}  # fmt: skip
+        return {
+            "text/html": self._repr_html_(),
+            "image/gif": base64.b64encode(self.gif).decode("ascii"),
+            "text/plain": f"<GIF animation, {self.frames} frames>",
+        }
 
 
 def episode_animation(
@@ -160,7 +165,14 @@ def episode_animation(
         canvas.draw()
         frames.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]))
     buf = io.BytesIO()
-    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:],
-                   duration=int(1000 / fps), loop=0, disposal=1)  # fmt: skip
+    frames[0].save(
+        buf,
+        format="GIF",
+        save_all=True,
+        append_images=frames[1:],
+        duration=int(1000 / fps),
+        loop=0,
+        disposal=1,
+    )
     caption = titles[0] if titles else "episode"
     return GifAnimation(buf.getvalue(), n, f"an episode, {n} frames ({caption} first)")

@@ -55,27 +55,34 @@ def plot_capacity_grid(
         mean[ranges.index(int(k)), counts.index(int(m))] = s[(value, "mean")]
     fig, (ours, theirs) = plt.subplots(
         1, 2, figsize=(2 * panel_inches + 1.2, 0.5 * len(ranges) + 2.0), layout="constrained"
-    )  # fmt: skip
+    )
     top = max(float(np.nanmax(mean)) if np.isfinite(mean).any() else 0.0, 0.01)
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.92")
     image = ours.imshow(np.ma.masked_invalid(mean), cmap=cmap, vmin=0.0, vmax=top, aspect="auto")
     for i, k in enumerate(ranges):
         for j, m in enumerate(counts):
             if (k, m) not in stats.index:
-                ours.text(j, i, "no runs", ha="center", va="center", fontsize="x-small",
-                          color="0.4")  # fmt: skip
+                ours.text(
+                    j, i, "no runs", ha="center", va="center", fontsize="x-small", color="0.4"
+                )
                 continue
             s = stats.loc[(k, m)]
             dark = mean[i, j] < 0.6 * top
             ours.text(
-                j, i, f"{100 * mean[i, j]:.1f}%\n{int(s[(flag, 'sum')])}/{int(s[(flag, 'count')])}",
-                ha="center", va="center", fontsize="x-small", color="white" if dark else "black",
-            )  # fmt: skip
+                j,
+                i,
+                f"{100 * mean[i, j]:.1f}%\n{int(s[(flag, 'sum')])}/{int(s[(flag, 'count')])}",
+                ha="center",
+                va="center",
+                fontsize="x-small",
+                color="white" if dark else "black",
+            )
     bar = fig.colorbar(image, ax=ours, format=PercentFormatter(1.0), shrink=0.9)
     bar.set_label(value_label)
     _capacity_axes(ours, ranges, counts)
-    ours.set_title(f"ours: {value_label}\n({flag} {count_label} / {count_label})",
-                   fontsize="medium")  # fmt: skip
+    ours.set_title(
+        f"ours: {value_label}\n({flag} {count_label} / {count_label})", fontsize="medium"
+    )
     colours = {True: (0.55, 0.8, 0.55), False: (0.93, 0.75, 0.72), None: (1.0, 1.0, 1.0)}
     grid = np.array([[colours[paper_grid.get((k, m))] for m in counts] for k in ranges])
     theirs.imshow(grid, aspect="auto")
@@ -84,8 +91,9 @@ def plot_capacity_grid(
             v = paper_grid.get((k, m))
             label = "not in paper" if v is None else ("Yes" if v else "No")
             label += (notes or {}).get((k, m), "")
-            theirs.text(j, i, label, ha="center", va="center",
-                        fontsize="x-small" if v is None else "small")  # fmt: skip
+            theirs.text(
+                j, i, label, ha="center", va="center", fontsize="x-small" if v is None else "small"
+            )
     _capacity_axes(theirs, ranges, counts)
     theirs.set_title("paper (Table 6): converged to > 1% success", fontsize="medium")
     return fig
@@ -119,24 +127,49 @@ def plot_capacity_scatter(
     palette = sns.color_palette("deep", len(levels))
     for colour, level in zip(palette, levels, strict=True):
         sub = data[data[hue] == level]
-        ax.scatter(sub[x] + rng.uniform(-jitter, jitter, len(sub)), sub[y], s=16, alpha=0.5,
-                   color=colour, lw=0)  # fmt: skip
+        ax.scatter(
+            sub[x] + rng.uniform(-jitter, jitter, len(sub)),
+            sub[y],
+            s=16,
+            alpha=0.5,
+            color=colour,
+            lw=0,
+        )
         means = sub.groupby(list(group))[[x, y]].mean()
-        ax.scatter(means[x], means[y], s=60, marker="D", color=colour, edgecolor="0.15",
-                   lw=0.8, label=f"{hue_label} = {level}", zorder=3)  # fmt: skip
+        ax.scatter(
+            means[x],
+            means[y],
+            s=60,
+            marker="D",
+            color=colour,
+            edgecolor="0.15",
+            lw=0.8,
+            label=f"{hue_label} = {level}",
+            zorder=3,
+        )
     if percent:
         ax.yaxis.set_major_formatter(PercentFormatter(1.0))
     for n, (ref_y, label) in enumerate(references):
         ax.axhline(ref_y, color="0.35", ls="--" if n % 2 == 0 else ":", lw=1.1, zorder=1)
         ax.annotate(
-            label, (0.99 if n % 2 == 0 else 0.01, ref_y), xycoords=("axes fraction", "data"),
-            ha="right" if n % 2 == 0 else "left", va="bottom", fontsize="small", color="0.25",
-            xytext=(0, 2), textcoords="offset points",
-        )  # fmt: skip
+            label,
+            (0.99 if n % 2 == 0 else 0.01, ref_y),
+            xycoords=("axes fraction", "data"),
+            ha="right" if n % 2 == 0 else "left",
+            va="bottom",
+            fontsize="small",
+            color="0.25",
+            xytext=(0, 2),
+            textcoords="offset points",
+        )
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False,
-              title="dots: seeds\ndiamonds: means")  # fmt: skip
+    ax.legend(
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        frameon=False,
+        title="dots: seeds\ndiamonds: means",
+    )
     return fig
 
 
@@ -157,7 +190,7 @@ def plot_capacity_effects(
         raise ValueError("plot_capacity_effects needs at least one row")
     fig, axes = plt.subplots(
         1, 2, figsize=(2 * panel_inches + 1.6, 3.7), sharey=True, layout="constrained"
-    )  # fmt: skip
+    )
     for ax, (x, line, xlabel, line_label) in zip(
         axes,
         ((m, k, "tokens per step M", "K"), (k, m, "symbols per token K (range 0..K-1)", "M")),
@@ -166,9 +199,17 @@ def plot_capacity_effects(
         levels = sorted(pd.unique(data[line]))
         palette = dict(zip(levels, sns.color_palette("deep", len(levels)), strict=True))
         sns.lineplot(
-            data=data, x=x, y=y, hue=line, hue_order=levels, palette=palette, marker="o",
-            errorbar=("ci", 95), seed=0, ax=ax,
-        )  # fmt: skip
+            data=data,
+            x=x,
+            y=y,
+            hue=line,
+            hue_order=levels,
+            palette=palette,
+            marker="o",
+            errorbar=("ci", 95),
+            seed=0,
+            ax=ax,
+        )
         for level in levels:
             sub = data[data[line] == level]
             ax.scatter(sub[x], sub[y], s=12, alpha=0.35, color=palette[level], lw=0)
@@ -181,6 +222,11 @@ def plot_capacity_effects(
         _reference_lines(ax, references)
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
-        ax.legend(title=line_label, loc="upper left", bbox_to_anchor=(1.01, 1.0),
-                  frameon=False, fontsize="small")  # off the data
+        ax.legend(
+            title=line_label,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            frameon=False,
+            fontsize="small",
+        )  # off the data
     return fig

@@ -47,25 +47,57 @@ def _frames(frames: int) -> str:
     return "last frame" if frames == 1 else f"last {frames} frames"
 
 
-def _box(ax: Axes, x: float, y: float, w: float, h: float, text: str, color: Any,
-         fontsize: str = "small", alpha: float = 0.18) -> None:  # fmt: skip
+def _box(
+    ax: Axes,
+    x: float,
+    y: float,
+    w: float,
+    h: float,
+    text: str,
+    color: Any,
+    fontsize: str = "small",
+    alpha: float = 0.18,
+) -> None:
     """A rounded box centred at ``(x, y)`` with ``text`` in it."""
     from matplotlib.patches import FancyBboxPatch
 
-    ax.add_patch(FancyBboxPatch(
-        (x - w / 2, y - h / 2), w, h, boxstyle="round,pad=0.02,rounding_size=0.12",
-        facecolor=(*color[:3], alpha), edgecolor=color, lw=1.3,
-    ))  # fmt: skip
+    ax.add_patch(
+        FancyBboxPatch(
+            (x - w / 2, y - h / 2),
+            w,
+            h,
+            boxstyle="round,pad=0.02,rounding_size=0.12",
+            facecolor=(*color[:3], alpha),
+            edgecolor=color,
+            lw=1.3,
+        )
+    )
     ax.text(x, y, text, ha="center", va="center", fontsize=fontsize)
 
 
-def _arrow(ax: Axes, start: tuple[float, float], end: tuple[float, float], color: Any = "0.25",
-           lw: float = 1.3, ls: str = "-", rad: float = 0.0) -> None:  # fmt: skip
+def _arrow(
+    ax: Axes,
+    start: tuple[float, float],
+    end: tuple[float, float],
+    color: Any = "0.25",
+    lw: float = 1.3,
+    ls: str = "-",
+    rad: float = 0.0,
+) -> None:
     ax.annotate(
-        "", xy=end, xytext=start,
-        arrowprops={"arrowstyle": "-|>", "color": color, "lw": lw, "ls": ls,
-                    "shrinkA": 0, "shrinkB": 0, "connectionstyle": f"arc3,rad={rad}"},
-    )  # fmt: skip
+        "",
+        xy=end,
+        xytext=start,
+        arrowprops={
+            "arrowstyle": "-|>",
+            "color": color,
+            "lw": lw,
+            "ls": ls,
+            "shrinkA": 0,
+            "shrinkB": 0,
+            "connectionstyle": f"arc3,rad={rad}",
+        },
+    )
 
 
 def plot_ldc_architecture(
@@ -99,17 +131,39 @@ def plot_ldc_architecture(
     msg_out: dict[tuple[int, int], tuple[float, float]] = {}
     for k, (left, tau) in enumerate(zip(lefts, times, strict=True)):
         prev = "t-1" if tau == "t" else "t"
-        ax.text(left + block_w / 2, 8.75, f"time step ${tau}$", ha="center", fontsize="large",
-                weight="bold")  # fmt: skip
+        ax.text(
+            left + block_w / 2,
+            8.75,
+            f"time step ${tau}$",
+            ha="center",
+            fontsize="large",
+            weight="bold",
+        )
         for a, (y0, color) in enumerate(zip(rows, colors, strict=True)):
             me, mate = names[a], names[1 - a]
             s = 1 if a == 0 else -1  # +1: the message side of the block is below (agent 0)
-            ax.add_patch(FancyBboxPatch(
-                (left, y0 - 1.85), block_w, 3.7, boxstyle="round,pad=0.05,rounding_size=0.25",
-                facecolor="none", edgecolor=color, lw=2.0, ls="-",
-            ))  # fmt: skip
-            ax.text(left + 0.12, y0 + s * 1.6, f"agent ${me}$ (its own weights)",
-                    ha="left", va="center", fontsize="small", color=color, weight="bold")  # fmt: skip
+            ax.add_patch(
+                FancyBboxPatch(
+                    (left, y0 - 1.85),
+                    block_w,
+                    3.7,
+                    boxstyle="round,pad=0.05,rounding_size=0.25",
+                    facecolor="none",
+                    edgecolor=color,
+                    lw=2.0,
+                    ls="-",
+                )
+            )
+            ax.text(
+                left + 0.12,
+                y0 + s * 1.6,
+                f"agent ${me}$ (its own weights)",
+                ha="left",
+                va="center",
+                fontsize="small",
+                color=color,
+                weight="bold",
+            )
             # inputs: the observation away from the crossing, the received message next to it
             obs_xy, rin_xy = (left + 0.95, y0 + s * 0.6), (left + 0.95, y0 - s * 0.8)
             obs_text = f"$o_{{{tau}}}^{{({me})}}$\n{_frames(size.frames)}"
@@ -140,22 +194,33 @@ def plot_ldc_architecture(
         start, end = msg_out[(0, a)], msg_in[(1, 1 - a)]
         _arrow(ax, start, (end[0] - 0.05, end[1]), color=red, lw=2.2)
     mid = ((lefts[0] + block_w + lefts[1]) / 2, (rows[0] + rows[1]) / 2)
-    ax.text(mid[0], mid[1], "one-step\ndelay", ha="center", va="center", fontsize="small",
-            color=red, weight="bold",
-            bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": red})  # fmt: skip
+    ax.text(
+        mid[0],
+        mid[1],
+        "one-step\ndelay",
+        ha="center",
+        va="center",
+        fontsize="small",
+        color=red,
+        weight="bold",
+        bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": red},
+    )
     for a in (0, 1):  # heard from t-1, and sent on to t+2
         x_in, y_in = msg_in[(0, a)]
         _arrow(ax, (x_in - 1.0, y_in), (x_in - 0.05, y_in), color=red, lw=1.6, ls="--")
         ax.text(x_in - 1.05, y_in + 0.25, "from $t-1$", ha="left", fontsize="x-small", color=red)
         x_out, y_out = msg_out[(1, a)]
         _arrow(ax, (x_out, y_out), (x_out + 1.0, y_out), color=red, lw=1.6, ls="--")
-        ax.text(x_out + 1.05, y_out + 0.25, "to $t+2$", ha="right", fontsize="x-small",
-                color=red)  # fmt: skip
+        ax.text(x_out + 1.05, y_out + 0.25, "to $t+2$", ha="right", fontsize="x-small", color=red)
     ax.text(
-        (lefts[0] + lefts[1] + block_w) / 2, -0.65,
+        (lefts[0] + lefts[1] + block_w) / 2,
+        -0.65,
         "both the action and the message are sampled; the critic's value is the baseline of "
-        "the A2C loss", ha="center", fontsize="small", color="0.3",
-    )  # fmt: skip
+        "the A2C loss",
+        ha="center",
+        fontsize="small",
+        color="0.3",
+    )
     return fig
 
 
@@ -191,12 +256,27 @@ def plot_ic_architecture(
     ax.set_axis_off()
     blue, red = _rgb(AGENT_COLORS[0]), _rgb(AGENT_COLORS[1])
     grey, purple, green = (0.45, 0.45, 0.45), (0.55, 0.0, 0.55), _rgb(GOAL_COLOR)
-    ax.add_patch(FancyBboxPatch(
-        (-0.2, 2.35), 16.9, 6.85, boxstyle="round,pad=0.05,rounding_size=0.25",
-        facecolor="none", edgecolor=blue, lw=2.0,
-    ))  # fmt: skip
-    ax.text(-0.05, 8.95, "agent $i$ at time step $t$ (its own weights)", ha="left", va="center",
-            fontsize="small", color=blue, weight="bold")  # fmt: skip
+    ax.add_patch(
+        FancyBboxPatch(
+            (-0.2, 2.35),
+            16.9,
+            6.85,
+            boxstyle="round,pad=0.05,rounding_size=0.25",
+            facecolor="none",
+            edgecolor=blue,
+            lw=2.0,
+        )
+    )
+    ax.text(
+        -0.05,
+        8.95,
+        "agent $i$ at time step $t$ (its own weights)",
+        ha="left",
+        va="center",
+        fontsize="small",
+        color=blue,
+        weight="bold",
+    )
     # inputs and encoder
     _box(ax, 1.1, 7.3, 2.1, 0.95, f"$o_t^{{(i)}}$\n{_frames(size.frames)}", blue)
     _box(ax, 1.1, 4.7, 2.1, 0.95, f"$m_{{t-1}}^{{(j)}}$\n{n_comp} heard symbols", grey)
@@ -217,13 +297,27 @@ def plot_ic_architecture(
     _arrow(ax, (10.9, 8.2), (12.3, 8.2))
     # the ITGM rollout
     xs = [9.4 + 2.3 * k for k in range(horizon)]
-    ax.add_patch(FancyBboxPatch(
-        (xs[0] - 1.45, 5.25), xs[-1] - xs[0] + 2.7, 1.5,
-        boxstyle="round,pad=0.03,rounding_size=0.15", facecolor="none", edgecolor=blue,
-        lw=1.2, ls="--",
-    ))  # fmt: skip
-    ax.text(xs[-1] + 1.25, 5.15, f"ITGM: latent rollout, $H = {horizon}$", ha="right",
-            va="top", fontsize="x-small", color=blue)  # fmt: skip
+    ax.add_patch(
+        FancyBboxPatch(
+            (xs[0] - 1.45, 5.25),
+            xs[-1] - xs[0] + 2.7,
+            1.5,
+            boxstyle="round,pad=0.03,rounding_size=0.15",
+            facecolor="none",
+            edgecolor=blue,
+            lw=1.2,
+            ls="--",
+        )
+    )
+    ax.text(
+        xs[-1] + 1.25,
+        5.15,
+        f"ITGM: latent rollout, $H = {horizon}$",
+        ha="right",
+        va="top",
+        fontsize="x-small",
+        color=blue,
+    )
     prev = 7.7
     for k, x in enumerate(xs, start=1):
         _box(ax, x, 6.0, 1.3, 0.8, f"$z_{{t+{k}}}^{{(i)}}$", blue)
@@ -232,44 +326,71 @@ def plot_ic_architecture(
         ax.text(mid, 5.72, "$W_{trans}$", ha="center", va="top", fontsize="x-small")
         _arrow(ax, (9.6, 7.75), (mid, 6.12), color=grey, ls="--", lw=1.0)
         prev = x + 0.65
-    ax.text(xs[-1] + 0.9, 7.1, "$\\tilde a_{t+k} \\sim \\pi_{act}(\\cdot | z_{t+k})$,\n"
-            "straight-through one-hot, embedded", ha="center", va="center", fontsize="x-small",
-            color="0.3")  # fmt: skip
+    ax.text(
+        xs[-1] + 0.9,
+        7.1,
+        "$\\tilde a_{t+k} \\sim \\pi_{act}(\\cdot | z_{t+k})$,\nstraight-through one-hot, embedded",
+        ha="center",
+        va="center",
+        fontsize="x-small",
+        color="0.3",
+    )
     # the MGN
-    mgn = ((8.4, f"self-attention, 1 head\n$Q, K, V = \\tau W$\n{horizon} × {horizon} weights"),
-           (10.9, "mean pool\n$v_{pooled}$"), (12.9, f"$h_1, h_2$\n2 × {hidden}, ReLU"),
-           (15.1, f"{n_comp} heads\n{n_comp} × {n_sym} logits"))  # fmt: skip
-    ax.add_patch(FancyBboxPatch(
-        (6.9, 2.75), 9.6, 1.5, boxstyle="round,pad=0.03,rounding_size=0.15", facecolor="none",
-        edgecolor=grey, lw=1.2, ls="--",
-    ))  # fmt: skip
+    mgn = (
+        (8.4, f"self-attention, 1 head\n$Q, K, V = \\tau W$\n{horizon} × {horizon} weights"),
+        (10.9, "mean pool\n$v_{pooled}$"),
+        (12.9, f"$h_1, h_2$\n2 × {hidden}, ReLU"),
+        (15.1, f"{n_comp} heads\n{n_comp} × {n_sym} logits"),
+    )
+    ax.add_patch(
+        FancyBboxPatch(
+            (6.9, 2.75),
+            9.6,
+            1.5,
+            boxstyle="round,pad=0.03,rounding_size=0.15",
+            facecolor="none",
+            edgecolor=grey,
+            lw=1.2,
+            ls="--",
+        )
+    )
     ax.text(7.0, 4.15, "MGN", ha="left", va="top", fontsize="x-small", color="0.3")
     for n, (x, text) in enumerate(mgn):
         _box(ax, x, 3.45, 2.2 if n == 0 else 1.7, 1.1, text, grey, fontsize="x-small")
         if n:
             _arrow(ax, (mgn[n - 1][0] + (1.1 if n == 1 else 0.85), 3.45), (x - 0.85, 3.45))
     _arrow(ax, (xs[len(xs) // 2], 5.25), (8.9, 4.0))
-    ax.text((xs[len(xs) // 2] + 8.9) / 2 + 0.15, 4.75,
-            f"plan $\\tau = \\langle z_{{t+1}}, \\dots, z_{{t+{horizon}}} \\rangle$",
-            ha="left", va="center", fontsize="x-small")  # fmt: skip
+    ax.text(
+        (xs[len(xs) // 2] + 8.9) / 2 + 0.15,
+        4.75,
+        f"plan $\\tau = \\langle z_{{t+1}}, \\dots, z_{{t+{horizon}}} \\rangle$",
+        ha="left",
+        va="center",
+        fontsize="x-small",
+    )
     # the message and the teammate
-    _box(ax, 15.1, 1.3, 2.4, 0.9, f"$m_t^{{(i)}}$: {n_comp} symbols\nof 0..{n_sym - 1}",
-         purple)  # fmt: skip
+    _box(ax, 15.1, 1.3, 2.4, 0.9, f"$m_t^{{(i)}}$: {n_comp} symbols\nof 0..{n_sym - 1}", purple)
     _arrow(ax, (15.1, 2.9), (15.1, 1.75), color=purple, lw=1.8)
     ax.text(15.25, 2.3, "sample", ha="left", va="center", fontsize="x-small", color=purple)
-    _box(ax, 10.3, 1.3, 4.2, 0.9, "teammate $j$ at step $t+1$\nhears $m_t^{(i)}$ in its encoder",
-         red)  # fmt: skip
+    _box(
+        ax, 10.3, 1.3, 4.2, 0.9, "teammate $j$ at step $t+1$\nhears $m_t^{(i)}$ in its encoder", red
+    )
     _arrow(ax, (13.9, 1.3), (12.4, 1.3), color=purple, lw=2.2)
-    ax.text(13.15, 1.45, "one-step\ndelay", ha="center", va="bottom", fontsize="x-small",
-            color=purple)  # fmt: skip
-    _arrow(ax, (-1.3, 4.7), (0.05, 4.7), color=purple, lw=1.6, ls="--")
-    ax.text(-1.35, 4.85, "from $j$\nat $t-1$", ha="left", va="bottom", fontsize="x-small",
-            color=purple)  # fmt: skip
     ax.text(
-        8.0, -0.2,
+        13.15, 1.45, "one-step\ndelay", ha="center", va="bottom", fontsize="x-small", color=purple
+    )
+    _arrow(ax, (-1.3, 4.7), (0.05, 4.7), color=purple, lw=1.6, ls="--")
+    ax.text(
+        -1.35, 4.85, "from $j$\nat $t-1$", ha="left", va="bottom", fontsize="x-small", color=purple
+    )
+    ax.text(
+        8.0,
+        -0.2,
         "actions and message symbols are sampled; the message term $A_t \\sum_k \\log "
         "\\pi_{msg}^{(k)}(m_t^{(k)})$ of the A2C loss reaches the MGN, $W_{trans}$, $W_{enc}$ "
         "and, through the imagined actions, $\\pi_{act}$",
-        ha="center", fontsize="small", color="0.3",
-    )  # fmt: skip
+        ha="center",
+        fontsize="small",
+        color="0.3",
+    )
     return fig

@@ -30,8 +30,9 @@ def plot_success_bars(
         raise ValueError("plot_success_bars needs at least one row")
     fig, ax = plt.subplots(figsize=(7.0, 3.8), layout="constrained")
     hue_order, palette = hue_colours(list(data[hue]))
-    sns.barplot(data=data, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None,
-                palette=palette)  # fmt: skip
+    sns.barplot(
+        data=data, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None, palette=palette
+    )
     for container in ax.containers:
         ax.bar_label(container, fmt=lambda v: f"{100 * v:.1f}%", fontsize="small", padding=2)
     ax.set_ylim(0, 1.12)
@@ -65,16 +66,28 @@ def plot_histograms(
     panels = list(pd.unique(data[col]))
     hue_order, palette = hue_colours(list(data[hue])) if hue is not None else (None, None)
     fig, axes = plt.subplots(
-        1, len(panels), figsize=(panel_inches * len(panels), 3.4), squeeze=False,
+        1,
+        len(panels),
+        figsize=(panel_inches * len(panels), 3.4),
+        squeeze=False,
         layout="constrained",
-    )  # fmt: skip
+    )
     for ax, value in zip(axes.flat, panels, strict=True):
         sub = data[data[col] == value]
         sns.histplot(
-            data=sub, x=x, hue=hue, hue_order=hue_order, stat="probability", common_norm=False,
-            binwidth=None if discrete else binwidth, discrete=discrete, element="step",
-            alpha=0.25, ax=ax, palette=palette,
-        )  # fmt: skip
+            data=sub,
+            x=x,
+            hue=hue,
+            hue_order=hue_order,
+            stat="probability",
+            common_norm=False,
+            binwidth=None if discrete else binwidth,
+            discrete=discrete,
+            element="step",
+            alpha=0.25,
+            ax=ax,
+            palette=palette,
+        )
         if log_y:
             ax.set_yscale("log")
         refs = (references or {}).get(value, ())
@@ -86,11 +99,16 @@ def plot_histograms(
             ax.axvline(ref_x, color="0.2", ls="--", lw=1.2)
             right_half = ref_x > (x_lo + x_hi) / 2  # label on the side with more room
             ax.annotate(  # labels stacked downwards so that close lines stay readable
-                label, (ref_x, 0.97 - 0.09 * k), xycoords=("data", "axes fraction"),
-                ha="right" if right_half else "left", va="top", fontsize="small",
-                xytext=(-4 if right_half else 4, 0), textcoords="offset points",
+                label,
+                (ref_x, 0.97 - 0.09 * k),
+                xycoords=("data", "axes fraction"),
+                ha="right" if right_half else "left",
+                va="top",
+                fontsize="small",
+                xytext=(-4 if right_half else 4, 0),
+                textcoords="offset points",
                 bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.8},
-            )  # fmt: skip
+            )
         ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel(xlabel or x)
         ax.set_ylabel(ylabel)
@@ -112,8 +130,19 @@ def plot_lr_schedules(
         raise ValueError("plot_lr_schedules needs at least one row")
     fig, ax = plt.subplots(figsize=(8.4, 3.6), layout="constrained")
     order = list(pd.unique(data[hue]))
-    sns.lineplot(data=data, x=x, y=y, hue=hue, hue_order=order, style=hue, style_order=order,
-                 ax=ax, palette="deep", errorbar=None, lw=2)  # fmt: skip
+    sns.lineplot(
+        data=data,
+        x=x,
+        y=y,
+        hue=hue,
+        hue_order=order,
+        style=hue,
+        style_order=order,
+        ax=ax,
+        palette="deep",
+        errorbar=None,
+        lw=2,
+    )
     if log_y:
         ax.set_yscale("log")
     ax.set_xlabel(xlabel)
@@ -142,15 +171,27 @@ def plot_learning_curves(
     panels = list(pd.unique(data[col]))
     hue_order, palette = hue_colours(list(data[hue]))
     fig, axes = plt.subplots(
-        1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
-        sharey=True, layout="constrained",
-    )  # fmt: skip
+        1,
+        len(panels),
+        figsize=(panel_inches * len(panels) + 1.2, 3.6),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
     for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
         sub = data[data[col] == value]
         sns.lineplot(
-            data=sub, x=x, y=y, hue=hue, hue_order=hue_order, errorbar=("ci", 95), seed=0,
-            ax=ax, palette=palette, legend=k == len(panels) - 1,
-        )  # fmt: skip
+            data=sub,
+            x=x,
+            y=y,
+            hue=hue,
+            hue_order=hue_order,
+            errorbar=("ci", 95),
+            seed=0,
+            ax=ax,
+            palette=palette,
+            legend=k == len(panels) - 1,
+        )
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))
         if percent:
             ax.set_ylim(-0.02, 1.05)
@@ -160,8 +201,7 @@ def plot_learning_curves(
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
     legend_ax = axes.flat[len(panels) - 1]
-    sns.move_legend(legend_ax, "upper left", bbox_to_anchor=(1.0, 1.0), title=hue,
-                    frameon=False)  # fmt: skip
+    sns.move_legend(legend_ax, "upper left", bbox_to_anchor=(1.0, 1.0), title=hue, frameon=False)
     return fig
 
 
@@ -188,22 +228,48 @@ def plot_seed_results(
     panels = list(pd.unique(data[col])) if col is not None else [None]
     order, (hue_order, palette) = list(pd.unique(data[x])), hue_colours(list(data[hue]))
     fig, axes = plt.subplots(
-        1, len(panels), figsize=(panel_inches * len(panels) + 1.2, 3.6), squeeze=False,
-        sharey=True, layout="constrained",
-    )  # fmt: skip
+        1,
+        len(panels),
+        figsize=(panel_inches * len(panels) + 1.2, 3.6),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
     for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
         sub = data if col is None else data[data[col] == value]
         sns.stripplot(
-            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            data=sub,
+            x=x,
+            y=y,
+            hue=hue,
+            order=order,
+            hue_order=hue_order,
             dodge=len(hue_order) > 1,
-            jitter=0.12, alpha=0.55, size=6, palette=palette, ax=ax, legend=False,
-        )  # fmt: skip
+            jitter=0.12,
+            alpha=0.55,
+            size=6,
+            palette=palette,
+            ax=ax,
+            legend=False,
+        )
         sns.pointplot(
-            data=sub, x=x, y=y, hue=hue, order=order, hue_order=hue_order,
+            data=sub,
+            x=x,
+            y=y,
+            hue=hue,
+            order=order,
+            hue_order=hue_order,
             dodge=0.4 if len(hue_order) > 1 else False,
-            errorbar=("ci", 95), seed=0, linestyle="none", marker="D", markersize=7,
-            capsize=0.08, palette=palette, ax=ax, legend=k == len(panels) - 1,
-        )  # fmt: skip
+            errorbar=("ci", 95),
+            seed=0,
+            linestyle="none",
+            marker="D",
+            markersize=7,
+            capsize=0.08,
+            palette=palette,
+            ax=ax,
+            legend=k == len(panels) - 1,
+        )
         if percent:
             ax.set_ylim(-0.02, 1.08)
             ax.yaxis.set_major_formatter(PercentFormatter(1.0))
@@ -219,8 +285,9 @@ def plot_seed_results(
         legend = last.get_legend()
         handles = [*legend.legend_handles, *(Line2D([], [], **REFERENCE_STYLE) for _ in named)]
         labels = [t.get_text() for t in legend.get_texts()] + named
-        last.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.0, 1.0), title=hue,
-                    frameon=False)  # fmt: skip
+        last.legend(
+            handles, labels, loc="upper left", bbox_to_anchor=(1.0, 1.0), title=hue, frameon=False
+        )
     return fig
 
 
@@ -249,9 +316,13 @@ def plot_paired_seeds(
     pairs = sorted(pd.unique(data[pair]))
     palette = dict(zip(pairs, sns.color_palette("deep", len(pairs)), strict=True))
     fig, axes = plt.subplots(
-        len(rows), len(cols), figsize=(panel_inches * len(cols) + 1.3, 3.0 * len(rows) + 0.3),
-        squeeze=False, sharey=True, layout="constrained",
-    )  # fmt: skip
+        len(rows),
+        len(cols),
+        figsize=(panel_inches * len(cols) + 1.3, 3.0 * len(rows) + 0.3),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
     position = {v: i for i, v in enumerate(order)}
     for r, row_value in enumerate(rows):
         for c, col_value in enumerate(cols):
@@ -266,11 +337,27 @@ def plot_paired_seeds(
                 one = sub[sub[pair] == p].assign(_pos=lambda d: d[x].map(position))
                 one = one.sort_values("_pos")
                 if not one.empty:
-                    ax.plot(one["_pos"], one[y], marker="o", ms=5, lw=1.2, alpha=0.75,
-                            color=palette[p], label=f"{pair} {p}")  # fmt: skip
+                    ax.plot(
+                        one["_pos"],
+                        one[y],
+                        marker="o",
+                        ms=5,
+                        lw=1.2,
+                        alpha=0.75,
+                        color=palette[p],
+                        label=f"{pair} {p}",
+                    )
             means = sub.groupby(x)[y].mean().reindex(order)
-            ax.plot(range(len(order)), means.to_numpy(), marker="D", ms=7, lw=2.4, color="black",
-                    label=f"mean over {pair}s", zorder=5)  # fmt: skip
+            ax.plot(
+                range(len(order)),
+                means.to_numpy(),
+                marker="D",
+                ms=7,
+                lw=2.4,
+                color="black",
+                label=f"mean over {pair}s",
+                zorder=5,
+            )
             ax.set_xticks(range(len(order)), [str(v) for v in order])
             ax.set_xlim(-0.4, len(order) - 0.6)
             if percent:
@@ -309,18 +396,40 @@ def plot_against_paper(
     order = list(order) if order is not None else list(pd.unique(data[x]))
     hue_order, palette = hue_colours(list(data[hue]))
     fig, axes = plt.subplots(
-        1, len(panels), figsize=(panel_inches * len(panels) + 1.4, 3.6), squeeze=False,
-        sharey=True, layout="constrained",
-    )  # fmt: skip
+        1,
+        len(panels),
+        figsize=(panel_inches * len(panels) + 1.4, 3.6),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
     for k, (ax, value) in enumerate(zip(axes.flat, panels, strict=True)):
         ref = paper[paper[col] == value].set_index(x)[y].reindex(order)
-        ax.bar(range(len(order)), ref.to_numpy(), width=0.7, color="0.82", edgecolor="0.45",
-               label="paper", zorder=1)  # fmt: skip
+        ax.bar(
+            range(len(order)),
+            ref.to_numpy(),
+            width=0.7,
+            color="0.82",
+            edgecolor="0.45",
+            label="paper",
+            zorder=1,
+        )
         sns.stripplot(
-            data=data[data[col] == value], x=x, y=y, hue=hue, order=order, hue_order=hue_order,
-            dodge=True, jitter=0.08, size=6, alpha=0.8, palette=palette, ax=ax,
-            legend=k == len(panels) - 1, zorder=3,
-        )  # fmt: skip
+            data=data[data[col] == value],
+            x=x,
+            y=y,
+            hue=hue,
+            order=order,
+            hue_order=hue_order,
+            dodge=True,
+            jitter=0.08,
+            size=6,
+            alpha=0.8,
+            palette=palette,
+            ax=ax,
+            legend=k == len(panels) - 1,
+            zorder=3,
+        )
         ax.axhline(0, color="0.3", lw=0.8)
         ax.set_title(str(value), fontsize="medium")
         ax.set_xlabel(xlabel or x)
@@ -329,6 +438,5 @@ def plot_against_paper(
     handles, labels = last.get_legend_handles_labels()
     if last.get_legend() is not None:
         last.get_legend().remove()
-    fig.legend(handles=handles, labels=labels, loc="outside right center", frameon=False,
-               title=hue)  # fmt: skip
+    fig.legend(handles=handles, labels=labels, loc="outside right center", frameon=False, title=hue)
     return fig

@@ -30,16 +30,28 @@ def plot_attention_maps(
         raise ValueError(f"attention maps must be square, got {[a.shape for a in arrays]}")
     ncols = ncols or len(arrays)
     nrows = -(-len(arrays) // ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(2.9 * ncols + 1.0, 2.8 * nrows + 0.4),
-                             squeeze=False, layout="constrained")  # fmt: skip
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(2.9 * ncols + 1.0, 2.8 * nrows + 0.4),
+        squeeze=False,
+        layout="constrained",
+    )
     image = None
     for ax, a, title in zip(axes.flat, arrays, titles, strict=False):
         h = a.shape[0]
         image = ax.imshow(a, cmap="viridis", vmin=0.0, vmax=1.0)
         for i in range(h):
             for j in range(h):
-                ax.text(j, i, f"{a[i, j]:.2f}", ha="center", va="center", fontsize="small",
-                        color="white" if a[i, j] < 0.6 else "black")  # fmt: skip
+                ax.text(
+                    j,
+                    i,
+                    f"{a[i, j]:.2f}",
+                    ha="center",
+                    va="center",
+                    fontsize="small",
+                    color="white" if a[i, j] < 0.6 else "black",
+                )
         labels = [f"$z_{{t+{k + 1}}}$" for k in range(h)]
         ax.set_xticks(range(h), labels)
         ax.set_yticks(range(h), labels)
@@ -75,17 +87,27 @@ def plot_message_usage(
         raise ValueError(f"entropy needs the columns {sorted(needed)}, got {list(entropy.columns)}")
     n_send, n_comp, n_sym = freq.shape
     fig, axes = plt.subplots(
-        1, n_send + 1, figsize=(4.0 * n_send + 5.6, 3.9), layout="constrained",
+        1,
+        n_send + 1,
+        figsize=(4.0 * n_send + 5.6, 3.9),
+        layout="constrained",
         gridspec_kw={"width_ratios": [1.0] * n_send + [1.5]},
-    )  # fmt: skip
+    )
     top = max(float(freq.max()), 1e-9)
     image = None
     for ax, f, name in zip(axes[:n_send], freq, senders, strict=True):
         image = ax.imshow(f, cmap="magma", vmin=0.0, vmax=top, aspect="auto")
         for c in range(n_comp):
             for s in range(n_sym):
-                ax.text(s, c, f"{100 * f[c, s]:.0f}", ha="center", va="center",
-                        fontsize="xx-small", color="white" if f[c, s] < 0.6 * top else "black")  # fmt: skip
+                ax.text(
+                    s,
+                    c,
+                    f"{100 * f[c, s]:.0f}",
+                    ha="center",
+                    va="center",
+                    fontsize="xx-small",
+                    color="white" if f[c, s] < 0.6 * top else "black",
+                )
         ax.set_xticks(range(n_sym))
         ax.set_yticks(range(n_comp))
         ax.set_xlabel("symbol")
@@ -100,14 +122,32 @@ def plot_message_usage(
     for n, (colour, name) in enumerate(zip(palette, senders, strict=True)):
         sub = entropy[entropy["sender"] == n].sort_values("component")
         x = sub["component"].to_numpy() + (n - (n_send - 1) / 2) * width
-        ax.bar(x, sub["H(M) bits"], width=width, color=colour, alpha=0.35,
-               label=f"{name}: $H(M^{{(k)}})$")  # fmt: skip
-        ax.bar(x, sub["H(M | plan) bits"], width=width * 0.55, color=colour,
-               label=f"{name}: $H(M^{{(k)}} \\mid \\tau)$")  # fmt: skip
+        ax.bar(
+            x,
+            sub["H(M) bits"],
+            width=width,
+            color=colour,
+            alpha=0.35,
+            label=f"{name}: $H(M^{{(k)}})$",
+        )
+        ax.bar(
+            x,
+            sub["H(M | plan) bits"],
+            width=width * 0.55,
+            color=colour,
+            label=f"{name}: $H(M^{{(k)}} \\mid \\tau)$",
+        )
     ax.axhline(np.log2(n_sym), color="0.3", ls="--", lw=1.1)
-    ax.annotate(f"log2 {n_sym} = {np.log2(n_sym):.0f} bits", (0.99, np.log2(n_sym)),
-                xycoords=("axes fraction", "data"), ha="right", va="bottom", fontsize="small",
-                xytext=(0, 2), textcoords="offset points")  # fmt: skip
+    ax.annotate(
+        f"log2 {n_sym} = {np.log2(n_sym):.0f} bits",
+        (0.99, np.log2(n_sym)),
+        xycoords=("axes fraction", "data"),
+        ha="right",
+        va="bottom",
+        fontsize="small",
+        xytext=(0, 2),
+        textcoords="offset points",
+    )
     ax.set_ylim(0, np.log2(n_sym) * 1.18)
     ax.set_xticks(range(n_comp))
     ax.set_xlabel("message component $k$")
@@ -134,16 +174,28 @@ def plot_probe_bars(
         raise ValueError("plot_probe_bars needs at least one row")
     panels = list(pd.unique(data[col])) if col is not None else [None]
     hue_order = list(pd.unique(data[hue]))
-    fig, axes = plt.subplots(1, len(panels), figsize=(panel_inches * len(panels) + 2.2, 3.9),
-                             squeeze=False, sharey=True, layout="constrained")  # fmt: skip
+    fig, axes = plt.subplots(
+        1,
+        len(panels),
+        figsize=(panel_inches * len(panels) + 2.2, 3.9),
+        squeeze=False,
+        sharey=True,
+        layout="constrained",
+    )
     low = min(0.0, float(data[y].min()))
     for ax, value in zip(axes.flat, panels, strict=True):
         sub = data if value is None else data[data[col] == value]
-        sns.barplot(data=sub, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None,
-                    palette="deep")  # fmt: skip
+        sns.barplot(
+            data=sub, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None, palette="deep"
+        )
         for container in ax.containers:
-            ax.bar_label(container, fontsize="xx-small", padding=1, rotation=90,
-                         fmt=(lambda v: f"{100 * v:.0f}%") if percent else "%.2f")  # fmt: skip
+            ax.bar_label(
+                container,
+                fontsize="xx-small",
+                padding=1,
+                rotation=90,
+                fmt=(lambda v: f"{100 * v:.0f}%") if percent else "%.2f",
+            )
         ax.set_ylim(low * 1.1, 1.18)
         if percent:
             ax.yaxis.set_major_formatter(PercentFormatter(1.0))
@@ -154,6 +206,7 @@ def plot_probe_bars(
         ax.tick_params(axis="x", labelsize="small")
         if ax is not axes.flat[-1]:
             ax.get_legend().remove()
-    sns.move_legend(axes.flat[-1], "upper left", bbox_to_anchor=(1.0, 1.0), title=None,
-                    frameon=False)  # fmt: skip
+    sns.move_legend(
+        axes.flat[-1], "upper left", bbox_to_anchor=(1.0, 1.0), title=None, frameon=False
+    )
     return fig

@@ -70,8 +70,13 @@ def hue_colours(values: Sequence[object]) -> tuple[list, dict | str]:
     keeps its order of appearance and seaborn's "deep" palette."""
     from ..paper import MODEL_NAMES
 
-    prefixes = {**{m: m for m in MODEL_ORDER}, **{v: m for m, v in MODEL_NAMES.items()},
-                "No communication": "nocomm", "LDC": "ldc", "Intention Comm": "ic"}  # fmt: skip
+    prefixes = {
+        **{m: m for m in MODEL_ORDER},
+        **{v: m for m, v in MODEL_NAMES.items()},
+        "No communication": "nocomm",
+        "LDC": "ldc",
+        "Intention Comm": "ic",
+    }
     unique = list(dict.fromkeys(values))
 
     def model_of(value: object) -> str | None:
@@ -105,10 +110,16 @@ def _reference_lines(ax: Axes, refs: Sequence[tuple[float, str]], annotate: bool
             continue
         below = ref_y > bottom + 0.9 * (top - bottom)
         ax.annotate(
-            label, (0.99, ref_y), xycoords=("axes fraction", "data"), ha="right",
-            va="top" if below else "bottom", fontsize="small", color="0.25",
-            xytext=(0, -2 if below else 2), textcoords="offset points",
-        )  # fmt: skip
+            label,
+            (0.99, ref_y),
+            xycoords=("axes fraction", "data"),
+            ha="right",
+            va="top" if below else "bottom",
+            fontsize="small",
+            color="0.25",
+            xytext=(0, -2 if below else 2),
+            textcoords="offset points",
+        )
 
 
 def wrap_xticklabels(fig: Figure, width: int = 16) -> Figure:
