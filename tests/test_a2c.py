@@ -598,7 +598,7 @@ def test_dial_trains_the_sender_through_the_receivers_loss():
 
 
 def test_dial_replays_the_bits_it_sent():
-    from plancomm.rollout import dial_bits
+    from plancomm.channels import dial_bits
 
     cfg, runner = _dial_runner("dial")
     batch = collect_rollout(runner)
@@ -652,7 +652,7 @@ def test_gradient_channels_train_every_speaker_through_its_receiver(model, chann
 
 
 def test_the_straight_through_channel_sends_the_policys_own_discrete_bits():
-    from plancomm.rollout import straight_through_bits
+    from plancomm.channels import straight_through_bits
 
     _, runner = _dial_runner("straight-through")
     received = collect_rollout(runner).steps.received

@@ -188,3 +188,10 @@ def test_every_config_field_is_a_train_flag():
     assert (cfg.max_grad_norm, cfg.lr, cfg.horizon, cfg.message_range) == (None, 2e-4, 2, 4)
     assert cfg.message_count == 8 and not cfg.straight_through  # the model's count stands
     assert cfg.num_envs == 64  # the rolling scheme's
+
+
+def test_the_soft_bit_models_are_the_agents_that_hear_soft_bits():
+    from plancomm.agents import AGENT_CLASSES
+    from plancomm.names import SOFT_BIT_MODELS
+
+    assert set(SOFT_BIT_MODELS) == {m for m, c in AGENT_CLASSES.items() if c.hears_soft_bits}

@@ -36,9 +36,10 @@ import torch
 from torch import nn
 
 from .agents.common import TeamAgent, log_prob_entropy
-from .config import GRADIENT_CHANNELS, Config, check_device, make_agent, seed_everything
+from .channels import GRADIENT_CHANNELS, channel_bits
+from .config import Config, check_device, make_agent, seed_everything
 from .names import SILENCE
-from .rollout import Runner, Transition, channel_bits, stack_transitions
+from .rollout import Runner, Transition, stack_transitions
 
 
 # region: linear-lr

@@ -24,7 +24,7 @@ import torch
 from torch import nn
 
 from .env.core import GridConfig
-from .names import MESSAGE_SPACE, MODELS, SCHEMES
+from .names import CHANNELS, GRADIENT_CHANNELS, MESSAGE_SPACE, MODELS, SCHEMES, SOFT_BIT_MODELS
 
 #: The settings each update scheme fills in where a field is left at None: the same for every
 #: model (book chapter 02 measures why these and not the paper's one episode per update).
@@ -44,16 +44,6 @@ SCHEME_SETTINGS: dict[str, dict[str, float | int | bool | str]] = {
 INGREDIENTS = ("signalling_coef", "listening_coef", "autoencoder_coef")
 #: Learning-rate schedules: the paper's linear decay, or none.
 LR_SCHEDULES = ("linear", "constant")
-#: How messages travel while training: ``discrete`` symbols learned by the policy-gradient
-#: message term (the paper's); ``dial``, DIAL's differentiable channel (Foerster et al. 2016):
-#: each bit is sent as sigmoid(l + noise) and the receiver's loss trains the sender through it;
-#: ``straight-through``, a discrete channel with a gradient: each bit is drawn from the message
-#: policy (P(1) = sigmoid(l)) and sent as 0 or 1, while the receiver's loss reaches the sender
-#: through sigmoid(l + logistic noise) (the straight-through Gumbel-softmax estimator, for two
-#: symbols). Evaluation always sends discrete bits.
-CHANNELS = ("discrete", "dial", "straight-through")
-#: The channels that carry the receiver's gradient to the sender (bits only, rolling scheme).
-GRADIENT_CHANNELS = ("dial", "straight-through")
 #: Fields that take one of a fixed list of values (the command line offers them as choices).
 CHOICES: dict[str, tuple[str, ...]] = {
     "model": MODELS,
@@ -184,9 +174,7 @@ class Config(GridConfig):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
         if self.channel in GRADIENT_CHANNELS:
-            from .agents import AGENT_CLASSES
-
-            soft = AGENT_CLASSES[self.model].hears_soft_bits
+            soft = self.model in SOFT_BIT_MODELS
             if not soft or self.message_range != 2 or self.scheme != "rolling":
                 raise ValueError(
                     f"channel={self.channel!r} carries the receiver's gradient through bits: "

@@ -643,6 +643,24 @@ def _plans_target(s: RunSpec) -> float:
     return intention_references(cfg, 4096)["convention"]["success_rate"]
 
 
+def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
+    """The learning rate of each (task, arm) that the tuning sweep's finished runs (their
+    ``result.json`` records) choose by :func:`plancomm.judgement.pick_learning_rate`: final
+    greedy success, then steps to solve (a run that never solved counts its cap)."""
+    from .judgement import pick_learning_rate
+
+    trials: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
+    for r in records:
+        sp = r["spec"]
+        if sp["experiment"] != "plans_tuning":
+            continue
+        steps = r["solve"]["solve_env_steps"]
+        trial = (sp["lr"], r["evaluations"]["greedy/none"]["success_rate"],
+                 sp["env_steps"] if steps is None else steps)  # fmt: skip
+        trials.setdefault((plans_task(sp["setting"]), plans_arm(sp)), []).append(trial)
+    return {key: pick_learning_rate(t) for key, t in sorted(trials.items())}
+
+
 #: The learning rate of each (task, arm), chosen by the tuning sweep's rule
 #: (:func:`plancomm.judgement.pick_learning_rate` on ``plans_tuning``; a test checks it).
 PLANS_LRS: dict[tuple[str, str], float] = {}

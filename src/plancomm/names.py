@@ -15,6 +15,14 @@ MODELS = ("nocomm", "ldc", "ic")
 #: model that does not talk. LDC's single bit (Section 4) and Intention Communication's
 #: N_comp = 8 components of N_sym = 8 symbols (Table 7).
 MESSAGE_SPACE: dict[str, tuple[int, int] | None] = {"nocomm": None, "ldc": (2, 1), "ic": (8, 8)}
+#: How messages travel while training (``plancomm.channels``): ``discrete`` symbols learned by
+#: the message policy-gradient term (the paper's); ``dial``, DIAL's differentiable channel;
+#: ``straight-through``, discrete bits with a gradient. Evaluation always sends symbols.
+CHANNELS = ("discrete", "dial", "straight-through")
+#: The channels that carry the receiver's gradient to the sender (bits only, rolling scheme).
+GRADIENT_CHANNELS = ("dial", "straight-through")
+#: The models that can hear a gradient channel's float bits (``TeamAgent.hears_soft_bits``).
+SOFT_BIT_MODELS = ("ldc", "ic")
 #: How the A2C returns are formed (see ``plancomm.a2c``).
 SCHEMES = ("episode", "rolling")
 #: Observation coordinates of the environment.

@@ -24,7 +24,8 @@ import numpy as np
 import torch
 
 from .agents.common import FrameStack, TeamAgent, sample_categorical
-from .config import GRADIENT_CHANNELS, Config
+from .channels import GRADIENT_CHANNELS, channel_bits
+from .config import Config
 from .env.core import GridConfig, GridCore
 from .names import ABLATIONS, NUM_ACTIONS, NUM_AGENTS, SILENCE
 
@@ -194,57 +195,6 @@ class Runner:
         return values
 
     # endregion
-
-
-def dial_bits(
-    logits: torch.Tensor,
-    sigma: float,
-    generator: torch.Generator | None = None,
-    noise: torch.Tensor | None = None,
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """DIAL's discretise/regularise unit while training: each bit's logit ``l`` (the two-symbol
-    logits' difference) is sent as ``sigmoid(l + noise)``, ``noise ~ N(0, sigma^2)`` (drawn
-    unless given, e.g. replayed in the update). Returns ``(noise, soft bits)``, ``(N, 2, M)``."""
-    diff = logits[..., 1] - logits[..., 0]
-    if noise is None:
-        noise = sigma * torch.randn(diff.shape, generator=generator, device=diff.device)
-    return noise, torch.sigmoid(diff + noise)
-
-
-def straight_through_bits(
-    logits: torch.Tensor,
-    generator: torch.Generator | None = None,
-    noise: torch.Tensor | None = None,
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """The straight-through channel: each bit is ``1[l + n > 0]`` with logistic noise ``n``
-    (so P(1) = sigmoid(l), the message policy's own draw), sent as exactly 0 or 1, with the
-    gradient of ``sigmoid(l + n)`` (the Gumbel-softmax relaxation of that draw). Returns
-    ``(noise, bits)``, ``(N, 2, M)``."""
-    diff = logits[..., 1] - logits[..., 0]
-    if noise is None:
-        u = torch.rand(diff.shape, generator=generator, device=diff.device).clamp(1e-7, 1 - 1e-7)
-        noise = torch.log(u) - torch.log1p(-u)  # logistic: the difference of two Gumbels
-    soft = torch.sigmoid(diff + noise)
-    hard = (diff + noise > 0).to(soft.dtype)
-    return noise, hard + (soft - soft.detach())
-
-
-def channel_bits(
-    logits: torch.Tensor,
-    cfg: Config,
-    generator: torch.Generator | None = None,
-    noise: torch.Tensor | None = None,
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """What ``cfg.channel`` (``dial`` or ``straight-through``) sends for these logits while
-    training: ``(noise, float bits)``; the noise is stored so the update replays the bits."""
-    if cfg.channel == "dial":
-        return dial_bits(logits, cfg.channel_noise, generator, noise)
-    if cfg.channel == "straight-through":
-        return straight_through_bits(logits, generator, noise)
-    raise ValueError(
-        f"channel {cfg.channel!r} sends symbols, not float bits: one of "
-        f"{', '.join(GRADIENT_CHANNELS)} has float bits"
-    )
 
 
 class PolicyRunner:
