@@ -136,3 +136,23 @@ def test_a_run_trained_elsewhere_loads_onto_the_cpu(tmp_path):
     save_run(moved, tmp_path)  # what a GPU run writes: its config names the device it used
     agent, cfg = load_run(tmp_path)
     assert cfg.device == "cpu" and all(p.device.type == "cpu" for p in agent.parameters())
+
+
+def test_the_forced_3x3_solve_task_uses_the_plans_arms_and_their_searched_rates(monkeypatch):
+    from plancomm import experiments
+
+    monkeypatch.setattr(experiments, "plans_learning_rates", lambda: {("forced", "ldc"): 3e-3})
+    setting, fields, target = bench.solve_task("ldc", "forced-3x3")
+    assert setting == "3x3 FO forced T20" and target == 0.9
+    assert fields == {
+        "message_range": 2,
+        "message_count": 6,
+        "lr": 3e-3,
+        "channel": "straight-through",
+    }
+    with pytest.raises(ValueError, match="needs ic's learning rate"):
+        bench.solve_task("ic", "forced-3x3")
+    with pytest.raises(ValueError, match="talking models"):
+        bench.solve_task("nocomm", "forced-3x3")
+    with pytest.raises(ValueError, match="task must be one of"):
+        bench.solve_task("ldc", "forced-9x9")

@@ -262,6 +262,35 @@ SOLVE_TASKS: dict[str, tuple[str, dict]] = {
 }
 SOLVE_TARGET = 0.95
 """Greedy success (greedy actions and messages) that counts as solved."""
+#: ``bench --solve --solve-task forced-3x3``: the smallest forced task of the plans sweep (goal
+#: i is agent i's, each sees only its teammate's goal, 20 steps), LDC and Intention
+#: Communication with the straight-through channel at the sweep's bits and learning rates,
+#: to 90% greedy success.
+SOLVE_FORCED3_TARGET = 0.9
+SOLVE_TASK_NAMES = ("default", "forced-3x3")
+
+
+def solve_task(model: str, task: str = "default") -> tuple[str, dict, float]:
+    """``(setting, config fields, target)`` of ``model`` on a ``bench --solve`` task."""
+    if task not in SOLVE_TASK_NAMES:
+        raise ValueError(f"task must be one of {', '.join(SOLVE_TASK_NAMES)}, got {task!r}")
+    if task == "default":
+        if model not in SOLVE_TASKS:
+            raise ValueError(f"model must be one of {', '.join(SOLVE_TASKS)}, got {model!r}")
+        return (*SOLVE_TASKS[model], SOLVE_TARGET)
+    from .experiments import PLANS_ARMS, forced_setting, plans_learning_rates
+
+    if model not in ("ldc", "ic"):
+        raise ValueError(f"the forced-3x3 task times the talking models ldc and ic, got {model!r}")
+    lrs = plans_learning_rates()
+    if ("forced", model) not in lrs:
+        raise ValueError(f"the forced-3x3 task needs {model}'s learning rate from the plans "
+                         "search (reproduce --budget paper --only plans_tuning)")  # fmt: skip
+    _, (k, m), extra = PLANS_ARMS[model]
+    fields = {"message_range": k, "message_count": m, "lr": lrs[("forced", model)], **dict(extra)}
+    return forced_setting(3), fields, SOLVE_FORCED3_TARGET
+
+
 SOLVE_EVAL_EPISODES = 1000
 
 
@@ -273,18 +302,19 @@ def time_to_solve(
     seed: int = 0,
     device: str = "cpu",
     progress: bool = True,
+    task: str = "default",
 ) -> dict:
-    """Train ``model`` on its :data:`SOLVE_TASKS` task, evaluating greedy success on
-    ``episodes`` episodes every ``interval`` env steps, until it first reaches
-    :data:`SOLVE_TARGET` or ``cap_env_steps``. ``solve_wall_s`` is training time only (the
-    evaluations are timed apart); both solve keys are None where the cap came first."""
+    """Train ``model`` on its ``task`` (:func:`solve_task`: by default its :data:`SOLVE_TASKS`
+    task), evaluating greedy success on ``episodes`` episodes every ``interval`` env steps,
+    until it first reaches the task's target or ``cap_env_steps``. ``solve_wall_s`` is
+    training time only (the evaluations are timed apart); both solve keys are None where the
+    cap came first."""
     from .a2c import train
     from .config import Config
     from .experiments import SETTINGS
     from .solve import SolveWatch
 
-    if model not in SOLVE_TASKS:
-        raise ValueError(f"model must be one of {', '.join(SOLVE_TASKS)}, got {model!r}")
+    setting, extra, target = solve_task(model, task)
     for name, value in (
         ("cap_env_steps", cap_env_steps),
         ("interval", interval),
@@ -292,7 +322,6 @@ def time_to_solve(
     ):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value!r}")
-    setting, extra = SOLVE_TASKS[model]
     cfg = Config(
         model=model,
         scheme="rolling",
@@ -302,14 +331,15 @@ def time_to_solve(
         **SETTINGS[setting],
         **extra,
     )
-    watch = SolveWatch(cfg, SOLVE_TARGET, interval, episodes, extend=1.0)
+    watch = SolveWatch(cfg, target, interval, episodes, extend=1.0)
     train(cfg, progress=progress, on_update=watch)
     found = watch.record()
     return {
         "model": model,
         "setting": setting,
         "settings": extra,
-        "target": SOLVE_TARGET,
+        "target": target,
+        "task": task,
         "solve_env_steps": found["solve_env_steps"],
         "solve_wall_s": found["solve_wall_s"],
         "cap_env_steps": cap_env_steps,
@@ -327,11 +357,16 @@ def run_solve(
     interval: int = 100_000,
     seed: int = 0,
     device: str = "cpu",
+    task: str = "default",
 ) -> dict:
-    """:func:`time_to_solve` for each of ``models``, with the machine it ran on; the JSON
-    line of ``bench --solve`` (keys ``solve_env_steps`` and ``solve_wall_s`` per model)."""
+    """:func:`time_to_solve` for each of ``models`` on ``task``, with the machine it ran on;
+    the JSON line of ``bench --solve`` (keys ``solve_env_steps`` and ``solve_wall_s`` per
+    model)."""
     torch.set_num_threads(1)
-    runs = {m: time_to_solve(m, cap_env_steps, interval, seed=seed, device=device) for m in models}
+    runs = {
+        m: time_to_solve(m, cap_env_steps, interval, seed=seed, device=device, task=task)
+        for m in models
+    }
     return {
         "solve_env_steps": {m: r["solve_env_steps"] for m, r in runs.items()},
         "solve_wall_s": {m: r["solve_wall_s"] for m, r in runs.items()},
@@ -347,8 +382,9 @@ def run_solve(
 
 def format_solve(result: dict) -> str:
     """``bench --solve``'s table: one line per model."""
+    targets = sorted({r["target"] for r in result["solve"].values()})
     lines = [
-        f"time to {SOLVE_TARGET:.0%} greedy success ({result['device']}, "
+        f"time to {' / '.join(f'{t:.0%}' for t in targets)} greedy success ({result['device']}, "
         f"{result['cpu_count']} cores, {result['torch_threads']} torch thread)"
     ]
     for model, r in result["solve"].items():

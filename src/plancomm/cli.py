@@ -133,6 +133,13 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         help="instead: time to 95%% greedy success of each model on the task it can solve",
     )
     bench.add_argument(
+        "--solve-task",
+        default="default",
+        choices=("default", "forced-3x3"),
+        help="--solve's task: default (each model where it can solve, to 95%%) or forced-3x3 "
+        "(LDC and IC with the straight-through channel on the forced 3 x 3 task, to 90%%)",
+    )
+    bench.add_argument(
         "--solve-models",
         default="nocomm,ldc,ic",
         help="comma-separated models for --solve (default nocomm,ldc,ic)",
@@ -504,12 +511,18 @@ def _bench(args: argparse.Namespace) -> None:
         return
     if args.solve:
         models = tuple(m.strip() for m in args.solve_models.split(",") if m.strip())
-        unknown = [m for m in models if m not in SOLVE_TASKS]
+        if args.solve_task != "default" and args.solve_models == "nocomm,ldc,ic":
+            models = ("ldc", "ic")  # the forced task: only the talking models
+        known = SOLVE_TASKS if args.solve_task == "default" else ("ldc", "ic")
+        unknown = [m for m in models if m not in known]
         if unknown or not models:
             raise ValueError(
-                f"--solve-models names {unknown or 'no model'}: known are {', '.join(SOLVE_TASKS)}"
+                f"--solve-models names {unknown or 'no model'}: known for --solve-task "
+                f"{args.solve_task} are {', '.join(known)}"
             )
-        result = run_solve(models, args.solve_cap, args.solve_interval, device=args.device)
+        result = run_solve(
+            models, args.solve_cap, args.solve_interval, device=args.device, task=args.solve_task
+        )
         print(format_solve(result))
         if args.json:
             print(json.dumps(result))

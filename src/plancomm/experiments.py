@@ -614,19 +614,20 @@ def _plans_tuning(budget: Budget, seeds: int) -> list[RunSpec]:
 
 
 def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
+    lrs = plans_learning_rates()
     out = []
     for setting in plans_settings(budget):  # smallest grids first
         for arm in _COST_ORDER:
             if arm not in PLANS_MAIN_ARMS and setting not in PLANS_EXTRA_ARMS[arm]:
                 continue
             key = (plans_task(setting), arm)
-            if key not in PLANS_LRS:
+            if key not in lrs:
                 raise ValueError(
-                    f"no learning rate chosen for arm {arm!r} on the "
-                    f"{key[0]} task yet: run the plans_tuning sweep and record "
-                    "its choice in experiments.PLANS_LRS"
+                    f"no learning rate chosen for arm {arm!r} on the {key[0]} task: the "
+                    "plans_tuning sweep has not finished its runs "
+                    "(reproduce --budget paper --only plans_tuning)"
                 )
-            lr = PLANS_LRS[key]
+            lr = lrs[key]
             out += [plans_spec("plans", arm, setting, seed, budget, lr) for seed in range(seeds)]
     return out
 
@@ -646,7 +647,8 @@ def _plans_target(s: RunSpec) -> float:
 def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
     """The learning rate of each (task, arm) that the tuning sweep's finished runs (their
     ``result.json`` records) choose by :func:`plancomm.judgement.pick_learning_rate`: final
-    greedy success, then steps to solve (a run that never solved counts its cap)."""
+    greedy success, then steps to solve (a run that never solved counts its cap). A (task,
+    arm) whose search is not complete (every rate, every seed) has no choice yet."""
     from .judgement import pick_learning_rate
 
     trials: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
@@ -658,12 +660,17 @@ def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
         trial = (sp["lr"], r["evaluations"]["greedy/none"]["success_rate"],
                  sp["env_steps"] if steps is None else steps)  # fmt: skip
         trials.setdefault((plans_task(sp["setting"]), plans_arm(sp)), []).append(trial)
-    return {key: pick_learning_rate(t) for key, t in sorted(trials.items())}
+    complete = len(PLANS_TUNING_LRS) * PLANS_TUNING_SEEDS  # a search decides once it is whole
+    return {key: pick_learning_rate(t) for key, t in sorted(trials.items()) if len(t) == complete}
 
 
-#: The learning rate of each (task, arm), chosen by the tuning sweep's rule
-#: (:func:`plancomm.judgement.pick_learning_rate` on ``plans_tuning``; a test checks it).
-PLANS_LRS: dict[tuple[str, str], float] = {}
+def plans_learning_rates() -> dict[tuple[str, str], float]:
+    """The learning rate of each (task, arm), chosen by :func:`plans_lr_choices` from the
+    committed tuning runs (``data/results/paper/plans_tuning``): the search decides, nothing
+    is typed in."""
+    from .results import load_results, paper_results_dir
+
+    return plans_lr_choices(load_results(paper_results_dir(), "plans_tuning"))
 
 
 # region: registry
