@@ -90,7 +90,7 @@ from plancomm.results import (
 from plancomm.rollout import RandomPolicy, evaluate, play_episodes
 from plancomm.runio import read_config
 from plancomm.scripted import OraclePolicy
-from plancomm.stats import bootstrap_ci
+from plancomm.stats import mean_ci
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -800,7 +800,7 @@ print(
 # %% [markdown]
 # The table gives, per cell and evaluation mode, the mean success over seeds (each seed's
 # evaluation episodes averaged first), its 95% percentile-bootstrap interval over seeds
-# (`stats.bootstrap_ci`), and every seed's value.
+# (`stats.mean_ci`, a Student-t interval), and every seed's value.
 
 # %%
 if tl_runs:
@@ -816,7 +816,7 @@ if tl_runs:
             ].sort_values("seed")
             if g.empty:
                 continue
-            ci = bootstrap_ci(g["success_rate"].to_numpy())
+            ci = mean_ci(g["success_rate"].to_numpy())
             tl_rows.append(
                 {
                     "cell": cell,
@@ -1277,7 +1277,7 @@ def mean_table(evals: pd.DataFrame) -> pd.DataFrame:
     out = []
     evals = evals.assign(avg_steps=pd.to_numeric(evals["avg_steps"]))
     for (setting, scheme, mode), g in evals.groupby(["setting", "scheme", "mode"], sort=False):
-        ci = bootstrap_ci(g["success_rate"].to_numpy())
+        ci = mean_ci(g["success_rate"].to_numpy())
         steps = g["avg_steps"].dropna()
         out.append(
             {

@@ -69,7 +69,7 @@ from plancomm.report import TOLERANCE, table_rows
 from plancomm.results import binned_curves, evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
 from plancomm.runio import load_run
-from plancomm.stats import bootstrap_ci, conditional_distribution, independence
+from plancomm.stats import conditional_distribution, independence, mean_ci
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -638,7 +638,7 @@ for (panel, mode), g in evals.groupby(["panel", "mode"]) if not evals.empty else
     if not {"none", "zero"} <= set(wide.columns):
         continue
     gap = (wide["none"] - wide["zero"]).dropna().to_numpy()
-    ci = bootstrap_ci(gap)
+    ci = mean_ci(gap)
     gap_rows.append(
         {
             "panel": panel,
@@ -720,7 +720,7 @@ for panel, g in sampled.groupby("panel") if not sampled.empty else []:
         }
         if ablate != "none":
             diff = (wide[ablate] - wide["none"]).dropna().to_numpy()
-            ci = bootstrap_ci(diff)
+            ci = mean_ci(diff)
             row |= {"minus none": ci.estimate, "95% CI low": ci.low, "95% CI high": ci.high}
         abl_rows.append(row)
 if abl_rows:
@@ -758,14 +758,14 @@ for exp in ("table3", "table4"):
                     groups[model] = sel["success_rate"].to_numpy()
             row = {"panel": panel, "mode": mode}
             for model, values in groups.items():
-                ci = bootstrap_ci(values)
+                ci = mean_ci(values)
                 row |= {
                     f"{model} seeds": len(values),
                     f"{model} mean": ci.estimate,
                     f"{model} 95% CI": f"[{ci.low:.1%}, {ci.high:.1%}]",
                 }
             if len(groups) == 2:
-                ldc_ci, base_ci = bootstrap_ci(groups["ldc"]), bootstrap_ci(groups["nocomm"])
+                ldc_ci, base_ci = mean_ci(groups["ldc"]), mean_ci(groups["nocomm"])
                 row["LDC - no-comm"] = groups["ldc"].mean() - groups["nocomm"].mean()
                 row["CIs overlap"] = not (ldc_ci.low > base_ci.high or base_ci.low > ldc_ci.high)
             if "nocomm" in groups and mode == "sampled":

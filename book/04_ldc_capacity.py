@@ -87,7 +87,7 @@ from plancomm.results import (
     paper_results_dir,
 )
 from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
-from plancomm.stats import bootstrap_ci
+from plancomm.stats import mean_ci
 from plancomm.sweep import load_result
 
 torch.set_num_threads(1)
@@ -842,7 +842,7 @@ if have_runs:
     same_width = runs[runs["input_width"].isin([OBS_WIDTH + 10, OBS_WIDTH + 20, OBS_WIDTH + 100])]
     rows = []
     for (width, k, m), g in same_width.groupby(["input_width", "message_range", "message_count"]):
-        ci = bootstrap_ci(g["greedy"].to_numpy())
+        ci = mean_ci(g["greedy"].to_numpy())
         rows.append(
             {
                 "message width": width - OBS_WIDTH,
@@ -1092,7 +1092,7 @@ print(
 #         paper_runs_ex2.append(row)
 # paper_runs_ex2 = pd.DataFrame(paper_runs_ex2)
 # for run, g in paper_runs_ex2.groupby("run"):
-#     ci = bootstrap_ci(g["sampled"].to_numpy())
+#     ci = mean_ci(g["sampled"].to_numpy())
 #     print(f"{run}: {ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}], {g['train s'].sum():.0f} s")
 # ```
 #

@@ -413,13 +413,15 @@ display(
 # ```
 #
 # The table gives, for each number of the paper's Table 5, the mean over seeds of the greedy
-# evaluation success (each seed's episodes averaged first) with its bootstrap 95% CI over
+# evaluation success (each seed's episodes averaged first) with its Student-t 95% CI over
 # seeds, the same with sampled actions, the random policy's success on the same grid, and the
 # verdict of `report.verdict`: *reproduced* when the paper's number lies within our CI widened
-# by the tolerance `report.TOLERANCE` (printed below the table), *partly* within twice that. A
-# cell whose sampled success is less than `report.TAKEOFF_MARGIN` above the random policy's
-# gets no verdict: its runs never took off, and a run that stops before take-off answers
-# nothing about the paper's number, even when the two agree.
+# by the tolerance, *partly* within twice that. Success rates are compared on the logit scale
+# (`judgement.LOGIT_TOLERANCE`: 5 points at 50%, far less near 0% and 100%, where the failure
+# rate is what differs). A cell whose sampled success has not covered a tenth
+# (`judgement.TAKEOFF_SHARE`) of the way from the random policy's success to 100% gets no
+# verdict: its runs never took off, and a run that stops before take-off answers nothing about
+# the paper's number, even when the two agree.
 
 # %%
 root = paper_results_dir()
@@ -460,7 +462,7 @@ def compare(
     level: float | None = None,
 ) -> str:
     """``report.success_verdict`` of a row against a paper number ("-" without one): no
-    verdict where the cell's sampled row is not ``report.TAKEOFF_MARGIN`` above the random
+    verdict where the cell's sampled row has not taken off from the random
     level ``level``; ``report.verdict`` alone without them."""
     if row is None or row["n_seeds"] == 0:
         return "not trained yet"
@@ -491,7 +493,7 @@ def row_3m(setting: str, model: str, mode: str = "greedy") -> dict | None:
 
 def verdict_3m(setting: str, model: str) -> str:
     """A table5_3M cell's verdict (greedy), or ``report.NO_TAKEOFF`` where its sampled success
-    is not ``report.TAKEOFF_MARGIN`` above the random policy's: runs that learned nothing."""
+    has not taken off from the random policy's: runs that learned nothing."""
     return compare(
         row_3m(setting, model),
         PAPER[(setting, model)],
@@ -516,7 +518,9 @@ t3 = pd.DataFrame(
     ]
 ).set_index(["grid", "model"])
 display(t3)
-print(f"tolerance: {100 * TOLERANCE['success_rate']:.0f} points of success")
+print(
+    f"tolerance: {report.LOGIT_TOLERANCE:g} in logit, {100 * TOLERANCE['success_rate']:.0f} points of success at 50%"
+)
 
 # %%
 cells_3m = [
@@ -545,9 +549,9 @@ if cells_3m:
             f"policy on its grid ({random_level[s10]:.2%} and {random_level[s15]:.2%}), and mean "
             f"greedy success is at most {greedy_top:.2%}, below the random level (an argmax policy "
             f"that has learned nothing repeats itself; Exercise 2 looks at such loops). "
-            f"{grounded} of the {len(cells_3m)} cells are less than "
-            f"{100 * report.TAKEOFF_MARGIN:.0f} points of sampled success above the random policy "
-            f"and get no verdict: a run that never took off answers nothing. Compared regardless, "
+            f"{grounded} of the {len(cells_3m)} cells have not covered "
+            f"{report.TAKEOFF_SHARE:.0%} of the way from the random policy's sampled success to "
+            f"100% and get no verdict: a run that never took off answers nothing. Compared regardless, "
             f"the cells that would match the paper ({', '.join(matched) or 'none'}) are its 0.0% "
             f"for the silent baseline, matched by agents that have learned nothing; none of the "
             f"paper's LDC and Intention Communication numbers would be."
@@ -839,9 +843,9 @@ if results:
 # Each entry is a run's change of training success over the last 20% of its training (the
 # last tenth against the tenth that ends at 80%), in points, and whether it is under the
 # criterion's 2 points; the last column is the cell's mark in the tables below. A cell whose
-# seeds have all flattened but whose mean sampled evaluation success is less than
-# `report.TAKEOFF_MARGIN` above the random policy's reads "flat at the random level": its
-# curves are flat because nothing was learned, not because learning has finished.
+# seeds have all flattened but whose mean sampled evaluation success has not taken off (a tenth
+# of the way from the random policy's to 100%) reads "flat at the random level": its curves
+# are flat because nothing was learned, not because learning has finished.
 
 # %%
 if results:
@@ -916,8 +920,8 @@ if results:
 # of `report.table_rows`; the curriculum and fixed-order rows are compared with the paper's
 # number for their grid by the same rule, `report.success_verdict`; the forced variant is a task
 # the paper did not report). Every cell is judged by that one rule: no verdict where its mean
-# sampled success is less than `report.TAKEOFF_MARGIN` above the random policy's on its grid,
-# else `report.verdict` of its CI. A cell whose seeds have not all flattened carries "not
+# sampled success has not taken off from the random policy's on its grid (a tenth of the way
+# to 100%), else `report.verdict` of its CI. A cell whose seeds have not all flattened carries "not
 # converged".
 
 # %%
@@ -1325,7 +1329,7 @@ if talk_runs:
 # **Figure 5.** What the message ablations cost each talking model, per Table 5 row: the
 # success rate with the received messages shuffled across episodes or zeroed, minus the
 # success without ablation, in points, under greedy actions with sampled messages and under
-# sampled actions; one dot per seed, diamonds the mean with a bootstrap 95% CI over seeds.
+# sampled actions; one dot per seed, diamonds the mean with a 95% CI over seeds (Student-t).
 # The dashed line marks the formed-protocol threshold `report.PROTOCOL_DROP`, which applies
 # to the sampled, shuffled condition.
 

@@ -80,7 +80,7 @@ from plancomm.report import (
 from plancomm.reproduce import finished_runs, reproduce
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.runio import load_run
-from plancomm.stats import bootstrap_ci
+from plancomm.stats import mean_ci
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -245,11 +245,14 @@ print("modes (argmax actions, argmax messages):", EVAL_MODE_FLAGS)
 
 # %% [markdown]
 # **Statistics.** Within a seed the evaluation episodes are averaged first; across seeds we
-# report the mean and the interquartile mean, each with a bootstrap 95% CI over seeds
-# (`plancomm.stats`, a small NumPy bootstrap).
+# report the mean with a Student-t 95% CI (`stats.mean_ci`, which keeps its nominal coverage
+# at 5 seeds, where a percentile bootstrap covers the mean about 83% of the time) and the
+# interquartile mean with a bootstrap CI (`plancomm.stats`).
 #
 # **Verdicts** compare the paper's number $p$ with our CI using tolerances fixed in code
-# before the runs (`plancomm.report`). A fixed absolute tolerance does not work for every
+# before the runs (`plancomm.judgement`). Success rates are compared on the logit scale,
+# $\log(p / (1 - p))$, within 0.2 (5 points at 50%): near 0% or 100% what differs is the
+# failure rate, and 95% does not reproduce 99.9%. A fixed absolute tolerance does not work for every
 # metric: 5 points of success are a fair allowance on a rate, but the mutual information
 # between a message and an action is a hundredth of a bit or less, and an allowance of a few
 # hundredths would call any two such numbers equal. So each metric has an absolute floor and
@@ -557,11 +560,11 @@ def success_of(runs: list[dict], condition: str) -> list[float]:
 
 
 def ci_text(values, fmt: str = "{:.1%}") -> str:
-    """Mean and bootstrap 95% CI of ``values``, formatted ('not measured' when empty)."""
+    """Mean and Student-t 95% CI of ``values``, formatted ('not measured' when empty)."""
     values = list(values)
     if not values:
         return "not measured"
-    ci = bootstrap_ci(values)
+    ci = mean_ci(values)
     return f"{fmt.format(ci.estimate)} [{fmt.format(ci.low)}, {fmt.format(ci.high)}]"
 
 
@@ -692,7 +695,7 @@ plt.show()
 
 # %% [markdown]
 # **Figure 1.** Table 5: the paper's success rates (grey bars) and ours under greedy
-# evaluation, mean over the committed seeds with the bootstrap 95% CI: the paper's cells at
+# evaluation, mean over the committed seeds with the Student-t 95% CI: the paper's cells at
 # Table 5's length with the corrected learner (rolling scheme), the paper's literal learner
 # (episode scheme, $10 \times 10$ only) at the same length, and the paper's literal learner at
 # the paper budget's earlier length (the `table5_3M` runs). The dashed line is the scripted
@@ -778,7 +781,7 @@ if refs:
 # yet measured* when no current run bears on it. The claim is *reproduced* when every part
 # holds, *not reproduced* when none holds anywhere, *partly reproduced* otherwise, and *not
 # yet measured* when no part is. Each part's test is written beside it. Paired differences
-# are per seed, with a bootstrap 95% CI over seeds. Where a claim rests on messages carrying
+# are per seed, with a 95% CI over seeds (Student-t). Where a claim rests on messages carrying
 # nothing, Table 5's forced-communication row is the positive control: there a team can only
 # succeed through its messages, so the same ablation must find them.
 
@@ -1010,7 +1013,7 @@ def beats_silence(s: str) -> bool | None:
     talk, quiet = per_seed("4", s, "messages"), silent.get(s, [])
     if not talk or not quiet:
         return None
-    return bootstrap_ci(talk).low > bootstrap_ci(quiet).high
+    return mean_ci(talk).low > mean_ci(quiet).high
 
 
 t4_paper = pick(rows, table="4", metric="success_rate").drop_duplicates("condition")
@@ -1023,10 +1026,7 @@ c2_parts = {
     "with messages LDC succeeds more often than the silent baseline on 6 x 6 vision 3 (its "
     "CI above the baseline's)": status({s: beats_silence(s) for s in SCHEMES}),
     "setting the message to 0 costs success on 6 x 6 vision 3 (paired CI above 0)": status(
-        {
-            s: (bool(bootstrap_ci(gaps[("4", s)]).low > 0) if ("4", s) in gaps else None)
-            for s in SCHEMES
-        }
+        {s: (bool(mean_ci(gaps[("4", s)]).low > 0) if ("4", s) in gaps else None) for s in SCHEMES}
     ),
 }
 c2_evidence = dict(

@@ -63,7 +63,7 @@ from plancomm.results import (
 from plancomm.rollout import RandomPolicy, evaluate, play_episodes
 from plancomm.runio import load_run
 from plancomm.scripted import GoalCellAnnouncer
-from plancomm.stats import bootstrap_ci
+from plancomm.stats import mean_ci
 
 torch.set_num_threads(1)
 plots.set_style()
@@ -226,7 +226,7 @@ print(
 
 
 def ci_cell(values) -> str:
-    ci = bootstrap_ci(list(values))
+    ci = mean_ci(list(values))
     return f"{ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}]"
 
 

@@ -416,6 +416,7 @@ def test_train_metrics_follow_the_schedule_and_count_steps():
 
 
 # ---------------------------------------------------------------------------- learning
+@pytest.mark.slow
 def test_rolling_a2c_nocomm_learns_a_3x3_grid():
     """A2C on the 3x3 fully observable grid beats the random policy clearly in 60k steps."""
     env = GridConfig(grid_size=3, max_cycles=50)

@@ -143,6 +143,7 @@ def test_smoke_train_then_evaluate(capsys, tmp_path):
     assert result["sampled"]["greedy"] is False
 
 
+@pytest.mark.slow
 def test_bench_json_last_line(capsys):
     code, out, err = run_cli(
         ["bench", "--json", "--seconds", "0.05", "--grid-size", "3", "--vision-range", "none"],

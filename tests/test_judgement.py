@@ -124,3 +124,34 @@ def test_pick_learning_rate_takes_the_best_success_then_the_fastest():
         pick_learning_rate([])
     with pytest.raises(ValueError, match="success"):
         pick_learning_rate([(1e-3, 1.5, 1e6)])
+
+
+def test_success_rates_near_one_are_judged_by_their_failure_rate():
+    from plancomm.judgement import verdict
+
+    # Intention Communication on 10 x 10: 95.4% [94.1, 96.5] against the paper's 99.9%, a
+    # failure rate 46 times smaller; +-5 points would have called it reproduced
+    assert verdict("success_rate", 0.999, 0.941, 0.965) == "not reproduced"
+    assert verdict("success_rate", 0.97, 0.941, 0.965) == "reproduced"
+    # at 50% the tolerance is the old 5 points
+    assert verdict("success_rate", 0.50, 0.53, 0.56) == "reproduced"
+    assert verdict("success_rate", 0.50, 0.57, 0.60) == "partly"
+    assert verdict("success_rate", 0.50, 0.62, 0.66) == "not reproduced"
+    # a measured 0.0-0.2% reproduces a reported 0.0%; 1.6-3.4% does not
+    assert verdict("success_rate", 0.0, 0.0, 0.002) == "reproduced"
+    assert verdict("success_rate", 0.0, 0.016, 0.034) == "not reproduced"
+    # other metrics keep their absolute and relative tolerances
+    assert verdict("avg_steps", 4.39, 4.6, 4.8) == "reproduced"
+    assert verdict("success_rate", 0.5, float("nan"), float("nan")) == "not reproduced"
+
+
+def test_a_cell_a_few_points_above_random_has_not_taken_off():
+    from plancomm.judgement import NO_TAKEOFF, success_verdict
+
+    # the paper's learner without communication on 10 x 10: 5.51% sampled against the random
+    # policy's 3.11%, 2.40 points; a 2-point margin let it through to "reproduce" the paper's 0%
+    assert not took_off(0.0551, 0.0311)
+    assert success_verdict(0.0, 0.016, 0.034, 0.0551, 0.0311) == NO_TAKEOFF
+    # a cell that covered a tenth of the way to the oracle's 100% is judged
+    assert took_off(0.14, 0.0311)
+    assert success_verdict(0.308, 0.95, 0.97, 0.99, 0.0311) == "not reproduced"

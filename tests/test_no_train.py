@@ -3,11 +3,15 @@
 import json
 import shutil
 
+import pytest
+
 from plancomm.budgets import get_budget
 from plancomm.cli import main
 from plancomm.experiments import registry
 from plancomm.report import README_END, README_START
 from plancomm.reproduce import reproduce
+
+pytestmark = pytest.mark.slow  # smoke sweeps summarised
 
 ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "3"]
 

@@ -59,7 +59,8 @@ def results():
 def test_table5_rows_follow_the_paper_numbers(results):
     rows = {r["model"]: r for r in table_rows(results) if r["table"] == "5"}
     assert set(rows) == {"nocomm", "ldc", "ic"}  # only the grid that was run
-    assert rows["ic"]["paper"] == 0.999 and rows["ic"]["verdict"] == "reproduced"
+    # 99% fails ten times as often as the paper's 99.9%: on the logit scale, not reproduced
+    assert rows["ic"]["paper"] == 0.999 and rows["ic"]["verdict"] == "not reproduced"
     assert rows["nocomm"]["verdict"] == "not reproduced"  # 90% against the paper's 0%
     assert rows["ldc"]["verdict"] == "reproduced"  # 30% against 30.8%
     assert rows["ic"]["n_seeds"] == 4  # the fixed-order runs are not Table 5's numbers
@@ -225,6 +226,7 @@ def test_a_row_without_any_value_is_not_comparable():
     assert all(r["verdict"] is None and r["n_seeds"] == 0 for r in steps)
 
 
+@pytest.mark.slow
 def test_each_row_names_the_evaluation_its_numbers_come_from(results):
     results = [*results, protocol_run("rolling", 0, 0.9, [[5, 1, 1, 1, 1], [1, 5, 1, 1, 1]])]
     results.append(capacity_run(2, 1, 0, 0.0, 0.3))
@@ -266,18 +268,19 @@ def test_summary_md_states_the_rule_and_lists_rows_not_comparable(tmp_path):
 
 
 def test_a_cell_at_the_random_level_has_not_taken_off():
-    from plancomm.report import TAKEOFF_MARGIN, took_off
+    from plancomm.report import TAKEOFF_SHARE, took_off
 
     assert not took_off(0.031, 0.030)  # one point above random: nothing learned
-    assert took_off(0.030 + TAKEOFF_MARGIN, 0.030) and took_off(0.97, 0.03)
-    with pytest.raises(ValueError, match="sampled_success must be a success rate"):
+    assert not took_off(0.0551, 0.0311)  # 2.4 points: still nothing much
+    assert took_off(0.030 + TAKEOFF_SHARE * 0.970, 0.030) and took_off(0.97, 0.03)
+    with pytest.raises(ValueError, match="success must be a success rate"):
         took_off(97.0, 0.03)  # a percentage, not a rate
 
 
 def test_the_took_off_rule_withholds_the_verdict_of_a_cell_at_the_random_level():
     from plancomm.report import NO_TAKEOFF, random_levels, success_verdict, verdict_text
 
-    runs = [fake("nocomm", S10, "episode", s, 0.01) for s in range(3)]  # 1% ~ the paper's 0.0%
+    runs = [fake("nocomm", S10, "episode", s, 0.004) for s in range(3)]  # ~ the paper's 0.0%
     runs += [fake("ldc", S10, "episode", s, 0.30) for s in range(3)]  # 30% ~ the paper's 30.8%
     refs = {S10: {"random": {"success_rate": 0.03, "avg_steps": 50.0, "episodes": 8192}}}
     assert random_levels(refs) == {S10: 0.03} and random_levels(None) == {}
@@ -291,7 +294,7 @@ def test_the_took_off_rule_withholds_the_verdict_of_a_cell_at_the_random_level()
     nocomm, ldc = judged["nocomm"], judged["ldc"]
     assert nocomm["verdict"] == NO_TAKEOFF and not nocomm["comparable"]
     assert nocomm["caveat"] == NO_TAKEOFF and verdict_text(nocomm) == NO_TAKEOFF
-    assert nocomm["mean"] == pytest.approx(0.01)  # the numbers stay
+    assert nocomm["mean"] == pytest.approx(0.004)  # the numbers stay
     assert ldc["verdict"] == "reproduced" and ldc["comparable"]  # 27 points above random
     counts = tally(list(judged.values()))
     assert counts["reproduced"] == 1 and counts["not comparable"] == 1

@@ -18,6 +18,8 @@ from plancomm.cli import main
 from plancomm.experiments import RunSpec, experiments_for, registry
 from plancomm.report import ROW_KEYS, TOLERANCE, verdict
 
+pytestmark = pytest.mark.slow  # whole sweeps in subprocesses, SIGKILL
+
 ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "2"]
 VERDICTS = {"reproduced", "partly", "not reproduced"}
 

@@ -19,6 +19,8 @@ from plancomm.config import Config, make_agent
 from plancomm.results import curves_frame, load_results
 from plancomm.runio import RunFileError, folder_lock, load_run
 
+pytestmark = pytest.mark.slow  # smoke sweeps damaged and redone
+
 torch.set_num_threads(1)
 
 ARGS = ["reproduce", "--budget", "smoke", "--only", "table4", "--seeds", "1"]

@@ -14,6 +14,8 @@ import pytest
 
 from plancomm.book import build_html, chapter_title, chapters
 
+pytestmark = pytest.mark.slow  # the HTML site build
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 

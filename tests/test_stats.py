@@ -15,7 +15,9 @@ from plancomm.stats import (
     conditional_distribution,
     independence,
     iqm,
+    mean_ci,
     stratified_bootstrap_ci,
+    t_quantile,
 )
 
 
@@ -42,6 +44,40 @@ def test_iqm_fractional_trimming():
 def test_iqm_of_empty_is_value_error():
     with pytest.raises(ValueError, match="empty"):
         iqm([])
+
+
+# ---------------------------------------------------------------------------- mean over seeds
+def _coverage(interval, n: int, reps: int = 2000, seed: int = 5) -> float:
+    rng = np.random.default_rng(seed)
+    hits = 0
+    for r in range(reps):
+        ci = interval(rng.normal(0.6, 0.1, size=n), r)
+        hits += ci.low <= 0.6 <= ci.high
+    return hits / reps
+
+
+def test_the_mean_ci_keeps_its_coverage_at_5_seeds_where_the_bootstrap_does_not():
+    # 2000 (600) repetitions: a binomial standard error of 0.5 (1.5) points on the coverage
+    t = _coverage(lambda x, r: mean_ci(x), 5)
+    boot = _coverage(lambda x, r: bootstrap_ci(x, resamples=400, seed=r), 5, reps=600)
+    assert 0.93 <= t <= 0.97
+    assert boot < 0.88  # the percentile bootstrap is too narrow for 5 values (about 83%)
+
+
+def test_t_quantiles_match_the_tables():
+    assert t_quantile(0.975, 4) == pytest.approx(2.776445, abs=1e-5)
+    assert t_quantile(0.975, 1) == pytest.approx(12.706205, abs=1e-4)
+    assert t_quantile(0.975, 30) == pytest.approx(2.042272, abs=1e-5)
+    assert t_quantile(0.05, 9) == pytest.approx(-1.833113, abs=1e-5)
+    with pytest.raises(ValueError, match="q in"):
+        t_quantile(1.0, 3)
+
+
+def test_mean_ci_of_one_value_has_no_width_to_give():
+    ci = mean_ci([0.7])
+    assert ci.estimate == 0.7 and np.isnan(ci.low) and np.isnan(ci.high)
+    with pytest.raises(ValueError, match="empty"):
+        mean_ci([])
 
 
 # ---------------------------------------------------------------------------- bootstrap

@@ -15,6 +15,8 @@ from plancomm.report import not_converged, summary
 from plancomm.runio import RunFileError
 from plancomm.sweep import run_all, run_one, run_plateau, warm_start_agent
 
+pytestmark = pytest.mark.slow  # smoke sweeps with warm starts
+
 SMOKE = get_budget("smoke")
 
 

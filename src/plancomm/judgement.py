@@ -1,5 +1,18 @@
-"""Judgements on learning curves, as small pure functions: has a run left the random level, and
-has its curve stopped rising?
+"""Every judgement of the book, as small pure functions with tests: does our number reproduce
+the paper's (:func:`verdict`), has a cell or a run left the random level (:func:`took_off`),
+has a learning curve stopped rising (:func:`plateau_label`), which learning rate did a search
+choose (:func:`pick_learning_rate`)? The report and the chapters call them and define none of
+their own.
+
+**Verdicts**, fixed before any run: around the paper's value ``p`` a metric has a tolerance
+``tol = max(TOLERANCE[m], RELATIVE_TOLERANCE[m] |p|)``; *reproduced* when ``p`` lies within our
+confidence interval widened by ``tol``, *partly* within twice that, else *not reproduced*.
+Success rates are compared on the logit scale instead, with a tolerance of
+:data:`LOGIT_TOLERANCE` (5 points of success at 50%), so that near 0 and 1 the tolerance
+shrinks with the failure (or success) rate: 95.4% does not reproduce 99.9%, whose failure rate
+is 46 times smaller, while 50% and 54% agree.
+
+**Curves.** A flat learning curve is not a converged one:
 
 A curve flat at the random level has not converged: it has not taken off, and says nothing
 about whether the task can be learned. So a run is labelled by two questions in turn:
@@ -18,6 +31,71 @@ from __future__ import annotations
 import math
 
 from .results import PLATEAU_TOLERANCE
+
+#: The absolute floor of the tolerance around the paper's value, per metric (success rates:
+#: see :data:`LOGIT_TOLERANCE`).
+TOLERANCE = {
+    "success_rate": 0.05,
+    "avg_steps": 0.5,
+    "p_action_given_message": 0.05,
+    "converged": 0.2,
+    "mutual_information_bits": 0.001,
+}
+#: The relative part of the tolerance, a fraction of ``|paper value|``, per metric.
+RELATIVE_TOLERANCE = {
+    "success_rate": 0.0,
+    "avg_steps": 0.1,
+    "p_action_given_message": 0.0,
+    "converged": 0.0,
+    "mutual_information_bits": 0.25,
+}
+#: Success rates are compared as ``logit(p)``, within this tolerance: at 50% it is the 5
+#: points of ``TOLERANCE["success_rate"]``; near 0 or 1 it is a fixed ratio of the odds.
+LOGIT_TOLERANCE = 0.2
+#: Rates are clipped to ``[SUCCESS_EPS, 1 - SUCCESS_EPS]`` before the logit: a measured 0% or
+#: 100% over a few thousand episodes means "under half a point from the edge", not infinity.
+SUCCESS_EPS = 0.005
+#: The verdicts a comparable row can get.
+VERDICTS = ("reproduced", "partly", "not reproduced")
+#: The verdict text of a cell that never left the random level.
+NO_TAKEOFF = "no verdict: never left the random level"
+
+
+def tolerance(metric: str, paper_value: float) -> float:
+    """The tolerance around ``paper_value`` for ``metric``: ``max(TOLERANCE[metric],
+    RELATIVE_TOLERANCE[metric] * |paper_value|)`` (success rates are judged on the logit
+    scale by :func:`verdict`; this is their tolerance at 50%)."""
+    if metric not in TOLERANCE:
+        raise ValueError(
+            f"unknown metric {metric!r}: tolerances are fixed for {', '.join(TOLERANCE)}"
+        )
+    return max(TOLERANCE[metric], RELATIVE_TOLERANCE[metric] * abs(paper_value))
+
+
+def logit(p: float) -> float:
+    """``log(p / (1 - p))`` of a rate clipped to ``[SUCCESS_EPS, 1 - SUCCESS_EPS]``."""
+    q = min(max(float(p), SUCCESS_EPS), 1 - SUCCESS_EPS)
+    return math.log(q / (1 - q))
+
+
+def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
+    """``reproduced`` if the paper's value lies within our CI ``[low, high]`` widened by the
+    metric's tolerance, ``partly`` within twice that, else ``not reproduced`` (a CI with NaN
+    bounds, from a single seed, reproduces nothing). Success rates are compared on the logit
+    scale (:data:`LOGIT_TOLERANCE`)."""
+    tolerance(metric, paper_value)  # an unknown metric is a ValueError
+    if any(map(math.isnan, (low, high))):
+        return "not reproduced"
+    if metric == "success_rate":
+        p, lo, hi, tol = logit(paper_value), logit(low), logit(high), LOGIT_TOLERANCE
+    else:
+        p, lo, hi, tol = paper_value, low, high, tolerance(metric, paper_value)
+    if lo - tol <= p <= hi + tol:
+        return "reproduced"
+    if lo - 2 * tol <= p <= hi + 2 * tol:
+        return "partly"
+    return "not reproduced"
+
 
 #: The share of the way from the random level to the ceiling a run must cover to count as
 #: taken off: 10% (on a task whose oracle always succeeds and whose random policy never does,
@@ -45,13 +123,31 @@ def takeoff_level(random_level: float, ceiling: float, share: float = TAKEOFF_SH
 
 
 def took_off(
-    success: float, random_level: float, ceiling: float, share: float = TAKEOFF_SHARE
+    success: float, random_level: float, ceiling: float = 1.0, share: float = TAKEOFF_SHARE
 ) -> bool:
     """Whether ``success`` has covered ``share`` of the way from ``random_level`` to
-    ``ceiling`` (NaN, a window with no finished episode, has not)."""
+    ``ceiling`` (by default 1, where the all-seeing oracle always succeeds; NaN, a window
+    with no finished episode, has not)."""
     if success is None or (isinstance(success, float) and math.isnan(success)):
         return False
     return _rate("success", success) >= takeoff_level(random_level, ceiling, share)
+
+
+def success_verdict(
+    paper_value: float,
+    low: float,
+    high: float,
+    sampled_success: float,
+    random_success: float | None,
+    ceiling: float = 1.0,
+) -> str:
+    """The verdict of a success cell: :data:`NO_TAKEOFF` where its mean sampled success has not
+    taken off from ``random_success`` towards ``ceiling`` (:func:`took_off`; no check when
+    ``random_success`` is None), else :func:`verdict` of its CI ``[low, high]``. The one rule
+    every Table 5 cell is judged by, in the summary and in the chapters."""
+    if random_success is not None and not took_off(sampled_success, random_success, ceiling):
+        return NO_TAKEOFF
+    return verdict("success_rate", paper_value, low, high)
 
 
 def plateau_label(

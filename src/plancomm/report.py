@@ -1,18 +1,11 @@
 """From run results to the paper-beside-ours tables: one row per number the paper reports.
 
-Statistics: evaluation episodes are averaged within a seed first, then across seeds (mean and
-interquartile mean, with a percentile-bootstrap 95% CI over seeds).
+Statistics: evaluation episodes are averaged within a seed first, then across seeds: the mean
+with a Student-t 95% CI over seeds (:func:`plancomm.stats.mean_ci`, near-nominal coverage at 5
+seeds) and the interquartile mean with a percentile-bootstrap CI.
 
-Verdicts, fixed here before any run: each metric has an absolute floor ``TOLERANCE[m]`` and a
-relative part ``RELATIVE_TOLERANCE[m]``, and around a paper value ``p`` the tolerance is
-``tol = max(TOLERANCE[m], RELATIVE_TOLERANCE[m] * |p|)``. *reproduced*: ``p`` lies in
-``[ci_low - tol, ci_high + tol]``; *partly*: within twice ``tol``; else *not reproduced*. The
-floor is the smallest difference a metric resolves (5 points of success, half a step, a
-thousandth of a bit, several times the plug-in bias of a mutual information counted over the
-~10^4 steps of a protocol table); the relative part takes over where the quantity is large
-against its floor. The mutual information's floor is an eighth of the smaller paper value and
-its relative part governs, so a small quantity is not "reproduced" by a tolerance larger than
-itself (0.0008 bits is not 0.0085 bits).
+Verdicts are :mod:`plancomm.judgement`'s, fixed there before any run (tolerances per metric;
+success rates compared on the logit scale; no verdict for a cell that never took off).
 
 Comparability: a row is *comparable* when the paper's number and ours measure the same thing.
 A row that is not keeps its numbers, with ``comparable`` False, ``verdict`` None and the reason
@@ -47,33 +40,30 @@ from .experiments import (
     table5_condition,
     table5_row_of,
 )
+from .judgement import (  # the rules the report applies, re-exported for the chapters
+    LOGIT_TOLERANCE as LOGIT_TOLERANCE,
+)
+from .judgement import (
+    NO_TAKEOFF,
+    RELATIVE_TOLERANCE,
+    TOLERANCE,
+    VERDICTS,
+    took_off,
+    verdict,
+)
+from .judgement import TAKEOFF_SHARE as TAKEOFF_SHARE
+from .judgement import success_verdict as success_verdict
+from .judgement import tolerance as tolerance
 from .names import MODELS, SCHEMES, talks
 from .runio import atomic_write, clean_json
 from .stats import (
-    bootstrap_ci,
     conditional_distribution,
     independence,
     iqm,
+    mean_ci,
     stratified_bootstrap_ci,
 )
 
-#: The absolute floor of the tolerance around the paper's value, per metric.
-TOLERANCE = {
-    "success_rate": 0.05,
-    "avg_steps": 0.5,
-    "p_action_given_message": 0.05,
-    "converged": 0.2,
-    "mutual_information_bits": 0.001,
-}
-#: The relative part of the tolerance, a fraction of ``|paper value|``, per metric: the
-#: tolerance is ``max(TOLERANCE[m], RELATIVE_TOLERANCE[m] * |paper|)``.
-RELATIVE_TOLERANCE = {
-    "success_rate": 0.0,
-    "avg_steps": 0.1,
-    "p_action_given_message": 0.0,
-    "converged": 0.0,
-    "mutual_information_bits": 0.25,
-}
 #: The modes a table can be read in (each run is evaluated in both).
 TABLE_MODES = ("greedy", "sampled")
 #: Table 6's criterion: a seed converged when its greedy success exceeds this.
@@ -111,48 +101,6 @@ ROW_KEYS = (
     "comparable",
     "caveat",
 )
-#: The verdicts a comparable row can get.
-VERDICTS = ("reproduced", "partly", "not reproduced")
-
-
-def tolerance(metric: str, paper_value: float) -> float:
-    """The tolerance around ``paper_value`` for ``metric``: ``max(TOLERANCE[metric],
-    RELATIVE_TOLERANCE[metric] * |paper_value|)``."""
-    if metric not in TOLERANCE:
-        raise ValueError(
-            f"unknown metric {metric!r}: tolerances are fixed for {', '.join(TOLERANCE)}"
-        )
-    return max(TOLERANCE[metric], RELATIVE_TOLERANCE[metric] * abs(paper_value))
-
-
-#: A cell "took off" when its mean sampled success exceeds the random policy's on its grid by
-#: at least this much. Below it the runs have learned nothing measurable, and a match with a
-#: paper number near zero says nothing about the paper's reason for it: such a cell gets no
-#: verdict (:data:`NO_TAKEOFF`). Fixed here before the runs, like ``PROTOCOL_DROP``.
-TAKEOFF_MARGIN = 0.02
-#: The verdict text of a cell that did not take off.
-NO_TAKEOFF = "no verdict: never left the random level"
-
-
-def took_off(sampled_success: float, random_success: float, margin: float = TAKEOFF_MARGIN) -> bool:
-    """Whether a cell's mean sampled success is ``margin`` or more above the random policy's."""
-    for name, value in (("sampled_success", sampled_success), ("random_success", random_success)):
-        if not 0.0 <= value <= 1.0:
-            raise ValueError(f"{name} must be a success rate in [0, 1], got {value!r}")
-    return sampled_success - random_success >= margin
-
-
-def verdict(metric: str, paper_value: float, low: float, high: float) -> str:
-    """``reproduced`` if the paper's value lies within our CI widened by :func:`tolerance`,
-    ``partly`` within twice that, else ``not reproduced``."""
-    tol = tolerance(metric, paper_value)
-    if any(map(math.isnan, (low, high))):
-        return "not reproduced"
-    if low - tol <= paper_value <= high + tol:
-        return "reproduced"
-    if low - 2 * tol <= paper_value <= high + 2 * tol:
-        return "partly"
-    return "not reproduced"
 
 
 def random_levels(references: dict | None) -> dict[str, float]:
@@ -164,22 +112,6 @@ def random_levels(references: dict | None) -> dict[str, float]:
         for setting, refs in (references or {}).items()
         if "random" in refs
     }
-
-
-def success_verdict(
-    paper_value: float,
-    low: float,
-    high: float,
-    sampled_success: float,
-    random_success: float | None,
-) -> str:
-    """The verdict of a success cell: :data:`NO_TAKEOFF` where its mean sampled success is not
-    :data:`TAKEOFF_MARGIN` above ``random_success`` (no check when that is None), else
-    :func:`verdict` of its greedy or sampled CI ``[low, high]``. The one rule every Table 5
-    cell is judged by, in the summary and in the chapters."""
-    if random_success is not None and not took_off(sampled_success, random_success):
-        return NO_TAKEOFF
-    return verdict("success_rate", paper_value, low, high)
 
 
 def verdict_text(row: dict) -> str:
@@ -206,7 +138,7 @@ def _row(
 ) -> dict:
     values = [v for v in per_seed if v is not None and not math.isnan(v)]
     if values:
-        ci = bootstrap_ci(values)
+        ci = mean_ci(values)
         mean, low, high = ci.estimate, ci.low, ci.high
         q_ci = stratified_bootstrap_ci([values], statistic=iqm)
         q, q_low, q_high = q_ci.estimate, q_ci.low, q_ci.high
@@ -277,8 +209,9 @@ def table_rows(
     """Rows for Tables 1-6 from run results; ``mode`` (greedy or sampled) is the evaluation of
     Tables 3-5 (Tables 1-2 always count the sampled evaluation, Table 6 the greedy one).
     ``random_level`` (the random policy's success per setting, :func:`random_levels`) applies
-    the took-off rule to Table 5: a cell whose mean sampled success is not
-    :data:`TAKEOFF_MARGIN` above it is not comparable (:data:`NO_TAKEOFF`)."""
+    the took-off rule to Table 5: a cell whose mean sampled success has not covered
+    :data:`~plancomm.judgement.TAKEOFF_SHARE` of the way from it to the oracle's 100% is not
+    comparable (:data:`NO_TAKEOFF`)."""
     random_level = random_level or {}
     if mode not in TABLE_MODES:
         raise ValueError(f"mode must be one of {', '.join(TABLE_MODES)}, got {mode!r}")
@@ -708,6 +641,7 @@ def summary(
         "compute": compute,
         "tolerances": dict(TOLERANCE),
         "relative_tolerances": dict(RELATIVE_TOLERANCE),
+        "logit_tolerance": LOGIT_TOLERANCE,
         "protocol_drop": PROTOCOL_DROP,
         "rows": table_rows(results, mode, random_levels(references)),
         "extras": extra_rows(results, mode),
@@ -755,13 +689,17 @@ def markdown_table(rows: list[dict], tables: tuple[str, ...] | None = ("3", "4",
 
 
 def tolerance_rule(report: dict | None = None) -> str:
-    """The tolerances in words, e.g. ``success_rate ±0.05, avg_steps ±max(0.5, 10%)``: of
-    ``report`` (a summary) or, without one, the module's."""
+    """The tolerances in words, e.g. ``success_rate ±0.2 in logit, avg_steps ±max(0.5,
+    10%)``: of ``report`` (a summary) or, without one, the module's."""
     floors = TOLERANCE if report is None else report["tolerances"]
     relative = RELATIVE_TOLERANCE if report is None else report.get("relative_tolerances", {})
+    logit_tol = LOGIT_TOLERANCE if report is None else report.get("logit_tolerance")
     parts = []
     for metric, floor in floors.items():
         rel = relative.get(metric, 0.0)
+        if metric == "success_rate" and logit_tol is not None:
+            parts.append(f"success_rate ±{logit_tol:g} in logit (±5 points at 50%)")
+            continue
         parts.append(
             f"{metric} ±max({floor:g}, {rel:.0%} of the paper's value)"
             if rel

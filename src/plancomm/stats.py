@@ -1,5 +1,7 @@
-"""Statistics for few-seed RL results: bootstrap confidence intervals, the interquartile mean,
-and the test of independence and mutual information behind the protocol tables (1-2).
+"""Statistics for few-seed RL results: confidence intervals of a mean over seeds (Student-t,
+which keeps its coverage at 5 seeds), bootstrap intervals (for the interquartile mean and
+other statistics), the interquartile mean, and the test of independence and mutual
+information behind the protocol tables (1-2).
 
 Seeds of emergent-communication runs are often bimodal, so the book reports per-seed values
 beside every mean. A small NumPy bootstrap replaces rliable (whose pins clash with pandas 3).
@@ -7,6 +9,7 @@ beside every mean. A small NumPy bootstrap replaces rliable (whose pins clash wi
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -35,6 +38,49 @@ class Interval:
     estimate: float
     low: float
     high: float
+
+
+@functools.lru_cache(maxsize=256)
+def t_quantile(q: float, dof: int) -> float:
+    """The ``q`` quantile of Student's t distribution with ``dof`` degrees of freedom, by
+    bisection on its CDF (the density integrated numerically; exact to about 1e-7)."""
+    if not 0 < q < 1 or dof < 1:
+        raise ValueError(f"t_quantile needs q in (0, 1) and dof >= 1, got q={q!r}, dof={dof!r}")
+    if q < 0.5:
+        return -t_quantile(1 - q, dof)
+    log_norm = math.lgamma((dof + 1) / 2) - math.lgamma(dof / 2) - 0.5 * math.log(dof * math.pi)
+
+    def cdf(t: float) -> float:  # P(T <= t) for t >= 0: 1/2 plus the density from 0 to t
+        x = np.linspace(0.0, t, 4001)
+        density = np.exp(log_norm - (dof + 1) / 2 * np.log1p(x * x / dof))
+        return 0.5 + float(np.sum((density[1:] + density[:-1]) / 2 * np.diff(x)))
+
+    lo, hi = 0.0, 1.0
+    while cdf(hi) < q:
+        lo, hi = hi, hi * 2
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if cdf(mid) < q else (lo, mid)
+    return (lo + hi) / 2
+
+
+def mean_ci(values: Sequence[float] | np.ndarray, confidence: float = 0.95) -> Interval:
+    """Student-t interval of the mean over ``values`` (one per seed): ``mean +- t s / sqrt(n)``.
+    At 5 seeds it covers the true mean at the nominal rate where the percentile bootstrap
+    covers it about 83% of the time (it is too narrow for so few values); NaN bounds for a
+    single value, whose spread is unknown."""
+    x = np.asarray(values, dtype=float).ravel()
+    if x.size == 0:
+        raise ValueError("mean_ci of an empty sequence")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    mean = float(x.mean())
+    if x.size < 2:
+        return Interval(mean, float("nan"), float("nan"))
+    half = (
+        t_quantile(1 - (1 - confidence) / 2, x.size - 1) * float(x.std(ddof=1)) / math.sqrt(x.size)
+    )
+    return Interval(mean, mean - half, mean + half)
 
 
 def bootstrap_ci(
