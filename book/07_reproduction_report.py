@@ -972,7 +972,7 @@ c1_evidence = dict(
 control = [r for r in load_results(root, "control_long") if r["spec"]["model"] == "ldc"]
 arms = {
     "discrete": [r for r in control if not r["spec"]["settings"]],
-    "DIAL": [
+    "continuous (DIAL without its noise, an upper bound)": [
         r
         for r in control
         if dict(map(tuple, r["spec"]["settings"])) == {"channel": "dial", "channel_noise": 0.0}

@@ -176,8 +176,8 @@ ALL_ARMS = (
     LDC_ARM,
     IC_ARM,
     "LDC, DIAL channel (8 bits)",
-    "LDC, DIAL channel (8 bits), no noise",
-    "Intention Comm., DIAL channel (8 bits), no noise",
+    "LDC, continuous channel (upper bound)",
+    "Intention Comm., continuous channel (upper bound)",
     "LDC, straight-through bits (8)",
     "Intention Comm., straight-through bits (8)",
 )
@@ -188,9 +188,11 @@ def arm(spec: dict) -> str:
     noise) named."""
     settings = dict(map(tuple, spec.get("settings", [])))
     name, channel = MODEL_NAMES[spec["model"]], settings.get("channel", "discrete")
+    if channel == "dial" and settings.get("channel_noise") == 0:
+        # sigma = 0 sends soft values sigmoid(l) in training: not bits, an upper bound
+        return f"{name}, continuous channel (upper bound)"
     if channel == "dial":
-        noise = ", no noise" if settings.get("channel_noise") == 0 else ""
-        return f"{name}, DIAL channel ({spec['message_count']} bits){noise}"
+        return f"{name}, DIAL channel ({spec['message_count']} bits)"
     if channel == "straight-through":
         return f"{name}, straight-through bits ({spec['message_count']})"
     return name if spec["model"] == "nocomm" else f"{name}, {M} x {K} symbols"
@@ -304,7 +306,7 @@ def arm_model(a: str) -> str:
 def arm_style(a: str) -> str:
     """An arm's line style: its channel (discrete, DIAL with or without noise, straight-through)."""
     if "DIAL" in a:
-        return "-." if a.endswith("no noise") else "--"
+        return "-." if "continuous" in a else "--"
     return (0, (1, 1.2)) if "straight-through" in a else "-"
 
 
@@ -363,8 +365,8 @@ _ = plot_curves(runs, ARMS, "The control's learners on the forced 6 x 6 grid", b
 # each of 30 bins of environment steps) of the control's learners on the forced $6 \times 6$
 # grid, up to the end of their training at the paper budget: the mean over each arm's seeds
 # with a 95% bootstrap band. Colour is the model (the book's colours), line style the channel
-# (solid: discrete messages; dashed: DIAL's channel with its noise; dash-dotted: without it;
-# dotted: straight-through bits). The grey dotted line is the random policy's level, the
+# (solid: discrete messages; dashed: DIAL's channel with its noise; dash-dotted: the
+# continuous channel, without the noise, an upper bound; dotted: straight-through bits). The grey dotted line is the random policy's level, the
 # grey dashed line the scripted announcer's evaluation success, the level a team that talks
 # reaches.
 #
@@ -430,8 +432,10 @@ print(
 #   alone;
 # * DIAL's differentiable channel (`channel="dial"`), for LDC with the noise DIAL trains with
 #   (each bit sent as sigmoid(l + N(0, 2^2)), the noise that makes it robust to being made
-#   discrete) and without it (sigma = 0), and for Intention Communication without it: the
-#   same 8 bits, heard by IC through its symbol embedding as (1 - x) embed(0) + x embed(1);
+#   discrete); without the noise (sigma = 0) the channel sends soft values sigmoid(l) while
+#   training, not bits: a *continuous channel*, an upper bound, for LDC and for Intention
+#   Communication (which hears x as (1 - x) embed(0) + x embed(1)). Evaluated, every arm sends
+#   bits, and a code that never saturated in training loses what it carried;
 # * the straight-through channel (`channel="straight-through"`) for LDC: each bit is drawn
 #   from the message policy and sent as exactly 0 or 1, as in evaluation, while the
 #   receiver's loss reaches the sender through the relaxation sigmoid(l + logistic noise).
@@ -615,10 +619,12 @@ def greedy_cell(a: str) -> str:
 
 
 nocomm = "No communication"
-gradient_arms = [a for a in LONG_ARMS if "DIAL" in a or "straight-through" in a]
+gradient_arms = [
+    a for a in LONG_ARMS if "DIAL" in a or "straight-through" in a or "continuous" in a
+]
 top = max(gradient_arms, key=lambda a: long_greedy[a]) if gradient_arms else None
-ic_dial = next((a for a in gradient_arms if a.startswith("Intention") and "DIAL" in a), None)
-ldc_dial = "LDC, DIAL channel (8 bits), no noise"
+ic_dial = next((a for a in gradient_arms if a.startswith("Intention") and "continuous" in a), None)
+ldc_dial = "LDC, continuous channel (upper bound)"
 st = next((a for a in gradient_arms if a.startswith("LDC, straight")), None)
 found = [
     f"The measures can fail: the scripted announcer succeeds in "
@@ -650,8 +656,9 @@ if top is not None:
     )
 if ic_dial is not None and ldc_dial in long_greedy.index:
     found.append(
-        f"At equal bandwidth (8 bits) and with the same channel, Intention Communication "
-        f"reaches {long_actions[ic_dial]:.1%} with greedy actions and sampled messages and "
+        f"With the same continuous channel (8 soft values a step while training, sigmoid(l) "
+        f"with no noise: an upper bound, not 8 bits; discrete bits when evaluated), Intention "
+        f"Communication reaches {long_actions[ic_dial]:.1%} with greedy actions and sampled messages and "
         f"{greedy_cell(ic_dial)} fully greedy, beside LDC's {long_actions[ldc_dial]:.1%} and "
         f"{long_greedy[ldc_dial]:.1%}."
     )

@@ -48,7 +48,8 @@ class Budget:
     """Evaluation episodes per trained agent and evaluation condition."""
     plans_scale: float = 1.0
     """The plans-versus-percepts sweep's step caps (set per grid at ``paper``) times this; below
-    ``paper`` that sweep trains only the smallest grid of each task."""
+    ``paper`` that sweep trains one seed of each main arm on the smallest grid of each task,
+    and its learning-rate search is not run (its committed choice is used)."""
 
     def train_env_steps(self, grid_size: int) -> int:
         """Training length for a grid of side ``grid_size``."""
@@ -85,7 +86,7 @@ BUDGETS: dict[str, Budget] = {
         long_env_steps=600_000,
         table5_env_steps=300_000,
         agent_eval_episodes=500,
-        plans_scale=0.5,
+        plans_scale=0.25,
     ),
     "paper": Budget(
         name="paper",

@@ -599,6 +599,8 @@ def _arm_tasks(arm: str) -> set[str]:
 
 
 def _plans_tuning(budget: Budget, seeds: int) -> list[RunSpec]:
+    if budget.name != "paper":  # the search runs at the paper budget; others use its choice
+        return []
     smallest = {
         "forced": forced_setting(min(PLANS_FORCED)),
         "intention": intention_setting(min(PLANS_INTENTION)),
@@ -615,6 +617,8 @@ def _plans_tuning(budget: Budget, seeds: int) -> list[RunSpec]:
 
 def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
     lrs = plans_learning_rates()
+    if budget.name != "paper":  # one seed of each main arm on the smallest grids: the machinery
+        seeds = 1
     out = []
     for setting in plans_settings(budget):  # smallest grids first
         for arm in _COST_ORDER:
