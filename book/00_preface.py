@@ -54,7 +54,8 @@ from plancomm.experiments import TABLE5_ROWS, TABLE5_SETTINGS
 from plancomm.names import MODELS
 from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
-from plancomm.rollout import RandomPolicy, play_episodes
+from plancomm.rollout import play_episodes
+from plancomm.scripted import RandomPolicy
 
 torch.set_num_threads(1)
 plots.set_style()

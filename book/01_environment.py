@@ -63,8 +63,8 @@ from plancomm.env import (
     parallel_env,
     render_ansi,
 )
-from plancomm.rollout import RandomPolicy, play_episodes
-from plancomm.scripted import OraclePolicy, optimal_steps
+from plancomm.rollout import play_episodes
+from plancomm.scripted import OraclePolicy, RandomPolicy, optimal_steps
 
 torch.set_num_threads(1)
 plots.set_style()

@@ -79,6 +79,7 @@ from plancomm.agents.nocomm import NoCommAgent
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import SCHEME_SETTINGS, Config, field_docs, make_agent
 from plancomm.env import GridConfig
+from plancomm.evaluation import evaluate
 from plancomm.experiments import SETTINGS, TABLE5_SETTINGS, TIMELIMIT_CELLS, RunSpec
 from plancomm.results import (
     binned_curves,
@@ -87,9 +88,9 @@ from plancomm.results import (
     load_results,
     paper_results_dir,
 )
-from plancomm.rollout import RandomPolicy, evaluate, play_episodes
+from plancomm.rollout import play_episodes
 from plancomm.runio import read_config
-from plancomm.scripted import OraclePolicy
+from plancomm.scripted import OraclePolicy, RandomPolicy
 from plancomm.stats import mean_ci
 
 torch.set_num_threads(1)

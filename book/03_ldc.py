@@ -63,12 +63,14 @@ from plancomm.analysis import protocol
 from plancomm.budgets import get_budget
 from plancomm.config import make_agent, seed_everything
 from plancomm.env import GridConfig
+from plancomm.evaluation import evaluate
 from plancomm.experiments import EVAL_CONDITIONS, registry
 from plancomm.names import ABLATIONS, ACTION_NAMES, SILENCE
 from plancomm.report import TOLERANCE, table_rows
 from plancomm.results import binned_curves, evaluations_frame, load_results, paper_results_dir
-from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
+from plancomm.rollout import Runner, play_episodes
 from plancomm.runio import load_run
+from plancomm.scripted import RandomPolicy
 from plancomm.stats import conditional_distribution, independence, mean_ci
 
 torch.set_num_threads(1)

@@ -70,6 +70,7 @@ from plancomm.agents.ldc import LDCAgent, message_features, message_input_dim
 from plancomm.budgets import get_budget
 from plancomm.config import make_agent, seed_everything
 from plancomm.env import GridConfig
+from plancomm.evaluation import evaluate
 from plancomm.experiments import (
     CAPACITY_COUNTS,
     CAPACITY_RANGES,
@@ -86,7 +87,8 @@ from plancomm.results import (
     load_results,
     paper_results_dir,
 )
-from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
+from plancomm.rollout import Runner, play_episodes
+from plancomm.scripted import RandomPolicy
 from plancomm.stats import mean_ci
 from plancomm.sweep import load_result
 

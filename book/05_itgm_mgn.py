@@ -71,12 +71,14 @@ from plancomm.a2c import a2c_loss, collect_rollout, train
 from plancomm.agents.common import sample_categorical
 from plancomm.analysis import probes
 from plancomm.budgets import get_budget
+from plancomm.evaluation import evaluate
 from plancomm.experiments import keeps_checkpoint, registry
 from plancomm.names import ACTION_NAMES, EVAL_MODE_FLAGS
 from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import binned_curves, load_results, paper_results_dir
-from plancomm.rollout import RandomPolicy, Runner, evaluate, play_episodes
+from plancomm.rollout import Runner, play_episodes
 from plancomm.runio import load_run
+from plancomm.scripted import RandomPolicy
 
 torch.set_num_threads(1)
 plots.set_style()

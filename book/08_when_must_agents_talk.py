@@ -49,6 +49,7 @@ from plancomm.a2c import train
 from plancomm.analysis.protocol import listening_distance, speaker_goal_information
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import Config, field_docs
+from plancomm.evaluation import evaluate
 from plancomm.experiments import CONTROL_CONDITIONS, CONTROL_SPACE, EXPERIMENTS, SETTINGS
 from plancomm.names import EVAL_MODE_FLAGS
 from plancomm.report import table5_cells
@@ -60,9 +61,9 @@ from plancomm.results import (
     paper_results_dir,
     plateau,
 )
-from plancomm.rollout import RandomPolicy, evaluate, play_episodes
+from plancomm.rollout import play_episodes
 from plancomm.runio import load_run
-from plancomm.scripted import GoalCellAnnouncer
+from plancomm.scripted import GoalCellAnnouncer, RandomPolicy
 from plancomm.stats import mean_ci
 
 torch.set_num_threads(1)

@@ -29,7 +29,9 @@ from plancomm.a2c import (
 )
 from plancomm.config import Config, make_agent
 from plancomm.env.core import GridConfig
-from plancomm.rollout import RandomPolicy, Transition, evaluate, play_episodes, stack_transitions
+from plancomm.evaluation import evaluate
+from plancomm.rollout import Transition, play_episodes, stack_transitions
+from plancomm.scripted import RandomPolicy
 
 torch.set_num_threads(1)
 

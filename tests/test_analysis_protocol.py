@@ -25,8 +25,9 @@ from plancomm.analysis.protocol import (
 )
 from plancomm.config import Config
 from plancomm.env.core import MOVES
+from plancomm.evaluation import evaluate, protocol_counts
 from plancomm.names import SILENCE
-from plancomm.rollout import evaluate, play_episodes, protocol_counts
+from plancomm.rollout import play_episodes
 
 torch.set_num_threads(1)
 GRID = 6

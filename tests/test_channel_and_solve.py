@@ -8,8 +8,8 @@ import torch
 from plancomm.a2c import train
 from plancomm.analysis.protocol import channel_measures, message_saturation
 from plancomm.config import Config, make_agent, seed_everything
+from plancomm.evaluation import evaluate
 from plancomm.intention_task import IntentAnnouncer
-from plancomm.rollout import evaluate
 from plancomm.scripted import GoalCellAnnouncer
 from plancomm.solve import SolveWatch
 

@@ -9,8 +9,9 @@ from plancomm.a2c import train
 from plancomm.agents.common import log_prob_entropy
 from plancomm.agents.intention import IntentionAgent
 from plancomm.config import Config, make_agent
+from plancomm.evaluation import evaluate
 from plancomm.names import SILENCE
-from plancomm.rollout import Runner, evaluate
+from plancomm.rollout import Runner
 
 torch.set_num_threads(1)
 

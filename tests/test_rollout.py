@@ -12,8 +12,9 @@ import torch
 from _helpers import make_runner, play, tiny
 
 from plancomm.config import Config, make_agent
+from plancomm.evaluation import evaluate
 from plancomm.names import SILENCE
-from plancomm.rollout import Runner, evaluate
+from plancomm.rollout import Runner
 
 torch.set_num_threads(1)
 
@@ -180,7 +181,8 @@ def test_shuffle_ablation_needs_two_environments():
 
 
 def test_play_episodes_records_rows_that_match_the_summary():
-    from plancomm.rollout import RandomPolicy, play_episodes
+    from plancomm.rollout import play_episodes
+    from plancomm.scripted import RandomPolicy
 
     cfg = tiny(max_cycles=15)
     torch.manual_seed(0)

@@ -14,7 +14,7 @@ from _helpers import tiny
 
 from plancomm.a2c import train
 from plancomm.agents import LDCAgent
-from plancomm.rollout import evaluate
+from plancomm.evaluation import evaluate
 from plancomm.runio import load_run, save_run
 
 torch.set_num_threads(1)

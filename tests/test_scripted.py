@@ -266,7 +266,7 @@ def test_avg_steps_is_none_without_successes():
 def test_goal_cell_announcer_needs_its_messages():
     """The positive control of the message ablations: a team whose success needs messages."""
     from plancomm.config import Config
-    from plancomm.rollout import evaluate
+    from plancomm.evaluation import evaluate
     from plancomm.scripted import GoalCellAnnouncer
 
     cfg = Config(

@@ -353,7 +353,7 @@ def _train(args: argparse.Namespace) -> None:
 
     from .a2c import train
     from .config import Config
-    from .rollout import evaluate
+    from .evaluation import evaluate
     from .runio import save_run
 
     torch.set_num_threads(1)
@@ -375,8 +375,8 @@ def _train(args: argparse.Namespace) -> None:
 
 def _evaluate(args: argparse.Namespace) -> None:
     from .config import check_device
+    from .evaluation import evaluate
     from .names import EVAL_MODE_FLAGS, EVAL_MODES
-    from .rollout import evaluate
     from .runio import load_run
 
     if args.episodes < 1:
@@ -538,8 +538,8 @@ def _bench(args: argparse.Namespace) -> None:
 def _demo(args: argparse.Namespace) -> None:
     from .env import parallel_env
     from .env.core import GridConfig
-    from .rollout import RandomPolicy, play_episodes
-    from .scripted import OraclePolicy
+    from .rollout import play_episodes
+    from .scripted import OraclePolicy, RandomPolicy
 
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")

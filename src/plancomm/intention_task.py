@@ -19,8 +19,8 @@ import torch
 from .agents.common import AgentOutput, TeamAgent
 from .env.core import GridConfig, GridCore
 from .names import NUM_ACTIONS
-from .rollout import RandomPolicy, play_episodes
-from .scripted import OraclePolicy, _step_towards
+from .rollout import play_episodes
+from .scripted import OraclePolicy, RandomPolicy, step_towards
 
 #: Logit of a scripted choice: large enough that sampling it is the argmax.
 _SURE = 50.0
@@ -42,14 +42,14 @@ class ConventionPolicy:
     def __call__(self, obs: torch.Tensor, core: GridCore) -> torch.Tensor:
         """Joint actions ``(B, 2)``."""
         goals = _labelled_goals(core.goals, core.config.grid_size)  # (B, 2, 2): goal 0, goal 1
-        return _step_towards(core.agents, goals)  # agent i to labelled goal i
+        return step_towards(core.agents, goals)  # agent i to labelled goal i
 
 
 def _first_move(own: torch.Tensor, target: torch.Tensor, other: torch.Tensor) -> torch.Tensor:
     """Towards ``target``, by a move that also approaches ``other`` where one exists (rows
     first): before anything is heard, a step that keeps both goals as near as it can."""
     d_t, d_o = target - own, other - own
-    action = _step_towards(own, target)
+    action = step_towards(own, target)
     share_col = (torch.sign(d_t[..., 1]) == torch.sign(d_o[..., 1])) & (d_t[..., 1] != 0)
     share_row = (torch.sign(d_t[..., 0]) == torch.sign(d_o[..., 0])) & (d_t[..., 0] != 0)
     col_move = torch.where(d_t[..., 1] > 0, 4, 3)
@@ -128,7 +128,7 @@ class IntentAnnouncer(TeamAgent):
         pick = lambda k: goals.gather(-2, k.view(*k.shape, 1, 1).expand(-1, -1, 1, 2)).squeeze(-2)  # noqa: E731
         target_cell, other_cell = pick(target), pick(1 - target)
         action = torch.where(
-            decided, _step_towards(own, target_cell), _first_move(own, target_cell, other_cell)
+            decided, step_towards(own, target_cell), _first_move(own, target_cell, other_cell)
         )
         action_logits = _SURE * torch.nn.functional.one_hot(action, NUM_ACTIONS).float()
         message_logits = _SURE * torch.nn.functional.one_hot(said, self.message_range).float()

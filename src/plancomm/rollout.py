@@ -10,8 +10,8 @@ have a ``reset(num_envs)`` method, called before the first step (:class:`PolicyR
 
 :func:`play_episodes` plays exactly one episode in each of ``episodes`` copies, in lockstep, so
 short episodes are not over-represented (stopping at the first N finished episodes would be
-biased), and returns a :class:`Trace`. (The runners, the recorder and the evaluation built on
-it stay in one module, about 470 lines, because each reads as the next one's input.)
+biased), and returns a :class:`Trace`. The evaluation built on it is
+:mod:`plancomm.evaluation`; the random policy lives with the scripted ones.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from .agents.common import FrameStack, TeamAgent, sample_categorical
 from .channels import GRADIENT_CHANNELS, channel_bits
 from .config import Config
 from .env.core import GridConfig, GridCore
-from .names import ABLATIONS, NUM_ACTIONS, NUM_AGENTS, SILENCE
+from .names import ABLATIONS, NUM_AGENTS, SILENCE
 
 Policy = Callable[[torch.Tensor, GridCore], torch.Tensor]
 #: The default seed of evaluation episodes: apart from every training seed (0, 1, ...), so an
@@ -225,19 +225,6 @@ class PolicyRunner:
         return Transition(obs, None, actions, None, None, None, reward, terminated, truncated)
 
 
-class RandomPolicy:
-    """Uniformly random actions for both agents, from its own seeded generator."""
-
-    def __init__(self, seed: int = 0) -> None:
-        self.generator = torch.Generator().manual_seed(seed)
-
-    def __call__(self, obs: torch.Tensor, core: GridCore) -> torch.Tensor:
-        """Draw ``(B, 2)`` actions in 0..4."""
-        return torch.randint(
-            0, NUM_ACTIONS, (core.num_envs, NUM_AGENTS), generator=self.generator
-        ).to(core.device)
-
-
 # region: trace
 @dataclass
 class Trace:
@@ -432,55 +419,3 @@ def play_episodes(
 
 
 # endregion
-
-
-def protocol_counts(trace: Trace, skip_first: bool = True) -> np.ndarray:
-    """Counts of (message received, action) per receiving agent, ``(2, K, NUM_ACTIONS)``, from
-    the first token of every step: Tables 1-2's raw material. ``skip_first`` drops each
-    episode's first step, where nothing has been received yet and the input is the silent
-    message by construction (as the tables do). Needs ``record=("received", "actions")``."""
-    keep = trace.step > 0 if skip_first else np.ones_like(trace.step, dtype=bool)
-    heard = trace["received"][keep][:, :, 0]
-    acts = trace["actions"][keep]
-    k = max(int(heard.max()) + 1 if heard.size else 2, 2)
-    counts = np.zeros((NUM_AGENTS, k, NUM_ACTIONS), dtype=np.int64)
-    for i in range(NUM_AGENTS):
-        said = heard[:, i] != SILENCE  # nothing heard yet: no message to count
-        np.add.at(counts[i], (heard[said, i], acts[said, i]), 1)
-    return counts
-
-
-@torch.no_grad()
-def evaluate(
-    agent: TeamAgent,
-    cfg: Config,
-    episodes: int = 1000,
-    seed: int = EVAL_SEED,
-    greedy: bool = False,
-    ablate: str = "none",
-    record_protocol: bool = False,
-    greedy_messages: bool | None = None,
-) -> dict:
-    """Success rate and average steps to success over ``episodes`` episodes, with sampled or
-    greedy actions and messages (``greedy_messages``, default: as ``greedy``; see
-    ``names.EVAL_MODES``), and optionally a message ablation; with ``record_protocol`` (and an
-    agent that talks) also :func:`protocol_counts`, for Tables 1-2."""
-    protocol = record_protocol and agent.talks
-    record = ("received", "actions") if protocol else ()
-    greedy_messages = greedy if greedy_messages is None else greedy_messages
-    trace = play_episodes(
-        agent, cfg, episodes, seed, greedy, ablate, record, greedy_messages=greedy_messages
-    )
-    out = {
-        "greedy": greedy,
-        "greedy_messages": greedy_messages,
-        "ablate": ablate,
-        **trace.summary(),
-    }
-    if protocol:
-        counts = protocol_counts(trace)
-        k = max(agent.message_range, 2)
-        padded = np.zeros((NUM_AGENTS, k, NUM_ACTIONS), dtype=np.int64)
-        padded[:, : counts.shape[1]] = counts[:, :k]
-        out["protocol_counts"] = padded.tolist()
-    return out

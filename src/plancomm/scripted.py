@@ -6,11 +6,24 @@ import torch
 
 from .agents.common import AgentOutput, TeamAgent
 from .env.core import GridConfig, GridCore
-from .names import NUM_ACTIONS
-from .rollout import RandomPolicy, play_episodes
+from .names import NUM_ACTIONS, NUM_AGENTS
+from .rollout import play_episodes
 
 
-def _step_towards(pos: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+class RandomPolicy:
+    """Uniformly random actions for both agents, from its own seeded generator."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def __call__(self, obs: torch.Tensor, core: GridCore) -> torch.Tensor:
+        """Draw ``(B, 2)`` actions in 0..4."""
+        return torch.randint(
+            0, NUM_ACTIONS, (core.num_envs, NUM_AGENTS), generator=self.generator
+        ).to(core.device)
+
+
+def step_towards(pos: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     """The action that moves ``pos`` one cell along a shortest path to ``target`` (rows first),
     or 0 (stay) when already there. Shapes ``(..., 2)`` -> ``(...)``."""
     d = target - pos
@@ -59,7 +72,7 @@ class OraclePolicy:
             crossed = optimal_assignment(agents, goals)
         target0 = torch.where(crossed.unsqueeze(1), goals[:, 1], goals[:, 0])
         target1 = torch.where(crossed.unsqueeze(1), goals[:, 0], goals[:, 1])
-        return _step_towards(agents, torch.stack((target0, target1), dim=1))
+        return step_towards(agents, torch.stack((target0, target1), dim=1))
 
 
 # --------------------------------------------------------------------------- search policies
@@ -250,7 +263,7 @@ class ScriptedNoCommPolicy(_SearchPolicy):
         goal, has_goal = self._nearest(agents, mem, self.known & ~self.occupied)
         self._sweep.advance(agents)
         target = torch.where(has_goal.unsqueeze(-1), goal, self._sweep.waypoint())
-        return _step_towards(agents, target)
+        return step_towards(agents, target)
 
 
 class ScriptedPerfectCommPolicy(_SearchPolicy):
@@ -307,7 +320,7 @@ class ScriptedPerfectCommPolicy(_SearchPolicy):
         target = self._sweep.waypoint()
         target = torch.where(claims.unsqueeze(-1), only_cell.expand(-1, 2, -1), target)
         target = torch.where(both.view(b, 1, 1), assigned_goals, target)
-        return _step_towards(agents, target)
+        return step_towards(agents, target)
 
 
 def scripted_references(config: GridConfig, episodes: int, seed: int = 0) -> dict[str, dict]:

@@ -48,7 +48,7 @@ class SolveWatch:
 
     def __call__(self, row: dict, agent) -> bool:
         """``on_update``: check greedy success when due; True stops training."""
-        from .rollout import evaluate
+        from .evaluation import evaluate
 
         steps = int(row["env_steps"])
         if self.solved_at is not None and self.extend is not None:

@@ -43,7 +43,7 @@ def run_one(
 
     from .a2c import train
     from .config import make_agent, seed_everything
-    from .rollout import evaluate
+    from .evaluation import evaluate
     from .runio import atomic_dir, save_run, write_json
 
     torch.set_num_threads(1)

@@ -23,8 +23,9 @@ from torch import nn
 
 from ..agents.common import AgentOutput, TeamAgent
 from ..config import Config
+from ..evaluation import protocol_counts
 from ..names import NUM_ACTIONS, NUM_AGENTS
-from ..rollout import EVAL_SEED, Runner, Trace, play_episodes, protocol_counts
+from ..rollout import EVAL_SEED, Runner, Trace, play_episodes
 from ..stats import independence
 
 #: What :func:`record_episodes` records at every step.
@@ -208,7 +209,7 @@ def message_information(
 def action_given_received(trace: Trace, receiver: int, skip_first: bool = False) -> np.ndarray:
     """Counts of (message received, action) of agent ``receiver``, rows message 0..K-1 (K at
     least 2, the same for both receivers) and columns our action order: the counts behind
-    ``P(action | message)``, from :func:`~plancomm.rollout.protocol_counts` (the one counter,
+    ``P(action | message)``, from :func:`~plancomm.evaluation.protocol_counts` (the one counter,
     which ``evaluate(..., record_protocol=True)`` reports). ``skip_first`` drops each
     episode's first step, where nothing has been received yet and the input is the silent
     message by construction (as ``evaluate`` does)."""
