@@ -24,8 +24,14 @@ def test_scripted_codes_are_saturated_and_informative_an_untrained_one_is_not():
     assert announced["saturation"] == 1.0
     assert min(announced["speaker_bits"]) > 2.5  # one of 9 cells (3.17 bits), near enough
     assert announced["listening"] > 1.0
-    bits = Config(model="ldc", scheme="rolling", message_range=2, message_count=6,
-                  channel="straight-through", **FORCED3)  # fmt: skip
+    bits = Config(
+        model="ldc",
+        scheme="rolling",
+        message_range=2,
+        message_count=6,
+        channel="straight-through",
+        **FORCED3,
+    )
     seed_everything(0)
     fresh = channel_measures(make_agent(bits), bits, 256)
     assert fresh["saturation"] < 0.2 and max(fresh["speaker_bits"]) < 1.0
@@ -70,9 +76,17 @@ def test_solve_watch_rejects_bad_settings_by_name(bad):
 @pytest.mark.slow
 def test_a_straight_through_channel_trains_bits_its_argmax_can_carry():
     # forced 3 x 3: success needs each agent to be told its goal; about a minute of one core
-    cfg = Config(model="ldc", scheme="rolling", message_range=2, message_count=4,
-                 channel="straight-through", lr=3e-3, total_env_steps=1_200_000,
-                 seed=0, **FORCED3)  # fmt: skip
+    cfg = Config(
+        model="ldc",
+        scheme="rolling",
+        message_range=2,
+        message_count=4,
+        channel="straight-through",
+        lr=3e-3,
+        total_env_steps=1_200_000,
+        seed=0,
+        **FORCED3,
+    )
     agent = train(cfg, progress=False).agent
     sampled = evaluate(agent, cfg, 1000)["success_rate"]
     greedy = evaluate(agent, cfg, 1000, greedy=True)["success_rate"]
