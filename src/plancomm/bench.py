@@ -284,8 +284,10 @@ def solve_task(model: str, task: str = "default") -> tuple[str, dict, float]:
         raise ValueError(f"the forced-3x3 task times the talking models ldc and ic, got {model!r}")
     lrs = plans_learning_rates()
     if ("forced", model) not in lrs:
-        raise ValueError(f"the forced-3x3 task needs {model}'s learning rate from the plans "
-                         "search (reproduce --budget paper --only plans_tuning)")  # fmt: skip
+        raise ValueError(
+            f"the forced-3x3 task needs {model}'s learning rate from the plans "
+            "search (reproduce --budget paper --only plans_tuning)"
+        )
     _, (k, m), extra = PLANS_ARMS[model]
     fields = {"message_range": k, "message_count": m, "lr": lrs[("forced", model)], **dict(extra)}
     return forced_setting(3), fields, SOLVE_FORCED3_TARGET

@@ -661,8 +661,11 @@ def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
         if sp["experiment"] != "plans_tuning":
             continue
         steps = r["solve"]["solve_env_steps"]
-        trial = (sp["lr"], r["evaluations"]["greedy/none"]["success_rate"],
-                 sp["env_steps"] if steps is None else steps)  # fmt: skip
+        trial = (
+            sp["lr"],
+            r["evaluations"]["greedy/none"]["success_rate"],
+            sp["env_steps"] if steps is None else steps,
+        )
         trials.setdefault((plans_task(sp["setting"]), plans_arm(sp)), []).append(trial)
     complete = len(PLANS_TUNING_LRS) * PLANS_TUNING_SEEDS  # a search decides once it is whole
     return {key: pick_learning_rate(t) for key, t in sorted(trials.items()) if len(t) == complete}
