@@ -13,9 +13,10 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import NamedTuple
 
-from .budgets import Budget
+from .budgets import BUDGETS, Budget
 from .names import MESSAGE_SPACE, MODELS, SCHEMES
 
+BUDGET_PAPER = BUDGETS["paper"]
 #: The grids of the paper's experiments.
 SETTINGS: dict[str, dict] = {
     "6x6 FO": {"grid_size": 6, "vision_range": None},
@@ -625,12 +626,8 @@ def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
             if arm not in PLANS_MAIN_ARMS and setting not in PLANS_EXTRA_ARMS[arm]:
                 continue
             key = (plans_task(setting), arm)
-            if key not in lrs:
-                raise ValueError(
-                    f"no learning rate chosen for arm {arm!r} on the {key[0]} task: the "
-                    "plans_tuning sweep has not finished its runs "
-                    "(reproduce --budget paper --only plans_tuning)"
-                )
+            if key not in lrs:  # its search is not complete: the run waits (plans_pending)
+                continue
             lr = lrs[key]
             out += [plans_spec("plans", arm, setting, seed, budget, lr) for seed in range(seeds)]
     return out
@@ -669,6 +666,19 @@ def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
         trials.setdefault((plans_task(sp["setting"]), plans_arm(sp)), []).append(trial)
     complete = len(PLANS_TUNING_LRS) * PLANS_TUNING_SEEDS  # a search decides once it is whole
     return {key: pick_learning_rate(t) for key, t in sorted(trials.items()) if len(t) == complete}
+
+
+def plans_pending() -> list[tuple[str, str]]:
+    """The (task, arm) pairs of the plans sweep whose learning-rate search is not complete:
+    their runs are not in the registry until it is."""
+    lrs = plans_learning_rates()
+    wanted = {
+        (plans_task(st), arm)
+        for st in plans_settings(BUDGET_PAPER)
+        for arm in _COST_ORDER
+        if arm in PLANS_MAIN_ARMS or st in PLANS_EXTRA_ARMS[arm]
+    }
+    return sorted(wanted - set(lrs))
 
 
 def plans_learning_rates() -> dict[tuple[str, str], float]:

@@ -66,6 +66,16 @@ def reproduce(
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     specs = registry(plan, chosen, seeds)
+    if "plans" in chosen:
+        from .experiments import plans_pending
+
+        pending = plans_pending()
+        if pending:
+            (report or print)(
+                f"plans: {len(pending)} (task, arm) pairs wait for their learning-rate search "
+                f"(--only plans_tuning) and are not trained: "
+                + ", ".join(f"{arm} on {task}" for task, arm in pending)
+            )
     root = Path(out) if out is not None else Path("runs") / plan.name
     check_writable(root)
     with folder_lock(root, wait=wait):
