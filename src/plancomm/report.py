@@ -64,6 +64,16 @@ from .stats import (
     stratified_bootstrap_ci,
 )
 
+#: The values a metric can take: its CI is clipped to them.
+METRIC_RANGE = {
+    "success_rate": (0.0, 1.0),
+    "p_action_given_message": (0.0, 1.0),
+    "converged": (0.0, 1.0),
+    "formed_protocol": (0.0, 1.0),
+    "flattened": (0.0, 1.0),
+    "mutual_information_bits": (0.0, math.inf),
+    "avg_steps": (0.0, math.inf),
+}
 #: The modes a table can be read in (each run is evaluated in both).
 TABLE_MODES = ("greedy", "sampled")
 #: Table 6's criterion: a seed converged when its greedy success exceeds this.
@@ -139,7 +149,9 @@ def _row(
     values = [v for v in per_seed if v is not None and not math.isnan(v)]
     if values:
         ci = mean_ci(values)
-        mean, low, high = ci.estimate, ci.low, ci.high
+        lo_edge, hi_edge = METRIC_RANGE.get(metric, (-math.inf, math.inf))
+        # a t-interval can reach past a bounded quantity's edge; clipped, it covers as often
+        mean, low, high = ci.estimate, max(ci.low, lo_edge), min(ci.high, hi_edge)
         q_ci = stratified_bootstrap_ci([values], statistic=iqm)
         q, q_low, q_high = q_ci.estimate, q_ci.low, q_ci.high
     else:
