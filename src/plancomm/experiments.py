@@ -284,6 +284,9 @@ class Experiment:
     channel_measures: bool = False
     """Whether a talking run also records what its messages are (saturation, the speakers'
     information, listening: :func:`plancomm.analysis.protocol.channel_measures`)."""
+    deadline: Callable[[RunSpec], int | None] = lambda s: None
+    """A shorter time limit a run is also evaluated at (greedy, sampled, and greedy with another
+    episode's messages), beside its training limit; None: none."""
 
 
 def _simple(name: str, model: str, settings: tuple[str, ...]):
@@ -462,13 +465,15 @@ def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
     ]
 
 
-#: Plans versus percepts: two tasks where talking pays, on grids of growing size, each with the
-#: time limit named in its setting. ``forced``: goal i is agent i's and each sees only its
-#: teammate's goal, so the helpful message is a percept; the limit, 10 (X - 1) steps, is five
-#: times the longest shortest path. ``intention``: both goals seen at any distance, the
-#: teammate never (vision 0), so the helpful message is an intention (which goal I take); the
-#: limit, X - 1 steps, is where the choice of assignment decides success most often (book
-#: chapter 09 measures the scripted teams on it).
+#: Plans versus percepts: two tasks where talking pays, on grids of growing size. ``forced``:
+#: goal i is agent i's and each sees only its teammate's goal, so the helpful message is a
+#: percept; the time limit, 10 (X - 1) steps, is five times the longest shortest path.
+#: ``intention``: both goals seen at any distance, the teammate never (vision 0), so the helpful
+#: message is an intention (which goal I take). It trains with a time limit of 4X steps and is
+#: judged at a deadline of X - 1 steps (:func:`intention_deadline`), where the choice of
+#: assignment decides success most often: trained under that deadline itself, the random
+#: policy succeeds in 1.3% of the 4 x 4 episodes and no model learns anything in 1-3M steps
+#: (book chapter 09 measures both and the scripted teams).
 PLANS_FORCED = {3: 2_000_000, 4: 5_000_000, 5: 8_000_000, 6: 12_000_000}
 PLANS_INTENTION = {4: 3_000_000, 6: 5_000_000}
 
@@ -480,7 +485,12 @@ def forced_setting(x: int) -> str:
 
 def intention_setting(x: int) -> str:
     """The intention task's setting on an ``x`` by ``x`` grid (registered in :data:`SETTINGS`)."""
-    return f"{x}x{x} intention vision 0 T{x - 1}"
+    return f"{x}x{x} intention vision 0 T{4 * x}"
+
+
+def intention_deadline(setting: str) -> int:
+    """The deadline the intention task is judged at: ``X - 1`` steps."""
+    return SETTINGS[setting]["grid_size"] - 1
 
 
 for _x in PLANS_FORCED:
@@ -523,6 +533,10 @@ PLANS_MAIN_ARMS = ("nocomm", "ldc", "ic")
 #: each task; :func:`plancomm.judgement.pick_learning_rate` chooses.
 PLANS_TUNING_LRS = (1e-3, 3e-3)
 PLANS_TUNING_SEEDS = 2
+#: Greedy success (at the training time limit) that counts as solved; a forced run stops at 1.5
+#: times the step it first got there (an intention run trains to its cap: a team can keep
+#: learning the shorter assignment after it succeeds).
+PLANS_SOLVED = 0.9
 #: The conditions of every plans run: the plain modes, greedy actions with sampled messages,
 #: and another episode's messages under each.
 PLANS_CONDITIONS = (
@@ -633,16 +647,9 @@ def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
     return out
 
 
-def _plans_target(s: RunSpec) -> float:
-    """90% greedy success on the forced task; the convention team's success on the intention
-    task (a team that gets there has learned what a silent team can; beyond it, talking)."""
-    if plans_task(s.setting) == "forced":
-        return 0.9
-    from .config import Config
-    from .intention_task import intention_references
-
-    cfg = Config(model="nocomm", **SETTINGS[s.setting])
-    return intention_references(cfg, 4096)["convention"]["success_rate"]
+def _plans_deadline(s: RunSpec) -> int | None:
+    """The intention task's runs are also judged at their deadline (X - 1 steps)."""
+    return intention_deadline(s.setting) if plans_task(s.setting) == "intention" else None
 
 
 def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
@@ -779,9 +786,10 @@ EXPERIMENTS: dict[str, Experiment] = {
             PLANS_CONDITIONS,
             keep_checkpoint=lambda s: True,
             tables=("plans_tuning",),
-            solve_target=_plans_target,
+            solve_target=lambda s: PLANS_SOLVED,
             stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
             channel_measures=True,
+            deadline=_plans_deadline,
         ),
         Experiment(
             "plans",
@@ -790,9 +798,10 @@ EXPERIMENTS: dict[str, Experiment] = {
             PLANS_CONDITIONS,
             keep_checkpoint=lambda s: True,
             tables=("plans",),
-            solve_target=_plans_target,
+            solve_target=lambda s: PLANS_SOLVED,
             stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
             channel_measures=True,
+            deadline=_plans_deadline,
         ),
     )
 }

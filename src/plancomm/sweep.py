@@ -91,6 +91,21 @@ def run_one(
     }
     if watch is not None:
         summary["solve"] = watch.record()
+    limit = experiment.deadline(spec)
+    if limit is not None:  # the same agent judged at a shorter time limit
+        short = dataclasses.replace(cfg, max_cycles=limit)
+        summary["deadline"] = {"max_cycles": limit} | {
+            f"{mode}/{ablate}": evaluate(
+                result.agent,
+                short,
+                cfg.eval_episodes,
+                greedy=EVAL_MODE_FLAGS[mode][0],
+                ablate=ablate,
+                greedy_messages=EVAL_MODE_FLAGS[mode][1],
+            )["success_rate"]
+            for mode, ablate in DEADLINE_CONDITIONS
+            if talks(spec.model) or ablate == "none"
+        }
     if experiment.channel_measures and talks(spec.model):
         from .analysis.protocol import channel_measures
 
@@ -104,6 +119,8 @@ def run_one(
 # endregion
 
 
+#: The evaluations of a run at its experiment's deadline (success rates only).
+DEADLINE_CONDITIONS = (("greedy", "none"), ("sampled", "none"), ("greedy", "shuffle"))
 #: Greedy-success checks over a run whose experiment watches for solving (one every 1/25 of
 #: its step cap).
 SOLVE_CHECKS = 25
