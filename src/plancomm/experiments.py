@@ -505,7 +505,7 @@ for _x in PLANS_INTENTION:
         "grid_size": _x,
         "vision_range": 0,
         "goals_visible": True,
-        "max_cycles": _x - 1,
+        "max_cycles": 4 * _x,
     }
 #: Bits per step of every talking arm: a goal cell of the largest grid (6 x 6) takes 5.2.
 PLANS_BITS = 6

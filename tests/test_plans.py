@@ -1,0 +1,93 @@
+"""The plans-versus-percepts sweep as data: its tasks and grids, its arms (every one that talks
+sends bits while it trains), its learning-rate search and the rule that reads its choice."""
+
+import dataclasses
+
+import pytest
+
+from plancomm import experiments as ex
+from plancomm.budgets import get_budget
+from plancomm.config import Config
+
+PAPER, QUICK = get_budget("paper"), get_budget("quick")
+
+
+def test_the_tasks_grids_and_time_limits():
+    settings = ex.plans_settings(PAPER)
+    assert [ex.SETTINGS[s]["grid_size"] for s in settings] == [3, 4, 5, 6, 4, 6]
+    assert [ex.plans_task(s) for s in settings] == ["forced"] * 4 + ["intention"] * 2
+    for s in settings:
+        cfg = Config(model="nocomm", **ex.SETTINGS[s])
+        x = cfg.grid_size
+        if ex.plans_task(s) == "forced":
+            assert cfg.forced_communication and cfg.max_cycles == 10 * (x - 1)
+        else:  # trained at 4X steps, judged at X - 1
+            assert cfg.goals_visible and cfg.vision_range == 0 and cfg.max_cycles == 4 * x
+            assert ex.intention_deadline(s) == x - 1
+    assert ex.plans_settings(QUICK) == [ex.forced_setting(3), ex.intention_setting(4)]
+    with pytest.raises(ValueError, match="not a setting of the plans sweep"):
+        ex.plans_task("6x6 FO")
+
+
+def test_every_talking_arm_sends_bits_while_it_trains():
+    for arm, (model, space, settings) in ex.PLANS_ARMS.items():
+        cfg = Config(
+            model=model,
+            scheme="rolling",
+            message_range=space and space[0],
+            message_count=space and space[1],
+            **dict(settings),
+            **ex.SETTINGS[ex.forced_setting(3)],
+        )
+        if cfg.talks:
+            assert cfg.channel in ("straight-through", "dial"), arm
+            assert cfg.channel != "dial" or cfg.channel_noise == 2.0, arm  # DIAL's own noise
+            assert cfg.message_range == 2 and cfg.message_count == ex.PLANS_BITS
+        assert ex.plans_arm(ex.plans_spec("plans", arm, ex.forced_setting(3), 0, PAPER, 1e-3))
+    assert 2**ex.PLANS_BITS >= 36  # a goal cell of the largest grid, 6 x 6
+
+
+def test_the_search_covers_every_arm_where_it_plays():
+    runs = ex.registry(PAPER, ["plans_tuning"])
+    assert len({r.run_id for r in runs}) == len(runs) == 40
+    assert {r.lr for r in runs} == set(ex.PLANS_TUNING_LRS)
+    assert {r.seed for r in runs} == {0, 1}
+    smallest = {ex.forced_setting(3), ex.intention_setting(4)}
+    assert {r.setting for r in runs} == smallest
+    arms = {(ex.plans_task(r.setting), ex.plans_arm(r)) for r in runs}
+    assert ("forced", "ic-dial") in arms and ("intention", "ic-dial") not in arms
+    assert ("intention", "ic-h1") in arms and len(arms) == 10
+    assert ex.registry(QUICK, ["plans_tuning"]) == []  # the search runs at the paper budget
+
+
+def _record(task: str, arm: str, lr: float, seed: int, greedy: float, steps: int | None):
+    setting = ex.forced_setting(3) if task == "forced" else ex.intention_setting(4)
+    spec = ex.plans_spec("plans_tuning", arm, setting, seed, PAPER, lr)
+    return {
+        "spec": dataclasses.asdict(spec),
+        "evaluations": {"greedy/none": {"success_rate": greedy}},
+        "solve": {"solve_env_steps": steps},
+    }
+
+
+def test_a_search_decides_only_once_it_is_complete_and_by_the_rule():
+    whole = [
+        _record("forced", "ldc", 1e-3, 0, 0.95, 900_000),
+        _record("forced", "ldc", 1e-3, 1, 0.96, 1_100_000),
+        _record("forced", "ldc", 3e-3, 0, 0.97, 500_000),
+        _record("forced", "ldc", 3e-3, 1, 0.95, 700_000),  # a tie on success: the faster
+        _record("forced", "nocomm", 1e-3, 0, 0.02, None),
+    ]
+    assert ex.plans_lr_choices(whole) == {("forced", "ldc"): 3e-3}
+    assert ex.plans_lr_choices(whole[:3]) == {}
+
+
+def test_the_sweep_trains_the_arms_whose_search_is_done(monkeypatch):
+    monkeypatch.setattr(ex, "plans_learning_rates", lambda: {("forced", "ldc"): 3e-3})
+    runs = ex.registry(PAPER, ["plans"])
+    assert {(ex.plans_arm(r), r.setting) for r in runs} == {
+        ("ldc", ex.forced_setting(x)) for x in ex.PLANS_FORCED
+    }
+    assert all(r.lr == 3e-3 for r in runs) and len(runs) == 5 * len(ex.PLANS_FORCED)
+    quick = ex.registry(QUICK, ["plans"])
+    assert [(r.setting, r.seed) for r in quick] == [(ex.forced_setting(3), 0)]
