@@ -697,6 +697,19 @@ def plans_learning_rates() -> dict[tuple[str, str], float]:
     return plans_lr_choices(load_results(paper_results_dir(), "plans_tuning"))
 
 
+#: How the runner treats both plans experiments: every seed keeps its weights (a reader can
+#: re-evaluate any cell), greedy success is checked as they train, a forced run stops at 1.5
+#: times its solving step, talking runs record their channel, intention runs their deadline.
+_PLANS_RECORD = {
+    "conditions": PLANS_CONDITIONS,
+    "keep_checkpoint": lambda s: True,
+    "solve_target": lambda s: PLANS_SOLVED,
+    "stop_when_solved": lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
+    "channel_measures": True,
+    "deadline": _plans_deadline,
+}
+
+
 # region: registry
 EXPERIMENTS: dict[str, Experiment] = {
     e.name: e
@@ -783,25 +796,15 @@ EXPERIMENTS: dict[str, Experiment] = {
             "plans versus percepts: the learning-rate search, every arm "
             "on the smallest grid of each task",
             _plans_tuning,
-            PLANS_CONDITIONS,
-            keep_checkpoint=lambda s: True,
             tables=("plans_tuning",),
-            solve_target=lambda s: PLANS_SOLVED,
-            stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
-            channel_measures=True,
-            deadline=_plans_deadline,
+            **_PLANS_RECORD,
         ),
         Experiment(
             "plans",
             "plans versus percepts: every arm on the forced and intention tasks as the grid grows",
             _plans,
-            PLANS_CONDITIONS,
-            keep_checkpoint=lambda s: True,
             tables=("plans",),
-            solve_target=lambda s: PLANS_SOLVED,
-            stop_when_solved=lambda s: 1.5 if plans_task(s.setting) == "forced" else None,
-            channel_measures=True,
-            deadline=_plans_deadline,
+            **_PLANS_RECORD,
         ),
     )
 }
