@@ -100,7 +100,9 @@ def test_an_only_call_keeps_the_other_tables_in_the_folders_summary(tmp_path):
     table4 = [r for r in first["rows"] if r["table"] == "4"]
     assert table4
     second = reproduce("smoke", ["baseline"], seeds=1, out=out, progress=False)
-    assert [r for r in second["rows"] if r["table"] == "4"] == table4  # not dropped
+    # not dropped (compared as JSON text: a single seed's CI bounds are NaN, and NaN != NaN)
+    kept = [r for r in second["rows"] if r["table"] == "4"]
+    assert json.dumps(kept, sort_keys=True) == json.dumps(table4, sort_keys=True)
     assert second["compute"]["runs"] == len(registry(get_budget("smoke"), ["baseline"], seeds=1))
     # an outdated run of another table is named, not summarised
     spec = registry(get_budget("smoke"), ["table4"], seeds=1)[0]
