@@ -472,8 +472,8 @@ def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
 #: message is an intention (which goal I take). It trains with a time limit of 4X steps and is
 #: judged at a deadline of X - 1 steps (:func:`intention_deadline`), where the choice of
 #: assignment decides success most often: trained under that deadline itself, the random
-#: policy succeeds in 1.3% of the 4 x 4 episodes and no model learns anything in 1-3M steps
-#: (book chapter 09 measures both and the scripted teams).
+#: policy succeeds in 1.3% of the 4 x 4 episodes and neither no-comm (1M steps) nor Intention
+#: Communication (3M) learned anything (the scripted teams' margins: tests/test_intention_task).
 PLANS_FORCED = {3: 2_000_000, 4: 5_000_000, 5: 8_000_000, 6: 12_000_000}
 PLANS_INTENTION = {4: 3_000_000, 6: 5_000_000}
 
