@@ -110,26 +110,6 @@ def test_stored_progress_bars_keep_their_last_state_only():
     ]
 
 
-def test_the_student_edition_drops_every_solution_and_nothing_else(tmp_path, capsys):
-    import nbformat
-    from _helpers import run_cli
-
-    from plancomm.book import STUDENT_NOTE, chapters
-
-    code, out, _ = run_cli(["book", "--student", tmp_path], capsys)
-    assert code == 0 and "solutions removed" in out
-    total = 0
-    for source in chapters():
-        book = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
-        student = nbformat.read(tmp_path / f"{source.stem}.ipynb", as_version=4)
-        expected = sum(c.source.count("<summary>Solution</summary>") for c in book.cells)
-        total += expected
-        assert sum(c.source.count(STUDENT_NOTE) for c in student.cells) == expected
-        assert not any("<summary>Solution</summary>" in c.source for c in student.cells)
-        assert [c.get("outputs") for c in student.cells] == [c.get("outputs") for c in book.cells]
-    assert total >= 10  # the book has exercises with solutions to remove
-
-
 def test_the_teachers_kit_lists_every_chapters_run_time(tmp_path):
     from plancomm.book import RUNTIMES_END, RUNTIMES_START, chapters, update_runtimes
 

@@ -584,6 +584,34 @@ def test_models_get_the_same_colour_and_order_in_every_figure():
     names, named = hue_colours(["Intention Comm.", "No communication"])
     assert names == ["No communication", "Intention Comm."]
     assert named["Intention Comm."] == MODEL_COLORS["ic"]
-    assert hue_colours(["rolling", "episode"]) == (["rolling", "episode"], "deep")
-    # two arms of one model must not share a colour
-    assert hue_colours(["LDC, 2 x 6 symbols", "LDC, DIAL channel"])[1] == "deep"
+    # anything that is not the models gets colours no model has
+    order, other = hue_colours(["rolling", "episode"])
+    assert order == ["rolling", "episode"] and set(other) == {"rolling", "episode"}
+    assert not set(other.values()) & set(MODEL_COLORS.values())
+    # two arms of one model must not share a colour (nor take a model's)
+    _, arms = hue_colours(["LDC, 2 x 6 symbols", "LDC, DIAL channel"])
+    assert len(set(arms.values())) == 2 and not set(arms.values()) & set(MODEL_COLORS.values())
+
+
+def test_reference_lines_keep_one_style_and_join_the_legend():
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from plancomm.plots import REFERENCE_STYLES, draw_levels, level_style
+
+    assert level_style("the paper's LDC (Table 3)") == REFERENCE_STYLES["the paper"]
+    with pytest.raises(ValueError, match="a guess"):
+        level_style("a guess")
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1], label="LDC")
+    ax.legend(title="model")
+    draw_levels(ax, {"random policy": 0.1, "the paper's value": 0.9})
+    legend = ax.get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == [
+        "LDC",
+        "random policy",
+        "the paper's value",
+    ]
+    assert legend.get_title().get_text() == "model"
+    assert [line.get_linestyle() for line in ax.get_lines()[1:]] == [":", "--"]
+    plt.close(fig)

@@ -156,22 +156,92 @@ def update_runtimes(page: Path, book_dir: Path | None = None) -> None:
     Path(page).write_text(f"{head}{RUNTIMES_START}\n{table}\n{RUNTIMES_END}{tail}")
 
 
-#: A solution in the book: a collapsible block in a markdown cell.
-_SOLUTION = re.compile(r"<details>\s*<summary>\s*Solution\s*</summary>.*?</details>", re.S)
+# ---------------------------------------------------------------------------- the course
+#: Cell tags the site honours (Jupyter Book): the code of such a cell is not shown (``hide-input``
+#: folds it behind a toggle), so it is plumbing, not part of a chapter's core path.
+HIDDEN_TAGS = frozenset({"remove-input", "hide-input", "remove-cell"})
+#: The tag of every cell that belongs to an exercise's solution (its text, its code, its output).
+SOLUTION_TAG = "solution"
+#: How many visible code lines a chapter may show, and a visible cell at most.
+MAX_VISIBLE_LINES, MAX_CELL_LINES = 400, 40
+#: Words a student reads per minute (prose and visible code alike), for a chapter's reading time.
+READING_WPM = 150
 STUDENT_NOTE = "*The solution is in the instructor's edition (the book as committed).*"
 
 
+def _tags(cell) -> set[str]:
+    return set(cell.get("metadata", {}).get("tags", []))
+
+
+def _lines(cell) -> int:
+    return sum(1 for line in cell["source"].splitlines() if line.strip())
+
+
+def visible_code(notebook) -> dict:
+    """What a chapter shows a student as code: the non-blank lines of its code cells not
+    tagged :data:`HIDDEN_TAGS` or :data:`SOLUTION_TAG`, in all and per cell (only cells with
+    code), so that a test can hold every chapter to a core path."""
+    cells = [
+        _lines(c)
+        for c in notebook.cells
+        if c.get("cell_type") == "code" and not _tags(c) & (HIDDEN_TAGS | {SOLUTION_TAG})
+    ]
+    return {"lines": sum(cells), "cells": [n for n in cells if n]}
+
+
+def reading_minutes(notebook) -> float:
+    """Minutes to read a chapter at :data:`READING_WPM`: its prose (markdown cells, solutions
+    excluded) and its visible code lines (each read like a ten-word sentence)."""
+    words = sum(
+        len(c["source"].split())
+        for c in notebook.cells
+        if c.get("cell_type") == "markdown" and SOLUTION_TAG not in _tags(c)
+    )
+    return (words + 10 * visible_code(notebook)["lines"]) / READING_WPM
+
+
+def chapter_times(stem: str, book_dir: Path | None = None) -> str:
+    """A chapter's expected times, measured on its committed notebook: reading minutes
+    (:func:`reading_minutes`) and the minutes its last execution took, with the budget and the
+    CPUs it ran on (the stamp of :func:`execute_chapter`), as one line of markdown."""
+    import nbformat
+
+    book_dir = Path(book_dir or repo_root() / "book")
+    path = book_dir / f"{stem}.ipynb"
+    if not path.is_file():
+        raise ValueError(
+            f"no committed notebook {path.name}; chapters: {[c.stem for c in chapters(book_dir)]}"
+        )
+    notebook = nbformat.read(path, as_version=4)
+    stamp = notebook.metadata.get("plancomm", {})
+    reading = f"about {max(5, 5 * round(reading_minutes(notebook) / 5))} minutes of reading"
+    if "seconds" not in stamp:
+        return f"**Time:** {reading}; the running time is measured when the chapter is executed."
+    minutes = stamp["seconds"] / 60
+    run = f"{minutes:.0f} minutes" if minutes >= 1.5 else "under 2 minutes"
+    return (
+        f"**Time:** {reading}; running it at `{stamp.get('budget', '?')}` took {run} "
+        f"on {stamp.get('cpus', '?')} CPU cores."
+    )
+
+
 def student_edition(notebook) -> int:
-    """Replace every exercise solution (``<details><summary>Solution</summary> ...
-    </details>`` in a markdown cell) by a one-line note, in place; returns how many were
-    removed. Everything else, outputs and figures included, stays as it is."""
-    count = 0
+    """Remove every solution from ``notebook``, in place: each run of consecutive cells tagged
+    :data:`SOLUTION_TAG` (text, code and outputs) becomes one markdown cell saying where the
+    solution is. Returns how many solutions (runs) were removed; every other cell stays as it
+    is, outputs and figures included."""
+    import nbformat
+
+    cells, count, previous = [], 0, False
     for cell in notebook.cells:
-        if cell.get("cell_type") != "markdown":
-            continue
-        text, n = _SOLUTION.subn(STUDENT_NOTE, cell["source"])
-        if n:
-            cell["source"], count = text, count + n
+        solution = SOLUTION_TAG in _tags(cell)
+        if solution and not previous:
+            cells.append(nbformat.v4.new_markdown_cell(STUDENT_NOTE))
+            count += 1
+        if not solution:
+            cells.append(cell)
+        previous = solution
+    notebook.cells = cells
     return count
 
 

@@ -317,7 +317,8 @@ def _book(args: argparse.Namespace) -> None:
         removed = write_student_edition(Path(args.student))
         print(
             f"student edition in {args.student}: {sum(removed.values())} solutions removed "
-            f"from {len(removed)} chapters"
+            f"from the {sum(1 for n in removed.values() if n)} chapters with exercises "
+            f"({len(removed)} chapters written)"
         )
         return
     if args.check:

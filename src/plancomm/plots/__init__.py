@@ -10,6 +10,8 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
 
 * :mod:`.style`: ``set_style``, the one model order and colours (``MODEL_ORDER``,
   ``MODEL_COLORS``, ``model_palette``) and shared helpers such as ``wrap_xticklabels``.
+* :mod:`.levels`: reference lines (random policy, scripted teams, the paper's value) in one
+  style each, named in the legend: ``draw_levels``, ``add_to_legend``.
 * :mod:`.boards`: boards as the environment renders them, panels of them and an episode's
   animation (chapter 01 and after).
 * :mod:`.figures`: statistics figures: success bars, histograms, learning-rate schedules,
@@ -41,12 +43,16 @@ from .figures import (
     plot_success_bars,
 )
 from .ic import plot_attention_maps, plot_message_usage, plot_probe_bars
+from .levels import REFERENCE_STYLES, add_to_legend, draw_levels, level_handles, level_style
 from .style import (
     MODEL_COLORS,
     MODEL_ORDER,
+    OTHER_COLORS,
+    SCHEME_COLORS,
     VisionRange,
     hue_colours,
     model_palette,
+    other_palette,
     set_style,
     wrap_xticklabels,
 )
@@ -54,14 +60,22 @@ from .style import (
 __all__ = [
     "MODEL_COLORS",
     "MODEL_ORDER",
+    "OTHER_COLORS",
+    "REFERENCE_STYLES",
+    "SCHEME_COLORS",
     "ArchitectureConfig",
     "GifAnimation",
     "VisionRange",
+    "add_to_legend",
     "board_legend_handles",
     "draw_board",
+    "draw_levels",
     "episode_animation",
     "hue_colours",
+    "level_handles",
+    "level_style",
     "model_palette",
+    "other_palette",
     "plot_against_paper",
     "plot_attention_maps",
     "plot_boards",

@@ -12,7 +12,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import PercentFormatter
 
-from .style import _reference_lines
+from .style import _reference_lines, other_palette
 
 
 def _capacity_axes(ax: Axes, ranges: Sequence[int], counts: Sequence[int]) -> None:
@@ -124,7 +124,7 @@ def plot_capacity_scatter(
     rng = np.random.default_rng(seed)
     fig, ax = plt.subplots(figsize=(7.4, 3.8), layout="constrained")
     levels = sorted(pd.unique(data[hue]))
-    palette = sns.color_palette("deep", len(levels))
+    palette = list(other_palette(levels).values())
     for colour, level in zip(palette, levels, strict=True):
         sub = data[data[hue] == level]
         ax.scatter(
@@ -197,7 +197,7 @@ def plot_capacity_effects(
         strict=True,
     ):
         levels = sorted(pd.unique(data[line]))
-        palette = dict(zip(levels, sns.color_palette("deep", len(levels)), strict=True))
+        palette = other_palette(levels)
         sns.lineplot(
             data=data,
             x=x,

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from .style import REFERENCE_STYLE, _reference_lines, hue_colours
+from .style import REFERENCE_STYLE, _reference_lines, hue_colours, other_palette
 
 
 def plot_success_bars(
@@ -139,7 +139,7 @@ def plot_lr_schedules(
         style=hue,
         style_order=order,
         ax=ax,
-        palette="deep",
+        palette=other_palette(order),
         errorbar=None,
         lw=2,
     )
@@ -314,7 +314,7 @@ def plot_paired_seeds(
     cols = list(pd.unique(data[col])) if col is not None else [None]
     rows = list(pd.unique(data[row])) if row is not None else [None]
     pairs = sorted(pd.unique(data[pair]))
-    palette = dict(zip(pairs, sns.color_palette("deep", len(pairs)), strict=True))
+    palette = other_palette(pairs)
     fig, axes = plt.subplots(
         len(rows),
         len(cols),

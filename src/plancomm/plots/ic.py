@@ -12,6 +12,8 @@ import seaborn as sns
 from matplotlib.figure import Figure
 from matplotlib.ticker import PercentFormatter
 
+from .style import other_palette
+
 
 def plot_attention_maps(
     maps: Sequence[Any], titles: Sequence[str], ncols: int | None = None
@@ -117,7 +119,7 @@ def plot_message_usage(
     bar = fig.colorbar(image, ax=axes[:n_send], shrink=0.85, format=PercentFormatter(1.0))
     bar.set_label("share of steps")
     ax = axes[-1]
-    palette = sns.color_palette("deep", n_send)
+    palette = list(other_palette(senders).values())
     width = 0.8 / n_send
     for n, (colour, name) in enumerate(zip(palette, senders, strict=True)):
         sub = entropy[entropy["sender"] == n].sort_values("component")
@@ -186,7 +188,14 @@ def plot_probe_bars(
     for ax, value in zip(axes.flat, panels, strict=True):
         sub = data if value is None else data[data[col] == value]
         sns.barplot(
-            data=sub, x=x, y=y, hue=hue, hue_order=hue_order, ax=ax, errorbar=None, palette="deep"
+            data=sub,
+            x=x,
+            y=y,
+            hue=hue,
+            hue_order=hue_order,
+            ax=ax,
+            errorbar=None,
+            palette=other_palette(hue_order),
         )
         for container in ax.containers:
             ax.bar_label(

@@ -55,6 +55,23 @@ def set_style() -> None:
     pd.set_option("display.float_format", plain_float)
 
 
+#: Colours for everything that is not a model (seeds, schemes, settings, probe sources,
+#: ablations): seaborn's "deep" palette without its first three colours, which are the models'.
+OTHER_COLORS: tuple[Colour, ...] = tuple(tuple(c) for c in sns.color_palette("deep", 10)[3:])
+#: The two update schemes keep their colours in every figure.
+SCHEME_COLORS: dict[str, Colour] = {"rolling": OTHER_COLORS[1], "episode": OTHER_COLORS[2]}
+
+
+def other_palette(values: Sequence[object]) -> dict[object, Colour]:
+    """Colours for a hue that is not the models, from :data:`OTHER_COLORS` in order of
+    appearance (a hue with more values than colours reuses them with a seaborn "husl" set)."""
+    unique = list(dict.fromkeys(values))
+    colours = list(OTHER_COLORS)
+    if len(unique) > len(colours):
+        colours = [tuple(c) for c in sns.color_palette("husl", len(unique))]
+    return dict(zip(unique, colours[: len(unique)], strict=True))
+
+
 def model_palette(names: Mapping[str, str] | None = None) -> dict[str, Colour]:
     """``MODEL_COLORS`` keyed by model id or, with ``names`` (e.g. ``paper.MODEL_NAMES``), by
     each model's display name, in ``MODEL_ORDER``: pass it as a seaborn ``palette``."""
@@ -67,7 +84,7 @@ def hue_colours(values: Sequence[object]) -> tuple[list, dict | str]:
     """The order and palette for a hue: model ids or display names (``paper.MODEL_NAMES`` or
     any name that starts with a model's, e.g. "LDC, 2 x 6 symbols") get ``MODEL_ORDER`` and
     ``MODEL_COLORS``, the same in every figure (when each model appears once); any other hue
-    keeps its order of appearance and seaborn's "deep" palette."""
+    keeps its order of appearance and :func:`other_palette`'s colours."""
     from ..paper import MODEL_NAMES
 
     prefixes = {
@@ -86,7 +103,7 @@ def hue_colours(values: Sequence[object]) -> tuple[list, dict | str]:
 
     models = [model_of(v) for v in unique]
     if not unique or any(m is None for m in models) or len(set(models)) < len(models):
-        return unique, "deep"  # not models, or one model twice: colours must tell them apart
+        return unique, other_palette(unique)  # not models (or one twice): not models' colours
     order = sorted(unique, key=lambda v: (MODEL_ORDER.index(model_of(v)), unique.index(v)))
     return order, {v: MODEL_COLORS[model_of(v)] for v in order}
 
