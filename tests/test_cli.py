@@ -209,3 +209,22 @@ def test_a_count_may_be_written_in_float_notation():
 
     assert _positive_int("12e6") == 12_000_000 and _positive_int("64") == 64
     assert _positive_int("1.0") == 1
+
+
+def test_an_extra_that_is_not_installed_is_one_line_and_status_2(capsys, monkeypatch, tmp_path):
+    import importlib.util
+
+    from _helpers import run_cli
+
+    real = importlib.util.find_spec
+    missing = {"ray", "jupyter_book"}
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name in missing else real(name, *a)
+    )
+    code, _, err = run_cli(["book", "--html"], capsys)
+    assert code == 2 and "[site] extra" in err and len(err.strip().splitlines()) == 1
+    out = tmp_path / "runs"
+    argv = ["reproduce", "--budget", "smoke", "--executor", "ray", "--out", out]
+    code, _, err = run_cli(argv, capsys)
+    assert code == 2 and "[ray] extra" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() or not any(out.rglob("result.json"))  # nothing trained

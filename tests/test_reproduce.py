@@ -283,7 +283,7 @@ def _per_run(out: Path) -> dict:
 
 
 def test_ray_executor_matches_jobs_and_resumes_after_a_kill(tmp_path, reference):
-    pytest.importorskip("ray")
+    pytest.importorskip("ray", reason="Ray is the [ray] extra: pip install -e '.[ray]'")
     jobs = tmp_path / "jobs1"
     assert main([*ARGS, "--jobs", "1", "--out", str(jobs)]) == 0
     out = tmp_path / "ray"

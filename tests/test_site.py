@@ -15,6 +15,12 @@ import pytest
 from plancomm.book import build_html, chapter_title, chapters
 
 pytestmark = pytest.mark.slow  # the HTML site build
+pytest.importorskip(
+    "jupyter_book", reason="the site builder is the [site] extra: pip install -e '.[site]'"
+)
+pytest.importorskip(
+    "mathjax", reason="MathJax's files are the [site] extra: pip install -e '.[site]'"
+)
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

@@ -337,12 +337,18 @@ def build_html(out_dir: Path | None = None, book_dir: Path | None = None) -> Pat
     ``out_dir`` (default ``_build``; the site is ``out_dir/html``); returns the site's folder.
     Jupyter Book 1 builds offline (its theme ships with it), and formulas are typeset by a
     local copy of MathJax (:func:`_local_mathjax`)."""
+    import importlib.util
     import shutil
     import subprocess
     import sys
 
     import nbformat
 
+    if importlib.util.find_spec("jupyter_book") is None:
+        raise ValueError(
+            "the HTML site needs Jupyter Book 1, the package's [site] extra: "
+            "python -m pip install -e '.[site]'"
+        )
     book_dir = Path(book_dir or repo_root() / "book")
     out_dir = Path(out_dir or repo_root() / "_build")
     stage = out_dir / "site-source"

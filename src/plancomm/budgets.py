@@ -48,8 +48,14 @@ class Budget:
     """Evaluation episodes per trained agent and evaluation condition."""
     plans_scale: float = 1.0
     """The plans-versus-percepts sweep's step caps (set per grid at ``paper``) times this; below
-    ``paper`` that sweep trains one seed of each main arm on the smallest grid of each task,
-    and its learning-rate search is not run (its committed choice is used)."""
+    ``paper`` that sweep trains one seed of each main arm on the smallest forced grid, and its
+    learning-rate search is not run (its committed choice is used)."""
+    default_experiments: tuple[str, ...] | None = None
+    """What ``reproduce`` trains when no ``--only`` is given (None: every experiment). ``quick``
+    trains the tables a class can watch in minutes; ``paper`` keeps everything."""
+    emergence_env_steps: int = 1_500_000
+    """Training length of each arm of chapter 3's live emergence run (forced communication on
+    3 x 3, :mod:`plancomm.emergence`): three arms in two processes, about 3 minutes at 1.5M."""
 
     def train_env_steps(self, grid_size: int) -> int:
         """Training length for a grid of side ``grid_size``."""
@@ -71,6 +77,7 @@ BUDGETS: dict[str, Budget] = {
         table5_env_steps=20_000,
         agent_eval_episodes=64,
         plans_scale=0.005,
+        emergence_env_steps=20_000,
     ),
     "quick": Budget(
         name="quick",
@@ -86,7 +93,9 @@ BUDGETS: dict[str, Budget] = {
         long_env_steps=600_000,
         table5_env_steps=300_000,
         agent_eval_episodes=500,
-        plans_scale=0.25,
+        plans_scale=0.6,
+        default_experiments=("table3", "table4", "table5", "plans"),
+        emergence_env_steps=1_500_000,
     ),
     "paper": Budget(
         name="paper",
@@ -101,6 +110,7 @@ BUDGETS: dict[str, Budget] = {
         long_env_steps=12_000_000,
         table5_env_steps=12_000_000,
         agent_eval_episodes=2000,
+        emergence_env_steps=1_500_000,
     ),
 }
 

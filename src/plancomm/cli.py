@@ -408,12 +408,19 @@ def _evaluate(args: argparse.Namespace) -> None:
 
 
 def _reproduce(args: argparse.Namespace) -> None:
-    from .reproduce import reproduce
+    from .budgets import get_budget
+    from .reproduce import BUDGET_READING, reproduce
 
     names = [o.strip() for o in args.only.split(",") if o.strip()] if args.only else None
     if args.estimate:
         _estimate(args, names)
         return
+    default = get_budget(args.budget).default_experiments
+    if names is None and default:
+        print(
+            f"the {args.budget} budget trains {', '.join(default)} (the paper budget trains "
+            "every experiment; --only chooses)"
+        )
     readme = None
     if args.update_readme:
         from .paths import repo_root
@@ -452,6 +459,8 @@ def _reproduce(args: argparse.Namespace) -> None:
             f"{r['mean']:7.3f} [{r['ci_low']:.3f}, {r['ci_high']:.3f}]  "
             f"{r['verdict'] or 'not comparable'} ({r['evaluation']})"
         )
+    if report["budget"] in BUDGET_READING:
+        print(BUDGET_READING[report["budget"]])
 
 
 def _estimate(args: argparse.Namespace, names: list[str] | None) -> None:
@@ -460,7 +469,10 @@ def _estimate(args: argparse.Namespace, names: list[str] | None) -> None:
     e = estimate(args.budget, names, args.seeds, args.out, args.jobs)
     print(f"{'experiment':<14} {'runs':>5} {'done':>5} {'measured h':>11} {'to go h (est.)':>15}")
     for name, r in e["experiments"].items():
-        unknown = f"  ({r['unknown']} runs of unknown cost)" if r["unknown"] else ""
+        notes = [f"{r['unknown']} runs of unknown cost"] if r["unknown"] else []
+        if r["priced_from_committed"]:
+            notes.append(f"{r['priced_from_committed']} priced from the committed paper runs")
+        unknown = f"  ({'; '.join(notes)})" if notes else ""
         print(
             f"{name:<14} {r['runs']:>5} {r['finished']:>5} {r['measured_s'] / 3600:>11.2f} "
             f"{r['estimated_s'] / 3600:>15.2f}{unknown}"
@@ -475,6 +487,12 @@ def _estimate(args: argparse.Namespace, names: list[str] | None) -> None:
         f"{t['wall_s_at_jobs'] / 3600:.1f} h of wall-clock; run times were measured with other "
         "work on the machine, so this is an estimate, not a benchmark"
     )
+    if t["priced_from_committed"]:
+        print(
+            f"{t['priced_from_committed']} unfinished runs are priced at the committed paper runs' "
+            "seconds per step; short runs spend relatively more on evaluation, so read those "
+            "hours as a lower bound"
+        )
 
 
 def _bench(args: argparse.Namespace) -> None:

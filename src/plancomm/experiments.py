@@ -632,10 +632,11 @@ def _plans_tuning(budget: Budget, seeds: int) -> list[RunSpec]:
 
 def _plans(budget: Budget, seeds: int) -> list[RunSpec]:
     lrs = plans_learning_rates()
-    if budget.name != "paper":  # one seed of each main arm on the smallest grids: the machinery
-        seeds = 1
+    settings = plans_settings(budget)
+    if budget.name != "paper":  # one seed of each main arm on the smallest forced grid
+        seeds, settings = 1, settings[:1]
     out = []
-    for setting in plans_settings(budget):  # smallest grids first
+    for setting in settings:  # smallest grids first
         for arm in _COST_ORDER:
             if arm not in PLANS_MAIN_ARMS and setting not in PLANS_EXTRA_ARMS[arm]:
                 continue

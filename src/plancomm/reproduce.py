@@ -26,6 +26,28 @@ from .runio import check_writable, folder_lock
 from .sweep import check_run, prune_checkpoints, run_all
 
 
+def default_experiments(plan, only: Sequence[str] | None = None) -> list[str]:
+    """The experiments a sweep at ``plan`` trains: those behind ``only`` if given, else the
+    budget's ``default_experiments`` (``quick``: what a class can watch in minutes), else all."""
+    if only:
+        return experiments_for(only)
+    return list(plan.default_experiments or EXPERIMENTS)
+
+
+#: What a summary at each budget below ``paper`` can and cannot show, said when it ends.
+BUDGET_READING = {
+    "smoke": "a smoke summary checks the machinery only: its numbers mean nothing",
+    "quick": (
+        "a quick summary shows the machinery end to end and what minutes can learn: LDC on the "
+        "6 x 6 grids of Tables 1-4, and a protocol emerging on the forced 3 x 3 task; Table 5's "
+        "10 x 10 and 15 x 15 runs have not taken off at this length, so their cells get no "
+        "verdict. The findings of the book come from the committed paper-budget runs "
+        "(data/results/paper: python -m plancomm reproduce --budget paper --no-train --out "
+        "data/results/paper summarises them)"
+    ),
+}
+
+
 def reproduce(
     budget: str | None = "quick",
     only: Sequence[str] | None = None,
@@ -60,7 +82,7 @@ def reproduce(
     plan = get_budget(budget)
     check_executor(executor, address)  # here too: before the lock and any training
     check_device(device)
-    chosen = experiments_for(only) if only else list(EXPERIMENTS)
+    chosen = default_experiments(plan, only)
     if seeds is not None and seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
     if jobs < 1:
@@ -209,6 +231,29 @@ def _cost_key(spec) -> tuple:
     return spec.model, SETTINGS[spec.setting]["grid_size"], spec.scheme
 
 
+def cost_per_step(records: Sequence[dict]) -> dict[tuple, float]:
+    """Measured single-thread seconds per environment step (a run's wall-clock, evaluations
+    included, over its steps), the median per (model, grid size, scheme) and per model: the
+    cost model that :func:`estimate` prices unfinished runs with."""
+    rates: dict[tuple, list[float]] = {}
+    for r in records:
+        spec = RunSpec(**r["spec"])
+        seconds = r.get("run_wall_s", r["train_wall_s"])
+        for key in (_cost_key(spec), (spec.model,)):
+            rates.setdefault(key, []).append(seconds / max(1, r["env_steps"]))
+    return {key: float(np.median(v)) for key, v in rates.items()}
+
+
+def committed_costs() -> dict[tuple, float]:
+    """:func:`cost_per_step` of every committed paper-budget run (``data/results/paper``):
+    what a fresh folder is priced with before any of its own runs has finished."""
+    from .results import paper_results_dir
+
+    plan = get_budget("paper")
+    found, _ = finished_runs(registry(plan, None), plan, paper_results_dir())
+    return cost_per_step(found)
+
+
 def estimate(
     budget: str | None = "quick",
     only: Sequence[str] | None = None,
@@ -217,40 +262,51 @@ def estimate(
     jobs: int = 1,
 ) -> dict:
     """The compute of a sweep: per experiment, the single-thread seconds its finished runs took
-    (measured, ``run_wall_s``) and an estimate for its unfinished ones from the finished runs'
-    cost per environment step of the same model, grid size and scheme (else the same model,
-    else none), with the wall-clock at ``jobs`` processes. Reads only."""
+    (measured, ``run_wall_s``) and an estimate for its unfinished ones at the cost per
+    environment step (:func:`cost_per_step`) of the folder's own finished runs of the same
+    model, grid size and scheme (else of the same model), else of the committed paper runs
+    (:func:`committed_costs`; counted in ``priced_from_committed``), with the wall-clock at
+    ``jobs`` processes. Short runs pay relatively more for their evaluations than the paper's,
+    so an estimate from committed costs is a lower bound. Reads only."""
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     plan = get_budget(budget)
-    chosen = experiments_for(only) if only else list(EXPERIMENTS)
+    chosen = default_experiments(plan, only)
     specs = registry(plan, chosen, seeds)
     root = Path(out) if out is not None else Path("runs") / plan.name
     found, _ = finished_runs(registry(plan, None, seeds), plan, root)
-    per_step: dict[tuple, list[float]] = {}
-    for r in found:
-        spec = RunSpec(**r["spec"])
-        seconds = r.get("run_wall_s", r["train_wall_s"])
-        for key in (_cost_key(spec), (spec.model,)):
-            per_step.setdefault(key, []).append(seconds / max(1, r["env_steps"]))
+    own = cost_per_step(found)
+    committed: dict[tuple, float] | None = None
     done = {r["run_id"]: r.get("run_wall_s", r["train_wall_s"]) for r in found}
     rows = {}
     for s in specs:
         row = rows.setdefault(
             s.experiment,
-            {"runs": 0, "finished": 0, "measured_s": 0.0, "estimated_s": 0.0, "unknown": 0},
+            {
+                "runs": 0,
+                "finished": 0,
+                "measured_s": 0.0,
+                "estimated_s": 0.0,
+                "unknown": 0,
+                "priced_from_committed": 0,
+            },
         )
         row["runs"] += 1
         if s.run_id in done:
             row["finished"] += 1
             row["measured_s"] += done[s.run_id]
             continue
-        rates = per_step.get(_cost_key(s)) or per_step.get((s.model,))
-        if rates:
-            row["estimated_s"] += s.env_steps * float(np.median(rates))
+        rate = own.get(_cost_key(s)) or own.get((s.model,))
+        if rate is None:
+            committed = committed_costs() if committed is None else committed
+            rate = committed.get(_cost_key(s)) or committed.get((s.model,))
+            row["priced_from_committed"] += rate is not None
+        if rate is not None:
+            row["estimated_s"] += s.env_steps * rate
         else:
             row["unknown"] += 1
-    total = {k: sum(r[k] for r in rows.values()) for k in ("runs", "finished", "unknown")}
+    keys = ("runs", "finished", "unknown", "priced_from_committed")
+    total = {k: sum(r[k] for r in rows.values()) for k in keys}
     total["measured_s"] = sum(r["measured_s"] for r in rows.values())
     total["estimated_s"] = sum(r["estimated_s"] for r in rows.values())
     total["wall_s_at_jobs"] = (total["measured_s"] + total["estimated_s"]) / jobs

@@ -297,6 +297,14 @@ def check_executor(executor: str, address: str | None = None) -> None:
         raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {executor!r}")
     if address is not None and executor != "ray":
         raise ValueError(f"address {address!r} is a Ray cluster's: it needs executor 'ray'")
+    if executor == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise ValueError(
+                "executor 'ray' needs Ray, the package's [ray] extra: "
+                "python -m pip install -e '.[ray]' (or use executor 'jobs')"
+            )
 
 
 def _run_on_ray(
