@@ -144,3 +144,15 @@ def test_the_student_edition_executes_at_smoke(source, tmp_path, monkeypatch):
     NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(source.parent)}}
     ).execute()
+
+
+def test_the_readme_is_a_front_door():
+    from plancomm.paths import repo_root
+
+    root = repo_root()
+    text = (root / "README.md").read_text()
+    assert len(text.split()) <= 1100, f"{len(text.split())} words"
+    assert "jupyter lab" in text and "python -m pytest" in text  # how to open it, how to test it
+    for target in re.findall(r"\]\(([^)#]+)\)", text):  # every link and the figure exist
+        assert (root / target).exists(), target
+    assert "data/figures/headline.png" in text

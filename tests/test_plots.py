@@ -615,3 +615,25 @@ def test_reference_lines_keep_one_style_and_join_the_legend():
     assert legend.get_title().get_text() == "model"
     assert [line.get_linestyle() for line in ax.get_lines()[1:]] == [":", "--"]
     plt.close(fig)
+
+
+def test_the_headline_figure_draws_ours_and_the_papers_table_5():
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from plancomm.plots import plot_headline
+
+    row = {"table": "5", "metric": "success_rate", "scheme": "rolling", "setting": "10x10"}
+    rows = [
+        {**row, "model": m, "mean": 0.5, "ci_low": 0.4, "ci_high": 0.6, "paper": p}
+        for m, p in (("nocomm", 0.0), ("ldc", 0.3), ("ic", 0.99))
+    ]
+    fig = plot_headline({"rows": rows})
+    ax = fig.axes[0]
+    assert len(ax.patches) == 3 and ax.get_ylabel() and ax.get_xlabel()
+    assert sorted(
+        round(line.get_ydata()[0], 2) for line in ax.get_lines() if len(line.get_ydata()) == 2
+    ) == [0.0, 0.3, 0.99]
+    plt.close(fig)
+    with pytest.raises(ValueError, match="no Table 5"):
+        plot_headline({"rows": rows}, scheme="episode")

@@ -321,3 +321,10 @@ def test_the_reference_table_holds_the_random_level_on_every_large_grid(monkeypa
         assert refs["random"]["episodes"] == 2 * smoke.eval_episodes
         assert refs["oracle"]["episodes"] == smoke.eval_episodes
         assert refs["random"]["success_rate"] < refs["scripted_nocomm"]["success_rate"]
+
+
+def test_the_readme_headline_holds_the_papers_rows_and_says_what_is_derived(results):
+    report = summary(results, "smoke", [0, 1, 2, 3], {})
+    full, headline = headline_table(report), headline_table(report, beyond=False)
+    assert headline.splitlines() == [line for line in full.splitlines() if "| beyond:" not in line]
+    assert all("mutual_information_bits |" not in line for line in headline.splitlines())

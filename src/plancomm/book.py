@@ -262,7 +262,7 @@ def write_student_edition(out_dir: Path, book_dir: Path | None = None) -> dict[s
 
 # ---------------------------------------------------------------------------- the HTML site
 #: The pages of the site beside the chapters (markdown files in ``book/``), in this order.
-SITE_PAGES = ("README.md", "notation.md", "references.md")
+SITE_PAGES = ("README.md", "reproducing.md", "notation.md", "references.md")
 
 
 def chapter_title(notebook) -> str:

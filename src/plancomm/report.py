@@ -778,10 +778,16 @@ def write_summary(root: Path, report: dict, budget: str, extra_args: str = "") -
     atomic_write(root / "summary.md", "\n\n".join(parts) + "\n")
 
 
-def headline_table(report: dict) -> str:
+#: The paper reports Tables 1-2 as conditional probabilities; the mutual information beside
+#: ours is derived from them (``paper.implied_mutual_information``), which the table says.
+DERIVED_METRICS = {"mutual_information_bits": "mutual_information_bits (paper's: derived)"}
+
+
+def headline_table(report: dict, beyond: bool = True) -> str:
     """The README's headline: each paper number of Tables 1-5 that is not a single protocol
     cell, with the evaluation it comes from and ours under both update schemes side by side,
-    and Table 6 as one line (on how many of its comparable Yes/No cells our seeds agree)."""
+    and Table 6 as one line (on how many of its comparable Yes/No cells our seeds agree);
+    with ``beyond``, the success rates of the rows beyond the paper after them."""
     rows = report["rows"]
     default_mode = report.get("evaluation", "greedy")
     keyed: dict[tuple, dict[str, dict]] = {}
@@ -817,7 +823,8 @@ def headline_table(report: dict) -> str:
             )
         paper_value = next(iter(by_scheme.values()))["paper"]
         lines.append(
-            f"| {table} | {setting} | {paper.MODEL_NAMES.get(model, model)} | {metric} | "
+            f"| {table} | {setting} | {paper.MODEL_NAMES.get(model, model)} | "
+            f"{DERIVED_METRICS.get(metric, metric)} | "
             f"{condition or '–'} | {mode} | {_fmt(paper_value, metric)} | {cells[0]} | "
             f"{cells[1]} |"
         )
@@ -831,7 +838,9 @@ def headline_table(report: dict) -> str:
             f"{len(t6)} converge | – | most seeds agree with the paper on {agree} of {len(t6)} "
             f"({', '.join(schemes)} only) |"
         )
-    beyond = [
+    if not beyond:
+        return "\n".join(lines)
+    beyond_rows = [
         e
         for e in report.get("extras", [])
         if e["table"] in ("5", "5 at 3M")
@@ -848,7 +857,7 @@ def headline_table(report: dict) -> str:
             for w in ("messages shuffled", "messages zeroed", "sampled actions", "greedy actions")
         )
     ]
-    for e in beyond:
+    for e in beyond_rows:
         seeds = f"{e['n_seeds']} seed{'s' if e['n_seeds'] != 1 else ''}"
         what = "Table 5 at the paper's length" if e["table"] == "5 at 3M" else "Table 5 row"
         cell = (
@@ -876,3 +885,23 @@ def update_readme(readme: Path, block: str) -> None:
     head, rest = text.split(README_START, 1)
     _, tail = rest.split(README_END, 1)
     readme.write_text(f"{head}{README_START}\n{block}\n{README_END}{tail}")
+
+
+def run_states(specs, current: list[dict], left_out: list[dict]) -> list[dict]:
+    """One row per planned run of ``specs`` (registry specs), from what
+    :func:`plancomm.reproduce.finished_runs` found: its ``experiment``, ``scheme`` and ``model``
+    (read from the spec, not from the run id), ``state`` ("current" or "left out") and the
+    ``reason`` a left-out run carries (empty for a current one)."""
+    done = {r["run_id"] for r in current}
+    why = {s["run_id"]: s["reason"] for s in left_out}
+    return [
+        {
+            "run_id": s.run_id,
+            "experiment": s.experiment,
+            "scheme": s.scheme,
+            "model": s.model,
+            "state": "current" if s.run_id in done else "left out",
+            "reason": "" if s.run_id in done else why.get(s.run_id, "not checked"),
+        }
+        for s in specs
+    ]

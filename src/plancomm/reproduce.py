@@ -223,8 +223,30 @@ def _write(
     report = summary(results, plan.name, seeds, compute, references, skipped=skipped)
     write_summary(root, report, plan.name, extra_args)
     if readme is not None:
-        update_readme(Path(readme), headline_table(report))
+        update_readme(Path(readme), headline_table(report, beyond=False))
+        if any(r["table"] == "5" for r in report["rows"]):
+            write_headline_figure(report, Path(readme).parent / HEADLINE_FIGURE)
     return report
+
+
+#: The front page's figure, relative to the README (written with its table).
+HEADLINE_FIGURE = Path("data/figures/headline.png")
+
+
+def write_headline_figure(report: dict, path: Path) -> None:
+    """The README's figure (:func:`plancomm.plots.plot_headline`) saved to ``path``
+    atomically (a temporary file renamed), so a killed call never leaves half an image."""
+    import matplotlib.pyplot as plt
+
+    from .plots import plot_headline, set_style
+
+    set_style()
+    fig = plot_headline(report)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
 
 
 def _cost_key(spec) -> tuple:

@@ -19,6 +19,8 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
 * :mod:`.capacity`: the capacity study (chapter 04): the K x M grid, scatter and effects.
 * :mod:`.ic`: Intention Communication's analysis (chapter 05): attention maps, message usage,
   probe bars.
+* :mod:`.scaling`: chapter 06 (Table 5): scripted references, learning curves with their
+  reference lines, Table 5 beside the paper, message ablations.
 * :mod:`.diagrams`: the LDC and IC architecture diagrams, their sizes read from a config.
 """
 
@@ -42,8 +44,15 @@ from .figures import (
     plot_seed_results,
     plot_success_bars,
 )
+from .headline import plot_headline
 from .ic import plot_attention_maps, plot_message_usage, plot_probe_bars
 from .levels import REFERENCE_STYLES, add_to_legend, draw_levels, level_handles, level_style
+from .scaling import (
+    plot_ablation_effects,
+    plot_scripted_references,
+    plot_table5_against_paper,
+    plot_training_curves,
+)
 from .style import (
     MODEL_COLORS,
     MODEL_ORDER,
@@ -76,12 +85,14 @@ __all__ = [
     "level_style",
     "model_palette",
     "other_palette",
+    "plot_ablation_effects",
     "plot_against_paper",
     "plot_attention_maps",
     "plot_boards",
     "plot_capacity_effects",
     "plot_capacity_grid",
     "plot_capacity_scatter",
+    "plot_headline",
     "plot_histograms",
     "plot_ic_architecture",
     "plot_ldc_architecture",
@@ -90,8 +101,11 @@ __all__ = [
     "plot_message_usage",
     "plot_paired_seeds",
     "plot_probe_bars",
+    "plot_scripted_references",
     "plot_seed_results",
     "plot_success_bars",
+    "plot_table5_against_paper",
+    "plot_training_curves",
     "set_style",
     "wrap_xticklabels",
 ]
