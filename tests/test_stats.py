@@ -217,3 +217,17 @@ def test_conditional_distribution_normalises_rows():
     np.testing.assert_allclose(got[0], [0.25, 0.75])
     assert np.isnan(got[1]).all()
     np.testing.assert_allclose(got[2], [0.5, 0.5])
+
+
+def test_welchs_interval_of_a_difference():
+    import pytest
+
+    from plancomm.stats import difference_ci
+
+    d = difference_ci([1, 2, 3, 4, 5], [0, 1, 2, 3, 4])  # se 1, 8 degrees of freedom
+    assert d.estimate == pytest.approx(1.0)
+    assert (d.low, d.high) == pytest.approx((1 - 2.306, 1 + 2.306), abs=1e-3)
+    one = difference_ci([1.0], [0.0, 1.0])
+    assert one.estimate == pytest.approx(0.5) and one.low != one.low  # NaN: spread unknown
+    with pytest.raises(ValueError, match="at least one value"):
+        difference_ci([], [1.0])

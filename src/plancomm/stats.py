@@ -173,3 +173,25 @@ def conditional_distribution(counts: Sequence[Sequence[float]] | np.ndarray) -> 
     totals = table.sum(1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(totals > 0, table / totals, math.nan)
+
+
+def difference_ci(
+    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, confidence: float = 0.95
+) -> Interval:
+    """Welch's interval of ``mean(a) - mean(b)`` over independent seeds (unequal variances,
+    Welch-Satterthwaite degrees of freedom); NaN bounds where either side has one value."""
+    x, y = (np.asarray(v, dtype=float).ravel() for v in (a, b))
+    if x.size == 0 or y.size == 0:
+        raise ValueError("difference_ci needs at least one value on each side")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    diff = float(x.mean() - y.mean())
+    if x.size < 2 or y.size < 2:
+        return Interval(diff, float("nan"), float("nan"))
+    vx, vy = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
+    se = math.sqrt(vx + vy)
+    if se == 0:
+        return Interval(diff, diff, diff)
+    dof = (vx + vy) ** 2 / (vx**2 / (x.size - 1) + vy**2 / (y.size - 1))
+    half = t_quantile(1 - (1 - confidence) / 2, max(1, round(dof))) * se
+    return Interval(diff, diff - half, diff + half)

@@ -1,0 +1,215 @@
+"""The plans-versus-percepts sweep read back: one tidy row per run, one per cell (task, grid,
+arm), and the comparison that answers the paper's question for each task and grid.
+
+The question (the paper's title): does communicating a plan (Intention Communication, IC)
+scale where communicating a percept (LDC) does not? Two tasks make talking necessary: on
+*forced* the helpful message is a percept (the teammate's goal, which only the speaker sees);
+on *intention* it is a plan (which goal I take). Both arms send the same 6 bits a step through
+the straight-through channel, tuned by the same search."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .experiments import (
+    SETTINGS,
+    plans_arm,
+    plans_task,
+)
+from .stats import difference_ci, mean_ci
+
+#: Seeds per cell at the paper budget: a cell with fewer is "incomplete".
+PLANS_SEEDS = 5
+#: What each arm is, in the book's words.
+ARM_NAMES = {
+    "nocomm": "no communication",
+    "ldc": "LDC: percepts, straight-through bits",
+    "ic": "IC: plans, straight-through bits",
+    "ic-h1": "IC with a one-step plan",
+    "ldc-dial": "LDC, DIAL channel (sigma 2)",
+    "ic-dial": "IC, DIAL channel (sigma 2)",
+}
+#: The two arms whose comparison answers the question, and the silent floor.
+PERCEPT_ARM, PLAN_ARM = "ldc", "ic"
+#: A difference whose interval lies within +-EQUAL_POINTS points is "no difference".
+EQUAL_POINTS = 5.0
+
+
+def _rate(evaluations: dict, key: str) -> float:
+    entry = evaluations.get(key)
+    return float("nan") if entry is None else float(entry["success_rate"])
+
+
+def runs_frame(records: Sequence[dict]) -> pd.DataFrame:
+    """One row per finished plans run (its ``result.json`` record): task, grid side, arm,
+    seed, learning rate, step cap and steps trained, steps to :data:`PLANS_SOLVED` greedy
+    success (NaN if never), final greedy and sampled success, greedy success with another
+    episode's messages and the drop it costs (points), the channel's measures (mean speaker
+    bits, saturation, listening) and, on the intention task, greedy success at its deadline."""
+    rows = []
+    for r in records:
+        sp = r["spec"]
+        if sp["experiment"] not in ("plans", "plans_tuning"):
+            continue
+        ev, channel, deadline = r["evaluations"], r.get("channel") or {}, r.get("deadline") or {}
+        solve = r.get("solve") or {}
+        greedy, shuffled = _rate(ev, "greedy/none"), _rate(ev, "greedy/shuffle")
+        bits = channel.get("speaker_bits")
+        rows.append(
+            {
+                "experiment": sp["experiment"],
+                "task": plans_task(sp["setting"]),
+                "grid": SETTINGS[sp["setting"]]["grid_size"],
+                "setting": sp["setting"],
+                "arm": plans_arm(sp),
+                "seed": sp["seed"],
+                "lr": sp["lr"],
+                "cap": sp["env_steps"],
+                "trained_steps": r["env_steps"],
+                "solve_steps": solve.get("solve_env_steps") or float("nan"),
+                "greedy": greedy,
+                "sampled": _rate(ev, "sampled/none"),
+                "greedy_shuffled": shuffled,
+                "shuffle_drop_points": 100 * (greedy - shuffled),
+                "speaker_bits": float(np.mean(bits)) if bits else float("nan"),
+                "saturation": channel.get("saturation", float("nan")),
+                "listening": channel.get("listening", float("nan")),
+                "deadline": deadline.get("max_cycles", float("nan")),
+                "deadline_greedy": deadline.get("greedy/none", float("nan")),
+                "deadline_shuffled": deadline.get("greedy/shuffle", float("nan")),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def score_column(task: str) -> str:
+    """The success that decides a task: greedy success at the deadline on the intention task
+    (it trains with a loose time limit and is judged at X - 1 steps), greedy success on
+    forced."""
+    if task not in ("forced", "intention"):
+        raise ValueError(f"task must be 'forced' or 'intention', got {task!r}")
+    return "deadline_greedy" if task == "intention" else "greedy"
+
+
+def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per (task, grid, arm): seeds finished (and whether the cell is complete), the
+    deciding success (:func:`score_column`) as mean [95% t-interval] in points, seeds that
+    solved, and the median steps to solve among them."""
+    rows = []
+    for (task, grid, arm), g in runs.groupby(["task", "grid", "arm"], sort=True):
+        score = 100 * g[score_column(task)].to_numpy(dtype=float)
+        ci = mean_ci(score)
+        solved = g["solve_steps"].notna()
+        rows.append(
+            {
+                "task": task,
+                "grid": int(grid),
+                "arm": arm,
+                "seeds": len(g),
+                "complete": len(g) >= PLANS_SEEDS,
+                "score": ci.estimate,
+                "score_low": max(0.0, ci.low),  # a rate's interval stays within 0-100%
+                "score_high": min(100.0, ci.high),
+                "solved": int(solved.sum()),
+                "median_solve_steps": float(g.loc[solved, "solve_steps"].median())
+                if solved.any()
+                else float("nan"),
+                "shuffle_drop_points": float(g["shuffle_drop_points"].mean()),
+                "speaker_bits": float(g["speaker_bits"].mean()),
+                "saturation": float(g["saturation"].mean()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def compare(
+    plan_scores: Sequence[float], percept_scores: Sequence[float], equal: float = EQUAL_POINTS
+) -> dict:
+    """Plans against percepts on one cell, from per-seed scores in points: the difference of
+    means with Welch's 95% interval and a verdict: "plans ahead" / "percepts ahead" when the
+    interval excludes 0, "no difference" when it lies within +-``equal`` points, else
+    "undecided"; "not measured" while either arm has fewer than :data:`PLANS_SEEDS` seeds."""
+    a, b = np.asarray(plan_scores, dtype=float), np.asarray(percept_scores, dtype=float)
+    if a.size < PLANS_SEEDS or b.size < PLANS_SEEDS:
+        return {
+            "difference": float("nan"),
+            "low": float("nan"),
+            "high": float("nan"),
+            "verdict": f"not measured ({a.size} and {b.size} of {PLANS_SEEDS} seeds)",
+        }
+    d = difference_ci(a, b)
+    if d.low > 0:
+        verdict = "plans ahead"
+    elif d.high < 0:
+        verdict = "percepts ahead"
+    elif -equal <= d.low and d.high <= equal:
+        verdict = "no difference"
+    else:
+        verdict = "undecided"
+    return {"difference": d.estimate, "low": d.low, "high": d.high, "verdict": verdict}
+
+
+def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
+    """The question answered per task and grid of ``grids`` (task -> grid sides): IC's
+    deciding success minus LDC's (:func:`compare`), with each arm's mean and seeds."""
+    rows = []
+    for task, sides in grids.items():
+        for grid in sides:
+            cell = runs[(runs["task"] == task) & (runs["grid"] == grid)]
+            col = score_column(task)
+            plan = 100 * cell.loc[cell["arm"] == PLAN_ARM, col].to_numpy(dtype=float)
+            percept = 100 * cell.loc[cell["arm"] == PERCEPT_ARM, col].to_numpy(dtype=float)
+            out = compare(plan, percept)
+            rows.append(
+                {
+                    "task": task,
+                    "grid": grid,
+                    "ic": float(plan.mean()) if plan.size else float("nan"),
+                    "ldc": float(percept.mean()) if percept.size else float("nan"),
+                    "ic_seeds": plan.size,
+                    "ldc_seeds": percept.size,
+                    **out,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def answer_sentence(row: dict | pd.Series) -> str:
+    """One sentence for a row of :func:`answer`, its numbers in points."""
+    where = f"{row['task']} {row['grid']} x {row['grid']}"
+    if row["verdict"].startswith("not measured"):
+        return f"{where}: {row['verdict']}."
+    diff = (
+        f"IC {row['ic']:.1f}% against LDC {row['ldc']:.1f}%, a difference of "
+        f"{row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}]"
+    )
+    return f"{where}: {row['verdict']} ({diff})."
+
+
+def solve_curves(records: Sequence[dict]) -> pd.DataFrame:
+    """The greedy checks made while each plans run trained (``solve.curve``): one row per check
+    with the run's task, grid, arm and seed, its environment step and greedy success."""
+    rows = []
+    for r in records:
+        sp = r["spec"]
+        for step, success in (r.get("solve") or {}).get("curve", []):
+            rows.append(
+                {
+                    "task": plans_task(sp["setting"]),
+                    "grid": SETTINGS[sp["setting"]]["grid_size"],
+                    "arm": plans_arm(sp),
+                    "seed": sp["seed"],
+                    "env_steps": int(step),
+                    "greedy": float(success),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def steps_to_solve_text(steps: float) -> str:
+    """Steps to solve for a table: millions with one decimal, or "never" (NaN)."""
+    return "never" if steps is None or math.isnan(steps) else f"{steps / 1e6:.1f}M"

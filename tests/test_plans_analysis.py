@@ -1,0 +1,83 @@
+"""Reading the plans-versus-percepts sweep back: rows per run and per cell, and the comparison
+that answers the question (it must be able to say plans, percepts, no difference, or wait)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from plancomm import plans
+from plancomm.budgets import get_budget
+from plancomm.experiments import forced_setting, intention_setting, plans_spec
+
+PAPER = get_budget("paper")
+
+
+def _record(arm, setting, seed, greedy, solve=None, deadline=None):
+    spec = plans_spec("plans", arm, setting, seed, PAPER, 3e-3)
+    ev = {
+        "greedy/none": {"success_rate": greedy},
+        "sampled/none": {"success_rate": greedy - 0.01},
+        "greedy/shuffle": {"success_rate": 0.1},
+    }
+    r = {
+        "spec": dataclasses.asdict(spec),
+        "env_steps": spec.env_steps,
+        "evaluations": ev,
+        "solve": {"solve_env_steps": solve, "curve": [[1000, 0.1], [2000, greedy]]},
+        "channel": {"speaker_bits": [1.0, 2.0], "saturation": 0.9, "listening": 0.5},
+    }
+    if deadline is not None:
+        r["deadline"] = {"max_cycles": 3, "greedy/none": deadline, "greedy/shuffle": 0.2}
+    return r
+
+
+def test_runs_and_cells_read_every_field_and_the_deciding_score_per_task():
+    f3, i4 = forced_setting(3), intention_setting(4)
+    records = [_record("ldc", f3, s, 0.9 + 0.01 * s, solve=10_000 * (s + 1)) for s in range(5)]
+    records += [_record("ic", i4, s, 1.0, deadline=0.5) for s in range(3)]
+    runs = plans.runs_frame(records)
+    assert len(runs) == 8 and set(runs["task"]) == {"forced", "intention"}
+    row = runs.iloc[0]
+    assert row["shuffle_drop_points"] == pytest.approx(80.0) and row["speaker_bits"] == 1.5
+    cells = plans.cells_frame(runs).set_index(["task", "arm"])
+    forced = cells.loc[("forced", "ldc")]
+    assert forced["complete"] and forced["solved"] == 5 and forced["median_solve_steps"] == 30_000
+    assert forced["score"] == pytest.approx(92.0) and forced["score_high"] <= 100
+    intention = cells.loc[("intention", "ic")]
+    assert not intention["complete"] and intention["score"] == pytest.approx(50.0)  # deadline
+    with pytest.raises(ValueError, match="task must be"):
+        plans.score_column("table5")
+
+
+@pytest.mark.parametrize(
+    "plan, percept, verdict",
+    [
+        ([90, 92, 94, 91, 93], [50, 52, 49, 51, 48], "plans ahead"),
+        ([50, 52, 49, 51, 48], [90, 92, 94, 91, 93], "percepts ahead"),
+        ([90, 91, 92, 91, 90], [91, 90, 92, 90, 91], "no difference"),
+        ([10, 90, 50, 30, 70], [40, 60, 50, 55, 45], "undecided"),
+    ],
+)
+def test_the_comparison_can_reach_each_verdict(plan, percept, verdict):
+    out = plans.compare(plan, percept)
+    assert out["verdict"] == verdict
+    assert out["low"] <= out["difference"] <= out["high"]
+    assert out["difference"] == pytest.approx(np.mean(plan) - np.mean(percept))
+
+
+def test_a_cell_short_of_seeds_is_not_measured_and_says_how_many():
+    out = plans.compare([90, 91], [50, 52, 49, 51, 48])
+    assert out["verdict"] == "not measured (2 and 5 of 5 seeds)" and np.isnan(out["difference"])
+
+
+def test_the_answer_sentence_states_the_points():
+    f3 = forced_setting(3)
+    records = [_record("ldc", f3, s, 0.5 + 0.01 * s) for s in range(5)]
+    records += [_record("ic", f3, s, 0.9 + 0.01 * s) for s in range(5)]
+    table = plans.answer(plans.runs_frame(records), {"forced": [3, 4]})
+    assert list(table["verdict"]) == ["plans ahead", "not measured (0 and 0 of 5 seeds)"]
+    sentence = plans.answer_sentence(table.iloc[0])
+    assert "+40.0 points" in sentence and sentence.startswith("forced 3 x 3: plans ahead")
+    curves = plans.solve_curves(records)
+    assert len(curves) == 20 and set(curves["arm"]) == {"ldc", "ic"}
