@@ -123,9 +123,11 @@ def test_estimate_measures_the_finished_runs_and_prices_the_rest(tmp_path, capsy
     t4, t5 = e["experiments"]["table4"], e["experiments"]["table5"]
     assert (t4["runs"], t4["finished"], t4["unknown"]) == (4, 2, 0)
     assert t4["measured_s"] > 0 and t4["estimated_s"] > 0  # seed 1 priced from seed 0
-    # LDC has a price (from table4); no-comm and IC were never run: unknown, not invented
+    # LDC has a price from this folder (table4); no-comm and IC were never run here, so they
+    # are priced from the committed paper runs, and said to be
     n_ldc = sum(s.model == "ldc" for s in registry(get_budget("smoke"), ["table5"], seeds=2))
-    assert t5["finished"] == 0 and t5["unknown"] == t5["runs"] - n_ldc and t5["estimated_s"] > 0
+    assert t5["finished"] == 0 and t5["unknown"] == 0 and t5["estimated_s"] > 0
+    assert t5["priced_from_committed"] == t5["runs"] - n_ldc
     total = e["total"]
     assert total["wall_s_at_jobs"] == (total["measured_s"] + total["estimated_s"]) / 2
     assert _stamps(out) == before  # read only

@@ -208,10 +208,8 @@ def chapter_times(stem: str, book_dir: Path | None = None) -> str:
 
     book_dir = Path(book_dir or repo_root() / "book")
     path = book_dir / f"{stem}.ipynb"
-    if not path.is_file():
-        raise ValueError(
-            f"no committed notebook {path.name}; chapters: {[c.stem for c in chapters(book_dir)]}"
-        )
+    if not path.is_file():  # a new chapter: measured when it is first executed
+        return "**Time:** measured when the chapter is first executed."
     notebook = nbformat.read(path, as_version=4)
     stamp = notebook.metadata.get("plancomm", {})
     reading = f"about {max(5, 5 * round(reading_minutes(notebook) / 5))} minutes of reading"

@@ -213,3 +213,18 @@ def solve_curves(records: Sequence[dict]) -> pd.DataFrame:
 def steps_to_solve_text(steps: float) -> str:
     """Steps to solve for a table: millions with one decimal, or "never" (NaN)."""
     return "never" if steps is None or math.isnan(steps) else f"{steps / 1e6:.1f}M"
+
+
+def tally_sentence(answer_table: pd.DataFrame) -> str:
+    """How the cells of :func:`answer` came out, counted by verdict, in one sentence."""
+    measured = answer_table[~answer_table["verdict"].str.startswith("not measured")]
+    waiting = len(answer_table) - len(measured)
+    counts = measured["verdict"].value_counts()
+    parts = [
+        f"{counts.get(v, 0)} {v}"
+        for v in ("plans ahead", "percepts ahead", "no difference", "undecided")
+    ]
+    return (
+        f"Of the {len(measured)} (task, grid) cells measured with every seed: {', '.join(parts)}; "
+        f"{waiting} cells still wait for their seeds."
+    )

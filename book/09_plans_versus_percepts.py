@@ -1,0 +1,438 @@
+# ---
+# jupyter:
+#   jupytext:
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Chapter 9. Plans versus percepts
+#
+# The paper's title makes one claim: communicating *plans* scales where communicating
+# *percepts* does not. In its words, "the engineered, world model-based approach shows
+# superior performance, sample efficiency, and scalability as complexity increases". Chapters
+# 06 and 07 found that the paper's own grids cannot test it: with a sound learner every model
+# solves them without talking, so there is no message to compare. This chapter builds two
+# tasks on which talking is necessary, one where the helpful message is a percept and one
+# where it is a plan, makes sure a scripted team that talks does better on each than one that
+# does not, and then trains LDC (percepts) and Intention Communication (plans) on both as the
+# grid grows, with the same channel, the same bits and the same tuning.
+
+# %% [markdown]
+# **Objectives.** After this chapter you can
+#
+# * say what task makes a message necessary, and why the helpful message on *forced* is a
+#   percept and on *intention* a plan;
+# * check a task with positive controls before trusting a comparison on it;
+# * read a sweep cell by cell (seeds finished, seeds solved, steps to solve) and say which
+#   cells answer the question and which do not yet;
+# * state a comparison as a difference in points with an interval over seeds, and tell
+#   "no difference" from "undecided".
+
+# %% tags=["remove-input"]
+import dataclasses
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import pandas as pd
+import seaborn as sns
+import torch
+from IPython.display import Markdown, display
+from matplotlib.ticker import PercentFormatter
+
+from plancomm import book, plans, plots
+from plancomm.analysis.protocol import channel_measures
+from plancomm.budgets import get_budget
+from plancomm.config import Config
+from plancomm.evaluation import evaluate
+from plancomm.experiments import (
+    PLANS_BITS,
+    PLANS_FORCED,
+    PLANS_INTENTION,
+    SETTINGS,
+    forced_setting,
+    intention_deadline,
+    intention_setting,
+    plans_learning_rates,
+    registry,
+)
+from plancomm.intention_task import IntentAnnouncer, intention_references
+from plancomm.results import load_results, paper_results_dir
+from plancomm.scripted import GoalCellAnnouncer, random_reference
+from plancomm.sweep import run_all
+
+torch.set_num_threads(1)
+plots.set_style()
+budget = get_budget()
+display(Markdown(book.chapter_times("09_plans_versus_percepts")))
+
+# %% [markdown]
+# ## 1. Two tasks where talking is necessary
+#
+# Both tasks are variants of the paper's grid world (chapter 01): two agents, two goals, a
+# team reward when each goal holds an agent.
+#
+# * **Forced** (`forced_communication=True`, fully observable): goal $i$ belongs to agent $i$
+#   and each agent sees only its *teammate's* goal. Without a message an agent must guess its
+#   own goal; with one, its teammate can tell it. The helpful message is a **percept**: what the
+#   speaker sees and the listener does not.
+# * **Intention** (`goals_visible=True`, `vision_range=0`): both agents see both goals at any
+#   distance but never each other, and either agent may take either goal (their order is
+#   shuffled, so "agent $i$ takes goal $i$" is no convention). The team must agree who goes
+#   where; the helpful message is a **plan**: which goal I am heading for. It trains with a
+#   time limit of $4X$ steps and is judged at a deadline of $X - 1$ steps, where choosing the
+#   assignment well decides success most often.
+#
+# Every talking arm sends the same `PLANS_BITS` bits each step (2 symbols $\times$ 6 tokens),
+# discrete in training too (the straight-through channel of chapter 03).
+
+# %%
+forced3 = Config(model="ldc", **SETTINGS[forced_setting(3)])
+intention4 = Config(model="ldc", **SETTINGS[intention_setting(4)])
+at_deadline = dataclasses.replace(intention4, max_cycles=intention_deadline(intention_setting(4)))
+print(
+    f"{PLANS_BITS} bits a step; forced grids {sorted(PLANS_FORCED)}, intention grids "
+    f"{sorted(PLANS_INTENTION)}; intention 4 x 4 judged at {at_deadline.max_cycles} steps"
+)
+
+# %% [markdown]
+# ## 2. Positive controls: a scripted team that talks must win
+#
+# A comparison of two ways of talking means something only on a task where talking helps, and
+# a measure of what messages carry means something only if it detects a message that carries
+# something. So each task gets scripted teams, measured here live:
+#
+# * on *forced*, the random policy and an announcer that says its teammate's goal cell
+#   (`scripted.GoalCellAnnouncer`), with its own messages and with another episode's;
+# * on *intention*, a convention team that never talks (agent 0 takes the goal first in reading
+#   order), an announcer that says which goal it prefers and by how much
+#   (`intention_task.IntentAnnouncer`), the same with another episode's messages, and an oracle
+#   that sees everything.
+
+# %%
+episodes = budget.eval_episodes
+announcer = GoalCellAnnouncer.from_config(forced3)
+forced_refs = {
+    "random policy": random_reference(forced3.env_config(), episodes)["success_rate"],
+    "announcer": evaluate(announcer, forced3, episodes, greedy=True)["success_rate"],
+    "announcer, shuffled": evaluate(announcer, forced3, episodes, greedy=True, ablate="shuffle")[
+        "success_rate"
+    ],
+}
+intention_refs = intention_references(at_deadline, episodes)
+announcer_bits = channel_measures(announcer, forced3, 500)["speaker_bits"]
+intent_bits = channel_measures(IntentAnnouncer.from_config(at_deadline), at_deadline, 500)[
+    "speaker_bits"
+]
+
+# %% tags=["remove-input"]
+refs = pd.DataFrame(
+    [("forced 3 x 3", k, v) for k, v in forced_refs.items()]
+    + [
+        ("intention 4 x 4, at the deadline", k, v["success_rate"])
+        for k, v in intention_refs.items()
+    ],
+    columns=["task", "team", "success"],
+)
+display(refs.assign(success=refs["success"].map("{:.1%}".format)).set_index(["task", "team"]))
+gap = 100 * (
+    intention_refs["announcer"]["success_rate"] - intention_refs["convention"]["success_rate"]
+)
+display(
+    Markdown(
+        f"On *forced*, the announcer succeeds in {forced_refs['announcer']:.1%} of {episodes:,} "
+        f"episodes and in {forced_refs['announcer, shuffled']:.1%} with another episode's messages "
+        f"(the random policy: {forced_refs['random policy']:.1%}); each of its messages carries "
+        f"{min(announcer_bits):.2f}-{max(announcer_bits):.2f} bits about the teammate's goal. On "
+        f"*intention*, announcing beats the convention by {gap:+.1f} points at the deadline "
+        f"({intention_refs['announcer']['success_rate']:.1%} against "
+        f"{intention_refs['convention']['success_rate']:.1%}; the oracle "
+        f"{intention_refs['oracle']['success_rate']:.1%}, another episode's messages "
+        f"{intention_refs['announcer_shuffled']['success_rate']:.1%}), and its messages carry "
+        f"{min(intent_bits):.2f}-{max(intent_bits):.2f} bits about the goal it ends on. Both tasks "
+        "reward talking, and the information measure detects a message that carries something."
+    )
+)
+
+# %% [markdown]
+# ## 3. The arms and their tuning
+#
+# | arm | model | channel | what it sends |
+# |---|---|---|---|
+# | `nocomm` | no communication | none | nothing (the silent floor) |
+# | `ldc` | LDC | straight-through | a learned code of what it sees |
+# | `ic` | Intention Communication | straight-through | a code of its imagined trajectory |
+# | `ic-h1` | Intention Communication, one-step plan | straight-through | the "no plan" ablation |
+# | `ldc-dial`, `ic-dial` | LDC, IC | DIAL with its noise ($\sigma = 2$) | the faithful DIAL, on forced 4 x 4 |
+#
+# Every arm gets the same learning-rate search: rates $\{10^{-3}, 3 \times 10^{-3}\}$, two seeds,
+# on the smallest grid of each task, and one rule picks (`judgement.pick_learning_rate`: the
+# best final greedy success, ties broken by fewer steps to 90%). The committed search:
+
+# %%
+tuning = plans.runs_frame(load_results(paper_results_dir(), "plans_tuning"))
+chosen = plans_learning_rates()
+
+# %% tags=["remove-input"]
+table = (
+    tuning.groupby(["task", "arm", "lr"])
+    .agg(greedy=("greedy", "mean"), deadline=("deadline_greedy", "mean"), seeds=("seed", "size"))
+    .reset_index()
+)
+table["chosen"] = [
+    chosen.get((t, a)) == lr
+    for t, a, lr in zip(table["task"], table["arm"], table["lr"], strict=True)
+]
+picked = table[table["chosen"] & (table["task"] == "intention")]
+display(
+    table.assign(
+        greedy=table["greedy"].map("{:.1%}".format),
+        deadline=table["deadline"].map(lambda v: "–" if v != v else f"{v:.1%}"),
+    ).set_index(["task", "arm", "lr"])
+)
+display(
+    Markdown(
+        "On the intention task every arm reaches full greedy success at the training time limit, so "
+        "the search there is decided by steps to solve. At the deadline, where the task is judged, "
+        f"the chosen rates give {picked['deadline'].min():.1%}-{picked['deadline'].max():.1%} "
+        f"greedy success, against {intention_refs['convention']['success_rate']:.1%} for the "
+        "scripted convention that never talks."
+    )
+)
+
+# %% [markdown]
+# ## 4. The smallest cell, live
+#
+# The runs below are this budget's share of the sweep: one seed of each main arm on forced
+# $3 \times 3$, trained by the same runner as the committed runs (`sweep.run_all`, two
+# processes), each recording its greedy checks, steps to 90% and what its channel carries.
+
+# %%
+live_root = Path(tempfile.mkdtemp(prefix="plans-"))
+live_specs = registry(budget, ["plans"])
+run_all(live_specs, budget, live_root, jobs=2)
+live = plans.runs_frame(load_results(live_root, "plans"))
+
+# %% tags=["remove-input"]
+show = [
+    "arm",
+    "trained_steps",
+    "solve_steps",
+    "greedy",
+    "sampled",
+    "greedy_shuffled",
+    "speaker_bits",
+]
+display(
+    live[show]
+    .set_index("arm")
+    .style.format(
+        {
+            "trained_steps": "{:,.0f}",
+            "solve_steps": lambda v: plans.steps_to_solve_text(v),
+            "greedy": "{:.1%}",
+            "sampled": "{:.1%}",
+            "greedy_shuffled": "{:.1%}",
+            "speaker_bits": "{:.2f}",
+        }
+    )
+)
+best = live.loc[live["greedy"].idxmax()]
+display(
+    Markdown(
+        f"At this budget ({int(live['cap'].max()):,} steps per run) the best arm here is "
+        f"`{best['arm']}` with {best['greedy']:.1%} greedy success; another episode's messages "
+        f"take it to {best['greedy_shuffled']:.1%}. The committed runs below train each cell for "
+        "longer and over five seeds."
+    )
+)
+
+# %% [markdown]
+# ## 5. The sweep, cell by cell
+#
+# The committed sweep (`data/results/paper/plans`) trains 5 seeds per cell: forced on
+# $3 \times 3$ to $6 \times 6$ with time limit $10(X-1)$ and step caps that grow with the grid,
+# intention on $4 \times 4$ and $6 \times 6$. A forced run stops at 1.5 times the step at which
+# its greedy success first reached 90%, so "steps to solve" is the sample-efficiency measure
+# and a run that never solved within its cap is marked so. Regenerate it with
+# `python -m plancomm reproduce --budget paper --only plans --jobs 2 --out data/results/paper`.
+
+# %%
+records = load_results(paper_results_dir(), "plans")
+runs = plans.runs_frame(records)
+cells = plans.cells_frame(runs)
+
+# %% tags=["remove-input"]
+view = cells.assign(
+    score=[
+        f"{m:.1f} [{lo:.1f}, {hi:.1f}]" if n > 1 else f"{m:.1f}"
+        for m, lo, hi, n in zip(
+            cells["score"], cells["score_low"], cells["score_high"], cells["seeds"], strict=True
+        )
+    ],
+    solved=[f"{s} of {n}" for s, n in zip(cells["solved"], cells["seeds"], strict=True)],
+    steps=cells["median_solve_steps"].map(plans.steps_to_solve_text),
+)
+display(
+    view[
+        [
+            "task",
+            "grid",
+            "arm",
+            "seeds",
+            "score",
+            "solved",
+            "steps",
+            "shuffle_drop_points",
+            "speaker_bits",
+        ]
+    ].set_index(["task", "grid", "arm"])
+)
+display(
+    Markdown(
+        f"{int(cells['complete'].sum())} of {len(cells)} cells with runs have all "
+        f"{plans.PLANS_SEEDS} seeds. *score*: greedy success in percent (at the deadline on the "
+        "intention task), mean over seeds [95% t-interval]; *solved*: seeds that reached 90% "
+        "greedy success; *steps*: their median steps to get there; *shuffle_drop_points*: what "
+        "another episode's messages cost; *speaker_bits*: what a message says about what the "
+        "listener needs."
+    )
+)
+
+# %% tags=["hide-input"]
+curves = plans.solve_curves(records)
+curves = curves[curves["arm"].isin(["nocomm", "ldc", "ic"])]  # the main arms: one model each
+grids = sorted(curves["grid"].unique())
+fig, axes = plt.subplots(
+    1,
+    len(grids),
+    figsize=(3.6 * len(grids) + 1.5, 3.2),
+    sharey=True,
+    squeeze=False,
+    layout="constrained",
+)
+for ax, grid in zip(axes[0], grids, strict=True):
+    sub = curves[curves["grid"] == grid]
+    order, palette = plots.hue_colours(list(sub["arm"]))
+    sns.lineplot(
+        data=sub,
+        x="env_steps",
+        y="greedy",
+        hue="arm",
+        hue_order=order,
+        palette=palette,
+        units="seed",
+        estimator=None,
+        lw=0.9,
+        ax=ax,
+        legend=ax is axes[0][-1],
+    )
+    ax.set_title(f"{sub['task'].iloc[0]} {grid} x {grid}", fontsize="medium")
+    ax.set_xlabel("environment steps")
+    ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+axes[0][0].set_ylabel("greedy success (500 episodes)")
+level = {"random policy, forced 3 x 3": forced_refs["random policy"]}
+plots.draw_levels(axes[0][0], level, legend=False)
+plots.add_to_legend(axes[0][-1], plots.level_handles(list(level)), list(level))
+
+# %% [markdown]
+# *Figure 1. Greedy success checked while each committed run trained, one line per seed, one
+# colour per arm ("ldc" in LDC's colour, "ic" in Intention Communication's, the silent team
+# in no communication's), the main arms only; the dotted line is the random policy on forced
+# 3 x 3.*
+
+# %% [markdown]
+# ## 6. The answer, per task and grid
+#
+# For each cell the comparison is Intention Communication's score minus LDC's, in points, with
+# Welch's 95% interval over the seeds (`stats.difference_ci`). `plans.compare` reads it: *plans
+# ahead* or *percepts ahead* when the interval excludes 0, *no difference* when it lies within
+# $\pm$5 points, *undecided* otherwise, and *not measured* while a cell lacks seeds.
+#
+# > **Key equations.** With per-seed scores $a_1..a_n$ (IC) and $b_1..b_m$ (LDC),
+# > $\hat\Delta = \bar a - \bar b$, $\mathrm{se} = \sqrt{s_a^2/n + s_b^2/m}$ and the interval
+# > $\hat\Delta \pm t_{0.975,\nu}\,\mathrm{se}$ with Welch's $\nu$.
+# >
+# > **Quick facts.** Five seeds per arm; the score is greedy success (forced) or greedy success
+# > at the deadline (intention); a difference is in points, never percent.
+
+# %%
+answer = plans.answer(runs, {"forced": sorted(PLANS_FORCED), "intention": sorted(PLANS_INTENTION)})
+
+# %% tags=["remove-input"]
+display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.iterrows())))
+
+# %% [markdown]
+# ## What we found
+
+# %% tags=["remove-input"]
+done = answer[~answer["verdict"].str.startswith("not measured")]
+ldc3 = cells[(cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "ldc")].iloc[0]
+ic3 = cells[(cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "ic")].iloc[0]
+silent3 = cells[
+    (cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "nocomm")
+].iloc[0]
+bullets = [
+    f"Both tasks reward talking: a scripted announcer succeeds in {forced_refs['announcer']:.1%} "
+    f"of forced 3 x 3 episodes ({forced_refs['announcer, shuffled']:.1%} with another episode's "
+    f"messages) and beats a silent convention on intention 4 x 4 by {gap:+.1f} points at the "
+    "deadline.",
+    f"On forced 3 x 3, LDC's straight-through bits solve the task in {ldc3['solved']} of "
+    f"{ldc3['seeds']} seeds ({ldc3['score']:.1f}% greedy); Intention Communication with the same "
+    f"bits solves it in {ic3['solved']} of {ic3['seeds']} ({ic3['score']:.1f}%), the silent team "
+    f"reaches {silent3['score']:.1f}%.",
+    f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
+    "are named above with the seeds they have.",
+] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]
+display(Markdown("\n".join(f"* {b}" for b in bullets)))
+
+# %% tags=["remove-input"]
+display(
+    Markdown(
+        f"**So what.** {plans.tally_sentence(answer)} The paper's claim is about scaling, so it is "
+        "answered only where both ways of talking were trained to the end on the larger grids."
+    )
+)
+
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** The intention task is judged at a deadline of $X - 1$ steps but trained with a
+# limit of $4X$. What would a run trained at the deadline itself learn, and why does the random
+# policy tell you?
+
+# %% tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# Trained at $T = X - 1$, an episode almost never ends in success (see the random policy's row
+# of the table in Section 2), so the reward that would teach the assignment almost never
+# arrives: the learner sees a constant signal and its curve stays at the random level; it has
+# not taken off, which says nothing about whether the task can be learned. Trained at $4X$
+# every agent reaches its goal often, learns to walk and to split the goals, and the deadline
+# then measures how well it chose.
+#
+# </details>
+
+# %% [markdown]
+# **Exercise 2.** Section 5's *shuffle_drop_points* and *speaker_bits* both measure whether the
+# messages matter. Which one can be large while the other is near zero, and what would that
+# mean?
+
+# %% tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# *speaker_bits* can be large while the drop is near zero: the speaker's messages depend on what
+# the listener needs, but the listener ignores them (it acts the same on any message). The
+# opposite (a large drop, near-zero bits) means the listener reacts to messages that carry
+# nothing about the goal, for example a fixed "start" signal it has learned to wait for. A
+# protocol is in use only when both are large, as for the scripted announcer of Section 2.
+#
+# </details>
