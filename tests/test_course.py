@@ -138,8 +138,11 @@ def test_the_student_edition_executes_at_smoke(source, tmp_path, monkeypatch):
     from nbclient import NotebookClient
 
     nb = _read(source)
-    if not student_edition(nb):
-        pytest.skip("no exercises: the student edition is the chapter itself (executed by nbmake)")
+    solution_code = [
+        c for c in nb.cells if c.cell_type == "code" and SOLUTION_TAG in c.metadata.get("tags", [])
+    ]
+    if not student_edition(nb) or not solution_code:
+        pytest.skip("its student edition runs the chapter's own code cells (executed by nbmake)")
     monkeypatch.setenv("PLANCOMM_BUDGET", "smoke")
     NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(source.parent)}}
@@ -156,3 +159,51 @@ def test_the_readme_is_a_front_door():
     for target in re.findall(r"\]\(([^)#]+)\)", text):  # every link and the figure exist
         assert (root / target).exists(), target
     assert "data/figures/headline.png" in text
+
+
+def _names(source: str, ctx) -> set[str]:
+    import ast
+
+    tree = ast.parse(source)
+    out = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ctx)}
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            out.add(node.name) if ctx is not ast.Load else None
+        if isinstance(node, (ast.Import, ast.ImportFrom)) and ctx is not ast.Load:
+            out |= {(a.asname or a.name).split(".")[0] for a in node.names}
+    return out
+
+
+def _solution_leaks(cells) -> list:
+    """(name, cell) pairs where a cell outside the solutions uses a name that only a solution
+    cell before it defines: what would break once the student edition drops the solutions."""
+    import ast
+
+    defined, solution_only, needed = set(), set(), []
+    for c in cells:
+        if c.cell_type != "code":
+            continue
+        text = "\n".join(line for line in c.source.splitlines() if not line.startswith(("%", "!")))
+        stores = _names(text, ast.Store)
+        if SOLUTION_TAG in c.metadata.get("tags", []):
+            solution_only |= stores - defined
+            continue
+        defined |= stores
+        needed += [(n, c.source[:40]) for n in _names(text, ast.Load) & solution_only - defined]
+    return needed
+
+
+def test_a_name_only_a_solution_defines_is_found():
+    cells = [
+        _cell("code", "import numpy as np\nx = 1"),
+        _cell("code", "answer = np.sqrt(x)", [SOLUTION_TAG]),
+        _cell("code", "print(x)"),
+        _cell("code", "print(answer)"),
+    ]
+    assert [n for n, _ in _solution_leaks(cells)] == ["answer"]
+
+
+@pytest.mark.parametrize("source", CHAPTERS, ids=[c.stem for c in CHAPTERS])
+def test_no_cell_of_the_student_edition_needs_a_name_only_a_solution_defines(source):
+    needed = _solution_leaks(_read(source).cells)
+    assert not needed, f"cells that use names only a solution cell defines: {needed}"
