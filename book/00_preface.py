@@ -13,44 +13,53 @@
 # ---
 
 # %% [markdown]
-# # Communicating Plans, Not Percepts: a reproduction book
-#
-# ## Preface
+# # Chapter 0. Preface: Communicating Plans, Not Percepts, reproduced
 #
 # This book reproduces, chapter by chapter, the paper *Communicating Plans, Not Percepts:
 # Scalable Multi-Agent Coordination with Embodied World Models* by Brennen A. Hill, Mant Koh En
-# Wei and Thangavel Jishnuanandh (NeurIPS 2025 workshops). The paper asks a question that
-# every designer of cooperative agents meets sooner or later:
+# Wei and Thangavel Jishnuanandh ([Hill et al. 2025](references.md), NeurIPS 2025 workshops).
+# The paper asks a question that every designer of cooperative agents meets sooner or later:
 #
 # > A central question in Multi-Agent Reinforcement Learning (MARL) is whether to engineer
 # > communication protocols or learn them end-to-end.
 #
-# It answers it with a small, carefully controlled experiment: two agents on a grid must
-# occupy two distinct goals, and they may talk. We rebuild that experiment from the text of
-# the paper: the environment, the three kinds of agent, the trainer and every table. Each
-# chapter is a notebook that quotes the paper next to the code implementing it, runs the code,
-# and compares what comes out with what the paper reports. Where the paper is ambiguous we say
-# so, choose a reading, and name it.
-#
-# This preface says what the paper claims, introduces its three agents, explains how the book
-# is organised and how to run it, and suggests how to teach from it.
+# It answers with a small, controlled experiment: two agents on a grid must occupy two distinct
+# goals, and they may talk. We rebuild that experiment from the text of the paper: the
+# environment, the three kinds of agent, the trainer and every table. Each chapter quotes the
+# paper next to the code that implements it, in the style of the Annotated Transformer
+# ([Rush 2018](references.md)), runs the code, and compares what comes out with what the paper
+# reports. Where the paper is ambiguous we say so, choose a reading, and name it.
 
-# %%
+# %% [markdown]
+# **Objectives.** After this chapter you can
+#
+# - state the paper's claim and the evidence it offers for it (its Table 5);
+# - name the three agents and say what passes between them;
+# - run any chapter at a budget, and tell its live numbers from the committed results it reads;
+# - read the book's answer to Table 5 against a random policy and a scripted team.
+
+# %% tags=["remove-input"]
+from IPython.display import Markdown, display
+
+from plancomm import book
+
+display(Markdown(book.chapter_times("00_preface")))
+
+# %% tags=["hide-input"]
 import dataclasses
 import json
 import re
 
+import jupytext
 import numpy as np
 import pandas as pd
 import torch
-from IPython.display import Markdown, display
 
 from plancomm import paper, plots
-from plancomm.book import chapters
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
-from plancomm.experiments import TABLE5_ROWS, TABLE5_SETTINGS
+from plancomm.experiments import TABLE5_ROWS
 from plancomm.names import MODELS
 from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
@@ -66,8 +75,6 @@ print(f"this run uses the {budget.name!r} budget: {budget.summary}")
 # %% [markdown]
 # ## What the paper claims
 #
-# The abstract states the result in one sentence:
-#
 # > Our experiments reveal that while emergent communication is viable in simple settings, the
 # > engineered, world model-based approach shows superior performance, sample efficiency, and
 # > scalability as complexity increases.
@@ -76,25 +83,21 @@ print(f"this run uses the {budget.name!r} budget: {budget.summary}")
 # grids of side 10 and 15, with a vision range of 2 cells and a 200-step limit, for an agent that
 # does not communicate, for learned one-bit messages (LDC) and for Intention Communication. All
 # numbers the book quotes from the paper live in one module, `plancomm.paper`, so that no
-# chapter retypes them. Here is Table 5 as data, and as a picture.
+# chapter retypes them:
 
 # %%
-MODEL_ORDER = [paper.MODEL_NAMES[m] for m in plots.MODEL_ORDER]  # the book's one model order
+t5 = paper.table5()  # {(setting, model): success rate}
 table5 = pd.DataFrame(
     [
-        {
-            "setting": setting.split(" ")[0],
-            "model": paper.MODEL_NAMES[model],
-            "success_rate": rate,
-        }
-        for (setting, model), rate in paper.table5().items()
+        {"setting": setting.split(" ")[0], "model": paper.MODEL_NAMES[m], "success_rate": rate}
+        for (setting, m), rate in t5.items()
     ]
 )
-# an ordered category, so that every figure shows (and colours) the models in the book's order
-table5["model"] = pd.Categorical(table5["model"], categories=MODEL_ORDER, ordered=True)
+model_order = [paper.MODEL_NAMES[m] for m in plots.MODEL_ORDER]
+table5["model"] = pd.Categorical(table5["model"], categories=model_order, ordered=True)
 table5.pivot(index="model", columns="setting", values="success_rate").map("{:.1%}".format)
 
-# %%
+# %% tags=["hide-input"]
 fig = plots.plot_success_bars(
     table5,
     xlabel="grid (partially observable, vision range 2)",
@@ -105,55 +108,36 @@ fig = plots.plot_success_bars(
 # %% [markdown]
 # **Figure 1.** The paper's headline result (its Table 5), drawn from `plancomm.paper.table5()`:
 # success rates of the three agents on partially observable $10 \times 10$ and $15 \times 15$
-# grids. These are the paper's numbers, not ours yet; Chapter 6 measures our own and puts them
-# next to these bars. Intention Communication stays near the top as the grid grows, the
-# one-bit protocol falls, and the agent without messages never succeeds.
-
-# %%
-t5 = paper.table5()
-for grid in ("10x10", "15x15"):
-    setting = f"{grid} PO vision 2"
-    print(
-        f"{grid}: no communication {t5[(setting, 'nocomm')]:.1%}, "
-        f"LDC {t5[(setting, 'ldc')]:.1%}, Intention Communication {t5[(setting, 'ic')]:.1%}"
-    )
-
-# %% [markdown]
-# Two smaller claims come before it. In the fully observable $6 \times 6$ grid, LDC's messages
+# grids. These are the paper's numbers, not ours; Chapter 6 measures ours and puts them next
+# to these bars.
+#
+# Two smaller claims come first. In the fully observable $6 \times 6$ grid, LDC's messages
 # carry information: the receiver's action distribution depends on the bit it receives (Tables
 # 1 and 2) and replacing every message by 0 costs a little success (Table 3); under partial
 # observability the gap grows (Table 4). And in the appendix, LDC converges only with the
-# smallest message space (Table 6). The ablation numbers, from the same module:
+# smallest message space (Table 6):
 
 # %%
-pd.DataFrame([dataclasses.asdict(n) for n in paper.numbers("3") + paper.numbers("4")]).drop(
-    columns=["note"]
-)
-
-# %%
+ablations = paper.numbers("3") + paper.numbers("4")
+display(pd.DataFrame([dataclasses.asdict(n) for n in ablations]).drop(columns=["note"]))
 converged = [k for k, ok in paper.TABLE_6_CONVERGED.items() if ok]
 print(
     f"Table 6: {len(converged)} of {len(paper.TABLE_6_CONVERGED)} message configurations "
-    f"converged to more than 1% success: "
+    "converged to more than 1% success: "
     + ", ".join(f"range 0-{k - 1} with {m} token(s)" for k, m in converged)
 )
-print("Where the paper disagrees with itself:", paper.TABLE_6_NOTES)
 
 # %% [markdown]
 # ## The three agents
 #
-# The paper trains all three the same way, with advantage actor-critic (A2C) updated at the end
-# of every episode, and all three read the same observation: the last four frames of what they
-# see. The book trains each of them under two update schemes, the paper's end-of-episode
-# updates and a rolling A2C, with the same settings for every model (Chapter 2). The agents
-# differ only in what passes between them.
+# The paper trains all three the same way, with advantage actor-critic (A2C), and all three read
+# the same observation: the last four frames of what they see. The agents differ only in what
+# passes between them.
 #
 # **The baseline without communication.** Each agent maps its stacked observations to an action
-# through a small multilayer perceptron (sizes in the table below), and nothing else. Under partial
-# observability an agent that cannot see a goal must search for it, and it cannot know which
-# goal its teammate is heading for. The paper reports that it "fails to learn a successful
-# policy".
-# It is the control: whatever the other agents achieve beyond it is due to their messages.
+# through a small multilayer perceptron, and nothing else. Under partial observability an agent
+# that cannot see a goal must search for it, and cannot know which goal its teammate is heading
+# for. It is the control: whatever the other agents achieve beyond it is due to their messages.
 # (Chapter 2.)
 #
 # **Learned Direct Communication (LDC).** The emergent protocol. Each policy outputs an action
@@ -162,22 +146,21 @@ print("Where the paper disagrees with itself:", paper.TABLE_6_NOTES)
 # > $\pi_{\theta_i}(a_t^{(i)}, m_t^{(i)} | o_t^{(i)}, m_{t-1}^{(j)})$ ... We keep the message
 # > space minimal to facilitate learning: a single binary value, $m_t^{(i)} \in \{0, 1\}$.
 #
-# Nothing says what a 0 or a 1 means; the meaning must emerge from the team reward alone. The
-# hope is a convention such as "0: I am taking the first goal". (Chapters 3 and 4.)
+# Nothing says what a 0 or a 1 means; the meaning must emerge from the team reward alone.
+# (Chapters 3 and 4.)
 #
 # **Intention Communication.** The engineered protocol. Each agent carries a small learned world
-# model, the *Imagined Trajectory Generation Module* (ITGM): from a latent encoding of its
-# observation and the last message it received, it rolls its own policy forward for a few
-# imagined steps through a learned latent transition. The *Message Generation Network* (MGN)
-# then summarises that imagined plan with self-attention and emits a message of several discrete
-# symbols. The agent tells its teammate not what it sees but what it is about to do:
+# model, the *Imagined Trajectory Generation Module* (ITGM), which rolls the agent's own policy
+# forward for $H$ imagined steps through a learned latent transition. The *Message Generation
+# Network* (MGN) summarises that imagined plan with self-attention and emits a message of
+# $N_{comp}$ discrete symbols. The agent tells its teammate not what it sees but what it is about
+# to do:
 #
 # > An agent first generates an internal mental simulation of its future trajectory, and then
 # > compresses this plan into a message for its teammate.
 #
-# (Chapter 5, which also measures whether the imagined plan forecasts anything and what the
-# messages carry, and the scaling experiment in Chapter 6.) The paper's hyperparameters (its
-# Table 7) fix the sizes:
+# (Chapter 5, and the scaling experiment of Chapter 6.) The paper's Table 7 fixes the sizes; the
+# [notation](notation.md) page gives every symbol the book uses:
 
 # %%
 pd.Series(paper.HYPERPARAMETERS, name="value").rename_axis("hyperparameter").to_frame()
@@ -185,16 +168,16 @@ pd.Series(paper.HYPERPARAMETERS, name="value").rename_axis("hyperparameter").to_
 # %% [markdown]
 # ## How the book is organised
 #
-# The chapters follow the paper's order, and one goes beyond it. Each quotes the section it
+# The chapters follow the paper's order, and two go beyond it. Each quotes the section it
 # implements, builds or calls the code, runs an experiment at the chosen budget, compares the
-# result with the paper's number, and (all but this preface and the report of Chapter 7) ends
-# with exercises. Reusable code lives in the `plancomm` package (the environment in
-# `plancomm.env`, figures in `plancomm.plots`, the paper's numbers in `plancomm.paper`), so
-# the notebooks stay short and every piece of logic is tested once. The roadmap below reads
-# each chapter's title from its source, is checked against the chapter files of this
-# checkout, and counts each chapter's exercises.
+# result with the paper's number, and ends with what it found and exercises. Reusable code lives
+# in the `plancomm` package (the environment in `plancomm.env`, figures in `plancomm.plots`, the
+# paper's numbers in `plancomm.paper`), so the notebooks stay short and every piece of logic is
+# tested once; its trainers aim at the readability of single-file implementations
+# ([Huang et al. 2022](references.md)). The roadmap reads each chapter's title and exercises
+# from its source:
 
-# %%
+# %% tags=["hide-input"]
 REPRODUCES = {  # what part of the paper each chapter reproduces
     "00": "Abstract, Table 5",
     "01": "Section 3, Figure 1",
@@ -205,29 +188,19 @@ REPRODUCES = {  # what part of the paper each chapter reproduces
     "06": "Section 6, Table 5",
     "07": "all tables",
     "08": "beyond the paper: a task where silence fails",
+    "09": "beyond the paper: the title claim, on a forced and an intention task as the grid grows",
 }
-written = {path.name[:2]: path for path in chapters()}
-assert sorted(written) == sorted(REPRODUCES), (
-    f"the roadmap lists {sorted(REPRODUCES)}, the checkout has {sorted(written)}"
-)
-
-
-def title(path) -> str:
-    """A chapter's title: the first '# ' heading of its source."""
-    heading = next(line for line in path.read_text().splitlines() if line.startswith("# # "))
-    return re.sub(r"^Chapter \d+\. ", "", heading[4:])
-
-
 roadmap = pd.DataFrame(
     [
         {
-            "chapter": number,
-            "title": "Preface" if number == "00" else title(written[number]),
-            "reproduces": REPRODUCES[number],
-            "file": written[number].name,
-            "exercises": len(re.findall(r"\*\*Exercise \d", written[number].read_text())),
+            "chapter": path.name[:2],
+            "title": re.sub(r"^Chapter \d+\. ", "", book.chapter_title(nb := jupytext.read(path))),
+            "reproduces": REPRODUCES[path.name[:2]],
+            "exercises": sum(
+                "**Exercise" in c.source for c in nb.cells if c.cell_type == "markdown"
+            ),
         }
-        for number in sorted(written)
+        for path in book.chapters()
     ]
 ).set_index("chapter")
 with pd.option_context("display.max_colwidth", None):
@@ -244,78 +217,55 @@ with pd.option_context("display.max_colwidth", None):
 # ```
 #
 # The committed notebooks already carry the outputs of a `quick` run, so you can read them
-# without running anything. Every chapter reads a **budget** with `get_budget()`, which looks
-# at the environment variable `PLANCOMM_BUDGET` (default `quick`). The budget decides how many
-# seeds are trained and for how many environment steps, how many episodes are evaluated, how
-# long animations are and how long benchmarks run. There are three:
+# without running anything. Every chapter reads a **budget** with `get_budget()`, from the
+# environment variable `PLANCOMM_BUDGET` (default `quick`). The budget decides how many seeds
+# are trained and for how long, how many episodes are evaluated and how long benchmarks run:
 
 # %%
 pd.DataFrame([dataclasses.asdict(b) for b in BUDGETS.values()]).set_index("name")
 
 # %% [markdown]
-# `smoke` exists so that the tests can execute every notebook quickly; its numbers are not
-# meant to be read. `quick` is the classroom setting: a few minutes per chapter. Its live runs
-# show the machinery at work and, where minutes are enough (the corrected learner on the
-# no-communication baseline, the scripted teams, the message measures), an effect; most of
-# the paper's comparisons need far longer training, and those findings come from the
-# committed `paper`-budget results under `data/results/paper`, which every chapter reads.
-# Each chapter says which of its numbers are live and which are committed. `paper` is the
-# full reproduction at the paper's settings.
+# `smoke` exists so that the tests can execute every notebook quickly; its numbers are not meant
+# to be read. `quick` is the classroom setting: a few minutes per chapter. Its live runs show the
+# machinery at work and, where minutes are enough, an effect; the paper's comparisons need far
+# longer training, and those findings come from the committed `paper`-budget results under
+# `data/results/paper`, which every chapter reads. Each chapter says which of its numbers are
+# live and which are committed.
 #
-# The command line does the rest; it calls the same functions the notebooks call:
+# The command line calls the same functions the notebooks call:
 #
 # ```bash
 # python -m plancomm book --budget quick     # re-execute every chapter into its .ipynb
 # python -m plancomm book --only 00,01       # ... or only some chapters
+# python -m plancomm book --student DIR      # the student edition, solutions removed
 # python -m pytest                           # the unit tests, plus every notebook at smoke
-# python -m plancomm bench                   # environment throughput (steps per second)
 # python -m plancomm demo                    # play one episode and print it as text
 # ```
 #
 # Each chapter is a pair of files: `book/NN_name.py` (the source, in jupytext's percent format,
 # which diffs and reviews well) and `book/NN_name.ipynb` (the same chapter with its outputs).
-# Edit either in Jupyter and jupytext keeps the other in sync. Here is what `demo` prints for
-# a $6 \times 6$ grid, called from Python instead of the shell:
+# Here is `demo` on a $6 \times 6$ grid, called from Python instead of the shell:
 
 # %%
-status = plancomm_cli(
-    ["demo", "--grid-size", "6", "--vision-range", "none", "--episodes", str(budget.eval_episodes)]
-)
+status = plancomm_cli(["demo", "--grid-size", "6", "--vision-range", "none", "--episodes", "64"])
 print("exit status:", status)
 
 # %% [markdown]
-# ## How to teach from it
+# ## Teaching from the book
 #
-# The book was written to be taught from. A course of five sessions of about 90 minutes each
-# could run like this:
+# The [teacher's kit](README.md) holds the course plan, sized from each chapter's measured
+# reading and running time, with discussion questions and answers for every chapter and the
+# pitfalls of teaching this material. Each chapter opens with its objectives and its times, and
+# ends with exercises whose solutions fold under a *Solution* marker (the student edition
+# removes them). Students need Python with NumPy and pandas, enough PyTorch to read a module and
+# a training step, and the basics of reinforcement learning (returns, policy gradients, a
+# critic) ([Zhang et al. 2023](references.md) covers all three); and the paper itself, which is
+# short.
 #
-# | Session | Chapters | Topic | In class |
-# |---|---|---|---|
-# | 1 | 00, 01 | Dec-POMDPs; the environment; floor and ceiling | Run Chapter 1 live; Exercises 1-3 |
-# | 2 | 02 | Actor-critic, the two update schemes, time-outs and the learning-rate schedule, the baseline | Train the baseline at `quick` under both schemes; why does one learn and the other not? |
-# | 3 | 03, 04 | Emergent communication; reading a protocol; ablations | Compare conditional tables with the paper's |
-# | 4 | 05 | World models: the ITGM and the MGN, equation by equation | Trace one forward pass by hand |
-# | 5 | 06, 07, 08 | Scaling; what a reproduction can and cannot show; a task where silence fails | Discuss the report; plan a follow-up experiment |
-#
-# **Exercises.** Each chapter from 01 on, except the report of Chapter 7, ends with exercises
-# (the roadmap counts them). Each has a solution folded under a "Solution" marker; ask students
-# to commit to an answer before they unfold it. The exercises are of three kinds: a small
-# computation by hand checked in code, a measurement that tests an explanation, and a short
-# piece of code (a policy, an ablation) whose result has to be explained.
-#
-# **What students need.** Python with NumPy and pandas; enough PyTorch to read a module and a
-# training step; the basics of reinforcement learning (returns, policy gradients, the idea of a
-# baseline or critic); and the paper itself, which is short. A laptop is enough: the `quick`
-# budget keeps every chapter within minutes on a CPU. The `paper` budget is for homework or an
-# overnight run, and the results it produces are what the reproduction report compares with
-# the paper.
-#
-# **A suggestion for discussion.** The paper's argument is that structure (a world model, a
-# plan) beats emergence when coordination gets hard. A reproduction lets students ask how much
-# of a result is the idea and how much is the setup: the reward, the observation encoding, the
-# budget. Chapter 1 gives a first example, which takes one line to check: a policy that moves
-# at random, on the same $10 \times 10$ grid with vision 2, against the paper's trained
-# baseline.
+# A first question to carry through the book is how much of a result is the idea and how much
+# is the setup: the reward, the observation, the learner, the budget
+# ([Henderson et al. 2018](references.md)). It takes one cell to ask it: a policy that moves at
+# random, on the same $10 \times 10$ grid with vision 2, against the paper's trained baseline.
 
 # %%
 random_episodes = max(budget.eval_episodes, 8192)  # cheap, and a level of a few percent
@@ -329,49 +279,70 @@ print(
 )
 
 # %% [markdown]
-# Why a policy trained to succeed could end up below chance, and whether ours does, is a good
-# question to carry into Chapter 2.
+# Why a policy trained to succeed could end up below chance, and whether ours does, is the
+# question Chapter 2 answers.
 #
-# ## What we found
+# ## Our Table 5
 #
-# The book's answer to the paper, computed from the committed `paper`-budget results under
-# `data/results/paper` (the chapters named in it show where each number comes from) and from
-# the random policy just played. First our Table 5, every row of it: the paper's cells (trained
-# from scratch, goal order shuffled, the rolling scheme with the corrected learner of Chapter
-# 2), the variant where a message is the only way to learn the goal (forced communication), a
-# curriculum, the goal order fixed, and the paper's literal learner (the episode scheme), all
-# at Table 5's length of the paper budget, greedy success averaged over the committed seeds,
-# with the paper's numbers beside them. A cell with fewer seeds than the budget's says how
-# many it has, and how many of them had not flattened by the end of training (the plateau
-# check recorded with every run, Chapter 6); a cell with none is not trained yet.
+# The committed `paper`-budget results, every row of Table 5: the paper's cells (trained from
+# scratch, goal order shuffled, the corrected learner of Chapter 2), the variant where a message
+# is the only way to learn the goal (forced communication), a curriculum, the goal order fixed,
+# and the paper's literal learner, greedy success averaged over the seeds, with the paper's
+# numbers beside them (Chapter 6 gives the details).
 
-# %%
-root = paper_results_dir()
-paper_budget = BUDGETS["paper"]
-T5_COMMAND = (
-    "python -m plancomm reproduce --budget paper --only table5 --jobs 2 --out data/results/paper"
+# %% tags=["remove-input"]
+root, paper_budget = paper_results_dir(), BUDGETS["paper"]
+cells = table5_cells(load_results(root, "table5"), paper_budget)  # (row, model) -> cell
+
+
+def mean_success(cell, condition: str = "greedy/none") -> float:
+    """A cell's success under one evaluation condition, averaged over its seeds."""
+    return float(np.mean(cell.success(condition)))
+
+
+rows = []
+for row in TABLE5_ROWS:
+    if row.is_paper_cell:
+        grid = row.setting.split(" ")[0].replace("x", " x ")
+        rows.append(
+            {"row": f"{grid}: reported by the paper"}
+            | {paper.MODEL_NAMES[m]: f"{t5[(row.setting, m)]:.1%}" for m in MODELS}
+        )
+    rows.append(
+        {"row": row.name}
+        | {
+            paper.MODEL_NAMES[m]: f"{mean_success(cells[(row, m)]):.1%}" if m in row.models else "–"
+            for m in MODELS
+        }
+    )
+print(
+    f"greedy success at {paper_budget.table5_env_steps:,} environment steps per run, "
+    f"{paper_budget.seeds} seeds per cell"
 )
-t5_cells = table5_cells(load_results(root, "table5"), paper_budget)  # (row, model) -> cell
+with pd.option_context("display.max_colwidth", None):
+    display(pd.DataFrame(rows).set_index("row"))
 
+# %% [markdown]
+# ## What we found
 
-def grid_words(setting: str) -> str:
-    """'10x10 PO vision 2 forced' -> '10 x 10'."""
-    return setting.split(" ")[0].replace("x", " x ")
-
-
-def grid_math(setting: str) -> str:
-    """'10x10 PO vision 2' -> '$10 \\times 10$'."""
-    return "$" + setting.split(" ")[0].replace("x", " \\times ") + "$"
-
-
-def success(runs: list[dict], condition: str = "greedy/none") -> float:
-    """Mean success of ``runs`` under one evaluation condition."""
-    return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
-
-
-def seeds(n: int) -> str:
-    """'1 seed', '2 seeds'."""
-    return f"{n} seed" + ("" if n == 1 else "s")
+# %% tags=["remove-input"]
+SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Comm."}
+paper_rows = [row for row in TABLE5_ROWS if row.is_paper_cell]
+grid10, forced = paper_rows[0], next(r for r in TABLE5_ROWS if r.setting.endswith("forced"))
+scripted = json.loads((root / "summary.json").read_text())["references"][grid10.setting]
+literal = evaluations_frame(load_results(root, "table5_3M"))
+literal = literal[literal["ablate"] == "none"].groupby(["mode", "model", "setting"])
+literal_rate = literal["success_rate"].mean()
+timelimits = load_results(root, "timelimits")
+tl = evaluations_frame(timelimits)
+settings = {r["run_id"]: dict(map(tuple, r["spec"]["settings"])) for r in timelimits}
+tl["learner"] = tl["run_id"].map(
+    {i: (s["bootstrap_truncation"], s["lr_schedule"]) for i, s in settings.items()}
+)
+tl = tl[(tl["mode"] == "sampled") & (tl["ablate"] == "none")]
+tl_rate = tl.groupby("learner")["success_rate"].mean()
+paper_reading, corrected = tl_rate[(False, "linear")], tl_rate[(True, "constant")]
+literal_steps = load_results(root, "table5_3M")[0]["spec"]["env_steps"]
 
 
 def points(gap: float) -> str:
@@ -379,183 +350,118 @@ def points(gap: float) -> str:
     return f"{round(100 * gap, 1) + 0.0:+.1f} points"
 
 
-def cell_text(cell, condition: str = "greedy/none") -> str:
-    """A cell's mean success, with its number of seeds when not all are committed and the
-    number of seeds whose learning curve had not flattened (``result["plateau"]``)."""
-    if not cell.runs:
-        return "not trained yet"
-    notes = [] if cell.complete else [f"{len(cell.runs)} of {len(cell.planned)} seeds"]
-    if cell.seeds_flattened < len(cell.runs):
-        notes.append(f"{len(cell.runs) - cell.seeds_flattened} not flattened")
-    return f"{success(list(cell.runs), condition):.1%}" + (
-        f" ({'; '.join(notes)})" if notes else ""
+def versus(row) -> str:
+    """'no-comm 97.0% (paper 0.0%), ...' for one of the paper's cells."""
+    return ", ".join(
+        f"{SHORT[m]} {mean_success(cells[(row, m)]):.1%} (paper {t5[(row.setting, m)]:.1%})"
+        for m in MODELS
     )
 
 
-t5_paper = paper.table5()
-t5_rows = []
-for row in TABLE5_ROWS:
-    if row.is_paper_cell:
-        t5_rows.append(
-            {
-                "row": f"{grid_words(row.setting)}: reported by the paper",
-                **{paper.MODEL_NAMES[m]: f"{t5_paper[(row.setting, m)]:.1%}" for m in MODELS},
-            }
-        )
-    t5_rows.append(
-        {
-            "row": row.name,
-            **{
-                paper.MODEL_NAMES[m]: cell_text(t5_cells[(row, m)]) if m in row.models else "–"
-                for m in MODELS
-            },
-        }
-    )
-ours_t5 = pd.DataFrame(t5_rows).set_index("row")
-print(
-    f"Table 5 at {paper_budget.table5_env_steps:,} environment steps per run, "
-    f"{paper_budget.seeds} seeds per cell at the paper budget; greedy success:"
-)
-with pd.option_context("display.max_colwidth", None):
-    display(ours_t5)
-missing = int((ours_t5 == "not trained yet").to_numpy().sum())
-if missing:
-    print(f"{missing} cells are not trained yet: `{T5_COMMAND}` trains them (resumably)")
+def grid_math(row) -> str:
+    """'10x10 PO vision 2' -> '$10 \\times 10$'."""
+    return "$" + row.setting.split(" ")[0].replace("x", " \\times ") + "$"
 
-# %%
-summary_path = root / "summary.json"
-scripted = (
-    json.loads(summary_path.read_text()).get("references", {}) if summary_path.is_file() else {}
-)
-SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
-GRID10 = TABLE5_SETTINGS[0]
-paper_rows = {row.setting: row for row in TABLE5_ROWS if row.is_paper_cell}
-forced_row = next(row for row in TABLE5_ROWS if row.setting.endswith("forced"))
-parts = [
-    f"On Table 5's $10 \\times 10$ grid with vision 2, random actions succeed in "
-    f"{random_stats.success_rate:.1%} of episodes, "
-    f"{'more' if random_stats.success_rate > t5[(GRID10, 'nocomm')] else 'no more'} than the "
-    f"paper's trained baseline ({t5[(GRID10, 'nocomm')]:.1%})"
+
+def shuffle_gap(cell) -> float:
+    """Greedy-action success with another episode's messages minus with the teammate's."""
+    return mean_success(cell, "greedy-actions/shuffle") - mean_success(cell, "greedy-actions/none")
+
+
+def formed(cell) -> int:
+    """Seeds whose sampled success falls by PROTOCOL_DROP or more with shuffled messages."""
+    drops = np.subtract(cell.success("sampled/none"), cell.success("sampled/shuffle"))
+    return int((drops >= PROTOCOL_DROP).sum())
+
+
+flat = {row: sum(cells[(row, m)].seeds_flattened for m in MODELS) for row in paper_rows}
+n_runs = {row: sum(len(cells[(row, m)].runs) for m in MODELS) for row in paper_rows}
+bullets = [
+    f"- **The floor.** On $10 \\times 10$ with vision 2, random actions succeed in "
+    f"{random_stats.success_rate:.1%} of episodes and a scripted team that never talks in "
+    f"{scripted['scripted_nocomm']['success_rate']:.1%} of "
+    f"{scripted['scripted_nocomm']['episodes']:,}, where the paper's trained baseline reports "
+    f"{t5[(grid10.setting, 'nocomm')]:.1%} (Chapters 1 and 6).",
+    f"- **The paper's learner.** Updated at the end of each episode for "
+    f"{literal_steps:,} steps, every model ends on both grids with sampled "
+    f"success between {literal_rate['sampled'].min():.1%} and {literal_rate['sampled'].max():.1%}"
+    f" and greedy success of at most {literal_rate['greedy'].max():.1%}, where the paper reports "
+    f"up to {max(t5.values()):.1%} (Chapter 6).",
+    *[
+        f"- **The corrected learner, {grid_math(r)}**, at Table 5's "
+        f"{paper_budget.table5_env_steps:,} steps: greedy success {versus(r)}; {flat[r]} of "
+        f"{n_runs[r]} runs had flattened by the end (Chapter 6)."
+        for r in paper_rows
+    ],
+    "- **The messages.** On $10 \\times 10$, another episode's messages change greedy-action "
+    "success by "
+    + " and ".join(f"{points(shuffle_gap(cells[(grid10, m)]))} ({SHORT[m]})" for m in ("ldc", "ic"))
+    + "; on the forced task, where a message is the only way to learn the goal, "
+    + " and ".join(
+        f"{formed(cells[(forced, m)])} of {len(cells[(forced, m)].runs)} {SHORT[m]} seeds"
+        for m in ("ldc", "ic")
+    )
+    + f" lose {100 * PROTOCOL_DROP:.0f} points or more of sampled success with them "
+    "(Chapters 5, 6 and 8).",
+    f"- **The correction alone.** Bootstrapping time-outs and holding the learning rate "
+    f"constant takes the no-communication agent on $10 \\times 10$ from {paper_reading:.1%} "
+    f"to {corrected:.1%} sampled success in {timelimits[0]['spec']['env_steps']:,} "
+    "steps (Chapter 2).",
+    "",
+    f"**So what.** The same silent agent moves by {points(corrected - paper_reading)} when only "
+    f"its learner changes, against the paper's "
+    f"{points(t5[(grid10.setting, 'ic')] - t5[(grid10.setting, 'nocomm')])} between Intention "
+    "Communication and no communication on $10 \\times 10$: the book therefore compares models "
+    "under one learner, always beside the random floor and a scripted team.",
 ]
-if GRID10 in scripted:
-    silent_team = scripted[GRID10]["scripted_nocomm"]
-    parts[-1] += (
-        f", and a scripted team that never communicates succeeds in "
-        f"{silent_team['success_rate']:.1%} of {silent_team['episodes']:,} episodes "
-        f"(Chapters 1 and 6)"
-    )
-parts[-1] += "."
+display(Markdown("\n".join(bullets)))
 
-# Table 5 at the paper budget's earlier length, with the paper's literal learner
-short = load_results(root, "table5_3M")
-if short:
-    short_ev = evaluations_frame(short)
-    short_cells = (
-        short_ev[short_ev["ablate"] == "none"]
-        .groupby(["mode", "model", "setting"])["success_rate"]
-        .mean()
-    )
-    parts.append(
-        f"Trained with the paper's literal learner (an update at the end of each episode) for "
-        f"{short[0]['spec']['env_steps']:,} environment steps, every model ends on both grids "
-        f"with sampled success between {short_cells['sampled'].min():.1%} and "
-        f"{short_cells['sampled'].max():.1%} and greedy success of at most "
-        f"{short_cells['greedy'].max():.1%}, where the paper reports up to "
-        f"{max(t5_paper.values()):.1%} (Chapter 6)."
-    )
-else:
-    parts.append(
-        "Table 5 at the paper budget's earlier length with the paper's literal "
-        "learner (the `table5_3M` runs) is not committed in this checkout."
-    )
+# %% [markdown]
+# ## Exercises
+#
+# **Exercise 1.** Using `plancomm.paper` and the random policy above, how many points from the
+# random policy's success is the paper's no-communication agent on $10 \times 10$ (Figure 1)?
+# How many episodes must an evaluation play for a success rate of a few percent to have a
+# standard error of half a point?
 
-# Table 5 at its own length, the corrected learner, the paper's cells
-measured = []
-for grid, row in paper_rows.items():
-    if any(t5_cells[(row, m)].runs for m in MODELS):
-        cells = ", ".join(
-            f"{SHORT[m]} {cell_text(t5_cells[(row, m)])} against the paper's {t5[(grid, m)]:.1%}"
-            for m in MODELS
-        )
-    else:
-        cells = "not trained yet for any model"
-    measured.append(f"on {grid_math(grid)} {cells}")
-parts.append(
-    f"With the corrected learner and {paper_budget.table5_env_steps:,} steps, Table 5's length, "
-    f"greedy success is " + "; ".join(measured) + " (Chapter 6)."
-)
+# %% [markdown] tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# The gap is the paper's rate minus the random rate, in points (the code prints it). A success
+# rate $p$ over $n$ episodes has standard error $\sqrt{p(1-p)/n}$; for it to be half a point,
+# $n = p(1-p) / 0.005^2$, which the code computes for the random rate, with the budget's
+# evaluation episodes beside it.
+#
+# </details>
 
-# Do the talking models use what they hear? The shuffle ablation, and its positive control
-heard, control, found = [], [], []
-for m in ("ldc", "ic"):
-    runs = list(t5_cells[(paper_rows[GRID10], m)].runs)
-    if runs:
-        gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
-        heard.append(f"{points(gap)} ({SHORT[m]}, {seeds(len(runs))})")
-    runs = list(t5_cells[(forced_row, m)].runs)
-    if runs:
-        gap = success(runs, "greedy-actions/shuffle") - success(runs, "greedy-actions/none")
-        control.append(
-            f"{success(runs, 'sampled/none'):.1%} sampled success, "
-            f"{points(gap)} under greedy actions with another episode's messages "
-            f"({SHORT[m]}, {seeds(len(runs))})"
-        )
-        formed = [
-            r["evaluations"]["sampled/none"]["success_rate"]
-            - r["evaluations"]["sampled/shuffle"]["success_rate"]
-            >= PROTOCOL_DROP
-            for r in runs
-        ]  # the shuffle costs a seed PROTOCOL_DROP of sampled success
-        if 2 * sum(formed) > len(formed):
-            found.append(SHORT[m])
-if heard:
-    parts.append(
-        "On $10 \\times 10$, hearing another episode's messages instead of the teammate's "
-        "changes greedy-action success by " + " and ".join(heard) + " (Chapters 5 and 6)."
-    )
-if control:
-    silent_runs = list(t5_cells[(forced_row, "nocomm")].runs)
-    silent = (
-        f" (without a channel: {success(silent_runs, 'sampled/none'):.1%})" if silent_runs else ""
-    )
-    parts.append(
-        "Where a message is the only way to learn the goal (Table 5's forced-communication "
-        "row), the same models reach "
-        + "; ".join(control)
-        + silent
-        + ": "
-        + (
-            f"most seeds of {' and '.join(found)} lose {PROTOCOL_DROP:.0%} of sampled "
-            f"success or more with another episode's messages, so they talk where they must."
-            if found
-            else f"no model's seeds lose {PROTOCOL_DROP:.0%} of sampled success with another "
-            f"episode's messages; with Table 5's discrete channels neither model learns to "
-            f"talk even where it must (Chapter 8 shows a channel with which one does)."
-        )
-    )
-else:
-    parts.append(
-        "Table 5's forced-communication row, where a message is the only way to "
-        "learn the goal, so that a team that succeeds must use its messages, is not "
-        f"trained yet (`{T5_COMMAND}`)."
-    )
+# %% tags=["solution"]
+p = random_stats.success_rate
+print(f"paper's baseline minus random: {points(t5[('10x10 PO vision 2', 'nocomm')] - p)}")
+print(f"episodes for a standard error of 0.5 points at p = {p:.2%}: {p * (1 - p) / 0.005**2:,.0f}")
+print(f"this budget evaluates {budget.eval_episodes:,} episodes per setting")
 
-timelimits = load_results(root, "timelimits")
-if timelimits:
-    tl_ev = evaluations_frame(timelimits)
-    tl_ev["learner"] = tl_ev["run_id"].map(
-        {
-            r["run_id"]: tuple(sorted(dict(map(tuple, r["spec"]["settings"])).items()))
-            for r in timelimits
-        }
-    )
-    tl_sampled = tl_ev[(tl_ev["mode"] == "sampled")].groupby("learner")["success_rate"].mean()
-    paper_reading = (("bootstrap_truncation", False), ("lr_schedule", "linear"))
-    corrected = (("bootstrap_truncation", True), ("lr_schedule", "constant"))
-    parts.append(
-        f"The correction of the learner, in how it scores a time-out and decays its learning "
-        f"rate, alone takes the no-communication agent on $10 \\times 10$ from "
-        f"{tl_sampled[paper_reading]:.1%} to {tl_sampled[corrected]:.1%} sampled success in "
-        f"{timelimits[0]['spec']['env_steps']:,} steps (Chapter 2)."
-    )
-display(Markdown(" ".join(parts)))
+# %% [markdown]
+# **Exercise 2.** The paper's Table 3 reports LDC's success with messages and with every message
+# set to 0 on the fully observable $6 \times 6$ grid (the table above). Give the difference in
+# points. Is it
+# evidence that the messages carry information? What would you need to know to decide?
+
+# %% [markdown] tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# The code reads both numbers from `plancomm.paper` and prints the difference. Whether it is
+# evidence depends on its uncertainty: the paper states neither the number of evaluation
+# episodes nor of seeds. The code also prints the standard error of one rate over an assumed
+# thousand episodes, which is as large as the gap itself; and with one seed, seed-to-seed
+# variation is not even measured. One also needs a positive control: an ablation that is known
+# to hurt a team that does use its messages, so that "no change" means something (Chapters 3
+# and 8).
+#
+# </details>
+
+# %% tags=["solution"]
+t3 = {(n.metric, n.condition): n.value for n in paper.TABLE_3}
+with_m, without = t3[("success_rate", "messages")], t3[("success_rate", "ablated (0)")]
+print(f"Table 3: {with_m:.1%} with messages, {without:.1%} ablated: {points(with_m - without)}")
+se = np.sqrt(with_m * (1 - with_m) / 1000)
+print(f"standard error of one rate over 1,000 episodes: {100 * se:.1f} points")

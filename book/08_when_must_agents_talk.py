@@ -17,42 +17,52 @@
 #
 # Every talking agent of the earlier chapters could be replaced by one that hears another
 # episode's messages without losing anything. That is a finding only if the measurement could
-# have found the opposite. So this chapter builds a task where silence fails, checks that the
-# measurements detect communication where it certainly exists, and then asks whether any of
-# our learners learns to talk there:
+# have found the opposite. So this chapter builds a task where silence fails, in the spirit of
+# [Mordatch & Abbeel 2018](references.md), whose agents must talk because the task puts what
+# one needs in what the other sees, and asks:
 #
 # 1. the *forced-communication* variant of the grid world: goal $i$ belongs to agent $i$, and
 #    each agent sees only its teammate's goal. Without a message no agent knows where to go;
 # 2. a *positive control for the measures*: a scripted team that announces what it sees, and
-#    the three measures we use on learned agents (the message ablations; signalling: what a
-#    message says about what only the speaker sees; listening: how much a message moves the
-#    receiver's action distribution, after Lowe et al. 2019, "On the Pitfalls of Measuring
-#    Emergent Communication");
-# 3. the learners at the paper budget, from the committed results: no-communication, LDC and
-#    Intention Communication at equal bandwidth, and DIAL's differentiable channel (Foerster
-#    et al. 2016) as the reference that passes gradients through the message;
-# 4. the communication *ingredients* of the literature, each a setting applied to every model
-#    that talks, trained live at this chapter's budget.
+#    the three measures we use on learned agents (the message ablations; signalling, what a
+#    message says about what only the speaker sees; listening, how much a message moves the
+#    receiver's action distribution, after [Lowe et al. 2019](references.md));
+# 3. the learners at the paper budget and at the long runs' length: no-communication, LDC and
+#    Intention Communication, and the channels that pass the receiver's gradient to the
+#    sender, DIAL's ([Foerster et al. 2016](references.md)) and a straight-through one;
+# 4. the communication *ingredients* of the literature, trained live at this chapter's budget.
 
-# %%
+# %% [markdown]
+# **Objectives.** After this chapter you can
+#
+# - build a task in which a team can succeed only through its messages, and check that a
+#   silent team fails it;
+# - validate a measure of communication on a team that talks by construction before reading
+#   it off learned agents;
+# - state DIAL's channel (noise while training, a hard threshold when evaluated) and tell it
+#   from the continuous channel that is its upper bound;
+# - tell a result from a run that is limited by its channel's capacity by construction.
+
+# %% tags=["hide-input"]
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import seaborn as sns
 import torch
 from IPython.display import Markdown, display
-from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from plancomm import paper, plots
+from plancomm import book, claims, paper, plots
 from plancomm.a2c import train
 from plancomm.analysis.protocol import listening_distance, speaker_goal_information
 from plancomm.budgets import BUDGETS, get_budget
+from plancomm.claims import points_text, rate_text
 from plancomm.config import Config, field_docs
+from plancomm.env import GridCore
 from plancomm.evaluation import evaluate
-from plancomm.experiments import CONTROL_CONDITIONS, CONTROL_SPACE, EXPERIMENTS, SETTINGS
+from plancomm.experiments import CONTROL_CONDITIONS, CONTROL_SPACE, SETTINGS
 from plancomm.names import EVAL_MODE_FLAGS
-from plancomm.report import table5_cells
+from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import (
     binned_curves,
     curves_frame,
@@ -64,43 +74,38 @@ from plancomm.results import (
 from plancomm.rollout import play_episodes
 from plancomm.runio import load_run
 from plancomm.scripted import GoalCellAnnouncer, RandomPolicy
-from plancomm.stats import mean_ci
 
 torch.set_num_threads(1)
 plots.set_style()
-pd.set_option("display.precision", 3)
-
 budget = get_budget()
-print(f"budget: {budget.name} ({budget.summary})")
-K, M = CONTROL_SPACE
-cfg = Config(
-    model="ldc", **SETTINGS["6x6 FO forced"], scheme="rolling", message_range=K, message_count=M
-)
-env = cfg.env_config()
-print(
-    f"forced communication, {env.grid_size} x {env.grid_size}, fully observable otherwise; "
-    f"message space: {M} tokens of {K} symbols"
-)
+
+# %% tags=["remove-input"]
+display(Markdown(book.chapter_times("08_when_must_agents_talk")))
 
 # %% [markdown]
 # ## 1. A task where silence fails
 #
 # In the forced variant each agent's observation holds its own position, its teammate's, and
 # *its teammate's* goal (`goal_a`); its own goal (`goal_b`) is always hidden. Success still
-# needs both agents on their own goals at once. Here is what agent 0 sees at the first step of
-# one episode, beside the true state:
+# needs both agents on their own goals at once. The talking models get the message space
+# `experiments.CONTROL_SPACE`, as many values as the grid has cells (printed below). Here is
+# what agent 0 sees at the first step of one episode, beside the true state:
 
 # %%
-from plancomm.env import GridCore
-
+K, M = CONTROL_SPACE
+cfg = Config(
+    model="ldc", **SETTINGS["6x6 FO forced"], scheme="rolling", message_range=K, message_count=M
+)
+env = cfg.env_config()
+print(f"{M} tokens of {K} symbols: {K**M} values for {env.grid_size**2} cells")
 core = GridCore(env, num_envs=1, seed=3)
 obs = core.reset()[0, 0]
 print("true positions (agent 0, agent 1, goal 0, goal 1):", core.pos[0].long().tolist())
-print("agent 0 sees:", dict(zip(env.obs_fields, np.round(obs.numpy(), 2).tolist(), strict=True)))
+print("agent 0 sees:", {f: round(float(v), 2) for f, v in zip(env.obs_fields, obs, strict=True)})
 
 # %% [markdown]
-# A team that cannot talk can only guess, so the random policy's level is the floor every
-# silent learner should sit on. We measure it on this budget's evaluation episodes:
+# A team that cannot talk can only guess, so the random policy's level is the reference every
+# silent learner should sit near. We measure it on this budget's evaluation episodes:
 
 # %%
 random_rate = play_episodes(RandomPolicy(0), env, budget.eval_episodes, seed=0).success_rate
@@ -111,41 +116,36 @@ print(f"random policy: {random_rate:.1%} success over {budget.eval_episodes} epi
 #
 # `scripted.GoalCellAnnouncer` is a team that talks by construction: every step each agent
 # announces its teammate's goal cell as two tokens, (row, column), and walks to the cell its
-# teammate announced. We evaluate it under the same conditions as the learned agents, with
-# the same code: the real messages; another episode's messages at the same step
-# (`shuffle`); every token set to symbol 0 (`zero`); random symbols (`random`).
+# teammate announced. We evaluate it with the same code as the learned agents: the real
+# messages; another episode's messages at the same step (`shuffle`); every token set to
+# symbol 0 (`zero`); random symbols (`random`).
 
 # %%
 announcer = GoalCellAnnouncer(env)
-rows = []
-for ablate in ("none", "shuffle", "zero", "random"):
-    r = evaluate(announcer, cfg, budget.eval_episodes, ablate=ablate)
-    rows.append(
-        {"messages": ablate, "success_rate": r["success_rate"], "avg_steps": r["avg_steps"]}
-    )
-control_table = pd.DataFrame(rows).set_index("messages")
+ABLATIONS = ("none", "shuffle", "zero", "random")
+heard = {a: evaluate(announcer, cfg, budget.eval_episodes, ablate=a) for a in ABLATIONS}
+control_table = pd.DataFrame(
+    [
+        {"messages": a, "success_rate": r["success_rate"], "avg_steps": r["avg_steps"]}
+        for a, r in heard.items()
+    ]
+).set_index("messages")
 display(control_table)
 trace = play_episodes(announcer, cfg, budget.eval_episodes, seed=1, record=("sent",))
-announcer_bits = speaker_goal_information(trace)
+announcer_bits = speaker_goal_information(trace)  # I(message; teammate's goal cell), per agent
 announcer_listening = listening_distance(announcer, cfg, episodes=128, steps=10)
-print(
-    f"signalling: I(message; teammate's goal cell) = {announcer_bits[0]:.2f} and "
-    f"{announcer_bits[1]:.2f} bits (naming one of {env.grid_size**2} cells uniformly takes "
-    f"{np.log2(env.grid_size**2):.2f}); "
-    f"listening: mean L1 distance of the action distribution, heard vs silence = "
-    f"{announcer_listening:.2f} (at most 2)"
-)
 
-# %%
+# %% tags=["remove-input"]
 display(
     Markdown(
         f"All three measures see the protocol: the announcer succeeds in "
         f"{control_table.loc['none', 'success_rate']:.1%} of the episodes with its messages and in "
         f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's (the random "
-        f"policy: {random_rate:.1%}); a message carries {min(announcer_bits):.2f} bits or more about "
-        f"the teammate's goal cell, and hearing it moves the receiver's action distribution by "
-        f"{announcer_listening:.2f} in L1. The next sections read the same measures off learned "
-        f"agents."
+        f"policy: {random_rate:.1%}); a message carries {min(announcer_bits):.2f} bits or more "
+        f"about the teammate's goal cell (naming one of {env.grid_size**2} cells takes "
+        f"{np.log2(env.grid_size**2):.2f}), and hearing it moves the receiver's action "
+        f"distribution by {announcer_listening:.2f} in L1 (at most 2). The next sections read "
+        f"the same measures off learned agents."
     )
 )
 
@@ -153,29 +153,53 @@ display(
 # ## 3. The learners at the paper budget
 #
 # The registry's `control` experiment trains every model on this task with the corrected
-# learner (the rolling scheme: time-outs bootstrapped, constant learning rate; chapter 02)
-# for the paper budget's training length, with the paper budget's seeds (both printed below):
-# no-communication; LDC and Intention Communication with the same message space (2 tokens of
-# 6 symbols, about 5.2 bits a step, enough for a cell of the grid); and LDC with DIAL's
-# differentiable channel (8 bits sent as soft values while training, so the receiver's loss
-# trains the sender through them; evaluated with discrete bits). The committed runs cover the
-# 6 x 6 grid; regenerate with
-# `python -m plancomm reproduce --budget paper --only control --out data/results/paper`
-# (the same command runs the 10 x 10 vision 2 half of the experiment).
+# learner (rolling scheme: time-outs bootstrapped, constant learning rate; chapter 02) for the
+# paper budget's training length and seeds: no communication; LDC and Intention Communication
+# with the control's message space (above), whose messages learn through the policy gradient
+# alone; and LDC with DIAL's channel, 8 bits whose logits the receiver's loss trains directly:
+#
+# > **Key equations.** While training, DIAL's discretise/regularise unit sends each bit's
+# > logit $l_t^{(i)}$ of agent $i$ as a soft value through a noisy sigmoid,
+# > $$\hat m_t^{(i)} = \operatorname{sigmoid}\!\left(l_t^{(i)} + \epsilon\right), \qquad
+# > \epsilon \sim \mathcal{N}(0, \sigma^2), \quad \sigma = 2,$$
+# > and the teammate $j$ hears $\hat m_{t-1}^{(i)}$, so its A2C loss is differentiable in the
+# > sender's parameters: $\partial \mathcal{L}^{(j)} / \partial l_{t-1}^{(i)}$ flows through the
+# > channel. When evaluated the channel is a hard threshold, $m_t^{(i)} = \mathbb{1}[l_t^{(i)}
+# > > 0]$. With $\sigma = 0$ the training channel sends $\operatorname{sigmoid}(l)$ itself: a
+# > continuous channel, an upper bound, not bits.
+# >
+# > **Pseudocode.**
+# > ```
+# > for each update:
+# >     roll out T steps in B environments; at step t each agent emits action and bit logits l_t
+# >     channel (training): m_hat_t = sigmoid(l_t + eps), eps ~ N(0, sigma^2), sigma = 2
+# >     the teammate hears m_hat_(t-1) as part of its input at step t
+# >     replay the rollout step by step (a2c.dial_terms), each agent hearing what its
+# >         teammate's network sends now, with the stored noise
+# >     loss = actor + critic - entropy terms of both agents; no policy gradient on messages
+# >     backpropagate: the receiver's loss reaches the sender's logits through m_hat
+# > evaluation: m_t = 1[l_t > 0], discrete bits
+# > ```
+# >
+# > **Quick facts.** Centralised training (gradients cross agents), decentralised execution.
+# > The noise makes a bit useful only when its logit is far from 0, so the code saturates and
+# > survives the threshold. `Config(channel="dial", channel_noise=sigma)`; the
+# > straight-through channel (`channel="straight-through"`) sends exact bits while training and
+# > borrows the gradient of $\operatorname{sigmoid}(l + \text{logistic noise})$.
 #
 # Each run is evaluated in three modes (`names.EVAL_MODES`): `sampled` draws actions and
-# messages from the policy, as in training; `greedy` takes the argmax of both, which makes
-# every message a function of its input; `greedy-actions` takes the argmax action but samples
-# the messages, so that an ablation still has something to remove.
+# messages from the policy; `greedy` takes the argmax of both, which makes every message a
+# function of its input; `greedy-actions` takes the argmax action but samples the messages, so
+# that an ablation still has something to remove.
 
-# %%
+# %% tags=["hide-input"]
 root = paper_results_dir()
-LDC_ARM, IC_ARM = f"LDC, {M} x {K} symbols", f"Intention Comm., {M} x {K} symbols"
+PAPER_LEN = BUDGETS["paper"].train_env_steps(env.grid_size)
 MODEL_NAMES = {"nocomm": "No communication", "ldc": "LDC", "ic": "Intention Comm."}
 ALL_ARMS = (
     "No communication",
-    LDC_ARM,
-    IC_ARM,
+    f"LDC, {M} x {K} symbols",
+    f"Intention Comm., {M} x {K} symbols",
     "LDC, DIAL channel (8 bits)",
     "LDC, continuous channel (upper bound)",
     "Intention Comm., continuous channel (upper bound)",
@@ -185,13 +209,11 @@ ALL_ARMS = (
 
 
 def arm(spec: dict) -> str:
-    """A run's arm of the control: its model and message space, with the channel (and DIAL's
-    noise) named."""
+    """A run's arm: its model and message space, with the channel (and DIAL's noise) named."""
     settings = dict(map(tuple, spec.get("settings", [])))
     name, channel = MODEL_NAMES[spec["model"]], settings.get("channel", "discrete")
     if channel == "dial" and settings.get("channel_noise") == 0:
-        # sigma = 0 sends soft values sigmoid(l) in training: not bits, an upper bound
-        return f"{name}, continuous channel (upper bound)"
+        return f"{name}, continuous channel (upper bound)"  # sigmoid(l) in training: not bits
     if channel == "dial":
         return f"{name}, DIAL channel ({spec['message_count']} bits)"
     if channel == "straight-through":
@@ -199,18 +221,23 @@ def arm(spec: dict) -> str:
     return name if spec["model"] == "nocomm" else f"{name}, {M} x {K} symbols"
 
 
-def control_runs(
-    experiment: str, setting: str = "6x6 FO forced"
-) -> tuple[list[dict], pd.DataFrame, list[str]]:
+def control_runs(experiment: str, setting: str = "6x6 FO forced"):
     """The committed runs of a control experiment on one grid, their evaluations with each
     run's arm and condition, and the arms present (in the book's order)."""
     found = [r for r in load_results(root, experiment) if r["spec"]["setting"] == setting]
     if not found:
-        return [], pd.DataFrame(columns=["arm", "condition", "success_rate", "run_id"]), []
+        raise FileNotFoundError(f"no committed {experiment} run on {setting} under {root}")
     frame = evaluations_frame(found)
     frame["arm"] = [arm(r["spec"]) for r in found for _ in r["evaluations"]]
     frame["condition"] = frame["mode"] + " / " + frame["ablate"]
     return found, frame, [a for a in ALL_ARMS if a in set(frame["arm"])]
+
+
+def success_table(frame: pd.DataFrame, arms: list[str]) -> pd.DataFrame:
+    """Success per arm and condition: mean over seeds with its interval (claims.rate_text)."""
+    return frame.pivot_table(
+        index="arm", columns="condition", values="success_rate", aggfunc=rate_text
+    ).reindex(arms)
 
 
 def millions(steps: float) -> str:
@@ -218,32 +245,23 @@ def millions(steps: float) -> str:
     return f"{round(steps / 1e6, 1):g}M"
 
 
-runs, ev, ARMS = control_runs("control")
-seeds_per_arm = ev.drop_duplicates("run_id")["arm"].value_counts()
-steps_3m = sorted({r["env_steps"] for r in runs})
-print(
-    f"{len(runs)} committed control runs on the 6 x 6 grid, "
-    f"{', '.join(f'{n:,}' for n in steps_3m)} env steps each: "
-    + ", ".join(f"{a} ({seeds_per_arm[a]} seeds)" for a in ARMS)
-)
+def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
+    """Mean success over seeds per arm under one evaluation condition."""
+    return frame[frame["condition"] == condition].groupby("arm")["success_rate"].mean()
 
-
-def ci_cell(values) -> str:
-    ci = mean_ci(list(values))
-    return f"{ci.estimate:.1%} [{ci.low:.1%}, {ci.high:.1%}]"
-
-
-table = ev.pivot_table(
-    index="arm", columns="condition", values="success_rate", aggfunc=ci_cell
-).reindex(ARMS)
-display(table)
 
 # %%
-RANDOM_STYLE = {"color": "0.3", "ls": ":", "lw": 1.4}  # the levels of Figures 1 to 3
-ANNOUNCER_STYLE = {"color": "0.3", "ls": "--", "lw": 1.2}
-ANNOUNCER = "scripted announcer"
+runs, ev, ARMS = control_runs("control")
+seeds_per_arm = ev.drop_duplicates("run_id")["arm"].value_counts()
+print(
+    f"{len(runs)} committed runs of {', '.join(f'{n:,}' for n in sorted({r['env_steps'] for r in runs}))} env steps"
+)
+display(success_table(ev, ARMS).assign(seeds=seeds_per_arm))
+
+# %% tags=["hide-input"]
 conds = [f"{m} / {a}" for m, a in CONTROL_CONDITIONS]
-announcer_rows = pd.DataFrame(  # the scripted team, under the conditions it was evaluated in
+ANNOUNCER = "scripted announcer"
+announcer_rows = pd.DataFrame(
     [
         {"arm": ANNOUNCER, "condition": f"sampled / {a}", "success_rate": r["success_rate"]}
         for a, r in control_table.iterrows()
@@ -258,56 +276,41 @@ sns.barplot(
     hue="condition",
     order=[ANNOUNCER, *ARMS],
     hue_order=conds,
-    palette="deep",
+    palette=plots.other_palette(conds),
     errorbar=("ci", 95),
     ax=ax,
 )
-ax.axhline(random_rate, zorder=1, **RANDOM_STYLE)
 ax.set_ylim(0, 1.05)
 ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
-seed_text = (
-    f"{seeds_per_arm.min()}"
-    if seeds_per_arm.min() == seeds_per_arm.max()
-    else f"{seeds_per_arm.min()} to {seeds_per_arm.max()}"
-)
-ax.set_xlabel(
-    f"team (the learners: {seed_text} seeds, {'/'.join(millions(n) for n in steps_3m)} env steps)"
-)
+ax.set_xlabel(f"team (the learners: {seeds_per_arm.max()} seeds, {millions(PAPER_LEN)} env steps)")
 ax.set_ylabel("success rate")
-handles, labels = ax.get_legend_handles_labels()
-ax.legend(
-    [*handles, Line2D([], [], **RANDOM_STYLE)],
-    [*labels, "random policy"],
-    title="mode / messages",
-    bbox_to_anchor=(1.01, 1),
-    loc="upper left",
-    fontsize="small",
-    frameon=False,
-)
+ax.legend(title="mode / messages", bbox_to_anchor=(1.01, 1), loc="upper left", frameon=False)
+plots.draw_levels(ax, {"random policy": random_rate})
 plots.wrap_xticklabels(fig)
 plt.show()
 
 # %% [markdown]
 # **Figure 1.** The positive control at the paper budget on the forced $6 \times 6$ grid:
 # success rate under each evaluation condition (colour: the evaluation mode, then what the
-# receiver hears), for the scripted announcer (left; sampled evaluation, one team, no
-# interval) and for each learner (the mean over its seeds, with a 95% bootstrap interval over
-# seeds as the black bar). `greedy-actions` takes the most probable action and samples the
-# messages. The dotted line is the random policy's level measured above. A team that uses its
-# messages loses success when the receiver hears another episode's messages (`shuffle`) or
-# only zeros (`zero`), as the announcer does; the table above gives every number.
+# receiver hears), for the scripted announcer (left; sampled evaluation, one team) and for each
+# learner (the mean over its seeds, with a 95% bootstrap interval over seeds as the black
+# bar). The dotted line is the random policy's level. A team that uses its messages loses
+# success when the receiver hears another episode's messages (`shuffle`) or only zeros
+# (`zero`), as the announcer does; the table above gives every number.
 
 
-# %%
+# %% tags=["hide-input"]
 def arm_model(a: str) -> str:
     """The model an arm trains (its colour in every figure of the book)."""
     return next(m for m, name in MODEL_NAMES.items() if a.startswith(name))
 
 
-def arm_style(a: str) -> str:
-    """An arm's line style: its channel (discrete, DIAL with or without noise, straight-through)."""
+def arm_style(a: str):
+    """An arm's line style: its channel (discrete, DIAL, continuous, straight-through)."""
+    if "continuous" in a:
+        return "-."
     if "DIAL" in a:
-        return "-." if "continuous" in a else "--"
+        return "--"
     return (0, (1, 1.2)) if "straight-through" in a else "-"
 
 
@@ -318,7 +321,7 @@ def plot_curves(found: list[dict], arms: list[str], title: str, bins: int) -> pd
     curves = curves_frame(root, found)
     curves["arm"] = curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in found})
     binned = binned_curves(curves, bins=bins, by=("arm",))
-    _, ax = plt.subplots(figsize=(10.0, 3.8), layout="constrained")
+    _, ax = plt.subplots(figsize=(12.0, 3.8), layout="constrained")
     for a in arms:
         sns.lineplot(
             data=binned[binned["arm"] == a],
@@ -332,29 +335,23 @@ def plot_curves(found: list[dict], arms: list[str], title: str, bins: int) -> pd
             ax=ax,
             label=a,
         )
-    ax.axhline(random_rate, zorder=1, label="random policy", **RANDOM_STYLE)
-    ax.axhline(
-        control_table.loc["none", "success_rate"],
-        zorder=1,
-        label="scripted announcer (evaluation)",
-        **ANNOUNCER_STYLE,
-    )
-    paper_steps = BUDGETS["paper"].train_env_steps(env.grid_size)
-    if binned["env_steps"].max() > paper_steps:
-        ax.axvline(
-            paper_steps,
-            color="tab:red",
-            ls="-",
-            lw=1.0,
-            label=f"the paper budget's length ({millions(paper_steps)} steps)",
-        )
-    ax.set_ylim(-0.02, 1.05)
+    ax.set(ylim=(-0.02, 1.05), xlabel="environment steps", ylabel="training success (sampled)")
     ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
     ax.xaxis.set_major_formatter(EngFormatter(sep=""))
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel("training success rate (sampled)")
     ax.set_title(title, fontsize="medium")
     ax.legend(fontsize="small", bbox_to_anchor=(1.01, 1), loc="upper left", frameon=False)
+    levels = {
+        "random policy": random_rate,
+        "scripted team: the announcer": control_table.loc["none", "success_rate"],
+    }
+    plots.draw_levels(ax, levels)
+    if binned["env_steps"].max() > PAPER_LEN:
+        ax.axvline(PAPER_LEN, **plots.level_style("a training length"))
+        plots.add_to_legend(
+            ax,
+            plots.level_handles(["a training length"]),
+            [f"the paper budget's length ({millions(PAPER_LEN)} steps)"],
+        )
     plt.show()
     return binned
 
@@ -366,183 +363,146 @@ _ = plot_curves(runs, ARMS, "The control's learners on the forced 6 x 6 grid", b
 # each of 30 bins of environment steps) of the control's learners on the forced $6 \times 6$
 # grid, up to the end of their training at the paper budget: the mean over each arm's seeds
 # with a 95% bootstrap band. Colour is the model (the book's colours), line style the channel
-# (solid: discrete messages; dashed: DIAL's channel with its noise; dash-dotted: the
-# continuous channel, without the noise, an upper bound; dotted: straight-through bits). The grey dotted line is the random policy's level, the
-# grey dashed line the scripted announcer's evaluation success, the level a team that talks
-# reaches.
+# (solid: discrete symbols; dashed: DIAL's channel, $\sigma = 2$; dash-dotted: the continuous
+# channel, $\sigma = 0$, an upper bound; dotted: straight-through bits). The grey dotted line
+# is the random policy's level, the dash-dotted grey line the scripted announcer's evaluation
+# success, the level a team that talks reaches.
 #
 # The same experiment runs on the $10 \times 10$ grid with vision 2 (Table 5's board, goals
-# forced the same way): each agent sees its teammate's goal wherever it is (the forced variant
-# shows it at any distance, whatever the vision range), but its teammate and everything else
-# only within two cells. A message must then name one of 100 cells, and a receiver hears only
-# the latest one: 2 tokens of 6 symbols (36 values) can at best narrow its goal to about three
-# cells, and Table 5's one bit to half the grid. The 10 x 10 rows are limited by the channel's
-# capacity by construction; they cannot be read as a verdict on whether a team learns to talk.
+# forced the same way): each agent sees its teammate's goal at any distance, but its teammate
+# and everything else only within two cells. A message must then name one of 100 cells, and a
+# receiver hears only the latest one: a message space with fewer than 100 values cannot tell
+# the receiver its goal, whatever the team learns. Those rows are *capacity-limited by
+# construction* (`claims.capacity_limited`), not results; the table marks them.
 
-# %%
+# %% tags=["hide-input"]
 big = "10x10 PO vision 2 forced"
+big_env = Config(**SETTINGS[big]).env_config()
 runs10, ev10, ARMS10 = control_runs("control", big)
-random10 = play_episodes(
-    RandomPolicy(0), Config(**SETTINGS[big]).env_config(), budget.eval_episodes, seed=0
-).success_rate
-print(
-    f"{len(runs10)} committed control runs on the 10 x 10 grid; the random policy there: "
-    f"{random10:.1%}"
-)
-if runs10:
-    display(
-        ev10.pivot_table(
-            index="arm", columns="condition", values="success_rate", aggfunc=ci_cell
-        ).reindex(ARMS10)
+random10 = play_episodes(RandomPolicy(0), big_env, budget.eval_episodes, seed=0).success_rate
+
+
+def limited(spec: dict) -> str:
+    """How a run's channel compares with the grid: capacity-limited by construction or not."""
+    if spec["message_range"] is None:
+        return "silent"
+    too_small = claims.capacity_limited(
+        spec["message_range"], spec["message_count"], big_env.grid_size
     )
+    values = spec["message_range"] ** spec["message_count"]
+    return f"{values:,} values: " + ("capacity-limited by construction" if too_small else "enough")
+
+
+capacity10 = {arm(r["spec"]): limited(r["spec"]) for r in runs10}
+display(success_table(ev10, ARMS10).assign(channel=capacity10))
+print(f"the random policy on the 10 x 10 forced grid: {random10:.1%}")
 
 # %% [markdown]
-# Table 5's forced row (Chapter 6) is the same grid trained for Table 5's length (printed
-# below, against the paper budget's length above), with each model's Table 5 message space (LDC one bit, Intention Communication 8
-# symbols of 8) and the discrete channel:
+# Table 5's forced row (chapter 06) is the same grid trained for Table 5's length, with each
+# model's Table 5 message space (the table gives its size) and the discrete channel:
 
-# %%
-paper_budget = BUDGETS["paper"]
+# %% tags=["hide-input"]
 forced_cells = {
     m: c
-    for (row, m), c in table5_cells(load_results(root, "table5"), paper_budget).items()
+    for (row, m), c in table5_cells(load_results(root, "table5"), BUDGETS["paper"]).items()
     if row.setting == big
 }
-forced_words = [
-    f"{paper.MODEL_NAMES[m]}: {np.mean(c.success('sampled/none')):.1%} sampled "
-    f"success ({len(c.runs)} of {len(c.planned)} seeds)"
-    for m, c in forced_cells.items()
-    if c.runs
-]
-print(
-    f"Table 5's forced row, {paper_budget.table5_env_steps:,} env steps per run: "
-    + ("; ".join(forced_words) if forced_words else "not trained yet")
-    + f" (the random policy: {random10:.1%})"
+forced_spec = {m: c.runs[0]["spec"] for m, c in forced_cells.items()}
+display(
+    pd.DataFrame(
+        {
+            paper.MODEL_NAMES[m]: {
+                "sampled success": rate_text(c.success("sampled/none")),
+                "seeds": len(c.runs),
+                "channel": limited(forced_spec[m]),
+            }
+            for m, c in forced_cells.items()
+        }
+    ).T
 )
+print(f"{BUDGETS['paper'].table5_env_steps:,} env steps per run; random policy {random10:.1%}")
 
 # %% [markdown]
 # ## 4. At the long runs' length
 #
 # A curve that has not left the floor when the budget ends answers nothing, so the registry
-# has the same control at the long runs' length (`Budget.long_env_steps`, printed below)
-# (`python -m plancomm reproduce --budget paper --only control_long --out data/results/paper`),
-# on the 6 x 6 grid, with the paper budget's seeds per arm:
+# has the same control at the long runs' length (`Budget.long_env_steps`) on the $6 \times 6$
+# grid, with the paper budget's seeds per arm:
 #
-# * no communication, at the same length, to show the floor does not move;
-# * LDC with 2 tokens of 6 symbols, whose discrete messages learn through the policy gradient
-#   alone;
-# * DIAL's differentiable channel (`channel="dial"`), for LDC with the noise DIAL trains with
-#   (each bit sent as sigmoid(l + N(0, 2^2)), the noise that makes it robust to being made
-#   discrete); without the noise (sigma = 0) the channel sends soft values sigmoid(l) while
-#   training, not bits: a *continuous channel*, an upper bound, for LDC and for Intention
-#   Communication (which hears x as (1 - x) embed(0) + x embed(1)). Evaluated, every arm sends
-#   bits, and a code that never saturated in training loses what it carried;
-# * the straight-through channel (`channel="straight-through"`) for LDC: each bit is drawn
-#   from the message policy and sent as exactly 0 or 1, as in evaluation, while the
-#   receiver's loss reaches the sender through the relaxation sigmoid(l + logistic noise).
-#   It is a discrete channel with a gradient.
+# * no communication, to show the floor does not move;
+# * LDC with the control's message space, whose discrete messages learn through the policy
+#   gradient alone;
+# * LDC with DIAL's channel ($\sigma = 2$, 8 bits);
+# * the *continuous channel* (DIAL's unit with $\sigma = 0$), an upper bound, for LDC and for
+#   Intention Communication (which hears a soft value $x$ as
+#   $(1 - x)\,\text{embed}(0) + x\,\text{embed}(1)$): it sends $\operatorname{sigmoid}(l)$
+#   while training, not bits, and a code that never saturated loses what it carried when it
+#   is rounded to bits at evaluation;
+# * the straight-through channel for LDC: each bit drawn from the message policy and sent as
+#   exactly 0 or 1, as in evaluation, with the receiver's loss reaching the sender through the
+#   relaxation. A discrete channel with a gradient.
 #
-# Every arm is evaluated with discrete messages. The gradient channels are applied the same
-# way to both talking models (`a2c.dial_terms` replays a rollout step by step, and each
-# agent hears what its teammate's network sends now); Intention Communication's
-# straight-through arm is a setting away (`--channel straight-through`) but not among the
-# committed runs: an IC run of this length costs about twenty CPU-minutes.
+# Every arm is evaluated with discrete messages.
 
 # %%
 long_runs, long_ev, LONG_ARMS = control_runs("control_long")
-print(
-    f"{len(long_runs)} committed runs at {long_runs[0]['env_steps'] if long_runs else 0:,} "
-    f"env steps: "
-    + ", ".join(f"{a} ({(long_ev.drop_duplicates('run_id')['arm'] == a).sum()})" for a in LONG_ARMS)
-)
-display(
-    long_ev.pivot_table(
-        index="arm", columns="condition", values="success_rate", aggfunc=ci_cell
-    ).reindex(LONG_ARMS)
-)
+long_steps = max(r["env_steps"] for r in long_runs)
+print(f"{len(long_runs)} committed runs of {long_steps:,} env steps")
+display(success_table(long_ev, LONG_ARMS))
 
-# %%
-long_steps = max((r["env_steps"] for r in long_runs), default=0)
+# %% tags=["hide-input"]
 per_run = plot_curves(long_runs, LONG_ARMS, f"The control at {millions(long_steps)} steps", bins=40)
 
 # %% [markdown]
-# **Figure 3.** As Figure 2, for the runs at the long runs' length (40 bins); the red vertical
+# **Figure 3.** As Figure 2, for the runs at the long runs' length (40 bins); the vertical
 # line marks where the paper budget's training, the length of Figure 2's runs, ends.
+#
+# When does each seed take off, and has the long runs' length been long enough? The first
+# table gives, per seed, the first of the 40 bins whose training success passes 50%, in
+# millions of steps (an arm without a row never took off); the second, how many runs have
+# flattened (`results.plateau`: training success changed by less than two points between the
+# tenth of the run ending at 80% and the last tenth).
 
-# %%
+# %% tags=["hide-input"]
 take_off = (
-    per_run[per_run["success_rate"] > 0.5]
-    .groupby(["arm", "seed"])["env_steps"]
-    .min()
-    .unstack("seed")
-    / 1e6
-).round(2)
-display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]))
-print(
-    "take-off, in millions of env steps: the first of 40 equal env-step bins whose training "
-    "success passes 50%, per seed (an arm without a row never took off)"
-)
-
-# %% [markdown]
-# Has the long runs' length been long enough? A run has flattened when its training success
-# changes by less than two points over its last fifth (`results.plateau`: the success of the
-# last tenth of its steps against that of the tenth ending at 80%):
-
-# %%
+    per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min() / 1e6
+).unstack("seed")
+display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]).round(2))
 flat = plateau(curves_frame(root, long_runs))
 flat["arm"] = flat["run_id"].map({r["run_id"]: arm(r["spec"]) for r in long_runs})
-flat_by_arm = (
-    flat.groupby("arm")
-    .agg(
-        runs=("flattened", "size"),
-        flattened=("flattened", "sum"),
-        success_at_80pct=("success_before", "mean"),
-        success_at_end=("success_last", "mean"),
-    )
-    .reindex([a for a in LONG_ARMS if a in set(flat["arm"])])
+flat_by_arm = flat.groupby("arm").agg(
+    runs=("flattened", "size"),
+    flattened=("flattened", "sum"),
+    success_at_80pct=("success_before", "mean"),
+    success_at_end=("success_last", "mean"),
 )
-display(flat_by_arm)
+display(flat_by_arm.reindex([a for a in LONG_ARMS if a in flat_by_arm.index]))
 
 # %% [markdown]
-# The take-off table above gives, per seed, the first bin whose training success passes 50%.
-#
 # ## 5. What the learned messages carry, and whether anyone listens
 #
 # The same two measures as for the announcer, on the seed-0 agent of each talking arm (the
 # one whose weights the results keep), at both lengths:
 
 # %%
-rows = []
+measures = []
 for r in runs + long_runs:
-    spec = r["spec"]
-    if spec["seed"] != 0 or spec["model"] == "nocomm":
+    if r["spec"]["seed"] != 0 or r["spec"]["model"] == "nocomm":
         continue
     agent, run_cfg = load_run(root / r["run_id"])
     tr = play_episodes(agent, run_cfg, budget.eval_episodes, seed=1, record=("sent",))
     bits = speaker_goal_information(tr)
-    rows.append(
+    measures.append(
         {
-            "arm": f"{arm(spec)}, {r['env_steps'] / 1e6:.0f}M steps",
+            "arm": arm(r["spec"]),
+            "steps": millions(r["env_steps"]),
             "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
+            "max bits": max(bits),
             "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10),
         }
     )
-PAPER_LEN = BUDGETS["paper"].train_env_steps(env.grid_size)  # Figure 2's runs' length
-short = [row for row in rows if row["arm"].endswith(f" {PAPER_LEN / 1e6:.0f}M steps")]
-learned_bits = max(
-    (float(b) for row in short for b in row["signalling bits (agent 0, 1)"].split(", ")),
-    default=float("nan"),
-)
-learned_listening = max((row["listening L1"] for row in short), default=float("nan"))
-rows.append(
-    {
-        "arm": "scripted announcer",
-        "signalling bits (agent 0, 1)": f"{announcer_bits[0]:.3f}, {announcer_bits[1]:.3f}",
-        "listening L1": announcer_listening,
-    }
-)
-measures = pd.DataFrame(rows).set_index("arm")
-display(measures)
+measures = pd.DataFrame(measures).set_index(["arm", "steps"])
+display(measures.drop(columns="max bits"))
 
 # %% [markdown]
 # ## 6. The ingredients, trained live
@@ -550,25 +510,18 @@ display(measures)
 # The literature offers loss terms that help a protocol start. Each is a `Config` setting,
 # applied the same way to every model that talks (`a2c.ingredient_terms`):
 
-# %%
+# %% tags=["hide-input"]
 docs = field_docs(Config)
-for name in (
-    "message_entropy_coef",
-    "signalling_coef",
-    "listening_coef",
-    "autoencoder_coef",
-    "channel",
-):
+for name in ("message_entropy_coef", "signalling_coef", "listening_coef", "autoencoder_coef"):
     print(f"{name}: {docs[name]}")
 
 # %% [markdown]
-# We train LDC (2 tokens of 6 symbols) with each ingredient on its own, for this budget's
-# training length on the 6 x 6 grid, one seed, and evaluate sampled success with the real
-# messages and with another episode's. At the `quick` budget each run is 1M steps, a third of
-# the paper budget's; at `smoke` the runs are too short to mean anything.
+# We train LDC (the control's message space) with each ingredient on its own, for this budget's
+# training length on the $6 \times 6$ grid, one seed, and evaluate sampled success with the
+# real messages and with another episode's.
 
 # %%
-arms = {
+ingredients = {
     "plain": {},
     "message entropy 0.01": {"message_entropy_coef": 0.01},
     "positive signalling 0.1": {"signalling_coef": 0.1},
@@ -576,169 +529,171 @@ arms = {
     "autoencoder 1.0": {"autoencoder_coef": 1.0},
 }
 steps = budget.train_env_steps(env.grid_size)
-live = []
-for name, extra in arms.items():
+live = {}
+for name, extra in ingredients.items():
     run_cfg = Config(**{**cfg.to_dict(), "total_env_steps": steps, **extra})
     agent = train(run_cfg, progress=False).agent
-    for ablate in ("none", "shuffle"):
-        live.append(
-            {
-                "ingredient": name,
-                "messages": ablate,
-                "success_rate": evaluate(agent, run_cfg, budget.agent_eval_episodes, ablate=ablate)[
-                    "success_rate"
-                ],
-            }
-        )
-live = pd.DataFrame(live).pivot(index="ingredient", columns="messages", values="success_rate")
-display(live.reindex(arms))
-print(f"trained {steps:,} env steps each; the random policy: {random_rate:.1%}")
+    live[name] = {
+        ablate: evaluate(agent, run_cfg, budget.agent_eval_episodes, ablate=ablate)["success_rate"]
+        for ablate in ("none", "shuffle")
+    }
+live = pd.DataFrame(live).T.rename_axis("ingredient")
+display(live)
+
+# %% tags=["remove-input"]
+lift = live["none"] - live.loc["plain", "none"]
+shuffle_gap = live["shuffle"] - live["none"]
+used = [n for n, g in shuffle_gap.items() if claims.formed([g])[0]]
+display(
+    Markdown(
+        f"Trained for {steps:,} steps (this budget's length, one seed each), plain LDC succeeds "
+        f"in {live.loc['plain', 'none']:.1%} of the episodes (the random policy: "
+        f"{random_rate:.1%}). Against it, the ingredients change sampled success by "
+        + ", ".join(f"{points_text([lift[n]])} ({n})" for n in lift.index if n != "plain")
+        + f". {len(used)} of {len(live)} runs lose {100 * PROTOCOL_DROP:g} points of success or more when "
+        f"the receiver hears another episode's messages ({', '.join(used) or 'none'}); the largest change under the shuffle, either way, is "
+        f"{100 * shuffle_gap.abs().max():.1f} points. "
+        f"One seed at this length shows the machinery at work; the paper-budget controls of "
+        f"Sections 3 and 4 are the test."
+    )
+)
 
 # %% [markdown]
 # ## What we found
 
-
-# %%
-def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
-    """Mean success over seeds per arm under one evaluation condition."""
-    return frame[frame["condition"] == condition].groupby("arm")["success_rate"].mean()
-
-
+# %% tags=["remove-input"]
 plain, shuffled = mean_success(ev, "sampled / none"), mean_success(ev, "sampled / shuffle")
-best = plain.drop(index="No communication", errors="ignore").idxmax()  # the best talker
+best = plain.drop(index="No communication").idxmax()  # the best talker at the paper budget
 long_greedy = mean_success(long_ev, "greedy / none")
-long_sampled = mean_success(long_ev, "sampled / none")
 long_actions = mean_success(long_ev, "greedy-actions / none")
 long_shuffled = mean_success(long_ev, "greedy-actions / shuffle")
-seeds = long_ev.drop_duplicates("run_id")["arm"].value_counts()
+short_bits = measures.xs(millions(PAPER_LEN), level="steps")["max bits"].max()
+cont = {m: f"{MODEL_NAMES[m]}, continuous channel (upper bound)" for m in ("ldc", "ic")}
+dial, st = "LDC, DIAL channel (8 bits)", "LDC, straight-through bits (8)"
+discrete = f"LDC, {M} x {K} symbols"
 
 
-def greedy_cell(a: str) -> str:
-    """An arm's greedy success at the long runs' length: mean over seeds [95% CI] (n seeds)."""
-    values = long_ev[(long_ev["arm"] == a) & (long_ev["condition"] == "greedy / none")]
-    return f"{ci_cell(values['success_rate'])} ({len(values)} seeds)"
+def greedy_of(a: str) -> str:
+    """An arm's greedy success at the long runs' length, with its interval over seeds."""
+    return rate_text(
+        long_ev[(long_ev["arm"] == a) & (long_ev["condition"] == "greedy / none")]["success_rate"]
+    )
 
 
-nocomm = "No communication"
-gradient_arms = [
-    a for a in LONG_ARMS if "DIAL" in a or "straight-through" in a or "continuous" in a
-]
-top = max(gradient_arms, key=lambda a: long_greedy[a]) if gradient_arms else None
-ic_dial = next((a for a in gradient_arms if a.startswith("Intention") and "continuous" in a), None)
-ldc_dial = "LDC, continuous channel (upper bound)"
-st = next((a for a in gradient_arms if a.startswith("LDC, straight")), None)
-found = [
-    f"The measures can fail: the scripted announcer succeeds in "
+def formed_count(a: str) -> str:
+    """How many seeds of an arm at the long runs' length formed a protocol (sampled shuffle)."""
+    sub = long_ev[long_ev["arm"] == a].pivot_table(
+        index="run_id", columns="condition", values="success_rate"
+    )
+    k = sum(claims.formed(claims.paired_gaps(sub["sampled / shuffle"], sub["sampled / none"])))
+    return f"{k} of {len(sub)} seeds"
+
+
+not_limited = [a for a in ARMS10 if capacity10[a].endswith("enough")]
+bullets = [
+    f"- **The measures can find a protocol.** The scripted announcer succeeds in "
     f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "
-    f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's messages, and "
-    f"its messages carry {min(announcer_bits):.2f} bits about the teammate's goal (Section 2).",
-    f"At the paper budget's {millions(PAPER_LEN)} steps no learner talks: the best talking "
-    f"arm, {best}, succeeds in {plain[best]:.1%} of the episodes (sampled; "
-    f"{shuffled[best]:.1%} with shuffled messages), beside "
-    f"{plain.get(nocomm, float('nan')):.1%} without communication and "
-    f"{random_rate:.1%} for the random policy, and its messages carry at most "
-    f"{learned_bits:.3f} bits (Sections 3 and 5)"
-    + (
-        f"; at {millions(long_steps)} steps no communication stays on the floor "
-        f"({long_sampled[nocomm]:.1%} sampled, {long_greedy[nocomm]:.1%} greedy), and so does "
-        f"LDC's discrete channel trained by the policy gradient ({LDC_ARM}: "
-        f"{long_greedy.get(LDC_ARM, float('nan')):.1%} greedy)."
-        if nocomm in long_greedy.index
-        else "."
-    ),
+    f"{control_table.loc['shuffle', 'success_rate']:.1%} with another episode's messages; its "
+    f"messages carry {min(announcer_bits):.2f} bits about the teammate's goal.",
+    f"- **At the paper budget's {millions(PAPER_LEN)} steps.** The best talking "
+    f"arm, {best}, succeeds in {plain[best]:.1%} (sampled; {shuffled[best]:.1%} with shuffled "
+    f"messages), beside {plain['No communication']:.1%} without communication and "
+    f"{random_rate:.1%} for the random policy; its messages carry at most {short_bits:.3f} bits.",
+    f"- **At {millions(long_steps)} steps, with a gradient through the channel.** Greedy "
+    f"success: {dial} {greedy_of(dial)}, {st} {greedy_of(st)}, against "
+    f"{greedy_of(discrete)} for LDC's discrete symbols; seeds that formed a protocol (the "
+    f"shuffle costs {100 * PROTOCOL_DROP:g} points or more): {formed_count(dial)} with DIAL's channel, "
+    f"{formed_count(st)} straight-through, {formed_count(discrete)} with discrete symbols. With "
+    f"greedy actions, shuffling the messages moves DIAL's arm from {long_actions[dial]:.1%} "
+    f"to {long_shuffled[dial]:.1%}.",
+    f"- **The continuous channel is the upper bound.** Without DIAL's noise, LDC reaches "
+    f"{greedy_of(cont['ldc'])} greedy success and Intention Communication "
+    f"{greedy_of(cont['ic'])} ({long_actions[cont['ic']]:.1%} with greedy actions and sampled "
+    f"messages): soft values in training, bits only when evaluated.",
+    "- **The 10 x 10 rows.** Capacity-limited by construction, not results: "
+    + "; ".join(
+        [a for a in ARMS10 if "capacity-limited" in capacity10[a]]
+        + [
+            f"Table 5's {paper.MODEL_NAMES[m]}"
+            for m in forced_cells
+            if "capacity-limited" in limited(forced_spec[m])
+        ]
+    )
+    + ". The rows whose channel can name a cell reach "
+    + ", ".join(f"{mean_success(ev10, 'sampled / none')[a]:.1%} ({a})" for a in not_limited)
+    + f" at {millions(PAPER_LEN)} steps, and Table 5's Intention Communication "
+    f"{np.mean(forced_cells['ic'].success('sampled/none')):.1%} at "
+    f"{millions(BUDGETS['paper'].table5_env_steps)} (sampled success; the random policy: "
+    f"{random10:.1%}).",
 ]
-if top is not None:
-    found.append(
-        f"A channel that carries the receiver's gradient to the sender changes that: "
-        f"{top} reaches {greedy_cell(top)} greedy success; with greedy actions and sampled "
-        f"messages it succeeds in {long_actions[top]:.1%} of the episodes, and in "
-        f"{long_shuffled[top]:.1%} when the receiver hears another episode's messages: a "
-        f"protocol the ablation sees."
+display(Markdown("\n".join(bullets)))
+display(
+    Markdown(
+        f"**So what.** The measures find communication where it exists, and on a task that "
+        f"silence fails ({plain['No communication']:.1%} without messages) LDC's policy "
+        f"gradient formed a protocol in {formed_count(discrete)} at {millions(long_steps)} "
+        f"steps, a channel that carries the receiver's gradient in {formed_count(dial)}: what "
+        f"the earlier chapters' silent agents show is how their messages learn, not a blind "
+        f"spot of the measures."
     )
-if ic_dial is not None and ldc_dial in long_greedy.index:
-    found.append(
-        f"With the same continuous channel (8 soft values a step while training, sigmoid(l) "
-        f"with no noise: an upper bound, not 8 bits; discrete bits when evaluated), Intention "
-        f"Communication reaches {long_actions[ic_dial]:.1%} with greedy actions and sampled messages and "
-        f"{greedy_cell(ic_dial)} fully greedy, beside LDC's {long_actions[ldc_dial]:.1%} and "
-        f"{long_greedy[ldc_dial]:.1%}."
-    )
-if st is not None:
-    st_greedy = long_ev[(long_ev["arm"] == st) & (long_ev["condition"] == "greedy / none")]
-    st_flat = flat[flat["arm"] == st]
-    found.append(
-        f"The straight-through channel, whose messages stay discrete in training as in "
-        f"evaluation, reaches {greedy_cell(st)} greedy success for LDC: "
-        f"{int((st_greedy['success_rate'] >= 0.9).sum())} of {len(st_greedy)} seeds above 90%, "
-        f"and {int(st_flat['flattened'].sum())} of {len(st_flat)} runs flattened by "
-        f"{millions(long_steps)} steps (the criterion above)"
-        + (
-            f": for this arm {millions(long_steps)} steps is not yet a converged budget."
-            if st_flat["flattened"].sum() < len(st_flat)
-            else "."
-        )
-    )
-if runs10:
-    plain10 = mean_success(ev10, "sampled / none")
-    longer = [
-        f"{paper.MODEL_NAMES[m]} {np.mean(c.success('sampled/none')):.1%}"
-        for m, c in forced_cells.items()
-        if c.runs and m != "nocomm"
-    ]
-    found.append(
-        f"On the 10 x 10 grid with vision 2 at {millions(PAPER_LEN)} steps every arm's sampled "
-        f"success lies between {plain10.min():.1%} and {plain10.max():.1%} (random policy "
-        f"{random10:.1%})"
-        + (
-            f", and at Table 5's {millions(paper_budget.table5_env_steps)} steps the talking "
-            f"models of its forced row are still near the random level ({', '.join(longer)})"
-            if longer
-            else ""
-        )
-        + "."
-    )
-display(Markdown(" ".join(found)))
+)
 
 # %% [markdown]
-#
 # ## Exercises
 #
-# **Exercise 1.** Why does the `zero` ablation hurt the announcer as much as `shuffle`, while
-# `random` leaves it slightly above the random policy?
-#
+# **Exercise 1.** In Section 2, why does the `zero` ablation hurt the announcer about as much
+# as `shuffle`? And under `random`, does the announcer land above or below the random
+# policy's level (read both from Section 2), and what does the difference say about how a
+# team moves when it follows a fresh random cell every step?
+
+# %% tags=["solution"]
+difference = control_table.loc["random", "success_rate"] - random_rate
+print(
+    f"zero: {control_table.loc['zero', 'success_rate']:.1%}, shuffle: "
+    f"{control_table.loc['shuffle', 'success_rate']:.1%}; random messages: "
+    f"{control_table.loc['random', 'success_rate']:.1%} against the random policy's "
+    f"{random_rate:.1%}, {points_text([difference])}"
+)
+
+# %% [markdown] tags=["solution"]
 # <details><summary>Solution</summary>
 #
-# Under `zero` every agent hears the cell (0, 0) and walks there: success only where both goals
-# happen to be reachable that way, almost never. Under `random` each step names a fresh random
-# cell, so the agents wander like a random policy with a drift, and a wandering team sometimes
-# lands on both goals by chance, as the random policy does.
+# Under `zero` every agent hears the cell (0, 0) and walks to that corner: success only when
+# both goals happen to be there. Under `shuffle` each heads for a cell of another episode,
+# wrong in almost every episode: both lose nearly everything. Under `random` the receiver
+# heads each step for a fresh uniformly random cell. That walk is not the random policy's:
+# it always moves, towards targets whose average is the middle of the grid, so it is pulled to
+# the centre and visits the border cells less often than the random policy, whose walk spreads
+# evenly. Goals are placed uniformly, so a team pulled to the centre meets a border goal less
+# often: the sign printed above measures that bias. A policy that ignores information need
+# not sit on the random policy's level; where it walks decides on which side it falls.
 #
 # </details>
 #
-# **Exercise 2.** Evaluate the committed LDC agent of Section 4 with `greedy` and with
-# `greedy-actions`. Which of the two can an ablation test, and why?
-#
+# **Exercise 2.** Evaluate the committed LDC agent with discrete symbols (seed 0) of Section
+# 4 with `greedy` and with `greedy-actions`, with the real messages and shuffled. Which of the
+# two modes can an ablation test, and why?
+
+# %% tags=["solution"]
+ldc = next(r for r in long_runs if arm(r["spec"]) == discrete and r["spec"]["seed"] == 0)
+ldc_agent, ldc_cfg = load_run(root / ldc["run_id"])
+for mode in ("greedy", "greedy-actions"):
+    g, gm = EVAL_MODE_FLAGS[mode]
+    found = {
+        a: evaluate(
+            ldc_agent, ldc_cfg, budget.agent_eval_episodes, greedy=g, greedy_messages=gm, ablate=a
+        )["success_rate"]
+        for a in ("none", "shuffle")
+    }
+    print(f"{mode}: real {found['none']:.1%}, shuffled {found['shuffle']:.1%}")
+
+# %% [markdown] tags=["solution"]
 # <details><summary>Solution</summary>
-#
-# ```python
-# ldc = next(r for r in runs if r["spec"]["model"] == "ldc" and r["spec"]["seed"] == 0
-#            and not r["spec"]["settings"])
-# agent, run_cfg = load_run(root / ldc["run_id"])
-# for mode in ("greedy", "greedy-actions"):
-#     g, gm = EVAL_MODE_FLAGS[mode]
-#     for ablate in ("none", "shuffle"):
-#         print(mode, ablate, evaluate(agent, run_cfg, 500, greedy=g, greedy_messages=gm,
-#                                      ablate=ablate)["success_rate"])
-# ```
 #
 # Under `greedy` a message is the argmax of its distribution, a fixed function of the sender's
-# input; if that function is constant (as it is for an agent whose message policy is nearly
-# uniform but tilted), every agent always sends the same symbol, and shuffling identical
-# messages changes nothing whatever the receiver does with them. `greedy-actions` keeps the
-# messages sampled, so the shuffle does replace them.
+# input; for an agent whose message policy is nearly uniform but tilted, that function is
+# constant, every agent always sends the same symbols, and shuffling identical messages
+# changes nothing whatever the receiver does with them. `greedy-actions` keeps the messages
+# sampled, so the shuffle does replace them, and only there can a gap measure listening.
 #
 # </details>
-
-# %%
-print("evaluation modes:", EVAL_MODE_FLAGS)
-print("control experiment:", EXPERIMENTS["control"].summary)

@@ -359,15 +359,20 @@ def train(
     progress: bool = True,
     agent: TeamAgent | None = None,
     on_update: Callable[[dict, TeamAgent], bool] | None = None,
+    agent_factory: Callable[[Config], TeamAgent] | None = None,
 ) -> TrainResult:
     """Train ``cfg.model`` with A2C for ``cfg.total_env_steps`` environment steps (or train a
     given ``agent``, e.g. a modified network for an experiment). ``on_update(row, agent)``,
-    if given, sees each update's metrics row and stops training early by returning True."""
+    if given, sees each update's metrics row and stops training early by returning True.
+    ``agent_factory(cfg)``, if given, builds the agent in place of :func:`make_agent`, after
+    the same seeding (so a variant class starts from the weights its seed gives it)."""
     from tqdm import tqdm  # text bars: no widget state saved into the notebooks
 
+    if agent is not None and agent_factory is not None:
+        raise ValueError("train takes an agent or an agent_factory, not both")
     device = check_device(cfg.device)
     seed_everything(cfg.seed)
-    agent = (make_agent(cfg) if agent is None else agent).to(device)
+    agent = ((agent_factory or make_agent)(cfg) if agent is None else agent).to(device)
     # region: train-optimizer
     optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr)
     # endregion

@@ -342,9 +342,11 @@ def _book(args: argparse.Namespace) -> None:
         seconds = execute_chapter(source, args.budget)
         tqdm.write(f"{source.name}: {seconds:.0f} s")
     from .book import update_runtimes
+    from .course import update_course_plan
     from .paths import repo_root
 
     update_runtimes(repo_root() / "book" / "README.md")  # the teacher's kit's run times
+    update_course_plan(repo_root() / "book" / "README.md")  # ... and its plan, sized by them
 
 
 def _train(args: argparse.Namespace) -> None:

@@ -206,3 +206,120 @@ def pick_learning_rate(trials: list[tuple[float, float, float]], tie: float = LR
     best = max(m[0] for m in mean.values())
     tied = [lr for lr, m in mean.items() if m[0] > best - tie]
     return min(tied, key=lambda lr: (mean[lr][1], lr))
+
+
+def cell_label(labels) -> str:
+    """The label of a cell from its seeds' :func:`plateau_label` (or :func:`curve_label`):
+    ``"converged"`` when every seed has converged, ``"not taken off"`` when none has taken off,
+    else ``"not converged"`` (some seed still rising or falling, or seeds that disagree)."""
+    labels = list(labels)
+    bad = [x for x in labels if x not in PLATEAU_LABELS]
+    if not labels or bad:
+        raise ValueError(f"cell_label needs seeds labelled with {PLATEAU_LABELS}, got {labels!r}")
+    if all(x == CONVERGED for x in labels):
+        return CONVERGED
+    if all(x == NOT_TAKEN_OFF for x in labels):
+        return NOT_TAKEN_OFF
+    return NOT_CONVERGED
+
+
+def reproduced_elsewhere(main_verdict: str, others) -> list[str]:
+    """The conditions of ``others`` (condition -> verdict of the paper's number under it) that
+    reproduce the paper's number where the main cell (the paper's own setting, verdict
+    ``main_verdict``) does not; empty when the main cell reproduces it."""
+    if main_verdict == "reproduced":
+        return []
+    return [condition for condition, v in dict(others).items() if v == "reproduced"]
+
+
+def status(main_verdict: str, others) -> str:
+    """Where a paper number stands: ``main_verdict`` (the cell trained as the paper did), and,
+    where that is not *reproduced*, the conditions of ``others`` (condition -> verdict) that
+    reproduce it: "not reproduced; reproduced only under A and B"."""
+    under = reproduced_elsewhere(main_verdict, others)
+    return main_verdict + (f"; reproduced only under {' and '.join(under)}" if under else "")
+
+
+def sample_efficiency_verdict(steps, model: str) -> str:
+    """Whether ``model`` is the most sample-efficient: ``steps`` maps each grid to
+    {model: median env steps to a training-success level}, NaN or None where the model's runs
+    never reached it. *reproduced* when, on every grid, ``model`` reached the level and no other
+    model reached it in fewer steps; else *not reproduced*."""
+    grids = dict(steps)
+    if not grids or any(model not in per for per in grids.values()):
+        raise ValueError(f"every grid of steps needs a value for {model!r}, got {grids!r}")
+
+    def at(v) -> float:
+        return math.inf if v is None or math.isnan(float(v)) else float(v)
+
+    first = all(
+        at(per[model]) < math.inf and at(per[model]) <= min(at(v) for v in per.values())
+        for per in grids.values()
+    )
+    return "reproduced" if first else "not reproduced"
+
+
+#: An interval bound within this of 0 counts as 0: a bootstrap over constant data gives
+#: ``[-1e-17, 1e-17]``, which says nothing about a sign.
+EFFECT_EPS = 1e-9
+#: The word for an effect whose interval contains 0.
+INDISTINGUISHABLE = "indistinguishable from 0"
+
+
+def effect_sign(low: float, high: float, eps: float = EFFECT_EPS) -> str:
+    """The sign an interval ``[low, high]`` supports: ``"positive"`` when it lies above 0,
+    ``"negative"`` below, else :data:`INDISTINGUISHABLE` (NaN bounds, from one seed, too)."""
+    if any(math.isnan(float(v)) for v in (low, high)):
+        return INDISTINGUISHABLE
+    if low > high:
+        raise ValueError(f"an interval needs low <= high, got [{low!r}, {high!r}]")
+    if low > eps:
+        return "positive"
+    if high < -eps:
+        return "negative"
+    return INDISTINGUISHABLE
+
+
+def effect_ratio(
+    a: tuple[float, float, float], b: tuple[float, float, float], eps: float = EFFECT_EPS
+) -> float | None:
+    """``a / b`` of two estimates given as ``(estimate, low, high)``, or None unless both
+    intervals exclude 0 (:func:`effect_sign`): a ratio to an effect that may be 0 is no ratio."""
+    if INDISTINGUISHABLE in (effect_sign(*a[1:], eps), effect_sign(*b[1:], eps)):
+        return None
+    return a[0] / b[0]
+
+
+def effect_sentence(
+    name: str, effect: tuple[float, float, float], unit: str = "", digits: int = 3
+) -> str:
+    """``name = +0.012 unit [95% CI +0.005, +0.020]: positive``, the sign from
+    :func:`effect_sign` (or "indistinguishable from 0")."""
+    est, low, high = effect
+    unit = f" {unit}" if unit else ""
+    return (
+        f"{name} = {est:+.{digits}f}{unit} [95% CI {low:+.{digits}f}, {high:+.{digits}f}]: "
+        f"{effect_sign(low, high)}"
+    )
+
+
+def compare_effects(
+    name_a: str,
+    a: tuple[float, float, float],
+    name_b: str,
+    b: tuple[float, float, float],
+    eps: float = EFFECT_EPS,
+) -> str:
+    """One sentence comparing two effects given as ``(estimate, low, high)``: each one's sign
+    (:func:`effect_sign`), and their ratio only where both intervals exclude 0
+    (:func:`effect_ratio`); otherwise the sentence says which one is indistinguishable from 0
+    and that the two have no ratio."""
+    sign_a, sign_b = effect_sign(*a[1:], eps), effect_sign(*b[1:], eps)
+    head = f"{name_a} is {sign_a} and {name_b} is {sign_b}"
+    ratio = effect_ratio(a, b, eps)
+    if ratio is not None:
+        return f"{head}: {name_a} is {ratio:.1f} times {name_b}."
+    zero = " and ".join(
+        n for n, s in ((name_a, sign_a), (name_b, sign_b)) if s == INDISTINGUISHABLE
+    )
+    return f"{head}: with {zero} possibly 0, the two have no ratio."

@@ -95,6 +95,7 @@ def plot_capacity_grid(
                 j, i, label, ha="center", va="center", fontsize="x-small" if v is None else "small"
             )
     _capacity_axes(theirs, ranges, counts)
+    theirs.set_ylabel("")  # the rows of the left panel: its label would meet the colour bar's
     theirs.set_title("paper (Table 6): converged to > 1% success", fontsize="medium")
     return fig
 

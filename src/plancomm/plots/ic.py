@@ -69,13 +69,18 @@ def plot_attention_maps(
 
 
 def plot_message_usage(
-    frequencies: Any, entropy: pd.DataFrame, senders: Sequence[str] = ("agent 0", "agent 1")
+    frequencies: Any,
+    entropy: pd.DataFrame,
+    senders: Sequence[str] = ("agent 0", "agent 1"),
+    min_bits: float = 1e-3,
 ) -> Figure:
     """How the channel is used. Left, one heatmap per sender of how often each symbol is sent
-    in each message component (``frequencies[sender, component, symbol]``, fractions of steps);
-    right, per component and sender the entropy of the sent symbol ``H(M)`` and the mean entropy
-    of the message policy at a step ``H(M | plan)`` (``entropy`` has columns ``sender``,
-    ``component``, ``H(M) bits`` and ``H(M | plan) bits``), with the channel's maximum."""
+    in each message component (``frequencies[sender, component, symbol]``, fractions of steps),
+    its colour bar below them; right, per component and sender the entropy of the sent symbol
+    ``H(M)`` and the mean entropy of the message policy at a step ``H(M | plan)`` (``entropy``
+    has columns ``sender``, ``component``, ``H(M) bits`` and ``H(M | plan) bits``), with the
+    channel's maximum. The entropy panel is left out when no entropy reaches ``min_bits``: a
+    panel of empty bars shows nothing the heatmaps do not (every row one symbol at 100%)."""
     import numpy as np
 
     freq = np.asarray(frequencies, dtype=float)
@@ -88,13 +93,16 @@ def plot_message_usage(
     if not needed <= set(entropy.columns):
         raise ValueError(f"entropy needs the columns {sorted(needed)}, got {list(entropy.columns)}")
     n_send, n_comp, n_sym = freq.shape
+    with_entropy = float(entropy[["H(M) bits", "H(M | plan) bits"]].to_numpy().max()) >= min_bits
     fig, axes = plt.subplots(
         1,
-        n_send + 1,
-        figsize=(4.0 * n_send + 5.6, 3.9),
+        n_send + with_entropy,
+        figsize=(4.0 * n_send + 5.6 * with_entropy + 0.4, 4.6),
         layout="constrained",
-        gridspec_kw={"width_ratios": [1.0] * n_send + [1.5]},
+        gridspec_kw={"width_ratios": [1.0] * n_send + [1.5] * with_entropy},
+        squeeze=False,
     )
+    axes = axes[0]
     top = max(float(freq.max()), 1e-9)
     image = None
     for ax, f, name in zip(axes[:n_send], freq, senders, strict=True):
@@ -116,8 +124,12 @@ def plot_message_usage(
         ax.set_ylabel("message component $k$")
         ax.set_title(f"{name}: symbols sent (%)", fontsize="medium")
         ax.grid(False)
-    bar = fig.colorbar(image, ax=axes[:n_send], shrink=0.85, format=PercentFormatter(1.0))
+    bar = fig.colorbar(
+        image, ax=axes[:n_send], location="bottom", shrink=0.6, format=PercentFormatter(1.0)
+    )
     bar.set_label("share of steps")
+    if not with_entropy:
+        return fig
     ax = axes[-1]
     palette = list(other_palette(senders).values())
     width = 0.8 / n_send

@@ -84,7 +84,8 @@ def hue_colours(values: Sequence[object]) -> tuple[list, dict | str]:
     """The order and palette for a hue: model ids or display names (``paper.MODEL_NAMES`` or
     any name that starts with a model's, e.g. "LDC, 2 x 6 symbols") get ``MODEL_ORDER`` and
     ``MODEL_COLORS``, the same in every figure (when each model appears once); any other hue
-    keeps its order of appearance and :func:`other_palette`'s colours."""
+    keeps its order of appearance and :func:`other_palette`'s colours, except the update
+    schemes, which keep :data:`SCHEME_COLORS` in every figure."""
     from ..paper import MODEL_NAMES
 
     prefixes = {
@@ -95,6 +96,8 @@ def hue_colours(values: Sequence[object]) -> tuple[list, dict | str]:
         "Intention Comm": "ic",
     }
     unique = list(dict.fromkeys(values))
+    if unique and set(unique) <= set(SCHEME_COLORS):  # the update schemes: their own colours
+        return unique, {v: SCHEME_COLORS[v] for v in unique}
 
     def model_of(value: object) -> str | None:
         text = str(value)
