@@ -134,7 +134,7 @@ display(Markdown(book.chapter_times("02_a2c")))
 # >     lr  <- lr_e for the steps spent so far (or a constant lr_0)
 # >     play B episodes to their end (episode scheme), or T_roll steps in B environments (rolling)
 # >     G_t <- discounted returns (episode) or GAE + V(h_t) (rolling);
-# >            a time-out adds gamma V(s_T) where it is bootstrapped
+# >            a time-out adds gamma V(h_Tmax) where it is bootstrapped
 # >     A_t <- G_t - V(h_t)
 # >     L   <- mean of [ -A_t log pi(a_t | h_t) + c_v (G_t - V(h_t))^2 - c_H H[pi(. | h_t)] ]
 # >     one Adam step on L at rate lr, the gradient's norm clipped
@@ -472,8 +472,8 @@ for n_envs, rate in speed.items():
 # But nothing in the critic's four frames says how many steps are left, and under terminal
 # scoring the return depends on exactly that. [Pardo et al. 2018](references.md) give the remedy
 # when a time limit only ends the experiment: *bootstrap* at a time-out,
-# $G_{T_{max}-1} = r_{T_{max}-1} + \gamma V(s_T)$. A failed episode, scored both ways (with the
-# true value of failing for ever as $V(s_T)$):
+# $G_{T_{max}-1} = r_{T_{max}-1} + \gamma V(h_{T_{max}})$. A failed episode, scored both ways (with
+# the true value of failing for ever as $V(h_{T_{max}})$):
 
 # %%
 fail = torch.full((200, 1), -0.01)  # (T, B=1): -0.01 at each of T_max = 200 steps
@@ -496,8 +496,8 @@ display(
 # zero at its last. A critic that cannot see the clock regresses on the mixture and is wrong at
 # both ends, and an action near the deadline looks better than the same action early, for a
 # reason the action did not cause. Bootstrapped, every step has the same target. The runner
-# computes $V(s_T)$ from the last state before the reset; `gae` and `discounted_returns` add
-# $\gamma V(s_T)$ where their `bootstrap` argument gives it:
+# computes $V(h_{T_{max}})$ from the last state before the reset; `gae` and `discounted_returns`
+# add $\gamma V(h_{T_{max}})$ where their `bootstrap` argument gives it:
 
 # %%
 source.show("truncation-values")
@@ -1063,7 +1063,7 @@ print("gradient of the entropy at the uniform policy:", z.grad.numpy())
 # step $t + n$ before the episode does, the same telescoping leaves
 # $\sum_{k<n} \gamma^k r_{t+k} + \gamma^n V_{t+n} - V_t$, the $n$-step bootstrapped advantage,
 # with the critic standing in for the rewards the window did not see. A bootstrapped time-out
-# inside the window is the second case, with $\gamma^n V(s_T)$ in place of $\gamma^n V_{t+n}$.
+# inside the window is the second case, with $\gamma^n V(h_{T_{max}})$ in place of $\gamma^n V_{t+n}$.
 # The code below checks the second case on the three-step example, with the episode's end
 # removed so that the window's `last_value` is used.
 #

@@ -1025,7 +1025,7 @@ display(mi_table.style.format("{:.3f}"))
 # %% [markdown]
 # Each row is one sender: the entropy of its bits (at most 1; a constant bit has 0 and says
 # nothing) and the mutual information between what it sends and each target, pooled over the
-# steps. The plug-in bias, $(|M|-1)(|T|-1) / (2 N \ln 2)$ bits for $N$ independent samples, is a
+# steps. The plug-in bias, $(|M|-1)(|Y|-1) / (2 N \ln 2)$ bits for a target $Y$ and $N$ independent samples, is a
 # column of `message_information`.
 
 # %% tags=["hide-input"]

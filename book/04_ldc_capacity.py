@@ -38,7 +38,7 @@
 # %% [markdown]
 # **Objectives.** After this chapter you can
 #
-# * generalise LDC's one-bit message to $M$ tokens of $K$ symbols, and say what that does to
+# * generalise LDC's one-bit message to $N_{comp}$ tokens of $N_{sym}$ symbols, and say what that does to
 #   the network's input and to its loss;
 # * make the paper's criterion "converged to >1% success" precise, and measure how weak it is;
 # * read the committed sweep against Table 6, row by row, and tell a run that has not yet
@@ -77,45 +77,46 @@ print(f"budget: {budget.name} ({budget.summary})")
 display(Markdown(book.chapter_times("04_ldc_capacity")))
 
 # %% [markdown]
-# ## 1. From one bit to $M$ tokens of $K$ symbols
+# ## 1. From one bit to $N_{comp}$ tokens of $N_{sym}$ symbols
 #
 # Section 4 of the paper defines the message as "a single binary value, $m_t^{(i)} \in
 # \{0, 1\}$", produced by a logit "passed through sigmoid". The appendix varies the *range* of
-# a token (0-1 up to 0-99, $K$ symbols) and the *count* of tokens per step ($M$), without
+# a token (0-1 up to 0-99, $N_{sym}$ symbols) and the *count* of tokens per step ($N_{comp}$), without
 # saying how the wider message is produced or read. We take the simplest generalisation
 # (`plancomm.agents.ldc`):
 #
-# > **Key equations.** Each of the $M$ tokens has its own categorical head of $K$ logits
-# > over the shared hidden layers $h_t^{(i)}$:
-# > $$m_t^{(i),k} \sim \pi_{msg}^{(k)}(\cdot \mid h_t^{(i)}), \quad k = 1, \dots, M,
+# > **Key equations.** Each of the $N_{comp}$ tokens has its own categorical head of $N_{sym}$
+# > logits over the shared hidden layers $h_t^{(i)}$:
+# > $$m_t^{(i,c)} \sim \pi_{msg}^{(c)}(\cdot \mid h_t^{(i)}), \quad c = 1, \dots, N_{comp},
 # > \qquad h_t^{(i)} = \text{MLP}\big(o_{t-F+1:t}^{(i)} \oplus
-# > \text{onehot}(m_{t-1}^{(j),1}) \oplus \dots \oplus \text{onehot}(m_{t-1}^{(j),M})\big).$$
-# > With $K = 2, M = 1$ the head is the paper's single logit $l$, stored as the logits
+# > \text{onehot}(m_{t-1}^{(j,1)}) \oplus \dots \oplus
+# > \text{onehot}(m_{t-1}^{(j,N_{comp})})\big).$$
+# > With $N_{sym} = 2, N_{comp} = 1$ the head is the paper's single logit $l$, stored as the logits
 # > $(0, l)$: the Bernoulli with $P(m = 1) = \sigma(l)$, and the bit enters the receiver as
 # > itself (one number). The message term of the actor loss has one log-probability per token:
-# > $$L_{msg} = -\beta\, \hat{A}_t \sum_{k=1}^{M} \log \pi_{msg}^{(k)}(m_t^{(i),k}).$$
+# > $$L_{msg} = -\beta\, \hat{A}_t \sum_{c=1}^{N_{comp}} \log \pi_{msg}^{(c)}(m_t^{(i,c)}).$$
 # >
 # > **Pseudocode.**
 # > ```
-# > for each update (B environments, T steps):
+# > for each update (B environments, T_roll steps):
 # >     for each step t and agent i:
-# >         x = stack of F observations  (+)  one-hot of the M tokens heard at t-1
-# >         h = MLP(x);  a_t ~ pi_act(h);  m_t^k ~ pi_msg^k(h) for k = 1..M
+# >         x = stack of F observations  (+)  one-hot of the N_comp tokens heard at t-1
+# >         h = MLP(x);  a_t ~ pi_act(h);  m_t^c ~ pi_msg^c(h) for c = 1..N_comp
 # >     play (a_t^(1), a_t^(2)); the teammate hears m_t at t+1
 # >     A_t = GAE(returns, V)
-# >     L = actor(a) + beta * sum_k actor(m^k) + alpha_c * critic - entropy bonus
+# >     L = actor(a) + beta * sum_c actor(m^c) + c_v * critic - entropy bonus
 # >     one Adam step on L
 # > ```
 # >
-# > **Quick facts.** The message space has $K^M$ elements, $M \log_2 K$ bits. $K = 2, M = 1$
-# > is Chapter 3's LDC. The receiver's input grows by $M \cdot K$ numbers, the loss by $M$
-# > terms. The message policy has no entropy bonus (the paper mentions none). The sweep: the
+# > **Quick facts.** The message space has $N_{sym}^{N_{comp}}$ elements, $N_{comp} \log_2
+# > N_{sym}$ bits. $N_{sym} = 2, N_{comp} = 1$ is Chapter 3's LDC. The receiver's input grows by
+# > $N_{comp} \cdot N_{sym}$ numbers, the loss by $N_{comp}$ terms. The message policy has no entropy bonus (the paper mentions none). The sweep: the
 # > fully observable $6 \times 6$ grid, the `rolling` scheme of Chapter 2.
 #
-# The input encoding, on two received messages of $M = 2$ tokens with $K = 3$:
+# The input encoding, on two received messages of $N_{comp} = 2$ tokens with $N_{sym} = 3$:
 
 # %%
-received = torch.tensor([[[0, 2], [1, 1]]])  # (environments, agents, M tokens)
+received = torch.tensor([[[0, 2], [1, 1]]])  # (environments, agents, N_comp tokens)
 print("received tokens:", received.tolist())
 print("network input:  ", message_features(received, 3).tolist())
 print("a single bit:   ", message_features(torch.tensor([[[1], [0]]]), 2).tolist())
@@ -127,7 +128,7 @@ print("a single bit:   ", message_features(torch.tensor([[[1], [0]]]), 2).tolist
 
 # %%
 spaces = capacity.message_spaces()
-spaces.style.format({"bits = M log2 K": "{:.2f}", "parameters per agent": "{:,}"}).hide()
+spaces.style.format({"bits = N_comp log2 N_sym": "{:.2f}", "parameters per agent": "{:,}"}).hide()
 
 # %% tags=["remove-input"]
 widest = spaces.iloc[-1]
@@ -137,8 +138,9 @@ display(
         f"in the paper's table. The observation stack is {capacity.OBS_WIDTH} numbers; the "
         f"widest message adds {widest['input width'] - capacity.OBS_WIDTH}, and its agent has "
         f"{widest['parameters per agent'] / spaces.iloc[0]['parameters per agent']:.1f} times "
-        f"the parameters of the 1-bit agent. The input grows with $M \\cdot K$; the loss with "
-        f"$M$ (and the entropy of each term with $\\log K$). Section 5 uses that difference."
+        f"the parameters of the 1-bit agent. The input grows with $N_{{comp}} \\cdot N_{{sym}}$; "
+        f"the loss with $N_{{comp}}$ (and the entropy of each term with $\\log N_{{sym}}$). "
+        "Section 5 uses that difference."
     )
 )
 
@@ -154,7 +156,7 @@ printed = pd.DataFrame(
             "Message Range": "0-1" if (k, m) == (3, 10) else f"0-{k - 1}",
             "Message Count Per Step": m,
             "Converged to >1% Success Rate": "Yes" if v else "No",
-            "our reading (K, M)": f"({k}, {m})",
+            "our reading (N_sym, N_comp)": f"({k}, {m})",
         }
         for (k, m), v in paper.TABLE_6_CONVERGED.items()
     ]
@@ -185,7 +187,9 @@ random_rate = play_episodes(
     RandomPolicy(seed=0), GridConfig(grid_size=6), budget.eval_episodes, seed=0
 ).success_rate
 init = capacity.untrained_success(budget)
-init.groupby(["K", "M"])[["greedy", "sampled"]].mean().unstack("M").style.format("{:.1%}")
+init.groupby(["N_sym", "N_comp"])[["greedy", "sampled"]].mean().unstack("N_comp").style.format(
+    "{:.1%}"
+)
 
 # %% tags=["remove-input"]
 n_eval = budget.agent_eval_episodes
@@ -208,9 +212,9 @@ display(
 # ## 3. Four runs of the sweep, live
 #
 # The full sweep is every message space times several seeds at the paper budget's length,
-# too long for a class. Here four of its cells, $K \in \{2, 10\}$ by $M \in \{1, 4\}$, are trained
-# with exactly the sweep's configuration (`capacity.capacity_config`) at the chapter's budget,
-# and evaluated as the sweep's runs are. This shows what one run *is*; it decides nothing.
+# too long for a class. Here four of its cells, $N_{sym} \in \{2, 10\}$ by $N_{comp} \in \{1, 4\}$,
+# are trained with exactly the sweep's configuration (`capacity.capacity_config`) at the
+# chapter's budget, and evaluated as the sweep's runs are. This shows what one run *is*; it decides nothing.
 
 # %%
 LIVE = [(2, 1), (2, 4), (10, 1), (10, 4)]
@@ -219,7 +223,7 @@ for k, m in LIVE:
     for seed in range(budget.seeds):
         cfg = capacity.capacity_config(k, m, seed, budget)  # the sweep's configuration
         result = train(cfg, progress=False)
-        run = f"K={k}, M={m}"
+        run = f"N_sym={k}, N_comp={m}"  # the label of capacity.train_capacity_run
         live_rows.append(
             {
                 "run": run,
@@ -243,7 +247,7 @@ curves_live = curves_live[curves_live["env_steps"] > curves_live["env_steps"].mi
 curves_live = curves_live.groupby(["run", "env_steps"], sort=False, as_index=False).mean(
     numeric_only=True
 )  # the mean of the seeds: too few for an interval
-run_order = [f"K={k}, M={m}" for k, m in LIVE]
+run_order = [f"N_sym={k}, N_comp={m}" for k, m in LIVE]
 curves_live = curves_live.sort_values("run", key=lambda r: r.map(run_order.index), kind="stable")
 fig = plots.plot_learning_curves(
     curves_live.assign(panel=f"6x6 fully observable, {budget.name} budget"),
@@ -302,7 +306,7 @@ fig = plots.plot_capacity_grid(
 
 # %% [markdown]
 # **Figure 2.** Left: the paper-budget sweep, one cell per message space (rows: the token's
-# range, $K$ symbols; columns: tokens per step $M$), coloured by the mean greedy success over
+# range, $N_{sym}$ symbols; columns: tokens per step $N_{comp}$), coloured by the mean greedy success over
 # seeds and annotated with it and with the seeds whose greedy success exceeds 1%. Right: the
 # paper's Table 6 on the same grid; \* marks "0-2, 1", which the paper's text calls converged;
 # † marks the row printed as "0-1, 10", read as "0-2, 10".
@@ -364,7 +368,7 @@ display(
 # %% [markdown]
 # ### Learning curves by the size of the message space
 #
-# We group the message spaces by their size, $M \log_2 K$ bits, and average the training
+# We group the message spaces by their size, $N_{comp} \log_2 N_{sym}$ bits, and average the training
 # curves of every run in a group (so a band covers seeds and message spaces).
 
 # %% tags=["hide-input"]
@@ -405,8 +409,8 @@ fig.axes[0].yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 
 # %% [markdown]
 # **Figure 4.** Greedy success after training against the size of the message space
-# ($M \log_2 K$ bits): one dot per seed, one diamond per message space at its mean, coloured by
-# $K$. Dashed: the paper's 1% threshold; dash-dotted: the mean greedy success of the same
+# ($N_{comp} \log_2 N_{sym}$ bits): one dot per seed, one diamond per message space at its mean,
+# coloured by $N_{sym}$. Dashed: the paper's 1% threshold; dash-dotted: the mean greedy success of the same
 # networks before training; dotted: the random policy (sampled, so a yardstick, not a greedy
 # level).
 #
@@ -415,12 +419,12 @@ fig.axes[0].yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 # "A larger message space dramatically increases the dimensionality of the joint
 # action-observation space" can mean two mechanisms in our agent:
 #
-# * **the input**: the receiver's first layer gets $M \cdot K$ more inputs, pure noise at the
+# * **the input**: the receiver's first layer gets $N_{comp} \cdot N_{sym}$ more inputs, pure noise at the
 #   start of training (messages carry nothing yet), and the same noise reaches the critic,
 #   which shares the hidden layers;
-# * **the output**: the message loss has $M$ score-function terms $\hat{A}_t \nabla \log
-#   \pi_{msg}^{(k)}(m^k_t)$, each as noisy as the action's, so the message's share of the
-#   gradient reaching the shared layers grows with $M$.
+# * **the output**: the message loss has $N_{comp}$ score-function terms $\hat{A}_t \nabla \log
+#   \pi_{msg}^{(c)}(m_t^{(i,c)})$, each as noisy as the action's, so the message's share of the
+#   gradient reaching the shared layers grows with $N_{comp}$.
 #
 # Both can be measured on the untrained networks (`capacity.init_structure`): the share of the
 # first layer's pre-activation variance that comes from uniformly random received messages,
@@ -429,10 +433,10 @@ fig.axes[0].yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
 
 # %%
 structure = capacity.init_structure(budget)
-structure.unstack("M").style.format("{:.2f}")
+structure.unstack("N_comp").style.format("{:.2f}")
 
 # %% tags=["remove-input"]
-by_m, by_k = structure.groupby("M").mean(), structure.groupby("K").mean()
+by_m, by_k = structure.groupby("N_comp").mean(), structure.groupby("N_sym").mean()
 growth = {
     name: (by_m[name].iloc[-1] / by_m[name].iloc[0], by_k[name].iloc[-1] / by_k[name].iloc[0])
     for name in structure.columns
@@ -441,19 +445,20 @@ growth = {
 display(
     Markdown(
         f"From {by_m.index[0]} token to {by_m.index[-1]} the variance share grows "
-        f"{share_m:.1f}-fold and the gradient ratio {grad_m:.1f}-fold (averaged over $K$); from "
+        f"{share_m:.1f}-fold and the gradient ratio {grad_m:.1f}-fold (averaged over $N_{{sym}}$); from "
         f"{by_k.index[0]} symbols to {by_k.index[-1]} they grow {share_k:.1f}- and "
-        f"{grad_k:.1f}-fold (averaged over $M$)."
+        f"{grad_k:.1f}-fold (averaged over $N_{{comp}}$)."
     )
 )
 
 # %% [markdown]
-# Both quantities grow more with $M$ than with $K$. A one-hot token has one non-zero entry
-# whatever $K$ is, so $M$ tokens add $M$ random weights to each unit's input (the
-# initialisation scales observation and message weights alike, so the width cancels in the
-# share); and each token adds one score-function term, whose size barely depends on $K$. If
-# capacity slows learning through either mechanism, success should fall with $M$ at fixed $K$
-# much more than with $K$ at fixed $M$; a fall with $K$ would point to neither.
+# Both quantities grow more with $N_{comp}$ than with $N_{sym}$. A one-hot token has one non-zero
+# entry whatever $N_{sym}$ is, so $N_{comp}$ tokens add $N_{comp}$ random weights to each unit's
+# input (the initialisation scales observation and message weights alike, so the width cancels
+# in the share); and each token adds one score-function term, whose size barely depends on
+# $N_{sym}$. If capacity slows learning through either mechanism, success should fall with
+# $N_{comp}$ at fixed $N_{sym}$ much more than with $N_{sym}$ at fixed $N_{comp}$; a fall with
+# $N_{sym}$ would point to neither.
 
 # %% tags=["hide-input"]
 fig = plots.plot_capacity_effects(runs, y="greedy")
@@ -468,13 +473,14 @@ fig.legend(
 )
 
 # %% [markdown]
-# **Figure 5.** Greedy success of the paper-budget sweep. Left: against the tokens per step
-# $M$, one line per $K$; right: against $K$, one line per $M$. Lines are means over seeds
+# **Figure 5.** Greedy success of the paper-budget sweep. Left: against the tokens per message
+# $N_{comp}$, one line per $N_{sym}$; right: against the symbols per token $N_{sym}$, one line per
+# $N_{comp}$. Lines are means over seeds
 # with 95% bootstrap bands, dots single seeds; both x axes are logarithmic. The horizontal
 # lines are those of Figure 4, named below the panels.
 #
 # To put numbers on the two directions we fit, to the per-seed greedy success rates,
-# $\text{success} \approx a + b_K \log_2 K + b_M \log_2 M$, with 95% intervals from a
+# $\text{success} \approx a + b_{sym} \log_2 N_{sym} + b_{comp} \log_2 N_{comp}$, with 95% intervals from a
 # bootstrap that resamples the seeds within each message space. The sweep is a full factorial,
 # so the two slopes are estimated independently; Figure 5 shows whether a straight line in
 # $\log_2$ is a fair summary.
@@ -488,7 +494,7 @@ for name, effect in slopes.items():
 signs = {n: judgement.effect_sign(*e[1:]) for n, e in slopes.items()}
 display(
     Markdown(
-        judgement.compare_effects("$b_M$", slopes["b_M"], "$b_K$", slopes["b_K"])
+        judgement.compare_effects("$b_{comp}$", slopes["b_comp"], "$b_{sym}$", slopes["b_sym"])
         + f" The converged indicator is 1 in {int(runs['converged'].sum())} of {len(runs)} runs, "
         "so the paper's criterion has no slope to fit. Message spaces with the same input "
         "width but different numbers of tokens separate the width from the token count:"
@@ -499,18 +505,19 @@ rows = []
 for (width, k, m), g in same_width.groupby(["input_width", "message_range", "message_count"]):
     ci = mean_ci(g["greedy"].to_numpy())
     rows.append(
-        {"message width": width - capacity.OBS_WIDTH, "K": k, "M": m, "seeds": len(g)}
+        {"message width": width - capacity.OBS_WIDTH, "N_sym": k, "N_comp": m, "seeds": len(g)}
         | {"greedy": ci.estimate, "95% CI low": ci.low, "95% CI high": ci.high}
     )
 widths = pd.DataFrame(rows)
-widths = widths[widths.groupby("message width")["K"].transform("size") > 1]
+widths = widths[widths.groupby("message width")["N_sym"].transform("size") > 1]
 display(widths.style.format({c: "{:.1%}" for c in widths.columns[-3:]}).hide())
 
 # %% [markdown]
 # ### Separating input from output: an intervention
 #
-# The input noise and the loss terms both grow with $M$, so the sweep alone cannot tell them
-# apart. An intervention can. Take $K = 10, M = 4$ and build two half-way agents:
+# The input noise and the loss terms both grow with $N_{comp}$, so the sweep alone cannot tell
+# them apart. An intervention can. Take $N_{sym} = 10, N_{comp} = 4$ and build two half-way
+# agents:
 #
 # * **hears all, learns one**: the receiver hears all four tokens, but only the first is
 #   produced by the network; the other three are uniform noise at every step (constant logits,
@@ -524,7 +531,7 @@ display(widths.style.format({c: "{:.1%}" for c in widths.columns[-3:]}).hide())
 
 # %%
 class HearsAllLearnsOne(LDCAgent):
-    """Tokens 2..M are uniform noise drawn at every step: heard, but never learnt."""
+    """Tokens 2..N_comp are uniform noise drawn at every step: heard, but never learnt."""
 
     def forward(self, obs_stack, received, generator=None, **_):
         out = super().forward(obs_stack, received)
@@ -540,7 +547,7 @@ class HearsAllLearnsOne(LDCAgent):
 
 
 class LearnsAllHearsOne(LDCAgent):
-    """All M tokens are produced and trained; the receiver's input is the first token only."""
+    """All N_comp tokens are produced and trained; the receiver's input is the first token only."""
 
     def __init__(self, obs_dim, frames, hidden, layers, message_range, message_count):
         super().__init__(obs_dim, frames, hidden, layers, message_range, message_count)
@@ -587,7 +594,7 @@ display(
 # %% [markdown]
 # How to read it at a budget where the runs converge: if the input noise were the culprit,
 # "hears all, learns one" would do as badly as the full model and "learns all, hears one" as
-# well as $M = 1$; if the loss were, the other way round. Compare *sampled* success:
+# well as $N_{comp} = 1$; if the loss were, the other way round. Compare *sampled* success:
 # "hears all, learns one" draws its extra tokens at random in greedy evaluation too, so its
 # greedy receivers act partly at random, which lifts a greedy policy out of the loops a
 # deterministic one gets stuck in (Chapter 2).
@@ -597,7 +604,7 @@ display(
 # %% tags=["remove-input"]
 majority = cells[cells["converged"] > 0.5]
 widest_cell = cells.loc[(max(CAPACITY_RANGES), max(CAPACITY_COUNTS))]
-b_m, b_k = slopes["b_M"], slopes["b_K"]
+b_m, b_k = slopes["b_comp"], slopes["b_sym"]
 display(
     Markdown(
         "\n".join(
@@ -618,9 +625,9 @@ display(
                 f"* **More tokens slow learning, more symbols do not measurably.** Mean greedy "
                 f"success is {cells.loc[(2, 1), 'greedy']:.1%} for one bit and "
                 f"{widest_cell['greedy']:.1%} for {max(CAPACITY_COUNTS)} tokens of "
-                f"{max(CAPACITY_RANGES)} symbols; per doubling, $b_M$ = {b_m[0]:+.3f} "
-                f"({signs['b_M']}) and $b_K$ = {b_k[0]:+.3f} ({signs['b_K']}).",
-                f"* **At initialisation the message's weight grows with $M$**: its share of the "
+                f"{max(CAPACITY_RANGES)} symbols; per doubling, $b_{{comp}}$ = {b_m[0]:+.3f} "
+                f"({signs['b_comp']}) and $b_{{sym}}$ = {b_k[0]:+.3f} ({signs['b_sym']}).",
+                f"* **At initialisation the message's weight grows with $N_{{comp}}$**: its share of the "
                 f"first layer's variance grows {share_m:.1f}-fold from 1 to 10 tokens against "
                 f"{share_k:.1f}-fold from 2 to 100 symbols, its gradient ratio {grad_m:.1f}- "
                 f"against {grad_k:.1f}-fold.",
@@ -676,7 +683,7 @@ print(
 # and which outcome would decide for the input, which for the output?
 
 # %% tags=["solution"]
-ex2_runs = (len(variants) + 1) * paper_budget.seeds  # M = 1 and the three variants of M = 4
+ex2_runs = (len(variants) + 1) * paper_budget.seeds  # N_comp = 1 and the variants of 4
 ex2_seconds = (
     intervention["train s"].mean() * paper_budget.capacity_env_steps / budget.capacity_env_steps
 )
@@ -697,7 +704,7 @@ print(
 #     for m, cls in [(1, LDCAgent), *((4, c) for c in variants.values())]:
 #         row, _ = capacity.train_capacity_run(10, m, seed, paper_budget,
 #                                              agent_factory=cls.from_config,
-#                                              label=f"M={m}, {cls.__name__}")
+#                                              label=f"N_comp={m}, {cls.__name__}")
 #         ex2.append(row)
 # ex2 = pd.DataFrame(ex2)
 # for run, g in ex2.groupby("run"):
@@ -708,17 +715,17 @@ print(
 # The time is the printed estimate, extrapolated linearly in steps from this chapter's runs;
 # evaluation adds a fixed cost per run. Even the paper budget's length leaves the runs
 # unconverged (Section 4), so check `capacity.curve_labels` on their curves first. Then the
-# decision needs the full model to be worse than $M = 1$; the input is the culprit if "hears
+# decision needs the full model to be worse than $N_{comp} = 1$; the input is the culprit if "hears
 # all, learns one" does as badly as the full model and "learns all, hears one" as well as
-# $M = 1$, the loss if it is the other way round, both if each recovers part of the gap. Judge
+# $N_{comp} = 1$, the loss if it is the other way round, both if each recovers part of the gap. Judge
 # by the intervals of *sampled* success.
 #
 # </details>
 #
 # **Exercise 3.** The message entropy bonus `message_entropy_coef` is 0 in all runs. Predict
 # how a positive bonus would change the structural measurement of Section 5 and the messages
-# of the 1-bit agent, then train `K=2, M=1` and `K=10, M=4` with `message_entropy_coef=0.01` at
-# the chapter's budget and check.
+# of the 1-bit agent, then train $N_{sym} = 2, N_{comp} = 1$ and $N_{sym} = 10, N_{comp} = 4$ with
+# `message_entropy_coef=0.01` at the chapter's budget and check.
 
 # %% tags=["solution"]
 ex3_rows = []
@@ -728,11 +735,11 @@ for ex3_k, ex3_m in [(2, 1), (10, 4)]:
             ex3_k, ex3_m, ex3_seed, budget, message_entropy_coef=0.01
         )
         ex3_row["token entropy, last update (nats)"] = ex3_curve["message_entropy"].iloc[-1]
-        ex3_row["its maximum, ln K"] = np.log(ex3_k)
+        ex3_row["its maximum, ln N_sym"] = np.log(ex3_k)
         ex3_rows.append(ex3_row)
 ex3 = pd.DataFrame(ex3_rows).groupby("run").mean(numeric_only=True)
 ex3_change = 100 * (ex3[["greedy", "sampled"]] - live.groupby("run")[["greedy", "sampled"]].mean())
-ex3 = ex3[["greedy", "sampled", "token entropy, last update (nats)", "its maximum, ln K"]]
+ex3 = ex3[["greedy", "sampled", "token entropy, last update (nats)", "its maximum, ln N_sym"]]
 display(ex3.style.format({"greedy": "{:.1%}", "sampled": "{:.1%}"}, precision=3))
 print("change in points against Section 3 (no bonus):")
 print(ex3_change.dropna().round(1))
@@ -742,8 +749,8 @@ print(ex3_change.dropna().round(1))
 #
 # The structural measurement does not change at all: it is taken on untrained networks, whose
 # messages are already close to uniform, and it does not involve the bonus. During training
-# the bonus pulls each token's entropy towards its maximum $\ln K$: compare the entropy of the
-# last update with $\ln K$ in the printed table. A speaker held near uniform sends noise, so
+# the bonus pulls each token's entropy towards its maximum $\ln N_{sym}$: compare the entropy of
+# the last update with $\ln N_{sym}$ in the printed table. A speaker held near uniform sends noise, so
 # the bonus should slow any protocol from forming, more so with more tokens. The greedy message
 # is the most likely symbol, so it can stay consistent even when the sampled one is noisy.
 # The printed changes in points answer for this budget; with short runs that have not

@@ -105,12 +105,13 @@ display(Markdown(book.chapter_times("05_itgm_mgn")))
 # > z_{t+k+1} = \text{ReLU}(\mathbf{W}_{trans}[z_{t+k} \oplus \text{embed}(\tilde{a}_{t+k})]
 # > + \mathbf{b}_{trans}), \quad \tau = \langle z_{t+1}, \dots, z_{t+H} \rangle.$$
 # > The MGN attends over the plan ($N_{heads}$ heads of scaled dot-product attention, width
-# > $D$), pools, and emits $N_{comp}$ categorical symbols:
-# > $$Q, K, V = \tau\mathbf{W}_Q, \tau\mathbf{W}_K, \tau\mathbf{W}_V, \quad
-# > v_{pooled} = \text{mean}_{rows}\,\text{softmax}(QK^\top/\sqrt{D})\,V, \quad
-# > m_t^{(k)} \sim \text{softmax}(\mathbf{W}_{head}^{(k)} h_2 + b_{head}^{(k)}),$$
+# > $D_{hidden}$), pools, and emits $N_{comp}$ categorical symbols:
+# > $$\mathbf{Q}, \mathbf{K}, \mathbf{V} = \tau\mathbf{W}_Q, \tau\mathbf{W}_K, \tau\mathbf{W}_V,
+# > \quad v_{pooled} = \text{mean}_{rows}\,\text{softmax}(\mathbf{Q}\mathbf{K}^\top /
+# > \sqrt{D_{hidden}})\,\mathbf{V}, \quad
+# > m_t^{(c)} \sim \text{softmax}(\mathbf{W}_{head}^{(c)} h_2 + b_{head}^{(c)}),$$
 # > with $h_2$ two ReLU layers of $v_{pooled}$. The loss is A2C's, with the message term
-# > $-\beta \hat{A}_t \sum_{k=1}^{N_{comp}} \log \pi_{msg}^{(k)}(m_t^{(k)})$.
+# > $-\beta \hat{A}_t \sum_{c=1}^{N_{comp}} \log \pi_{msg}^{(c)}(m_t^{(c)})$.
 # >
 # > **Pseudocode.**
 # > ```
@@ -122,7 +123,7 @@ display(Markdown(book.chapter_times("05_itgm_mgn")))
 # >         a~ ~ pi_act(zk);  zk = ReLU(W_trans [zk (+) embed(a~)]);  plan.append(zk)
 # >     A = softmax(Q K^T / sqrt(D)) with Q, K, V = plan W_Q, plan W_K, plan W_V
 # >     v = mean over rows of (A V);  h2 = MLP(v)
-# >     m_t^(k) ~ softmax(W_head^(k) h2) for k = 1 .. N_comp   # heard by j at t+1
+# >     m_t^(c) ~ softmax(W_head^(c) h2) for c = 1 .. N_comp   # heard by j at t+1
 # > update with the A2C loss + beta * message term, end to end
 # > ```
 # >
@@ -190,7 +191,7 @@ ax.plot(binned["env_steps"], binned["success_rate"], color=plots.MODEL_COLORS["i
 ax.lines[-1].set_label(paper.MODEL_NAMES["ic"])
 ax.legend()
 plots.draw_levels(ax, {"the paper's Table 5": paper_ic, "random policy": random_success})
-length = "the paper's training length"
+length = "3M steps, this book's first length"
 ax.axvline(paper_length, zorder=1, **plots.level_style(length, "a training length"))
 plots.add_to_legend(ax, plots.level_handles([length], {length: "a training length"}), [length])
 ax.set(ylim=(-0.02, 1.05), xlabel="environment steps", ylabel="training success rate")
@@ -203,7 +204,7 @@ ax.xaxis.set_major_formatter(EngFormatter(sep=""))
 # training, sampled actions and messages, averaged in 25 bins) against environment steps.
 # Dashed: the paper's Table 5 value for Intention Communication on the partially observable
 # $10 \times 10$ grid; dotted: the random policy on the same grid; the vertical line marks the
-# length of the paper-length runs (`table5_3M`).
+# 3M steps of the `table5_3M` runs, this book's first training length (the paper states none).
 #
 # How good is it? We evaluate it on fresh layouts with actions and messages sampled (as in
 # training), greedy (the most likely of each), and with greedy actions but sampled messages
@@ -324,12 +325,12 @@ for i in (0, 1):
 # **Step 5: the MGN.** "The sequence $\tau^{(i)}$ serves as the query, key, and value inputs:
 # $\mathbf{Q} = \tau^{(i)}\mathbf{W}_Q, \mathbf{K} = \tau^{(i)}\mathbf{W}_K, \mathbf{V} =
 # \tau^{(i)}\mathbf{W}_V$", with $N_{heads} = 1$ head (Table 7) and scaled dot-product weights
-# $\text{softmax}(QK^\top / \sqrt{D})$ (Vaswani et al., which the paper cites). Attention in a
+# $\text{softmax}(\mathbf{Q}\mathbf{K}^\top / \sqrt{D_{hidden}})$ (Vaswani et al., which the paper cites). Attention in a
 # communication architecture is older: TarMAC ([Das et al. 2019](references.md)) attends over
 # the *messages received*; the MGN attends over the sender's own plan. "This attention output
 # is aggregated via mean pooling to produce a single vector $v_{pooled}$", passed through two
 # ReLU layers $h_1, h_2$, and "$\text{logits}^{(k)} = \mathbf{W}_{head}^{(k)} h_2 +
-# b_{head}^{(k)}$" for $k = 1, \dots, N_{comp}$.
+# b_{head}^{(k)}$" for each token (the paper's $k$ is the book's $c = 1, \dots, N_{comp}$).
 
 # %%
 with torch.no_grad():
@@ -339,10 +340,10 @@ with torch.no_grad():
     pooled = (weights @ v).mean(dim=2)  # mean pooling over the plan
     show("v_pooled", pooled, "v_pooled = mean_i (softmax(Q K^T / sqrt(D)) V)_i")
     h2 = torch.relu(mgn.h2.major(torch.relu(mgn.h1.major(pooled))))  # h_1, then h_2
-    logits_m = mgn.heads.major(h2).view(2, 1, mgn.n_comp, mgn.n_sym)  # logits^(k)
-    show("logits^(k)", logits_m, "logits^(k) = W_head^(k) h_2 + b_head^(k), k = 1..8")
+    logits_m = mgn.heads.major(h2).view(2, 1, mgn.n_comp, mgn.n_sym)  # logits^(c)
+    show("logits^(c)", logits_m, "logits^(c) = W_head^(c) h_2 + b_head^(c), c = 1..8")
     m_t = sample_categorical(logits_m, g)  # one symbol per component
-    show("m_t", m_t, "m_t^(k) ~ pi_msg^(k), heard by the teammate at t+1")
+    show("m_t", m_t, "m_t^(c) ~ pi_msg^(c), heard by the teammate at t+1")
 print("agent 0's attention weights:\n", weights[0, 0].numpy().round(3))
 print("agent 0's message:", m_t[0, 0].tolist(), "| agent 1's:", m_t[1, 0].tolist())
 
@@ -603,9 +604,9 @@ display(
 # ## 7. How the channel is used
 #
 # A message is eight symbols from eight, 24 bits at most. For each sender and component we
-# count the symbols sent, and compute two entropies from the message policy: $H(M^{(k)})$, of
-# the symbol sent over all recorded steps, and $H(M^{(k)} \mid \tau)$, the mean entropy of the
-# policy at a step. Their difference, $I(M^{(k)}; \tau)$, is how much the component tells about
+# count the symbols sent, and compute two entropies from the message policy: $H(M^{(c)})$, of
+# the symbol sent over all recorded steps, and $H(M^{(c)} \mid \tau)$, the mean entropy of the
+# policy at a step. Their difference, $I(M^{(c)}; \tau)$, is how much the component tells about
 # the plan and, since the message depends on the world only through the plan, an upper bound on
 # what any probe of Section 8 can find in it.
 
@@ -617,8 +618,8 @@ fig = plots.plot_message_usage(freq, channel)
 # %% [markdown]
 # **Figure 6.** How often each symbol (columns) is sent in each of the eight message components
 # (rows), per sender, in percent of the recorded steps (sampled messages). Where some
-# component's entropy is above 0.001 bits, a last panel shows per component $H(M^{(k)})$ (light
-# bars) and $H(M^{(k)} \mid \tau)$ (dark bars); a channel whose every entropy is 0 gets no such
+# component's entropy is above 0.001 bits, a last panel shows per component $H(M^{(c)})$ (light
+# bars) and $H(M^{(c)} \mid \tau)$ (dark bars); a channel whose every entropy is 0 gets no such
 # panel.
 
 # %% tags=["remove-input"]

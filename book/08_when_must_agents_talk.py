@@ -97,7 +97,8 @@ cfg = Config(
     model="ldc", **SETTINGS["6x6 FO forced"], scheme="rolling", message_range=K, message_count=M
 )
 env = cfg.env_config()
-print(f"{M} tokens of {K} symbols: {K**M} values for {env.grid_size**2} cells")
+SPACE = f"{M} tokens of {K} symbols"  # N_comp tokens of N_sym symbols
+print(f"{SPACE}: {K**M} values for {env.grid_size**2} cells")
 core = GridCore(env, num_envs=1, seed=3)
 obs = core.reset()[0, 0]
 print("true positions (agent 0, agent 1, goal 0, goal 1):", core.pos[0].long().tolist())
@@ -161,18 +162,18 @@ display(
 # > **Key equations.** While training, DIAL's discretise/regularise unit sends each bit's
 # > logit $l_t^{(i)}$ of agent $i$ as a soft value through a noisy sigmoid,
 # > $$\hat m_t^{(i)} = \operatorname{sigmoid}\!\left(l_t^{(i)} + \epsilon\right), \qquad
-# > \epsilon \sim \mathcal{N}(0, \sigma^2), \quad \sigma = 2,$$
+# > \epsilon \sim \mathcal{N}(0, \sigma_{ch}^2), \quad \sigma_{ch} = 2,$$
 # > and the teammate $j$ hears $\hat m_{t-1}^{(i)}$, so its A2C loss is differentiable in the
 # > sender's parameters: $\partial \mathcal{L}^{(j)} / \partial l_{t-1}^{(i)}$ flows through the
 # > channel. When evaluated the channel is a hard threshold, $m_t^{(i)} = \mathbb{1}[l_t^{(i)}
-# > > 0]$. With $\sigma = 0$ the training channel sends $\operatorname{sigmoid}(l)$ itself: a
+# > > 0]$. With $\sigma_{ch} = 0$ the training channel sends $\operatorname{sigmoid}(l)$ itself: a
 # > continuous channel, an upper bound, not bits.
 # >
 # > **Pseudocode.**
 # > ```
 # > for each update:
-# >     roll out T steps in B environments; at step t each agent emits action and bit logits l_t
-# >     channel (training): m_hat_t = sigmoid(l_t + eps), eps ~ N(0, sigma^2), sigma = 2
+# >     roll out T_roll steps in B environments; at step t each agent emits action and bit logits l_t
+# >     channel (training): m_hat_t = sigmoid(l_t + eps), eps ~ N(0, sigma_ch^2), sigma_ch = 2
 # >     the teammate hears m_hat_(t-1) as part of its input at step t
 # >     replay the rollout step by step (a2c.dial_terms), each agent hearing what its
 # >         teammate's network sends now, with the stored noise
@@ -183,7 +184,7 @@ display(
 # >
 # > **Quick facts.** Centralised training (gradients cross agents), decentralised execution.
 # > The noise makes a bit useful only when its logit is far from 0, so the code saturates and
-# > survives the threshold. `Config(channel="dial", channel_noise=sigma)`; the
+# > survives the threshold. `Config(channel="dial", channel_noise=sigma_ch)`; the
 # > straight-through channel (`channel="straight-through"`) sends exact bits while training and
 # > borrows the gradient of $\operatorname{sigmoid}(l + \text{logistic noise})$.
 #
@@ -198,8 +199,8 @@ PAPER_LEN = BUDGETS["paper"].train_env_steps(env.grid_size)
 MODEL_NAMES = {"nocomm": "No communication", "ldc": "LDC", "ic": "Intention Comm."}
 ALL_ARMS = (
     "No communication",
-    f"LDC, {M} x {K} symbols",
-    f"Intention Comm., {M} x {K} symbols",
+    f"LDC, {SPACE}",
+    f"Intention Comm., {SPACE}",
     "LDC, DIAL channel (8 bits)",
     "LDC, continuous channel (upper bound)",
     "Intention Comm., continuous channel (upper bound)",
@@ -218,7 +219,7 @@ def arm(spec: dict) -> str:
         return f"{name}, DIAL channel ({spec['message_count']} bits)"
     if channel == "straight-through":
         return f"{name}, straight-through bits ({spec['message_count']})"
-    return name if spec["model"] == "nocomm" else f"{name}, {M} x {K} symbols"
+    return name if spec["model"] == "nocomm" else f"{name}, {SPACE}"
 
 
 def control_runs(experiment: str, setting: str = "6x6 FO forced"):
@@ -363,8 +364,8 @@ _ = plot_curves(runs, ARMS, "The control's learners on the forced 6 x 6 grid", b
 # each of 30 bins of environment steps) of the control's learners on the forced $6 \times 6$
 # grid, up to the end of their training at the paper budget: the mean over each arm's seeds
 # with a 95% bootstrap band. Colour is the model (the book's colours), line style the channel
-# (solid: discrete symbols; dashed: DIAL's channel, $\sigma = 2$; dash-dotted: the continuous
-# channel, $\sigma = 0$, an upper bound; dotted: straight-through bits). The grey dotted line
+# (solid: discrete symbols; dashed: DIAL's channel, $\sigma_{ch} = 2$; dash-dotted: the continuous
+# channel, $\sigma_{ch} = 0$, an upper bound; dotted: straight-through bits). The grey dotted line
 # is the random policy's level, the dash-dotted grey line the scripted announcer's evaluation
 # success, the level a team that talks reaches.
 #
@@ -432,8 +433,8 @@ print(f"{BUDGETS['paper'].table5_env_steps:,} env steps per run; random policy {
 # * no communication, to show the floor does not move;
 # * LDC with the control's message space, whose discrete messages learn through the policy
 #   gradient alone;
-# * LDC with DIAL's channel ($\sigma = 2$, 8 bits);
-# * the *continuous channel* (DIAL's unit with $\sigma = 0$), an upper bound, for LDC and for
+# * LDC with DIAL's channel ($\sigma_{ch} = 2$, 8 bits);
+# * the *continuous channel* (DIAL's unit with $\sigma_{ch} = 0$), an upper bound, for LDC and for
 #   Intention Communication (which hears a soft value $x$ as
 #   $(1 - x)\,\text{embed}(0) + x\,\text{embed}(1)$): it sends $\operatorname{sigmoid}(l)$
 #   while training, not bits, and a code that never saturated loses what it carried when it
@@ -570,7 +571,7 @@ long_shuffled = mean_success(long_ev, "greedy-actions / shuffle")
 short_bits = measures.xs(millions(PAPER_LEN), level="steps")["max bits"].max()
 cont = {m: f"{MODEL_NAMES[m]}, continuous channel (upper bound)" for m in ("ldc", "ic")}
 dial, st = "LDC, DIAL channel (8 bits)", "LDC, straight-through bits (8)"
-discrete = f"LDC, {M} x {K} symbols"
+discrete = f"LDC, {SPACE}"
 
 
 def greedy_of(a: str) -> str:

@@ -171,7 +171,7 @@ display(
 # | `ldc` | LDC | straight-through | a learned code of what it sees |
 # | `ic` | Intention Communication | straight-through | a code of its imagined trajectory |
 # | `ic-h1` | Intention Communication, one-step plan | straight-through | the "no plan" ablation |
-# | `ldc-dial`, `ic-dial` | LDC, IC | DIAL with its noise ($\sigma = 2$) | the faithful DIAL, on forced 4 x 4 |
+# | `ldc-dial`, `ic-dial` | LDC, IC | DIAL with its noise ($\sigma_{ch} = 2$) | the faithful DIAL, on forced 4 x 4 |
 #
 # Every arm gets the same learning-rate search: rates $\{10^{-3}, 3 \times 10^{-3}\}$, two seeds,
 # on the smallest grid of each task, and one rule picks (`judgement.pick_learning_rate`: the
@@ -412,7 +412,7 @@ display(
 # %% tags=["solution"]
 # <details><summary>Solution</summary>
 #
-# Trained at $T = X - 1$, an episode almost never ends in success (see the random policy's row
+# Trained at $T_{max} = X - 1$, an episode almost never ends in success (see the random policy's row
 # of the table in Section 2), so the reward that would teach the assignment almost never
 # arrives: the learner sees a constant signal and its curve stays at the random level; it has
 # not taken off, which says nothing about whether the task can be learned. Trained at $4X$

@@ -111,12 +111,12 @@ def test_train_takes_an_agent_or_a_factory_not_both():
 def test_message_spaces_follow_the_input_and_loss_formulas():
     spaces = capacity.message_spaces(ranges=(2, 10), counts=(1, 4))
     assert len(spaces) == 4
-    one_bit = spaces[(spaces["K"] == 2) & (spaces["M"] == 1)].iloc[0]
+    one_bit = spaces[(spaces["N_sym"] == 2) & (spaces["N_comp"] == 1)].iloc[0]
     assert one_bit["input width"] == capacity.OBS_WIDTH + 1 and one_bit["speaker outputs"] == 1
-    wide = spaces[(spaces["K"] == 10) & (spaces["M"] == 4)].iloc[0]
+    wide = spaces[(spaces["N_sym"] == 10) & (spaces["N_comp"] == 4)].iloc[0]
     assert wide["input width"] == capacity.OBS_WIDTH + 40
     assert wide["speaker outputs"] == 40 and wide["log-prob terms"] == 4
-    assert wide["bits = M log2 K"] == pytest.approx(4 * math.log2(10))
+    assert wide["bits = N_comp log2 N_sym"] == pytest.approx(4 * math.log2(10))
 
 
 def _synthetic_runs(b_k, b_m, seeds=4, noise=0.01, seed=0):
@@ -137,9 +137,9 @@ def _synthetic_runs(b_k, b_m, seeds=4, noise=0.01, seed=0):
 
 def test_capacity_slopes_recover_known_slopes_and_their_signs():
     slopes = capacity.capacity_slopes(_synthetic_runs(0.0, -0.04), "greedy", resamples=300)
-    est, _, high = slopes["b_M"]
+    est, _, high = slopes["b_comp"]
     assert est == pytest.approx(-0.04, abs=0.005) and high < 0
-    assert judgement.effect_sign(*slopes["b_K"][1:]) == judgement.INDISTINGUISHABLE
+    assert judgement.effect_sign(*slopes["b_sym"][1:]) == judgement.INDISTINGUISHABLE
 
 
 def test_capacity_slopes_need_two_seeds_in_every_cell():

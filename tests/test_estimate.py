@@ -47,3 +47,14 @@ def test_a_fresh_folder_is_priced_from_the_committed_runs(tmp_path):
     assert t["priced_from_committed"] == t["runs"] > 0
     assert t["estimated_s"] > 60  # minutes of training, not the 0 h of an unpriced folder
     assert t["wall_s_at_jobs"] == pytest.approx(t["estimated_s"] / 2)
+
+
+def test_a_sweep_starts_its_longest_runs_first():
+    from plancomm.experiments import registry
+    from plancomm.sweep import MODEL_STEP_COST_US, longest_first
+
+    specs = registry(get_budget("quick"), ["plans", "table3"])
+    ordered = longest_first(specs)
+    costs = [s.env_steps * MODEL_STEP_COST_US[s.model] for s in ordered]
+    assert sorted(ordered, key=lambda s: s.run_id) == sorted(specs, key=lambda s: s.run_id)
+    assert costs == sorted(costs, reverse=True) and ordered[0].model == "ic"

@@ -462,7 +462,10 @@ def test_plot_capacity_grid_annotates_our_cells_and_shows_the_papers_yes_no():
     for ax in (ours, theirs):
         assert [t.get_text() for t in ax.get_yticklabels()] == ["0-1", "0-2", "0-9"]
         assert [t.get_text() for t in ax.get_xticklabels()] == ["1", "4"]
-        assert ax.get_xlabel() and ax.get_ylabel()
+        assert ax.get_xlabel()
+    # the panels share their rows: the left one names them, the right one's label would meet
+    # the colour bar between the panels
+    assert ours.get_ylabel() and not theirs.get_ylabel()
     assert any("success" in ax.get_ylabel() for ax in fig.axes if not ax.images)  # colour bar
 
 
@@ -474,7 +477,7 @@ def test_plot_capacity_scatter_one_dot_per_row_and_one_diamond_per_group():
     diamonds = [c for c in ax.collections if not c.get_label().startswith("_")]
     assert dots == len(data)
     assert sum(len(c.get_offsets()) for c in diamonds) == 3
-    assert sorted(c.get_label() for c in diamonds) == ["K = 10", "K = 2"]
+    assert sorted(c.get_label() for c in diamonds) == ["$N_{sym}$ = 10", "$N_{sym}$ = 2"]
     assert [t.get_text() for t in ax.texts] == ["1%", "init"]
     assert [t.get_ha() for t in ax.texts] == ["right", "left"]  # close lines: labels apart
     assert ax.get_xlabel() and ax.get_ylabel()

@@ -167,7 +167,7 @@ def test_table5_registry_covers_the_showdown():
     assert {s.model for s in fixed} == {"nocomm", "ic"}
     assert all(s.config(paper_budget).shuffle_goals is False for s in fixed)
     assert {s.model for s in specs if s.scheme == "episode"} == {"nocomm", "ldc", "ic"}
-    # the paper-length runs of the paper's learner stay apart, under table5_3M
+    # the 3M-step runs of the paper's learner stay apart, under table5_3M
     short = registry(paper_budget, ["table5_3M"])
     assert {s.scheme for s in short} == {"episode"} and len(short) == 3 * 2 * 5
     assert all(s.env_steps == paper_budget.train_env_steps_large for s in short)

@@ -375,7 +375,7 @@ def ambiguity_log() -> tuple[Ambiguity, ...]:
             "paper) where the curves flatten (results.plateau, checked per run), the same for "
             "every model and grid; the 6 x 6 tables: a step budget per grid size",
             "budgets.BUDGETS",
-            "the paper's 3M steps (the table5_3M experiment, episode scheme)",
+            "3M steps, this book's first length (the table5_3M experiment, episode scheme)",
             _length_effect(),
             "06",
         ),
@@ -541,7 +541,8 @@ def ambiguity_log() -> tuple[Ambiguity, ...]:
             "every agent that talks",
             "names.SILENCE",
             "a fixed symbol (the book's earlier reading, symbol 0: Intention Communication heard "
-            "embed(symbol 0) in each of its 8 components, a K-ary LDC the one-hot of symbol 0; "
+            "embed(symbol 0) in each of its 8 components, an LDC token of N_sym > 2 symbols the "
+            "one-hot of symbol 0; "
             "for LDC's single bit the two readings are the same input)",
             "not measured",
             "05",

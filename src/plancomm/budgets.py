@@ -41,9 +41,10 @@ class Budget:
     """Training length of the long runs beyond Table 5 (10 x 10, rolling scheme)."""
     table5_env_steps: int
     """Training length of every Table 5 run (both grids, every row). At ``paper`` it is chosen
-    from learning curves, not from the paper's 3M: the corrected learner's curves on 10 x 10
-    leave the random level after about 3M steps and flatten by about 10M (book chapter 06
-    checks the plateau criterion of :func:`plancomm.results.plateau` on every run)."""
+    from learning curves, not fixed at 3M steps (this book's first length; the paper states no
+    training length): the corrected learner's curves on 10 x 10 leave the random level after
+    about 3M steps and flatten by about 10M (book chapter 06 checks the plateau criterion of
+    :func:`plancomm.results.plateau` on every run)."""
     agent_eval_episodes: int
     """Evaluation episodes per trained agent and evaluation condition."""
     plans_scale: float = 1.0

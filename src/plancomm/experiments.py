@@ -53,7 +53,7 @@ EVAL_CONDITIONS = (
     ("sampled", "shuffle"),
     ("sampled", "random"),
 )
-#: The shorter list of the paper-length Table 5 runs and the tuning runs: the plain modes and
+#: The shorter list of the 3M-step Table 5 runs and the tuning runs: the plain modes and
 #: the shuffle ablation, which asks whether the messages carry anything about *this* episode.
 TABLE5_3M_CONDITIONS = (
     ("sampled", "none"),
@@ -748,7 +748,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment(
             "table5_3M",
-            "Table 5 at the paper's 3M steps with the paper's literal learner (the episode scheme)",
+            "Table 5 at the paper budget's 3M steps with the paper's literal learner (the episode scheme)",
             _table5_3m,
             TABLE5_3M_CONDITIONS,
             tables=("table5_3M",),

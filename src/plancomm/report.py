@@ -538,7 +538,7 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
 def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
     """Measurements beyond the paper's numbers, in the rows' format with ``paper`` None:
     every Table 5 row's steps to success, plateau check and message ablations (the paper's
-    cells and the forced, fixed-order and curriculum rows), the paper-length runs, the
+    cells and the forced, fixed-order and curriculum rows), the 3M-step runs, the
     learning-rate probe, and the fraction of seeds of each talking model that formed a
     protocol."""
     if mode not in TABLE_MODES:
@@ -590,7 +590,7 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                                 paper_cell,
                             )
         # The learning-rate search (one seed): the tuning runs and Table 5's seed 0 at the
-        # same length (the paper's 3M steps).
+        # same length (the paper budget's 3M steps).
         for model in MODELS:
             runs = _by(results, experiment=TABLE_EXPERIMENTS["tuning"], scheme=scheme, model=model)
             base = _by(
@@ -859,7 +859,7 @@ def headline_table(report: dict, beyond: bool = True) -> str:
     ]
     for e in beyond_rows:
         seeds = f"{e['n_seeds']} seed{'s' if e['n_seeds'] != 1 else ''}"
-        what = "Table 5 at the paper's length" if e["table"] == "5 at 3M" else "Table 5 row"
+        what = "Table 5 at 3M steps" if e["table"] == "5 at 3M" else "Table 5 row"
         cell = (
             f"{_fmt(e['mean'], 'success_rate')} [{_fmt(e['ci_low'], 'success_rate')}, "
             f"{_fmt(e['ci_high'], 'success_rate')}]"

@@ -172,6 +172,18 @@ def run_plateau(metrics: list[dict]) -> dict:
     }
 
 
+#: Microseconds of one CPU core per environment step, per model: the medians of the committed
+#: paper-budget runs (``reproduce.committed_costs``), rounded. Only the order matters here.
+MODEL_STEP_COST_US = {"nocomm": 21.0, "ldc": 34.0, "ic": 138.0}
+
+
+def longest_first(specs: list[RunSpec]) -> list[RunSpec]:
+    """``specs`` ordered by their expected cost (steps times the model's cost per step), the
+    longest first, so that two processes do not end on one long run started last."""
+    top = max(MODEL_STEP_COST_US.values())
+    return sorted(specs, key=lambda s: -s.env_steps * MODEL_STEP_COST_US.get(s.model, top))
+
+
 def waves(todo: list[RunSpec]) -> list[list[RunSpec]]:
     """``todo`` in waves that can run in parallel: a run that warm-starts from another run of
     ``todo`` waits for the wave after its source's (order kept within each wave)."""
@@ -409,6 +421,7 @@ def run_all(
         disable=not progress,
     ) as bar:
         for wave in waves(todo):  # a curriculum run after the run it starts from
+            wave = longest_first(wave)
             if executor == "ray":
                 _run_on_ray(wave, budget, root, jobs, device, address, bar)
             elif jobs == 1:

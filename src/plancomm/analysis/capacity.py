@@ -1,5 +1,6 @@
 """The message-capacity study (chapter 04, the paper's Table 6): the message spaces of
-``K`` symbols times ``M`` tokens, their untrained success, one run of the sweep trained live,
+``N_comp`` tokens of ``N_sym`` symbols (columns ``N_sym``, ``N_comp``, the symbols of
+``book/notation.md``), their untrained success, one run of the sweep trained live,
 the committed paper-budget sweep as one table, and the two structural measurements of the
 untrained networks (how much of the first layer's input and of the gradient the message
 takes). The chapter calls these; the plots are in :mod:`plancomm.plots.capacity`."""
@@ -37,7 +38,7 @@ def space_label(k: int, m: int) -> str:
 def capacity_config(
     k: int, m: int, seed: int, budget: Budget, scheme: str = "rolling", **overrides
 ) -> Config:
-    """The configuration of the sweep's run ``(K=k, M=m, seed)`` at ``budget``, with
+    """The configuration of the sweep's run ``(N_sym=k, N_comp=m, seed)`` at ``budget``, with
     ``overrides`` (Config fields, e.g. ``message_entropy_coef``)."""
     spec = RunSpec("table6", "ldc", SETTING, scheme, seed, budget.capacity_env_steps, k, m)
     return dataclasses.replace(spec.config(budget), **overrides)
@@ -46,7 +47,7 @@ def capacity_config(
 def message_spaces(
     ranges: Iterable[int] = CAPACITY_RANGES, counts: Iterable[int] = CAPACITY_COUNTS
 ) -> pd.DataFrame:
-    """One row per message space: its size ``K^M`` and bits, the width of the network's input,
+    """One row per message space: its size ``N_sym^N_comp`` and bits, the width of the network's input,
     the speaker's outputs, the message loss's log-probability terms, the parameters of one
     agent, and whether the paper's Table 6 lists it."""
     rows = []
@@ -55,10 +56,10 @@ def message_spaces(
             agent = LDCAgent(GridConfig(grid_size=6).obs_dim, message_range=k, message_count=m)
             rows.append(
                 {
-                    "K": k,
-                    "M": m,
-                    "|space| = K^M": f"{k**m:,}" if k**m < 10**7 else f"{k**m:.1e}",
-                    "bits = M log2 K": m * math.log2(k),
+                    "N_sym": k,
+                    "N_comp": m,
+                    "|space| = N_sym^N_comp": f"{k**m:,}" if k**m < 10**7 else f"{k**m:.1e}",
+                    "bits = N_comp log2 N_sym": m * math.log2(k),
                     "input width": OBS_WIDTH + message_input_dim(m, k),
                     "speaker outputs": 1 if agent.binary else m * k,
                     "log-prob terms": m,
@@ -75,8 +76,8 @@ def untrained_success(
     counts: Iterable[int] = CAPACITY_COUNTS,
 ) -> pd.DataFrame:
     """Greedy success of the untrained network of every message space and seed of ``budget``
-    (the weights its run starts from), and sampled success for seed 0: columns ``K``, ``M``,
-    ``seed``, ``greedy``, ``sampled`` (NaN for the other seeds)."""
+    (the weights its run starts from), and sampled success for seed 0: columns ``N_sym``,
+    ``N_comp``, ``seed``, ``greedy``, ``sampled`` (NaN for the other seeds)."""
     rows = []
     for k in ranges:
         for m in counts:
@@ -90,7 +91,9 @@ def untrained_success(
                     if seed == 0
                     else float("nan")
                 )
-                rows.append({"K": k, "M": m, "seed": seed, "greedy": greedy, "sampled": sampled})
+                rows.append(
+                    {"N_sym": k, "N_comp": m, "seed": seed, "greedy": greedy, "sampled": sampled}
+                )
     return pd.DataFrame(rows)
 
 
@@ -106,8 +109,8 @@ def train_capacity_run(
 ) -> tuple[dict, pd.DataFrame]:
     """Train one run of the sweep at ``budget`` (the agent ``agent_factory`` builds, default
     the standard one) and evaluate it as the sweep's runs are: greedy before training, greedy
-    and sampled after. Returns ``(row, curve)``: the row has ``run`` (``label``), ``K``,
-    ``M``, ``seed``, ``greedy``, ``sampled``, ``greedy/init``, ``train s`` and ``agent`` (the
+    and sampled after. Returns ``(row, curve)``: the row has ``run`` (``label``),
+    ``N_sym``, ``N_comp``, ``seed``, ``greedy``, ``sampled``, ``greedy/init``, ``train s`` and ``agent`` (the
     class trained); the curve is the run's metrics with ``run`` and ``seed``."""
     from ..a2c import train
 
@@ -116,11 +119,11 @@ def train_capacity_run(
     seed_everything(cfg.seed)  # the weights train() starts from
     before = evaluate(factory(cfg), cfg, cfg.eval_episodes, greedy=True)["success_rate"]
     result = train(cfg, progress=False, agent_factory=factory)
-    label = label or f"K={k}, M={m}"
+    label = label or f"N_sym={k}, N_comp={m}"
     row = {
         "run": label,
-        "K": k,
-        "M": m,
+        "N_sym": k,
+        "N_comp": m,
         "seed": seed,
         "greedy": evaluate(result.agent, cfg, cfg.eval_episodes, greedy=True)["success_rate"],
         "sampled": evaluate(result.agent, cfg, cfg.eval_episodes)["success_rate"],
@@ -175,7 +178,7 @@ def sweep_runs(results: list[dict]) -> pd.DataFrame:
 
 
 def cell_summary(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per message space ``(K, M)``: mean greedy, sampled and untrained greedy success, the
+    """Per message space ``(N_sym, N_comp)``: mean greedy, sampled and untrained greedy success, the
     fraction of seeds converged, the seeds, and the paper's Yes/No ("not in paper")."""
     cells = runs.groupby(["message_range", "message_count"])
     out = cells[["greedy", "sampled", "greedy/init", "converged"]].mean()
@@ -184,7 +187,7 @@ def cell_summary(runs: pd.DataFrame) -> pd.DataFrame:
         {True: "Yes", False: "No"}.get(paper.TABLE_6_CONVERGED.get(key), "not in paper")
         for key in out.index
     ]
-    out.index.names = ["K", "M"]
+    out.index.names = ["N_sym", "N_comp"]
     return out
 
 
@@ -197,7 +200,7 @@ def init_structure(
     of ``budget``), on one rollout each: the share of the first layer's pre-activation
     variance that uniformly random received messages contribute, and the ratio of the
     gradient norms, at the shared hidden layers, of the message term (``beta`` included) and
-    of the action term. Indexed by ``(K, M)``."""
+    of the action term. Indexed by ``(N_sym, N_comp)``."""
     from ..a2c import collect_rollout
     from ..rollout import Runner
 
@@ -237,28 +240,29 @@ def init_structure(
                     var_obs, var_msg = obs.var(0).mean(), msg.var(0).mean()
                 rows.append(
                     {
-                        "K": k,
-                        "M": m,
+                        "N_sym": k,
+                        "N_comp": m,
                         "message share of first-layer variance": float(
                             var_msg / (var_obs + var_msg)
                         ),
                         "message / action gradient norm": norms[1] / norms[0],
                     }
                 )
-    return pd.DataFrame(rows).groupby(["K", "M"]).mean()
+    return pd.DataFrame(rows).groupby(["N_sym", "N_comp"]).mean()
 
 
 def capacity_slopes(
     runs: pd.DataFrame, y: str, resamples: int = 2000, seed: int = 0
 ) -> dict[str, tuple[float, float, float]]:
-    """OLS slopes ``b_K``, ``b_M`` of ``y ~ a + b_K log2 K + b_M log2 M`` over the runs, each
-    as ``(estimate, low, high)`` with a 95% stratified bootstrap (the seeds of each message
-    space resampled within it). Needs two or more values of K and of M and 2 seeds a cell."""
+    """OLS slopes ``b_sym``, ``b_comp`` of ``y ~ a + b_sym log2 N_sym + b_comp log2 N_comp``
+    over the runs, each as ``(estimate, low, high)`` with a 95% stratified bootstrap (the seeds
+    of each message space resampled within it). Needs two or more values of N_sym and of N_comp
+    and 2 seeds a cell."""
     groups = [
         np.asarray(ix) for ix in runs.groupby(["message_range", "message_count"]).indices.values()
     ]
     if runs["message_range"].nunique() < 2 or runs["message_count"].nunique() < 2:
-        raise ValueError("capacity_slopes needs two or more values of K and of M")
+        raise ValueError("capacity_slopes needs two or more values of N_sym and of N_comp")
     if min(g.size for g in groups) < 2:
         raise ValueError("capacity_slopes needs at least 2 seeds in every message space")
     X = np.column_stack(
@@ -278,7 +282,7 @@ def capacity_slopes(
     )
     estimate = fit(np.arange(len(runs)))
     low, high = np.quantile(draws, [0.025, 0.975], axis=0)
-    return {name: (estimate[i], low[i], high[i]) for i, name in enumerate(("b_K", "b_M"))}
+    return {name: (estimate[i], low[i], high[i]) for i, name in enumerate(("b_sym", "b_comp"))}
 
 
 def curve_labels(

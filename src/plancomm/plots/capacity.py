@@ -1,5 +1,6 @@
-"""The capacity study's figures (chapter 04, the paper's Table 6): the K x M grid against the
-paper's, success against message-space size, and the effects of K and M."""
+"""The capacity study's figures (chapter 04, the paper's Table 6): the grid of symbols per token
+N_sym by tokens per message N_comp against the paper's, success against message-space size, and
+the effects of N_sym and N_comp (the labels write the symbols of ``book/notation.md``)."""
 
 from __future__ import annotations
 
@@ -16,11 +17,12 @@ from .style import _reference_lines, other_palette
 
 
 def _capacity_axes(ax: Axes, ranges: Sequence[int], counts: Sequence[int]) -> None:
-    """Ticks of a K x M grid: rows the message range 0..K-1, columns the tokens per step M."""
+    """Ticks of an N_sym x N_comp grid: rows the message range 0..N_sym-1, columns the tokens
+    per message N_comp."""
     ax.set_xticks(range(len(counts)), [str(m) for m in counts])
     ax.set_yticks(range(len(ranges)), [f"0-{k - 1}" for k in ranges])
-    ax.set_xlabel("tokens per step M")
-    ax.set_ylabel("message range (K symbols)")
+    ax.set_xlabel("tokens per message $N_{comp}$")
+    ax.set_ylabel("message range ($N_{sym}$ symbols per token)")
     ax.grid(False)
 
 
@@ -36,12 +38,13 @@ def plot_capacity_grid(
     count_label: str = "rows",
     panel_inches: float = 4.4,
 ) -> Figure:
-    """Two K x M grids side by side. Left, ours: each cell is coloured by the mean of ``value``
-    over its rows (e.g. one per seed) and annotated with that mean and with how many of its rows
-    have ``flag`` set ("3/5", rows called ``count_label`` in the title); a cell without rows
-    says "no runs". Right, the paper's Yes/No
-    (``paper_grid[(K, M)]``), "not in paper" where it has no entry; ``notes[(K, M)]`` adds a
-    marker to a paper cell. Rows are K (message range 0..K-1), columns M (tokens per step)."""
+    """Two N_sym x N_comp grids side by side. Left, ours: each cell is coloured by the mean of
+    ``value`` over its rows (e.g. one per seed) and annotated with that mean and with how many of
+    its rows have ``flag`` set ("3/5", rows called ``count_label`` in the title); a cell without
+    rows says "no runs". Right, the paper's Yes/No (``paper_grid[(k, m)]``), "not in paper"
+    where it has no entry; ``notes[(k, m)]`` adds a marker to a paper cell. Rows are N_sym (the
+    message range 0..N_sym-1), columns N_comp (tokens per message). The right panel shares the
+    left one's rows and leaves them unlabelled: its label would meet the colour bar."""
     import numpy as np
 
     if runs.empty and not paper_grid:
@@ -107,9 +110,9 @@ def plot_capacity_scatter(
     hue: str = "message_range",
     group: Sequence[str] = ("message_range", "message_count"),
     references: Sequence[tuple[float, str]] = (),
-    xlabel: str = "message-space size, log2(K^M) bits",
+    xlabel: str = "message-space size, $N_{comp} \\, \\log_2 N_{sym}$ bits",
     ylabel: str = "greedy success rate",
-    hue_label: str = "K",
+    hue_label: str = "$N_{sym}$",
     percent: bool = True,
     jitter: float = 0.12,
     seed: int = 0,
@@ -184,8 +187,8 @@ def plot_capacity_effects(
     percent: bool = True,
     panel_inches: float = 4.2,
 ) -> Figure:
-    """Two panels: ``y`` against the tokens per step M with one line per K, and against the
-    symbols per token K with one line per M; each line is the mean over rows (seeds) with a 95%
+    """Two panels: ``y`` against the tokens per message N_comp with one line per N_sym, and
+    against the symbols per token N_sym with one line per N_comp; each line is the mean over rows (seeds) with a 95%
     bootstrap CI band, and the rows are drawn as dots. Both x axes are logarithmic."""
     if data.empty:
         raise ValueError("plot_capacity_effects needs at least one row")
@@ -194,7 +197,10 @@ def plot_capacity_effects(
     )
     for ax, (x, line, xlabel, line_label) in zip(
         axes,
-        ((m, k, "tokens per step M", "K"), (k, m, "symbols per token K (range 0..K-1)", "M")),
+        (
+            (m, k, "tokens per message $N_{comp}$", "$N_{sym}$"),
+            (k, m, "symbols per token $N_{sym}$", "$N_{comp}$"),
+        ),
         strict=True,
     ):
         levels = sorted(pd.unique(data[line]))

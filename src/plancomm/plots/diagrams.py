@@ -337,7 +337,11 @@ def plot_ic_architecture(
     )
     # the MGN
     mgn = (
-        (8.4, f"self-attention, 1 head\n$Q, K, V = \\tau W$\n{horizon} × {horizon} weights"),
+        (
+            8.4,
+            "self-attention, 1 head\n$\\mathbf{Q}, \\mathbf{K}, \\mathbf{V} = \\tau \\mathbf{W}$\n"
+            f"{horizon} × {horizon} weights",
+        ),
         (10.9, "mean pool\n$v_{pooled}$"),
         (12.9, f"$h_1, h_2$\n2 × {hidden}, ReLU"),
         (15.1, f"{n_comp} heads\n{n_comp} × {n_sym} logits"),

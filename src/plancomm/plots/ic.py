@@ -142,14 +142,14 @@ def plot_message_usage(
             width=width,
             color=colour,
             alpha=0.35,
-            label=f"{name}: $H(M^{{(k)}})$",
+            label=f"{name}: $H(M^{{(c)}})$",
         )
         ax.bar(
             x,
             sub["H(M | plan) bits"],
             width=width * 0.55,
             color=colour,
-            label=f"{name}: $H(M^{{(k)}} \\mid \\tau)$",
+            label=f"{name}: $H(M^{{(c)}} \\mid \\tau)$",
         )
     ax.axhline(np.log2(n_sym), color="0.3", ls="--", lw=1.1)
     ax.annotate(
