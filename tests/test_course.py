@@ -154,7 +154,7 @@ def test_the_readme_is_a_front_door():
 
     root = repo_root()
     text = (root / "README.md").read_text()
-    assert len(text.split()) <= 1100, f"{len(text.split())} words"
+    assert len(text.split()) <= 1000, f"{len(text.split())} words"
     assert "jupyter lab" in text and "python -m pytest" in text  # how to open it, how to test it
     for target in re.findall(r"\]\(([^)#]+)\)", text):  # every link and the figure exist
         assert (root / target).exists(), target
