@@ -43,9 +43,9 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
-import seaborn as sns
 import torch
 from IPython.display import Markdown, display
+from matplotlib.lines import Line2D
 from matplotlib.ticker import PercentFormatter
 
 from plancomm import book, plans, plots
@@ -309,45 +309,38 @@ display(
 
 # %% tags=["hide-input"]
 curves = plans.solve_curves(records)
-curves = curves[curves["arm"].isin(["nocomm", "ldc", "ic"])]  # the main arms: one model each
-grids = sorted(curves["grid"].unique())
+curves = curves[curves["arm"].isin(plans.MAIN_ARMS)]  # the main arms: one model each
+panels = list(curves[["task", "grid"]].drop_duplicates().itertuples(index=False))
+palette = {arm: plots.MODEL_COLORS[arm] for arm in plans.MAIN_ARMS}
 fig, axes = plt.subplots(
     1,
-    len(grids),
-    figsize=(3.6 * len(grids) + 1.5, 3.2),
+    len(panels),
+    figsize=(3.6 * len(panels) + 2.5, 3.2),
     sharey=True,
     squeeze=False,
     layout="constrained",
 )
-for ax, grid in zip(axes[0], grids, strict=True):
-    sub = curves[curves["grid"] == grid]
-    order, palette = plots.hue_colours(list(sub["arm"]))
-    sns.lineplot(
-        data=sub,
-        x="env_steps",
-        y="greedy",
-        hue="arm",
-        hue_order=order,
-        palette=palette,
-        units="seed",
-        estimator=None,
-        lw=0.9,
-        ax=ax,
-        legend=ax is axes[0][-1],
-    )
-    ax.set_title(f"{sub['task'].iloc[0]} {grid} x {grid}", fontsize="medium")
+for ax, (task, grid) in zip(axes[0], panels, strict=True):
+    sub = curves[(curves["task"] == task) & (curves["grid"] == grid)]
+    for (arm, _), run in sub.groupby(["arm", "seed"]):
+        ax.plot(run["env_steps"], run["greedy"], color=palette[arm], lw=0.9)
+    ax.set_title(f"{task} {grid} x {grid}", fontsize="medium")
     ax.set_xlabel("environment steps")
     ax.yaxis.set_major_formatter(PercentFormatter(1.0))
 axes[0][0].set_ylabel("greedy success (500 episodes)")
 level = {"random policy, forced 3 x 3": forced_refs["random policy"]}
 plots.draw_levels(axes[0][0], level, legend=False)
-plots.add_to_legend(axes[0][-1], plots.level_handles(list(level)), list(level))
+arms = [Line2D([], [], color=palette[a], lw=1.5) for a in plans.MAIN_ARMS]
+plots.add_to_legend(
+    axes[0][-1],
+    arms + plots.level_handles(list(level)),
+    [plans.ARM_NAMES[a] for a in plans.MAIN_ARMS] + list(level),
+)
 
 # %% [markdown]
-# *Figure 1. Greedy success checked while each committed run trained, one line per seed, one
-# colour per arm ("ldc" in LDC's colour, "ic" in Intention Communication's, the silent team
-# in no communication's), the main arms only; the dotted line is the random policy on forced
-# 3 x 3.*
+# *Figure 1. Greedy success (500 episodes) checked while each committed run of the main arms
+# trained, one panel per task and grid, one line per seed, one colour per model; the dotted line
+# is the random policy on forced 3 x 3.*
 
 # %% [markdown]
 # ## 6. The answer, per task and grid

@@ -663,7 +663,7 @@ def test_the_straight_through_channel_sends_the_policys_own_discrete_bits():
     logits = torch.stack((torch.zeros(20000), torch.full((20000,), 1.2)), -1).requires_grad_()
     gen = torch.Generator().manual_seed(0)
     noise, bits = straight_through_bits(logits.view(20000, 1, 1, 2), gen)
-    assert abs(float(bits.mean()) - float(torch.sigmoid(torch.tensor(1.2)))) < 0.01
+    assert abs(float(bits.detach().mean()) - float(torch.sigmoid(torch.tensor(1.2)))) < 0.01
     bits.sum().backward()  # the gradient of sigmoid(l + n): positive on l's logit
     assert float(logits.grad[:, 1].min()) > 0 and float(logits.grad[:, 0].max()) < 0
     _, again = straight_through_bits(logits.view(20000, 1, 1, 2), noise=noise)

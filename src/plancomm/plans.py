@@ -33,8 +33,10 @@ ARM_NAMES = {
     "ldc-dial": "LDC, DIAL channel (sigma 2)",
     "ic-dial": "IC, DIAL channel (sigma 2)",
 }
-#: The two arms whose comparison answers the question, and the silent floor.
+#: The two arms whose comparison answers the question, and the main arms (the silent floor
+#: too), each named after its model so that figures give it the model's colour.
 PERCEPT_ARM, PLAN_ARM = "ldc", "ic"
+MAIN_ARMS = ("nocomm", "ldc", "ic")
 #: A difference whose interval lies within +-EQUAL_POINTS points is "no difference".
 EQUAL_POINTS = 5.0
 
