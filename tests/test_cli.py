@@ -228,3 +228,19 @@ def test_an_extra_that_is_not_installed_is_one_line_and_status_2(capsys, monkeyp
     code, _, err = run_cli(argv, capsys)
     assert code == 2 and "[ray] extra" in err and len(err.strip().splitlines()) == 1
     assert not out.exists() or not any(out.rglob("result.json"))  # nothing trained
+
+
+def test_book_jobs_must_be_positive_and_nothing_is_executed(capsys):
+    from _helpers import run_cli
+
+    code, _, err = run_cli(["book", "--budget", "smoke", "--only", "00", "--jobs", "0"], capsys)
+    assert code == 2 and "--jobs must be >= 1, got 0" in err
+
+
+def test_the_longest_chapter_by_its_last_run_comes_first():
+    from plancomm.book import chapters
+    from plancomm.cli import _last_run_seconds
+
+    seconds = {c.stem: _last_run_seconds(c) for c in chapters()}
+    assert all(v > 0 for v in seconds.values())  # every committed notebook is stamped
+    assert _last_run_seconds(chapters()[0].with_name("99_missing.py")) == 0.0

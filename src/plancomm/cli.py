@@ -257,6 +257,13 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--only", default=None, help="comma-separated chapter numbers, e.g. 00,01 (default all)"
     )
     book.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="execute this many chapters at once, each in its own process and kernel "
+        "(default 1); the longest first",
+    )
+    book.add_argument(
         "--check",
         action="store_true",
         help="execute nothing: list the notebooks whose outputs are not from today's sources",
@@ -296,6 +303,18 @@ def _budget_preset(argv: Sequence[str]) -> dict:
         "total_env_steps": budget.train_env_steps(grid),
         "eval_episodes": budget.agent_eval_episodes,
     }
+
+
+def _last_run_seconds(source) -> float:
+    """How long a chapter's committed notebook took to execute (its stamp), 0 if unknown."""
+    import nbformat
+
+    notebook = source.with_suffix(".ipynb")
+    if not notebook.is_file():
+        return 0.0
+    return float(
+        nbformat.read(notebook, as_version=4).metadata.get("plancomm", {}).get("seconds", 0)
+    )
 
 
 def _book(args: argparse.Namespace) -> None:
@@ -338,9 +357,25 @@ def _book(args: argparse.Namespace) -> None:
         if unknown:
             raise ValueError(f"--only names unknown chapters {unknown}: known are {sorted(known)}")
         selected = [p for p in selected if p.name[:2] in wanted]
-    for source in tqdm(selected, desc=f"book at budget {args.budget}", unit="chapter"):
-        seconds = execute_chapter(source, args.budget)
-        tqdm.write(f"{source.name}: {seconds:.0f} s")
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.jobs == 1:
+        for source in tqdm(selected, desc=f"book at budget {args.budget}", unit="chapter"):
+            seconds = execute_chapter(source, args.budget)
+            tqdm.write(f"{source.name}: {seconds:.0f} s")
+    else:  # chapters in processes, the longest (by their last run) first
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        order = sorted(selected, key=lambda p: -_last_run_seconds(p))
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=args.jobs, mp_context=ctx) as pool:
+            running = {pool.submit(execute_chapter, p, args.budget): p for p in order}
+            bar = tqdm(total=len(order), desc=f"book at budget {args.budget}", unit="chapter")
+            for done in as_completed(running):
+                tqdm.write(f"{running[done].name}: {done.result():.0f} s")
+                bar.update()
+            bar.close()
     from .book import update_runtimes
     from .course import update_course_plan
     from .paths import repo_root
