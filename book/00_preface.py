@@ -295,11 +295,6 @@ root, paper_budget = paper_results_dir(), BUDGETS["paper"]
 cells = table5_cells(load_results(root, "table5"), paper_budget)  # (row, model) -> cell
 
 
-def mean_success(cell, condition: str = "greedy/none") -> float:
-    """A cell's success under one evaluation condition, averaged over its seeds."""
-    return float(np.mean(cell.success(condition)))
-
-
 rows = []
 for row in TABLE5_ROWS:
     if row.is_paper_cell:
@@ -311,7 +306,9 @@ for row in TABLE5_ROWS:
     rows.append(
         {"row": row.name}
         | {
-            paper.MODEL_NAMES[m]: f"{mean_success(cells[(row, m)]):.1%}" if m in row.models else "–"
+            paper.MODEL_NAMES[m]: f"{cells[(row, m)].mean_success():.1%}"
+            if m in row.models
+            else "–"
             for m in MODELS
         }
     )
@@ -335,14 +332,14 @@ literal = literal[literal["ablate"] == "none"].groupby(["mode", "model", "settin
 literal_rate = literal["success_rate"].mean()
 timelimits = load_results(root, "timelimits")
 tl = evaluations_frame(timelimits)
-settings = {r["run_id"]: dict(map(tuple, r["spec"]["settings"])) for r in timelimits}
+settings = {r.run_id: dict(r.spec.settings) for r in timelimits}
 tl["learner"] = tl["run_id"].map(
     {i: (s["bootstrap_truncation"], s["lr_schedule"]) for i, s in settings.items()}
 )
 tl = tl[(tl["mode"] == "sampled") & (tl["ablate"] == "none")]
 tl_rate = tl.groupby("learner")["success_rate"].mean()
 paper_reading, corrected = tl_rate[(False, "linear")], tl_rate[(True, "constant")]
-literal_steps = load_results(root, "table5_3M")[0]["spec"]["env_steps"]
+literal_steps = load_results(root, "table5_3M")[0].spec.env_steps
 
 
 def points(gap: float) -> str:
@@ -353,7 +350,7 @@ def points(gap: float) -> str:
 def versus(row) -> str:
     """'no-comm 97.0% (paper 0.0%), ...' for one of the paper's cells."""
     return ", ".join(
-        f"{SHORT[m]} {mean_success(cells[(row, m)]):.1%} (paper {t5[(row.setting, m)]:.1%})"
+        f"{SHORT[m]} {cells[(row, m)].mean_success():.1%} (paper {t5[(row.setting, m)]:.1%})"
         for m in MODELS
     )
 
@@ -365,12 +362,12 @@ def grid_math(row) -> str:
 
 def shuffle_gap(cell) -> float:
     """Greedy-action success with another episode's messages minus with the teammate's."""
-    return mean_success(cell, "greedy-actions/shuffle") - mean_success(cell, "greedy-actions/none")
+    return cell.mean_success("greedy-actions", "shuffle") - cell.mean_success("greedy-actions")
 
 
 def formed(cell) -> int:
     """Seeds whose sampled success falls by PROTOCOL_DROP or more with shuffled messages."""
-    drops = np.subtract(cell.success("sampled/none"), cell.success("sampled/shuffle"))
+    drops = np.subtract(cell.success("sampled"), cell.success("sampled", "shuffle"))
     return int((drops >= PROTOCOL_DROP).sum())
 
 

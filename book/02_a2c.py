@@ -69,6 +69,7 @@ from plancomm.env import GridConfig
 from plancomm.evaluation import evaluate
 from plancomm.experiments import SETTINGS, TABLE5_SETTINGS, TIMELIMIT_CELLS, RunSpec
 from plancomm.judgement import took_off
+from plancomm.records import of_training
 from plancomm.results import binned_curves, curves_frame, evaluations_frame, paper_results_dir
 from plancomm.rollout import Runner, play_episodes
 from plancomm.runio import read_config
@@ -538,7 +539,7 @@ display(
 TL_SETTING = TABLE5_SETTINGS[0]
 tl_runs = course.committed_runs(paper_root, "timelimits", len(TIMELIMIT_CELLS) * paper_budget.seeds)
 tl_evals = evaluations_frame(tl_runs)
-tl_evals["cell"] = tl_evals["run_id"].map({r["run_id"]: course.timelimit_cell(r) for r in tl_runs})
+tl_evals["cell"] = tl_evals["run_id"].map({r.run_id: course.timelimit_cell(r) for r in tl_runs})
 tl_table = course.seed_summary(tl_evals, ["cell", "mode"]).reindex(
     list(course.TIMELIMIT_NAMES.values()), level="cell"
 )
@@ -564,9 +565,7 @@ display(
 
 # %% tags=["hide-input"]
 tl_curves = curves_frame(paper_root, tl_runs)
-tl_curves["cell"] = tl_curves["run_id"].map(
-    {r["run_id"]: course.timelimit_cell(r) for r in tl_runs}
-)
+tl_curves["cell"] = tl_curves["run_id"].map({r.run_id: course.timelimit_cell(r) for r in tl_runs})
 tl_binned = binned_curves(tl_curves, bins=40, by=("cell",))
 order = {name: k for k, name in enumerate(course.TIMELIMIT_NAMES.values())}
 tl_binned = tl_binned.sort_values("cell", key=lambda c: c.map(order), kind="stable")
@@ -622,18 +621,16 @@ display(
 t5_runs = [
     r
     for r in course.committed_runs(paper_root, "table5", 1)
-    if (r["spec"]["model"], r["spec"]["setting"], r["spec"]["scheme"])
-    == ("nocomm", TL_SETTING, "rolling")
+    if (r.spec.model, r.spec.setting, r.spec.scheme) == ("nocomm", TL_SETTING, "rolling")
 ]
 t5_learners = {
     tuple(
-        getattr(read_config(paper_root / r["run_id"] / "config.json"), k)
-        for k in course.CORRECTIONS
+        getattr(read_config(paper_root / r.run_id / "config.json"), k) for k in course.CORRECTIONS
     )
     for r in t5_runs
 }
 t5_summary = course.seed_summary(evaluations_frame(t5_runs), ["mode"])
-t5_steps = int(np.median([r["env_steps"] for r in t5_runs]))
+t5_steps = int(np.median([r.env_steps for r in t5_runs]))
 row = {name: tl_table.loc[(name, "sampled")] for name in course.TIMELIMIT_NAMES.values()}
 paper_name, boot_name, const_name, both_name = course.TIMELIMIT_NAMES.values()
 inter = gains.loc["interaction", ("gain (points)", "sampled")]
@@ -699,18 +696,10 @@ for spec in tqdm(specs, desc="baseline runs", unit="run", mininterval=10):
     cfg = spec.config(budget)
     result = train(cfg, progress=False)  # one bar for the loop, none per run
     evaluations = {
-        f"{mode}/none": evaluate(result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy")
+        (mode, "none"): evaluate(result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy")
         for mode in ("sampled", "greedy")
     }
-    live_results.append(
-        {  # the fields of a committed result.json that the tables read
-            "spec": dataclasses.asdict(spec),
-            "run_id": spec.run_id,
-            "train_wall_s": result.wall_s,
-            "env_steps": result.metrics[-1]["env_steps"],
-            "evaluations": evaluations,
-        }
-    )
+    live_results.append(of_training(spec, result, evaluations))  # as reproduce records it
     live_curves.append(pd.DataFrame(result.metrics).assign(**course.spec_columns(spec)))
 live_curves = pd.concat(live_curves, ignore_index=True)
 live_evals = evaluations_frame(live_results)
@@ -800,13 +789,13 @@ paper_summary = course.seed_summary(paper_evals, ["setting", "scheme", "mode"])
 # %% tags=["remove-input"]
 today = sum(
     all(
-        getattr(read_config(paper_root / r["run_id"] / "config.json"), k)
-        == SCHEME_SETTINGS[r["spec"]["scheme"]][k]
+        getattr(read_config(paper_root / r.run_id / "config.json"), k)
+        == SCHEME_SETTINGS[r.spec.scheme][k]
         for k in course.CORRECTIONS
     )
     for r in paper_runs
 )
-wall = pd.Series({r["run_id"]: r["train_wall_s"] / 60 for r in paper_runs})
+wall = pd.Series({r.run_id: r.train_wall_s / 60 for r in paper_runs})
 display(
     Markdown(
         f"{len(paper_runs)} runs of {paper_steps:,} steps, {wall.sum() / 60:.1f} h of training in "

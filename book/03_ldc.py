@@ -62,6 +62,7 @@ from plancomm.env import GridConfig
 from plancomm.evaluation import evaluate
 from plancomm.experiments import EVAL_CONDITIONS, registry
 from plancomm.names import ABLATIONS, ACTION_NAMES, SILENCE
+from plancomm.records import of_training
 from plancomm.report import TOLERANCE, table_rows
 from plancomm.results import binned_curves, evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import Runner, play_episodes
@@ -515,20 +516,13 @@ live_results = []
 for spec, result in live:
     cfg = spec.config(budget)
     evaluations = {
-        f"{mode}/{ablate}": evaluate(
+        (mode, ablate): evaluate(
             result.agent, cfg, cfg.eval_episodes, greedy=mode == "greedy", ablate=ablate
         )
         for mode in ("sampled", "greedy")
         for ablate in ("none", "zero")
     }
-    live_results.append(
-        {
-            "spec": dataclasses.asdict(spec),
-            "run_id": spec.run_id,
-            "train_wall_s": result.wall_s,
-            "evaluations": evaluations,
-        }
-    )
+    live_results.append(of_training(spec, result, evaluations))  # as reproduce records it
 live_evals = evaluations_frame(live_results)
 
 # %% tags=["remove-input"]
@@ -850,15 +844,15 @@ for name, (numbers, receiver) in TABLES.items():
     paper_mi[name] = independence(0.5 * paper_conditional(numbers) * 1e6).mutual_information_bits
     sources = [("paper", paper_conditional(numbers))]
     for r in runs_paper["table3"]:
-        counts = np.asarray(r["evaluations"]["sampled/none"]["protocol_counts"][receiver])
-        origin = f"{r['spec']['scheme']} seed {r['spec']['seed']}"
+        counts = np.asarray(r.evaluation("sampled").protocol_counts[receiver])
+        origin = f"{r.spec.scheme} seed {r.spec.seed}"
         sources.append((origin, conditional_distribution(counts)[:, PAPER_COLS]))
         test = independence(counts)
         dep_rows.append(
             {
                 "table": name,
-                "scheme": r["spec"]["scheme"],
-                "seed": r["spec"]["seed"],
+                "scheme": r.spec.scheme,
+                "seed": r.spec.seed,
                 "steps counted": int(counts.sum()),
                 "P(hears 1)": counts[1].sum() / counts.sum(),
                 "p": test.p_value,
@@ -1003,12 +997,12 @@ display(pd.DataFrame(calib).unstack("sender").round(3))
 # %%
 info_rows, first_rows = [], []
 for r in ldc_runs:
-    agent, cfg = load_run(ROOT / r["run_id"])
+    agent, cfg = load_run(ROOT / r.run_id)
     trace = protocol.record_episodes(agent, cfg, budget.agent_eval_episodes, seed=2024)
     meta = {
-        "panel": PANEL[r["spec"]["experiment"]],
-        "scheme": r["spec"]["scheme"],
-        "seed": r["spec"]["seed"],
+        "panel": PANEL[r.spec.experiment],
+        "scheme": r.spec.scheme,
+        "seed": r.spec.seed,
     }
     for first_only, rows in ((False, info_rows), (True, first_rows)):
         frame = protocol.message_information(trace, first_step_only=first_only)
@@ -1169,7 +1163,7 @@ display(Markdown("\n".join(bullets)))
 # labelling; only labelling-free quantities can be compared across seeds and with the paper.
 #
 # ```python
-# counts = np.asarray(runs_paper["table3"][0]["evaluations"]["sampled/none"]["protocol_counts"][0])
+# counts = np.asarray(runs_paper["table3"][0].evaluation("sampled").protocol_counts[0])
 # for table in (counts, counts[::-1]):
 #     test = independence(table)
 #     print(conditional_distribution(table)[:, PAPER_COLS].round(3),

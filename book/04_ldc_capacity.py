@@ -343,10 +343,8 @@ display(
 # %%
 sweep_curves = curves_frame(root, found)
 sweep_labels = capacity.curve_labels(sweep_curves, random_rate)
-long_runs = [
-    r for r in load_results(root, "table3") if r["run_id"].startswith("table3/ldc_6x6-FO_rolling")
-]
-long_greedy = [r["evaluations"]["greedy/none"]["success_rate"] for r in long_runs]
+long_runs = [r for r in load_results(root, "table3") if r.spec.scheme == "rolling"]
+long_greedy = [r.success("greedy") for r in long_runs]
 long_labels = capacity.curve_labels(curves_frame(root, long_runs), random_rate)
 
 # %% tags=["remove-input"]

@@ -51,7 +51,6 @@
 
 # %% tags=["hide-input"]
 import dataclasses
-import json
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -69,6 +68,8 @@ from plancomm.budgets import get_budget
 from plancomm.evaluation import evaluate
 from plancomm.experiments import registry
 from plancomm.names import ACTION_NAMES, EVAL_MODE_FLAGS
+from plancomm.records import mean_success
+from plancomm.records import read as read_record
 from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import binned_curves, load_results, paper_results_dir
 from plancomm.rollout import Runner, play_episodes
@@ -173,7 +174,7 @@ run_dir = paper_results_dir() / spec.run_id
 agent, cfg = load_run(run_dir)  # the committed checkpoint and its configuration
 agent.eval()
 curves = pd.read_csv(run_dir / "metrics.csv")
-committed_evals = json.loads((run_dir / "result.json").read_text())["evaluations"]
+committed = read_record(run_dir / "result.json")
 print(spec.run_id, f"{int(curves['env_steps'].iloc[-1]):,} env steps")
 print(f"parameters per agent: {sum(p[0].numel() for p in agent.parameters()):,}")
 
@@ -710,15 +711,12 @@ display(abl.style.format({"success": "{:.1%}", "minus no ablation (points)": "{:
 p = success[("sampled", "none")]
 se = 100 * np.sqrt(max(p * (1 - p), 1e-12) / n_eval)
 shuffle_gap = 100 * (success[("sampled", "shuffle")] - p)
-committed_gap = 100 * (
-    committed_evals["sampled/shuffle"]["success_rate"]
-    - committed_evals["sampled/none"]["success_rate"]
-)
+committed_gap = 100 * (committed.success("sampled", "shuffle") - committed.success("sampled"))
 display(
     Markdown(
         f"The shuffle changes sampled success by {shuffle_gap:+.1f} points (standard error of "
         f"one rate: {se:.2f} points); over the run's own "
-        f"{committed_evals['sampled/none']['episodes']:,} evaluation episodes at the paper "
+        f"{committed.evaluation('sampled').episodes:,} evaluation episodes at the paper "
         f"budget, by {committed_gap:+.1f} points."
     )
 )
@@ -740,23 +738,15 @@ forced_of = {
 }
 
 
-def mean_success(runs: list[dict], condition: str) -> float:
-    """Mean success of ``runs`` under one evaluation condition."""
-    return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
-
-
 forced = forced_of["ic"]
 forced_formed = sum(
-    r["evaluations"]["sampled/none"]["success_rate"]
-    - r["evaluations"]["sampled/shuffle"]["success_rate"]
-    >= PROTOCOL_DROP
-    for r in forced
+    r.success("sampled") - r.success("sampled", "shuffle") >= PROTOCOL_DROP for r in forced
 )
 display(
     Markdown(
-        f"On the forced row the model succeeds in {mean_success(forced, 'sampled/none'):.1%} of "
+        f"On the forced row the model succeeds in {mean_success(forced, 'sampled'):.1%} of "
         f"episodes with sampled actions ({len(forced)} seeds), beside "
-        f"{mean_success(forced_of['nocomm'], 'sampled/none'):.1%} for the silent team; "
+        f"{mean_success(forced_of['nocomm'], 'sampled'):.1%} for the silent team; "
         f"{forced_formed} of its {len(forced)} seeds lose {100 * PROTOCOL_DROP:.0f} points or "
         f"more of sampled success to the shuffle. Where that count is 0 the model has not "
         f"learned to talk there either, and this control cannot show that the ablation would "

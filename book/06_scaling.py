@@ -66,6 +66,7 @@ from plancomm.experiments import (
     table5_row_of,
 )
 from plancomm.names import talks
+from plancomm.records import mean_success
 from plancomm.report import PROTOCOL_DROP, TABLE_MODES, extra_rows, table5_cells, table_rows
 from plancomm.results import (
     PLATEAU_TOLERANCE,
@@ -296,7 +297,7 @@ results_3m = load_results(root, "table5_3M")
 results = load_results(root, "table5")
 PAPER = paper.table5()  # {(setting, model): the paper's success rate}
 expected = {s.run_id for s in registry(paper_budget, ["table5", "table5_3M"])}
-absent = expected - {r["run_id"] for r in results + results_3m}
+absent = expected - {r.run_id for r in results + results_3m}
 assert not absent, f"{len(absent)} Table 5 runs are not committed under {root}"
 print(f"table5_3M: {len(results_3m)} runs of {SHORT_STEPS:,} environment steps each")
 
@@ -411,11 +412,8 @@ CORRECTIONS = {
 }
 tl_runs = load_results(root, "timelimits")
 learner_of = {
-    r["run_id"]: CORRECTIONS[
-        tuple(
-            dict(map(tuple, r["spec"]["settings"]))[k]
-            for k in ("bootstrap_truncation", "lr_schedule")
-        )
+    r.run_id: CORRECTIONS[
+        tuple(dict(r.spec.settings)[k] for k in ("bootstrap_truncation", "lr_schedule"))
     ]
     for r in tl_runs
 }
@@ -456,17 +454,17 @@ display(
 base = [
     r
     for r in results_3m
-    if r["spec"]["seed"] == 0 and r["spec"]["setting"] == s10 and r["spec"]["scheme"] in TUNING_LRS
+    if r.spec.seed == 0 and r.spec.setting == s10 and r.spec.scheme in TUNING_LRS
 ]
 t = in_model_order(
     pd.DataFrame(
         [
             {
-                "scheme": r["spec"]["scheme"],
-                "model": NAMES[r["spec"]["model"]],
-                "lr_0": f"{r['spec'].get('lr') or SCHEME_SETTINGS[r['spec']['scheme']]['lr']:g}",
-                "greedy": r["evaluations"]["greedy/none"]["success_rate"],
-                "sampled": r["evaluations"]["sampled/none"]["success_rate"],
+                "scheme": r.spec.scheme,
+                "model": NAMES[r.spec.model],
+                "lr_0": f"{r.spec.lr or SCHEME_SETTINGS[r.spec.scheme]['lr']:g}",
+                "greedy": r.success("greedy"),
+                "sampled": r.success("sampled"),
             }
             for r in load_results(root, "tuning") + base
         ]
@@ -556,9 +554,9 @@ random_level[FORCED] = random_reference(GridConfig(**SETTINGS[FORCED]), RANDOM_E
 ]
 
 
-def row_of(result: dict) -> str:
+def row_of(result) -> str:
     """The label of a Table 5 run's row."""
-    return ROW_LABELS[table5_row_of(result["spec"])]
+    return ROW_LABELS[table5_row_of(result.spec)]
 
 
 by_cell = {
@@ -572,13 +570,13 @@ CELLS = [(row, m) for row in ROW_ORDER for m in TABLE5_MODELS if (row, m) in by_
 
 # %%
 curves = curves_frame(root, results)  # one row per update of every run
-curves["row"] = curves["run_id"].map({r["run_id"]: row_of(r) for r in results})
+curves["row"] = curves["run_id"].map({r.run_id: row_of(r) for r in results})
 label = {
     run_id: judgement.curve_label(curve, random_level[ROW_SETTING[curve["row"].iloc[0]]], 1.0)
     for run_id, curve in curves.groupby("run_id")
 }
 cell_label = {
-    cell: judgement.cell_label([label[r["run_id"]] for r in runs]) for cell, runs in by_cell.items()
+    cell: judgement.cell_label([label[r.run_id] for r in runs]) for cell, runs in by_cell.items()
 }
 
 # %% tags=["hide-input"]
@@ -609,13 +607,11 @@ label_table = pd.DataFrame(
         {
             "row": row,
             "model": NAMES[m],
-            "final sampled success": np.mean(
-                [r["evaluations"]["sampled/none"]["success_rate"] for r in runs]
-            ),
+            "final sampled success": mean_success(runs, "sampled"),
             "seeds": ", ".join(
-                f"{sum(label[r['run_id']] == k for r in runs)} {k}"
+                f"{sum(label[r.run_id] == k for r in runs)} {k}"
                 for k in judgement.PLATEAU_LABELS
-                if any(label[r["run_id"]] == k for r in runs)
+                if any(label[r.run_id] == k for r in runs)
             ),
             "cell": cell_label[(row, m)],
         }
@@ -762,19 +758,19 @@ dots = pd.DataFrame(
     [
         {
             "setting": ROW_GRID[row_of(r)],
-            "model": NAMES[r["spec"]["model"]],
+            "model": NAMES[r.spec.model],
             "training": f"{TABLE5_STEPS / M:g}M, {HUE[row_of(r)]}",
-            "success_rate": r["evaluations"]["greedy/none"]["success_rate"],
+            "success_rate": r.success("greedy"),
         }
         for r in results
         if row_of(r) in HUE
     ]
     + [
         {
-            "setting": r["spec"]["setting"],
-            "model": NAMES[r["spec"]["model"]],
+            "setting": r.spec.setting,
+            "model": NAMES[r.spec.model],
             "training": f"{SHORT_STEPS / M:g}M, the paper's learner",
-            "success_rate": r["evaluations"]["greedy/none"]["success_rate"],
+            "success_rate": r.success("greedy"),
         }
         for r in results_3m
     ]
@@ -814,9 +810,9 @@ plt.show()
 # succeed.
 
 # %%
-talk_runs = [r for r in results if talks(r["spec"]["model"])]
+talk_runs = [r for r in results if talks(r.spec.model)]
 ev_talk = evaluations_frame(talk_runs)  # one row per run x (mode, ablation)
-ev_talk["row"] = ev_talk["run_id"].map({r["run_id"]: row_of(r) for r in talk_runs})
+ev_talk["row"] = ev_talk["run_id"].map({r.run_id: row_of(r) for r in talk_runs})
 plain = ev_talk[ev_talk["ablate"] == "none"].set_index(["run_id", "mode"])["success_rate"]
 effect = ev_talk[ev_talk["ablate"] != "none"].copy()
 before = plain.loc[list(zip(effect["run_id"], effect["mode"], strict=True))].to_numpy()
@@ -886,10 +882,6 @@ plt.show()
 
 
 # %% tags=["remove-input"]
-def mean_success(runs: list[dict], condition: str) -> float:
-    return float(np.mean([r["evaluations"][condition]["success_rate"] for r in runs]))
-
-
 forced = {m: by_cell[(FORCED_ROW, m)] for m in TABLE5_MODELS if (FORCED_ROW, m) in by_cell}
 talking = [m for m in forced if talks(m)]
 outside = effect[effect["row"] != FORCED_ROW]
@@ -899,9 +891,7 @@ n_formed = sum(formed(*c)[1] for c in talk_cells if c[0] != FORCED_ROW)
 found_forced = [m for m in talking if 2 * formed(FORCED_ROW, m)[0] > formed(FORCED_ROW, m)[1]]
 forced_text = (
     "In the forced row, where only a message can tell an agent its goal, sampled success is "
-    + ", ".join(
-        f"{mean_success(runs, 'sampled/none'):.1%} ({SHORT[m]})" for m, runs in forced.items()
-    )
+    + ", ".join(f"{mean_success(runs, 'sampled'):.1%} ({SHORT[m]})" for m, runs in forced.items())
     + f" (the random policy: {random_level[FORCED]:.1%}), and "
     + ", ".join(
         f"{formed(FORCED_ROW, m)[0]} of {formed(FORCED_ROW, m)[1]} {SHORT[m]} seeds"
@@ -941,11 +931,11 @@ wall = pd.DataFrame(
         {
             "row": row_of(r)
             if r in results
-            else f"{SHORT_STEPS / M:g}M, the paper's learner, {r['spec']['setting'].split()[0]}",
-            "model": NAMES[r["spec"]["model"]],
-            "train wall per run (min)": r["train_wall_s"] / 60,
-            "env steps per second": r["env_steps"] / r["train_wall_s"],
-            "run_wall_s": r.get("run_wall_s", r["train_wall_s"]),
+            else f"{SHORT_STEPS / M:g}M, the paper's learner, {r.spec.setting.split()[0]}",
+            "model": NAMES[r.spec.model],
+            "train wall per run (min)": r.train_wall_s / 60,
+            "env steps per second": r.env_steps / r.train_wall_s,
+            "run_wall_s": r.wall_s,
         }
         for r in results + results_3m
     ]
@@ -1079,13 +1069,13 @@ for setting in TABLE5_SETTINGS:
         f"{g[setting]['perfect-comm']:.3f}: a perfect channel adds "
         f"{g[setting]['perfect-comm'] - g[setting]['no-comm']:+.3f}"
     )
-learned = next(r for r in results if r["run_id"] == "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
+learned = table5_cells(results, paper_budget)[(TABLE5_ROWS[0], "nocomm")].runs[0]
 for mode in ("greedy", "sampled"):
-    e = learned["evaluations"][f"{mode}/none"]
+    e = learned.evaluation(mode)
     print(
-        f"Table 5's no-comm agent, {mode}: success {e['success_rate']:.1%}, "
-        f"{e['avg_steps']:.1f} steps, mean return {e['mean_return']:+.3f}, "
-        f"{e['mean_return'] - g[s10]['no-comm']:+.3f} against the scripted team"
+        f"Table 5's no-comm agent, {mode}: success {e.success_rate:.1%}, "
+        f"{e.avg_steps:.1f} steps, mean return {e.mean_return:+.3f}, "
+        f"{e.mean_return - g[s10]['no-comm']:+.3f} against the scripted team"
     )
 
 # %% [markdown] tags=["solution"]
@@ -1116,7 +1106,7 @@ for mode in ("greedy", "sampled"):
 # %% tags=["solution"]
 from plancomm.runio import load_run
 
-ex_agent, ex_cfg = load_run(root / "table5/nocomm_10x10-PO-vision-2_rolling/seed0")
+ex_agent, ex_cfg = load_run(root / learned.run_id)
 for greedy in (True, False):
     tr = play_episodes(
         ex_agent, ex_cfg, budget.agent_eval_episodes, seed=1, greedy=greedy, record=("positions",)

@@ -262,9 +262,9 @@ display(
     )
 )
 counted = [
-    int(np.sum(r["evaluations"]["sampled/none"]["protocol_counts"][0]))
+    int(np.sum(r.evaluation("sampled").protocol_counts[0]))
     for r in current
-    if r["spec"]["experiment"] == "table3"
+    if r.spec.experiment == "table3"
 ]
 bias = (2 - 1) * (5 - 1) / (2 * np.median(counted) * np.log(2))
 print(
@@ -293,7 +293,7 @@ print(
 
 # %% tags=["hide-input"]
 learner = {
-    r["run_id"]: claims.learner_of(json.loads((root / r["run_id"] / "config.json").read_text()))
+    r.run_id: claims.learner_of(json.loads((root / r.run_id / "config.json").read_text()))
     for r in current
 }
 
@@ -302,9 +302,9 @@ def learners(experiment: str, scheme: str) -> str:
     """The learners of an experiment's current runs under one scheme, in words."""
     found = sorted(
         {
-            learner[r["run_id"]]
+            learner[r.run_id]
             for r in current
-            if (r["spec"]["experiment"], r["spec"]["scheme"]) == (experiment, scheme)
+            if (r.spec.experiment, r.spec.scheme) == (experiment, scheme)
         }
     )
     return " and ".join(found)
@@ -312,7 +312,7 @@ def learners(experiment: str, scheme: str) -> str:
 
 display(
     pd.DataFrame(
-        [(r["spec"]["experiment"], r["spec"]["scheme"], learner[r["run_id"]]) for r in current],
+        [(r.spec.experiment, r.spec.scheme, learner[r.run_id]) for r in current],
         columns=["experiment", "scheme", "learner"],
     )
     .value_counts()
@@ -427,7 +427,7 @@ forced_row = next(row for row in TABLE5_ROWS if row.setting.endswith("forced"))
 
 def gap(cell, ablate: str, mode: str = "greedy-actions") -> list[float]:
     """Per seed, success under an ablation minus success with the real messages."""
-    return claims.paired_gaps(cell.success(f"{mode}/{ablate}"), cell.success(f"{mode}/none"))
+    return claims.paired_gaps(cell.success(mode, ablate), cell.success(mode))
 
 
 # %% tags=["hide-input"]
@@ -445,9 +445,9 @@ def seeds_text(cell) -> str:
     return out if flat == len(cell.runs) else f"{out}, {flat} flattened"
 
 
-def cell_text(cell, condition: str = "greedy/none") -> str:
+def cell_text(cell, mode: str = "greedy") -> str:
     """A cell's success with its interval and seeds."""
-    return f"{rate_text(cell.success(condition))} ({seeds_text(cell)})"
+    return f"{rate_text(cell.success(mode))} ({seeds_text(cell)})"
 
 
 t5_frame = pd.DataFrame(
@@ -605,10 +605,9 @@ display(pd.DataFrame({(s, k): v for s, d in refs.items() for k, v in d.items()})
 # %%
 silent = {
     s: [
-        r["evaluations"]["greedy/none"]["success_rate"]
+        r.success("greedy")
         for r in results
-        if (r["spec"]["experiment"], r["spec"]["scheme"], r["spec"]["setting"])
-        == ("baseline", s, "6x6 PO vision 3")
+        if (r.spec.experiment, r.spec.scheme, r.spec.setting) == ("baseline", s, "6x6 PO vision 3")
     ]
     for s in SCHEMES
 }
@@ -658,8 +657,8 @@ def forced_control(model: str) -> str:
     k = sum(claims.formed(forced_gaps(model)))
     return (
         f"On Table 5's forced-communication row, the positive control, {NAME[model]} succeeds "
-        f"in {rate_text(cell.success('sampled/none'))} of episodes with sampled actions (the "
-        f"silent team: {rate_text(quiet.success('sampled/none'))}); hearing another episode's "
+        f"in {rate_text(cell.success('sampled'))} of episodes with sampled actions (the "
+        f"silent team: {rate_text(quiet.success('sampled'))}); hearing another episode's "
         f"messages changes greedy-action success by {points_text(gap(cell, 'shuffle'))}, and "
         f"{k} of {len(cell.runs)} seeds formed a protocol there."
     )
@@ -674,7 +673,7 @@ formed_by = {
 zero_t3 = {
     s: np.subtract(per_seed("3", s, "messages"), per_seed("3", s, "ablated (0)")) for s in SCHEMES
 }
-control = [r for r in load_results(root, "control_long") if r["spec"]["model"] == "ldc"]
+control = [r for r in load_results(root, "control_long") if r.spec.model == "ldc"]
 channels = {
     "discrete": (),
     "continuous (DIAL without its noise, an upper bound)": (
@@ -683,11 +682,7 @@ channels = {
     ),
 }
 greedy_by = {
-    name: [
-        r["evaluations"]["greedy/none"]["success_rate"]
-        for r in control
-        if tuple(map(tuple, r["spec"]["settings"])) == pairs
-    ]
+    name: [r.success("greedy") for r in control if r.spec.settings == pairs]
     for name, pairs in channels.items()
 }
 c1 = Claim(
@@ -735,7 +730,7 @@ c1 = Claim(
 )
 
 # %% tags=["hide-input"]
-capacity = evaluations_frame([r for r in results if r["spec"]["experiment"] == "table6"])
+capacity = evaluations_frame([r for r in results if r.spec.experiment == "table6"])
 trained = capacity[(capacity["mode"] == "greedy") & (capacity["ablate"] == "none")]
 by_tokens = trained.groupby("message_count")["success_rate"].mean()
 untrained_level = capacity[(capacity["mode"] == "greedy") & (capacity["ablate"] == "init")][
@@ -802,7 +797,7 @@ def paper_cells_text(model: str) -> str:
         found = t5_rows[(t5_rows["model"] == model) & (t5_rows["scheme"] == row.scheme)]
         verdict = found[found["setting"] == row.setting]["verdict"].iloc[0]
         sampled = (
-            f" and {rate_text(cell.success('sampled/none'))} with sampled actions, against the "
+            f" and {rate_text(cell.success('sampled'))} with sampled actions, against the "
             f"random policy's {random_level[row.setting]:.1%}"
         )
         parts.append(
@@ -812,7 +807,7 @@ def paper_cells_text(model: str) -> str:
     return "; ".join(parts)
 
 
-short = [r for r in results if r["spec"]["experiment"] == "table5_3M"]
+short = [r for r in results if r.spec.experiment == "table5_3M"]
 short_ev = evaluations_frame(short)
 top = short_ev[short_ev["ablate"] == "none"].groupby("mode")["success_rate"].max()
 other_rows = [row for row in TABLE5_ROWS if not row.paper_grid]
@@ -976,7 +971,7 @@ timed = [
     for r in t5_cells[(row, m)].runs
 ]
 step_us = pd.DataFrame(
-    [{"model": r["spec"]["model"], "us": 1e6 * r["train_wall_s"] / r["env_steps"]} for r in timed]
+    [{"model": r.spec.model, "us": 1e6 * r.train_wall_s / r.env_steps} for r in timed]
 ).groupby("model")["us"]
 cost = pd.DataFrame(
     {
@@ -1009,8 +1004,8 @@ display(
 wall = pd.DataFrame(
     [
         {
-            "experiment": r["spec"]["experiment"],
-            "hours": r.get("run_wall_s", r["train_wall_s"]) / 3600,
+            "experiment": r.spec.experiment,
+            "hours": r.wall_s / 3600,
         }
         for r in results
     ]

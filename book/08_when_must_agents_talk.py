@@ -209,27 +209,28 @@ ALL_ARMS = (
 )
 
 
-def arm(spec: dict) -> str:
-    """A run's arm: its model and message space, with the channel (and DIAL's noise) named."""
-    settings = dict(map(tuple, spec.get("settings", [])))
-    name, channel = MODEL_NAMES[spec["model"]], settings.get("channel", "discrete")
+def arm(spec) -> str:
+    """A run's arm (from its spec): its model and message space, with the channel (and DIAL's
+    noise) named."""
+    settings = dict(spec.settings)
+    name, channel = MODEL_NAMES[spec.model], settings.get("channel", "discrete")
     if channel == "dial" and settings.get("channel_noise") == 0:
         return f"{name}, continuous channel (upper bound)"  # sigmoid(l) in training: not bits
     if channel == "dial":
-        return f"{name}, DIAL channel ({spec['message_count']} bits)"
+        return f"{name}, DIAL channel ({spec.message_count} bits)"
     if channel == "straight-through":
-        return f"{name}, straight-through bits ({spec['message_count']})"
-    return name if spec["model"] == "nocomm" else f"{name}, {SPACE}"
+        return f"{name}, straight-through bits ({spec.message_count})"
+    return name if spec.model == "nocomm" else f"{name}, {SPACE}"
 
 
 def control_runs(experiment: str, setting: str = "6x6 FO forced"):
     """The committed runs of a control experiment on one grid, their evaluations with each
     run's arm and condition, and the arms present (in the book's order)."""
-    found = [r for r in load_results(root, experiment) if r["spec"]["setting"] == setting]
+    found = [r for r in load_results(root, experiment) if r.spec.setting == setting]
     if not found:
         raise FileNotFoundError(f"no committed {experiment} run on {setting} under {root}")
     frame = evaluations_frame(found)
-    frame["arm"] = [arm(r["spec"]) for r in found for _ in r["evaluations"]]
+    frame["arm"] = frame["run_id"].map({r.run_id: arm(r.spec) for r in found})
     frame["condition"] = frame["mode"] + " / " + frame["ablate"]
     return found, frame, [a for a in ALL_ARMS if a in set(frame["arm"])]
 
@@ -255,7 +256,7 @@ def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
 runs, ev, ARMS = control_runs("control")
 seeds_per_arm = ev.drop_duplicates("run_id")["arm"].value_counts()
 print(
-    f"{len(runs)} committed runs of {', '.join(f'{n:,}' for n in sorted({r['env_steps'] for r in runs}))} env steps"
+    f"{len(runs)} committed runs of {', '.join(f'{n:,}' for n in sorted({r.env_steps for r in runs}))} env steps"
 )
 display(success_table(ev, ARMS).assign(seeds=seeds_per_arm))
 
@@ -315,12 +316,12 @@ def arm_style(a: str):
     return (0, (1, 1.2)) if "straight-through" in a else "-"
 
 
-def plot_curves(found: list[dict], arms: list[str], title: str, bins: int) -> pd.DataFrame:
+def plot_curves(found: list, arms: list[str], title: str, bins: int) -> pd.DataFrame:
     """Binned training success per arm (mean over seeds, 95% CI), coloured by model and styled
     by channel, with the random policy's level, the scripted announcer's and, where the runs go
     beyond it, the end of the paper budget's training; returns the binned curves."""
     curves = curves_frame(root, found)
-    curves["arm"] = curves["run_id"].map({r["run_id"]: arm(r["spec"]) for r in found})
+    curves["arm"] = curves["run_id"].map({r.run_id: arm(r.spec) for r in found})
     binned = binned_curves(curves, bins=bins, by=("arm",))
     _, ax = plt.subplots(figsize=(12.0, 3.8), layout="constrained")
     for a in arms:
@@ -383,18 +384,16 @@ runs10, ev10, ARMS10 = control_runs("control", big)
 random10 = play_episodes(RandomPolicy(0), big_env, budget.eval_episodes, seed=0).success_rate
 
 
-def limited(spec: dict) -> str:
+def limited(spec) -> str:
     """How a run's channel compares with the grid: capacity-limited by construction or not."""
-    if spec["message_range"] is None:
+    if spec.message_range is None:
         return "silent"
-    too_small = claims.capacity_limited(
-        spec["message_range"], spec["message_count"], big_env.grid_size
-    )
-    values = spec["message_range"] ** spec["message_count"]
+    too_small = claims.capacity_limited(spec.message_range, spec.message_count, big_env.grid_size)
+    values = spec.message_range**spec.message_count
     return f"{values:,} values: " + ("capacity-limited by construction" if too_small else "enough")
 
 
-capacity10 = {arm(r["spec"]): limited(r["spec"]) for r in runs10}
+capacity10 = {arm(r.spec): limited(r.spec) for r in runs10}
 display(success_table(ev10, ARMS10).assign(channel=capacity10))
 print(f"the random policy on the 10 x 10 forced grid: {random10:.1%}")
 
@@ -408,12 +407,12 @@ forced_cells = {
     for (row, m), c in table5_cells(load_results(root, "table5"), BUDGETS["paper"]).items()
     if row.setting == big
 }
-forced_spec = {m: c.runs[0]["spec"] for m, c in forced_cells.items()}
+forced_spec = {m: c.runs[0].spec for m, c in forced_cells.items()}
 display(
     pd.DataFrame(
         {
             paper.MODEL_NAMES[m]: {
-                "sampled success": rate_text(c.success("sampled/none")),
+                "sampled success": rate_text(c.success("sampled")),
                 "seeds": len(c.runs),
                 "channel": limited(forced_spec[m]),
             }
@@ -447,7 +446,7 @@ print(f"{BUDGETS['paper'].table5_env_steps:,} env steps per run; random policy {
 
 # %%
 long_runs, long_ev, LONG_ARMS = control_runs("control_long")
-long_steps = max(r["env_steps"] for r in long_runs)
+long_steps = max(r.env_steps for r in long_runs)
 print(f"{len(long_runs)} committed runs of {long_steps:,} env steps")
 display(success_table(long_ev, LONG_ARMS))
 
@@ -470,7 +469,7 @@ take_off = (
 ).unstack("seed")
 display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]).round(2))
 flat = plateau(curves_frame(root, long_runs))
-flat["arm"] = flat["run_id"].map({r["run_id"]: arm(r["spec"]) for r in long_runs})
+flat["arm"] = flat["run_id"].map({r.run_id: arm(r.spec) for r in long_runs})
 flat_by_arm = flat.groupby("arm").agg(
     runs=("flattened", "size"),
     flattened=("flattened", "sum"),
@@ -488,15 +487,15 @@ display(flat_by_arm.reindex([a for a in LONG_ARMS if a in flat_by_arm.index]))
 # %%
 measures = []
 for r in runs + long_runs:
-    if r["spec"]["seed"] != 0 or r["spec"]["model"] == "nocomm":
+    if r.spec.seed != 0 or r.spec.model == "nocomm":
         continue
-    agent, run_cfg = load_run(root / r["run_id"])
+    agent, run_cfg = load_run(root / r.run_id)
     tr = play_episodes(agent, run_cfg, budget.eval_episodes, seed=1, record=("sent",))
     bits = speaker_goal_information(tr)
     measures.append(
         {
-            "arm": arm(r["spec"]),
-            "steps": millions(r["env_steps"]),
+            "arm": arm(r.spec),
+            "steps": millions(r.env_steps),
             "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
             "max bits": max(bits),
             "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10),
@@ -623,7 +622,7 @@ bullets = [
     + ". The rows whose channel can name a cell reach "
     + ", ".join(f"{mean_success(ev10, 'sampled / none')[a]:.1%} ({a})" for a in not_limited)
     + f" at {millions(PAPER_LEN)} steps, and Table 5's Intention Communication "
-    f"{np.mean(forced_cells['ic'].success('sampled/none')):.1%} at "
+    f"{forced_cells['ic'].mean_success('sampled'):.1%} at "
     f"{millions(BUDGETS['paper'].table5_env_steps)} (sampled success; the random policy: "
     f"{random10:.1%}).",
 ]
@@ -676,8 +675,8 @@ print(
 # two modes can an ablation test, and why?
 
 # %% tags=["solution"]
-ldc = next(r for r in long_runs if arm(r["spec"]) == discrete and r["spec"]["seed"] == 0)
-ldc_agent, ldc_cfg = load_run(root / ldc["run_id"])
+ldc = next(r for r in long_runs if arm(r.spec) == discrete and r.spec.seed == 0)
+ldc_agent, ldc_cfg = load_run(root / ldc.run_id)
 for mode in ("greedy", "greedy-actions"):
     g, gm = EVAL_MODE_FLAGS[mode]
     found = {

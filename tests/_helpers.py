@@ -44,3 +44,25 @@ def run_cli(argv, capsys) -> tuple[int, str, str]:
         code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def record(raw: dict):
+    """A typed run record from a hand-written ``result.json`` dict that gives only what a test
+    is about (success rates, steps): the other evaluation fields get neutral values."""
+    from plancomm.experiments import RunSpec
+    from plancomm.records import from_json
+
+    spec = RunSpec(**raw["spec"])
+    raw = {"run_id": spec.run_id, "env_steps": spec.env_steps, "evaluations": {}, **raw}
+    evaluations = {
+        key: {
+            "greedy": not key.startswith("sampled"),
+            "episodes": 100,
+            "mean_return": 0.0,
+            "mean_length": 0.0,
+            "avg_steps": None,
+            **ev,
+        }
+        for key, ev in raw["evaluations"].items()
+    }
+    return from_json({"train_wall_s": 1.0, **raw, "evaluations": evaluations})

@@ -85,10 +85,9 @@ def test_measured_effects_are_read_from_the_committed_runs():
         pytest.skip("the timelimits runs are not committed in this checkout")
     ev = evaluations_frame(runs)
     both = [
-        r["run_id"]
+        r.run_id
         for r in runs
-        if dict(map(tuple, r["spec"]["settings"]))
-        == {"bootstrap_truncation": True, "lr_schedule": "constant"}
+        if dict(r.spec.settings) == {"bootstrap_truncation": True, "lr_schedule": "constant"}
     ]
     sampled = ev[ev["run_id"].isin(both) & (ev["mode"] == "sampled") & (ev["ablate"] == "none")]
     expected = f"both {sampled['success_rate'].mean():.1%} / "

@@ -239,7 +239,7 @@ def test_book_jobs_must_be_positive_and_nothing_is_executed(capsys):
 
 def test_the_longest_chapter_by_its_last_run_comes_first():
     from plancomm.book import chapters
-    from plancomm.cli import _last_run_seconds
+    from plancomm.cli_commands import _last_run_seconds
 
     seconds = {c.stem: _last_run_seconds(c) for c in chapters()}
     assert all(v > 0 for v in seconds.values())  # every committed notebook is stamped

@@ -54,9 +54,16 @@ def test_absent_committed_runs_are_a_clear_error(tmp_path):
 
 
 def test_timelimit_cells_are_named_from_the_spec():
-    result = {"spec": {"settings": [["bootstrap_truncation", True], ["lr_schedule", "linear"]]}}
+    from _helpers import record
+
+    def run(settings):
+        spec = {"experiment": "timelimits", "model": "nocomm", "setting": "6x6 FO"}
+        spec |= {"scheme": "rolling", "seed": 0, "env_steps": 1000, "settings": settings}
+        return record({"spec": spec})
+
+    result = run([["bootstrap_truncation", True], ["lr_schedule", "linear"]])
     assert course.timelimit_cell(result) == "bootstrap only"
-    result["spec"]["settings"] = [["lr_schedule", "constant"], ["bootstrap_truncation", True]]
+    result = run([["lr_schedule", "constant"], ["bootstrap_truncation", True]])
     assert course.timelimit_cell(result) == course.TIMELIMIT_NAMES[(True, "constant")]
 
 

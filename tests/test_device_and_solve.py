@@ -9,7 +9,7 @@ import pytest
 import torch
 from _helpers import run_cli, tiny
 
-from plancomm import bench
+from plancomm import bench, bench_solve
 from plancomm.a2c import train
 from plancomm.config import Config, check_device
 from plancomm.rollout import Runner
@@ -89,7 +89,7 @@ def test_time_to_solve_gives_null_when_the_cap_comes_first():
 
 
 def test_time_to_solve_stops_at_the_first_evaluation_past_the_target(monkeypatch):
-    monkeypatch.setattr(bench, "SOLVE_TARGET", 0.0)  # any policy "solves" it
+    monkeypatch.setattr(bench_solve, "SOLVE_TARGET", 0.0)  # any policy "solves" it
     r = bench.time_to_solve(
         "nocomm", cap_env_steps=50_000, interval=1280, episodes=16, progress=False
     )

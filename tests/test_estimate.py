@@ -35,7 +35,9 @@ def test_cost_per_step_is_the_median_per_model_grid_and_scheme():
     records = [rec("ldc", s, 1000) for s in (1.0, 2.0, 9.0)] + [rec("ic", 4.0, 1000)]
     for r in records:  # every field a RunSpec needs, at its default where it has one
         r["spec"] = {k: v for k, v in r["spec"].items() if k in fields}
-    costs = cost_per_step(records)
+    from _helpers import record
+
+    costs = cost_per_step([record(r) for r in records])
     assert costs[("ldc", 6, "rolling")] == pytest.approx(0.002)
     assert costs[("ldc",)] == pytest.approx(0.002) and costs[("ic",)] == pytest.approx(0.004)
 

@@ -4,6 +4,7 @@ sends bits while it trains), its learning-rate search and the rule that reads it
 import dataclasses
 
 import pytest
+from _helpers import record
 
 from plancomm import experiments as ex
 from plancomm.budgets import get_budget
@@ -63,11 +64,13 @@ def test_the_search_covers_every_arm_where_it_plays():
 def _record(task: str, arm: str, lr: float, seed: int, greedy: float, steps: int | None):
     setting = ex.forced_setting(3) if task == "forced" else ex.intention_setting(4)
     spec = ex.plans_spec("plans_tuning", arm, setting, seed, PAPER, lr)
-    return {
-        "spec": dataclasses.asdict(spec),
-        "evaluations": {"greedy/none": {"success_rate": greedy}},
-        "solve": {"solve_env_steps": steps},
-    }
+    return record(
+        {
+            "spec": dataclasses.asdict(spec),
+            "evaluations": {"greedy/none": {"success_rate": greedy}},
+            "solve": {"solve_env_steps": steps},
+        }
+    )
 
 
 def test_a_search_decides_only_once_it_is_complete_and_by_the_rule():

@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from _helpers import record
 
 from plancomm import plans
 from plancomm.budgets import get_budget
@@ -29,7 +30,7 @@ def _record(arm, setting, seed, greedy, solve=None, deadline=None):
     }
     if deadline is not None:
         r["deadline"] = {"max_cycles": 3, "greedy/none": deadline, "greedy/shuffle": 0.2}
-    return r
+    return record(r)
 
 
 def test_runs_and_cells_read_every_field_and_the_deciding_score_per_task():

@@ -3,26 +3,56 @@ the tidy table has one row per run and evaluation condition."""
 
 import copy
 import json
+import math
 
 import pytest
 
 from plancomm import records
-from plancomm.results import load_results, paper_results_dir
+from plancomm.records import Condition
+from plancomm.results import evaluations_frame, load_results, paper_results_dir
+from plancomm.runio import RunFileError
+
+
+def _raw(experiment: str | None = None) -> list[dict]:
+    """The committed ``result.json`` files as parsed JSON (what the reader starts from)."""
+    pattern = f"{experiment}/*/*/result.json" if experiment else "*/*/*/result.json"
+    paths = sorted(paper_results_dir().glob(pattern))
+    return [json.loads(p.read_text()) for p in paths if not p.parent.name.startswith(".")]
 
 
 def test_every_committed_record_reads_into_the_schema():
-    raw = load_results(paper_results_dir())
-    typed = [records.from_json(r) for r in raw]
+    raw = _raw()
+    typed = {t.run_id: t for t in load_results(paper_results_dir())}
     assert len(typed) == len(raw) > 300
-    for r, t in zip(raw, typed, strict=True):
-        assert t.run_id == r["run_id"] == t.spec.run_id  # the spec rebuilds the same run id
+    for r in raw:
+        t = typed[r["run_id"]]
+        assert t.run_id == t.spec.run_id  # the spec rebuilds the same run id
         assert t.schema == records.SCHEMA_VERSION
-        for cond, ev in r["evaluations"].items():
-            assert t.evaluations[cond].success_rate == ev["success_rate"]
+        for key, ev in r["evaluations"].items():
+            assert t.evaluations[Condition.parse(key)].success_rate == ev["success_rate"]
+        if "deadline" in r:
+            assert t.deadline_cycles == r["deadline"]["max_cycles"]
+            assert t.at_deadline("greedy") == r["deadline"]["greedy/none"]
+
+
+def test_conditions_are_typed_and_parse_back():
+    assert Condition.parse("greedy-actions/shuffle") == ("greedy-actions", "shuffle")
+    assert str(Condition("sampled", "zero")) == "sampled/zero"
+    with pytest.raises(ValueError, match="'greedy' is not of the form"):
+        Condition.parse("greedy")
+
+
+def test_mean_success_is_over_seeds_and_nan_for_none():
+    runs = load_results(paper_results_dir(), "table3")
+    assert records.mean_success(runs) == pytest.approx(
+        sum(r.success("greedy") for r in runs) / len(runs)
+    )
+    assert records.mean_success(runs, "sampled") != records.mean_success(runs, "greedy")
+    assert math.isnan(records.mean_success([]))
 
 
 def test_an_old_record_reads_like_a_new_one_of_the_same_run():
-    new = next(r for r in load_results(paper_results_dir(), "table3") if "plateau" in r)
+    new = next(r for r in _raw("table3") if "plateau" in r)
     old = copy.deepcopy(new)
     for key in ("shuffle_goals", "lr", "settings", "warm_start"):
         old["spec"].pop(key, None)
@@ -37,7 +67,7 @@ def test_an_old_record_reads_like_a_new_one_of_the_same_run():
 
 
 def test_bad_records_are_clear_errors_and_unknown_fields_are_kept():
-    good = load_results(paper_results_dir(), "table3")[0]
+    good = _raw("table3")[0]
     newer = {**good, "schema": records.SCHEMA_VERSION + 1}
     with pytest.raises(ValueError, match="update plancomm"):
         records.from_json(newer)
@@ -50,9 +80,16 @@ def test_bad_records_are_clear_errors_and_unknown_fields_are_kept():
     json.dumps(records.migrate(good))  # still plain JSON
 
 
+def test_a_damaged_record_is_an_error_naming_its_file(tmp_path):
+    path = tmp_path / "result.json"
+    path.write_text(json.dumps({**_raw("table3")[0], "evaluations": {"greedy": {}}}))
+    with pytest.raises(RunFileError, match=r"result\.json: not a readable run record"):
+        records.read(path)
+
+
 def test_the_tidy_table_has_a_row_per_run_and_condition():
-    typed = records.load(paper_results_dir(), "table4")
-    table = records.frame(typed)
+    typed = load_results(paper_results_dir(), "table4")
+    table = evaluations_frame(typed)
     assert len(table) == sum(len(r.evaluations) for r in typed)
     assert {"run_id", "model", "setting", "mode", "ablate", "success_rate"} <= set(table.columns)
     assert table.groupby(["run_id", "mode", "ablate"]).size().max() == 1

@@ -5,6 +5,7 @@ import json
 from dataclasses import asdict
 
 import pytest
+from _helpers import record
 
 from plancomm import paper
 from plancomm.experiments import RunSpec
@@ -33,13 +34,9 @@ def fake(model, setting, scheme, seed, success, shuffled=None, fixed_order=False
     if model != "nocomm":
         heard = {"success_rate": success if shuffled is None else shuffled, "avg_steps": 21.0}
         evaluations |= {"sampled/shuffle": heard, "greedy/shuffle": heard}
-    return {
-        "spec": asdict(spec),
-        "run_id": spec.run_id,
-        "train_wall_s": 1.0,
-        "env_steps": 1000,
-        "evaluations": evaluations,
-    }
+    return record(
+        {"spec": asdict(spec), "run_id": spec.run_id, "env_steps": 1000, "evaluations": evaluations}
+    )
 
 
 S10 = "10x10 PO vision 2"
@@ -170,13 +167,9 @@ def protocol_run(scheme, seed, success, counts, steps=5.0, experiment="table3"):
     }
     evaluations["sampled/none"]["protocol_counts"] = [counts, counts]
     evaluations["sampled/shuffle"]["success_rate"] = success - 0.1
-    return {
-        "spec": asdict(spec),
-        "run_id": spec.run_id,
-        "train_wall_s": 1.0,
-        "env_steps": 1000,
-        "evaluations": evaluations,
-    }
+    return record(
+        {"spec": asdict(spec), "run_id": spec.run_id, "env_steps": 1000, "evaluations": evaluations}
+    )
 
 
 def capacity_run(k, m, seed, before, after):
@@ -187,13 +180,9 @@ def capacity_run(k, m, seed, before, after):
         "greedy/none": {"success_rate": after, "avg_steps": 9.0},
         "sampled/none": {"success_rate": after, "avg_steps": 9.0},
     }
-    return {
-        "spec": asdict(spec),
-        "run_id": spec.run_id,
-        "train_wall_s": 1.0,
-        "env_steps": 1000,
-        "evaluations": evaluations,
-    }
+    return record(
+        {"spec": asdict(spec), "run_id": spec.run_id, "env_steps": 1000, "evaluations": evaluations}
+    )
 
 
 def test_ill_posed_rows_keep_their_numbers_but_get_no_verdict_and_no_tally():

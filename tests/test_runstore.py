@@ -144,11 +144,12 @@ def test_curves_loader_names_a_damaged_learning_curve(store, fault):
 
 
 def test_a_stale_lock_is_taken_over(store, capsys):
-    (store / runio.LOCK_NAME).write_text(json.dumps({"pid": 999_999_999, "started": "then"}))
+    (store / runio.LOCK_NAME).touch()  # the lock itself is free: its holder was killed
+    (store / runio.HOLDER_NAME).write_text(json.dumps({"pid": 999_999_999, "started": "then"}))
     code, out, err = run_cli([*ARGS, "--out", store], capsys)
     assert code == 0, err
     assert "took over the lock" in out + err and "999999999" in out + err
-    assert (store / runio.LOCK_NAME).read_text() == ""  # released cleanly
+    assert not (store / runio.HOLDER_NAME).exists()  # released cleanly: no holder left
 
 
 def test_a_held_lock_is_one_line_naming_its_holder(store, capsys):

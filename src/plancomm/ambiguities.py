@@ -15,7 +15,8 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .paths import data_dir
+from .experiments import RunSpec
+from .records import RunRecord, mean_success
 
 
 @dataclass(frozen=True)
@@ -42,49 +43,41 @@ class Ambiguity:
 
 # ------------------------------------------------------- effects read from committed runs
 @functools.cache
-def _committed(experiment: str) -> tuple[dict, ...]:
-    """The committed paper-budget runs of ``experiment``: each run's ``result.json`` with its
-    ``config.json`` under the key ``"config"``; [] where the experiment is not committed."""
+def _committed(experiment: str) -> tuple[RunRecord, ...]:
+    """The committed paper-budget runs of ``experiment`` (read and checked by
+    :func:`plancomm.results.load_results`); () where the experiment is not committed."""
+    from .results import load_results, paper_results_dir
+
     try:
-        root = data_dir() / "results" / "paper" / experiment
-    except ValueError:
-        return []
-    runs = []
-    for path in sorted(root.glob("*/*/result.json")):
-        if path.parent.name.startswith("."):  # an unfinished run's folder
-            continue
-        try:
-            run = json.loads(path.read_text())
-            config = path.with_name("config.json")
-            run["config"] = json.loads(config.read_text()) if config.is_file() else {}
-        except (OSError, json.JSONDecodeError):
-            continue
-        runs.append(run)
-    return tuple(runs)
+        root = paper_results_dir()
+    except ValueError:  # no data folder in this installation
+        return ()
+    return tuple(load_results(root, experiment))
 
 
-def _success(runs, condition: str) -> float:
-    """Mean success over ``runs`` under one evaluation condition (e.g. ``greedy/none``)."""
-    values = [
-        r["evaluations"][condition]["success_rate"]
-        for r in runs
-        if condition in r.get("evaluations", {})
-    ]
-    return sum(values) / len(values) if values else float("nan")
+@functools.cache
+def _config(run_id: str) -> dict:
+    """The ``config.json`` of a committed run, as JSON ({} where it has none)."""
+    from .results import paper_results_dir
+
+    path = paper_results_dir() / run_id / "config.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _success(runs, mode: str, ablate: str = "none") -> float:
+    """Mean success over ``runs`` under one evaluation condition."""
+    return mean_success(runs, mode, ablate)
 
 
 def _both_modes(runs) -> str:
     """'sampled / greedy' mean success of ``runs``, with the number of seeds."""
     if not runs:
         return "not run"
-    return (
-        f"{_success(runs, 'sampled/none'):.1%} / {_success(runs, 'greedy/none'):.1%} "
-        f"({len(runs)} seeds)"
-    )
+    return f"{_success(runs, 'sampled'):.1%} / {_success(runs, 'greedy'):.1%} ({len(runs)} seeds)"
 
 
-def _select(runs, keep: Callable[[dict], bool]) -> list[dict]:
-    return [r for r in runs if keep(r["spec"])]
+def _select(runs, keep: Callable[[RunSpec], bool]) -> list[RunRecord]:
+    return [r for r in runs if keep(r.spec)]
 
 
 #: How the effects name the models.
@@ -92,8 +85,8 @@ _MODEL = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Communication"}
 
 
 def _timelimit_cell(boot: bool, schedule: str) -> str:
-    def keep(spec: dict) -> bool:
-        settings = dict(map(tuple, spec.get("settings", ())))
+    def keep(spec: RunSpec) -> bool:
+        settings = dict(spec.settings)
         return (settings.get("bootstrap_truncation"), settings.get("lr_schedule")) == (
             boot,
             schedule,
@@ -118,7 +111,7 @@ def _learners() -> str:
         "control_long",
     ):
         kinds = {
-            (r["config"].get("bootstrap_truncation"), r["config"].get("lr_schedule"))
+            (_config(r.run_id).get("bootstrap_truncation"), _config(r.run_id).get("lr_schedule"))
             for r in _committed(name)
         }
         for kind in kinds:
@@ -138,7 +131,7 @@ def _learners() -> str:
 def _timelimit_effect() -> str:
     if not _committed("timelimits"):
         return "measured in chapter 02, whose runs (timelimits) are not in this checkout"
-    steps = _committed("timelimits")[0]["spec"]["env_steps"]
+    steps = _committed("timelimits")[0].spec.env_steps
     return (
         f"measured in chapter 02 (no-comm, 10 x 10 vision 2, rolling scheme, {steps:,} steps, "
         f"mean sampled / greedy success over seeds, read from data/results/paper/timelimits): "
@@ -161,25 +154,25 @@ def _schedule_effect() -> str:
     )
 
 
-def _fixed_order_pairs(runs: tuple[dict, ...]) -> list[str]:
+def _fixed_order_pairs(runs: tuple[RunRecord, ...]) -> list[str]:
     """Per model with runs both ways, greedy success with the goal order shuffled and fixed
     (10 x 10, rolling, from scratch)."""
 
-    def pick(model: str, shuffled: bool) -> list[dict]:
+    def pick(model: str, shuffled: bool) -> list[RunRecord]:
         return _select(
             runs,
             lambda s: (
-                s["model"] == model
-                and s["scheme"] == "rolling"
-                and s["setting"] == "10x10 PO vision 2"
-                and s.get("warm_start") is None
-                and s.get("shuffle_goals", True) == shuffled
+                s.model == model
+                and s.scheme == "rolling"
+                and s.setting == "10x10 PO vision 2"
+                and s.warm_start is None
+                and s.shuffle_goals == shuffled
             ),
         )
 
     return [
-        f"{name} {_success(pick(m, True), 'greedy/none'):.1%} shuffled "
-        f"({len(pick(m, True))} seeds), {_success(pick(m, False), 'greedy/none'):.1%} fixed "
+        f"{name} {_success(pick(m, True), 'greedy'):.1%} shuffled "
+        f"({len(pick(m, True))} seeds), {_success(pick(m, False), 'greedy'):.1%} fixed "
         f"({len(pick(m, False))} seeds)"
         for m, name in _MODEL.items()
         if pick(m, True) and pick(m, False)
@@ -189,7 +182,7 @@ def _fixed_order_pairs(runs: tuple[dict, ...]) -> list[str]:
 def _shuffle_effect() -> str:
     pairs = _fixed_order_pairs(_committed("table5"))
     if pairs:
-        steps = _committed("table5")[0]["spec"]["env_steps"]
+        steps = _committed("table5")[0].spec.env_steps
         return (
             f"measured by Table 5's fixed-order row (10 x 10 vision 2, rolling, {steps:,} "
             f"steps, chapter 06), greedy success: " + "; ".join(pairs)
@@ -201,15 +194,17 @@ def _tuning_effect() -> str:
     if not _committed("tuning"):
         return "the tuning runs of chapter 06 are not in this checkout"
     parts, same = [], ("model", "setting", "scheme", "seed")
-    for r in sorted(_committed("tuning"), key=lambda r: r["spec"]["model"]):
-        spec = r["spec"]
+    for r in sorted(_committed("tuning"), key=lambda r: r.spec.model):
+        spec = r.spec
         base = _select(
-            _committed("table5_3M"), lambda s, spec=spec: all(s[k] == spec[k] for k in same)
+            _committed("table5_3M"),
+            lambda s, spec=spec: all(getattr(s, k) == getattr(spec, k) for k in same),
         )
-        scheme_lr = f" {base[0]['config']['lr']:g}" if base and "lr" in base[0]["config"] else ""
+        base_lr = _config(base[0].run_id).get("lr") if base else None
+        scheme_lr = f" {base_lr:g}" if base_lr is not None else ""
         parts.append(
-            f"{_MODEL[spec['model']]} {_success([r], 'sampled/none'):.1%} with lr_0 = "
-            f"{spec['lr']:g}, {_success(base, 'sampled/none'):.1%} with the scheme's{scheme_lr}"
+            f"{_MODEL[spec.model]} {_success([r], 'sampled'):.1%} with lr_0 = "
+            f"{spec.lr:g}, {_success(base, 'sampled'):.1%} with the scheme's{scheme_lr}"
         )
     return (
         "the success of the literal reading is not measured in the book; chapter 02 measures "
@@ -222,29 +217,26 @@ def _tuning_effect() -> str:
 def _length_effect() -> str:
     if not _committed("table5_3M"):
         return "measured in chapter 06, whose runs are not in this checkout"
-    cells: dict[tuple, list[dict]] = {}
+    cells: dict[tuple, list[RunRecord]] = {}
     for r in _committed("table5_3M"):
-        s = r["spec"]
-        cells.setdefault((s["model"], s["setting"]), []).append(r)
-    sampled = [_success(rs, "sampled/none") for rs in cells.values()]
-    steps = _committed("table5_3M")[0]["spec"]["env_steps"]
+        cells.setdefault((r.spec.model, r.spec.setting), []).append(r)
+    sampled = [_success(rs, "sampled") for rs in cells.values()]
+    steps = _committed("table5_3M")[0].spec.env_steps
     scratch = {}
     for r in _committed("table5"):
-        s = r["spec"]
-        if (s["scheme"], s.get("shuffle_goals", True), s.get("warm_start"), s["setting"]) == (
+        s = r.spec
+        if (s.scheme, s.shuffle_goals, s.warm_start, s.setting) == (
             "rolling",
             True,
             None,
             "10x10 PO vision 2",
         ):
-            scratch.setdefault(s["model"], []).append(r)
+            scratch.setdefault(s.model, []).append(r)
     later = "; ".join(
-        f"{_MODEL[m]} {_success(rs, 'greedy/none'):.1%} ({len(rs)} seeds)"
+        f"{_MODEL[m]} {_success(rs, 'greedy'):.1%} ({len(rs)} seeds)"
         for m, rs in sorted(scratch.items())
     )
-    length = (
-        f"{_committed('table5')[0]['spec']['env_steps']:,}" if _committed("table5") else "Table 5's"
-    )
+    length = f"{_committed('table5')[0].spec.env_steps:,}" if _committed("table5") else "Table 5's"
     return (
         f"with the paper's learner (the episode scheme) at the paper's {steps:,} steps the "
         f"mean sampled success of every Table 5 cell lies between {min(sampled):.1%} and "
@@ -258,10 +250,10 @@ def _mode_effect() -> str:
     runs = [
         r
         for r in _committed("table5")
-        if r["spec"]["scheme"] == "rolling"
-        and r["spec"]["setting"] in ("10x10 PO vision 2", "15x15 PO vision 2")
+        if r.spec.scheme == "rolling"
+        and r.spec.setting in ("10x10 PO vision 2", "15x15 PO vision 2")
     ]
-    gaps = [_success([r], "sampled/none") - _success([r], "greedy/none") for r in runs]
+    gaps = [r.success("sampled") - r.success("greedy") for r in runs]
     if not gaps:
         return "both modes are evaluated in chapters 03 and 06"
     return (
@@ -282,13 +274,10 @@ def _greedy_messages_effect() -> str:
         both = [
             r
             for r in runs
-            if r["spec"]["model"] != "nocomm"
-            and {"greedy/none", "greedy-actions/none"} <= set(r["evaluations"])
+            if r.spec.model != "nocomm" and r.has("greedy") and r.has("greedy-actions")
         ]
         if both:
-            gaps = [
-                _success([r], "greedy-actions/none") - _success([r], "greedy/none") for r in both
-            ]
+            gaps = [r.success("greedy-actions") - r.success("greedy") for r in both]
             parts.append(
                 f"in {name}'s {len(both)} talking runs greedy-actions success minus "
                 f"greedy success is {100 * min(gaps):.1f} to {100 * max(gaps):.1f} "

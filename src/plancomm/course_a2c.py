@@ -105,7 +105,7 @@ def table7_departures(configs: Mapping[str, Config]) -> list[str]:
     return lines
 
 
-def committed_runs(root: Path, experiment: str, expected: int) -> list[dict]:
+def committed_runs(root: Path, experiment: str, expected: int) -> list:
     """The committed results of ``experiment`` under ``root`` (``results.load_results``); a
     ValueError naming the command that writes them if fewer than ``expected`` are present."""
     from .results import load_results
@@ -119,10 +119,10 @@ def committed_runs(root: Path, experiment: str, expected: int) -> list[dict]:
     return runs
 
 
-def timelimit_cell(result: Mapping) -> str:
-    """The name (:data:`TIMELIMIT_NAMES`) of the time-limit cell a run belongs to, from the
-    settings its spec records."""
-    settings = dict(map(tuple, result["spec"]["settings"]))
+def timelimit_cell(result) -> str:
+    """The name (:data:`TIMELIMIT_NAMES`) of the time-limit cell a run (its record) belongs
+    to, from the settings its spec records."""
+    settings = dict(result.spec.settings)
     return TIMELIMIT_NAMES[tuple(settings[k] for k in CORRECTIONS)]
 
 

@@ -593,14 +593,12 @@ def plans_spec(
     )
 
 
-def plans_arm(s: RunSpec | dict) -> str:
-    """The arm of :data:`PLANS_ARMS` a plans run belongs to."""
-    sp = s if isinstance(s, dict) else dataclasses.asdict(s)
-    settings = tuple(tuple(p) for p in sp["settings"])
+def plans_arm(spec: RunSpec) -> str:
+    """The arm of :data:`PLANS_ARMS` a plans run (its spec) belongs to."""
     for arm, (model, _, extra) in PLANS_ARMS.items():
-        if model == sp["model"] and settings == extra:
+        if model == spec.model and spec.settings == extra:
             return arm
-    raise ValueError(f"run {sp.get('model')} with settings {settings} is no plans arm")
+    raise ValueError(f"run {spec.model} with settings {spec.settings} is no plans arm")
 
 
 _COST_ORDER = ("ic", "ic-dial", "ic-h1", "ldc", "ldc-dial", "nocomm")  # slowest first
@@ -653,7 +651,7 @@ def _plans_deadline(s: RunSpec) -> int | None:
     return intention_deadline(s.setting) if plans_task(s.setting) == "intention" else None
 
 
-def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
+def plans_lr_choices(records: list) -> dict[tuple[str, str], float]:
     """The learning rate of each (task, arm) that the tuning sweep's finished runs (their
     ``result.json`` records) choose by :func:`plancomm.judgement.pick_learning_rate`: final
     greedy success, then steps to solve (a run that never solved counts its cap). A (task,
@@ -662,16 +660,12 @@ def plans_lr_choices(records: list[dict]) -> dict[tuple[str, str], float]:
 
     trials: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     for r in records:
-        sp = r["spec"]
-        if sp["experiment"] != "plans_tuning":
+        sp = r.spec
+        if sp.experiment != "plans_tuning":
             continue
-        steps = r["solve"]["solve_env_steps"]
-        trial = (
-            sp["lr"],
-            r["evaluations"]["greedy/none"]["success_rate"],
-            sp["env_steps"] if steps is None else steps,
-        )
-        trials.setdefault((plans_task(sp["setting"]), plans_arm(sp)), []).append(trial)
+        steps = r.solve["solve_env_steps"]
+        trial = (sp.lr, r.success("greedy"), sp.env_steps if steps is None else steps)
+        trials.setdefault((plans_task(sp.setting), plans_arm(sp)), []).append(trial)
     complete = len(PLANS_TUNING_LRS) * PLANS_TUNING_SEEDS  # a search decides once it is whole
     return {key: pick_learning_rate(t) for key, t in sorted(trials.items()) if len(t) == complete}
 

@@ -26,11 +26,24 @@ class PaperNumber:
     """What is measured, e.g. ``success_rate``, ``avg_steps``, ``p_action_given_message``."""
     value: float
     condition: str = ""
-    """Evaluation condition, e.g. "messages", "ablated (0)", or "message 1, action up"."""
+    """The condition as the paper's table prints it, e.g. "messages", "ablated (0)" (display
+    text only: comparisons read the structured fields below)."""
     note: str = ""
+    ablate: str = "none"
+    """The message ablation the number was measured under (``zero`` for "ablated (0)")."""
+    receiver: int | None = None
+    """Tables 1-2: the receiving agent (0 or 1)."""
+    message: int | None = None
+    """Tables 1-2: the message received."""
+    action: str | None = None
+    """Tables 1-2: the receiver's action (a name of :data:`ACTIONS_IN_PAPER_ORDER`)."""
+    symbols: int | None = None
+    """Table 6: the number of symbols K (a range 0..K-1)."""
+    tokens: int | None = None
+    """Table 6: the tokens per step M."""
 
 
-def _conditional(table: str, receiver: str, rows: dict[int, tuple[float, ...]]) -> list:
+def _conditional(table: str, receiver: int, rows: dict[int, tuple[float, ...]]) -> list:
     out = []
     for message, probs in rows.items():
         for action, p in zip(ACTIONS_IN_PAPER_ORDER, probs, strict=True):
@@ -41,7 +54,10 @@ def _conditional(table: str, receiver: str, rows: dict[int, tuple[float, ...]]) 
                     "ldc",
                     "p_action_given_message",
                     p / 100,
-                    condition=f"{receiver} receives {message}, action {action}",
+                    condition=f"agent {receiver + 1} receives {message}, action {action}",
+                    receiver=receiver,
+                    message=message,
+                    action=action,
                 )
             )
     return out
@@ -50,24 +66,26 @@ def _conditional(table: str, receiver: str, rows: dict[int, tuple[float, ...]]) 
 # Tables 1-2: P(action of the receiver | message it received), LDC, fully observable 6x6.
 TABLE_1 = _conditional(
     "1",
-    "agent 1",
+    0,
     {0: (31.47, 16.98, 19.21, 13.54, 18.80), 1: (33.95, 22.86, 14.76, 4.53, 23.90)},
 )
 TABLE_2 = _conditional(
     "2",
-    "agent 2",
+    1,
     {0: (13.04, 21.61, 38.08, 22.83, 4.44), 1: (13.81, 24.55, 29.18, 24.75, 7.71)},
 )
 
 TABLE_3 = [
     PaperNumber("3", "6x6 FO", "ldc", "success_rate", 0.894, "messages"),
     PaperNumber("3", "6x6 FO", "ldc", "avg_steps", 4.39, "messages"),
-    PaperNumber("3", "6x6 FO", "ldc", "success_rate", 0.886, "ablated (0)"),
-    PaperNumber("3", "6x6 FO", "ldc", "avg_steps", 4.43, "ablated (0)"),
+    PaperNumber("3", "6x6 FO", "ldc", "success_rate", 0.886, "ablated (0)", ablate="zero"),
+    PaperNumber("3", "6x6 FO", "ldc", "avg_steps", 4.43, "ablated (0)", ablate="zero"),
 ]
 TABLE_4 = [
     PaperNumber("4", "6x6 PO vision 3", "ldc", "success_rate", 0.3189, "messages"),
-    PaperNumber("4", "6x6 PO vision 3", "ldc", "success_rate", 0.3026, "ablated (0)"),
+    PaperNumber(
+        "4", "6x6 PO vision 3", "ldc", "success_rate", 0.3026, "ablated (0)", ablate="zero"
+    ),
 ]
 TABLE_5 = [
     PaperNumber("5", "10x10 PO vision 2", "nocomm", "success_rate", 0.000),
@@ -114,6 +132,8 @@ TABLE_6 = [
         float(v),
         condition=f"range 0-{k - 1}, {m} token(s)",
         note=TABLE_6_NOTES if (k, m) in ((3, 1), (3, 10)) else "",
+        symbols=k,
+        tokens=m,
     )
     for (k, m), v in TABLE_6_CONVERGED.items()
 ]
@@ -145,9 +165,7 @@ def conditional_table(table: str) -> list[list[float]]:
     rows = {"1": TABLE_1, "2": TABLE_2}[table]
     out = [[0.0] * 5 for _ in range(2)]
     for n in rows:
-        message = int(n.condition.split(" receives ")[1].split(",")[0])
-        action = ACTIONS_IN_PAPER_ORDER.index(n.condition.rsplit("action ", 1)[1])
-        out[message][action] = n.value
+        out[n.message][ACTIONS_IN_PAPER_ORDER.index(n.action)] = n.value
     return out
 
 

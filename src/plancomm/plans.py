@@ -20,6 +20,7 @@ from .experiments import (
     plans_arm,
     plans_task,
 )
+from .records import RunRecord
 from .stats import difference_ci, mean_ci
 
 #: Seeds per cell at the paper budget: a cell with fewer is "incomplete".
@@ -41,12 +42,11 @@ MAIN_ARMS = ("nocomm", "ldc", "ic")
 EQUAL_POINTS = 5.0
 
 
-def _rate(evaluations: dict, key: str) -> float:
-    entry = evaluations.get(key)
-    return float("nan") if entry is None else float(entry["success_rate"])
+def _rate(r: RunRecord, mode: str, ablate: str = "none") -> float:
+    return r.success(mode, ablate) if r.has(mode, ablate) else float("nan")
 
 
-def runs_frame(records: Sequence[dict]) -> pd.DataFrame:
+def runs_frame(records: Sequence[RunRecord]) -> pd.DataFrame:
     """One row per finished plans run (its ``result.json`` record): task, grid side, arm,
     seed, learning rate, step cap and steps trained, steps to :data:`PLANS_SOLVED` greedy
     success (NaN if never), final greedy and sampled success, greedy success with another
@@ -54,35 +54,34 @@ def runs_frame(records: Sequence[dict]) -> pd.DataFrame:
     bits, saturation, listening) and, on the intention task, greedy success at its deadline."""
     rows = []
     for r in records:
-        sp = r["spec"]
-        if sp["experiment"] not in ("plans", "plans_tuning"):
+        sp = r.spec
+        if sp.experiment not in ("plans", "plans_tuning"):
             continue
-        ev, channel, deadline = r["evaluations"], r.get("channel") or {}, r.get("deadline") or {}
-        solve = r.get("solve") or {}
-        greedy, shuffled = _rate(ev, "greedy/none"), _rate(ev, "greedy/shuffle")
+        channel, solve = r.channel or {}, r.solve or {}
+        greedy, shuffled = _rate(r, "greedy"), _rate(r, "greedy", "shuffle")
         bits = channel.get("speaker_bits")
         rows.append(
             {
-                "experiment": sp["experiment"],
-                "task": plans_task(sp["setting"]),
-                "grid": SETTINGS[sp["setting"]]["grid_size"],
-                "setting": sp["setting"],
+                "experiment": sp.experiment,
+                "task": plans_task(sp.setting),
+                "grid": SETTINGS[sp.setting]["grid_size"],
+                "setting": sp.setting,
                 "arm": plans_arm(sp),
-                "seed": sp["seed"],
-                "lr": sp["lr"],
-                "cap": sp["env_steps"],
-                "trained_steps": r["env_steps"],
+                "seed": sp.seed,
+                "lr": sp.lr,
+                "cap": sp.env_steps,
+                "trained_steps": r.env_steps,
                 "solve_steps": solve.get("solve_env_steps") or float("nan"),
                 "greedy": greedy,
-                "sampled": _rate(ev, "sampled/none"),
+                "sampled": _rate(r, "sampled"),
                 "greedy_shuffled": shuffled,
                 "shuffle_drop_points": 100 * (greedy - shuffled),
                 "speaker_bits": float(np.mean(bits)) if bits else float("nan"),
                 "saturation": channel.get("saturation", float("nan")),
                 "listening": channel.get("listening", float("nan")),
-                "deadline": deadline.get("max_cycles", float("nan")),
-                "deadline_greedy": deadline.get("greedy/none", float("nan")),
-                "deadline_shuffled": deadline.get("greedy/shuffle", float("nan")),
+                "deadline": float("nan") if r.deadline_cycles is None else r.deadline_cycles,
+                "deadline_greedy": r.at_deadline("greedy"),
+                "deadline_shuffled": r.at_deadline("greedy", "shuffle"),
             }
         )
     return pd.DataFrame(rows)
@@ -192,19 +191,19 @@ def answer_sentence(row: dict | pd.Series) -> str:
     return f"{where}: {row['verdict']} ({diff})."
 
 
-def solve_curves(records: Sequence[dict]) -> pd.DataFrame:
+def solve_curves(records: Sequence[RunRecord]) -> pd.DataFrame:
     """The greedy checks made while each plans run trained (``solve.curve``): one row per check
     with the run's task, grid, arm and seed, its environment step and greedy success."""
     rows = []
     for r in records:
-        sp = r["spec"]
-        for step, success in (r.get("solve") or {}).get("curve", []):
+        sp = r.spec
+        for step, success in (r.solve or {}).get("curve", []):
             rows.append(
                 {
-                    "task": plans_task(sp["setting"]),
-                    "grid": SETTINGS[sp["setting"]]["grid_size"],
+                    "task": plans_task(sp.setting),
+                    "grid": SETTINGS[sp.setting]["grid_size"],
                     "arm": plans_arm(sp),
-                    "seed": sp["seed"],
+                    "seed": sp.seed,
                     "env_steps": int(step),
                     "greedy": float(success),
                 }

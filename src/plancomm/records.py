@@ -4,23 +4,44 @@ migration that reads every older vintage into it, so readers stop guessing with 
 Records written before the schema existed lack fields that later runs have (the spec's
 ``shuffle_goals``, ``lr``, ``settings`` and ``warm_start``; ``run_wall_s``; the plateau check;
 ``greedy_messages`` in an evaluation): :func:`migrate` fills each with the value the code of its
-time used, so an old record and a new one of the same run read alike. :func:`frame` is the one
-tidy table (one row per run and evaluation condition) that analyses start from."""
+time used, so an old record and a new one of the same run read alike. :func:`read` is the one
+reader of records; :func:`plancomm.results.evaluations_frame` the one tidy table of them."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-
-import pandas as pd
+from typing import NamedTuple
 
 from .experiments import RunSpec
 
 #: The version :func:`migrate` brings every record to. 1: records without a version (every
 #: committed run before this module); 2: the typed schema below.
 SCHEMA_VERSION = 2
+#: What every run record (``result.json``) has, of any vintage.
+RESULT_KEYS = ("spec", "run_id", "evaluations", "env_steps")
+
+
+class Condition(NamedTuple):
+    """An evaluation condition: the mode (greedy, sampled, greedy-actions) and the message
+    ablation (none, zero, shuffle, ...). Written ``mode/ablate`` in ``result.json``."""
+
+    mode: str = "greedy"
+    ablate: str = "none"
+
+    def __str__(self) -> str:
+        return f"{self.mode}/{self.ablate}"
+
+    @classmethod
+    def parse(cls, key: str) -> Condition:
+        """The condition a ``result.json`` key (``mode/ablate``) names."""
+        mode, sep, ablate = key.partition("/")
+        if not sep or not mode or not ablate:
+            raise ValueError(f"evaluation key {key!r} is not of the form 'mode/ablate'")
+        return cls(mode, ablate)
 
 
 @dataclass(frozen=True)
@@ -40,14 +61,17 @@ class Evaluation:
     protocol_counts: list | None = None
 
     @property
-    def condition(self) -> str:
-        """The key it has in ``result.json``: ``mode/ablate``."""
-        return f"{self.mode}/{self.ablate}"
+    def condition(self) -> Condition:
+        """Its condition (``mode``, ``ablate``)."""
+        return Condition(self.mode, self.ablate)
 
 
 @dataclass(frozen=True)
 class RunRecord:
-    """A finished run: what was trained (``spec``), how long it took, and what it measured."""
+    """A finished run: what was trained (``spec``), how long it took, and what it measured.
+    ``evaluations`` and ``deadline`` (success at the experiment's deadline) are keyed by
+    :class:`Condition`; ``plateau``, ``solve`` and ``channel`` are the checks' own records
+    (None where the run's experiment did not make them)."""
 
     run_id: str
     budget: str
@@ -55,31 +79,70 @@ class RunRecord:
     env_steps: int
     train_wall_s: float
     run_wall_s: float | None
-    evaluations: dict[str, Evaluation]
+    evaluations: dict[Condition, Evaluation]
     plateau: dict | None = None
     solve: dict | None = None
     channel: dict | None = None
-    deadline: dict | None = None
+    deadline: dict[Condition, float] | None = None
+    deadline_cycles: int | None = None
+    """The shorter time limit (``max_cycles``) ``deadline``'s evaluations ran under."""
     schema: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict)
     """Fields of the JSON this schema does not know, kept so that nothing read is lost."""
 
+    @property
+    def wall_s(self) -> float:
+        """The run's single-thread seconds, evaluations included (training alone for a
+        record from before ``run_wall_s`` was kept)."""
+        return self.train_wall_s if self.run_wall_s is None else self.run_wall_s
+
+    def has(self, mode: str = "greedy", ablate: str = "none") -> bool:
+        """Whether the run was evaluated under ``mode`` and ``ablate``."""
+        return Condition(mode, ablate) in self.evaluations
+
     def evaluation(self, mode: str = "greedy", ablate: str = "none") -> Evaluation:
         """The evaluation under ``mode`` and ``ablate``; a ValueError naming the conditions
         the run has if it has not this one."""
-        key = f"{mode}/{ablate}"
+        key = Condition(mode, ablate)
         if key not in self.evaluations:
-            raise ValueError(
-                f"run {self.run_id} has no evaluation {key!r}; it has {sorted(self.evaluations)}"
-            )
+            have = sorted(str(c) for c in self.evaluations)
+            raise ValueError(f"run {self.run_id} has no evaluation {str(key)!r}; it has {have}")
         return self.evaluations[key]
 
     def success(self, mode: str = "greedy", ablate: str = "none") -> float:
         """Success rate under ``mode`` and ``ablate`` (:meth:`evaluation`)."""
         return self.evaluation(mode, ablate).success_rate
 
+    def at_deadline(self, mode: str = "greedy", ablate: str = "none") -> float:
+        """Success under ``mode`` and ``ablate`` at the experiment's deadline (NaN where the
+        run was not evaluated there)."""
+        return (self.deadline or {}).get(Condition(mode, ablate), math.nan)
 
-_KNOWN = {f.name for f in dataclasses.fields(RunRecord)} - {"extra"}
+
+def of_training(spec: RunSpec, result, evaluations: Mapping, budget: str = "live") -> RunRecord:
+    """The record of a run trained in a notebook (``result`` of :func:`plancomm.a2c.train`)
+    and evaluated under ``evaluations`` (:class:`Condition` -> what
+    :func:`plancomm.evaluation.evaluate` returns): what ``reproduce`` would write for it, so
+    live runs and committed ones go through the same tables."""
+    raw = {
+        "spec": dataclasses.asdict(spec),
+        "run_id": spec.run_id,
+        "budget": budget,
+        "train_wall_s": float(result.wall_s),
+        "env_steps": int(result.metrics[-1]["env_steps"]),
+        "evaluations": {str(Condition(*k)): dict(ev) for k, ev in evaluations.items()},
+    }
+    return from_json(raw)
+
+
+def mean_success(runs: Iterable[RunRecord], mode: str = "greedy", ablate: str = "none") -> float:
+    """Mean over ``runs`` (one value per seed) of the success rate under ``mode`` and
+    ``ablate``; NaN for no runs. The one mean of success the book and the report use."""
+    values = [r.success(mode, ablate) for r in runs]
+    return float(sum(values) / len(values)) if values else math.nan
+
+
+_KNOWN = {f.name for f in dataclasses.fields(RunRecord)} - {"extra", "deadline_cycles"}
 
 
 def migrate(raw: Mapping) -> dict:
@@ -125,11 +188,11 @@ def from_json(raw: Mapping) -> RunRecord:
     """A :class:`RunRecord` from a parsed ``result.json`` of any vintage (:func:`migrate`)."""
     data = migrate(raw)
     evaluations = {}
-    for cond, ev in data["evaluations"].items():
-        mode, ablate = cond.split("/")
+    for key, ev in data["evaluations"].items():
+        cond = Condition.parse(key)
         evaluations[cond] = Evaluation(
-            mode=mode,
-            ablate=ablate,
+            mode=cond.mode,
+            ablate=cond.ablate,
             greedy=bool(ev["greedy"]),
             greedy_messages=bool(ev["greedy_messages"]),
             episodes=int(ev["episodes"]),
@@ -139,6 +202,7 @@ def from_json(raw: Mapping) -> RunRecord:
             mean_length=float(ev["mean_length"]),
             protocol_counts=ev.get("protocol_counts"),
         )
+    deadline = data.get("deadline")
     return RunRecord(
         run_id=data["run_id"],
         budget=data["budget"],
@@ -150,42 +214,23 @@ def from_json(raw: Mapping) -> RunRecord:
         plateau=data.get("plateau"),
         solve=data.get("solve"),
         channel=data.get("channel"),
-        deadline=data.get("deadline"),
+        deadline=None
+        if deadline is None
+        else {Condition.parse(k): float(v) for k, v in deadline.items() if k != "max_cycles"},
+        deadline_cycles=None if deadline is None else deadline.get("max_cycles"),
         schema=data["schema"],
         extra={k: v for k, v in data.items() if k not in _KNOWN},
     )
 
 
-def load(root: Path, experiment: str | None = None) -> list[RunRecord]:
-    """Every finished run under ``root`` (optionally of one experiment) as typed records,
-    sorted by run id (read and checked by :func:`plancomm.results.load_results`)."""
-    from .results import load_results
+def read(path: Path) -> RunRecord:
+    """The run record in ``path`` (a ``result.json``): the one reader of records. A file that
+    is missing, does not parse or is not a record of any known vintage is a
+    :class:`~plancomm.runio.RunFileError` naming it."""
+    from .runio import RunFileError, read_json
 
-    return [from_json(r) for r in load_results(root, experiment)]
-
-
-def frame(records: Iterable[RunRecord]) -> pd.DataFrame:
-    """The tidy table of results: one row per run and evaluation condition, with the run's
-    spec as columns (``settings`` as a dict-like string), the condition's mode and ablation,
-    and its measurements."""
-    rows = []
-    for r in records:
-        spec = dataclasses.asdict(r.spec)
-        spec["settings"] = str(dict(r.spec.settings)) if r.spec.settings else ""
-        for ev in r.evaluations.values():
-            rows.append(
-                {
-                    "run_id": r.run_id,
-                    **spec,
-                    "budget": r.budget,
-                    "mode": ev.mode,
-                    "ablate": ev.ablate,
-                    "episodes": ev.episodes,
-                    "success_rate": ev.success_rate,
-                    "avg_steps": ev.avg_steps,
-                    "mean_return": ev.mean_return,
-                    "trained_steps": r.env_steps,
-                    "train_wall_s": r.train_wall_s,
-                }
-            )
-    return pd.DataFrame(rows)
+    raw = read_json(path, RESULT_KEYS)
+    try:
+        return from_json(raw)
+    except (ValueError, TypeError, KeyError) as err:
+        raise RunFileError(path, f"not a readable run record: {err}") from None

@@ -54,7 +54,8 @@ from .judgement import (
 from .judgement import TAKEOFF_SHARE as TAKEOFF_SHARE
 from .judgement import success_verdict as success_verdict
 from .judgement import tolerance as tolerance
-from .names import MODELS, SCHEMES, talks
+from .names import ACTION_NAMES, MODELS, SCHEMES, talks
+from .records import RunRecord, mean_success
 from .runio import atomic_write, clean_json
 from .stats import (
     conditional_distribution,
@@ -78,7 +79,6 @@ METRIC_RANGE = {
 TABLE_MODES = ("greedy", "sampled")
 #: Table 6's criterion: a seed converged when its greedy success exceeds this.
 CONVERGED_ABOVE = 0.01
-PAPER_ACTION_INDEX = {"stay": 0, "up": 1, "down": 2, "left": 3, "right": 4}
 #: A seed "formed a protocol" when hearing another episode's messages (the shuffle ablation)
 #: costs it at least this much sampled success: the messages carry something about *this*
 #: episode that the policy uses. Fixed here before the runs.
@@ -204,19 +204,17 @@ def tally(rows: list[dict]) -> dict[str, int]:
     return counts
 
 
-def _by(results: list[dict], **match) -> list[dict]:
-    out = []
-    for r in results:
-        if r is None:
-            continue
-        spec = r["spec"]
-        if all(spec.get(k) == v for k, v in match.items()):
-            out.append(r)
-    return sorted(out, key=lambda r: r["spec"]["seed"])
+def _by(results: list[RunRecord], **match) -> list[RunRecord]:
+    out = [
+        r
+        for r in results
+        if r is not None and all(getattr(r.spec, k) == v for k, v in match.items())
+    ]
+    return sorted(out, key=lambda r: r.spec.seed)
 
 
 def table_rows(
-    results: list[dict], mode: str = "greedy", random_level: dict[str, float] | None = None
+    results: list[RunRecord], mode: str = "greedy", random_level: dict[str, float] | None = None
 ) -> list[dict]:
     """Rows for Tables 1-6 from run results; ``mode`` (greedy or sampled) is the evaluation of
     Tables 3-5 (Tables 1-2 always count the sampled evaluation, Table 6 the greedy one).
@@ -238,9 +236,7 @@ def table_rows(
             if not runs:
                 continue
             for n in numbers:
-                ablate = "none" if n.condition == "messages" else "zero"
-                key = f"{mode}/{ablate}"
-                per_seed = [r["evaluations"][key][n.metric] for r in runs]
+                per_seed = [getattr(r.evaluation(mode, n.ablate), n.metric) for r in runs]
                 rows.append(
                     _row(
                         table,
@@ -259,14 +255,11 @@ def table_rows(
         if runs:
             for table, numbers, receiver in (("1", paper.TABLE_1, 0), ("2", paper.TABLE_2, 1)):
                 for n in numbers:
-                    message = int(n.condition.split(" receives ")[1].split(",")[0])
-                    action = PAPER_ACTION_INDEX[n.condition.rsplit("action ", 1)[1]]
+                    action = ACTION_NAMES.index(n.action)
                     per_seed = []
                     for r in runs:
-                        counts = np.asarray(
-                            r["evaluations"]["sampled/none"]["protocol_counts"][receiver]
-                        )
-                        per_seed.append(float(conditional_distribution(counts)[message, action]))
+                        counts = np.asarray(r.evaluation("sampled").protocol_counts[n.receiver])
+                        per_seed.append(float(conditional_distribution(counts)[n.message, action]))
                     rows.append(
                         _row(
                             table,
@@ -285,7 +278,7 @@ def table_rows(
                 # The labelling-free comparison: how much the action depends on the message.
                 mi = [
                     independence(
-                        r["evaluations"]["sampled/none"]["protocol_counts"][receiver]
+                        r.evaluation("sampled").protocol_counts[receiver]
                     ).mutual_information_bits
                     for r in runs
                 ]
@@ -317,10 +310,8 @@ def table_rows(
                 warm_start=None,
             )
             if runs:
-                per_seed = [r["evaluations"][f"{mode}/none"]["success_rate"] for r in runs]
-                sampled = float(
-                    np.mean([r["evaluations"]["sampled/none"]["success_rate"] for r in runs])
-                )
+                per_seed = [r.success(mode) for r in runs]
+                sampled = mean_success(runs, "sampled")
                 level = random_level.get(n.setting)
                 rows.append(
                     _row(
@@ -340,19 +331,14 @@ def table_rows(
         # Table 6: converged to > 1% success (greedy), fraction of seeds.
         runs = _by(results, experiment=TABLE_EXPERIMENTS["table6"], scheme=scheme)
         for n in paper.TABLE_6:
-            k = int(n.condition.split("0-")[1].split(",")[0]) + 1
-            m = int(n.condition.split(", ")[1].split(" ")[0])
             cell = [
                 r
                 for r in runs
-                if r["spec"]["message_range"] == k and r["spec"]["message_count"] == m
+                if r.spec.message_range == n.symbols and r.spec.message_count == n.tokens
             ]
             if not cell:
                 continue
-            per_seed = [
-                float(r["evaluations"]["greedy/none"]["success_rate"] > CONVERGED_ABOVE)
-                for r in cell
-            ]
+            per_seed = [float(r.success("greedy") > CONVERGED_ABOVE) for r in cell]
             rows.append(
                 _row(
                     "6",
@@ -370,10 +356,10 @@ def table_rows(
     return rows
 
 
-def _untrained_passes(cell: list[dict]) -> tuple[bool, str]:
+def _untrained_passes(cell: list[RunRecord]) -> tuple[bool, str]:
     """Whether a Table 6 cell is comparable, and why not: it is not when the untrained
     policies (``greedy/init``) of most of its seeds already pass the criterion."""
-    before = [r["evaluations"].get("greedy/init", {}).get("success_rate") for r in cell]
+    before = [r.success("greedy", "init") if r.has("greedy", "init") else None for r in cell]
     passed = sum(b is not None and b > CONVERGED_ABOVE for b in before)
     if 2 * passed > len(cell):
         return False, (
@@ -384,18 +370,18 @@ def _untrained_passes(cell: list[dict]) -> tuple[bool, str]:
     return True, ""
 
 
-def flattened(runs: list[dict]) -> list[float | None]:
+def flattened(runs: list[RunRecord]) -> list[float | None]:
     """Per seed, 1.0 if the run's learning curve has flattened by the plateau criterion
     recorded with it (``result["plateau"]``, :func:`plancomm.sweep.run_plateau`), 0.0 if not,
     None for a run recorded without the check."""
     out: list[float | None] = []
     for r in runs:
-        check = r.get("plateau")
+        check = r.plateau
         out.append(None if check is None else float(bool(check.get("flattened"))))
     return out
 
 
-def not_converged(runs: list[dict]) -> str:
+def not_converged(runs: list[RunRecord]) -> str:
     """The caveat of a cell whose runs have not all flattened (empty when they have, or when
     no run was recorded with the plateau check)."""
     flags = [f for f in flattened(runs) if f is not None]
@@ -418,7 +404,7 @@ class Table5Cell:
     row: Table5Row
     model: str
     planned: tuple[str, ...]
-    runs: tuple[dict, ...]
+    runs: tuple[RunRecord, ...]
 
     @property
     def complete(self) -> bool:
@@ -430,19 +416,23 @@ class Table5Cell:
         """How many of the finished runs had flattened (a run without the check counts)."""
         return sum(f is None or bool(f) for f in flattened(list(self.runs)))
 
-    def success(self, condition: str = "greedy/none") -> list[float]:
-        """Per seed, the success rate under one evaluation condition (``mode/ablation``)."""
-        return [r["evaluations"][condition]["success_rate"] for r in self.runs]
+    def success(self, mode: str = "greedy", ablate: str = "none") -> list[float]:
+        """Per seed, the success rate under one evaluation condition."""
+        return [r.success(mode, ablate) for r in self.runs]
+
+    def mean_success(self, mode: str = "greedy", ablate: str = "none") -> float:
+        """The cell's mean success over its finished seeds (NaN without any)."""
+        return mean_success(self.runs, mode, ablate)
 
 
 def table5_cells(
-    results: list[dict], budget: Budget | str
+    results: list[RunRecord], budget: Budget | str
 ) -> dict[tuple[Table5Row, str], Table5Cell]:
     """Every cell of Table 5 at ``budget`` (a :class:`~plancomm.budgets.Budget` or its name),
     keyed by (row, model) in the registry's order, with its finished runs from ``results``:
     the one grouping chapters 00 and 05 to 08 read Table 5 through."""
     plan = get_budget(budget) if isinstance(budget, str) else budget
-    found = {r["run_id"]: r for r in results}
+    found = {r.run_id: r for r in results}
     planned: dict[tuple[Table5Row, str], list[str]] = {
         (row, m): [] for row in TABLE5_ROWS for m in row.models
     }
@@ -454,22 +444,17 @@ def table5_cells(
             key[0],
             key[1],
             tuple(ids),
-            tuple(sorted((found[i] for i in ids if i in found), key=lambda r: r["spec"]["seed"])),
+            tuple(sorted((found[i] for i in ids if i in found), key=lambda r: r.spec.seed)),
         )
         for key, ids in planned.items()
     }
 
 
-def _formed_protocol(runs: list[dict]) -> list[float]:
+def _formed_protocol(runs: list[RunRecord]) -> list[float]:
     """Per seed, 1.0 if hearing another episode's messages cost at least ``PROTOCOL_DROP``
     of sampled success, else 0.0."""
     return [
-        float(
-            r["evaluations"]["sampled/none"]["success_rate"]
-            - r["evaluations"]["sampled/shuffle"]["success_rate"]
-            >= PROTOCOL_DROP
-        )
-        for r in runs
+        float(r.success("sampled") - r.success("sampled", "shuffle") >= PROTOCOL_DROP) for r in runs
     ]
 
 
@@ -477,7 +462,7 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
     """The extras of one Table 5 cell: ``order`` names the row (goal
     order, curriculum). The ablations are read under greedy actions with sampled messages
     where the run was evaluated so (a greedy message is constant), else under ``mode``."""
-    plain = [r["evaluations"][f"{mode}/none"] for r in runs]
+    plain = [r.evaluation(mode) for r in runs]
     if not paper_number:  # Table 5's own success rows are paper numbers, in ``table_rows``
         add(
             label,
@@ -487,9 +472,9 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
             order,
             scheme,
             mode,
-            [e["success_rate"] for e in plain],
+            [e.success_rate for e in plain],
         )
-        sampled = [r["evaluations"]["sampled/none"]["success_rate"] for r in runs]
+        sampled = [r.success("sampled") for r in runs]
         add(
             label,
             setting,
@@ -500,12 +485,12 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
             "sampled",
             sampled,
         )
-    add(label, setting, model, "avg_steps", order, scheme, mode, [e["avg_steps"] for e in plain])
+    add(label, setting, model, "avg_steps", order, scheme, mode, [e.avg_steps for e in plain])
     if any(f is not None for f in flattened(runs)):
         add(label, setting, model, "flattened", order, scheme, "training", flattened(runs))
     if not talks(model):
         return
-    ablation_mode = "greedy-actions" if "greedy-actions/none" in runs[0]["evaluations"] else mode
+    ablation_mode = "greedy-actions" if runs[0].has("greedy-actions") else mode
     if ablation_mode != mode:
         add(
             label,
@@ -515,12 +500,11 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
             f"{order}, greedy actions",
             scheme,
             ablation_mode,
-            [r["evaluations"][f"{ablation_mode}/none"]["success_rate"] for r in runs],
+            [r.success(ablation_mode) for r in runs],
         )
     for ablate, words in (("shuffle", "messages shuffled"), ("zero", "messages zeroed")):
         for how in dict.fromkeys((ablation_mode, "sampled")):
-            key = f"{how}/{ablate}"
-            if all(key in r["evaluations"] for r in runs):
+            if all(r.has(how, ablate) for r in runs):
                 suffix = ", sampled actions" if how == "sampled" and how != ablation_mode else ""
                 add(
                     label,
@@ -530,12 +514,12 @@ def _table5_extras(add, runs, label, setting, model, scheme, order, mode, paper_
                     f"{order}, {words}{suffix}",
                     scheme,
                     how,
-                    [r["evaluations"][key]["success_rate"] for r in runs],
+                    [r.success(how, ablate) for r in runs],
                 )
     add(label, setting, model, "formed_protocol", order, scheme, "sampled", _formed_protocol(runs))
 
 
-def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
+def extra_rows(results: list[RunRecord], mode: str = "greedy") -> list[dict]:
     """Measurements beyond the paper's numbers, in the rows' format with ``paper`` None:
     every Table 5 row's steps to success, plateau check and message ablations (the paper's
     cells and the forced, fixed-order and curriculum rows), the 3M-step runs, the
@@ -568,7 +552,7 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                                     setting=setting,
                                     shuffle_goals=shuffle,
                                 )
-                                if (r["spec"].get("warm_start") is not None) == warm
+                                if (r.spec.warm_start is not None) == warm
                             ]
                             if not runs:
                                 continue
@@ -605,18 +589,18 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
             if not runs:
                 continue
             scheme_lr = SCHEME_SETTINGS[scheme]["lr"]
-            for r in sorted(runs + base, key=lambda r: r["spec"].get("lr") or scheme_lr):
-                lr = r["spec"].get("lr")
+            for r in sorted(runs + base, key=lambda r: r.spec.lr or scheme_lr):
+                lr = r.spec.lr
                 label = f"lr {scheme_lr:g} (Table 5 at 3M)" if lr is None else f"lr {lr:g}"
                 add(
                     "tuning",
-                    r["spec"]["setting"],
+                    r.spec.setting,
                     model,
                     "success_rate",
                     f"{label}, seed 0",
                     scheme,
                     mode,
-                    [r["evaluations"][f"{mode}/none"]["success_rate"]],
+                    [r.success(mode)],
                 )
         for table, setting in (("3", "6x6 FO"), ("4", "6x6 PO vision 3")):
             runs = _by(results, experiment=TABLE_EXPERIMENTS[f"table{table}"], scheme=scheme)
@@ -624,7 +608,7 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
                 add(
                     table,
                     setting,
-                    runs[0]["spec"]["model"],
+                    runs[0].spec.model,
                     "formed_protocol",
                     "messages",
                     scheme,
@@ -635,7 +619,7 @@ def extra_rows(results: list[dict], mode: str = "greedy") -> list[dict]:
 
 
 def summary(
-    results: list[dict],
+    results: list[RunRecord],
     budget: str,
     seeds: list[int],
     compute: dict,
@@ -878,21 +862,22 @@ README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
 
 def update_readme(readme: Path, block: str) -> None:
-    """Replace the text between the results markers of ``readme`` with ``block``."""
+    """Replace the text between the results markers of ``readme`` with ``block``, atomically
+    (a killed call leaves the old README whole)."""
     text = readme.read_text()
     if README_START not in text or README_END not in text:
         raise ValueError(f"{readme} has no {README_START} ... {README_END} markers")
     head, rest = text.split(README_START, 1)
     _, tail = rest.split(README_END, 1)
-    readme.write_text(f"{head}{README_START}\n{block}\n{README_END}{tail}")
+    atomic_write(readme, f"{head}{README_START}\n{block}\n{README_END}{tail}")
 
 
-def run_states(specs, current: list[dict], left_out: list[dict]) -> list[dict]:
+def run_states(specs, current: list[RunRecord], left_out: list[dict]) -> list[dict]:
     """One row per planned run of ``specs`` (registry specs), from what
     :func:`plancomm.reproduce.finished_runs` found: its ``experiment``, ``scheme`` and ``model``
     (read from the spec, not from the run id), ``state`` ("current" or "left out") and the
     ``reason`` a left-out run carries (empty for a current one)."""
-    done = {r["run_id"] for r in current}
+    done = {r.run_id for r in current}
     why = {s["run_id"]: s["reason"] for s in left_out}
     return [
         {

@@ -16,11 +16,11 @@ from .budgets import get_budget
 from .experiments import (
     EXPERIMENTS,
     SETTINGS,
-    RunSpec,
     experiments_for,
     registry,
     scripted_reference_table,
 )
+from .records import RunRecord
 from .report import headline_table, summary, update_readme, write_summary
 from .runio import check_writable, folder_lock
 from .sweep import check_run, prune_checkpoints, run_all
@@ -125,7 +125,7 @@ def _others(plan, chosen, root: Path, seeds: int | None) -> tuple[list[dict], li
     if not others:
         return [], []
     found, skipped = finished_runs(registry(plan, others, seeds), plan, root)
-    return found, [s for s in skipped if not s["reason"].startswith("missing")]
+    return found, [s for s in skipped if s["state"] != MISSING]
 
 
 def _sweep(
@@ -150,7 +150,7 @@ def _sweep(
         root,
         readme,
         results,
-        sorted({r["spec"]["seed"] for r in results}),
+        sorted({r.spec.seed for r in results}),
         compute,
         start,
         skipped,
@@ -158,10 +158,15 @@ def _sweep(
     )
 
 
-def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
+#: Why a planned run is left out of a summary (``state`` of a skipped run).
+MISSING, DAMAGED, STALE = "missing", "damaged", "made with other settings"
+
+
+def finished_runs(specs, plan, root: Path) -> tuple[list[RunRecord], list[dict]]:
     """The records of the runs of ``specs`` under ``root`` that check whole and made with
     ``plan``'s settings (:func:`~plancomm.sweep.check_run`), and every other run as
-    ``{"run_id", "reason"}``; reads only, nothing is moved or deleted."""
+    ``{"run_id", "state", "reason"}`` (``state`` one of :data:`MISSING`, :data:`DAMAGED`,
+    :data:`STALE`); reads only, nothing is moved or deleted."""
     from .runio import RunFileError, StaleRunError
 
     found, skipped = [], []
@@ -169,15 +174,15 @@ def finished_runs(specs, plan, root: Path) -> tuple[list[dict], list[dict]]:
         try:
             result = check_run(root, s, plan)
         except StaleRunError as err:
-            reason = f"made with other settings ({err.path.name}: {err.problem})"
+            state, reason = STALE, f"{STALE} ({err.path.name}: {err.problem})"
         except RunFileError as err:
-            reason = f"damaged ({err.path.name}: {err.problem})"
+            state, reason = DAMAGED, f"{DAMAGED} ({err.path.name}: {err.problem})"
         else:
             if result is not None:
                 found.append(result)
                 continue
-            reason = "missing (not finished)"
-        skipped.append({"run_id": s.run_id, "reason": reason})
+            state, reason = MISSING, f"{MISSING} (not finished)"
+        skipped.append({"run_id": s.run_id, "state": state, "reason": reason})
     return found, skipped
 
 
@@ -198,7 +203,7 @@ def _summarise(
         root,
         readme,
         found,
-        sorted({r["spec"]["seed"] for r in found}),
+        sorted({r.spec.seed for r in found}),
         compute,
         start,
         skipped,
@@ -210,11 +215,11 @@ def _write(
     plan, chosen, root, readme, results, seeds, compute, start, skipped, extra_args: str
 ) -> dict:
     """The scripted references, the compute and the summary files of ``results``."""
-    present = set(chosen) | {r["spec"]["experiment"] for r in results}
+    present = set(chosen) | {r.spec.experiment for r in results}
     needs_references = any(EXPERIMENTS[name].scripted_references for name in present)
     references = scripted_reference_table(plan) if needs_references else {}
     compute = {
-        "wall_s": round(sum(r.get("run_wall_s", r["train_wall_s"]) for r in results), 1),
+        "wall_s": round(sum(r.wall_s for r in results), 1),
         "this_call_wall_s": round(time.perf_counter() - start, 1),
         **compute,
         "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
@@ -253,16 +258,14 @@ def _cost_key(spec) -> tuple:
     return spec.model, SETTINGS[spec.setting]["grid_size"], spec.scheme
 
 
-def cost_per_step(records: Sequence[dict]) -> dict[tuple, float]:
+def cost_per_step(records: Sequence[RunRecord]) -> dict[tuple, float]:
     """Measured single-thread seconds per environment step (a run's wall-clock, evaluations
     included, over its steps), the median per (model, grid size, scheme) and per model: the
     cost model that :func:`estimate` prices unfinished runs with."""
     rates: dict[tuple, list[float]] = {}
     for r in records:
-        spec = RunSpec(**r["spec"])
-        seconds = r.get("run_wall_s", r["train_wall_s"])
-        for key in (_cost_key(spec), (spec.model,)):
-            rates.setdefault(key, []).append(seconds / max(1, r["env_steps"]))
+        for key in (_cost_key(r.spec), (r.spec.model,)):
+            rates.setdefault(key, []).append(r.wall_s / max(1, r.env_steps))
     return {key: float(np.median(v)) for key, v in rates.items()}
 
 
@@ -299,7 +302,7 @@ def estimate(
     found, _ = finished_runs(registry(plan, None, seeds), plan, root)
     own = cost_per_step(found)
     committed: dict[tuple, float] | None = None
-    done = {r["run_id"]: r.get("run_wall_s", r["train_wall_s"]) for r in found}
+    done = {r.run_id: r.wall_s for r in found}
     rows = {}
     for s in specs:
         row = rows.setdefault(

@@ -8,10 +8,8 @@ from pathlib import Path
 import pandas as pd
 
 from .paths import data_dir
-from .runio import read_json, read_metrics
-
-#: What every run record (``result.json``) has.
-RESULT_KEYS = ("spec", "run_id", "evaluations", "env_steps")
+from .records import RunRecord, read
+from .runio import read_metrics
 
 
 def paper_results_dir() -> Path:
@@ -19,59 +17,70 @@ def paper_results_dir() -> Path:
     return data_dir() / "results" / "paper"
 
 
-def load_results(root: Path, experiment: str | None = None) -> list[dict]:
-    """Every finished run under ``root`` (optionally of one experiment), sorted by run id; a
-    damaged record is a ValueError naming its file (``reproduce`` moves such a run aside)."""
+def load_results(root: Path, experiment: str | None = None) -> list[RunRecord]:
+    """Every finished run under ``root`` (optionally of one experiment) as typed records
+    (:func:`plancomm.records.read`), sorted by run id; a damaged record is a ValueError naming
+    its file (``reproduce`` moves such a run aside)."""
     root = Path(root)
     pattern = f"{experiment}/*/*/result.json" if experiment else "*/*/*/result.json"
     paths = [p for p in sorted(root.glob(pattern)) if not p.parent.name.startswith(".")]
-    found = [read_json(p, RESULT_KEYS) for p in paths]  # (".name.*" folders are unfinished)
-    return sorted(found, key=lambda r: r["run_id"])
+    found = [read(p) for p in paths]  # (".name.*" folders are unfinished)
+    return sorted(found, key=lambda r: r.run_id)
 
 
-def _spec_columns(result: dict) -> dict:
-    spec = result["spec"]
-    return {
-        "experiment": spec["experiment"],
-        "model": spec["model"],
-        "setting": spec["setting"],
-        "scheme": spec["scheme"],
-        "seed": spec["seed"],
-        "message_range": spec["message_range"],
-        "message_count": spec["message_count"],
-        "shuffle_goals": spec.get("shuffle_goals", True),
-        "warm_start": spec.get("warm_start"),
-        "run_id": result["run_id"],
-    }
+#: The spec's fields every row of :func:`evaluations_frame` and :func:`curves_frame` carries.
+SPEC_COLUMNS = (
+    "experiment",
+    "model",
+    "setting",
+    "scheme",
+    "seed",
+    "message_range",
+    "message_count",
+    "shuffle_goals",
+    "warm_start",
+    "lr",
+    "env_steps",
+)
 
 
-def evaluations_frame(results: list[dict]) -> pd.DataFrame:
-    """One row per run and evaluation condition (e.g. ``greedy/zero``)."""
+def _spec_columns(record: RunRecord) -> dict:
+    spec = {k: getattr(record.spec, k) for k in SPEC_COLUMNS}
+    spec["trained_steps"] = record.env_steps  # (the spec's env_steps is the planned length)
+    spec["settings"] = str(dict(record.spec.settings)) if record.spec.settings else ""
+    return {**spec, "run_id": record.run_id}
+
+
+def evaluations_frame(records: list[RunRecord]) -> pd.DataFrame:
+    """The tidy table of results: one row per run and evaluation condition (``mode``,
+    ``ablate``), with the run's spec as columns (``settings`` as text) and the condition's
+    measurements. Every table and figure of results starts from it."""
     rows = []
-    for r in results:
-        for condition, ev in r["evaluations"].items():
-            mode, ablate = condition.split("/")
+    for r in records:
+        for ev in r.evaluations.values():
             rows.append(
                 {
                     **_spec_columns(r),
-                    "mode": mode,
-                    "ablate": ablate,
-                    "success_rate": ev["success_rate"],
-                    "avg_steps": ev["avg_steps"],
-                    "mean_return": ev["mean_return"],
-                    "train_wall_s": r["train_wall_s"],
+                    "mode": ev.mode,
+                    "ablate": ev.ablate,
+                    "episodes": ev.episodes,
+                    "success_rate": ev.success_rate,
+                    "avg_steps": ev.avg_steps,
+                    "mean_return": ev.mean_return,
+                    "train_wall_s": r.train_wall_s,
                 }
             )
     return pd.DataFrame(rows)
 
 
-def curves_frame(root: Path, results: list[dict]) -> pd.DataFrame:
-    """The learning curves (``metrics.csv``) of ``results``, one row per update."""
+def curves_frame(root: Path, records: list[RunRecord]) -> pd.DataFrame:
+    """The learning curves (``metrics.csv``) of ``records``, one row per update."""
     frames = []
-    for r in results:
-        df = read_metrics(Path(root) / r["run_id"] / "metrics.csv", r["env_steps"])
+    for r in records:
+        df = read_metrics(Path(root) / r.run_id / "metrics.csv", r.env_steps)
         for key, value in _spec_columns(r).items():
-            df[key] = value
+            if key != "env_steps":  # the curve's own column
+                df[key] = value
         frames.append(df)
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 

@@ -29,6 +29,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import filelock
 import numpy as np
 import torch
 
@@ -299,7 +300,10 @@ def load_run(run_dir: Path) -> tuple[TeamAgent, Config]:
 # ---------------------------------------------------------------------------- the results folder
 #: Free space a sweep needs before it starts: a run folder is up to a few MB.
 MIN_FREE_BYTES = 64 * 2**20
+#: The results folder's lock (a :class:`filelock.FileLock`) and, beside it, its holder's details
+#: (pid, host, start time) as JSON, kept while the lock is held.
 LOCK_NAME = ".reproduce.lock"
+HOLDER_NAME = LOCK_NAME + ".json"
 
 
 def check_writable(root: Path) -> None:
@@ -333,25 +337,26 @@ def _holder(path: Path) -> dict:
 @contextlib.contextmanager
 def folder_lock(root: Path, wait: bool = False, report=print) -> Iterator[None]:
     """Hold ``root``'s lock while a sweep writes into it: a second sweep on the same folder
-    waits (``wait``) or is a ValueError naming who holds it (pid, start time). The lock is an
-    OS file lock, released by the kernel when its holder dies, so a lock left by a killed
-    process is taken over (and ``report`` says so)."""
-    import fcntl
+    waits (``wait``) or is a ValueError naming who holds it (pid, host, start time). The lock is
+    an OS file lock (:class:`filelock.FileLock`: flock on Unix, msvcrt on Windows), released when
+    its holder dies, so a lock left by a killed process is taken over (and ``report`` says so);
+    who holds it is kept beside it, in :data:`HOLDER_NAME`."""
     import socket
 
-    path = Path(root) / LOCK_NAME
-    fh = open(path, "a+")
+    root = Path(root)
+    details = root / HOLDER_NAME
+    lock = filelock.FileLock(root / LOCK_NAME)
     try:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
-        except BlockingIOError:
-            who = _holder(path)
-            raise ValueError(
-                f"results folder {str(root)!r} is in use by another reproduce (pid "
-                f"{who.get('pid', '?')} on {who.get('host', '?')}, started "
-                f"{who.get('started', '?')}): wait for it (--wait) or choose another --out"
-            ) from None
-        stale = _holder(path)
+        lock.acquire(timeout=-1 if wait else 0)  # 0: one try
+    except filelock.Timeout:
+        who = _holder(details)
+        raise ValueError(
+            f"results folder {str(root)!r} is in use by another reproduce (pid "
+            f"{who.get('pid', '?')} on {who.get('host', '?')}, started "
+            f"{who.get('started', '?')}): wait for it (--wait) or choose another --out"
+        ) from None
+    try:
+        stale = _holder(details)
         if stale.get("pid"):
             report(
                 f"took over the lock of {root} left by pid {stale['pid']} (started "
@@ -362,13 +367,10 @@ def folder_lock(root: Path, wait: bool = False, report=print) -> Iterator[None]:
             "host": socket.gethostname(),
             "started": time.strftime("%Y-%m-%d %H:%M:%S"),
         }
-        fh.seek(0)
-        fh.truncate()
-        fh.write(json.dumps(me))
-        fh.flush()
-        yield
-        fh.seek(0)
-        fh.truncate()  # a clean release leaves an empty lock: nothing to take over
-        fh.flush()
+        write_json(details, me, indent=None)
+        try:
+            yield
+        finally:  # a live holder's release, clean or by an error, leaves nothing to take over
+            details.unlink(missing_ok=True)
     finally:
-        fh.close()  # closing releases the lock
+        lock.release()

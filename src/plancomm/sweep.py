@@ -19,6 +19,7 @@ from pathlib import Path
 from .budgets import Budget
 from .experiments import EXPERIMENTS, PLAIN_CONDITIONS, RunSpec, keeps_checkpoint
 from .names import EVAL_MODE_FLAGS, talks
+from .records import SCHEMA_VERSION, Condition, RunRecord, read
 
 
 def prune_checkpoints(root: Path, specs: Iterable[RunSpec]) -> int:
@@ -36,9 +37,9 @@ def prune_checkpoints(root: Path, specs: Iterable[RunSpec]) -> int:
 # region: run-one
 def run_one(
     spec: RunSpec, budget: Budget, root: Path, progress: bool = False, device: str = "cpu"
-) -> dict:
+) -> RunRecord:
     """Train and evaluate one run (on ``device``) and write its folder atomically; returns its
-    result."""
+    record as written."""
     import torch
 
     from .a2c import train
@@ -52,7 +53,9 @@ def run_one(
     evaluations = {}
     if experiment.evaluate_untrained:
         seed_everything(cfg.seed)
-        evaluations["greedy/init"] = evaluate(make_agent(cfg), cfg, cfg.eval_episodes, greedy=True)
+        evaluations[str(Condition("greedy", "init"))] = evaluate(
+            make_agent(cfg), cfg, cfg.eval_episodes, greedy=True
+        )
     start = time.perf_counter()
     watch = None
     if experiment.solve_target is not None:
@@ -70,7 +73,7 @@ def run_one(
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
     for mode, ablate in conditions:
         greedy, greedy_messages = EVAL_MODE_FLAGS[mode]
-        evaluations[f"{mode}/{ablate}"] = evaluate(
+        evaluations[str(Condition(mode, ablate))] = evaluate(
             result.agent,
             cfg,
             cfg.eval_episodes,
@@ -80,6 +83,7 @@ def run_one(
             greedy_messages=greedy_messages,
         )
     summary = {
+        "schema": SCHEMA_VERSION,
         "spec": asdict(spec),
         "run_id": spec.run_id,
         "budget": budget.name,
@@ -95,7 +99,7 @@ def run_one(
     if limit is not None:  # the same agent judged at a shorter time limit
         short = dataclasses.replace(cfg, max_cycles=limit)
         summary["deadline"] = {"max_cycles": limit} | {
-            f"{mode}/{ablate}": evaluate(
+            str(Condition(mode, ablate)): evaluate(
                 result.agent,
                 short,
                 cfg.eval_episodes,
@@ -113,7 +117,7 @@ def run_one(
     with atomic_dir(Path(root) / spec.run_id) as tmp:
         save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
         write_json(tmp / "result.json", summary)  # the record: spec, evaluations, compute
-    return summary
+    return read(Path(root) / spec.run_id / "result.json")
 
 
 # endregion
@@ -206,22 +210,19 @@ def waves(todo: list[RunSpec]) -> list[list[RunSpec]]:
     return out
 
 
-def load_result(root: Path, spec: RunSpec) -> dict | None:
-    """The record (``result.json``) of ``spec``'s finished run under ``root``, or None if it has
-    not finished (no folder: an interrupted run leaves only a temporary one); a folder without
-    its record, a record that does not parse, or one that belongs to other settings (another
-    budget's length) is a :class:`~plancomm.runio.RunFileError` naming the file."""
-    from .results import RESULT_KEYS
-    from .runio import RunFileError, StaleRunError, read_json
+def load_result(root: Path, spec: RunSpec) -> RunRecord | None:
+    """The record (``result.json``, :func:`plancomm.records.read`) of ``spec``'s finished run
+    under ``root``, or None if it has not finished (no folder: an interrupted run leaves only a
+    temporary one); a folder without its record, a record that does not parse, or one that
+    belongs to other settings (another budget's length) is a
+    :class:`~plancomm.runio.RunFileError` naming the file."""
+    from .runio import StaleRunError
 
     path = Path(root) / spec.run_id / "result.json"
     if not path.parent.exists():
         return None
-    result = read_json(path, RESULT_KEYS)
-    try:
-        stored = RunSpec(**result["spec"])
-    except TypeError as err:
-        raise RunFileError(path, f"its spec is not a RunSpec: {err}") from None
+    result = read(path)
+    stored = result.spec
     if stored != spec:
         changed = [k for k, v in asdict(spec).items() if asdict(stored).get(k) != v]
         raise StaleRunError(
@@ -232,7 +233,7 @@ def load_result(root: Path, spec: RunSpec) -> dict | None:
     return result
 
 
-def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
+def check_run(root: Path, spec: RunSpec, budget: Budget) -> RunRecord | None:
     """Every file ``reproduce`` needs of ``spec``'s run, checked: the record, the config (equal
     to the spec's), the learning curve (ending at the recorded step count), the evaluations the
     experiment asks for and, where kept, the checkpoint (loads and fits). Returns the record,
@@ -245,16 +246,9 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
     folder = Path(root) / spec.run_id
     experiment = EXPERIMENTS[spec.experiment]
     conditions = experiment.conditions if talks(spec.model) else PLAIN_CONDITIONS
-    missing = [f"{m}/{a}" for m, a in conditions if f"{m}/{a}" not in result["evaluations"]]
-    bad = [
-        k
-        for k, v in result["evaluations"].items()
-        if not isinstance(v, dict) or not isinstance(v.get("success_rate"), int | float)
-    ]
-    if missing or bad:
-        raise RunFileError(
-            folder / "result.json", f"evaluations missing or malformed: {', '.join(missing + bad)}"
-        )
+    missing = [f"{m}/{a}" for m, a in conditions if Condition(m, a) not in result.evaluations]
+    if missing:
+        raise RunFileError(folder / "result.json", f"evaluations missing: {', '.join(missing)}")
     cfg, stored = spec.config(budget), read_config(folder / "config.json")
     stored = dataclasses.replace(stored, device=cfg.device)  # the same run on any device
     if stored != cfg:
@@ -266,7 +260,7 @@ def check_run(root: Path, spec: RunSpec, budget: Budget) -> dict | None:
         raise StaleRunError(
             folder / "config.json", "made with other settings: " + ", ".join(changed)
         )
-    read_metrics(folder / "metrics.csv", result["env_steps"])
+    read_metrics(folder / "metrics.csv", result.env_steps)
     if experiment.keep_checkpoint(spec):
         _, stored = read_checkpoint(folder / "checkpoint.pt")
         if dataclasses.replace(stored, device=cfg.device) != cfg:
@@ -292,7 +286,7 @@ def set_aside(root: Path, spec: RunSpec, problem: str, kind: str = DAMAGED_DIR) 
     return target
 
 
-def _worker(args: tuple[RunSpec, Budget, str, str]) -> dict:
+def _worker(args: tuple[RunSpec, Budget, str, str]) -> RunRecord:
     spec, budget, root, device = args
     return run_one(spec, budget, Path(root), device=device)
 
@@ -363,7 +357,7 @@ class Sweep:
     """What :func:`run_all` did: every spec's record, in order, and the run folders it moved
     aside (and redid): damaged ones, and whole ones made with other settings."""
 
-    results: list[dict]
+    results: list[RunRecord | None]
     damaged: list[Path]
     superseded: list[Path]
 

@@ -135,7 +135,7 @@ def train_capacity_run(
     return row, curve
 
 
-def load_sweep(root, budget: Budget) -> list[dict]:
+def load_sweep(root, budget: Budget) -> list:
     """The records of the committed capacity sweep at ``budget`` under ``root``, every run the
     registry expects; a ValueError naming what is missing (and the command that makes it)
     otherwise."""
@@ -152,7 +152,7 @@ def load_sweep(root, budget: Budget) -> list[dict]:
     return found
 
 
-def sweep_runs(results: list[dict]) -> pd.DataFrame:
+def sweep_runs(results: list) -> pd.DataFrame:
     """One row per run of the sweep: ``message_range``, ``message_count``, ``seed``, its greedy
     and sampled success after training, ``greedy/init`` before, ``converged`` (greedy above
     1%, the paper's criterion), ``message_bits`` and ``input_width``."""
@@ -160,13 +160,17 @@ def sweep_runs(results: list[dict]) -> pd.DataFrame:
 
     ev = evaluations_frame(results)
     ev = ev[ev["ablate"].isin(["none", "init"])]
-    ev = ev.assign(condition=ev["mode"] + "/" + ev["ablate"])
+    names = {("greedy", "none"): "greedy", ("sampled", "none"): "sampled"}
+    ev = ev.assign(
+        condition=[
+            names.get(k, f"{k[0]}/{k[1]}") for k in zip(ev["mode"], ev["ablate"], strict=True)
+        ]
+    )
     runs = ev.pivot_table(
         index=["run_id", "message_range", "message_count", "seed"],
         columns="condition",
         values="success_rate",
     ).reset_index()
-    runs = runs.rename(columns={"greedy/none": "greedy", "sampled/none": "sampled"})
     runs.columns.name = None
     runs["converged"] = (runs["greedy"] > 0.01).astype(float)
     runs["message_bits"] = runs["message_count"] * np.log2(runs["message_range"])
