@@ -59,9 +59,9 @@ from plancomm import paper, plots
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
-from plancomm.experiments import TABLE5_ROWS
+from plancomm.experiments import SETTINGS, TABLE5_ROWS
 from plancomm.names import MODELS
-from plancomm.report import PROTOCOL_DROP, table5_cells
+from plancomm.report import PROTOCOL_DROP, random_levels, table5_cells
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import play_episodes
 from plancomm.scripted import RandomPolicy
@@ -325,7 +325,10 @@ with pd.option_context("display.max_colwidth", None):
 # %% tags=["remove-input"]
 SHORT = {"nocomm": "no-comm", "ldc": "LDC", "ic": "Intention Comm."}
 paper_rows = [row for row in TABLE5_ROWS if row.is_paper_cell]
-grid10, forced = paper_rows[0], next(r for r in TABLE5_ROWS if r.setting.endswith("forced"))
+grid10, forced = (
+    paper_rows[0],
+    next(r for r in TABLE5_ROWS if SETTINGS[r.setting].get("forced_communication")),
+)
 scripted = json.loads((root / "summary.json").read_text())["references"][grid10.setting]
 literal = evaluations_frame(load_results(root, "table5_3M"))
 literal = literal[literal["ablate"] == "none"].groupby(["mode", "model", "setting"])
@@ -371,7 +374,11 @@ def formed(cell) -> int:
     return int((drops >= PROTOCOL_DROP).sum())
 
 
-flat = {row: sum(cells[(row, m)].seeds_flattened for m in MODELS) for row in paper_rows}
+levels = random_levels(json.loads((root / "summary.json").read_text())["references"])
+converged = {
+    row: sum(cells[(row, m)].seeds_converged(levels[row.setting]) for m in MODELS)
+    for row in paper_rows
+}
 n_runs = {row: sum(len(cells[(row, m)].runs) for m in MODELS) for row in paper_rows}
 bullets = [
     f"- **The floor.** On $10 \\times 10$ with vision 2, random actions succeed in "
@@ -386,8 +393,8 @@ bullets = [
     f"up to {max(t5.values()):.1%} (Chapter 6).",
     *[
         f"- **The corrected learner, {grid_math(r)}**, at Table 5's "
-        f"{paper_budget.table5_env_steps:,} steps: greedy success {versus(r)}; {flat[r]} of "
-        f"{n_runs[r]} runs had flattened by the end (Chapter 6)."
+        f"{paper_budget.table5_env_steps:,} steps: greedy success {versus(r)}; {converged[r]} of "
+        f"{n_runs[r]} runs had converged by the end (Chapter 6 labels every run)."
         for r in paper_rows
     ],
     "- **The messages.** On $10 \\times 10$, another episode's messages change greedy-action "
@@ -402,7 +409,7 @@ bullets = [
     "(Chapters 5, 6 and 8).",
     f"- **The correction alone.** Bootstrapping time-outs and holding the learning rate "
     f"constant takes the no-communication agent on $10 \\times 10$ from {paper_reading:.1%} "
-    f"to {corrected:.1%} sampled success in {timelimits[0]['spec']['env_steps']:,} "
+    f"to {corrected:.1%} sampled success in {timelimits[0].spec.env_steps:,} "
     "steps (Chapter 2).",
     "",
     f"**So what.** The same silent agent moves by {points(corrected - paper_reading)} when only "

@@ -639,7 +639,7 @@ display(
         "\n".join(
             [
                 f"* **Under the paper's reading the no-communication agent does not learn this grid** in "
-                f"{max(r['spec']['env_steps'] for r in tl_runs):,} steps: "
+                f"{max(r.spec.env_steps for r in tl_runs):,} steps: "
                 f"{course.seed_range_text(row[paper_name])} sampled success, beside the random "
                 f"policy's {pct(tl_random)}.",
                 f"* **Either correction alone helps some seeds, not all:** bootstrapped time-outs reach "

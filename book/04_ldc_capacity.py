@@ -354,7 +354,7 @@ display(
         f"Of the sweep's {len(sweep_labels)} runs of {paper_budget.capacity_env_steps:,} steps, "
         + ", ".join(f"{n} are {label}" for label, n in sweep_labels.value_counts().items())
         + f". The 1-bit agent reaches {one_bit['greedy'].mean():.1%} greedy success there "
-        f"(mean of {len(one_bit)} seeds); trained for {long_runs[0]['env_steps']:,} steps, "
+        f"(mean of {len(one_bit)} seeds); trained for {long_runs[0].env_steps:,} steps, "
         f"its {len(long_runs)} seeds reach {min(long_greedy):.1%} to {max(long_greedy):.1%} "
         f"(curves: "
         + ", ".join(f"{n} {label}" for label, n in long_labels.value_counts().items())
@@ -619,7 +619,7 @@ display(
                 f"{int((sweep_labels == judgement.CONVERGED).sum())} of {len(sweep_labels)} "
                 f"curves have taken off and flattened at {paper_budget.capacity_env_steps:,} steps; the 1-bit agent "
                 f"reaches {one_bit['greedy'].mean():.1%} greedy there and "
-                f"{np.mean(long_greedy):.1%} at {long_runs[0]['env_steps']:,} steps.",
+                f"{np.mean(long_greedy):.1%} at {long_runs[0].env_steps:,} steps.",
                 f"* **More tokens slow learning, more symbols do not measurably.** Mean greedy "
                 f"success is {cells.loc[(2, 1), 'greedy']:.1%} for one bit and "
                 f"{widest_cell['greedy']:.1%} for {max(CAPACITY_COUNTS)} tokens of "

@@ -261,7 +261,7 @@ display(
         f"{live_sampled.max():.1%} of episodes with sampled actions, against the random "
         f"policy's {random_level[s10]:.1%}, and in at most "
         f"{live_table[('greedy', 'none')].max():.1%} with greedy ones; the runs took "
-        + ", ".join(f"{r['train_wall_s']:.0f} s ({SHORT[r['spec']['model']]})" for r in live)
+        + ", ".join(f"{r.train_wall_s:.0f} s ({SHORT[r.spec.model]})" for r in live)
         + ". They show the machinery; the numbers that answer Table 5 come from the committed "
         "runs that follow."
     )
@@ -534,14 +534,16 @@ def table5_row(setting: str, scheme: str = "rolling", shuffle: bool = True, warm
     )
 
 
-ROW_LABELS = {  # Table 5's rows in the order the tables show them, by short label
-    table5_row(s10): "10 x 10, from scratch",
-    table5_row(s15): "15 x 15, from scratch",
-    table5_row(s10, "episode"): "10 x 10, the paper's learner",
-    table5_row(s15, warm=True): "15 x 15, curriculum from 10 x 10",
-    table5_row(FORCED): "10 x 10, forced communication",
-    table5_row(s10, shuffle=False): "10 x 10, goal order fixed",
+ROW_PARTS = {  # Table 5's rows in the order the tables show them: grid and variant
+    table5_row(s10): ("10 x 10", "from scratch"),
+    table5_row(s15): ("15 x 15", "from scratch"),
+    table5_row(s10, "episode"): ("10 x 10", "the paper's learner"),
+    table5_row(s15, warm=True): ("15 x 15", "curriculum from 10 x 10"),
+    table5_row(FORCED): ("10 x 10", "forced communication"),
+    table5_row(s10, shuffle=False): ("10 x 10", "goal order fixed"),
 }
+ROW_LABELS = {row: f"{grid}, {what}" for row, (grid, what) in ROW_PARTS.items()}  # short labels
+ROW_VARIANT = {ROW_LABELS[row]: what for row, (_, what) in ROW_PARTS.items()}
 assert set(ROW_LABELS) == set(TABLE5_ROWS), "the chapter's rows must be the registry's"
 ROW_ORDER = list(ROW_LABELS.values())
 ROW_KEY = {label: row for row, label in ROW_LABELS.items()}
@@ -702,15 +704,20 @@ def cell_row(row: str, model: str, mode: str = "greedy") -> dict:
     return find_row(report_extras[mode], **match, condition=key.condition, evaluation=mode)
 
 
-def verdict_of(row: str, model: str, mode: str = "greedy") -> str:
-    """The cell's verdict against the paper's number, with "not converged" where due."""
-    text = compare(
+def cell_verdict(row: str, model: str, mode: str = "greedy") -> str:
+    """The cell's verdict against the paper's number (``judgement.success_verdict``)."""
+    return compare(
         cell_row(row, model, mode),
         PAPER.get((ROW_GRID[row], model)),
         cell_row(row, model, "sampled"),
         random_level[ROW_SETTING[row]],
     )
-    return text + (", not converged" if cell_label[(row, model)] == judgement.NOT_CONVERGED else "")
+
+
+def verdict_of(row: str, model: str, mode: str = "greedy") -> str:
+    """The cell's verdict, with "not converged" where due."""
+    late = cell_label[(row, model)] == judgement.NOT_CONVERGED
+    return cell_verdict(row, model, mode) + (", not converged" if late else "")
 
 
 def table5_frame(mode: str) -> pd.DataFrame:
@@ -974,7 +981,7 @@ def other_verdicts(model: str, setting: str) -> dict[str, str]:
     """The verdicts of the paper's number for (setting, model) under the other rows compared
     with it (curriculum, fixed order, the paper's learner at both lengths)."""
     out = {
-        f"{row.split(', ', 1)[1]} at {TABLE5_STEPS / M:g}M steps": verdict_of(row, model)
+        f"{ROW_VARIANT[row]} at {TABLE5_STEPS / M:g}M steps": verdict_of(row, model)
         for row in ROW_ORDER
         if ROW_GRID[row] == setting and row != SCRATCH[setting] and (row, model) in by_cell
     }
@@ -1004,7 +1011,7 @@ reproduced = [
     (s, m)
     for s in TABLE5_SETTINGS
     for m in TABLE5_MODELS
-    if verdict_of(SCRATCH[s], m).startswith("reproduced")
+    if cell_verdict(SCRATCH[s], m) == "reproduced"
 ]
 bullets = [
     f"- **The task.** A scripted team that never communicates solves {ref(s10, 'scripted_nocomm'):.1%} "

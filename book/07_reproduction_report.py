@@ -61,16 +61,19 @@ from plancomm.analysis.probes import counterfactual_moves, plan_position_probes,
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.claims import Claim, Part, points_text, rate_text
 from plancomm.experiments import (
+    SETTINGS,
     TABLE5_ROWS,
     TABLE5_SETTINGS,
     TABLE6_SCHEMES,
     TABLE_EXPERIMENTS,
     registry,
     spec,
+    table5_condition,
 )
 from plancomm.flops import macs_per_model
+from plancomm.judgement import RELATIVE_TOLERANCE, TOLERANCE, tolerance
 from plancomm.names import EVAL_MODE_FLAGS, MODELS, SCHEMES, talks
-from plancomm.report import PROTOCOL_DROP, RELATIVE_TOLERANCE, TOLERANCE, table5_cells, tolerance
+from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.reproduce import finished_runs, reproduce
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.runio import load_run
@@ -282,8 +285,8 @@ print(
 # (message labels are arbitrary, so a seed matches the paper's cells only by chance; the
 # labelling-free row is the mutual information); a row for which no seed has a value; and a
 # Table 6 cell whose untrained policies already pass the "> 1%" criterion in most seeds. A
-# Table 5 cell some of whose seeds had not flattened by the end of training keeps its verdict,
-# and its caveat names how many had.
+# Table 5 cell some of whose seeds had not converged by the end of training (`report.plateau_labels`:
+# converged, still rising, or never taken off) keeps its verdict, and its caveat counts each.
 #
 # **The learner each run was trained with.** Chapter 02 corrects two readings of the learner:
 # a time-out used to be scored as a terminal state, and the learning rate decayed over the run.
@@ -415,14 +418,14 @@ display(t6[["scheme", "condition", "paper", "mean", "per_seed", "verdict", "comp
 # control of every claim that messages carry nothing); a curriculum ($15 \times 15$ from the
 # same model and seed's $10 \times 10$ weights); the goal order fixed; and the paper's literal
 # learner (the episode scheme) on $10 \times 10$. For each cell: greedy success with its CI
-# over seeds, how many seeds had flattened, and for the models that talk, what hearing
+# over seeds, how many seeds had converged, and for the models that talk, what hearing
 # another episode's messages or all-zero messages does to success under greedy actions.
 
 # %%
 t5_cells = table5_cells(results, pb)  # (row, model) -> the cell's planned and committed runs
 GRID10, GRID15 = TABLE5_SETTINGS
 PAPER_CELL = ("rolling", True, None)  # (scheme, goal order shuffled, warm start): the paper's
-forced_row = next(row for row in TABLE5_ROWS if row.setting.endswith("forced"))
+forced_row = next(r for r in TABLE5_ROWS if SETTINGS[r.setting].get("forced_communication"))
 
 
 def gap(cell, ablate: str, mode: str = "greedy-actions") -> list[float]:
@@ -431,18 +434,18 @@ def gap(cell, ablate: str, mode: str = "greedy-actions") -> list[float]:
 
 
 # %% tags=["hide-input"]
-def per_seed(table: str, scheme: str, condition: str) -> list[float]:
-    """The per-seed success of one row of Tables 3-5."""
+def per_seed(table: str, scheme: str, ablate: str = "none") -> list[float]:
+    """The per-seed success of one row of Tables 3-5 (``ablate``: the messages' ablation)."""
     sub = rows[(rows["table"] == table) & (rows["scheme"] == scheme)]
-    sub = sub[(sub["metric"] == "success_rate") & (sub["condition"] == condition)]
+    sub = sub[(sub["metric"] == "success_rate") & (sub["ablate"] == ablate)]
     return [v for v in sub["per_seed"].iloc[0] if v is not None]
 
 
 def seeds_text(cell) -> str:
-    """How many of a cell's seeds are committed, and how many of them had flattened."""
+    """How many of a cell's seeds are committed, and how many of them had converged."""
     out = f"{len(cell.runs)} of {len(cell.planned)} seeds"
-    flat = cell.seeds_flattened
-    return out if flat == len(cell.runs) else f"{out}, {flat} flattened"
+    done = cell.seeds_converged(random_level.get(cell.row.setting))
+    return out if done == len(cell.runs) else f"{out}, {done} converged"
 
 
 def cell_text(cell, mode: str = "greedy") -> str:
@@ -484,7 +487,8 @@ t5 = rows[rows["table"] == "5"].assign(model=lambda d: d["model"].map(paper.MODE
 at_3m = extras[
     (extras["table"] == "5 at 3M")
     & (extras["metric"] == "success_rate")
-    & (extras["condition"] == "goal order shuffled")
+    & (extras["order"] == table5_condition(True, False))
+    & (extras["ablate"] == "none")
     & (extras["evaluation"] == "greedy")
 ].assign(model=lambda d: d["model"].map(paper.MODEL_NAMES))
 order = [paper.MODEL_NAMES[m] for m in MODELS]
@@ -611,8 +615,8 @@ silent = {
     ]
     for s in SCHEMES
 }
-talk = {s: per_seed("4", s, "messages") for s in SCHEMES}
-zeroed = {s: np.subtract(talk[s], per_seed("4", s, "ablated (0)")) for s in SCHEMES}
+talk = {s: per_seed("4", s) for s in SCHEMES}
+zeroed = {s: np.subtract(talk[s], per_seed("4", s, "zero")) for s in SCHEMES}
 c2 = Claim(
     "C2",
     "communication helps under partial observability",
@@ -665,14 +669,12 @@ def forced_control(model: str) -> str:
 
 
 mi = rows[rows["metric"] == "mutual_information_bits"]
-formed_rows = extras[(extras["metric"] == "formed_protocol") & (extras["condition"] == "messages")]
+formed_rows = extras[(extras["metric"] == "formed_protocol") & extras["table"].isin(["3", "4"])]
 formed_by = {
     s: [v for ps in formed_rows[formed_rows["scheme"] == s]["per_seed"] for v in ps]
     for s in SCHEMES
 }
-zero_t3 = {
-    s: np.subtract(per_seed("3", s, "messages"), per_seed("3", s, "ablated (0)")) for s in SCHEMES
-}
+zero_t3 = {s: np.subtract(per_seed("3", s), per_seed("3", s, "zero")) for s in SCHEMES}
 control = [r for r in load_results(root, "control_long") if r.spec.model == "ldc"]
 channels = {
     "discrete": (),
@@ -719,7 +721,7 @@ c1 = Claim(
             claims.control_note(forced_gaps("ldc")),
         ),
     ),
-    f"On chapter 08's forced $6 \\times 6$ grid ({control[0]['spec']['env_steps']:,} steps) "
+    f"On chapter 08's forced $6 \\times 6$ grid ({control[0].spec.env_steps:,} steps) "
     + "LDC reaches "
     + " and ".join(
         f"{rate_text(v)} greedy success with its {name} channel ({len(v)} seeds)"
@@ -837,7 +839,7 @@ c4 = Claim(
         f"{refs[s]['scripted_nocomm']['success_rate']:.1%} ({s})" for s in TABLE5_SETTINGS
     )
     + f". With the paper's literal learner at the paper budget's earlier length "
-    f"({short[0]['spec']['env_steps']:,} steps, {len(short)} runs), no cell exceeds "
+    f"({short[0].spec.env_steps:,} steps, {len(short)} runs), no cell exceeds "
     f"{top['greedy']:.1%} greedy and {top['sampled']:.1%} sampled success. "
     + " ".join(
         f"Table 5's row {row.name}: "

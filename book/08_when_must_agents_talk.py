@@ -247,9 +247,10 @@ def millions(steps: float) -> str:
     return f"{round(steps / 1e6, 1):g}M"
 
 
-def mean_success(frame: pd.DataFrame, condition: str) -> pd.Series:
+def success_by_arm(frame: pd.DataFrame, mode: str, ablate: str = "none") -> pd.Series:
     """Mean success over seeds per arm under one evaluation condition."""
-    return frame[frame["condition"] == condition].groupby("arm")["success_rate"].mean()
+    chosen = frame[(frame["mode"] == mode) & (frame["ablate"] == ablate)]
+    return chosen.groupby("arm")["success_rate"].mean()
 
 
 # %%
@@ -302,18 +303,13 @@ plt.show()
 
 
 # %% tags=["hide-input"]
-def arm_model(a: str) -> str:
-    """The model an arm trains (its colour in every figure of the book)."""
-    return next(m for m, name in MODEL_NAMES.items() if a.startswith(name))
-
-
-def arm_style(a: str):
-    """An arm's line style: its channel (discrete, DIAL, continuous, straight-through)."""
-    if "continuous" in a:
-        return "-."
-    if "DIAL" in a:
-        return "--"
-    return (0, (1, 1.2)) if "straight-through" in a else "-"
+def channel_style(spec):
+    """A run's line style: its channel (discrete, DIAL, continuous, straight-through)."""
+    settings = dict(spec.settings)
+    channel = settings.get("channel", "discrete")
+    if channel == "dial":
+        return "-." if settings.get("channel_noise") == 0 else "--"
+    return (0, (1, 1.2)) if channel == "straight-through" else "-"
 
 
 def plot_curves(found: list, arms: list[str], title: str, bins: int) -> pd.DataFrame:
@@ -322,6 +318,7 @@ def plot_curves(found: list, arms: list[str], title: str, bins: int) -> pd.DataF
     beyond it, the end of the paper budget's training; returns the binned curves."""
     curves = curves_frame(root, found)
     curves["arm"] = curves["run_id"].map({r.run_id: arm(r.spec) for r in found})
+    look = {arm(r.spec): (plots.MODEL_COLORS[r.spec.model], channel_style(r.spec)) for r in found}
     binned = binned_curves(curves, bins=bins, by=("arm",))
     _, ax = plt.subplots(figsize=(12.0, 3.8), layout="constrained")
     for a in arms:
@@ -329,8 +326,8 @@ def plot_curves(found: list, arms: list[str], title: str, bins: int) -> pd.DataF
             data=binned[binned["arm"] == a],
             x="env_steps",
             y="success_rate",
-            color=plots.MODEL_COLORS[arm_model(a)],
-            linestyle=arm_style(a),
+            color=look[a][0],
+            linestyle=look[a][1],
             lw=1.8,
             errorbar=("ci", 95),
             seed=0,
@@ -562,11 +559,11 @@ display(
 # ## What we found
 
 # %% tags=["remove-input"]
-plain, shuffled = mean_success(ev, "sampled / none"), mean_success(ev, "sampled / shuffle")
+plain, shuffled = success_by_arm(ev, "sampled"), success_by_arm(ev, "sampled", "shuffle")
 best = plain.drop(index="No communication").idxmax()  # the best talker at the paper budget
-long_greedy = mean_success(long_ev, "greedy / none")
-long_actions = mean_success(long_ev, "greedy-actions / none")
-long_shuffled = mean_success(long_ev, "greedy-actions / shuffle")
+long_greedy = success_by_arm(long_ev, "greedy")
+long_actions = success_by_arm(long_ev, "greedy-actions")
+long_shuffled = success_by_arm(long_ev, "greedy-actions", "shuffle")
 short_bits = measures.xs(millions(PAPER_LEN), level="steps")["max bits"].max()
 cont = {m: f"{MODEL_NAMES[m]}, continuous channel (upper bound)" for m in ("ldc", "ic")}
 dial, st = "LDC, DIAL channel (8 bits)", "LDC, straight-through bits (8)"
@@ -576,20 +573,28 @@ discrete = f"LDC, {SPACE}"
 def greedy_of(a: str) -> str:
     """An arm's greedy success at the long runs' length, with its interval over seeds."""
     return rate_text(
-        long_ev[(long_ev["arm"] == a) & (long_ev["condition"] == "greedy / none")]["success_rate"]
+        long_ev[
+            (long_ev["arm"] == a) & (long_ev["mode"] == "greedy") & (long_ev["ablate"] == "none")
+        ]["success_rate"]
     )
 
 
 def formed_count(a: str) -> str:
     """How many seeds of an arm at the long runs' length formed a protocol (sampled shuffle)."""
-    sub = long_ev[long_ev["arm"] == a].pivot_table(
-        index="run_id", columns="condition", values="success_rate"
+    sub = long_ev[(long_ev["arm"] == a) & (long_ev["mode"] == "sampled")].pivot_table(
+        index="run_id", columns="ablate", values="success_rate"
     )
-    k = sum(claims.formed(claims.paired_gaps(sub["sampled / shuffle"], sub["sampled / none"])))
+    k = sum(claims.formed(claims.paired_gaps(sub["shuffle"], sub["none"])))
     return f"{k} of {len(sub)} seeds"
 
 
-not_limited = [a for a in ARMS10 if capacity10[a].endswith("enough")]
+not_limited = [
+    arm(r.spec)
+    for r in runs10
+    if r.spec.message_range is not None
+    and not claims.capacity_limited(r.spec.message_range, r.spec.message_count, big_env.grid_size)
+]
+not_limited = [a for a in ARMS10 if a in not_limited]  # once each, in the book's order
 bullets = [
     f"- **The measures can find a protocol.** The scripted announcer succeeds in "
     f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "
@@ -620,7 +625,7 @@ bullets = [
         ]
     )
     + ". The rows whose channel can name a cell reach "
-    + ", ".join(f"{mean_success(ev10, 'sampled / none')[a]:.1%} ({a})" for a in not_limited)
+    + ", ".join(f"{success_by_arm(ev10, 'sampled')[a]:.1%} ({a})" for a in not_limited)
     + f" at {millions(PAPER_LEN)} steps, and Table 5's Intention Communication "
     f"{forced_cells['ic'].mean_success('sampled'):.1%} at "
     f"{millions(BUDGETS['paper'].table5_env_steps)} (sampled success; the random policy: "

@@ -92,5 +92,6 @@ def test_measured_effects_are_read_from_the_committed_runs():
     sampled = ev[ev["run_id"].isin(both) & (ev["mode"] == "sampled") & (ev["ablate"] == "none")]
     expected = f"both {sampled['success_rate'].mean():.1%} / "
     assert expected in by_key("time-outs").effect
-    source = (paths.repo_root() / "src" / "plancomm" / "ambiguities.py").read_text()
-    assert f"{sampled['success_rate'].mean():.1%}" not in source
+    package = paths.repo_root() / "src" / "plancomm"
+    for module in ("ambiguities.py", "ambiguity_effects.py"):
+        assert f"{sampled['success_rate'].mean():.1%}" not in (package / module).read_text()

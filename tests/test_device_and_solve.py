@@ -139,9 +139,9 @@ def test_a_run_trained_elsewhere_loads_onto_the_cpu(tmp_path):
 
 
 def test_the_forced_3x3_solve_task_uses_the_plans_arms_and_their_searched_rates(monkeypatch):
-    from plancomm import experiments
+    from plancomm import plans_registry
 
-    monkeypatch.setattr(experiments, "plans_learning_rates", lambda: {("forced", "ldc"): 3e-3})
+    monkeypatch.setattr(plans_registry, "plans_learning_rates", lambda: {("forced", "ldc"): 3e-3})
     setting, fields, target = bench.solve_task("ldc", "forced-3x3")
     assert setting == "3x3 FO forced T20" and target == 0.9
     assert fields == {

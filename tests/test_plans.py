@@ -7,6 +7,7 @@ import pytest
 from _helpers import record
 
 from plancomm import experiments as ex
+from plancomm import plans_registry
 from plancomm.budgets import get_budget
 from plancomm.config import Config
 
@@ -86,7 +87,8 @@ def test_a_search_decides_only_once_it_is_complete_and_by_the_rule():
 
 
 def test_the_sweep_trains_the_arms_whose_search_is_done(monkeypatch):
-    monkeypatch.setattr(ex, "plans_learning_rates", lambda: {("forced", "ldc"): 3e-3})
+    # patched where it is defined: the sweep (plans_registry.plans_runs) reads it from there
+    monkeypatch.setattr(plans_registry, "plans_learning_rates", lambda: {("forced", "ldc"): 3e-3})
     runs = ex.registry(PAPER, ["plans"])
     assert {(ex.plans_arm(r), r.setting) for r in runs} == {
         ("ldc", ex.forced_setting(x)) for x in ex.PLANS_FORCED

@@ -52,7 +52,7 @@ def test_mean_success_is_over_seeds_and_nan_for_none():
 
 
 def test_an_old_record_reads_like_a_new_one_of_the_same_run():
-    new = next(r for r in _raw("table3") if "plateau" in r)
+    new = next(r for r in _raw("table3") if r.get("run_wall_s") is not None)
     old = copy.deepcopy(new)
     for key in ("shuffle_goals", "lr", "settings", "warm_start"):
         old["spec"].pop(key, None)
@@ -93,3 +93,24 @@ def test_the_tidy_table_has_a_row_per_run_and_condition():
     assert len(table) == sum(len(r.evaluations) for r in typed)
     assert {"run_id", "model", "setting", "mode", "ablate", "success_rate"} <= set(table.columns)
     assert table.groupby(["run_id", "mode", "ablate"]).size().max() == 1
+
+
+def test_upgrade_writes_the_schema_recomputes_only_what_is_missing_and_is_idempotent(tmp_path):
+    import shutil
+
+    source = next(p.parent for p in sorted(paper_results_dir().glob("table3/*/*/result.json")))
+    run = tmp_path / "run"
+    shutil.copytree(source, run, ignore=shutil.ignore_patterns("checkpoint.pt"))
+    raw = json.loads((run / "result.json").read_text())
+    raw["schema"] = 1
+    kept = raw["plateau"].pop("success_at_0.6")  # a record from before the 60% window
+    raw["plateau"]["success_last"] = 0.5  # a recorded value the upgrade must keep
+    (run / "result.json").write_text(json.dumps(raw))
+    assert records.upgrade(run) is True
+    out = json.loads((run / "result.json").read_text())
+    assert out["schema"] == records.SCHEMA_VERSION
+    assert out["plateau"]["recomputed"] == ["success_at_0.6"]
+    assert out["plateau"]["success_last"] == 0.5
+    assert out["plateau"]["success_at_0.6"] == pytest.approx(kept, abs=0.005)
+    assert records.upgrade(run) is False  # already current: left alone
+    assert records.read(run / "result.json").plateau == out["plateau"]

@@ -1,6 +1,7 @@
 """The report on synthetic results: Table 5 rows, the extras, the headline and the summary
 files (strict JSON, atomically written)."""
 
+import dataclasses
 import json
 from dataclasses import asdict
 
@@ -299,11 +300,12 @@ def test_the_took_off_rule_withholds_the_verdict_of_a_cell_at_the_random_level()
 
 
 def test_the_reference_table_holds_the_random_level_on_every_large_grid(monkeypatch):
-    from plancomm import experiments
+    from plancomm import experiments, table5_registry
     from plancomm.budgets import get_budget
 
     smoke = get_budget("smoke")
-    monkeypatch.setattr(experiments, "RANDOM_EPISODES", 2 * smoke.eval_episodes)  # a floor
+    # a floor, patched where scripted_reference_table reads it
+    monkeypatch.setattr(table5_registry, "RANDOM_EPISODES", 2 * smoke.eval_episodes)
     table = experiments.scripted_reference_table(smoke)
     assert set(table) == set(experiments.TABLE5_SETTINGS)
     for refs in table.values():
@@ -317,3 +319,20 @@ def test_the_readme_headline_holds_the_papers_rows_and_says_what_is_derived(resu
     full, headline = headline_table(report), headline_table(report, beyond=False)
     assert headline.splitlines() == [line for line in full.splitlines() if "| beyond:" not in line]
     assert all("mutual_information_bits |" not in line for line in headline.splitlines())
+
+
+def test_a_cell_with_a_seed_that_never_took_off_is_not_converged():
+    from plancomm.report import not_converged, plateau_labels
+
+    def with_plateau(seed, at_06, at_08, last):
+        r = fake("ldc", S10, "rolling", seed, last)
+        check = {"success_at_0.6": at_06, "success_before": at_08, "success_last": last}
+        return dataclasses.replace(r, plateau=check)
+
+    flat = [with_plateau(s, 0.9, 0.9, 0.905) for s in range(3)]
+    assert plateau_labels(flat, 0.03) == ["converged"] * 3 and not_converged(flat, 0.03) == ""
+    stuck = with_plateau(3, 0.03, 0.031, 0.032)  # flat, but at the random level
+    rising = with_plateau(4, 0.2, 0.5, 0.8)
+    caveat = not_converged([*flat, stuck, rising], 0.03)
+    assert caveat.startswith("not converged: of 5 seeds, 3 converged, 1 not converged, 1 not taken")
+    assert not_converged([fake("ldc", S10, "rolling", 0, 0.9)], 0.03) == ""  # no check: no caveat

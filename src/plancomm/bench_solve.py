@@ -43,7 +43,8 @@ def solve_task(model: str, task: str = "default") -> tuple[str, dict, float]:
         if model not in SOLVE_TASKS:
             raise ValueError(f"model must be one of {', '.join(SOLVE_TASKS)}, got {model!r}")
         return (*SOLVE_TASKS[model], SOLVE_TARGET)
-    from .experiments import PLANS_ARMS, forced_setting, plans_learning_rates
+    from .plans_registry import PLANS_ARMS, plans_learning_rates
+    from .runspec import forced_setting
 
     if model not in ("ldc", "ic"):
         raise ValueError(f"the forced-3x3 task times the talking models ldc and ic, got {model!r}")

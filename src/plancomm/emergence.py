@@ -64,10 +64,10 @@ CURVE_COLUMNS = (
 
 def arm_learning_rates() -> dict[str, float]:
     """Each arm's learning rate, from the committed tuning of the forced task (the plans sweep's
-    search, :func:`plancomm.experiments.plans_learning_rates`): the silent arm takes the
+    search, :func:`plancomm.plans_registry.plans_learning_rates`): the silent arm takes the
     ``nocomm`` choice, both LDC arms the ``ldc`` choice (the straight-through channel was not
     searched; it takes LDC's rate)."""
-    from .experiments import plans_learning_rates
+    from .plans_registry import plans_learning_rates
 
     rates = plans_learning_rates()
     missing = [k for k in (("forced", "nocomm"), ("forced", "ldc")) if k not in rates]
@@ -189,11 +189,11 @@ SOLVED, ABOVE_RANDOM, AT_RANDOM = "solved", "above the random level", "at the ra
 
 def arm_verdict(greedy_success: float, random_success: float) -> str:
     """What one arm's greedy success says: :data:`SOLVED` at
-    :data:`plancomm.experiments.PLANS_SOLVED` or more (the plans sweep's solving target),
+    :data:`plancomm.plans_registry.PLANS_SOLVED` or more (the plans sweep's solving target),
     :data:`ABOVE_RANDOM` if it has taken off from the random policy's success
     (:func:`plancomm.judgement.took_off`), else :data:`AT_RANDOM`."""
-    from .experiments import PLANS_SOLVED
     from .judgement import took_off
+    from .plans_registry import PLANS_SOLVED
 
     if greedy_success >= PLANS_SOLVED:
         return SOLVED

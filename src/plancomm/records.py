@@ -175,7 +175,8 @@ def migrate(raw: Mapping) -> dict:
             raise ValueError(f"record {raw['run_id']}'s spec lacks {f.name!r}")
     out["spec"] = spec
     out["evaluations"] = {
-        cond: {"greedy_messages": ev.get("greedy", False), "protocol_counts": None, **ev}
+        cond: {**ev, "greedy_messages": ev.get("greedy_messages", ev.get("greedy", False))}
+        | {"protocol_counts": ev.get("protocol_counts")}
         for cond, ev in raw["evaluations"].items()
     }
     out.setdefault("run_wall_s", None)
@@ -234,3 +235,28 @@ def read(path: Path) -> RunRecord:
         return from_json(raw)
     except (ValueError, TypeError, KeyError) as err:
         raise RunFileError(path, f"not a readable run record: {err}") from None
+
+
+def upgrade(run_dir: Path) -> bool:
+    """Rewrite ``run_dir``'s ``result.json`` at :data:`SCHEMA_VERSION` (atomically): what
+    :func:`migrate` fills in, written out, and what the plateau check lacks recomputed from the
+    run's ``metrics.csv`` (the same computation training makes, on the stored curve, which
+    long runs keep compacted: within half a point of the exact window). The recomputed keys
+    are named in the check's ``recomputed``; values the record has are kept. Returns whether
+    the file changed; a run already current is left alone."""
+    from .runio import read_json, read_metrics, write_json
+    from .sweep import run_plateau
+
+    path = Path(run_dir) / "result.json"
+    raw = read_json(path, RESULT_KEYS)
+    data = migrate(raw)
+    check = dict(data.get("plateau") or {})
+    if "success_at_0.6" not in check:
+        curve = read_metrics(Path(run_dir) / "metrics.csv", data["env_steps"])
+        fresh = run_plateau(curve.to_dict("records"))
+        missing = [k for k in fresh if k not in check]
+        data["plateau"] = {**fresh, **check, "recomputed": missing}
+    if data == raw:
+        return False
+    write_json(path, data)
+    return True

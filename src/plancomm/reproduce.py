@@ -21,7 +21,7 @@ from .experiments import (
     scripted_reference_table,
 )
 from .records import RunRecord
-from .report import headline_table, summary, update_readme, write_summary
+from .report_render import headline_table, summary, update_readme, write_summary
 from .runio import check_writable, folder_lock
 from .sweep import check_run, prune_checkpoints, run_all
 
@@ -89,7 +89,7 @@ def reproduce(
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     specs = registry(plan, chosen, seeds)
     if "plans" in chosen:
-        from .experiments import plans_pending
+        from .plans_registry import plans_pending
 
         pending = plans_pending()
         if pending:
