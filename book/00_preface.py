@@ -55,7 +55,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from plancomm import paper, plots
+from plancomm import claims, paper, plots
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.cli import main as plancomm_cli
 from plancomm.env import GridConfig
@@ -64,6 +64,7 @@ from plancomm.names import MODELS
 from plancomm.report import PROTOCOL_DROP, random_levels, table5_cells
 from plancomm.results import evaluations_frame, load_results, paper_results_dir
 from plancomm.rollout import play_episodes
+from plancomm.runspec import grid_label
 from plancomm.scripted import RandomPolicy
 
 torch.set_num_threads(1)
@@ -89,7 +90,7 @@ print(f"this run uses the {budget.name!r} budget: {budget.summary}")
 t5 = paper.table5()  # {(setting, model): success rate}
 table5 = pd.DataFrame(
     [
-        {"setting": setting.split(" ")[0], "model": paper.MODEL_NAMES[m], "success_rate": rate}
+        {"setting": grid_label(setting, "x"), "model": paper.MODEL_NAMES[m], "success_rate": rate}
         for (setting, m), rate in t5.items()
     ]
 )
@@ -298,7 +299,7 @@ cells = table5_cells(load_results(root, "table5"), paper_budget)  # (row, model)
 rows = []
 for row in TABLE5_ROWS:
     if row.is_paper_cell:
-        grid = row.setting.split(" ")[0].replace("x", " x ")
+        grid = grid_label(row.setting)
         rows.append(
             {"row": f"{grid}: reported by the paper"}
             | {paper.MODEL_NAMES[m]: f"{t5[(row.setting, m)]:.1%}" for m in MODELS}
@@ -360,7 +361,7 @@ def versus(row) -> str:
 
 def grid_math(row) -> str:
     """'10x10 PO vision 2' -> '$10 \\times 10$'."""
-    return "$" + row.setting.split(" ")[0].replace("x", " \\times ") + "$"
+    return "$" + grid_label(row.setting, " \\times ") + "$"
 
 
 def shuffle_gap(cell) -> float:
@@ -369,9 +370,10 @@ def shuffle_gap(cell) -> float:
 
 
 def formed(cell) -> int:
-    """Seeds whose sampled success falls by PROTOCOL_DROP or more with shuffled messages."""
-    drops = np.subtract(cell.success("sampled"), cell.success("sampled", "shuffle"))
-    return int((drops >= PROTOCOL_DROP).sum())
+    """How many seeds formed a protocol (``claims.formed``: another episode's messages cost
+    their sampled success PROTOCOL_DROP or more)."""
+    gaps = claims.paired_gaps(cell.success("sampled", "shuffle"), cell.success("sampled"))
+    return sum(claims.formed(gaps, PROTOCOL_DROP))
 
 
 levels = random_levels(json.loads((root / "summary.json").read_text())["references"])

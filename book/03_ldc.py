@@ -838,15 +838,15 @@ def paper_conditional(numbers) -> np.ndarray:
     return np.array([n.value for n in numbers]).reshape(2, 5)
 
 
-cond_rows, dep_rows, paper_mi = [], [], {}
+cond_rows, dep_rows, paper_mi, scheme_of = [], [], {}, {}
 for name, (numbers, receiver) in TABLES.items():
     # the MI the paper's table implies if both messages were heard equally often (an assumption)
     paper_mi[name] = independence(0.5 * paper_conditional(numbers) * 1e6).mutual_information_bits
-    sources = [("paper", paper_conditional(numbers))]
+    sources = [("paper", None, paper_conditional(numbers))]
     for r in runs_paper["table3"]:
         counts = np.asarray(r.evaluation("sampled").protocol_counts[receiver])
         origin = f"{r.spec.scheme} seed {r.spec.seed}"
-        sources.append((origin, conditional_distribution(counts)[:, PAPER_COLS]))
+        sources.append((origin, r.spec.scheme, conditional_distribution(counts)[:, PAPER_COLS]))
         test = independence(counts)
         dep_rows.append(
             {
@@ -860,10 +860,12 @@ for name, (numbers, receiver) in TABLES.items():
                 "plug-in bias bits": protocol.plugin_bias_bits(counts),
             }
         )
-    for origin, cond in sources:
+    for origin, scheme, cond in sources:
         for m in range(2):
             cells = dict(zip(paper.ACTIONS_IN_PAPER_ORDER, cond[m], strict=True))
             cond_rows.append({"table": name, "source": origin, "message": m, **cells})
+        if scheme is not None:
+            scheme_of[origin] = scheme
 conditional = pd.DataFrame(cond_rows).set_index(["table", "source", "message"])
 dependence = pd.DataFrame(dep_rows)
 display(conditional.style.format("{:.1%}", na_rep="-"))
@@ -885,7 +887,7 @@ for (name, origin), g in conditional.groupby(level=["table", "source"]):
         if origin == "paper":
             paper_rows.append(row)
         else:
-            diff_rows.append(row | {"scheme": origin.split(" ")[0]})
+            diff_rows.append(row | {"scheme": scheme_of[origin]})
 fig = plots.plot_against_paper(
     pd.DataFrame(diff_rows),
     pd.DataFrame(paper_rows),

@@ -78,6 +78,7 @@ from plancomm.results import (
     paper_results_dir,
 )
 from plancomm.rollout import play_episodes
+from plancomm.runspec import grid_label
 from plancomm.scripted import random_reference
 from plancomm.sweep import run_all
 
@@ -314,18 +315,6 @@ def ci_text(row: dict, digits: int = 1) -> str:
     return f"{row['mean']:.{digits}%} [{lo:.{digits}%}, {hi:.{digits}%}] ({row['n_seeds']} seeds)"
 
 
-def compare(row: dict, paper_value, sampled: dict | None = None, level=None) -> str:
-    """``judgement.success_verdict`` of a row against a paper number ("-" without one); with
-    no ``sampled`` row, ``judgement.verdict`` alone (Exercise 3)."""
-    if paper_value is None:
-        return "-"
-    if sampled is None:
-        return judgement.verdict("success_rate", paper_value, row["ci_low"], row["ci_high"])
-    return judgement.success_verdict(
-        paper_value, row["ci_low"], row["ci_high"], sampled["mean"], level
-    )
-
-
 extras_3m = {mode: extra_rows(results_3m, mode) for mode in TABLE_MODES}
 
 
@@ -342,15 +331,14 @@ def row_3m(setting: str, model: str, mode: str = "greedy") -> dict:
     )
 
 
-def verdict_3m(setting: str, model: str) -> str:
-    """A table5_3M cell's verdict (greedy, with the take-off rule)."""
-    return compare(
-        row_3m(setting, model),
-        PAPER[(setting, model)],
-        row_3m(setting, model, "sampled"),
-        random_level[setting],
+# each table5_3M cell's verdict (greedy, with the take-off rule read from its sampled twin)
+verdicts_3m = {
+    (s, m): judgement.row_verdict(
+        row_3m(s, m), PAPER[(s, m)], row_3m(s, m, "sampled"), random_level[s]
     )
-
+    for s in TABLE5_SETTINGS
+    for m in TABLE5_MODELS
+}
 
 t3 = pd.DataFrame(
     [
@@ -361,7 +349,7 @@ t3 = pd.DataFrame(
             "ours, greedy": ci_text(row_3m(s, m), 2),
             "ours, sampled": ci_text(row_3m(s, m, "sampled"), 2),
             "random policy": f"{random_level[s]:.2%}",
-            "verdict": verdict_3m(s, m),
+            "verdict": verdicts_3m[(s, m)],
         }
         for s in TABLE5_SETTINGS
         for m in TABLE5_MODELS
@@ -374,11 +362,11 @@ cells_3m = [
     (s, m, row_3m(s, m), row_3m(s, m, "sampled")) for s in TABLE5_SETTINGS for m in TABLE5_MODELS
 ]
 gap_3m = max(abs(sm["mean"] - random_level[s]) for s, _, _, sm in cells_3m)
-grounded = sum(verdict_3m(s, m) == judgement.NO_TAKEOFF for s, m, _, _ in cells_3m)
+grounded = sum(v == judgement.NO_TAKEOFF for v in verdicts_3m.values())
 matched = [
-    f"{SHORT[m]} on {s.split()[0]}"
+    f"{SHORT[m]} on {grid_label(s, 'x')}"
     for s, m, g, _ in cells_3m
-    if compare(g, PAPER[(s, m)]) == "reproduced"
+    if judgement.row_verdict(g, PAPER[(s, m)]) == "reproduced"
 ]
 display(
     Markdown(
@@ -704,20 +692,18 @@ def cell_row(row: str, model: str, mode: str = "greedy") -> dict:
     return find_row(report_extras[mode], **match, condition=key.condition, evaluation=mode)
 
 
-def cell_verdict(row: str, model: str, mode: str = "greedy") -> str:
-    """The cell's verdict against the paper's number (``judgement.success_verdict``)."""
-    return compare(
-        cell_row(row, model, mode),
-        PAPER.get((ROW_GRID[row], model)),
-        cell_row(row, model, "sampled"),
+# every cell's verdict as the tables print it (``judgement.cell_verdict``), per evaluation
+verdicts = {
+    (row, m, mode): judgement.cell_verdict(
+        cell_row(row, m, mode),
+        PAPER.get((ROW_GRID[row], m)),
+        cell_row(row, m, "sampled"),
         random_level[ROW_SETTING[row]],
+        cell_label[(row, m)],
     )
-
-
-def verdict_of(row: str, model: str, mode: str = "greedy") -> str:
-    """The cell's verdict, with "not converged" where due."""
-    late = cell_label[(row, model)] == judgement.NOT_CONVERGED
-    return cell_verdict(row, model, mode) + (", not converged" if late else "")
+    for row, m in by_cell
+    for mode in TABLE_MODES
+}
 
 
 def table5_frame(mode: str) -> pd.DataFrame:
@@ -728,7 +714,7 @@ def table5_frame(mode: str) -> pd.DataFrame:
             inside, p = (row, m) in by_cell, PAPER.get((ROW_GRID[row], m))
             out[(NAMES[m], "ours", row)] = ci_text(cell_row(row, m, mode)) if inside else "-"
             out[(NAMES[m], "paper", row)] = f"{p:.1%}" if inside and p is not None else "-"
-            out[(NAMES[m], "verdict", row)] = verdict_of(row, m, mode) if inside else "-"
+            out[(NAMES[m], "verdict", row)] = verdicts[(row, m, mode)] if inside else "-"
     frame = pd.Series(out).unstack([0, 1]).reindex(ROW_ORDER)
     return frame.rename_axis("row").reindex(
         columns=pd.MultiIndex.from_tuples(list(dict.fromkeys(k[:2] for k in out)))
@@ -938,7 +924,7 @@ wall = pd.DataFrame(
         {
             "row": row_of(r)
             if r in results
-            else f"{SHORT_STEPS / M:g}M, the paper's learner, {r.spec.setting.split()[0]}",
+            else f"{SHORT_STEPS / M:g}M, the paper's learner, {grid_label(r.spec.setting, 'x')}",
             "model": NAMES[r.spec.model],
             "train wall per run (min)": r.train_wall_s / 60,
             "env steps per second": r.env_steps / r.train_wall_s,
@@ -977,23 +963,28 @@ display(
 
 
 # %% tags=["remove-input"]
-def other_verdicts(model: str, setting: str) -> dict[str, str]:
-    """The verdicts of the paper's number for (setting, model) under the other rows compared
-    with it (curriculum, fixed order, the paper's learner at both lengths)."""
-    out = {
-        f"{ROW_VARIANT[row]} at {TABLE5_STEPS / M:g}M steps": verdict_of(row, model)
+# the paper's number under every other row compared with it (curriculum, fixed order, the
+# paper's learner at both lengths), and where it stands (``judgement.status``)
+others = {
+    (m, s): {
+        f"{ROW_VARIANT[row]} at {TABLE5_STEPS / M:g}M steps": verdicts[(row, m, "greedy")]
         for row in ROW_ORDER
-        if ROW_GRID[row] == setting and row != SCRATCH[setting] and (row, model) in by_cell
+        if ROW_GRID[row] == s and row != SCRATCH[s] and (row, m) in by_cell
     }
-    out[f"the paper's learner at {SHORT_STEPS / M:g}M steps"] = verdict_3m(setting, model)
-    return out
+    | {f"the paper's learner at {SHORT_STEPS / M:g}M steps": verdicts_3m[(s, m)]}
+    for s in TABLE5_SETTINGS
+    for m in TABLE5_MODELS
+}
+standing = {
+    key: judgement.status(verdicts[(SCRATCH[key[1]], key[0], "greedy")], found)
+    for key, found in others.items()
+}
 
 
-def status_of(model: str, setting: str) -> str:
-    """``judgement.status`` of the paper's number, with our number beside it."""
-    main = verdict_of(SCRATCH[setting], model)
-    row = cell_row(SCRATCH[setting], model)
-    return f"*{judgement.status(main, other_verdicts(model, setting))}* (ours {row['mean']:.1%} greedy)"
+def standing_text(model: str, setting: str) -> str:
+    """Where the paper's number stands, with our greedy success beside it."""
+    ours = cell_row(SCRATCH[setting], model)["mean"]
+    return f"*{standing[(model, setting)]}* (ours {ours:.1%} greedy)"
 
 
 def to_90(model: str, setting: str) -> float:
@@ -1011,7 +1002,10 @@ reproduced = [
     (s, m)
     for s in TABLE5_SETTINGS
     for m in TABLE5_MODELS
-    if cell_verdict(SCRATCH[s], m) == "reproduced"
+    if judgement.row_verdict(
+        cell_row(SCRATCH[s], m), PAPER[(s, m)], cell_row(SCRATCH[s], m, "sampled"), random_level[s]
+    )
+    == "reproduced"
 ]
 bullets = [
     f"- **The task.** A scripted team that never communicates solves {ref(s10, 'scripted_nocomm'):.1%} "
@@ -1025,14 +1019,14 @@ bullets = [
     *(
         f"- **{SHORT[m][0].upper() + SHORT[m][1:]}** (the paper: {PAPER[(s10, m)]:.1%} and "
         f"{PAPER[(s15, m)]:.1%}), from scratch at {TABLE5_STEPS / M:g}M steps: "
-        f"{status_of(m, s10)} on $10 \\times 10$, {status_of(m, s15)} on $15 \\times 15$."
+        f"{standing_text(m, s10)} on $10 \\times 10$, {standing_text(m, s15)} on $15 \\times 15$."
         for m in TABLE5_MODELS
     ),
     f"- **Speed and messages.** That Intention Communication learns fastest is "
     f"*{judgement.sample_efficiency_verdict(efficiency, 'ic')}*: median steps to 90% training "
     f"success from scratch, "
     + "; ".join(
-        f"{s.split()[0]} "
+        f"{grid_label(s, 'x')} "
         + ", ".join(
             f"{SHORT[m]} {v / M:.1f}M" if not np.isnan(v) else f"{SHORT[m]} never"
             for m, v in e.items()
@@ -1160,7 +1154,7 @@ for greedy in (True, False):
 print(t3.xs(NAMES["nocomm"], level="model"))
 print(
     "judgement.verdict alone:",
-    {s: compare(row_3m(s, "nocomm"), PAPER[(s, "nocomm")]) for s in TABLE5_SETTINGS},
+    {s: judgement.row_verdict(row_3m(s, "nocomm"), PAPER[(s, "nocomm")]) for s in TABLE5_SETTINGS},
 )
 print("scripted no-comm:", {s: f"{ref(s, 'scripted_nocomm'):.1%}" for s in TABLE5_SETTINGS})
 print(

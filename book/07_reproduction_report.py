@@ -768,26 +768,14 @@ c3 = Claim(
 # %% tags=["hide-input"]
 t5_rows = rows[rows["table"] == "5"]
 c4_schemes = [s for s in SCHEMES if any(row.paper_grid and row.scheme == s for row in TABLE5_ROWS)]
-
-
-def cells_hold(model: str, scheme: str) -> bool:
-    """Whether every paper cell of ``model`` under ``scheme`` got the verdict 'reproduced'."""
-    sub = t5_rows[(t5_rows["model"] == model) & (t5_rows["scheme"] == scheme)]
-    return bool((sub["verdict"] == "reproduced").all())
-
-
-def both_grids(scheme: str) -> bool:
-    """Whether the scheme has the paper's cells on both grids (LDC's fall needs both)."""
-    return set(TABLE5_SETTINGS) <= {
-        r.setting for r in TABLE5_ROWS if r.paper_grid and r.scheme == scheme
-    }
-
-
-def falls_with_size(scheme: str) -> bool:
-    """Whether LDC's CI on 15 x 15 lies below its CI on 10 x 10."""
-    ldc = t5_rows[(t5_rows["model"] == "ldc") & (t5_rows["scheme"] == scheme)]
-    ldc = ldc.set_index("setting")
-    return bool(ldc.loc[GRID15, "ci_high"] < ldc.loc[GRID10, "ci_low"])
+# the schemes with the paper's cells on both grids: LDC's fall with size needs both
+two_grids = [
+    s
+    for s in c4_schemes
+    if set(TABLE5_SETTINGS) <= {r.setting for r in TABLE5_ROWS if r.paper_grid and r.scheme == s}
+]
+ldc_rows = {s: t5_rows[(t5_rows["model"] == "ldc") & (t5_rows["scheme"] == s)] for s in two_grids}
+ldc_rows = {s: frame.set_index("setting") for s, frame in ldc_rows.items()}
 
 
 def paper_cells_text(model: str) -> str:
@@ -820,17 +808,20 @@ c4 = Claim(
     (
         Part(
             "without communication neither grid is solved (the paper's 0.0%)",
-            {s: cells_hold("nocomm", s) for s in c4_schemes},
+            {s: claims.every_verdict(t5_rows, model="nocomm", scheme=s) for s in c4_schemes},
             "Greedy success without communication. " + paper_cells_text("nocomm") + ".",
         ),
         Part(
             "LDC's success falls with the grid's size (its 15 x 15 CI below its 10 x 10 CI)",
-            {s: falls_with_size(s) for s in c4_schemes if both_grids(s)},
+            {
+                s: claims.ci_below(ldc_rows[s].loc[GRID15], ldc_rows[s].loc[GRID10])
+                for s in two_grids
+            },
             "LDC's greedy success. " + paper_cells_text("ldc") + ".",
         ),
         Part(
             "Intention Communication stays near the top on both grids (the paper's numbers)",
-            {s: cells_hold("ic", s) for s in c4_schemes},
+            {s: claims.every_verdict(t5_rows, model="ic", scheme=s) for s in c4_schemes},
             "Intention Communication's greedy success. " + paper_cells_text("ic") + ".",
         ),
     ),
@@ -1063,7 +1054,7 @@ display(Markdown("\n".join(bullets)))
 display(
     Markdown(
         f"**So what.** With the learner corrected, the silent team solves {GRID10} in "
-        f"{np.mean(nocomm10.success()):.1%} of greedy episodes where the paper reports "
+        f"{nocomm10.mean_success():.1%} of greedy episodes where the paper reports "
         f"{t5_paper[(GRID10, 'nocomm')]:.1%}: Table 5's gaps between models measure how each "
         f"was trained more than what its messages carry, and a claim about communication "
         f"needs the positive control of the forced row before silence counts as evidence."

@@ -381,16 +381,19 @@ runs10, ev10, ARMS10 = control_runs("control", big)
 random10 = play_episodes(RandomPolicy(0), big_env, budget.eval_episodes, seed=0).success_rate
 
 
-def limited(spec) -> str:
-    """How a run's channel compares with the grid: capacity-limited by construction or not."""
-    if spec.message_range is None:
-        return "silent"
-    too_small = claims.capacity_limited(spec.message_range, spec.message_count, big_env.grid_size)
-    values = spec.message_range**spec.message_count
-    return f"{values:,} values: " + ("capacity-limited by construction" if too_small else "enough")
+def capacity(spec) -> str:
+    """A run's channel beside the grid in words (``claims.capacity_text``)."""
+    return claims.capacity_text(spec.message_range, spec.message_count, big_env.grid_size)
 
 
-capacity10 = {arm(r.spec): limited(r.spec) for r in runs10}
+def limited(spec) -> bool:
+    """Whether a run's channel cannot name one of the grid's cells (``claims.capacity_limited``)."""
+    channel = (spec.message_range, spec.message_count)
+    return channel[0] is not None and claims.capacity_limited(*channel, big_env.grid_size)
+
+
+capacity10 = {arm(r.spec): capacity(r.spec) for r in runs10}
+limited10 = {arm(r.spec): limited(r.spec) for r in runs10}
 display(success_table(ev10, ARMS10).assign(channel=capacity10))
 print(f"the random policy on the 10 x 10 forced grid: {random10:.1%}")
 
@@ -411,7 +414,7 @@ display(
             paper.MODEL_NAMES[m]: {
                 "sampled success": rate_text(c.success("sampled")),
                 "seeds": len(c.runs),
-                "channel": limited(forced_spec[m]),
+                "channel": capacity(forced_spec[m]),
             }
             for m, c in forced_cells.items()
         }
@@ -589,10 +592,7 @@ def formed_count(a: str) -> str:
 
 
 not_limited = [
-    arm(r.spec)
-    for r in runs10
-    if r.spec.message_range is not None
-    and not claims.capacity_limited(r.spec.message_range, r.spec.message_count, big_env.grid_size)
+    arm(r.spec) for r in runs10 if r.spec.message_range is not None and not limited(r.spec)
 ]
 not_limited = [a for a in ARMS10 if a in not_limited]  # once each, in the book's order
 bullets = [
@@ -617,12 +617,8 @@ bullets = [
     f"messages): soft values in training, bits only when evaluated.",
     "- **The 10 x 10 rows.** Capacity-limited by construction, not results: "
     + "; ".join(
-        [a for a in ARMS10 if "capacity-limited" in capacity10[a]]
-        + [
-            f"Table 5's {paper.MODEL_NAMES[m]}"
-            for m in forced_cells
-            if "capacity-limited" in limited(forced_spec[m])
-        ]
+        [a for a in ARMS10 if limited10[a]]
+        + [f"Table 5's {paper.MODEL_NAMES[m]}" for m in forced_cells if limited(forced_spec[m])]
     )
     + ". The rows whose channel can name a cell reach "
     + ", ".join(f"{success_by_arm(ev10, 'sampled')[a]:.1%} ({a})" for a in not_limited)

@@ -175,7 +175,9 @@ display(
 #
 # Every arm gets the same learning-rate search: rates $\{10^{-3}, 3 \times 10^{-3}\}$, two seeds,
 # on the smallest grid of each task, and one rule picks (`judgement.pick_learning_rate`: the
-# best final greedy success, ties broken by fewer steps to 90%). The committed search:
+# best greedy success where the task is judged, at the time limit on the forced task and at
+# the deadline on the intention task, ties within 2 points broken by fewer steps to 90%). The
+# committed search:
 
 # %%
 tuning = plans.runs_frame(load_results(paper_results_dir(), "plans_tuning"))
@@ -200,9 +202,11 @@ display(
 )
 display(
     Markdown(
-        "On the intention task every arm reaches full greedy success at the training time limit, so "
-        "the search there is decided by steps to solve. At the deadline, where the task is judged, "
-        f"the chosen rates give {picked['deadline'].min():.1%}-{picked['deadline'].max():.1%} "
+        "On the intention task every run reaches "
+        f"{tuning[tuning['task'] == 'intention']['greedy'].min():.1%} greedy success or more at "
+        "the training time limit, so the rule ranks the rates by success at the deadline, where the task is judged. There "
+        "the chosen rates "
+        f"give {picked['deadline'].min():.1%}-{picked['deadline'].max():.1%} "
         f"greedy success, against {intention_refs['convention']['success_rate']:.1%} for the "
         "scripted convention that never talks."
     )
@@ -367,7 +371,7 @@ display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.it
 # ## What we found
 
 # %% tags=["remove-input"]
-done = answer[~answer["verdict"].str.startswith("not measured")]
+done = answer[answer["measured"]]
 ldc3 = cells[(cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "ldc")].iloc[0]
 ic3 = cells[(cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "ic")].iloc[0]
 silent3 = cells[

@@ -122,3 +122,33 @@ def test_a_message_space_smaller_than_the_grid_is_capacity_limited():
     assert not claims.capacity_limited(2, 8, 10)  # 256 values
     with pytest.raises(ValueError):
         claims.channel_bits(1, 3)
+
+
+def test_a_channel_is_described_beside_the_grid_it_must_name():
+    assert claims.capacity_text(None, None, 10) == "silent"
+    assert claims.capacity_text(6, 2, 10) == "36 values: capacity-limited by construction"
+    assert claims.capacity_text(2, 8, 10) == "256 values: enough"
+
+
+def test_every_verdict_needs_matching_rows_and_all_of_them_reproduced():
+    import pandas as pd
+
+    rows = pd.DataFrame(
+        {
+            "model": ["nocomm", "nocomm", "ldc"],
+            "scheme": ["rolling", "rolling", "rolling"],
+            "verdict": ["reproduced", "reproduced", "not reproduced"],
+        }
+    )
+    assert claims.every_verdict(rows, model="nocomm", scheme="rolling") is True
+    assert claims.every_verdict(rows, scheme="rolling") is False
+    assert claims.every_verdict(rows, "not reproduced", model="ldc") is True
+    # no cell measured: not measured, never vacuously true
+    assert claims.every_verdict(rows, model="ic") is None
+
+
+def test_a_fall_counts_only_when_the_intervals_do_not_overlap():
+    small = {"ci_low": 0.80, "ci_high": 0.90}
+    assert claims.ci_below({"ci_low": 0.60, "ci_high": 0.79}, small)
+    assert not claims.ci_below({"ci_low": 0.60, "ci_high": 0.85}, small)  # overlapping
+    assert not claims.ci_below(small, {"ci_low": 0.60, "ci_high": 0.79})

@@ -155,3 +155,38 @@ def test_a_cell_a_few_points_above_random_has_not_taken_off():
     # a cell that covered a tenth of the way to the oracle's 100% is judged
     assert took_off(0.14, 0.0311)
     assert success_verdict(0.308, 0.95, 0.97, 0.99, 0.0311) == "not reproduced"
+
+
+def test_row_verdict_reads_a_report_row_and_its_sampled_twin():
+    from plancomm.judgement import NO_TAKEOFF, row_verdict
+
+    row = {"mean": 0.953, "ci_low": 0.941, "ci_high": 0.965}
+    assert row_verdict(row, None) == "-"
+    assert row_verdict(row, 0.999) == "not reproduced"
+    assert row_verdict(row, 0.96, {"mean": 0.97}, 0.0311) == "reproduced"
+    # a low sampled mean means no verdict, whatever the greedy interval says
+    assert row_verdict(row, 0.96, {"mean": 0.0551}, 0.0311) == NO_TAKEOFF
+
+
+def test_with_convergence_marks_only_cells_still_moving():
+    from plancomm.judgement import with_convergence
+
+    assert with_convergence("reproduced", NOT_CONVERGED) == "reproduced, not converged"
+    assert with_convergence("reproduced", CONVERGED) == "reproduced"
+    assert with_convergence("partly", NOT_TAKEN_OFF) == "partly"
+    with pytest.raises(ValueError, match="flattened"):
+        with_convergence("reproduced", "flattened")
+
+
+def test_cell_verdict_joins_the_row_verdict_and_the_cells_plateau_label():
+    from plancomm.judgement import NO_TAKEOFF, cell_verdict
+
+    row, sampled = {"mean": 0.953, "ci_low": 0.941, "ci_high": 0.965}, {"mean": 0.97}
+    assert cell_verdict(row, 0.96, sampled, 0.0311, CONVERGED) == "reproduced"
+    assert cell_verdict(row, 0.96, sampled, 0.0311, NOT_CONVERGED) == "reproduced, not converged"
+    assert cell_verdict(row, 0.999, sampled, 0.0311, CONVERGED) == "not reproduced"
+    assert cell_verdict(row, 0.96, {"mean": 0.0551}, 0.0311, NOT_TAKEN_OFF) == NO_TAKEOFF
+    # no paper number: nothing to judge, whatever the label
+    assert cell_verdict(row, None, sampled, 0.0311, NOT_CONVERGED) == "-"
+    with pytest.raises(ValueError, match="plateaued"):
+        cell_verdict(row, 0.96, sampled, 0.0311, "plateaued")

@@ -62,16 +62,19 @@ def test_the_search_covers_every_arm_where_it_plays():
     assert ex.registry(QUICK, ["plans_tuning"]) == []  # the search runs at the paper budget
 
 
-def _record(task: str, arm: str, lr: float, seed: int, greedy: float, steps: int | None):
+def _record(
+    task: str, arm: str, lr: float, seed: int, greedy: float, steps: int | None, deadline=None
+):
     setting = ex.forced_setting(3) if task == "forced" else ex.intention_setting(4)
     spec = ex.plans_spec("plans_tuning", arm, setting, seed, PAPER, lr)
-    return record(
-        {
-            "spec": dataclasses.asdict(spec),
-            "evaluations": {"greedy/none": {"success_rate": greedy}},
-            "solve": {"solve_env_steps": steps},
-        }
-    )
+    raw = {
+        "spec": dataclasses.asdict(spec),
+        "evaluations": {"greedy/none": {"success_rate": greedy}},
+        "solve": {"solve_env_steps": steps},
+    }
+    if deadline is not None:
+        raw["deadline"] = {"max_cycles": 3, "greedy/none": deadline}
+    return record(raw)
 
 
 def test_a_search_decides_only_once_it_is_complete_and_by_the_rule():
@@ -84,6 +87,18 @@ def test_a_search_decides_only_once_it_is_complete_and_by_the_rule():
     ]
     assert ex.plans_lr_choices(whole) == {("forced", "ldc"): 3e-3}
     assert ex.plans_lr_choices(whole[:3]) == {}
+
+
+def test_an_intention_search_ranks_by_success_at_the_deadline_not_at_the_limit():
+    # every rate solves the task at the training time limit; only the deadline tells them apart
+    runs = [
+        _record("intention", "ic", 1e-3, 0, 1.0, 500_000, deadline=0.48),
+        _record("intention", "ic", 1e-3, 1, 1.0, 500_000, deadline=0.47),
+        _record("intention", "ic", 3e-3, 0, 1.0, 300_000, deadline=0.41),
+        _record("intention", "ic", 3e-3, 1, 1.0, 300_000, deadline=0.40),
+    ]
+    # by the limit it is a tie the faster 3e-3 would win; the deadline picks 1e-3
+    assert ex.plans_lr_choices(runs) == {("intention", "ic"): 1e-3}
 
 
 def test_the_sweep_trains_the_arms_whose_search_is_done(monkeypatch):

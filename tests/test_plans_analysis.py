@@ -69,7 +69,8 @@ def test_the_comparison_can_reach_each_verdict(plan, percept, verdict):
 
 def test_a_cell_short_of_seeds_is_not_measured_and_says_how_many():
     out = plans.compare([90, 91], [50, 52, 49, 51, 48])
-    assert out["verdict"] == "not measured (2 and 5 of 5 seeds)" and np.isnan(out["difference"])
+    assert out["verdict"] == "not measured" and not out["measured"]
+    assert np.isnan(out["difference"])
 
 
 def test_the_answer_sentence_states_the_points():
@@ -77,8 +78,11 @@ def test_the_answer_sentence_states_the_points():
     records = [_record("ldc", f3, s, 0.5 + 0.01 * s) for s in range(5)]
     records += [_record("ic", f3, s, 0.9 + 0.01 * s) for s in range(5)]
     table = plans.answer(plans.runs_frame(records), {"forced": [3, 4]})
-    assert list(table["verdict"]) == ["plans ahead", "not measured (0 and 0 of 5 seeds)"]
+    assert list(table["verdict"]) == ["plans ahead", "not measured"]
+    assert list(table["measured"]) == [True, False]
     sentence = plans.answer_sentence(table.iloc[0])
     assert "+40.0 points" in sentence and sentence.startswith("forced 3 x 3: plans ahead")
+    short = plans.answer_sentence(table.iloc[1])
+    assert short == "forced 4 x 4: not measured (0 and 0 of 5 seeds)."
     curves = plans.solve_curves(records)
     assert len(curves) == 20 and set(curves["arm"]) == {"ldc", "ic"}

@@ -129,7 +129,7 @@ def test_evaluate_and_load_run_name_the_file(store, file, fault, capsys):
 def test_book_loaders_name_the_damaged_file(store, fault):
     _damage(store, "result.json", fault)
     if fault == "missing":  # a folder without its record is not a finished run
-        assert [r["run_id"] for r in load_results(store, "table4")] == [OTHER]
+        assert [r.run_id for r in load_results(store, "table4")] == [OTHER]
         return
     with pytest.raises(ValueError, match=r"result\.json"):
         load_results(store, "table4")

@@ -8,10 +8,12 @@ import json
 
 import pytest
 import torch
+from _helpers import record
 
 from plancomm.budgets import get_budget
 from plancomm.experiments import RunSpec, registry, spec
-from plancomm.report import not_converged, summary
+from plancomm.report import summary
+from plancomm.results import load_results
 from plancomm.runio import RunFileError
 from plancomm.sweep import run_all, run_one, run_plateau, warm_start_agent
 
@@ -40,13 +42,6 @@ def test_run_plateau_tells_a_flat_curve_from_a_climbing_one():
     # no finished episode in the windows: not flattened, and no number invented
     empty = run_plateau([{**r, "episodes": 0, "success_rate": float("nan")} for r in _curve(0, 0)])
     assert not empty["flattened"] and empty["change"] is None
-
-
-def test_a_cell_whose_seeds_have_not_flattened_says_so():
-    runs = [{"plateau": {"flattened": f}} for f in (True, False, True)]
-    assert "2 of 3 seeds flattened" in not_converged(runs)
-    assert not_converged([{"plateau": {"flattened": True}}] * 2) == ""
-    assert not_converged([{}]) == ""  # recorded before the check existed: no claim either way
 
 
 @pytest.fixture(scope="module")
@@ -109,8 +104,7 @@ def test_a_warm_start_of_another_model_or_a_missing_source_is_refused(curriculum
 
 def test_the_report_keeps_the_curriculum_out_of_the_papers_cells(curriculum):
     root, _ = curriculum
-    results = [json.loads(p.read_text()) for p in root.glob("table5/*/*/result.json")]
-    report = summary(results, "smoke", [0], {})
+    report = summary(load_results(root, "table5"), "smoke", [0], {})
     cells = [r for r in report["rows"] if r["table"] == "5"]
     assert [(r["model"], r["setting"]) for r in cells] == [
         ("ldc", "10x10 PO vision 2"),
@@ -154,13 +148,16 @@ def test_table5_cells_group_the_finished_runs_by_row_and_model():
     quick = get_budget("quick")  # two seeds per cell
     plan = registry(quick, ["table5"])
     done = [s for s in plan if s.seed != 1]  # seed 1 of every cell missing
+    converged = {"success_at_0.6": 0.9, "success_before": 0.9, "success_last": 0.9}
+    rising = {"success_at_0.6": 0.1, "success_before": 0.3, "success_last": 0.6}
     results = [
-        {
-            "run_id": s.run_id,
-            "spec": dataclasses.asdict(s),
-            "plateau": {"flattened": s.seed == 0},
-            "evaluations": {"greedy/none": {"success_rate": 0.1 * s.seed}},
-        }
+        record(
+            {
+                "spec": dataclasses.asdict(s),
+                "plateau": converged if s.seed == 0 else rising,
+                "evaluations": {"greedy/none": {"success_rate": 0.1 * s.seed}},
+            }
+        )
         for s in reversed(done)
     ]
     cells = table5_cells(results, "quick")
@@ -168,11 +165,27 @@ def test_table5_cells_group_the_finished_runs_by_row_and_model():
     assert sum(len(c.runs) for c in cells.values()) == len(done)
     for (row, model), cell in cells.items():
         assert cell.row is row and cell.model == model
-        assert [r["spec"]["seed"] for r in cell.runs] == sorted(
+        assert [r.spec.seed for r in cell.runs] == sorted(
             s.seed for s in done if row.holds(s) and s.model == model
         )
-        assert all(row.holds(r["spec"]) and r["spec"]["model"] == model for r in cell.runs)
-        assert not cell.complete and cell.seeds_flattened == 1
-        assert cell.success() == pytest.approx([0.1 * r["spec"]["seed"] for r in cell.runs])
-    full = table5_cells([{"run_id": s.run_id, "spec": dataclasses.asdict(s)} for s in plan], quick)
+        assert all(row.holds(r.spec) and r.spec.model == model for r in cell.runs)
+        assert not cell.complete and cell.seeds_converged(0.03) == 1
+        assert cell.success() == pytest.approx([0.1 * r.spec.seed for r in cell.runs])
+    full = table5_cells([record({"spec": dataclasses.asdict(s)}) for s in plan], quick)
     assert all(c.complete for c in full.values())
+
+
+def test_grids_are_read_from_the_settings_table_not_the_name():
+    from plancomm.runspec import SETTINGS, grid_label, grid_size
+    from plancomm.table5_registry import table5_row_name
+
+    assert grid_size("15x15 PO vision 2") == 15 and grid_label("6x6 FO", "x") == "6x6"
+    assert table5_row_name("10x10 PO vision 2 forced", "rolling", True, None) == (
+        "10 x 10: forced communication"
+    )
+    assert table5_row_name("10x10 PO vision 2", "rolling", False, None) == (
+        "10 x 10: goal order fixed"
+    )
+    with pytest.raises(ValueError, match=r"'7x7 FO'.*known"):
+        grid_size("7x7 FO")
+    assert "7x7 FO" not in SETTINGS

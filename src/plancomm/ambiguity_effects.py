@@ -36,16 +36,11 @@ def _config(run_id: str) -> dict:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
-def _success(runs, mode: str, ablate: str = "none") -> float:
-    """Mean success over ``runs`` under one evaluation condition."""
-    return mean_success(runs, mode, ablate)
-
-
 def _both_modes(runs) -> str:
     """'sampled / greedy' mean success of ``runs``, with the number of seeds."""
     if not runs:
         return "not run"
-    return f"{_success(runs, 'sampled'):.1%} / {_success(runs, 'greedy'):.1%} ({len(runs)} seeds)"
+    return f"{mean_success(runs, 'sampled'):.1%} / {mean_success(runs, 'greedy'):.1%} ({len(runs)} seeds)"
 
 
 def _select(runs, keep: Callable[[RunSpec], bool]) -> list[RunRecord]:
@@ -143,8 +138,8 @@ def _fixed_order_pairs(runs: tuple[RunRecord, ...]) -> list[str]:
         )
 
     return [
-        f"{name} {_success(pick(m, True), 'greedy'):.1%} shuffled "
-        f"({len(pick(m, True))} seeds), {_success(pick(m, False), 'greedy'):.1%} fixed "
+        f"{name} {mean_success(pick(m, True), 'greedy'):.1%} shuffled "
+        f"({len(pick(m, True))} seeds), {mean_success(pick(m, False), 'greedy'):.1%} fixed "
         f"({len(pick(m, False))} seeds)"
         for m, name in _MODEL.items()
         if pick(m, True) and pick(m, False)
@@ -175,8 +170,8 @@ def tuning_effect() -> str:
         base_lr = _config(base[0].run_id).get("lr") if base else None
         scheme_lr = f" {base_lr:g}" if base_lr is not None else ""
         parts.append(
-            f"{_MODEL[spec.model]} {_success([r], 'sampled'):.1%} with lr_0 = "
-            f"{spec.lr:g}, {_success(base, 'sampled'):.1%} with the scheme's{scheme_lr}"
+            f"{_MODEL[spec.model]} {mean_success([r], 'sampled'):.1%} with lr_0 = "
+            f"{spec.lr:g}, {mean_success(base, 'sampled'):.1%} with the scheme's{scheme_lr}"
         )
     return (
         "the success of the literal reading is not measured in the book; chapter 02 measures "
@@ -192,7 +187,7 @@ def length_effect() -> str:
     cells: dict[tuple, list[RunRecord]] = {}
     for r in _committed("table5_3M"):
         cells.setdefault((r.spec.model, r.spec.setting), []).append(r)
-    sampled = [_success(rs, "sampled") for rs in cells.values()]
+    sampled = [mean_success(rs, "sampled") for rs in cells.values()]
     steps = _committed("table5_3M")[0].spec.env_steps
     scratch = {}
     for r in _committed("table5"):
@@ -205,7 +200,7 @@ def length_effect() -> str:
         ):
             scratch.setdefault(s.model, []).append(r)
     later = "; ".join(
-        f"{_MODEL[m]} {_success(rs, 'greedy'):.1%} ({len(rs)} seeds)"
+        f"{_MODEL[m]} {mean_success(rs, 'greedy'):.1%} ({len(rs)} seeds)"
         for m, rs in sorted(scratch.items())
     )
     length = f"{_committed('table5')[0].spec.env_steps:,}" if _committed("table5") else "Table 5's"

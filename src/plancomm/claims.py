@@ -231,3 +231,30 @@ def capacity_limited(message_range: int, message_count: int, grid_size: int) -> 
     values than the grid has cells. A forced-communication run with such a channel is limited
     by construction (its receiver cannot learn its goal from one message), not a result."""
     return message_range**message_count < grid_size**2
+
+
+def capacity_text(message_range: int | None, message_count: int | None, grid_size: int) -> str:
+    """A channel beside the grid in words: "silent" without one, else its number of values and
+    whether that is :func:`capacity_limited` ("capacity-limited by construction") or "enough"."""
+    if message_range is None or message_count is None:
+        return "silent"
+    limited = capacity_limited(message_range, message_count, grid_size)
+    verdict = "capacity-limited by construction" if limited else "enough"
+    return f"{message_range**message_count:,} values: {verdict}"
+
+
+def every_verdict(rows, verdict: str = "reproduced", **match) -> bool | None:
+    """Whether every report row (a DataFrame of them) whose columns equal ``match`` got
+    ``verdict``; None when no row matches: a part with no cells is not measured, not true."""
+    chosen = rows
+    for column, value in match.items():
+        chosen = chosen[chosen[column] == value]
+    if chosen.empty:
+        return None
+    return bool((chosen["verdict"] == verdict).all())
+
+
+def ci_below(lower: Mapping, upper: Mapping) -> bool:
+    """Whether the report row ``lower``'s 95% CI lies wholly below ``upper``'s (``ci_high`` of
+    one under ``ci_low`` of the other): a fall that the seeds' spread cannot explain."""
+    return bool(lower["ci_high"] < upper["ci_low"])

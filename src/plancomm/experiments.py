@@ -234,16 +234,23 @@ def _control(budget: Budget, seeds: int) -> list[RunSpec]:
 #: paper budget's 3M steps even the DIAL reference has not taken off. No-comm and LDC's arms
 #: of the control, DIAL without its channel noise (sigma = 0: soft bits sigmoid(l) while
 #: training, discrete ones evaluated) for LDC and Intention Communication alike (8 bits), and
-#: the straight-through discrete channel for LDC. Intention Communication's discrete 2 x 6 arm
-#: and its straight-through arm are not among these yet (a 12M-step run of it is about 20
-#: CPU-minutes).
+#: the straight-through discrete channel for both: Intention Communication's bits at LDC's
+#: bandwidth (8 bits, its arm last: a 12M-step run of it is about 20 CPU-minutes).
 CONTROL_LONG_ARMS = (
     *(a for a in CONTROL_ARMS if a[0] == "ldc"),
     ("ldc", (2, 8), (("channel", "dial"), ("channel_noise", 0.0))),
     ("nocomm", None, ()),
     ("ic", (2, 8), (("channel", "dial"), ("channel_noise", 0.0))),
     ("ldc", (2, 8), (("channel", "straight-through"),)),
+    ("ic", (2, 8), (("channel", "straight-through"),)),
 )
+
+
+def _control_long_keeps(spec: RunSpec) -> bool:
+    """Seed 0 of every arm keeps its weights, as the control's first runs did, and every seed of
+    Intention Communication's straight-through arm, the one trained since every seed is kept."""
+    channel = dict(spec.settings).get("channel")
+    return spec.seed == 0 or (spec.model == "ic" and channel == "straight-through")
 
 
 def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
@@ -342,6 +349,8 @@ EXPERIMENTS: dict[str, Experiment] = {
             "the positive control at the long runs' length (6 x 6)",
             _control_long,
             CONTROL_CONDITIONS,
+            keep_checkpoint=_control_long_keeps,
+            channel_measures=True,
             tables=("control_long",),
         ),
         Experiment(

@@ -150,6 +150,39 @@ def success_verdict(
     return verdict("success_rate", paper_value, low, high)
 
 
+def row_verdict(
+    row, paper_value: float | None, sampled=None, random_success: float | None = None
+) -> str:
+    """The verdict of a report row (``ci_low``, ``ci_high``) against ``paper_value``: "-" with
+    no paper number, :func:`verdict` alone with no ``sampled`` row, else
+    :func:`success_verdict` with the sampled row's mean for the take-off check."""
+    if paper_value is None:
+        return "-"
+    if sampled is None:
+        return verdict("success_rate", paper_value, row["ci_low"], row["ci_high"])
+    return success_verdict(
+        paper_value, row["ci_low"], row["ci_high"], sampled["mean"], random_success
+    )
+
+
+def with_convergence(verdict_text: str, label: str) -> str:
+    """``verdict_text`` with ", not converged" added when the cell's :func:`cell_label` is
+    :data:`NOT_CONVERGED`: a number read off a curve still moving is a provisional one."""
+    if label not in PLATEAU_LABELS:
+        raise ValueError(f"label must be one of {PLATEAU_LABELS}, got {label!r}")
+    return verdict_text + (", not converged" if label == NOT_CONVERGED else "")
+
+
+def cell_verdict(
+    row, paper_value: float | None, sampled, random_success: float | None, label: str
+) -> str:
+    """A table cell's verdict as the tables print it: :func:`row_verdict` of its greedy
+    ``row`` (take-off read from its ``sampled`` row), with :func:`with_convergence` of its
+    cell's plateau ``label``; "-" without a paper number."""
+    text = row_verdict(row, paper_value, sampled, random_success)
+    return text if paper_value is None else with_convergence(text, label)
+
+
 def plateau_label(
     success_at_06: float,
     success_at_08: float,

@@ -127,20 +127,26 @@ def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: The verdict of a cell whose arms lack some of their seeds.
+NOT_MEASURED = "not measured"
+
+
 def compare(
     plan_scores: Sequence[float], percept_scores: Sequence[float], equal: float = EQUAL_POINTS
 ) -> dict:
     """Plans against percepts on one cell, from per-seed scores in points: the difference of
     means with Welch's 95% interval and a verdict: "plans ahead" / "percepts ahead" when the
     interval excludes 0, "no difference" when it lies within +-``equal`` points, else
-    "undecided"; "not measured" while either arm has fewer than :data:`PLANS_SEEDS` seeds."""
+    "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has fewer than
+    :data:`PLANS_SEEDS` seeds."""
     a, b = np.asarray(plan_scores, dtype=float), np.asarray(percept_scores, dtype=float)
     if a.size < PLANS_SEEDS or b.size < PLANS_SEEDS:
         return {
             "difference": float("nan"),
             "low": float("nan"),
             "high": float("nan"),
-            "verdict": f"not measured ({a.size} and {b.size} of {PLANS_SEEDS} seeds)",
+            "verdict": NOT_MEASURED,
+            "measured": False,
         }
     d = difference_ci(a, b)
     if d.low > 0:
@@ -151,7 +157,13 @@ def compare(
         verdict = "no difference"
     else:
         verdict = "undecided"
-    return {"difference": d.estimate, "low": d.low, "high": d.high, "verdict": verdict}
+    return {
+        "difference": d.estimate,
+        "low": d.low,
+        "high": d.high,
+        "verdict": verdict,
+        "measured": True,
+    }
 
 
 def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
@@ -182,8 +194,11 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
 def answer_sentence(row: dict | pd.Series) -> str:
     """One sentence for a row of :func:`answer`, its numbers in points."""
     where = f"{row['task']} {row['grid']} x {row['grid']}"
-    if row["verdict"].startswith("not measured"):
-        return f"{where}: {row['verdict']}."
+    if not row["measured"]:
+        return (
+            f"{where}: {NOT_MEASURED} ({row['ic_seeds']} and {row['ldc_seeds']} of "
+            f"{PLANS_SEEDS} seeds)."
+        )
     diff = (
         f"IC {row['ic']:.1f}% against LDC {row['ldc']:.1f}%, a difference of "
         f"{row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}]"
@@ -218,7 +233,7 @@ def steps_to_solve_text(steps: float) -> str:
 
 def tally_sentence(answer_table: pd.DataFrame) -> str:
     """How the cells of :func:`answer` came out, counted by verdict, in one sentence."""
-    measured = answer_table[~answer_table["verdict"].str.startswith("not measured")]
+    measured = answer_table[answer_table["measured"]]
     waiting = len(answer_table) - len(measured)
     counts = measured["verdict"].value_counts()
     parts = [

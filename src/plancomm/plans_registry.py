@@ -170,8 +170,10 @@ def _plans_deadline(s: RunSpec) -> int | None:
 def plans_lr_choices(records: list) -> dict[tuple[str, str], float]:
     """The learning rate of each (task, arm) that the tuning sweep's finished runs (their
     ``result.json`` records) choose by :func:`plancomm.judgement.pick_learning_rate`: final
-    greedy success, then steps to solve (a run that never solved counts its cap). A (task,
-    arm) whose search is not complete (every rate, every seed) has no choice yet."""
+    greedy success where the task is judged (a forced run at its time limit, an intention
+    run at its deadline, where every arm is below 100%), then steps to solve (a run that never
+    solved counts its cap). A (task, arm) whose search is not complete (every rate, every
+    seed) has no choice yet."""
     from .judgement import pick_learning_rate
 
     trials: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
@@ -179,9 +181,10 @@ def plans_lr_choices(records: list) -> dict[tuple[str, str], float]:
         sp = r.spec
         if sp.experiment != "plans_tuning":
             continue
-        steps = r.solve["solve_env_steps"]
-        trial = (sp.lr, r.success("greedy"), sp.env_steps if steps is None else steps)
-        trials.setdefault((plans_task(sp.setting), plans_arm(sp)), []).append(trial)
+        task, steps = plans_task(sp.setting), r.solve["solve_env_steps"]
+        success = r.at_deadline("greedy") if task == "intention" else r.success("greedy")
+        trial = (sp.lr, success, sp.env_steps if steps is None else steps)
+        trials.setdefault((task, plans_arm(sp)), []).append(trial)
     complete = len(PLANS_TUNING_LRS) * PLANS_TUNING_SEEDS  # a search decides once it is whole
     return {key: pick_learning_rate(t) for key, t in sorted(trials.items()) if len(t) == complete}
 

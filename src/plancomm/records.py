@@ -241,7 +241,7 @@ def upgrade(run_dir: Path) -> bool:
     """Rewrite ``run_dir``'s ``result.json`` at :data:`SCHEMA_VERSION` (atomically): what
     :func:`migrate` fills in, written out, and what the plateau check lacks recomputed from the
     run's ``metrics.csv`` (the same computation training makes, on the stored curve, which
-    long runs keep compacted: within half a point of the exact window). The recomputed keys
+    long runs keep compacted: on 65 runs that kept both, within 0.61 points). The recomputed keys
     are named in the check's ``recomputed``; values the record has are kept. Returns whether
     the file changed; a run already current is left alone."""
     from .runio import read_json, read_metrics, write_json

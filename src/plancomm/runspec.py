@@ -47,9 +47,22 @@ def intention_setting(x: int) -> str:
     return f"{x}x{x} intention vision 0 T{4 * x}"
 
 
+def grid_size(setting: str) -> int:
+    """The side of a registered setting's grid, read from :data:`SETTINGS` (never its name)."""
+    if setting not in SETTINGS:
+        raise ValueError(f"unknown setting {setting!r}; known: {sorted(SETTINGS)}")
+    return SETTINGS[setting]["grid_size"]
+
+
+def grid_label(setting: str, sep: str = " x ") -> str:
+    """A setting's grid in words, e.g. ``10 x 10`` (``sep`` between the sides)."""
+    n = grid_size(setting)
+    return f"{n}{sep}{n}"
+
+
 def intention_deadline(setting: str) -> int:
     """The deadline the intention task is judged at: ``X - 1`` steps."""
-    return SETTINGS[setting]["grid_size"] - 1
+    return grid_size(setting) - 1
 
 
 for _x in PLANS_FORCED:

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 from .budgets import Budget
 from .names import MODELS
-from .runspec import SETTINGS, RunSpec, spec
+from .runspec import SETTINGS, RunSpec, grid_label, spec
 
 #: Table 5, the scaling showdown: every model on both partially observable large grids.
 TABLE5_MODELS = MODELS
@@ -86,8 +86,8 @@ CURRICULUM = "warm start from the model's own 10 x 10 run"
 
 def table5_row_name(setting: str, scheme: str, shuffle: bool, source: str | None) -> str:
     """A row of :data:`TABLE5_ROWS` in words, e.g. ``10 x 10: goal order fixed``."""
-    grid = setting.split(" ")[0].replace("x", " x ")
-    if setting.endswith("forced"):
+    grid = grid_label(setting)
+    if SETTINGS[setting].get("forced_communication", False):
         what = "forced communication"
     elif source is not None:
         what = f"curriculum ({CURRICULUM})"
