@@ -63,7 +63,7 @@ from torch.nn import functional as F
 from plancomm import book, paper, plots, regression, source
 from plancomm.a2c import a2c_loss, collect_rollout
 from plancomm.agents.common import sample_categorical
-from plancomm.analysis import probes
+from plancomm.analysis import gradients, probes
 from plancomm.budgets import get_budget
 from plancomm.evaluation import evaluate
 from plancomm.experiments import registry
@@ -382,7 +382,7 @@ source.show("message-loss")  # in a2c_loss
 
 # %% [markdown]
 # On one real batch (16 environments, 20 steps), autograd answers the question directly:
-# the gradient of the message term (`probes.message_term`, the tensor `a2c_loss` uses) with
+# the gradient of the message term (`gradients.message_term`, the tensor `a2c_loss` uses) with
 # respect to each weight the paper names, with the straight-through estimator on (our default)
 # and off (a plain sampled action). For scale, the last column is the whole A2C loss's.
 
@@ -393,15 +393,15 @@ batch = collect_rollout(grad_runner)
 loss, parts, _ = a2c_loss(agent, batch, cfg)
 params = dict(agent.named_parameters())
 whole = torch.autograd.grad(
-    loss, [params[p] for p in probes.GRADIENT_TARGETS.values()], allow_unused=True
+    loss, [params[p] for p in gradients.GRADIENT_TARGETS.values()], allow_unused=True
 )
 grad_table = pd.DataFrame(
     {
-        "message term, straight-through": probes.message_gradient_norms(agent, batch, cfg, True),
-        "message term, none": probes.message_gradient_norms(agent, batch, cfg, False),
+        "message term, straight-through": gradients.message_gradient_norms(agent, batch, cfg, True),
+        "message term, none": gradients.message_gradient_norms(agent, batch, cfg, False),
         "whole A2C loss": {
             n: 0.0 if w is None else float(w.norm())
-            for n, w in zip(probes.GRADIENT_TARGETS, whole, strict=True)
+            for n, w in zip(gradients.GRADIENT_TARGETS, whole, strict=True)
         },
     }
 )

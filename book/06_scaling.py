@@ -50,7 +50,7 @@ import pandas as pd
 import torch
 from IPython.display import Markdown, display
 
-from plancomm import book, experiments, judgement, paper, plots, report
+from plancomm import book, claims, experiments, judgement, paper, plots, report
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.config import SCHEME_SETTINGS
 from plancomm.env import GridConfig
@@ -814,8 +814,8 @@ effect["ablation"] = effect["mode"] + ", " + effect["ablate"]
 
 
 # %% tags=["remove-input"]
-def formed(row: str, model: str) -> tuple[int, int]:
-    """How many of a cell's seeds formed a protocol (``report.extra_rows``), of how many."""
+def formed(row: str, model: str) -> list[bool]:
+    """Per seed of a cell, whether it formed a protocol (``report.extra_rows``)."""
     key = ROW_KEY[row]
     found = find_row(
         report_extras["greedy"],
@@ -826,7 +826,7 @@ def formed(row: str, model: str) -> tuple[int, int]:
         metric="formed_protocol",
         condition=key.condition,
     )
-    return int(sum(found["per_seed"])), found["n_seeds"]
+    return [bool(v) for v in found["per_seed"]]
 
 
 talk_cells = [c for c in CELLS if talks(c[1])]
@@ -834,7 +834,7 @@ heard = effect.pivot_table(
     index=["row", "model"], columns="ablation", values="change (points)", aggfunc="mean"
 )
 heard = heard.reindex(talk_cells).map(lambda v: f"{round(v, 1) + 0.0:+.1f}")
-heard["formed a protocol"] = [f"{formed(*c)[0]} of {formed(*c)[1]}" for c in talk_cells]
+heard["formed a protocol"] = [f"{sum(formed(*c))} of {len(formed(*c))}" for c in talk_cells]
 heard.index = pd.MultiIndex.from_tuples(
     [(row, NAMES[m]) for row, m in talk_cells], names=["row", "model"]
 )
@@ -879,15 +879,15 @@ forced = {m: by_cell[(FORCED_ROW, m)] for m in TABLE5_MODELS if (FORCED_ROW, m) 
 talking = [m for m in forced if talks(m)]
 outside = effect[effect["row"] != FORCED_ROW]
 free = outside.groupby(["row", "model", "ablation"])["change (points)"].mean()
-k_formed = sum(formed(*c)[0] for c in talk_cells if c[0] != FORCED_ROW)
-n_formed = sum(formed(*c)[1] for c in talk_cells if c[0] != FORCED_ROW)
-found_forced = [m for m in talking if 2 * formed(FORCED_ROW, m)[0] > formed(FORCED_ROW, m)[1]]
+k_formed = sum(sum(formed(*c)) for c in talk_cells if c[0] != FORCED_ROW)
+n_formed = sum(len(formed(*c)) for c in talk_cells if c[0] != FORCED_ROW)
+found_forced = [m for m in talking if claims.most_of(formed(FORCED_ROW, m))]
 forced_text = (
     "In the forced row, where only a message can tell an agent its goal, sampled success is "
     + ", ".join(f"{mean_success(runs, 'sampled'):.1%} ({SHORT[m]})" for m, runs in forced.items())
     + f" (the random policy: {random_level[FORCED]:.1%}), and "
     + ", ".join(
-        f"{formed(FORCED_ROW, m)[0]} of {formed(FORCED_ROW, m)[1]} {SHORT[m]} seeds"
+        f"{sum(formed(FORCED_ROW, m))} of {len(formed(FORCED_ROW, m))} {SHORT[m]} seeds"
         for m in talking
     )
     + " formed a protocol. "

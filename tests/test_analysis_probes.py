@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from plancomm.a2c import Batch, a2c_loss, collect_rollout
-from plancomm.analysis import probes
+from plancomm.analysis import gradients, probes
 from plancomm.config import Config, make_agent, seed_everything
 from plancomm.env.core import MOVES, GridCore
 from plancomm.regression import episode_split
@@ -243,21 +243,21 @@ def test_message_term_is_the_losss(batch):
     agent, b = batch
     assert isinstance(b, Batch) and b.steps.stack.shape[:2] == b.valid.shape
     _, parts, _ = a2c_loss(agent, b, CFG)
-    term = probes.message_term(agent, b, CFG)
+    term = gradients.message_term(agent, b, CFG)
     assert float(term.detach()) == pytest.approx(parts["message_loss"], rel=1e-5, abs=1e-7)
 
 
 def test_message_gradient_reaches_w_trans_w_enc_and_pi_act_only_through_straight_through(batch):
     agent, b = batch
-    on = probes.message_gradient_norms(agent, b, CFG, use_straight_through=True)
-    off = probes.message_gradient_norms(agent, b, CFG, use_straight_through=False)
+    on = gradients.message_gradient_norms(agent, b, CFG, use_straight_through=True)
+    off = gradients.message_gradient_norms(agent, b, CFG, use_straight_through=False)
     assert agent.straight_through  # restored
     for name in ("W_enc (encoder)", "W_trans (ITGM)", "W_head (MGN)", "W_Q, W_K, W_V (MGN)"):
         assert on[name] > 0 and off[name] > 0, name
     assert on["pi_act output layer"] > 0 and off["pi_act output layer"] == 0.0
     assert on["critic"] == 0.0 and off["critic"] == 0.0
     with pytest.raises(ValueError, match="IntentionAgent"):
-        probes.message_gradient_norms(torch.nn.Linear(2, 2), b, CFG, True)
+        gradients.message_gradient_norms(torch.nn.Linear(2, 2), b, CFG, True)
     with pytest.raises(ValueError, match="straight_through"):
-        with probes.straight_through(torch.nn.Linear(2, 2), True):
+        with gradients.straight_through(torch.nn.Linear(2, 2), True):
             pass

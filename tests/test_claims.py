@@ -152,3 +152,9 @@ def test_a_fall_counts_only_when_the_intervals_do_not_overlap():
     assert claims.ci_below({"ci_low": 0.60, "ci_high": 0.79}, small)
     assert not claims.ci_below({"ci_low": 0.60, "ci_high": 0.85}, small)  # overlapping
     assert not claims.ci_below(small, {"ci_low": 0.60, "ci_high": 0.79})
+
+
+def test_most_needs_more_than_half_and_some_seeds():
+    assert claims.most_of([True, True, False]) is True
+    assert claims.most_of([True, False]) is False  # a tie is not most
+    assert claims.most_of([]) is None

@@ -63,8 +63,9 @@ def test_device_cuda_without_cuda_is_one_line_and_status_2(argv, tmp_path, capsy
 def test_a_run_made_on_another_device_is_the_same_run(tmp_path):
     from plancomm.budgets import get_budget
     from plancomm.experiments import registry
+    from plancomm.runcheck import check_run
     from plancomm.runio import write_json
-    from plancomm.sweep import check_run, run_one
+    from plancomm.sweep import run_one
 
     budget = get_budget("smoke")
     spec = next(s for s in registry(budget, ["baseline"], 1))

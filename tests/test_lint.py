@@ -22,3 +22,18 @@ def test_ruff(command):
 def test_no_formatter_escapes_in_the_chapters():
     marked = [p.name for p in (ROOT / "book").glob("*.py") if "fmt: skip" in p.read_text()]
     assert not marked, f"chapters with '# fmt: skip' (students see them): {marked}"
+
+
+#: The most lines a package module may have: one job per module, readable in a sitting (the
+#: aim is about 400; the two largest, ``a2c`` and ``rollout``, are algorithms read top to
+#: bottom and sit just above it).
+MAX_MODULE_LINES = 430
+
+
+def test_no_package_module_grows_past_the_limit():
+    sizes = {
+        str(p.relative_to(ROOT / "src")): len(p.read_text().splitlines())
+        for p in (ROOT / "src" / "plancomm").rglob("*.py")
+    }
+    over = {name: n for name, n in sizes.items() if n > MAX_MODULE_LINES}
+    assert not over, f"modules over {MAX_MODULE_LINES} lines (split them by job): {over}"

@@ -240,7 +240,7 @@ def test_checkpoints_are_kept_for_seed_0_only(tmp_path):
     results = sorted(tmp_path.glob("baseline/*/*/result.json"))
     assert len(results) == 8 and kept == ["seed0"] * 4  # 2 settings x 2 schemes x 2 seeds
     # a run written before the rule (all seeds kept weights) is pruned on the next reproduce
-    from plancomm.sweep import prune_checkpoints
+    from plancomm.runcheck import prune_checkpoints
 
     specs = registry(get_budget("smoke"), ["baseline"], seeds=2)
     stale = tmp_path / specs[2].run_id / "checkpoint.pt"

@@ -175,10 +175,16 @@ def formed(gaps: Iterable[float], drop: float = PROTOCOL_DROP) -> list[bool]:
     return [-g >= drop for g in gaps]
 
 
-def most_formed(gaps: Iterable[float], drop: float = PROTOCOL_DROP) -> bool | None:
-    """Whether most seeds formed a protocol (:func:`formed`); None without seeds."""
-    flags = formed(gaps, drop)
+def most_of(flags: Iterable[bool]) -> bool | None:
+    """Whether more than half of ``flags`` hold (a tie is not most); None without any."""
+    flags = [bool(f) for f in flags]
     return None if not flags else 2 * sum(flags) > len(flags)
+
+
+def most_formed(gaps: Iterable[float], drop: float = PROTOCOL_DROP) -> bool | None:
+    """Whether most seeds formed a protocol (:func:`formed`, :func:`most_of`); None without
+    seeds."""
+    return most_of(formed(gaps, drop))
 
 
 #: A control note of a part whose test rests on an ablation finding nothing, when the model

@@ -22,8 +22,9 @@ from .experiments import (
 )
 from .records import RunRecord
 from .report_render import headline_table, summary, update_readme, write_summary
+from .runcheck import check_run, prune_checkpoints
 from .runio import check_writable, folder_lock
-from .sweep import check_run, prune_checkpoints, run_all
+from .sweep import run_all
 
 
 def default_experiments(plan, only: Sequence[str] | None = None) -> list[str]:
@@ -164,7 +165,7 @@ MISSING, DAMAGED, STALE = "missing", "damaged", "made with other settings"
 
 def finished_runs(specs, plan, root: Path) -> tuple[list[RunRecord], list[dict]]:
     """The records of the runs of ``specs`` under ``root`` that check whole and made with
-    ``plan``'s settings (:func:`~plancomm.sweep.check_run`), and every other run as
+    ``plan``'s settings (:func:`~plancomm.runcheck.check_run`), and every other run as
     ``{"run_id", "state", "reason"}`` (``state`` one of :data:`MISSING`, :data:`DAMAGED`,
     :data:`STALE`); reads only, nothing is moved or deleted."""
     from .runio import RunFileError, StaleRunError

@@ -21,7 +21,9 @@ The modules ask different questions of the same trace:
 * :mod:`plancomm.analysis.protocol`: what emergent messages carry (mutual information with the
   sender's goal, its actions, the teammate's next action), for any team that talks;
 * :mod:`plancomm.analysis.probes`: what an Intention Communication agent carries inside (linear
-  probes of its latent states, plans and messages; the message term's gradients).
+  probes of its latent states, plans and messages);
+* :mod:`plancomm.analysis.gradients`: which parameters of that agent the message term of the
+  loss reaches, with the straight-through estimator on or off.
 
 The generic ridge probes they use are in :mod:`plancomm.regression`.
 """

@@ -139,7 +139,7 @@ def load_sweep(root, budget: Budget) -> list:
     """The records of the committed capacity sweep at ``budget`` under ``root``, every run the
     registry expects; a ValueError naming what is missing (and the command that makes it)
     otherwise."""
-    from ..sweep import load_result
+    from ..runcheck import load_result
 
     expected = registry(budget, only=["table6"])
     found = [r for spec in expected if (r := load_result(root, spec)) is not None]

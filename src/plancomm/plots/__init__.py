@@ -15,7 +15,8 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
 * :mod:`.boards`: boards as the environment renders them, panels of them and an episode's
   animation (chapter 01 and after).
 * :mod:`.figures`: statistics figures: success bars, histograms, learning-rate schedules,
-  learning curves, per-seed results, paired seeds, our values against the paper's.
+  learning curves, per-seed results.
+* :mod:`.comparisons`: paired seeds, our values against the paper's.
 * :mod:`.capacity`: the capacity study (chapter 04): the K x M grid, scatter and effects.
 * :mod:`.ic`: Intention Communication's analysis (chapter 05): attention maps, message usage,
   probe bars.
@@ -34,13 +35,12 @@ from .boards import (
     plot_boards,
 )
 from .capacity import plot_capacity_effects, plot_capacity_grid, plot_capacity_scatter
+from .comparisons import plot_against_paper, plot_paired_seeds
 from .diagrams import ArchitectureConfig, plot_ic_architecture, plot_ldc_architecture
 from .figures import (
-    plot_against_paper,
     plot_histograms,
     plot_learning_curves,
     plot_lr_schedules,
-    plot_paired_seeds,
     plot_seed_results,
     plot_success_bars,
 )

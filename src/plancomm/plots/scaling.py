@@ -17,7 +17,8 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from .figures import plot_against_paper, plot_seed_results
+from .comparisons import plot_against_paper
+from .figures import plot_seed_results
 from .levels import draw_levels, level_handles, level_style
 from .style import hue_colours, other_palette, wrap_xticklabels
 
