@@ -195,7 +195,7 @@ short_steps = sorted({s.env_steps for s in registry(pb, ["table5_3M"])})
 ours = {
     "seeds per cell": pb.seeds,
     "env steps per run, 6 x 6": f"{pb.train_env_steps(6):,}",
-    "env steps per run, Table 5": f"{pb.table5_env_steps:,}, where the learning curves flatten",
+    "env steps per run, Table 5": f"{pb.table5_env_steps:,}, chosen for the curves to flatten",
     "env steps per run, Table 5 at the earlier length (table5_3M)": ", ".join(
         f"{n:,}" for n in short_steps
     )
@@ -411,8 +411,8 @@ display(t6[["scheme", "condition", "paper", "mean", "per_seed", "verdict", "comp
 # %% [markdown]
 # ### Table 5, every row
 #
-# Table 5 is trained at its own length (`Budget.table5_env_steps`, chosen where the learning
-# curves flatten). Beyond the paper's cells (rolling scheme, from scratch, goal order
+# Table 5 is trained at its own length (`Budget.table5_env_steps`, chosen for the learning
+# curves to flatten; chapter 06 labels each cell converged or not). Beyond the paper's cells (rolling scheme, from scratch, goal order
 # shuffled, both grids), it has the *forced-communication* row, where each agent sees only
 # its teammate's goal, so that a message is the only way to learn its own (the positive
 # control of every claim that messages carry nothing); a curriculum ($15 \times 15$ from the

@@ -52,7 +52,7 @@ import torch
 from IPython.display import Markdown, display
 from matplotlib.ticker import EngFormatter, PercentFormatter
 
-from plancomm import book, claims, paper, plots
+from plancomm import book, claims, judgement, paper, plots
 from plancomm.a2c import train
 from plancomm.analysis.protocol import listening_distance, speaker_goal_information
 from plancomm.budgets import BUDGETS, get_budget
@@ -459,24 +459,32 @@ per_run = plot_curves(long_runs, LONG_ARMS, f"The control at {millions(long_step
 #
 # When does each seed take off, and has the long runs' length been long enough? The first
 # table gives, per seed, the first of the 40 bins whose training success passes 50%, in
-# millions of steps (an arm without a row never took off); the second, how many runs have
-# flattened (`results.plateau`: training success changed by less than two points between the
-# tenth of the run ending at 80% and the last tenth).
+# millions of steps (an arm without a row never took off); the second, each run's curve as
+# `judgement.curve_label` reads it: *converged* (it left the random level and stopped
+# rising), *not converged* (still rising) or *not taken off* (windows at the random level, which
+# says nothing of whether the task can be learned), with mean training success in the tenth
+# of the run ending at 80% and in the last tenth.
 
 # %% tags=["hide-input"]
 take_off = (
     per_run[per_run["success_rate"] > 0.5].groupby(["arm", "seed"])["env_steps"].min() / 1e6
 ).unstack("seed")
 display(take_off.reindex([a for a in LONG_ARMS if a in take_off.index]).round(2))
-flat = plateau(curves_frame(root, long_runs))
-flat["arm"] = flat["run_id"].map({r.run_id: arm(r.spec) for r in long_runs})
-flat_by_arm = flat.groupby("arm").agg(
-    runs=("flattened", "size"),
-    flattened=("flattened", "sum"),
-    success_at_80pct=("success_before", "mean"),
-    success_at_end=("success_last", "mean"),
+long_curves = curves_frame(root, long_runs)
+windows = plateau(long_curves)
+windows["arm"] = windows["run_id"].map({r.run_id: arm(r.spec) for r in long_runs})
+windows["label"] = [
+    judgement.curve_label(long_curves[long_curves["run_id"] == run_id], random_rate, 1.0)
+    for run_id in windows["run_id"]
+]
+labels_by_arm = windows.groupby(["arm", "label"]).size().unstack("label", fill_value=0)
+labels_by_arm = labels_by_arm.reindex(columns=list(judgement.PLATEAU_LABELS), fill_value=0)
+labels_table = labels_by_arm.join(
+    windows.groupby("arm").agg(
+        success_at_80pct=("success_before", "mean"), success_at_end=("success_last", "mean")
+    )
 )
-display(flat_by_arm.reindex([a for a in LONG_ARMS if a in flat_by_arm.index]))
+display(labels_table.reindex([a for a in LONG_ARMS if a in labels_table.index]))
 
 # %% [markdown]
 # ## 5. What the learned messages carry, and whether anyone listens

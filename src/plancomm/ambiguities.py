@@ -120,7 +120,8 @@ def ambiguity_log() -> tuple[Ambiguity, ...]:
             "nowhere",
             "the paper never states how long any agent was trained",
             "Table 5: a length chosen from learning curves (Budget.table5_env_steps, 12M at "
-            "paper) where the curves flatten (results.plateau, checked per run), the same for "
+            "paper) chosen for the curves to flatten (judgement.curve_label says, per run, "
+            "whether they did), the same for "
             "every model and grid; the 6 x 6 tables: a step budget per grid size",
             "budgets.BUDGETS",
             "3M steps, this book's first length (the table5_3M experiment, episode scheme)",

@@ -297,7 +297,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         Experiment(
             "table5",
             "the scaling showdown: every model on 10 x 10 and 15 x 15, at a "
-            "length where the curves flatten, with the forced, fixed-order, curriculum "
+            "length chosen for the curves to flatten, with the forced, fixed-order, curriculum "
             "and paper-learner rows",
             table5_runs,
             TABLE5_CONDITIONS,
