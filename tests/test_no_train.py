@@ -139,3 +139,26 @@ def test_estimate_measures_the_finished_runs_and_prices_the_rest(tmp_path, capsy
     )
     printed = capsys.readouterr().out
     assert "table4" in printed and "estimate" in printed
+
+
+def test_no_summary_trains_the_runs_and_writes_nothing_else(tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main([*ARGS, "--seeds", "1", "--out", str(out), "--no-summary"]) == 0
+    specs = registry(get_budget("smoke"), ["table4"], seeds=1)
+    assert all((out / s.run_id / "result.json").is_file() for s in specs)
+    assert not list(out.glob("summary.*"))  # the files the chapters read are left alone
+    assert "no summary written" in capsys.readouterr().out
+    # afterwards --no-train summarises the same runs without training again
+    before = _stamps(out)
+    assert main([*ARGS, "--seeds", "1", "--out", str(out), "--no-train"]) == 0
+    assert (out / "summary.json").is_file() and _stamps(out) == before
+
+
+@pytest.mark.parametrize("other", ["--no-train", "--update-readme"])
+def test_no_summary_refuses_what_would_write_or_need_a_summary(tmp_path, capsys, other):
+    code = main([*ARGS, "--out", str(tmp_path / "r"), "--no-summary", other])
+    err = capsys.readouterr().err
+    assert (
+        code == 2 and len(err.strip().splitlines()) == 1 and "--no-summary" in err and other in err
+    )
+    assert not (tmp_path / "r").exists()

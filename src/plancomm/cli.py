@@ -207,7 +207,8 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--only",
         default=None,
         help="comma-separated tables: table1, ..., table6 (tables 1-2 come from table3's "
-        "runs), baseline, table5_3M, tuning, timelimits, control, control_long (default: all)",
+        "runs), baseline, table5_3M, tuning, timelimits, control, control_long, plans_tuning, "
+        "plans (default: all)",
     )
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")
@@ -236,6 +237,12 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         "--update-readme",
         action="store_true",
         help="write the paper-vs-ours table into README.md between its results markers",
+    )
+    repro.add_argument(
+        "--no-summary",
+        action="store_true",
+        help="train the unfinished runs and write nothing else (no summary files): for a long "
+        "sweep in the background; --no-train summarises afterwards",
     )
     repro.add_argument(
         "--no-train",

@@ -179,9 +179,17 @@ def _reproduce(args: argparse.Namespace) -> None:
         address=args.address,
         device=args.device,
         train=not args.no_train,
+        summarise=not args.no_summary,
     )
     c = report["compute"]
     where = args.out or "runs/" + report["budget"]
+    if args.no_summary:
+        print(
+            f"{c['runs']} runs in {where} ({c['this_call_wall_s']:.0f} s this call; redone: "
+            f"{c['damaged_runs_redone']} damaged, {c['superseded_runs_redone']} made with other "
+            "settings); no summary written (reproduce --no-train writes it)"
+        )
+        return
     if args.no_train:
         print(
             f"summarised {c['runs']} finished runs in {where}, trained none; left out "

@@ -63,6 +63,7 @@ def reproduce(
     device: str = "cpu",
     train: bool = True,
     report: Callable[[str], None] | None = None,
+    summarise: bool = True,
 ) -> dict:
     """Train every unfinished run of the tables named in ``only`` (default: all), evaluate the
     scripted references when Table 5 is among them, write the summary files into ``out``
@@ -76,7 +77,11 @@ def reproduce(
     ``device`` is where every run trains (a run's results do not depend on where it ran).
     With ``train=False`` nothing is trained, moved or deleted: the summary holds the finished
     runs that check whole and current, and every other run (missing, damaged, or made with
-    other settings) is left out and named in one line to ``report`` (default ``print``)."""
+    other settings) is left out and named in one line to ``report`` (default ``print``).
+    With ``summarise=False`` the runs are trained and nothing else is written (no summary, no
+    README): a long sweep in the background leaves the files the chapters read alone, and
+    ``reproduce --no-train`` summarises once it is done; the result is then only ``budget``
+    and ``compute``."""
     from .config import check_device
     from .sweep import check_executor
 
@@ -88,6 +93,11 @@ def reproduce(
         raise ValueError(f"seeds must be >= 1, got {seeds}")
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
+    if not summarise and (not train or readme is not None):
+        raise ValueError(
+            "summarise=False (--no-summary) trains and writes nothing else: it cannot go "
+            "with train=False (--no-train) or a README to update (--update-readme)"
+        )
     specs = registry(plan, chosen, seeds)
     if "plans" in chosen:
         from .plans_registry import plans_pending
@@ -115,6 +125,7 @@ def reproduce(
             readme,
             {"executor": executor, "address": address, "device": device},
             seeds,
+            summarise,
         )
 
 
@@ -130,7 +141,17 @@ def _others(plan, chosen, root: Path, seeds: int | None) -> tuple[list[dict], li
 
 
 def _sweep(
-    plan, specs, chosen, root, jobs, progress, only, readme, how: dict, seeds: int | None = None
+    plan,
+    specs,
+    chosen,
+    root,
+    jobs,
+    progress,
+    only,
+    readme,
+    how: dict,
+    seeds: int | None = None,
+    summarise: bool = True,
 ) -> dict:
     start = time.perf_counter()
     sweep = run_all(specs, plan, root, jobs=jobs, progress=progress, **how)
@@ -143,6 +164,9 @@ def _sweep(
         "damaged_runs_redone": len(sweep.damaged),
         "superseded_runs_redone": len(sweep.superseded),
     }
+    if not summarise:
+        compute["this_call_wall_s"] = round(time.perf_counter() - start, 1)
+        return {"budget": plan.name, "compute": compute}
     others, skipped = _others(plan, chosen, root, seeds)
     results = sweep.results + others
     return _write(
