@@ -347,6 +347,20 @@ plots.add_to_legend(
 # is the random policy on forced 3 x 3.*
 
 # %% [markdown]
+# How the cost of solving grows with the grid is the paper's scaling question in one picture:
+# each seed's steps to 90% greedy success, per task, with the seeds that never got there
+# drawn at their step cap.
+
+# %% tags=["hide-input"]
+fig = plots.plot_steps_to_solve(runs, list(plans.MAIN_ARMS), plans.ARM_NAMES)
+
+# %% [markdown]
+# *Figure 2. Environment steps each committed seed of the main arms took to reach 90% greedy
+# success (500 episodes), against the grid's side, one panel per task, one colour per model;
+# the line joins the medians of the seeds that solved, an open marker is a seed that had not
+# solved when it reached its step cap (a lower bound, not a result).*
+
+# %% [markdown]
 # ## 6. The answer, per task and grid
 #
 # For each cell the comparison is Intention Communication's score minus LDC's, in points, with

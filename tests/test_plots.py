@@ -640,3 +640,46 @@ def test_the_headline_figure_draws_ours_and_the_papers_table_5():
     plt.close(fig)
     with pytest.raises(ValueError, match="no Table 5"):
         plot_headline({"rows": rows}, scheme="episode")
+
+
+def _plans_runs() -> pd.DataFrame:
+    rows = []
+    for task, grids in (("forced", (3, 4)), ("intention", (4,))):
+        for grid in grids:
+            for arm in ("ldc", "ic"):
+                for seed in range(3):
+                    solved = not (arm == "ic" and grid == 4 and seed > 0)
+                    rows.append(
+                        {
+                            "task": task,
+                            "grid": grid,
+                            "arm": arm,
+                            "seed": seed,
+                            "cap": 5_000_000,
+                            "solve_steps": 1e6 * (grid + seed) if solved else float("nan"),
+                        }
+                    )
+    return pd.DataFrame(rows)
+
+
+def test_steps_to_solve_draws_unsolved_seeds_at_their_cap_one_panel_per_task():
+    names = {"ldc": "LDC", "ic": "IC"}
+    fig = plots.plot_steps_to_solve(_plans_runs(), ["ldc", "ic"], names)
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == ["forced", "intention"]
+    assert "steps to 90%" in axes[0].get_ylabel() and axes[0].get_xlabel() == "grid"
+    # forced: IC on 4 x 4 has 2 unsolved seeds, drawn at the cap as open markers
+    open_points = [
+        c.get_offsets()
+        for c in axes[0].collections
+        if len(c.get_offsets()) and not c.get_facecolors().any()
+    ]
+    at_cap = np.concatenate(open_points)[:, 1]
+    assert len(at_cap) == 2 and set(at_cap) == {5_000_000}
+    legend = [t.get_text() for t in axes[-1].get_legend().get_texts()]
+    assert legend[:2] == ["LDC", "IC"] and "step cap" in legend[-1]
+
+
+def test_steps_to_solve_names_an_arm_without_a_model_colour():
+    with pytest.raises(ValueError, match="ic-h1"):
+        plots.plot_steps_to_solve(_plans_runs(), ["ldc", "ic-h1"], {})

@@ -22,6 +22,7 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
   probe bars.
 * :mod:`.scaling`: chapter 06 (Table 5): scripted references, learning curves with their
   reference lines, Table 5 beside the paper, message ablations.
+* :mod:`.plans`: chapter 09: steps to solve against the grid, per seed, per task.
 * :mod:`.diagrams`: the LDC and IC architecture diagrams, their sizes read from a config.
 """
 
@@ -47,6 +48,7 @@ from .figures import (
 from .headline import plot_headline
 from .ic import plot_attention_maps, plot_message_usage, plot_probe_bars
 from .levels import REFERENCE_STYLES, add_to_legend, draw_levels, level_handles, level_style
+from .plans import plot_steps_to_solve
 from .scaling import (
     plot_ablation_effects,
     plot_scripted_references,
@@ -103,6 +105,7 @@ __all__ = [
     "plot_probe_bars",
     "plot_scripted_references",
     "plot_seed_results",
+    "plot_steps_to_solve",
     "plot_success_bars",
     "plot_table5_against_paper",
     "plot_training_curves",
