@@ -111,3 +111,17 @@ def test_the_sweep_trains_the_arms_whose_search_is_done(monkeypatch):
     assert all(r.lr == 3e-3 for r in runs) and len(runs) == 5 * len(ex.PLANS_FORCED)
     quick = ex.registry(QUICK, ["plans"])
     assert [(r.setting, r.seed) for r in quick] == [(ex.forced_setting(3), 0)]
+
+
+def test_the_long_control_keeps_every_seed_of_its_discrete_intention_arm_only():
+    long_runs = ex.registry(PAPER, ["control_long"])
+    ic_st = [
+        s
+        for s in long_runs
+        if s.model == "ic" and dict(s.settings).get("channel") == "straight-through"
+    ]
+    assert sorted(s.seed for s in ic_st) == list(range(PAPER.seeds))  # the arm is registered
+    assert ic_st[0].message_count == 8  # LDC's bandwidth: 8 bits a step
+    assert all(ex.keeps_checkpoint(s) for s in ic_st)
+    others = [s for s in long_runs if s not in ic_st]
+    assert [s.seed for s in others if ex.keeps_checkpoint(s)] == [0] * (len(others) // PAPER.seeds)
