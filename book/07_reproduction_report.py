@@ -774,8 +774,8 @@ two_grids = [
     for s in c4_schemes
     if set(TABLE5_SETTINGS) <= {r.setting for r in TABLE5_ROWS if r.paper_grid and r.scheme == s}
 ]
-ldc_rows = {s: t5_rows[(t5_rows["model"] == "ldc") & (t5_rows["scheme"] == s)] for s in two_grids}
-ldc_rows = {s: frame.set_index("setting") for s, frame in ldc_rows.items()}
+ldc = t5_rows[t5_rows["model"] == "ldc"]
+ldc_rows = {s: ldc[ldc["scheme"] == s].set_index("setting") for s in two_grids}
 
 
 def paper_cells_text(model: str) -> str:

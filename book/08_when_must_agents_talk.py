@@ -392,8 +392,9 @@ def limited(spec) -> bool:
     return channel[0] is not None and claims.capacity_limited(*channel, big_env.grid_size)
 
 
-capacity10 = {arm(r.spec): capacity(r.spec) for r in runs10}
-limited10 = {arm(r.spec): limited(r.spec) for r in runs10}
+spec10 = {arm(r.spec): r.spec for r in runs10}  # one spec per arm (its seeds share it)
+capacity10 = {a: capacity(sp) for a, sp in spec10.items()}
+limited10 = {a: limited(sp) for a, sp in spec10.items()}
 display(success_table(ev10, ARMS10).assign(channel=capacity10))
 print(f"the random policy on the 10 x 10 forced grid: {random10:.1%}")
 
@@ -599,10 +600,7 @@ def formed_count(a: str) -> str:
     return f"{k} of {len(sub)} seeds"
 
 
-not_limited = [
-    arm(r.spec) for r in runs10 if r.spec.message_range is not None and not limited(r.spec)
-]
-not_limited = [a for a in ARMS10 if a in not_limited]  # once each, in the book's order
+not_limited = [a for a in ARMS10 if spec10[a].message_range is not None and not limited10[a]]
 bullets = [
     f"- **The measures can find a protocol.** The scripted announcer succeeds in "
     f"{control_table.loc['none', 'success_rate']:.1%} of the episodes and in "

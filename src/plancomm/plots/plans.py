@@ -42,12 +42,12 @@ def plot_steps_to_solve(
             mine = sub[sub["arm"] == arm]
             if mine.empty:
                 continue
-            x = mine["grid"].to_numpy(dtype=float) + _SPREAD * (k - (len(arms) - 1) / 2)
+            shift = _SPREAD * (k - (len(arms) - 1) / 2)
+            x = mine["grid"].to_numpy(dtype=float) + shift
             solved = mine["solve_steps"].notna().to_numpy()
             colour = MODEL_COLORS[arm]
             ax.scatter(x[solved], mine["solve_steps"][solved], color=colour, s=22, zorder=3)
             ax.scatter(x[~solved], mine["cap"][~solved], facecolors="none", edgecolors=colour, s=26)
-            shift = _SPREAD * (k - (len(arms) - 1) / 2)
             medians = mine[solved].groupby("grid")["solve_steps"].median()
             ax.plot(medians.index + shift, medians.to_numpy(), color=colour, lw=1.2)
             for grid, g in mine.groupby("grid"):  # seeds overlap: say how many solved
