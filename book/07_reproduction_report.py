@@ -990,15 +990,16 @@ display(
 # %% [markdown]
 # ## 6. Compute
 #
-# Summed from the records of the current runs (each records its own single-thread run time),
-# by experiment:
+# Summed from the records of the current runs, by experiment: each run's CPU time where its
+# record kept it (a pause or other work on the machine does not inflate it), else its
+# single-thread wall-clock:
 
 # %% tags=["hide-input"]
 wall = pd.DataFrame(
     [
         {
             "experiment": r.spec.experiment,
-            "hours": r.wall_s / 3600,
+            "hours": r.cost_s / 3600,
         }
         for r in results
     ]

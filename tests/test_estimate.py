@@ -40,6 +40,11 @@ def test_cost_per_step_is_the_median_per_model_grid_and_scheme():
     costs = cost_per_step([record(r) for r in records])
     assert costs[("ldc", 6, "rolling")] == pytest.approx(0.002)
     assert costs[("ldc",)] == pytest.approx(0.002) and costs[("ic",)] == pytest.approx(0.004)
+    # a record that kept its CPU time is priced by it, not by a wall-clock a pause inflated
+    paused = record(records[-1] | {"run_wall_s": 40.0, "run_cpu_s": 4.0})
+    assert paused.wall_s == 40.0 and paused.cost_s == 4.0
+    assert cost_per_step([paused])[("ic",)] == pytest.approx(0.004)
+    assert record(records[-1]).run_cpu_s is None  # an older record: its wall-clock prices it
 
 
 def test_a_fresh_folder_is_priced_from_the_committed_runs(tmp_path):

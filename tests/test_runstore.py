@@ -248,3 +248,11 @@ def test_wait_waits_for_the_holder_then_runs(store, capsys):
     holder.join()
     assert code == 0, err
     assert finished >= released["at"]  # it ran only after the holder let go
+
+
+def test_a_run_keeps_its_cpu_time_and_is_priced_by_it(pristine):
+    from plancomm.records import read
+
+    record = read(pristine / OTHER / "result.json")
+    assert record.run_cpu_s is not None and record.run_cpu_s > 0
+    assert record.cost_s == record.run_cpu_s != record.wall_s

@@ -86,6 +86,9 @@ class RunRecord:
     deadline: dict[Condition, float] | None = None
     deadline_cycles: int | None = None
     """The shorter time limit (``max_cycles``) ``deadline``'s evaluations ran under."""
+    run_cpu_s: float | None = None
+    """The run's CPU seconds (``time.process_time``), evaluations included: unlike
+    ``run_wall_s``, not inflated by a paused sweep or by other work on the machine."""
     schema: int = SCHEMA_VERSION
     extra: dict = field(default_factory=dict)
     """Fields of the JSON this schema does not know, kept so that nothing read is lost."""
@@ -95,6 +98,12 @@ class RunRecord:
         """The run's single-thread seconds, evaluations included (training alone for a
         record from before ``run_wall_s`` was kept)."""
         return self.train_wall_s if self.run_wall_s is None else self.run_wall_s
+
+    @property
+    def cost_s(self) -> float:
+        """What the run cost in single-thread seconds: its CPU time where the record kept it,
+        else its wall-clock (:attr:`wall_s`)."""
+        return self.wall_s if self.run_cpu_s is None else self.run_cpu_s
 
     def has(self, mode: str = "greedy", ablate: str = "none") -> bool:
         """Whether the run was evaluated under ``mode`` and ``ablate``."""
@@ -211,6 +220,7 @@ def from_json(raw: Mapping) -> RunRecord:
         env_steps=int(data["env_steps"]),
         train_wall_s=float(data["train_wall_s"]),
         run_wall_s=None if data["run_wall_s"] is None else float(data["run_wall_s"]),
+        run_cpu_s=None if data.get("run_cpu_s") is None else float(data["run_cpu_s"]),
         evaluations=evaluations,
         plateau=data.get("plateau"),
         solve=data.get("solve"),

@@ -284,13 +284,13 @@ def _cost_key(spec) -> tuple:
 
 
 def cost_per_step(records: Sequence[RunRecord]) -> dict[tuple, float]:
-    """Measured single-thread seconds per environment step (a run's wall-clock, evaluations
-    included, over its steps), the median per (model, grid size, scheme) and per model: the
-    cost model that :func:`estimate` prices unfinished runs with."""
+    """Measured single-thread seconds per environment step (a run's cost, evaluations
+    included: :attr:`RunRecord.cost_s`, over its steps), the median per (model, grid size,
+    scheme) and per model: the cost model that :func:`estimate` prices unfinished runs with."""
     rates: dict[tuple, list[float]] = {}
     for r in records:
         for key in (_cost_key(r.spec), (r.spec.model,)):
-            rates.setdefault(key, []).append(r.wall_s / max(1, r.env_steps))
+            rates.setdefault(key, []).append(r.cost_s / max(1, r.env_steps))
     return {key: float(np.median(v)) for key, v in rates.items()}
 
 
@@ -312,7 +312,7 @@ def estimate(
     jobs: int = 1,
 ) -> dict:
     """The compute of a sweep: per experiment, the single-thread seconds its finished runs took
-    (measured, ``run_wall_s``) and an estimate for its unfinished ones at the cost per
+    (measured: :attr:`RunRecord.cost_s`) and an estimate for its unfinished ones at the cost per
     environment step (:func:`cost_per_step`) of the folder's own finished runs of the same
     model, grid size and scheme (else of the same model), else of the committed paper runs
     (:func:`committed_costs`; counted in ``priced_from_committed``), with the wall-clock at
@@ -327,7 +327,7 @@ def estimate(
     found, _ = finished_runs(registry(plan, None, seeds), plan, root)
     own = cost_per_step(found)
     committed: dict[tuple, float] | None = None
-    done = {r.run_id: r.wall_s for r in found}
+    done = {r.run_id: r.cost_s for r in found}
     rows = {}
     for s in specs:
         row = rows.setdefault(

@@ -45,7 +45,7 @@ def run_one(
         evaluations[str(Condition("greedy", "init"))] = evaluate(
             make_agent(cfg), cfg, cfg.eval_episodes, greedy=True
         )
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     watch = None
     if experiment.solve_target is not None:
         from .solve import SolveWatch
@@ -78,6 +78,7 @@ def run_one(
         "budget": budget.name,
         "train_wall_s": result.wall_s,
         "run_wall_s": time.perf_counter() - start,
+        "run_cpu_s": time.process_time() - cpu_start,
         "env_steps": result.metrics[-1]["env_steps"],
         "evaluations": evaluations,
         "plateau": run_plateau(result.metrics),
