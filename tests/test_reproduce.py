@@ -320,3 +320,17 @@ def test_executor_and_device_errors_are_one_line_and_status_2(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert message in err and len(err.splitlines()) == 1
         assert not (tmp_path / "x" / "table4").exists()  # refused before any training
+
+
+def test_a_warm_start_names_its_source_setting_and_a_bad_one_is_a_clear_error():
+    from plancomm.runspec import RunSpec, run_id_setting
+
+    source = RunSpec("table5", "ldc", "10x10 PO vision 2", "rolling", 3, 1000, 2, 1)
+    assert run_id_setting(source.run_id) == "10x10-PO-vision-2"
+    warm = RunSpec(
+        "table5", "ldc", "15x15 PO vision 2", "rolling", 3, 1000, 2, 1, warm_start=source.run_id
+    )
+    assert warm.run_id.endswith("_warm-10x10-PO-vision-2/seed3")
+    for bad in ("ldc_10x10-FO_rolling/seed0", "table5/ldc/seed0", "t/ldc_6x6-FO_rolling/s0"):
+        with pytest.raises(ValueError, match="is not a run id"):
+            RunSpec("table5", "ldc", "6x6 FO", "rolling", 0, 1000, 2, 1, warm_start=bad)

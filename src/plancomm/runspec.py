@@ -81,6 +81,19 @@ for _x in PLANS_INTENTION:
     }
 
 
+def run_id_setting(run_id: str) -> str:
+    """The setting, as a folder name writes it (``6x6-FO``), of a run id
+    (``experiment/model_setting_scheme.../seedN``, what :attr:`RunSpec.run_id` makes)."""
+    parts = run_id.split("/")
+    names = parts[1].split("_") if len(parts) == 3 else []
+    if len(names) < 3 or not parts[2].startswith("seed") or not parts[2][4:].isdigit():
+        raise ValueError(
+            f"{run_id!r} is not a run id: expected experiment/model_setting_scheme.../seedN, "
+            "e.g. 'table5/ldc_6x6-FO_rolling_K2M1/seed0'"
+        )
+    return names[1]
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One training run of the registry."""
@@ -108,6 +121,8 @@ class RunSpec:
     def __post_init__(self) -> None:
         # JSON gives lists back: store pairs as tuples, so a reloaded spec equals the registry's
         object.__setattr__(self, "settings", tuple((str(k), v) for k, v in self.settings))
+        if self.warm_start is not None:
+            run_id_setting(self.warm_start)  # a clear error now, not a wrong folder name later
 
     @property
     def run_id(self) -> str:
@@ -119,11 +134,8 @@ class RunSpec:
         extra = "".join(
             f"_{k}={v:g}" if isinstance(v, float) else f"_{k}={v}" for k, v in self.settings
         )
-        warm = (
-            ""
-            if self.warm_start is None
-            else "_warm-" + self.warm_start.split("/")[1].split("_")[1]
-        )  # the source run's setting (the same model, scheme and seed)
+        # the source run's setting names the curriculum (the same model, scheme and seed)
+        warm = "" if self.warm_start is None else "_warm-" + run_id_setting(self.warm_start)
         name = f"{self.model}_{setting}_{self.scheme}{msg}{order}{lr}{extra}{warm}"
         return f"{self.experiment}/{name}/seed{self.seed}"
 
