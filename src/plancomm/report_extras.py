@@ -8,6 +8,8 @@ learning-rate probe, and whether Tables 3-4's runs formed one. No verdicts: noth
 
 from __future__ import annotations
 
+from itertools import product
+
 from .config import SCHEME_SETTINGS
 from .experiments import TABLE5_ROWS, TABLE5_SETTINGS, TABLE_EXPERIMENTS, table5_condition
 from .names import MODELS, SCHEMES, talks
@@ -108,43 +110,32 @@ def extra_rows(results: list[RunRecord], mode: str = "greedy") -> list[dict]:
 
     table5, table5_3m = TABLE_EXPERIMENTS["table5"], TABLE_EXPERIMENTS["table5_3M"]
     settings = tuple(dict.fromkeys(row[0] for row in TABLE5_ROWS))
+    cells: dict[tuple, list[RunRecord]] = {}  # Table 5's runs by cell, each cell's seeds in order
+    for r in _by(results):
+        s = r.spec
+        key = (
+            s.scheme,
+            s.experiment,
+            s.setting,
+            s.model,
+            s.shuffle_goals,
+            s.warm_start is not None,
+        )
+        cells.setdefault(key, []).append(r)
+    experiments = ((table5, "5"), (table5_3m, "5 at 3M"))
     for scheme in SCHEMES:
-        for experiment, label in ((table5, "5"), (table5_3m, "5 at 3M")):
-            for setting in settings:
-                for model in MODELS:
-                    for shuffle in (True, False):
-                        for warm in (False, True):
-                            runs = [
-                                r
-                                for r in _by(
-                                    results,
-                                    experiment=experiment,
-                                    scheme=scheme,
-                                    model=model,
-                                    setting=setting,
-                                    shuffle_goals=shuffle,
-                                )
-                                if (r.spec.warm_start is not None) == warm
-                            ]
-                            if not runs:
-                                continue
-                            paper_cell = (
-                                experiment == table5
-                                and setting in TABLE5_SETTINGS
-                                and shuffle
-                                and not warm
-                            )
-                            _table5_extras(
-                                add,
-                                runs,
-                                label,
-                                setting,
-                                model,
-                                scheme,
-                                table5_condition(shuffle, warm),
-                                mode,
-                                paper_cell,
-                            )
+        # every cell in the report's order: experiment, setting, model, goal order, curriculum
+        for (experiment, label), setting, model, shuffle, warm in product(
+            experiments, settings, MODELS, (True, False), (False, True)
+        ):
+            runs = cells.get((scheme, experiment, setting, model, shuffle, warm))
+            if not runs:
+                continue
+            paper_cell = (
+                experiment == table5 and setting in TABLE5_SETTINGS and shuffle and not warm
+            )
+            condition = table5_condition(shuffle, warm)
+            _table5_extras(add, runs, label, setting, model, scheme, condition, mode, paper_cell)
         # The learning-rate search (one seed): the tuning runs and Table 5's seed 0 at the
         # same length (the paper budget's 3M steps).
         for model in MODELS:
