@@ -386,20 +386,15 @@ display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.it
 
 # %% tags=["remove-input"]
 done = answer[answer["measured"]]
-ldc3 = cells[(cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "ldc")].iloc[0]
-ic3 = cells[(cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "ic")].iloc[0]
-silent3 = cells[
-    (cells["task"] == "forced") & (cells["grid"] == 3) & (cells["arm"] == "nocomm")
-].iloc[0]
 bullets = [
     f"Both tasks reward talking: a scripted announcer succeeds in {forced_refs['announcer']:.1%} "
     f"of forced 3 x 3 episodes ({forced_refs['announcer, shuffled']:.1%} with another episode's "
     f"messages) and beats a silent convention on intention 4 x 4 by {gap:+.1f} points at the "
     "deadline.",
-    f"On forced 3 x 3, LDC's straight-through bits solve the task in {ldc3['solved']} of "
-    f"{ldc3['seeds']} seeds ({ldc3['score']:.1f}% greedy); Intention Communication with the same "
-    f"bits solves it in {ic3['solved']} of {ic3['seeds']} ({ic3['score']:.1f}%), the silent team "
-    f"reaches {silent3['score']:.1f}%.",
+    *(
+        " ".join(plans.trend_sentence(cells, task, arm) for arm in plans.MAIN_ARMS)
+        for task in ("forced", "intention")
+    ),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
 ] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]

@@ -86,3 +86,22 @@ def test_the_answer_sentence_states_the_points():
     assert short == "forced 4 x 4: not measured (0 and 0 of 5 seeds)."
     curves = plans.solve_curves(records)
     assert len(curves) == 20 and set(curves["arm"]) == {"ldc", "ic"}
+
+
+def test_the_trend_sentence_reads_one_arm_across_grids_and_names_missing_seeds():
+    records = [_record("ic", forced_setting(3), s, 0.8, solve=5_000) for s in range(5)]
+    records += [_record("ic", forced_setting(5), s, 0.02 * s) for s in range(3)]
+    records += [_record("ldc", forced_setting(5), s, 0.99, solve=1) for s in range(5)]
+    records += [_record("ldc", intention_setting(4), s, 1.0, deadline=0.4) for s in range(5)]
+    cells = plans.cells_frame(plans.runs_frame(records))
+    text = plans.trend_sentence(cells, "forced", "ic")
+    assert text == (
+        "IC: plans, straight-through bits, forced task, greedy success: 80.0% on 3 x 3 "
+        "(5 of 5 seeds solved), 2.0% on 5 x 5 (0 of 3 seeds solved; 3 of 5 seeds so far)."
+    )
+    assert "no finished intention run" in plans.trend_sentence(cells, "intention", "ic")
+    assert plans.trend_sentence(cells, "intention", "ldc").endswith(
+        "at the deadline: 40.0% on 4 x 4 (5 seeds)."
+    )
+    with pytest.raises(ValueError, match="arm must be one of"):
+        plans.trend_sentence(cells, "forced", "LDC")

@@ -244,3 +244,25 @@ def tally_sentence(answer_table: pd.DataFrame) -> str:
         f"Of the {len(measured)} (task, grid) cells measured with every seed: {', '.join(parts)}; "
         f"{waiting} cells still wait for their seeds."
     )
+
+
+def trend_sentence(cells: pd.DataFrame, task: str, arm: str) -> str:
+    """How one arm's deciding score (:func:`score_column`) moves as the grid grows on ``task``,
+    from :func:`cells_frame`: its mean per grid, on forced the seeds that solved (reached 90%
+    greedy success), and, for a cell still short of seeds, how many it has. The scaling
+    question read off one arm."""
+    if arm not in ARM_NAMES:
+        raise ValueError(f"arm must be one of {', '.join(ARM_NAMES)}, got {arm!r}")
+    at_deadline = score_column(task) == "deadline_greedy"
+    what = "greedy success at the deadline" if at_deadline else "greedy success"
+    sub = cells[(cells["task"] == task) & (cells["arm"] == arm)].sort_values("grid")
+    if sub.empty:
+        return f"{ARM_NAMES[arm]} has no finished {task} run yet."
+    parts = []
+    for c in sub.itertuples():
+        # solving is judged at the training limit: it decides forced, not intention
+        seeds = f"{c.seeds} seeds" if at_deadline else f"{c.solved} of {c.seeds} seeds solved"
+        if not c.complete:
+            seeds += f"; {c.seeds} of {PLANS_SEEDS} seeds so far"
+        parts.append(f"{c.score:.1f}% on {c.grid} x {c.grid} ({seeds})")
+    return f"{ARM_NAMES[arm]}, {task} task, {what}: {', '.join(parts)}."
