@@ -271,7 +271,8 @@ display(
 
 # %%
 records = load_results(paper_results_dir(), "plans")
-runs = plans.runs_frame(records)
+random_level = plans.random_levels(episodes)  # what each training curve must leave
+runs = plans.runs_frame(records, random_level)
 cells = plans.cells_frame(runs)
 
 # %% tags=["remove-input"]
@@ -295,6 +296,7 @@ display(
             "score",
             "solved",
             "steps",
+            "curve",
             "shuffle_drop_points",
             "speaker_bits",
         ]
@@ -305,7 +307,9 @@ display(
         f"{int(cells['complete'].sum())} of {len(cells)} cells with runs have all "
         f"{plans.PLANS_SEEDS} seeds. *score*: greedy success in percent (at the deadline on the "
         "intention task), mean over seeds [95% t-interval]; *solved*: seeds that reached 90% "
-        "greedy success; *steps*: their median steps to get there; *shuffle_drop_points*: what "
+        "greedy success; *steps*: their median steps to get there; *curve*: the training curves "
+        "by `judgement.cell_label` (converged, not converged, or not taken off from the random "
+        "policy's level); *shuffle_drop_points*: what "
         "another episode's messages cost; *speaker_bits*: what a message says about what the "
         "listener needs."
     )
@@ -331,20 +335,20 @@ for ax, (task, grid) in zip(axes[0], panels, strict=True):
     ax.set_title(f"{task} {grid} x {grid}", fontsize="medium")
     ax.set_xlabel("environment steps")
     ax.yaxis.set_major_formatter(PercentFormatter(1.0))
+    setting = forced_setting(grid) if task == "forced" else intention_setting(grid)
+    plots.draw_levels(ax, {"random policy": random_level[setting]}, legend=False)
 axes[0][0].set_ylabel("greedy success (500 episodes)")
-level = {"random policy, forced 3 x 3": forced_refs["random policy"]}
-plots.draw_levels(axes[0][0], level, legend=False)
 arms = [Line2D([], [], color=palette[a], lw=1.5) for a in plans.MAIN_ARMS]
 plots.add_to_legend(
     axes[0][-1],
-    arms + plots.level_handles(list(level)),
-    [plans.ARM_NAMES[a] for a in plans.MAIN_ARMS] + list(level),
+    arms + plots.level_handles(["random policy"]),
+    [plans.ARM_NAMES[a] for a in plans.MAIN_ARMS] + ["random policy"],
 )
 
 # %% [markdown]
 # *Figure 1. Greedy success (500 episodes) checked while each committed run of the main arms
 # trained, one panel per task and grid, one line per seed, one colour per model; the dotted line
-# is the random policy on forced 3 x 3.*
+# is the random policy on that grid.*
 
 # %% [markdown]
 # How the cost of solving grows with the grid is the paper's scaling question in one picture:
@@ -391,10 +395,8 @@ bullets = [
     f"of forced 3 x 3 episodes ({forced_refs['announcer, shuffled']:.1%} with another episode's "
     f"messages) and beats a silent convention on intention 4 x 4 by {gap:+.1f} points at the "
     "deadline.",
-    *(
-        " ".join(plans.trend_sentence(cells, task, arm) for arm in plans.MAIN_ARMS)
-        for task in ("forced", "intention")
-    ),
+    plans.trend_paragraph(cells, "forced"),
+    plans.trend_paragraph(cells, "intention"),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
 ] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]

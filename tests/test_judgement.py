@@ -60,6 +60,11 @@ def test_synthetic_curves_get_each_label():
     assert plateau_label(0.52, 0.525, 0.544, 0.03, 1.0) == CONVERGED
     # the same flat curve is "converged" on a task whose random level is far below it
     assert curve_label(curve(np.full(100, 0.5)), 0.03, 1.0) == CONVERGED
+    # a run stopped soon after it solved: still rising, but at the ceiling (the committed
+    # forced 3 x 3 LDC seed 0's windows), so it has no room left to rise
+    assert plateau_label(0.661, 0.959, 0.996, 0.14, 1.0) == CONVERGED
+    assert plateau_label(0.661, 0.959, 0.979, 0.14, 1.0) == NOT_CONVERGED  # 2.1 points short
+    assert plateau_label(0.661, 0.959, 0.979, 0.14, 0.99) == CONVERGED  # a lower ceiling
 
 
 def test_label_from_windows_without_episodes_is_not_converged():

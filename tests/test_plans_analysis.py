@@ -14,7 +14,7 @@ from plancomm.experiments import forced_setting, intention_setting, plans_spec
 PAPER = get_budget("paper")
 
 
-def _record(arm, setting, seed, greedy, solve=None, deadline=None):
+def _record(arm, setting, seed, greedy, solve=None, deadline=None, plateau=None):
     spec = plans_spec("plans", arm, setting, seed, PAPER, 3e-3)
     ev = {
         "greedy/none": {"success_rate": greedy},
@@ -28,6 +28,10 @@ def _record(arm, setting, seed, greedy, solve=None, deadline=None):
         "solve": {"solve_env_steps": solve, "curve": [[1000, 0.1], [2000, greedy]]},
         "channel": {"speaker_bits": [1.0, 2.0], "saturation": 0.9, "listening": 0.5},
     }
+    if plateau is not None:  # training success 60%, 80% and 100% of the way through
+        r["plateau"] = dict(
+            zip(("success_at_0.6", "success_before", "success_last"), plateau, strict=True)
+        )
     if deadline is not None:
         r["deadline"] = {"max_cycles": 3, "greedy/none": deadline, "greedy/shuffle": 0.2}
     return record(r)
@@ -88,6 +92,25 @@ def test_the_answer_sentence_states_the_points():
     assert len(curves) == 20 and set(curves["arm"]) == {"ldc", "ic"}
 
 
+def test_cells_and_answers_carry_the_curve_labels_against_the_random_level():
+    f6 = forced_setting(6)
+    records = [_record("ldc", f6, s, 0.95, 10_000, plateau=(0.6, 0.97, 0.99)) for s in range(5)]
+    records += [_record("ic", f6, s, 0.003, plateau=(0.03, 0.03, 0.031)) for s in range(5)]
+    unlabelled = plans.cells_frame(plans.runs_frame(records))
+    assert unlabelled["curve"].isna().all()  # no random level given: no label, no guess
+    runs = plans.runs_frame(records, {f6: 0.028})
+    cells = plans.cells_frame(runs).set_index("arm")
+    assert cells.loc["ldc", "curve"] == "converged" and cells.loc["ic", "curve"] == "not taken off"
+    row = plans.answer(runs, {"forced": [6]}).iloc[0]
+    assert (row["ic_curve"], row["ldc_curve"]) == ("not taken off", "converged")
+    sentence = plans.answer_sentence(row)
+    assert sentence.startswith("forced 6 x 6: percepts ahead (IC 0.3% against LDC 95.0%")
+    assert sentence.endswith("; IC's seeds not taken off by the step cap).")
+    # flat well above the random level is converged, not "not taken off"
+    flat = [_record("ic", f6, s, 0.2, plateau=(0.2, 0.2, 0.2)) for s in range(5)]
+    assert plans.cells_frame(plans.runs_frame(flat, {f6: 0.028}))["curve"].iloc[0] == "converged"
+
+
 def test_the_trend_sentence_reads_one_arm_across_grids_and_names_missing_seeds():
     records = [_record("ic", forced_setting(3), s, 0.8, solve=5_000) for s in range(5)]
     records += [_record("ic", forced_setting(5), s, 0.02 * s) for s in range(3)]
@@ -100,6 +123,11 @@ def test_the_trend_sentence_reads_one_arm_across_grids_and_names_missing_seeds()
         "(5 of 5 seeds solved), 2.0% on 5 x 5 (0 of 3 seeds solved; 3 of 5 seeds so far)."
     )
     assert "no finished intention run" in plans.trend_sentence(cells, "intention", "ic")
+    forced = plans.trend_paragraph(cells, "forced")
+    assert forced.startswith("No communication has no finished forced run yet. LDC: percepts")
+    assert plans.trend_paragraph(cells, "intention", ["ic"]) == (
+        "No finished intention run of IC: plans, straight-through bits yet."
+    )
     assert plans.trend_sentence(cells, "intention", "ldc").endswith(
         "at the deadline: 40.0% on 4 x 4 (5 seeds)."
     )

@@ -192,11 +192,14 @@ def plateau_label(
     tolerance: float = PLATEAU_TOLERANCE,
 ) -> str:
     """``"not taken off"`` unless the last tenth's training success has taken off
-    (:func:`took_off`); then ``"converged"`` if it is within ``tolerance`` of the tenth ending
-    at 80% of the run and less than ``2 * tolerance`` above the tenth ending at 60%, else
-    ``"not converged"`` (still rising, or falling)."""
+    (:func:`took_off`); then ``"converged"`` if it is within ``tolerance`` of the ceiling (no
+    room left to rise: a run stopped soon after it solved the task), or within ``tolerance``
+    of the tenth ending at 80% of the run and less than ``2 * tolerance`` above the tenth
+    ending at 60%; else ``"not converged"`` (still rising, or falling)."""
     if not took_off(success_last, random_level, ceiling):
         return NOT_TAKEN_OFF
+    if success_last >= _rate("ceiling", ceiling) - tolerance:
+        return CONVERGED
     windows = (success_at_06, success_at_08)
     if any(w is None or (isinstance(w, float) and math.isnan(w)) for w in windows):
         return NOT_CONVERGED  # a window without a finished episode shows no plateau

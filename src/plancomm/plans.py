@@ -10,7 +10,7 @@ the straight-through channel, tuned by the same search."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -20,7 +20,9 @@ from .experiments import (
     plans_arm,
     plans_task,
 )
+from .judgement import CONVERGED, cell_label
 from .records import RunRecord
+from .report_runs import plateau_labels
 from .stats import difference_ci, mean_ci
 
 #: Seeds per cell at the paper budget: a cell with fewer is "incomplete".
@@ -46,17 +48,39 @@ def _rate(r: RunRecord, mode: str, ablate: str = "none") -> float:
     return r.success(mode, ablate) if r.has(mode, ablate) else float("nan")
 
 
-def runs_frame(records: Sequence[RunRecord]) -> pd.DataFrame:
+def random_levels(episodes: int = 2000, seed: int = 0) -> dict[str, float]:
+    """The random policy's success on every setting of the sweep, at its training time limit
+    (what a run's training curve must leave to have taken off), over ``episodes`` layouts."""
+    from .env.core import GridConfig
+    from .experiments import PLANS_FORCED, PLANS_INTENTION, forced_setting, intention_setting
+    from .scripted import random_reference
+
+    settings = [forced_setting(x) for x in sorted(PLANS_FORCED)]
+    settings += [intention_setting(x) for x in sorted(PLANS_INTENTION)]
+    return {
+        st: random_reference(GridConfig(**SETTINGS[st]), episodes, seed)["success_rate"]
+        for st in settings
+    }
+
+
+def runs_frame(
+    records: Sequence[RunRecord], random_level: Mapping[str, float] | None = None
+) -> pd.DataFrame:
     """One row per finished plans run (its ``result.json`` record): task, grid side, arm,
     seed, learning rate, step cap and steps trained, steps to :data:`PLANS_SOLVED` greedy
     success (NaN if never), final greedy and sampled success, greedy success with another
     episode's messages and the drop it costs (points), the channel's measures (mean speaker
-    bits, saturation, listening) and, on the intention task, greedy success at its deadline."""
+    bits, saturation, listening), on the intention task greedy success at its deadline, and,
+    given the random policy's success per setting (:func:`random_levels`), the training
+    curve's label (converged, not converged, not taken off; None without it or without the
+    run's plateau check)."""
     rows = []
     for r in records:
         sp = r.spec
         if sp.experiment not in ("plans", "plans_tuning"):
             continue
+        known = random_level is not None and sp.setting in random_level and r.plateau
+        curve = plateau_labels([r], random_level[sp.setting])[0] if known else None
         channel, solve = r.channel or {}, r.solve or {}
         greedy, shuffled = _rate(r, "greedy"), _rate(r, "greedy", "shuffle")
         bits = channel.get("speaker_bits")
@@ -82,6 +106,7 @@ def runs_frame(records: Sequence[RunRecord]) -> pd.DataFrame:
                 "deadline": float("nan") if r.deadline_cycles is None else r.deadline_cycles,
                 "deadline_greedy": r.at_deadline("greedy"),
                 "deadline_shuffled": r.at_deadline("greedy", "shuffle"),
+                "curve": curve,
             }
         )
     return pd.DataFrame(rows)
@@ -99,7 +124,8 @@ def score_column(task: str) -> str:
 def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per (task, grid, arm): seeds finished (and whether the cell is complete), the
     deciding success (:func:`score_column`) as mean [95% t-interval] in points, seeds that
-    solved, and the median steps to solve among them."""
+    solved, the median steps to solve among them, and the cell's curve label
+    (:func:`plancomm.judgement.cell_label` of its seeds'; None where a seed has none)."""
     rows = []
     for (task, grid, arm), g in runs.groupby(["task", "grid", "arm"], sort=True):
         score = 100 * g[score_column(task)].to_numpy(dtype=float)
@@ -122,6 +148,7 @@ def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
                 "shuffle_drop_points": float(g["shuffle_drop_points"].mean()),
                 "speaker_bits": float(g["speaker_bits"].mean()),
                 "saturation": float(g["saturation"].mean()),
+                "curve": None if g["curve"].isna().any() else cell_label(g["curve"]),
             }
         )
     return pd.DataFrame(rows)
@@ -168,7 +195,13 @@ def compare(
 
 def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
     """The question answered per task and grid of ``grids`` (task -> grid sides): IC's
-    deciding success minus LDC's (:func:`compare`), with each arm's mean and seeds."""
+    deciding success minus LDC's (:func:`compare`), with each arm's mean, seeds and curve
+    label (:func:`cells_frame`'s; None where ``runs`` has none)."""
+
+    def label(arm_runs: pd.DataFrame) -> str | None:
+        curves = arm_runs["curve"] if "curve" in arm_runs else pd.Series(dtype=object)
+        return cell_label(curves) if len(curves) and curves.notna().all() else None
+
     rows = []
     for task, sides in grids.items():
         for grid in sides:
@@ -185,6 +218,8 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
                     "ldc": float(percept.mean()) if percept.size else float("nan"),
                     "ic_seeds": plan.size,
                     "ldc_seeds": percept.size,
+                    "ic_curve": label(cell[cell["arm"] == PLAN_ARM]),
+                    "ldc_curve": label(cell[cell["arm"] == PERCEPT_ARM]),
                     **out,
                 }
             )
@@ -192,8 +227,14 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
 
 
 def answer_sentence(row: dict | pd.Series) -> str:
-    """One sentence for a row of :func:`answer`, its numbers in points."""
+    """One sentence for a row of :func:`answer`, its numbers in points, naming an arm whose
+    seeds had not converged (or not taken off) when they reached the step cap."""
     where = f"{row['task']} {row['grid']} x {row['grid']}"
+    caveats = [
+        f"{name}'s seeds {row.get(key)} by the step cap"
+        for name, key in (("IC", "ic_curve"), ("LDC", "ldc_curve"))
+        if row.get(key) not in (None, CONVERGED)
+    ]
     if not row["measured"]:
         return (
             f"{where}: {NOT_MEASURED} ({row['ic_seeds']} and {row['ldc_seeds']} of "
@@ -203,7 +244,7 @@ def answer_sentence(row: dict | pd.Series) -> str:
         f"IC {row['ic']:.1f}% against LDC {row['ldc']:.1f}%, a difference of "
         f"{row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}]"
     )
-    return f"{where}: {row['verdict']} ({diff})."
+    return f"{where}: {row['verdict']} ({'; '.join([diff, *caveats])})."
 
 
 def solve_curves(records: Sequence[RunRecord]) -> pd.DataFrame:
@@ -256,8 +297,9 @@ def trend_sentence(cells: pd.DataFrame, task: str, arm: str) -> str:
     at_deadline = score_column(task) == "deadline_greedy"
     what = "greedy success at the deadline" if at_deadline else "greedy success"
     sub = cells[(cells["task"] == task) & (cells["arm"] == arm)].sort_values("grid")
+    name = ARM_NAMES[arm][0].upper() + ARM_NAMES[arm][1:]  # it starts a sentence
     if sub.empty:
-        return f"{ARM_NAMES[arm]} has no finished {task} run yet."
+        return f"{name} has no finished {task} run yet."
     parts = []
     for c in sub.itertuples():
         # solving is judged at the training limit: it decides forced, not intention
@@ -265,4 +307,12 @@ def trend_sentence(cells: pd.DataFrame, task: str, arm: str) -> str:
         if not c.complete:
             seeds += f"; {c.seeds} of {PLANS_SEEDS} seeds so far"
         parts.append(f"{c.score:.1f}% on {c.grid} x {c.grid} ({seeds})")
-    return f"{ARM_NAMES[arm]}, {task} task, {what}: {', '.join(parts)}."
+    return f"{name}, {task} task, {what}: {', '.join(parts)}."
+
+
+def trend_paragraph(cells: pd.DataFrame, task: str, arms: Sequence[str] = MAIN_ARMS) -> str:
+    """:func:`trend_sentence` of each of ``arms`` on ``task``, or one sentence when none of
+    them has a finished run there yet."""
+    if not (cells["task"].eq(task) & cells["arm"].isin(arms)).any():
+        return f"No finished {task} run of {', '.join(ARM_NAMES[a] for a in arms)} yet."
+    return " ".join(trend_sentence(cells, task, arm) for arm in arms)
