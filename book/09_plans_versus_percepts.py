@@ -397,6 +397,7 @@ bullets = [
     "deadline.",
     plans.trend_paragraph(cells, "forced"),
     plans.trend_paragraph(cells, "intention"),
+    plans.information_sentence(cells, min(announcer_bits)),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
 ] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]

@@ -126,10 +126,28 @@ def test_the_trend_sentence_reads_one_arm_across_grids_and_names_missing_seeds()
     forced = plans.trend_paragraph(cells, "forced")
     assert forced.startswith("No communication has no finished forced run yet. LDC: percepts")
     assert plans.trend_paragraph(cells, "intention", ["ic"]) == (
-        "No finished intention run of IC: plans, straight-through bits yet."
+        "No intention-task run of ic has finished yet."
     )
     assert plans.trend_sentence(cells, "intention", "ldc").endswith(
         "at the deadline: 40.0% on 4 x 4 (5 seeds)."
     )
     with pytest.raises(ValueError, match="arm must be one of"):
         plans.trend_sentence(cells, "forced", "LDC")
+
+
+def test_the_information_sentence_names_the_mute_cells_beside_its_positive_control():
+    f3, f5 = forced_setting(3), forced_setting(5)
+    records = [_record("ldc", f3, s, 0.99) for s in range(5)]  # 1.5 bits (the helper's)
+    quiet = {"speaker_bits": [0.01, 0.02], "saturation": 1.0, "listening": 0.0}
+    mute = [dataclasses.replace(_record("ic", f5, s, 0.01), channel=quiet) for s in range(5)]
+    silent = [dataclasses.replace(_record("nocomm", f3, s, 0.3), channel=None) for s in range(5)]
+    cells = plans.cells_frame(plans.runs_frame(records + mute + silent))
+    assert plans.information_sentence(cells, 5.16) == (
+        "The measure that finds 5.16 bits in a scripted announcer's messages finds under 0.05 "
+        "bits in 1 of the 2 talking cells: IC: plans, straight-through bits on forced 5 x 5 "
+        "(0.015)."
+    )
+    talking = plans.cells_frame(plans.runs_frame(records))
+    assert "at least 0.05 bits in every one of the 1 talking cells" in (
+        plans.information_sentence(talking, 5.16)
+    )

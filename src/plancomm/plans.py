@@ -42,6 +42,9 @@ PERCEPT_ARM, PLAN_ARM = "ldc", "ic"
 MAIN_ARMS = ("nocomm", "ldc", "ic")
 #: A difference whose interval lies within +-EQUAL_POINTS points is "no difference".
 EQUAL_POINTS = 5.0
+#: Mean speaker information (bits) below which a cell's messages say nothing measurable about
+#: what the listener needs: under 1% of the 5.2 bits that name a goal cell of 6 x 6.
+NO_INFORMATION_BITS = 0.05
 
 
 def _rate(r: RunRecord, mode: str, ablate: str = "none") -> float:
@@ -314,5 +317,28 @@ def trend_paragraph(cells: pd.DataFrame, task: str, arms: Sequence[str] = MAIN_A
     """:func:`trend_sentence` of each of ``arms`` on ``task``, or one sentence when none of
     them has a finished run there yet."""
     if not (cells["task"].eq(task) & cells["arm"].isin(arms)).any():
-        return f"No finished {task} run of {', '.join(ARM_NAMES[a] for a in arms)} yet."
+        return f"No {task}-task run of {', '.join(arms)} has finished yet."
     return " ".join(trend_sentence(cells, task, arm) for arm in arms)
+
+
+def information_sentence(
+    cells: pd.DataFrame, control_bits: float, floor: float = NO_INFORMATION_BITS
+) -> str:
+    """Which talking cells of :func:`cells_frame` send messages that carry under ``floor``
+    bits about what the listener needs, beside ``control_bits``, what the same measure finds
+    in a scripted announcer's messages (the positive control that lets it say "nothing")."""
+    talking = cells[cells["speaker_bits"].notna()].sort_values(["task", "grid", "arm"])
+    control = f"The measure that finds {control_bits:.2f} bits in a scripted announcer's messages"
+    if talking.empty:
+        return f"{control} has no finished talking run to read yet."
+    mute = talking[talking["speaker_bits"] < floor]
+    if mute.empty:
+        return f"{control} finds at least {floor:g} bits in every one of the {len(talking)} talking cells."
+    names = "; ".join(
+        f"{ARM_NAMES[c.arm]} on {c.task} {c.grid} x {c.grid} ({c.speaker_bits:.3f})"
+        for c in mute.itertuples()
+    )
+    return (
+        f"{control} finds under {floor:g} bits in {len(mute)} of the {len(talking)} talking "
+        f"cells: {names}."
+    )
