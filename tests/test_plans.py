@@ -125,3 +125,19 @@ def test_the_long_control_keeps_every_seed_of_its_discrete_intention_arm_only():
     assert all(ex.keeps_checkpoint(s) for s in ic_st)
     others = [s for s in long_runs if s not in ic_st]
     assert [s.seed for s in others if ex.keeps_checkpoint(s)] == [0] * (len(others) // PAPER.seeds)
+
+
+def test_the_rate_check_trains_each_talking_arm_at_the_rate_its_search_did_not_choose():
+    paper = get_budget("paper")
+    lrs = ex.plans_learning_rates()
+    specs = ex.registry(paper, ["plans_rates"])
+    assert len(specs) == 5 * len(plans_registry.PLANS_RATE_ARMS)
+    for s in specs:
+        arm = ex.plans_arm(s)
+        assert s.setting == ex.forced_setting(4) and s.env_steps == ex.plans_cap(s.setting, paper)
+        assert s.lr in ex.PLANS_TUNING_LRS and s.lr != lrs[("forced", arm)]
+    assert {ex.plans_arm(s) for s in specs} == set(plans_registry.PLANS_RATE_ARMS)
+    # the same cell at its chosen rate is the main sweep's run, under another id
+    main = {s.run_id for s in ex.registry(paper, ["plans"])}
+    assert not main & {s.run_id for s in specs}
+    assert ex.registry(get_budget("quick"), ["plans_rates"]) == []

@@ -208,7 +208,7 @@ def build_parser(train_defaults: dict | None = None) -> argparse.ArgumentParser:
         default=None,
         help="comma-separated tables: table1, ..., table6 (tables 1-2 come from table3's "
         "runs), baseline, table5_3M, tuning, timelimits, control, control_long, plans_tuning, "
-        "plans (default: all)",
+        "plans, plans_rates (default: all)",
     )
     repro.add_argument("--seeds", type=int, default=None, help="seeds (default: the budget's)")
     repro.add_argument("--jobs", type=int, default=1, help="parallel processes")

@@ -24,7 +24,7 @@ from .plans_registry import PLANS_BITS as PLANS_BITS
 from .plans_registry import PLANS_CONDITIONS as PLANS_CONDITIONS
 from .plans_registry import PLANS_EXTRA_ARMS as PLANS_EXTRA_ARMS
 from .plans_registry import PLANS_MAIN_ARMS as PLANS_MAIN_ARMS
-from .plans_registry import PLANS_RECORD, plans_runs, plans_tuning_runs
+from .plans_registry import PLANS_RECORD, plans_rate_runs, plans_runs, plans_tuning_runs
 from .plans_registry import PLANS_SOLVED as PLANS_SOLVED
 from .plans_registry import PLANS_TUNING_LRS as PLANS_TUNING_LRS
 from .plans_registry import PLANS_TUNING_SEEDS as PLANS_TUNING_SEEDS
@@ -366,6 +366,14 @@ EXPERIMENTS: dict[str, Experiment] = {
             "plans versus percepts: every arm on the forced and intention tasks as the grid grows",
             plans_runs,
             tables=("plans",),
+            **PLANS_RECORD,
+        ),
+        Experiment(
+            "plans_rates",
+            "plans versus percepts: each straight-through talking arm on forced 4 x 4 at the "
+            "rate its search did not choose",
+            plans_rate_runs,
+            tables=("plans_rates",),
             **PLANS_RECORD,
         ),
     )

@@ -80,7 +80,7 @@ def runs_frame(
     rows = []
     for r in records:
         sp = r.spec
-        if sp.experiment not in ("plans", "plans_tuning"):
+        if sp.experiment not in ("plans", "plans_tuning", "plans_rates"):
             continue
         known = random_level is not None and sp.setting in random_level and r.plateau
         curve = plateau_labels([r], random_level[sp.setting])[0] if known else None

@@ -162,6 +162,31 @@ def plans_runs(budget: Budget, seeds: int) -> list[RunSpec]:
     return out
 
 
+#: The rate check: each straight-through talking arm on the forced task's 4 x 4 (its middle
+#: grid, where the first arms part ways) at the rate of the search that it did not choose, so
+#: that a cell's result can be told from its learning rate's.
+PLANS_RATE_ARMS = ("ldc", "ic", "ic-h1")
+PLANS_RATE_SETTING = forced_setting(4)
+
+
+def plans_rate_runs(budget: Budget, seeds: int) -> list[RunSpec]:
+    if budget.name != "paper":  # the check runs at the paper budget only, like the search
+        return []
+    lrs = plans_learning_rates()
+    out = []
+    for arm in PLANS_RATE_ARMS:
+        chosen = lrs.get(("forced", arm))
+        if chosen is None:  # its search is not complete: nothing to check yet
+            continue
+        for lr in PLANS_TUNING_LRS:
+            if lr != chosen:
+                out += [
+                    plans_spec("plans_rates", arm, PLANS_RATE_SETTING, seed, budget, lr)
+                    for seed in range(seeds)
+                ]
+    return out
+
+
 def _plans_deadline(s: RunSpec) -> int | None:
     """The intention task's runs are also judged at their deadline (X - 1 steps)."""
     return intention_deadline(s.setting) if plans_task(s.setting) == "intention" else None
