@@ -365,6 +365,22 @@ fig = plots.plot_steps_to_solve(runs, list(plans.MAIN_ARMS), plans.ARM_NAMES)
 # solved when it reached its step cap (a lower bound, not a result).*
 
 # %% [markdown]
+# ### Is it the learning rate?
+#
+# Each arm's rate was chosen on the smallest grid of its task, and a rate that suits
+# $3 \times 3$ need not suit a larger grid. So each straight-through talking arm also trains on
+# forced $4 \times 4$ at the rate its search did not choose (5 seeds, `reproduce --only
+# plans_rates`), compared with its sweep cell as Section 6 compares the arms: the difference in
+# points with Welch's interval.
+
+# %%
+rate_records = load_results(paper_results_dir(), "plans_rates")
+rates = plans.rate_check(plans.runs_frame([*records, *rate_records]))
+
+# %% tags=["remove-input"]
+display(Markdown("\n".join(f"* {plans.rate_sentence(r)}" for _, r in rates.iterrows())))
+
+# %% [markdown]
 # ## 6. The answer, per task and grid
 #
 # For each cell the comparison is Intention Communication's score minus LDC's, in points, with
@@ -398,6 +414,7 @@ bullets = [
     plans.trend_paragraph(cells, "forced"),
     plans.trend_paragraph(cells, "intention"),
     plans.information_sentence(cells, min(announcer_bits)),
+    *(plans.rate_sentence(r) for _, r in rates[rates["measured"]].iterrows()),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
 ] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]

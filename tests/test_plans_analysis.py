@@ -151,3 +151,29 @@ def test_the_information_sentence_names_the_mute_cells_beside_its_positive_contr
     assert "at least 0.05 bits in every one of the 1 talking cells" in (
         plans.information_sentence(talking, 5.16)
     )
+
+
+def test_the_rate_check_compares_each_arm_at_its_two_rates():
+    f4 = forced_setting(4)
+
+    def at(arm, lr, greedy, experiment, seeds=5):
+        out = []
+        for s in range(seeds):
+            spec = plans_spec(experiment, arm, f4, s, PAPER, lr)
+            r = _record(arm, f4, s, greedy + 0.01 * (s % 2))
+            out.append(dataclasses.replace(r, spec=spec))
+        return out
+
+    records = at("ic", 3e-3, 0.15, "plans") + at("ic", 1e-3, 0.95, "plans_rates")
+    records += at("ldc", 3e-3, 0.99, "plans") + at("ldc", 1e-3, 0.99, "plans_rates")
+    records += at("ic-h1", 1e-3, 0.98, "plans") + at("ic-h1", 3e-3, 0.5, "plans_rates", seeds=2)
+    check = plans.rate_check(plans.runs_frame(records)).set_index("arm")
+    assert check.loc["ic", "verdict"] == "the other rate ahead"
+    assert check.loc["ic", "difference"] == pytest.approx(80.0)
+    assert check.loc["ldc", "verdict"] == "no difference"
+    assert check.loc["ic-h1", "verdict"] == "not measured"
+    text = plans.rate_sentence(check.reset_index().iloc[0])
+    assert text.startswith("LDC: percepts, straight-through bits on forced 4 x 4: 99.4% at the ")
+    assert "chosen rate 0.003, 99.4% at 0.001; no difference (+0.0 points" in text
+    short = plans.rate_sentence(check.reset_index().iloc[2])
+    assert short.endswith("not measured (5 seeds at the chosen rate, 2 at the other, of 5).")

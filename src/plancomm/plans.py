@@ -21,6 +21,7 @@ from .experiments import (
     plans_task,
 )
 from .judgement import CONVERGED, cell_label
+from .plans_registry import PLANS_RATE_ARMS, PLANS_RATE_SETTING
 from .records import RunRecord
 from .report_runs import plateau_labels
 from .stats import difference_ci, mean_ci
@@ -162,13 +163,16 @@ NOT_MEASURED = "not measured"
 
 
 def compare(
-    plan_scores: Sequence[float], percept_scores: Sequence[float], equal: float = EQUAL_POINTS
+    plan_scores: Sequence[float],
+    percept_scores: Sequence[float],
+    equal: float = EQUAL_POINTS,
+    names: tuple[str, str] = ("plans ahead", "percepts ahead"),
 ) -> dict:
     """Plans against percepts on one cell, from per-seed scores in points: the difference of
-    means with Welch's 95% interval and a verdict: "plans ahead" / "percepts ahead" when the
-    interval excludes 0, "no difference" when it lies within +-``equal`` points, else
-    "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has fewer than
-    :data:`PLANS_SEEDS` seeds."""
+    means with Welch's 95% interval and a verdict: ``names`` ("plans ahead" / "percepts
+    ahead") when the interval excludes 0, "no difference" when it lies within +-``equal``
+    points, else "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has
+    fewer than :data:`PLANS_SEEDS` seeds."""
     a, b = np.asarray(plan_scores, dtype=float), np.asarray(percept_scores, dtype=float)
     if a.size < PLANS_SEEDS or b.size < PLANS_SEEDS:
         return {
@@ -180,9 +184,9 @@ def compare(
         }
     d = difference_ci(a, b)
     if d.low > 0:
-        verdict = "plans ahead"
+        verdict = names[0]
     elif d.high < 0:
-        verdict = "percepts ahead"
+        verdict = names[1]
     elif -equal <= d.low and d.high <= equal:
         verdict = "no difference"
     else:
@@ -341,4 +345,49 @@ def information_sentence(
     return (
         f"{control} finds under {floor:g} bits in {len(mute)} of the {len(talking)} talking "
         f"cells: {names}."
+    )
+
+
+def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
+    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` on its grid: greedy
+    success (points) at the rate the search chose (the ``plans`` runs) and at the other
+    (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
+    (:func:`compare`: "the other rate ahead", "the chosen rate ahead", "no difference",
+    "undecided", or :data:`NOT_MEASURED`)."""
+    grid = SETTINGS[PLANS_RATE_SETTING]["grid_size"]
+    cell = runs[(runs["task"] == "forced") & (runs["grid"] == grid)]
+    rows = []
+    for arm in PLANS_RATE_ARMS:
+        mine = cell[cell["arm"] == arm]
+        chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
+        a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
+        names = ("the other rate ahead", "the chosen rate ahead")
+        rows.append(
+            {
+                "arm": arm,
+                "grid": grid,
+                "chosen_lr": float(chosen["lr"].iloc[0]) if len(chosen) else float("nan"),
+                "other_lr": float(other["lr"].iloc[0]) if len(other) else float("nan"),
+                "chosen": float(b.mean()) if b.size else float("nan"),
+                "other": float(a.mean()) if a.size else float("nan"),
+                "chosen_seeds": b.size,
+                "other_seeds": a.size,
+                **compare(a, b, names=names),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def rate_sentence(row: dict | pd.Series) -> str:
+    """One sentence for a row of :func:`rate_check`, its numbers in points."""
+    where = f"{ARM_NAMES[row['arm']]} on forced {row['grid']} x {row['grid']}"
+    if not row["measured"]:
+        return (
+            f"{where}: {NOT_MEASURED} ({row['chosen_seeds']} seeds at the chosen rate, "
+            f"{row['other_seeds']} at the other, of {PLANS_SEEDS})."
+        )
+    return (
+        f"{where}: {row['chosen']:.1f}% at the chosen rate {row['chosen_lr']:g}, "
+        f"{row['other']:.1f}% at {row['other_lr']:g}; {row['verdict']} "
+        f"({row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}])."
     )
