@@ -369,13 +369,14 @@ fig = plots.plot_steps_to_solve(runs, list(plans.MAIN_ARMS), plans.ARM_NAMES)
 #
 # Each arm's rate was chosen on the smallest grid of its task, and a rate that suits
 # $3 \times 3$ need not suit a larger grid. So each straight-through talking arm also trains on
-# forced $4 \times 4$ at the rate its search did not choose (5 seeds, `reproduce --only
+# every larger forced grid at the rate its search did not choose (5 seeds, `reproduce --only
 # plans_rates`), compared with its sweep cell as Section 6 compares the arms: the difference in
 # points with Welch's interval.
 
 # %%
 rate_records = load_results(paper_results_dir(), "plans_rates")
-rates = plans.rate_check(plans.runs_frame([*records, *rate_records]))
+both_rates = plans.runs_frame([*records, *rate_records], random_level)
+rates = plans.rate_check(both_rates)
 
 # %% tags=["remove-input"]
 display(Markdown("\n".join(f"* {plans.rate_sentence(r)}" for _, r in rates.iterrows())))
@@ -396,10 +397,24 @@ display(Markdown("\n".join(f"* {plans.rate_sentence(r)}" for _, r in rates.iterr
 # > at the deadline (intention); a difference is in points, never percent.
 
 # %%
-answer = plans.answer(runs, {"forced": sorted(PLANS_FORCED), "intention": sorted(PLANS_INTENTION)})
+grids = {"forced": sorted(PLANS_FORCED), "intention": sorted(PLANS_INTENTION)}
+answer = plans.answer(runs, grids)
 
 # %% tags=["remove-input"]
 display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.iterrows())))
+
+# %% [markdown]
+# The rate check gives every talking arm a second rate on the larger forced grids, so the same
+# comparison can also be read at each arm's better rate on each grid (`plans.best_rate_runs`: of
+# the rates with every seed, the one with the higher mean). That rate is picked after the fact,
+# on the same seeds, for every arm alike: it flatters both arms, and where the two readings
+# disagree, the search's choice of rate decided the comparison, not the way of talking.
+
+# %%
+best_answer = plans.answer(plans.best_rate_runs(both_rates), grids)
+
+# %% tags=["remove-input"]
+display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in best_answer.iterrows())))
 
 # %% [markdown]
 # ## What we found
@@ -418,13 +433,19 @@ bullets = [
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
 ] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]
+bullets += [
+    f"At each arm's better rate, {plans.answer_sentence(r)}"
+    for _, r in best_answer[best_answer["measured"]].iterrows()
+]
 display(Markdown("\n".join(f"* {b}" for b in bullets)))
 
 # %% tags=["remove-input"]
 display(
     Markdown(
-        f"**So what.** {plans.tally_sentence(answer)} The paper's claim is about scaling, so it is "
-        "answered only where both ways of talking were trained to the end on the larger grids."
+        f"**So what.** At the rates the search chose: {plans.tally_sentence(answer)} At each "
+        f"arm's better rate: {plans.tally_sentence(best_answer)} The paper's claim is about "
+        "scaling, so it is answered only where both ways of talking were trained to the end on "
+        "the larger grids."
     )
 )
 

@@ -131,12 +131,17 @@ def test_the_rate_check_trains_each_talking_arm_at_the_rate_its_search_did_not_c
     paper = get_budget("paper")
     lrs = ex.plans_learning_rates()
     specs = ex.registry(paper, ["plans_rates"])
-    assert len(specs) == 5 * len(plans_registry.PLANS_RATE_ARMS)
+    past_smallest = {ex.forced_setting(x) for x in (4, 5, 6)}
     for s in specs:
         arm = ex.plans_arm(s)
-        assert s.setting == ex.forced_setting(4) and s.env_steps == ex.plans_cap(s.setting, paper)
+        assert s.setting in past_smallest and s.env_steps == ex.plans_cap(s.setting, paper)
         assert s.lr in ex.PLANS_TUNING_LRS and s.lr != lrs[("forced", arm)]
-    assert {ex.plans_arm(s) for s in specs} == set(plans_registry.PLANS_RATE_ARMS)
+    cells = {(ex.plans_arm(s), s.setting) for s in specs}
+    # the main arms on every forced grid past the smallest, the one-step plan where it plays
+    assert cells == {(a, st) for a in ("ldc", "ic") for st in past_smallest} | {
+        ("ic-h1", ex.forced_setting(4))
+    }
+    assert len(specs) == 5 * len(cells)
     # the same cell at its chosen rate is the main sweep's run, under another id
     main = {s.run_id for s in ex.registry(paper, ["plans"])}
     assert not main & {s.run_id for s in specs}

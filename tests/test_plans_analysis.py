@@ -167,13 +167,22 @@ def test_the_rate_check_compares_each_arm_at_its_two_rates():
     records = at("ic", 3e-3, 0.15, "plans") + at("ic", 1e-3, 0.95, "plans_rates")
     records += at("ldc", 3e-3, 0.99, "plans") + at("ldc", 1e-3, 0.99, "plans_rates")
     records += at("ic-h1", 1e-3, 0.98, "plans") + at("ic-h1", 3e-3, 0.5, "plans_rates", seeds=2)
-    check = plans.rate_check(plans.runs_frame(records)).set_index("arm")
-    assert check.loc["ic", "verdict"] == "the other rate ahead"
-    assert check.loc["ic", "difference"] == pytest.approx(80.0)
-    assert check.loc["ldc", "verdict"] == "no difference"
-    assert check.loc["ic-h1", "verdict"] == "not measured"
-    text = plans.rate_sentence(check.reset_index().iloc[0])
+    runs = plans.runs_frame(records)
+    check = plans.rate_check(runs).set_index(["arm", "grid"])
+    assert len(check) == 7  # ldc and ic on 4-6 x 6, the one-step plan on 4 x 4
+    assert check.loc[("ic", 4), "verdict"] == "the other rate ahead"
+    assert check.loc[("ic", 4), "difference"] == pytest.approx(80.0)
+    assert check.loc[("ldc", 4), "verdict"] == "no difference"
+    assert check.loc[("ic-h1", 4), "verdict"] == "not measured"
+    assert check.loc[("ic", 6), "verdict"] == "not measured"  # no runs there yet
+    rows = check.reset_index().set_index(["arm", "grid"], drop=False)
+    text = plans.rate_sentence(rows.loc[("ldc", 4)])
     assert text.startswith("LDC: percepts, straight-through bits on forced 4 x 4: 99.4% at the ")
     assert "chosen rate 0.003, 99.4% at 0.001; no difference (+0.0 points" in text
-    short = plans.rate_sentence(check.reset_index().iloc[2])
+    short = plans.rate_sentence(rows.loc[("ic-h1", 4)])
     assert short.endswith("not measured (5 seeds at the chosen rate, 2 at the other, of 5).")
+    # each arm at its better rate with every seed: IC's other rate, the one-step plan's own
+    best = plans.best_rate_runs(runs)
+    lr = best.groupby("arm")["lr"].agg(set)
+    assert lr["ic"] == {1e-3} and lr["ic-h1"] == {1e-3} and len(lr["ldc"]) == 1
+    assert len(best) == 15

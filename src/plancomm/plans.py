@@ -21,7 +21,7 @@ from .experiments import (
     plans_task,
 )
 from .judgement import CONVERGED, cell_label
-from .plans_registry import PLANS_RATE_ARMS, PLANS_RATE_SETTING
+from .plans_registry import PLANS_RATE_ARMS, plans_rate_settings
 from .records import RunRecord
 from .report_runs import plateau_labels
 from .stats import difference_ci, mean_ci
@@ -349,33 +349,51 @@ def information_sentence(
 
 
 def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
-    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` on its grid: greedy
-    success (points) at the rate the search chose (the ``plans`` runs) and at the other
-    (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
+    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` and forced grid it
+    checks: greedy success (points) at the rate the search chose (the ``plans`` runs) and at
+    the other (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
     (:func:`compare`: "the other rate ahead", "the chosen rate ahead", "no difference",
     "undecided", or :data:`NOT_MEASURED`)."""
-    grid = SETTINGS[PLANS_RATE_SETTING]["grid_size"]
-    cell = runs[(runs["task"] == "forced") & (runs["grid"] == grid)]
     rows = []
     for arm in PLANS_RATE_ARMS:
-        mine = cell[cell["arm"] == arm]
-        chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
-        a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
-        names = ("the other rate ahead", "the chosen rate ahead")
-        rows.append(
-            {
-                "arm": arm,
-                "grid": grid,
-                "chosen_lr": float(chosen["lr"].iloc[0]) if len(chosen) else float("nan"),
-                "other_lr": float(other["lr"].iloc[0]) if len(other) else float("nan"),
-                "chosen": float(b.mean()) if b.size else float("nan"),
-                "other": float(a.mean()) if a.size else float("nan"),
-                "chosen_seeds": b.size,
-                "other_seeds": a.size,
-                **compare(a, b, names=names),
-            }
-        )
+        for setting in plans_rate_settings(arm):
+            grid = SETTINGS[setting]["grid_size"]
+            mine = runs[(runs["task"] == "forced") & (runs["grid"] == grid) & (runs["arm"] == arm)]
+            chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
+            a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
+            names = ("the other rate ahead", "the chosen rate ahead")
+            rows.append(
+                {
+                    "arm": arm,
+                    "grid": grid,
+                    "chosen_lr": float(chosen["lr"].iloc[0]) if len(chosen) else float("nan"),
+                    "other_lr": float(other["lr"].iloc[0]) if len(other) else float("nan"),
+                    "chosen": float(b.mean()) if b.size else float("nan"),
+                    "other": float(a.mean()) if a.size else float("nan"),
+                    "chosen_seeds": b.size,
+                    "other_seeds": a.size,
+                    **compare(a, b, names=names),
+                }
+            )
     return pd.DataFrame(rows)
+
+
+def best_rate_runs(runs: pd.DataFrame) -> pd.DataFrame:
+    """The runs of each (task, grid, arm) at its better learning rate on that grid: of its
+    rates with every seed (the sweep's and the rate check's), the one whose mean deciding score
+    (:func:`score_column`) is higher; a cell with one complete rate keeps it, one with none
+    keeps the sweep's runs. The same choice for every arm, made after the fact on the same
+    seeds, so it flatters each arm alike."""
+    main = runs[runs["experiment"].isin(("plans", "plans_rates"))]
+    keep = []
+    for (task, _, _), cell in main.groupby(["task", "grid", "arm"], sort=True):
+        col = score_column(task)
+        by_rate = {lr: g for lr, g in cell.groupby("lr") if len(g) >= PLANS_SEEDS}
+        if by_rate:
+            keep.append(max(by_rate.values(), key=lambda g: g[col].mean()))
+        else:
+            keep.append(cell[cell["experiment"] == "plans"])
+    return pd.concat(keep, ignore_index=True) if keep else main.iloc[:0]
 
 
 def rate_sentence(row: dict | pd.Series) -> str:
