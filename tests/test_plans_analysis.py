@@ -186,3 +186,14 @@ def test_the_rate_check_compares_each_arm_at_its_two_rates():
     lr = best.groupby("arm")["lr"].agg(set)
     assert lr["ic"] == {1e-3} and lr["ic-h1"] == {1e-3} and len(lr["ldc"]) == 1
     assert len(best) == 15
+
+
+def test_random_levels_cover_every_setting_and_fall_as_the_grid_grows():
+    from plancomm.experiments import PLANS_FORCED, PLANS_INTENTION
+
+    levels = plans.random_levels(episodes=300)
+    forced = [levels[forced_setting(x)] for x in sorted(PLANS_FORCED)]
+    assert len(levels) == len(PLANS_FORCED) + len(PLANS_INTENTION)
+    assert all(0 < v < 0.5 for v in levels.values())
+    assert forced == sorted(forced, reverse=True)  # a random walk finds a far goal less often
+    assert plans.random_levels(episodes=300) == levels  # seeded: the same numbers again
