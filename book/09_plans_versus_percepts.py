@@ -31,8 +31,9 @@
 # * say what task makes a message necessary, and why the helpful message on *forced* is a
 #   percept and on *intention* a plan;
 # * check a task with positive controls before trusting a comparison on it;
-# * read a sweep cell by cell (seeds finished, seeds solved, steps to solve) and say which
-#   cells answer the question and which do not yet;
+# * read a sweep cell by cell (seeds finished, seeds solved, steps to solve, whether its curves
+#   took off) and say which cells answer the question and which do not yet;
+# * tell a cell's result from its learning rate's, with a second rate on the same cells;
 # * state a comparison as a difference in points with an interval over seeds, and tell
 #   "no difference" from "undecided".
 
@@ -48,7 +49,7 @@ from IPython.display import Markdown, display
 from matplotlib.lines import Line2D
 from matplotlib.ticker import PercentFormatter
 
-from plancomm import book, plans, plots
+from plancomm import book, plans, plans_rates, plots
 from plancomm.analysis.protocol import channel_measures
 from plancomm.budgets import get_budget
 from plancomm.config import Config
@@ -376,10 +377,10 @@ fig = plots.plot_steps_to_solve(runs, list(plans.MAIN_ARMS), plans.ARM_NAMES)
 # %%
 rate_records = load_results(paper_results_dir(), "plans_rates")
 both_rates = plans.runs_frame([*records, *rate_records], random_level)
-rates = plans.rate_check(both_rates)
+rates = plans_rates.rate_check(both_rates)
 
 # %% tags=["remove-input"]
-display(Markdown("\n".join(f"* {plans.rate_sentence(r)}" for _, r in rates.iterrows())))
+display(Markdown("\n".join(f"* {plans_rates.rate_sentence(r)}" for _, r in rates.iterrows())))
 
 # %% [markdown]
 # ## 6. The answer, per task and grid
@@ -405,13 +406,16 @@ display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.it
 
 # %% [markdown]
 # The rate check gives every talking arm a second rate on the larger forced grids, so the same
-# comparison can also be read at each arm's better rate on each grid (`plans.best_rate_runs`: of
-# the rates with every seed, the one with the higher mean). That rate is picked after the fact,
-# on the same seeds, for every arm alike: it flatters both arms, and where the two readings
-# disagree, the search's choice of rate decided the comparison, not the way of talking.
+# comparison can also be read at each arm's better rate on each grid
+# (`plans_rates.best_rate_runs`: of the rates with every seed, the one with the higher mean).
+# That rate is picked after the fact, on the same seeds, for every arm alike: it flatters both
+# arms, and where the two readings disagree, the search's choice of rate decided the
+# comparison, not the way of talking (`plans_rates.robust_answer` then says "depends on the
+# rate").
 
 # %%
-best_answer = plans.answer(plans.best_rate_runs(both_rates), grids)
+best_answer = plans.answer(plans_rates.best_rate_runs(both_rates), grids)
+robust = plans_rates.robust_answer(answer, best_answer)  # a verdict only where both agree
 
 # %% tags=["remove-input"]
 display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in best_answer.iterrows())))
@@ -429,7 +433,7 @@ bullets = [
     plans.trend_paragraph(cells, "forced"),
     plans.trend_paragraph(cells, "intention"),
     plans.information_sentence(cells, min(announcer_bits)),
-    *(plans.rate_sentence(r) for _, r in rates[rates["measured"]].iterrows()),
+    *(plans_rates.rate_sentence(r) for _, r in rates[rates["measured"]].iterrows()),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
 ] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]
@@ -442,10 +446,10 @@ display(Markdown("\n".join(f"* {b}" for b in bullets)))
 # %% tags=["remove-input"]
 display(
     Markdown(
-        f"**So what.** At the rates the search chose: {plans.tally_sentence(answer)} At each "
-        f"arm's better rate: {plans.tally_sentence(best_answer)} The paper's claim is about "
-        "scaling, so it is answered only where both ways of talking were trained to the end on "
-        "the larger grids."
+        f"**So what.** Read at the rates the search chose and at each arm's better rate, a cell "
+        f"keeps its verdict only where both readings agree. {plans.tally_sentence(robust)} The "
+        "paper's claim is about scaling, so it is answered only where both ways of talking were "
+        "trained to the end on the larger grids."
     )
 )
 
@@ -481,5 +485,24 @@ display(
 # opposite (a large drop, near-zero bits) means the listener reacts to messages that carry
 # nothing about the goal, for example a fixed "start" signal it has learned to wait for. A
 # protocol is in use only when both are large, as for the scripted announcer of Section 2.
+#
+# </details>
+
+# %% [markdown]
+# **Exercise 3.** `plans_rates.best_rate_runs` keeps, for each arm and grid, the rate with the higher
+# mean over the same five seeds it then reports. Why does that flatter every arm, and how would
+# you estimate an arm's success at its better rate without the flattery?
+
+# %% tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# The larger of two noisy means is biased upwards (the winner's curse): even if both rates were
+# equally good, picking the higher sample mean reports a number above the true one. The bias is
+# largest where seeds disagree most, which on these tasks is where an arm solves some seeds and
+# not others. An honest estimate separates choosing from measuring: choose the rate on some
+# seeds (as the search does, on seeds 0 and 1) and report it on fresh seeds, or on the larger
+# grid itself, choose on two seeds and measure on five others. Because the same rule is applied
+# to every arm, the comparison between arms is flattered alike, which is why the chapter shows
+# both readings and calls a cell decided only where they agree.
 #
 # </details>

@@ -66,3 +66,36 @@ def record(raw: dict):
         for key, ev in raw["evaluations"].items()
     }
     return from_json({"train_wall_s": 1.0, **raw, "evaluations": evaluations})
+
+
+def plans_record(
+    arm, setting, seed, greedy, solve=None, deadline=None, plateau=None, experiment="plans", lr=3e-3
+):
+    """A plans run's record made by hand: greedy success ``greedy`` (sampled 1 point less,
+    10% with shuffled messages), 1.5 speaker bits, and the optional solve step, deadline
+    success and plateau windows (training success at 60%, 80% and 100% of the run)."""
+    import dataclasses
+
+    from plancomm.budgets import get_budget
+    from plancomm.experiments import plans_spec
+
+    spec = plans_spec(experiment, arm, setting, seed, get_budget("paper"), lr)
+    ev = {
+        "greedy/none": {"success_rate": greedy},
+        "sampled/none": {"success_rate": greedy - 0.01},
+        "greedy/shuffle": {"success_rate": 0.1},
+    }
+    r = {
+        "spec": dataclasses.asdict(spec),
+        "env_steps": spec.env_steps,
+        "evaluations": ev,
+        "solve": {"solve_env_steps": solve, "curve": [[1000, 0.1], [2000, greedy]]},
+        "channel": {"speaker_bits": [1.0, 2.0], "saturation": 0.9, "listening": 0.5},
+    }
+    if plateau is not None:  # training success 60%, 80% and 100% of the way through
+        r["plateau"] = dict(
+            zip(("success_at_0.6", "success_before", "success_last"), plateau, strict=True)
+        )
+    if deadline is not None:
+        r["deadline"] = {"max_cycles": 3, "greedy/none": deadline, "greedy/shuffle": 0.2}
+    return record(r)

@@ -5,36 +5,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-from _helpers import record
+from _helpers import plans_record as _record
 
 from plancomm import plans
 from plancomm.budgets import get_budget
-from plancomm.experiments import forced_setting, intention_setting, plans_spec
+from plancomm.experiments import forced_setting, intention_setting
 
 PAPER = get_budget("paper")
-
-
-def _record(arm, setting, seed, greedy, solve=None, deadline=None, plateau=None):
-    spec = plans_spec("plans", arm, setting, seed, PAPER, 3e-3)
-    ev = {
-        "greedy/none": {"success_rate": greedy},
-        "sampled/none": {"success_rate": greedy - 0.01},
-        "greedy/shuffle": {"success_rate": 0.1},
-    }
-    r = {
-        "spec": dataclasses.asdict(spec),
-        "env_steps": spec.env_steps,
-        "evaluations": ev,
-        "solve": {"solve_env_steps": solve, "curve": [[1000, 0.1], [2000, greedy]]},
-        "channel": {"speaker_bits": [1.0, 2.0], "saturation": 0.9, "listening": 0.5},
-    }
-    if plateau is not None:  # training success 60%, 80% and 100% of the way through
-        r["plateau"] = dict(
-            zip(("success_at_0.6", "success_before", "success_last"), plateau, strict=True)
-        )
-    if deadline is not None:
-        r["deadline"] = {"max_cycles": 3, "greedy/none": deadline, "greedy/shuffle": 0.2}
-    return record(r)
 
 
 def test_runs_and_cells_read_every_field_and_the_deciding_score_per_task():
@@ -151,41 +128,6 @@ def test_the_information_sentence_names_the_mute_cells_beside_its_positive_contr
     assert "at least 0.05 bits in every one of the 1 talking cells" in (
         plans.information_sentence(talking, 5.16)
     )
-
-
-def test_the_rate_check_compares_each_arm_at_its_two_rates():
-    f4 = forced_setting(4)
-
-    def at(arm, lr, greedy, experiment, seeds=5):
-        out = []
-        for s in range(seeds):
-            spec = plans_spec(experiment, arm, f4, s, PAPER, lr)
-            r = _record(arm, f4, s, greedy + 0.01 * (s % 2))
-            out.append(dataclasses.replace(r, spec=spec))
-        return out
-
-    records = at("ic", 3e-3, 0.15, "plans") + at("ic", 1e-3, 0.95, "plans_rates")
-    records += at("ldc", 3e-3, 0.99, "plans") + at("ldc", 1e-3, 0.99, "plans_rates")
-    records += at("ic-h1", 1e-3, 0.98, "plans") + at("ic-h1", 3e-3, 0.5, "plans_rates", seeds=2)
-    runs = plans.runs_frame(records)
-    check = plans.rate_check(runs).set_index(["arm", "grid"])
-    assert len(check) == 7  # ldc and ic on 4-6 x 6, the one-step plan on 4 x 4
-    assert check.loc[("ic", 4), "verdict"] == "the other rate ahead"
-    assert check.loc[("ic", 4), "difference"] == pytest.approx(80.0)
-    assert check.loc[("ldc", 4), "verdict"] == "no difference"
-    assert check.loc[("ic-h1", 4), "verdict"] == "not measured"
-    assert check.loc[("ic", 6), "verdict"] == "not measured"  # no runs there yet
-    rows = check.reset_index().set_index(["arm", "grid"], drop=False)
-    text = plans.rate_sentence(rows.loc[("ldc", 4)])
-    assert text.startswith("LDC: percepts, straight-through bits on forced 4 x 4: 99.4% at the ")
-    assert "chosen rate 0.003, 99.4% at 0.001; no difference (+0.0 points" in text
-    short = plans.rate_sentence(rows.loc[("ic-h1", 4)])
-    assert short.endswith("not measured (5 seeds at the chosen rate, 2 at the other, of 5).")
-    # each arm at its better rate with every seed: IC's other rate, the one-step plan's own
-    best = plans.best_rate_runs(runs)
-    lr = best.groupby("arm")["lr"].agg(set)
-    assert lr["ic"] == {1e-3} and lr["ic-h1"] == {1e-3} and len(lr["ldc"]) == 1
-    assert len(best) == 15
 
 
 def test_random_levels_cover_every_setting_and_fall_as_the_grid_grows():

@@ -21,7 +21,6 @@ from .experiments import (
     plans_task,
 )
 from .judgement import CONVERGED, cell_label
-from .plans_registry import PLANS_RATE_ARMS, plans_rate_settings
 from .records import RunRecord
 from .report_runs import plateau_labels
 from .stats import difference_ci, mean_ci
@@ -279,15 +278,19 @@ def steps_to_solve_text(steps: float) -> str:
     return "never" if steps is None or math.isnan(steps) else f"{steps / 1e6:.1f}M"
 
 
+#: The verdict of a cell whose answer at the search's rates and at each arm's better rate differ
+#: (:func:`plancomm.plans_rates.robust_answer`).
+RATE_DEPENDENT = "depends on the rate"
+
+
 def tally_sentence(answer_table: pd.DataFrame) -> str:
     """How the cells of :func:`answer` came out, counted by verdict, in one sentence."""
     measured = answer_table[answer_table["measured"]]
     waiting = len(answer_table) - len(measured)
     counts = measured["verdict"].value_counts()
-    parts = [
-        f"{counts.get(v, 0)} {v}"
-        for v in ("plans ahead", "percepts ahead", "no difference", "undecided")
-    ]
+    verdicts = ["plans ahead", "percepts ahead", "no difference", "undecided"]
+    verdicts += [RATE_DEPENDENT] if RATE_DEPENDENT in counts else []
+    parts = [f"{counts.get(v, 0)} {v}" for v in verdicts]
     return (
         f"Of the {len(measured)} (task, grid) cells measured with every seed: {', '.join(parts)}; "
         f"{waiting} cells still wait for their seeds."
@@ -345,67 +348,4 @@ def information_sentence(
     return (
         f"{control} finds under {floor:g} bits in {len(mute)} of the {len(talking)} talking "
         f"cells: {names}."
-    )
-
-
-def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
-    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` and forced grid it
-    checks: greedy success (points) at the rate the search chose (the ``plans`` runs) and at
-    the other (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
-    (:func:`compare`: "the other rate ahead", "the chosen rate ahead", "no difference",
-    "undecided", or :data:`NOT_MEASURED`)."""
-    rows = []
-    for arm in PLANS_RATE_ARMS:
-        for setting in plans_rate_settings(arm):
-            grid = SETTINGS[setting]["grid_size"]
-            mine = runs[(runs["task"] == "forced") & (runs["grid"] == grid) & (runs["arm"] == arm)]
-            chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
-            a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
-            names = ("the other rate ahead", "the chosen rate ahead")
-            rows.append(
-                {
-                    "arm": arm,
-                    "grid": grid,
-                    "chosen_lr": float(chosen["lr"].iloc[0]) if len(chosen) else float("nan"),
-                    "other_lr": float(other["lr"].iloc[0]) if len(other) else float("nan"),
-                    "chosen": float(b.mean()) if b.size else float("nan"),
-                    "other": float(a.mean()) if a.size else float("nan"),
-                    "chosen_seeds": b.size,
-                    "other_seeds": a.size,
-                    **compare(a, b, names=names),
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def best_rate_runs(runs: pd.DataFrame) -> pd.DataFrame:
-    """The runs of each (task, grid, arm) at its better learning rate on that grid: of its
-    rates with every seed (the sweep's and the rate check's), the one whose mean deciding score
-    (:func:`score_column`) is higher; a cell with one complete rate keeps it, one with none
-    keeps the sweep's runs. The same choice for every arm, made after the fact on the same
-    seeds, so it flatters each arm alike."""
-    main = runs[runs["experiment"].isin(("plans", "plans_rates"))]
-    keep = []
-    for (task, _, _), cell in main.groupby(["task", "grid", "arm"], sort=True):
-        col = score_column(task)
-        by_rate = {lr: g for lr, g in cell.groupby("lr") if len(g) >= PLANS_SEEDS}
-        if by_rate:
-            keep.append(max(by_rate.values(), key=lambda g: g[col].mean()))
-        else:
-            keep.append(cell[cell["experiment"] == "plans"])
-    return pd.concat(keep, ignore_index=True) if keep else main.iloc[:0]
-
-
-def rate_sentence(row: dict | pd.Series) -> str:
-    """One sentence for a row of :func:`rate_check`, its numbers in points."""
-    where = f"{ARM_NAMES[row['arm']]} on forced {row['grid']} x {row['grid']}"
-    if not row["measured"]:
-        return (
-            f"{where}: {NOT_MEASURED} ({row['chosen_seeds']} seeds at the chosen rate, "
-            f"{row['other_seeds']} at the other, of {PLANS_SEEDS})."
-        )
-    return (
-        f"{where}: {row['chosen']:.1f}% at the chosen rate {row['chosen_lr']:g}, "
-        f"{row['other']:.1f}% at {row['other_lr']:g}; {row['verdict']} "
-        f"({row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}])."
     )

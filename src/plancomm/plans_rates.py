@@ -1,0 +1,97 @@
+"""The rate check read back: each straight-through talking arm of the plans sweep at the
+learning rate its search chose and at the other (the ``plans_rates`` runs), each cell at its
+better rate, and the sweep's answer read both ways.
+
+The search picks each arm's rate on the smallest grid of its task; a rate that suits 3 x 3 need
+not suit a larger grid, and an arm that fails there at its chosen rate may only have had the
+wrong rate. These functions say where that is so."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .experiments import SETTINGS
+from .plans import ARM_NAMES, NOT_MEASURED, PLANS_SEEDS, RATE_DEPENDENT, compare, score_column
+from .plans_registry import PLANS_RATE_ARMS, plans_rate_settings
+
+
+def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
+    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` and forced grid it
+    checks: greedy success (points) at the rate the search chose (the ``plans`` runs) and at
+    the other (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
+    (:func:`compare`: "the other rate ahead", "the chosen rate ahead", "no difference",
+    "undecided", or :data:`NOT_MEASURED`)."""
+    rows = []
+    for arm in PLANS_RATE_ARMS:
+        for setting in plans_rate_settings(arm):
+            grid = SETTINGS[setting]["grid_size"]
+            mine = runs[(runs["task"] == "forced") & (runs["grid"] == grid) & (runs["arm"] == arm)]
+            chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
+            a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
+            names = ("the other rate ahead", "the chosen rate ahead")
+            rows.append(
+                {
+                    "arm": arm,
+                    "grid": grid,
+                    "chosen_lr": float(chosen["lr"].iloc[0]) if len(chosen) else float("nan"),
+                    "other_lr": float(other["lr"].iloc[0]) if len(other) else float("nan"),
+                    "chosen": float(b.mean()) if b.size else float("nan"),
+                    "other": float(a.mean()) if a.size else float("nan"),
+                    "chosen_seeds": b.size,
+                    "other_seeds": a.size,
+                    **compare(a, b, names=names),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def best_rate_runs(runs: pd.DataFrame) -> pd.DataFrame:
+    """The runs of each (task, grid, arm) at its better learning rate on that grid: of its
+    rates with every seed (the sweep's and the rate check's), the one whose mean deciding score
+    (:func:`score_column`) is higher; a cell with one complete rate keeps it, one with none
+    keeps the sweep's runs. The same choice for every arm, made after the fact on the same
+    seeds, so it flatters each arm alike."""
+    main = runs[runs["experiment"].isin(("plans", "plans_rates"))]
+    keep = []
+    for (task, _, _), cell in main.groupby(["task", "grid", "arm"], sort=True):
+        col = score_column(task)
+        by_rate = {lr: g for lr, g in cell.groupby("lr") if len(g) >= PLANS_SEEDS}
+        if by_rate:
+            keep.append(max(by_rate.values(), key=lambda g: g[col].mean()))
+        else:
+            keep.append(cell[cell["experiment"] == "plans"])
+    return pd.concat(keep, ignore_index=True) if keep else main.iloc[:0]
+
+
+def robust_answer(at_chosen: pd.DataFrame, at_best: pd.DataFrame) -> pd.DataFrame:
+    """The cells of two :func:`answer` tables (at the rates the search chose and at each arm's
+    better rate, :func:`best_rate_runs`) read together: a cell keeps its verdict where both
+    readings give it, is :data:`RATE_DEPENDENT` where they differ, and is measured only where
+    both are."""
+    keys = ["task", "grid"]
+    both = at_chosen.merge(at_best, on=keys, suffixes=("", "_best"), validate="one_to_one")
+    measured = both["measured"] & both["measured_best"]
+    agree = both["verdict"] == both["verdict_best"]
+    verdict = np.where(~measured, NOT_MEASURED, np.where(agree, both["verdict"], RATE_DEPENDENT))
+    return both[keys].assign(
+        verdict=verdict,
+        measured=measured.to_numpy(),
+        at_chosen=both["verdict"],
+        at_best=both["verdict_best"],
+    )
+
+
+def rate_sentence(row: dict | pd.Series) -> str:
+    """One sentence for a row of :func:`rate_check`, its numbers in points."""
+    where = f"{ARM_NAMES[row['arm']]} on forced {row['grid']} x {row['grid']}"
+    if not row["measured"]:
+        return (
+            f"{where}: {NOT_MEASURED} ({row['chosen_seeds']} seeds at the chosen rate, "
+            f"{row['other_seeds']} at the other, of {PLANS_SEEDS})."
+        )
+    return (
+        f"{where}: {row['chosen']:.1f}% at the chosen rate {row['chosen_lr']:g}, "
+        f"{row['other']:.1f}% at {row['other_lr']:g}; {row['verdict']} "
+        f"({row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}])."
+    )
