@@ -245,6 +245,7 @@ def _write(
     references = scripted_reference_table(plan) if needs_references else {}
     compute = {
         "wall_s": round(sum(r.wall_s for r in results), 1),
+        "cost_s": round(sum(r.cost_s for r in results), 1),  # CPU time where a run kept it
         "this_call_wall_s": round(time.perf_counter() - start, 1),
         **compute,
         "cpu": f"{os.cpu_count()} cores, {platform.machine()} {platform.processor()}".strip(),
