@@ -124,6 +124,13 @@ def score_column(task: str) -> str:
     return "deadline_greedy" if task == "intention" else "greedy"
 
 
+def _cell_curve(runs: pd.DataFrame) -> str | None:
+    """:func:`plancomm.judgement.cell_label` of the runs' curve labels; None where there are no
+    runs, no labels, or a seed without one."""
+    curves = runs["curve"] if "curve" in runs else pd.Series(dtype=object)
+    return cell_label(curves) if len(curves) and curves.notna().all() else None
+
+
 def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per (task, grid, arm): seeds finished (and whether the cell is complete), the
     deciding success (:func:`score_column`) as mean [95% t-interval] in points, seeds that
@@ -151,7 +158,7 @@ def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
                 "shuffle_drop_points": float(g["shuffle_drop_points"].mean()),
                 "speaker_bits": float(g["speaker_bits"].mean()),
                 "saturation": float(g["saturation"].mean()),
-                "curve": None if g["curve"].isna().any() else cell_label(g["curve"]),
+                "curve": _cell_curve(g),
             }
         )
     return pd.DataFrame(rows)
@@ -203,11 +210,6 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
     """The question answered per task and grid of ``grids`` (task -> grid sides): IC's
     deciding success minus LDC's (:func:`compare`), with each arm's mean, seeds and curve
     label (:func:`cells_frame`'s; None where ``runs`` has none)."""
-
-    def label(arm_runs: pd.DataFrame) -> str | None:
-        curves = arm_runs["curve"] if "curve" in arm_runs else pd.Series(dtype=object)
-        return cell_label(curves) if len(curves) and curves.notna().all() else None
-
     rows = []
     for task, sides in grids.items():
         for grid in sides:
@@ -224,8 +226,8 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
                     "ldc": float(percept.mean()) if percept.size else float("nan"),
                     "ic_seeds": plan.size,
                     "ldc_seeds": percept.size,
-                    "ic_curve": label(cell[cell["arm"] == PLAN_ARM]),
-                    "ldc_curve": label(cell[cell["arm"] == PERCEPT_ARM]),
+                    "ic_curve": _cell_curve(cell[cell["arm"] == PLAN_ARM]),
+                    "ldc_curve": _cell_curve(cell[cell["arm"] == PERCEPT_ARM]),
                     **out,
                 }
             )

@@ -22,6 +22,7 @@ def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
     the other (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
     (:func:`compare`: "the other rate ahead", "the chosen rate ahead", "no difference",
     "undecided", or :data:`NOT_MEASURED`)."""
+    names = ("the other rate ahead", "the chosen rate ahead")
     rows = []
     for arm in PLANS_RATE_ARMS:
         for setting in plans_rate_settings(arm):
@@ -29,7 +30,6 @@ def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
             mine = runs[(runs["task"] == "forced") & (runs["grid"] == grid) & (runs["arm"] == arm)]
             chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
             a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
-            names = ("the other rate ahead", "the chosen rate ahead")
             rows.append(
                 {
                     "arm": arm,
