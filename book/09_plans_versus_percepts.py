@@ -33,6 +33,7 @@
 # * check a task with positive controls before trusting a comparison on it;
 # * read a sweep cell by cell (seeds finished, seeds solved, steps to solve, whether its curves
 #   took off) and say which cells answer the question and which do not yet;
+# * read what a message says with a held-out decoder, beside the guess a silent message allows;
 # * tell a cell's result from its learning rate's, with a second rate on the same cells;
 # * state a comparison as a difference in points with an interval over seeds, and tell
 #   "no difference" from "undecided".
@@ -129,7 +130,8 @@ forced_refs = {
     ],
 }
 intention_refs = intention_references(at_deadline, episodes)
-announcer_bits = channel_measures(announcer, forced3, 500)["speaker_bits"]
+announcer_channel = channel_measures(announcer, forced3, 500)
+announcer_bits = announcer_channel["speaker_bits"]
 intent_bits = channel_measures(IntentAnnouncer.from_config(at_deadline), at_deadline, 500)[
     "speaker_bits"
 ]
@@ -152,7 +154,9 @@ display(
         f"On *forced*, the announcer succeeds in {forced_refs['announcer']:.1%} of {episodes:,} "
         f"episodes and in {forced_refs['announcer, shuffled']:.1%} with another episode's messages "
         f"(the random policy: {forced_refs['random policy']:.1%}); each of its messages carries "
-        f"{min(announcer_bits):.2f}-{max(announcer_bits):.2f} bits about the teammate's goal. On "
+        f"{min(announcer_bits):.2f}-{max(announcer_bits):.2f} bits about the teammate's goal, and "
+        f"a decoder fitted on other episodes names that goal from them at "
+        f"{min(announcer_channel['decoded']):.1%} of steps. On "
         f"*intention*, announcing beats the convention by {gap:+.1f} points at the deadline "
         f"({intention_refs['announcer']['success_rate']:.1%} against "
         f"{intention_refs['convention']['success_rate']:.1%}; the oracle "
@@ -235,6 +239,7 @@ show = [
     "sampled",
     "greedy_shuffled",
     "speaker_bits",
+    "decoded",
 ]
 display(
     live[show]
@@ -247,6 +252,7 @@ display(
             "sampled": "{:.1%}",
             "greedy_shuffled": "{:.1%}",
             "speaker_bits": "{:.2f}",
+            "decoded": "{:.1%}",
         }
     )
 )
@@ -286,6 +292,10 @@ view = cells.assign(
     ],
     solved=[f"{s} of {n}" for s, n in zip(cells["solved"], cells["seeds"], strict=True)],
     steps=cells["median_solve_steps"].map(plans.steps_to_solve_text),
+    decoded=[
+        "–" if d != d else f"{d:.0%} ({m:.0%})"
+        for d, m in zip(cells["decoded"], cells["decoded_majority"], strict=True)
+    ],
 )
 display(
     view[
@@ -300,6 +310,7 @@ display(
             "curve",
             "shuffle_drop_points",
             "speaker_bits",
+            "decoded",
         ]
     ].set_index(["task", "grid", "arm"])
 )
@@ -312,7 +323,8 @@ display(
         "by `judgement.cell_label` (converged, not converged, or not taken off from the random "
         "policy's level); *shuffle_drop_points*: what "
         "another episode's messages cost; *speaker_bits*: what a message says about what the "
-        "listener needs."
+        "listener needs; *decoded*: how often a held-out decoder names it from the message "
+        "(guessing the commonest answer in brackets; see below)."
     )
 )
 
@@ -364,6 +376,41 @@ fig = plots.plot_steps_to_solve(runs, list(plans.MAIN_ARMS), plans.ARM_NAMES)
 # success (500 episodes), against the grid's side, one panel per task, one colour per model;
 # the line joins the medians of the seeds that solved, an open marker is a seed that had not
 # solved when it reached its step cap (a lower bound, not a result).*
+
+# %% [markdown]
+# ### What do the messages say?
+#
+# Bits say how much a message tells, but the plug-in estimate grows with the alphabet
+# (64 messages here) even for messages that tell nothing. A decoder is easier to trust: from
+# the message alone, name what the listener needs, the teammate's goal cell on *forced* and
+# the goal the speaker ends on on *intention*. For a discrete message the best decoder is a
+# lookup table, the label each message came with most often (`regression.probe_lookup`).
+# Fitted on some episodes and scored on others, it can only gain over guessing the commonest
+# label what the messages really say; the scripted announcer of Section 2 is its positive
+# control.
+#
+# > **Pseudocode (the held-out lookup decoder).**
+# > 1. Split the episodes 70 / 30 (whole episodes: steps of one episode are alike).
+# > 2. For each message $m$ sent in the 70%: $\mathrm{table}[m]$ = its most common label there.
+# > 3. For each step of the 30%: answer $\mathrm{table}[m]$, or the commonest label if $m$ is new.
+# > 4. Accuracy = the share of those steps answered right; guessing = the share whose label is
+# >    the commonest one.
+
+# %% tags=["hide-input"]
+fig = plots.plot_decoding(runs, ["ldc", "ic"], plans.ARM_NAMES)
+
+# %% [markdown]
+# *Figure 3. Held-out decoding accuracy of each committed seed's messages (the goal the listener
+# needs, from the message alone, on 30% of 500 sampled episodes), against the grid's side, one
+# panel per task, one colour per model; the line joins the seeds' means, the grey bar beside
+# each group is guessing the commonest answer.*
+
+# %% tags=["remove-input"]
+control = (
+    sum(announcer_channel["decoded"]) / 2,
+    sum(announcer_channel["decoded_majority"]) / 2,
+)
+display(Markdown(plans.decoding_sentence(cells, control)))
 
 # %% [markdown]
 # ### Is it the learning rate?
@@ -433,6 +480,7 @@ bullets = [
     plans.trend_paragraph(cells, "forced"),
     plans.trend_paragraph(cells, "intention"),
     plans.information_sentence(cells, min(announcer_bits)),
+    plans.decoding_sentence(cells, control),
     *(plans_rates.rate_sentence(r) for _, r in rates[rates["measured"]].iterrows()),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
@@ -483,8 +531,8 @@ display(
 # *speaker_bits* can be large while the drop is near zero: the speaker's messages depend on what
 # the listener needs, but the listener ignores them (it acts the same on any message). The
 # opposite (a large drop, near-zero bits) means the listener reacts to messages that carry
-# nothing about the goal, for example a fixed "start" signal it has learned to wait for. A
-# protocol is in use only when both are large, as for the scripted announcer of Section 2.
+# nothing about the goal but something else it uses, for example where the speaker stands.
+# A protocol is in use only when both are large, as for the scripted announcer of Section 2.
 #
 # </details>
 
@@ -504,5 +552,24 @@ display(
 # grid itself, choose on two seeds and measure on five others. Because the same rule is applied
 # to every arm, the comparison between arms is flattered alike, which is why the chapter shows
 # both readings and calls a cell decided only where they agree.
+#
+# </details>
+
+# %% [markdown]
+# **Exercise 4.** Compare a talking cell's *score* with its *decoded* column in Section 5: a team
+# can solve the forced task while a decoder names the teammate's goal cell from the message at
+# far fewer steps. How can a message help without naming the cell, and what would you decode
+# instead to see what it says?
+
+# %% tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# On *forced* the speaker sees the whole grid, its teammate included, so it can send the way
+# rather than the place: "go up" or "the goal is two cells left of you". Such a message names
+# the cell only together with where the listener stands, which the listener knows and the
+# decoder does not. Decode the goal's offset from the listener (row and column differences), or
+# the listener's next move, from the message; or give the decoder the listener's position
+# too, as the pair (message, listener's cell). Chapter 05's linear probes ask the same of
+# Intention Communication's messages on the paper's grids.
 #
 # </details>

@@ -72,7 +72,8 @@ def plans_record(
     arm, setting, seed, greedy, solve=None, deadline=None, plateau=None, experiment="plans", lr=3e-3
 ):
     """A plans run's record made by hand: greedy success ``greedy`` (sampled 1 point less,
-    10% with shuffled messages), 1.5 speaker bits, and the optional solve step, deadline
+    10% with shuffled messages), 1.5 speaker bits, a decoder at 70% against guessing's 10%, and
+    the optional solve step, deadline
     success and plateau windows (training success at 60%, 80% and 100% of the run)."""
     import dataclasses
 
@@ -90,7 +91,13 @@ def plans_record(
         "env_steps": spec.env_steps,
         "evaluations": ev,
         "solve": {"solve_env_steps": solve, "curve": [[1000, 0.1], [2000, greedy]]},
-        "channel": {"speaker_bits": [1.0, 2.0], "saturation": 0.9, "listening": 0.5},
+        "channel": {
+            "speaker_bits": [1.0, 2.0],
+            "decoded": [0.6, 0.8],
+            "decoded_majority": [0.1, 0.1],
+            "saturation": 0.9,
+            "listening": 0.5,
+        },
     }
     if plateau is not None:  # training success 60%, 80% and 100% of the way through
         r["plateau"] = dict(

@@ -24,6 +24,8 @@ def test_scripted_codes_are_saturated_and_informative_an_untrained_one_is_not():
     assert announced["saturation"] == 1.0
     assert min(announced["speaker_bits"]) > 2.5  # one of 9 cells (3.17 bits), near enough
     assert announced["listening"] > 1.0
+    # the held-out decoder names the teammate's goal from every announcement, not by guessing
+    assert min(announced["decoded"]) == 1.0 and max(announced["decoded_majority"]) < 0.3
     bits = Config(
         model="ldc",
         scheme="rolling",
@@ -35,9 +37,15 @@ def test_scripted_codes_are_saturated_and_informative_an_untrained_one_is_not():
     seed_everything(0)
     fresh = channel_measures(make_agent(bits), bits, 256)
     assert fresh["saturation"] < 0.2 and max(fresh["speaker_bits"]) < 1.0
+    gains = [d - m for d, m in zip(fresh["decoded"], fresh["decoded_majority"], strict=True)]
+    assert max(gains) < 0.1  # babble: the decoder can do little better than guess
     intent = Config(model="ldc", grid_size=4, vision_range=0, goals_visible=True, max_cycles=3)
     measured = channel_measures(IntentAnnouncer.from_config(intent), intent, 256)
     assert measured["saturation"] == 1.0 and min(measured["speaker_bits"]) > 0.1
+    assert (
+        min(d - m for d, m in zip(measured["decoded"], measured["decoded_majority"], strict=True))
+        > 0.05
+    )
 
 
 def test_saturation_counts_tokens_whose_top_symbol_is_sure():

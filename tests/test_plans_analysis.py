@@ -130,6 +130,30 @@ def test_the_information_sentence_names_the_mute_cells_beside_its_positive_contr
     )
 
 
+def test_the_decoding_sentence_gives_the_gain_over_guessing_and_names_the_mute_cells():
+    f3, f5 = forced_setting(3), forced_setting(5)
+    records = [_record("ldc", f3, s, 0.99) for s in range(5)]  # 70% against 10% (the helper's)
+    quiet = {"decoded": [0.05, 0.07], "decoded_majority": [0.05, 0.05], "speaker_bits": [0.0]}
+    mute = [dataclasses.replace(_record("ic", f5, s, 0.01), channel=quiet) for s in range(5)]
+    silent = [dataclasses.replace(_record("nocomm", f3, s, 0.3), channel=None) for s in range(5)]
+    runs = plans.runs_frame(records + mute + silent)
+    assert runs.loc[0, "decoded"] == pytest.approx(0.7) and runs["decoded"].isna().sum() == 5
+    cells = plans.cells_frame(runs)
+    assert plans.decoding_sentence(cells, (1.0, 0.125)) == (
+        "From a scripted announcer's message alone, a decoder fitted on other episodes names "
+        "what the listener needs at 100.0% of steps (guessing the commonest answer: 12.5%). From "
+        "the trained messages it gains +1.0 to +60.0 points over guessing across the 2 talking "
+        "cells, most for LDC: percepts, straight-through bits on forced 3 x 3 (70.0% against "
+        "10.0%); at most 2 points in 1: IC: plans, straight-through bits on forced 5 x 5."
+    )
+    assert plans.decoding_sentence(cells, (1.0, 0.125), floor=0.5).endswith(
+        "(70.0% against 10.0%)."
+    )
+    assert plans.decoding_sentence(
+        plans.cells_frame(plans.runs_frame(silent)), (1.0, 0.1)
+    ).endswith("no finished talking run has been decoded yet.")
+
+
 def test_random_levels_cover_every_setting_and_fall_as_the_grid_grows():
     from plancomm.experiments import PLANS_FORCED, PLANS_INTENTION
 

@@ -657,6 +657,8 @@ def _plans_runs() -> pd.DataFrame:
                             "seed": seed,
                             "cap": 5_000_000,
                             "solve_steps": 1e6 * (grid + seed) if solved else float("nan"),
+                            "decoded": 0.5 + 0.1 * seed if arm == "ldc" else 0.2,
+                            "decoded_majority": 1 / grid**2,
                         }
                     )
     return pd.DataFrame(rows)
@@ -683,3 +685,26 @@ def test_steps_to_solve_draws_unsolved_seeds_at_their_cap_one_panel_per_task():
 def test_steps_to_solve_names_an_arm_without_a_model_colour():
     with pytest.raises(ValueError, match="ic-h1"):
         plots.plot_steps_to_solve(_plans_runs(), ["ldc", "ic-h1"], {})
+
+
+def test_decoding_draws_each_seed_and_a_guessing_bar_per_group_one_panel_per_task():
+    runs = _plans_runs()
+    runs.loc[runs["arm"] == "ic", "decoded"] = [float("nan")] * 3 + [0.2] * 6  # one undecoded group
+    fig = plots.plot_decoding(runs, ["ldc", "ic"], {"ldc": "LDC", "ic": "IC"})
+    forced, intention = fig.axes[:2]
+    assert [forced.get_title(), intention.get_title()] == ["forced", "intention"]
+    assert forced.get_ylabel() == "held-out decoding accuracy" and forced.get_xlabel() == "grid"
+    seeds = [
+        len(c.get_offsets()) for c in forced.collections if type(c).__name__ == "PathCollection"
+    ]
+    assert seeds == [6, 3]  # LDC on 3 x 3 and 4 x 4, IC on 4 x 4 only (3 x 3 undecoded)
+    bars = [c for c in forced.collections if type(c).__name__ == "LineCollection"]
+    levels = sorted(seg[0, 1] for bar in bars for seg in bar.get_segments())
+    assert levels == pytest.approx([1 / 16, 1 / 16, 1 / 9])
+    legend = [t.get_text() for t in intention.get_legend().get_texts()]
+    assert legend == ["LDC", "IC", "guessing the commonest answer"]
+    plt.close(fig)
+    with pytest.raises(ValueError, match="ic-h1"):
+        plots.plot_decoding(runs, ["ic-h1"], {})
+    with pytest.raises(ValueError, match="no decoded runs"):
+        plots.plot_decoding(runs.assign(decoded=float("nan")), ["ldc"], {})

@@ -114,3 +114,33 @@ def test_upgrade_writes_the_schema_recomputes_only_what_is_missing_and_is_idempo
     assert out["plateau"]["success_at_0.6"] == pytest.approx(kept, abs=0.005)
     assert records.upgrade(run) is False  # already current: left alone
     assert records.read(run / "result.json").plateau == out["plateau"]
+
+
+def test_upgrade_measures_missing_channel_keys_on_the_kept_checkpoint_and_only_there(tmp_path):
+    import shutil
+
+    from plancomm.analysis.protocol import channel_measures
+    from plancomm.runio import load_run
+
+    source = next(iter(sorted(paper_results_dir().glob("plans/ldc_3x3*/seed0"))))
+    run, bare = tmp_path / "run", tmp_path / "bare"
+    shutil.copytree(source, run)
+    shutil.copytree(source, bare, ignore=shutil.ignore_patterns("checkpoint.pt"))
+    for folder in (run, bare):
+        raw = json.loads((folder / "result.json").read_text())
+        for key in ("decoded", "decoded_majority", "recomputed"):
+            raw["channel"].pop(key, None)
+        raw["channel"]["saturation"] = 0.123  # a recorded value the upgrade must keep
+        (folder / "result.json").write_text(json.dumps(raw))
+    assert records.upgrade(run) is True
+    channel = json.loads((run / "result.json").read_text())["channel"]
+    assert channel["recomputed"] == ["decoded", "decoded_majority"]
+    assert channel["saturation"] == 0.123
+    agent, cfg = load_run(run)
+    fresh = channel_measures(agent, cfg, channel["episodes"])
+    assert (
+        channel["decoded"] == fresh["decoded"] and channel["speaker_bits"] == fresh["speaker_bits"]
+    )
+    assert records.upgrade(run) is False
+    assert records.upgrade(bare) is False  # no checkpoint: nothing to measure on
+    assert "decoded" not in json.loads((bare / "result.json").read_text())["channel"]

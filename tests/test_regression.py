@@ -94,3 +94,24 @@ def test_bad_probe_inputs_are_value_errors():
         )
     with pytest.raises(ValueError, match="training and test"):
         regression.probe_cells(np.ones((4, 1)), np.ones((4, 2)), np.ones(4, dtype=bool), 4)
+
+
+def test_the_lookup_probe_reads_a_code_that_is_there_and_not_one_that_names_the_episode():
+    rng = np.random.default_rng(0)
+    episode = np.repeat(np.arange(200), 10)
+    label = np.repeat(rng.integers(0, 9, 200), 10)  # one label per episode
+    test = regression.episode_split(episode, seed=1)
+    told = regression.probe_lookup((label * 7 + 3) % 64, label, test)  # a relabelled code
+    assert told["accuracy"] == 1.0 and told["majority"] < 0.3 and told["n_test"] == test.sum()
+    # a message unique to its episode decodes every training step but no held-out one
+    diary = regression.probe_lookup(episode, label, test)
+    assert diary["accuracy"] == diary["majority"]
+    noise = regression.probe_lookup(rng.integers(0, 4, len(label)), label, test)
+    assert noise["accuracy"] < noise["majority"] + 0.1
+
+
+def test_the_lookup_probe_names_bad_shapes_and_masks():
+    with pytest.raises(ValueError, match=r"shapes \(3,\) and \(2,\)"):
+        regression.probe_lookup(np.zeros(3), np.zeros(2), np.array([True, False]))
+    with pytest.raises(ValueError, match="both training and test rows"):
+        regression.probe_lookup(np.zeros(3), np.zeros(3), np.ones(3, dtype=bool))

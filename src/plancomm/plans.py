@@ -45,6 +45,9 @@ EQUAL_POINTS = 5.0
 #: Mean speaker information (bits) below which a cell's messages say nothing measurable about
 #: what the listener needs: under 1% of the 5.2 bits that name a goal cell of 6 x 6.
 NO_INFORMATION_BITS = 0.05
+#: A held-out decoder that gains at most this many points over guessing the commonest answer
+#: reads nothing from a cell's messages (the plateau rule's tolerance).
+NO_DECODING_POINTS = 2.0
 
 
 def _rate(r: RunRecord, mode: str, ablate: str = "none") -> float:
@@ -73,7 +76,7 @@ def runs_frame(
     seed, learning rate, step cap and steps trained, steps to :data:`PLANS_SOLVED` greedy
     success (NaN if never), final greedy and sampled success, greedy success with another
     episode's messages and the drop it costs (points), the channel's measures (mean speaker
-    bits, saturation, listening), on the intention task greedy success at its deadline, and,
+    bits, the held-out decoder's accuracy and the majority answer's, saturation, listening), on the intention task greedy success at its deadline, and,
     given the random policy's success per setting (:func:`random_levels`), the training
     curve's label (converged, not converged, not taken off; None without it or without the
     run's plateau check)."""
@@ -86,7 +89,8 @@ def runs_frame(
         curve = plateau_labels([r], random_level[sp.setting])[0] if known else None
         channel, solve = r.channel or {}, r.solve or {}
         greedy, shuffled = _rate(r, "greedy"), _rate(r, "greedy", "shuffle")
-        bits = channel.get("speaker_bits")
+        bits, decoded = channel.get("speaker_bits"), channel.get("decoded")
+        majority = channel.get("decoded_majority")
         rows.append(
             {
                 "experiment": sp.experiment,
@@ -104,6 +108,8 @@ def runs_frame(
                 "greedy_shuffled": shuffled,
                 "shuffle_drop_points": 100 * (greedy - shuffled),
                 "speaker_bits": float(np.mean(bits)) if bits else float("nan"),
+                "decoded": float(np.mean(decoded)) if decoded else float("nan"),
+                "decoded_majority": float(np.mean(majority)) if majority else float("nan"),
                 "saturation": channel.get("saturation", float("nan")),
                 "listening": channel.get("listening", float("nan")),
                 "deadline": float("nan") if r.deadline_cycles is None else r.deadline_cycles,
@@ -157,6 +163,8 @@ def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
                 else float("nan"),
                 "shuffle_drop_points": float(g["shuffle_drop_points"].mean()),
                 "speaker_bits": float(g["speaker_bits"].mean()),
+                "decoded": float(g["decoded"].mean()),
+                "decoded_majority": float(g["decoded_majority"].mean()),
                 "saturation": float(g["saturation"].mean()),
                 "curve": _cell_curve(g),
             }
@@ -351,3 +359,35 @@ def information_sentence(
         f"{control} finds under {floor:g} bits in {len(mute)} of the {len(talking)} talking "
         f"cells: {names}."
     )
+
+
+def decoding_sentence(
+    cells: pd.DataFrame, control: tuple[float, float], floor: float = NO_DECODING_POINTS
+) -> str:
+    """How far the held-out decoder of each talking cell of :func:`cells_frame` gains over
+    guessing the commonest answer, beside ``control`` (its accuracy and the guess's, in
+    ``0..1``, on a scripted announcer's messages: the positive control); the cells where it
+    gains at most ``floor`` points are named."""
+    talking = cells[cells["decoded"].notna()].sort_values(["task", "grid", "arm"])
+    lead = (
+        f"From a scripted announcer's message alone, a decoder fitted on other episodes names "
+        f"what the listener needs at {control[0]:.1%} of steps (guessing the commonest answer: "
+        f"{control[1]:.1%})"
+    )
+    if talking.empty:
+        return f"{lead}; no finished talking run has been decoded yet."
+    gain = 100 * (talking["decoded"] - talking["decoded_majority"])
+    best = talking.loc[gain.idxmax()]
+    text = (
+        f"{lead}. From the trained messages it gains {gain.min():+.1f} to {gain.max():+.1f} "
+        f"points over guessing across the {len(talking)} talking cells, most for "
+        f"{ARM_NAMES[best.arm]} on {best.task} {best.grid} x {best.grid} "
+        f"({best.decoded:.1%} against {best.decoded_majority:.1%})"
+    )
+    mute = talking[gain <= floor]
+    if mute.empty:
+        return f"{text}."
+    names = "; ".join(
+        f"{ARM_NAMES[c.arm]} on {c.task} {c.grid} x {c.grid}" for c in mute.itertuples()
+    )
+    return f"{text}; at most {floor:g} points in {len(mute)}: {names}."

@@ -247,13 +247,32 @@ def read(path: Path) -> RunRecord:
         raise RunFileError(path, f"not a readable run record: {err}") from None
 
 
+#: What a record of a run's channel measures holds
+#: (:func:`plancomm.analysis.protocol.channel_measures`).
+CHANNEL_KEYS = ("saturation", "speaker_bits", "decoded", "decoded_majority", "listening")
+
+
+def _remeasured_channel(run_dir: Path, channel: dict) -> dict:
+    """``channel`` with the measures it lacks taken on ``run_dir``'s checkpoint, over as many
+    episodes as it was measured on; their names go in its ``recomputed``."""
+    from .analysis.protocol import channel_measures
+    from .runio import load_run
+
+    agent, cfg = load_run(run_dir)
+    fresh = channel_measures(agent, cfg, int(channel.get("episodes", 500)))
+    missing = [k for k in CHANNEL_KEYS if k not in channel]
+    return {**channel, **{k: fresh[k] for k in missing}, "recomputed": missing}
+
+
 def upgrade(run_dir: Path) -> bool:
     """Rewrite ``run_dir``'s ``result.json`` at :data:`SCHEMA_VERSION` (atomically): what
     :func:`migrate` fills in, written out, and what the plateau check lacks recomputed from the
     run's ``metrics.csv`` (the same computation training makes, on the stored curve, which
     long runs keep compacted: on 65 runs that kept both, within 0.61 points). The recomputed keys
-    are named in the check's ``recomputed``; values the record has are kept. Returns whether
-    the file changed; a run already current is left alone."""
+    are named in the check's ``recomputed``; values the record has are kept. Likewise a record
+    of the channel's measures that lacks some (:data:`CHANNEL_KEYS`) gets them measured on its
+    kept checkpoint, on the same episodes (left as it is where no checkpoint was kept). Returns
+    whether the file changed; a run already current is left alone."""
     from .runio import read_json, read_metrics, write_json
     from .sweep import run_plateau
 
@@ -266,6 +285,10 @@ def upgrade(run_dir: Path) -> bool:
         fresh = run_plateau(curve.to_dict("records"))
         missing = [k for k in fresh if k not in check]
         data["plateau"] = {**fresh, **check, "recomputed": missing}
+    channel = data.get("channel")
+    checkpoint = Path(run_dir) / "checkpoint.pt"
+    if channel is not None and not set(CHANNEL_KEYS) <= set(channel) and checkpoint.exists():
+        data["channel"] = _remeasured_channel(Path(run_dir), channel)
     if data == raw:
         return False
     write_json(path, data)

@@ -8,7 +8,8 @@ trained on some episodes and scored on others (:func:`episode_split` holds out w
 so steps of one episode, which are correlated, never sit on both sides). A probe's score means
 little alone: it is read beside the constant answers a probe from uninformative features
 would reach (:func:`majority_cell_accuracy`, :func:`mean_cell_accuracy`, and the
-``majority`` of :func:`probe_classes`).
+``majority`` of :func:`probe_classes`). A discrete message can also be read by a lookup table
+(:func:`probe_lookup`), the decoder that assumes nothing about the code's layout.
 
 Nothing here knows about agents or traces: inputs are plain arrays, rows are samples.
 """
@@ -162,3 +163,31 @@ def majority_cell_accuracy(cells: np.ndarray, test: np.ndarray) -> float:
     train_cells, counts = np.unique(cells[~test].reshape(-1, 2), axis=0, return_counts=True)
     mode = train_cells[counts.argmax()]
     return float((cells[test].reshape(-1, 2) == mode).all(-1).mean())
+
+
+def probe_lookup(symbols: np.ndarray, labels: np.ndarray, test: np.ndarray) -> dict[str, float]:
+    """The best decoder of a discrete message, scored on held-out rows: each message seen in
+    training answers its most frequent training label, an unseen one the training rows' most
+    frequent label. Unlike a linear probe it assumes nothing about how the code is laid out, so
+    what it misses the message does not say; returns the accuracy, the majority answer's
+    (the level it must beat) and the number of test rows."""
+    test = np.asarray(test, dtype=bool)
+    symbols, labels = np.asarray(symbols), np.asarray(labels)
+    if symbols.shape != labels.shape or symbols.ndim != 1:
+        raise ValueError(
+            f"probe_lookup needs 1-D symbols and labels of one length, got shapes "
+            f"{symbols.shape} and {labels.shape}"
+        )
+    if test.shape != labels.shape or test.all() or not test.any():
+        raise ValueError("probe_lookup needs a test mask with both training and test rows")
+    sym_ids, sym = np.unique(symbols, return_inverse=True)
+    lab_ids, lab = np.unique(labels, return_inverse=True)
+    counts = np.zeros((len(sym_ids), len(lab_ids)), dtype=np.int64)
+    np.add.at(counts, (sym[~test], lab[~test]), 1)
+    majority = counts.sum(0).argmax()
+    answer = np.where(counts.sum(1) > 0, counts.argmax(1), majority)
+    return {
+        "accuracy": float((answer[sym[test]] == lab[test]).mean()),
+        "majority": float((lab[test] == majority).mean()),
+        "n_test": int(test.sum()),
+    }

@@ -25,6 +25,7 @@ from ..agents.common import AgentOutput, TeamAgent
 from ..config import Config
 from ..evaluation import protocol_counts
 from ..names import NUM_ACTIONS, NUM_AGENTS
+from ..regression import episode_split, probe_lookup
 from ..rollout import EVAL_SEED, Runner, Trace, play_episodes
 from ..stats import independence
 
@@ -265,23 +266,59 @@ class GoalAnnouncer(TeamAgent):
 
 
 # region: lowe-measures
-def speaker_goal_information(trace: Trace) -> list[float]:
-    """Signalling, for the forced-communication variant (Lowe et al. 2019's question "does the
-    message say something about what only the speaker sees?"): per speaker, the mutual
-    information in bits between its message (all tokens, as one symbol) and the cell of its
-    teammate's goal, the one thing the teammate cannot see, over every recorded step. Needs
-    ``record=("sent",)``; positive for a protocol, near the plug-in bias for babble."""
-    e, t = trace.episode, trace.sent  # rows
-    cells = trace.goals[:, ::-1]  # agent i's teammate's goal is goal 1 - i (forced variant)
+def _labels(goals: np.ndarray, grid_size: int) -> np.ndarray:
+    """Per episode, whether goal 1 comes before goal 0 in reading order, ``(E,)``: with it a
+    goal's index becomes a label both agents can compute from what they see."""
+    cells = goals[..., 0] * grid_size + goals[..., 1]
+    return (cells[:, 1] < cells[:, 0]).astype(np.int64)
+
+
+def speaker_samples(trace: Trace, task: str) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per speaker, what its message should tell, over the recorded steps: its message (all
+    tokens as one symbol), the label and each step's episode. ``task`` ``"forced"``: the cell
+    of the teammate's goal, the one thing the teammate cannot see, at every step;
+    ``"intention"``: the goal the speaker ends the episode on (in reading order, the labels
+    both agents can agree on), at the steps of successful episodes. Needs ``record=("sent",)``."""
+    if task not in ("forced", "intention"):
+        raise ValueError(f"task must be 'forced' or 'intention', got {task!r}")
+    if task == "forced":
+        keep = np.ones(len(trace.episode), dtype=bool)
+        cells = trace.goals[:, ::-1]  # agent i's teammate's goal is goal 1 - i
+        label = cells[..., 0] * trace.grid_size + cells[..., 1]  # (E, 2)
+    else:
+        keep = trace.success[trace.episode]
+        label = trace.final_goal ^ _labels(trace.goals, trace.grid_size)[:, None]  # (E, 2)
+    e, t = trace.episode[keep], trace.sent[keep]
     k = int(t.max()) + 1 if t.size else 1
     out = []
     for speaker in range(NUM_AGENTS):
-        tokens = t[:, speaker]
-        symbol = np.zeros(len(tokens), dtype=np.int64)
-        for j in range(tokens.shape[1]):
-            symbol = symbol * k + tokens[:, j]
-        cell = cells[e, speaker, 0] * trace.grid_size + cells[e, speaker, 1]
-        out.append(mutual_information(symbol, cell))
+        symbol = np.zeros(len(t), dtype=np.int64)
+        for j in range(t.shape[-1]):
+            symbol = symbol * k + t[:, speaker, j]
+        out.append((symbol, label[e, speaker], e))
+    return out
+
+
+def speaker_goal_information(trace: Trace) -> list[float]:
+    """Signalling, for the forced-communication variant (Lowe et al. 2019's question "does the
+    message say something about what only the speaker sees?"): per speaker, the mutual
+    information in bits between its message and the cell of its teammate's goal
+    (:func:`speaker_samples`). Positive for a protocol, near the plug-in bias for babble."""
+    return [mutual_information(s, y) for s, y, _ in speaker_samples(trace, "forced")]
+
+
+def speaker_decoding(trace: Trace, task: str) -> list[dict[str, float]]:
+    """Per speaker, how well the best decoder of its message names what the listener needs
+    (:func:`speaker_samples`), fitted on 70% of the episodes and scored on the rest
+    (:func:`plancomm.regression.probe_lookup`: ``accuracy`` beside the ``majority`` answer's);
+    NaN where fewer than two episodes count. Unlike the plug-in information it is not biased
+    upwards by a large alphabet: held out, a code that only names its episode decodes nothing."""
+    out = []
+    for symbol, label, episode in speaker_samples(trace, task):
+        if len(np.unique(episode)) < 2:
+            out.append({"accuracy": math.nan, "majority": math.nan, "n_test": 0})
+            continue
+        out.append(probe_lookup(symbol, label, episode_split(episode)))
     return out
 
 
@@ -336,29 +373,11 @@ def message_saturation(
     return float((trace["top"] >= SATURATION).mean())
 
 
-def _labels(goals: np.ndarray, grid_size: int) -> np.ndarray:
-    """Per episode, whether goal 1 comes before goal 0 in reading order, ``(E,)``: with it a
-    goal's index becomes a label both agents can compute from what they see."""
-    cells = goals[..., 0] * grid_size + goals[..., 1]
-    return (cells[:, 1] < cells[:, 0]).astype(np.int64)
-
-
 def intention_information(trace: Trace) -> list[float]:
     """Signalling, for the intention variant: per speaker, the mutual information in bits
-    between its message (all tokens, as one symbol) and the goal it ends the episode on
-    (labelled in reading order, the labels both agents can agree on), over every recorded step
-    of the successful episodes. Needs ``record=("sent",)``."""
-    won = trace.success[trace.episode]
-    e, t = trace.episode[won], trace.sent[won]
-    label = trace.final_goal ^ _labels(trace.goals, trace.grid_size)[:, None]  # (E, 2)
-    k = int(t.max()) + 1 if t.size else 1
-    out = []
-    for speaker in range(NUM_AGENTS):
-        symbol = np.zeros(len(t), dtype=np.int64)
-        for j in range(t.shape[-1]):
-            symbol = symbol * k + t[:, speaker, j]
-        out.append(mutual_information(symbol, label[e, speaker]) if len(t) else 0.0)
-    return out
+    between its message and the goal it ends the episode on (:func:`speaker_samples`), over
+    the steps of the successful episodes."""
+    return [mutual_information(s, y) for s, y, _ in speaker_samples(trace, "intention")]
 
 
 def channel_measures(
@@ -367,17 +386,20 @@ def channel_measures(
     """What a trained talking team's messages are, on ``episodes`` sampled episodes: their
     saturation, each speaker's information about what its teammate needs (the teammate's goal
     cell on the forced variant, the speaker's own final goal on the intention variant, None on
-    other tasks) and how much hearing a message moves the receiver's actions (listening)."""
+    other tasks) in bits and as a held-out decoder's accuracy beside the majority answer's
+    (:func:`speaker_decoding`), and how much hearing a message moves the receiver's actions
+    (listening)."""
     trace = play_episodes(agent, cfg, episodes, seed, record=("sent",))
-    if cfg.forced_communication:
-        speaker = speaker_goal_information(trace)
-    elif cfg.goals_visible:
-        speaker = intention_information(trace)
-    else:
-        speaker = None
+    task = "forced" if cfg.forced_communication else "intention" if cfg.goals_visible else None
+    speaker = decoded = None
+    if task is not None:
+        speaker = [mutual_information(s, y) for s, y, _ in speaker_samples(trace, task)]
+        decoded = speaker_decoding(trace, task)
     return {
         "saturation": message_saturation(agent, cfg, episodes, seed),
         "speaker_bits": speaker,
+        "decoded": None if decoded is None else [d["accuracy"] for d in decoded],
+        "decoded_majority": None if decoded is None else [d["majority"] for d in decoded],
         "listening": listening_distance(agent, cfg, episodes=min(episodes, 256), seed=seed),
         "episodes": episodes,
     }
