@@ -373,13 +373,6 @@ def message_saturation(
     return float((trace["top"] >= SATURATION).mean())
 
 
-def intention_information(trace: Trace) -> list[float]:
-    """Signalling, for the intention variant: per speaker, the mutual information in bits
-    between its message and the goal it ends the episode on (:func:`speaker_samples`), over
-    the steps of the successful episodes."""
-    return [mutual_information(s, y) for s, y, _ in speaker_samples(trace, "intention")]
-
-
 def channel_measures(
     agent: TeamAgent, cfg: Config, episodes: int = 500, seed: int = EVAL_SEED
 ) -> dict:
