@@ -43,12 +43,9 @@ import dataclasses
 import tempfile
 from pathlib import Path
 
-import matplotlib.pyplot as plt
 import pandas as pd
 import torch
 from IPython.display import Markdown, display
-from matplotlib.lines import Line2D
-from matplotlib.ticker import PercentFormatter
 
 from plancomm import book, plans, plans_rates, plots
 from plancomm.analysis.protocol import channel_measures
@@ -330,33 +327,7 @@ display(
 
 # %% tags=["hide-input"]
 curves = plans.solve_curves(records)
-curves = curves[curves["arm"].isin(plans.MAIN_ARMS)]  # the main arms: one model each
-panels = list(curves[["task", "grid"]].drop_duplicates().itertuples(index=False))
-palette = {arm: plots.MODEL_COLORS[arm] for arm in plans.MAIN_ARMS}
-fig, axes = plt.subplots(
-    1,
-    len(panels),
-    figsize=(3.6 * len(panels) + 2.5, 3.2),
-    sharey=True,
-    squeeze=False,
-    layout="constrained",
-)
-for ax, (task, grid) in zip(axes[0], panels, strict=True):
-    sub = curves[(curves["task"] == task) & (curves["grid"] == grid)]
-    for (arm, _), run in sub.groupby(["arm", "seed"]):
-        ax.plot(run["env_steps"], run["greedy"], color=palette[arm], lw=0.9)
-    ax.set_title(f"{task} {grid} x {grid}", fontsize="medium")
-    ax.set_xlabel("environment steps")
-    ax.yaxis.set_major_formatter(PercentFormatter(1.0))
-    setting = forced_setting(grid) if task == "forced" else intention_setting(grid)
-    plots.draw_levels(ax, {"random policy": random_level[setting]}, legend=False)
-axes[0][0].set_ylabel("greedy success (500 episodes)")
-arms = [Line2D([], [], color=palette[a], lw=1.5) for a in plans.MAIN_ARMS]
-plots.add_to_legend(
-    axes[0][-1],
-    arms + plots.level_handles(["random policy"]),
-    [plans.ARM_NAMES[a] for a in plans.MAIN_ARMS] + ["random policy"],
-)
+fig = plots.plot_solve_curves(curves, list(plans.MAIN_ARMS), plans.ARM_NAMES, random_level)
 
 # %% [markdown]
 # *Figure 1. Greedy success (500 episodes) checked while each committed run of the main arms

@@ -708,3 +708,28 @@ def test_decoding_draws_each_seed_and_a_guessing_bar_per_group_one_panel_per_tas
         plots.plot_decoding(runs, ["ic-h1"], {})
     with pytest.raises(ValueError, match="no decoded runs"):
         plots.plot_decoding(runs.assign(decoded=float("nan")), ["ldc"], {})
+
+
+def test_solve_curves_draw_a_line_per_seed_and_the_random_level_per_setting():
+    rows = [
+        {"task": task, "grid": grid, "setting": f"{task}{grid}", "arm": arm, "seed": seed}
+        | {"env_steps": step, "greedy": 0.1 * step}
+        for task, grid in (("forced", 3), ("forced", 4), ("intention", 4))
+        for arm in ("ldc", "ic", "ic-h1")  # ic-h1 has no model colour: not asked for, not drawn
+        for seed in range(2)
+        for step in (1, 2, 3)
+    ]
+    levels = {"forced3": 0.14, "forced4": 0.07, "intention4": 0.05}
+    fig = plots.plot_solve_curves(
+        pd.DataFrame(rows), ["ldc", "ic"], {"ldc": "L", "ic": "I"}, levels
+    )
+    axes = fig.axes
+    assert [ax.get_title() for ax in axes] == ["forced 3 x 3", "forced 4 x 4", "intention 4 x 4"]
+    for ax, level in zip(axes, levels.values(), strict=True):
+        flat = [ln for ln in ax.get_lines() if len(set(ln.get_ydata())) == 1]
+        assert len(ax.get_lines()) == 5 and flat[0].get_ydata()[0] == level  # 4 seeds + level
+    assert [t.get_text() for t in axes[-1].get_legend().get_texts()] == ["L", "I", "random policy"]
+    assert axes[0].get_ylabel().startswith("greedy success") and axes[0].get_xlabel()
+    plt.close(fig)
+    with pytest.raises(ValueError, match="no curves"):
+        plots.plot_solve_curves(pd.DataFrame(rows[:0], columns=list(rows[0])), ["ldc"], {}, levels)

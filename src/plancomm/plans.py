@@ -265,7 +265,7 @@ def answer_sentence(row: dict | pd.Series) -> str:
 
 def solve_curves(records: Sequence[RunRecord]) -> pd.DataFrame:
     """The greedy checks made while each plans run trained (``solve.curve``): one row per check
-    with the run's task, grid, arm and seed, its environment step and greedy success."""
+    with the run's task, grid, setting, arm and seed, its environment step and greedy success."""
     rows = []
     for r in records:
         sp = r.spec
@@ -274,6 +274,7 @@ def solve_curves(records: Sequence[RunRecord]) -> pd.DataFrame:
                 {
                     "task": plans_task(sp.setting),
                     "grid": SETTINGS[sp.setting]["grid_size"],
+                    "setting": sp.setting,
                     "arm": plans_arm(sp),
                     "seed": sp.seed,
                     "env_steps": int(step),

@@ -22,8 +22,8 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
   probe bars.
 * :mod:`.scaling`: chapter 06 (Table 5): scripted references, learning curves with their
   reference lines, Table 5 beside the paper, message ablations.
-* :mod:`.plans`: chapter 09: steps to solve against the grid, per seed, per task; what a
-  held-out decoder reads from the messages.
+* :mod:`.plans`: chapter 09: training curves per grid, steps to solve against the grid, what a
+  held-out decoder reads from the messages, per seed.
 * :mod:`.diagrams`: the LDC and IC architecture diagrams, their sizes read from a config.
 """
 
@@ -49,7 +49,7 @@ from .figures import (
 from .headline import plot_headline
 from .ic import plot_attention_maps, plot_message_usage, plot_probe_bars
 from .levels import REFERENCE_STYLES, add_to_legend, draw_levels, level_handles, level_style
-from .plans import plot_decoding, plot_steps_to_solve
+from .plans import plot_decoding, plot_solve_curves, plot_steps_to_solve
 from .scaling import (
     plot_ablation_effects,
     plot_scripted_references,
@@ -107,6 +107,7 @@ __all__ = [
     "plot_probe_bars",
     "plot_scripted_references",
     "plot_seed_results",
+    "plot_solve_curves",
     "plot_steps_to_solve",
     "plot_success_bars",
     "plot_table5_against_paper",
