@@ -386,11 +386,11 @@ display(Markdown(plans.decoding_sentence(cells, control)))
 # %% [markdown]
 # ### Is it the learning rate?
 #
-# Each arm's rate was chosen on the smallest grid of its task, and a rate that suits
-# $3 \times 3$ need not suit a larger grid. So each straight-through talking arm also trains on
-# every larger forced grid at the rate its search did not choose (5 seeds, `reproduce --only
-# plans_rates`), compared with its sweep cell as Section 6 compares the arms: the difference in
-# points with Welch's interval.
+# Each arm's rate was chosen on the smallest grid of its task, and a rate that suits the
+# smallest grid need not suit a larger one. So each straight-through talking arm also trains
+# on every larger grid of each task at the rate its search did not choose (5 seeds,
+# `reproduce --only plans_rates`), compared with its sweep cell as Section 6 compares the arms:
+# the difference in points with Welch's interval, on the score that decides the task.
 
 # %%
 rate_records = load_results(paper_results_dir(), "plans_rates")
@@ -423,7 +423,7 @@ answer = plans.answer(runs, grids)
 display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.iterrows())))
 
 # %% [markdown]
-# The rate check gives every talking arm a second rate on the larger forced grids, so the same
+# The rate check gives every talking arm a second rate on the larger grids, so the same
 # comparison can also be read at each arm's better rate on each grid
 # (`plans_rates.best_rate_runs`: of the rates with every seed, the one with the higher mean).
 # That rate is picked after the fact, on the same seeds, for every arm alike: it flatters both

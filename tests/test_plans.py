@@ -131,13 +131,14 @@ def test_the_rate_check_trains_each_talking_arm_at_the_rate_its_search_did_not_c
     paper = get_budget("paper")
     lrs = ex.plans_learning_rates()
     specs = ex.registry(paper, ["plans_rates"])
-    past_smallest = {ex.forced_setting(x) for x in (4, 5, 6)}
+    past_smallest = {ex.forced_setting(x) for x in (4, 5, 6)} | {ex.intention_setting(6)}
     for s in specs:
         arm = ex.plans_arm(s)
         assert s.setting in past_smallest and s.env_steps == ex.plans_cap(s.setting, paper)
-        assert s.lr in ex.PLANS_TUNING_LRS and s.lr != lrs[("forced", arm)]
+        assert s.lr in ex.PLANS_TUNING_LRS and s.lr != lrs[(ex.plans_task(s.setting), arm)]
     cells = {(ex.plans_arm(s), s.setting) for s in specs}
-    # the main arms on every forced grid past the smallest, the one-step plan where it plays
+    # the main arms on every grid past the smallest of each task, the one-step plan where it
+    # plays (forced 4 x 4; on the intention task it plays the smallest grid only)
     assert cells == {(a, st) for a in ("ldc", "ic") for st in past_smallest} | {
         ("ic-h1", ex.forced_setting(4))
     }

@@ -21,18 +21,19 @@ def test_the_rate_check_compares_each_arm_at_its_two_rates():
     records += at("ldc", 3e-3, 0.99, "plans") + at("ldc", 1e-3, 0.99, "plans_rates")
     records += at("ic-h1", 1e-3, 0.98, "plans") + at("ic-h1", 3e-3, 0.5, "plans_rates", seeds=2)
     runs = plans.runs_frame(records)
-    check = plans_rates.rate_check(runs).set_index(["arm", "grid"])
-    assert len(check) == 7  # ldc and ic on 4-6 x 6, the one-step plan on 4 x 4
-    assert check.loc[("ic", 4), "verdict"] == "the other rate ahead"
-    assert check.loc[("ic", 4), "difference"] == pytest.approx(80.0)
-    assert check.loc[("ldc", 4), "verdict"] == "no difference"
-    assert check.loc[("ic-h1", 4), "verdict"] == "not measured"
-    assert check.loc[("ic", 6), "verdict"] == "not measured"  # no runs there yet
-    rows = check.reset_index().set_index(["arm", "grid"], drop=False)
-    text = plans_rates.rate_sentence(rows.loc[("ldc", 4)])
+    check = plans_rates.rate_check(runs).set_index(["arm", "task", "grid"])
+    assert len(check) == 9  # ldc and ic on forced 4-6 and intention 6, the one-step plan on 4
+    assert check.loc[("ic", "forced", 4), "verdict"] == "the other rate ahead"
+    assert check.loc[("ic", "forced", 4), "difference"] == pytest.approx(80.0)
+    assert check.loc[("ldc", "forced", 4), "verdict"] == "no difference"
+    assert check.loc[("ic-h1", "forced", 4), "verdict"] == "not measured"
+    assert check.loc[("ic", "forced", 6), "verdict"] == "not measured"  # no runs there yet
+    assert check.loc[("ldc", "intention", 6), "verdict"] == "not measured"
+    rows = check.reset_index().set_index(["arm", "task", "grid"], drop=False)
+    text = plans_rates.rate_sentence(rows.loc[("ldc", "forced", 4)])
     assert text.startswith("LDC: percepts, straight-through bits on forced 4 x 4: 99.4% at the ")
     assert "chosen rate 0.003, 99.4% at 0.001; no difference (+0.0 points" in text
-    short = plans_rates.rate_sentence(rows.loc[("ic-h1", 4)])
+    short = plans_rates.rate_sentence(rows.loc[("ic-h1", "forced", 4)])
     assert short.endswith("not measured (5 seeds at the chosen rate, 2 at the other, of 5).")
     # each arm at its better rate with every seed: IC's other rate, the one-step plan's own
     best = plans_rates.best_rate_runs(runs)
@@ -69,3 +70,22 @@ def test_a_cell_whose_verdict_moves_with_the_rate_says_so():
     tally = plans.tally_sentence(both.reset_index())
     assert "1 percepts ahead" in tally and "1 depends on the rate" in tally
     assert tally.endswith("1 cells still wait for their seeds.")
+
+
+def test_the_rate_check_judges_the_intention_task_at_its_deadline():
+    from plancomm.experiments import intention_setting
+
+    i6 = intention_setting(6)
+    records = [
+        plans_record("ldc", i6, s, 1.0, deadline=0.3 + 0.01 * (s % 2), lr=3e-3) for s in range(5)
+    ]
+    records += [
+        plans_record("ldc", i6, s, 1.0, deadline=0.5, experiment="plans_rates", lr=1e-3)
+        for s in range(5)
+    ]
+    check = plans_rates.rate_check(plans.runs_frame(records)).set_index(["arm", "task", "grid"])
+    row = check.loc[("ldc", "intention", 6)]
+    assert row["verdict"] == "the other rate ahead"  # by the deadline: both 100% at the limit
+    assert row["chosen"] == pytest.approx(30.4) and row["other"] == pytest.approx(50.0)
+    text = plans_rates.rate_sentence(check.reset_index().iloc[list(check.index).index(row.name)])
+    assert text.startswith("LDC: percepts, straight-through bits on intention 6 x 6: 30.4% at")

@@ -370,8 +370,8 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment(
             "plans_rates",
-            "plans versus percepts: each straight-through talking arm on the forced grids past "
-            "the smallest at the rate its search did not choose",
+            "plans versus percepts: each straight-through talking arm on every grid of each task "
+            "past the smallest at the rate its search did not choose",
             plans_rate_runs,
             tables=("plans_rates",),
             **PLANS_RECORD,

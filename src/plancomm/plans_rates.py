@@ -2,8 +2,8 @@
 learning rate its search chose and at the other (the ``plans_rates`` runs), each cell at its
 better rate, and the sweep's answer read both ways.
 
-The search picks each arm's rate on the smallest grid of its task; a rate that suits 3 x 3 need
-not suit a larger grid, and an arm that fails there at its chosen rate may only have had the
+The search picks each arm's rate on the smallest grid of its task; a rate that suits that grid
+need not suit a larger one, and an arm that fails there at its chosen rate may only have had the
 wrong rate. These functions say where that is so."""
 
 from __future__ import annotations
@@ -13,26 +13,28 @@ import pandas as pd
 
 from .experiments import SETTINGS
 from .plans import ARM_NAMES, NOT_MEASURED, PLANS_SEEDS, RATE_DEPENDENT, compare, score_column
-from .plans_registry import PLANS_RATE_ARMS, plans_rate_settings
+from .plans_registry import PLANS_RATE_ARMS, plans_rate_settings, plans_task
 
 
 def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
-    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` and forced grid it
-    checks: greedy success (points) at the rate the search chose (the ``plans`` runs) and at
-    the other (``plans_rates``), the seeds of each, and the other rate's minus the chosen's
-    (:func:`compare`: "the other rate ahead", "the chosen rate ahead", "no difference",
-    "undecided", or :data:`NOT_MEASURED`)."""
+    """The rate check against the main sweep, per arm of ``PLANS_RATE_ARMS`` and (task, grid)
+    it checks: the deciding success (:func:`score_column`, points) at the rate the search chose
+    (the ``plans`` runs) and at the other (``plans_rates``), the seeds of each, and the other
+    rate's minus the chosen's (:func:`compare`: "the other rate ahead", "the chosen rate
+    ahead", "no difference", "undecided", or :data:`NOT_MEASURED`)."""
     names = ("the other rate ahead", "the chosen rate ahead")
     rows = []
     for arm in PLANS_RATE_ARMS:
         for setting in plans_rate_settings(arm):
-            grid = SETTINGS[setting]["grid_size"]
-            mine = runs[(runs["task"] == "forced") & (runs["grid"] == grid) & (runs["arm"] == arm)]
+            task, grid = plans_task(setting), SETTINGS[setting]["grid_size"]
+            mine = runs[(runs["task"] == task) & (runs["grid"] == grid) & (runs["arm"] == arm)]
             chosen, other = (mine[mine["experiment"] == e] for e in ("plans", "plans_rates"))
-            a, b = (100 * g["greedy"].to_numpy(dtype=float) for g in (other, chosen))
+            col = score_column(task)
+            a, b = (100 * g[col].to_numpy(dtype=float) for g in (other, chosen))
             rows.append(
                 {
                     "arm": arm,
+                    "task": task,
                     "grid": grid,
                     "chosen_lr": float(chosen["lr"].iloc[0]) if len(chosen) else float("nan"),
                     "other_lr": float(other["lr"].iloc[0]) if len(other) else float("nan"),
@@ -83,8 +85,9 @@ def robust_answer(at_chosen: pd.DataFrame, at_best: pd.DataFrame) -> pd.DataFram
 
 
 def rate_sentence(row: dict | pd.Series) -> str:
-    """One sentence for a row of :func:`rate_check`, its numbers in points."""
-    where = f"{ARM_NAMES[row['arm']]} on forced {row['grid']} x {row['grid']}"
+    """One sentence for a row of :func:`rate_check`, its numbers in points (on the intention
+    task, success at the deadline)."""
+    where = f"{ARM_NAMES[row['arm']]} on {row['task']} {row['grid']} x {row['grid']}"
     if not row["measured"]:
         return (
             f"{where}: {NOT_MEASURED} ({row['chosen_seeds']} seeds at the chosen rate, "

@@ -162,17 +162,18 @@ def plans_runs(budget: Budget, seeds: int) -> list[RunSpec]:
     return out
 
 
-#: The rate check: each straight-through talking arm on every forced grid past the smallest
-#: (where its rate was chosen) at the rate of the search that it did not choose, so that a
-#: cell's result can be told from its learning rate's.
+#: The rate check: each straight-through talking arm on every grid of each task past the
+#: smallest (where its rate was chosen) at the rate of the search that it did not choose, so
+#: that a cell's result can be told from its learning rate's.
 PLANS_RATE_ARMS = ("ldc", "ic", "ic-h1")
 
 
 def plans_rate_settings(arm: str) -> list[str]:
-    """The forced settings the rate check trains ``arm`` on: every forced grid it plays past the
-    smallest."""
-    forced = [forced_setting(x) for x in sorted(PLANS_FORCED)[1:]]
-    return [s for s in forced if arm in PLANS_MAIN_ARMS or s in PLANS_EXTRA_ARMS.get(arm, ())]
+    """The settings the rate check trains ``arm`` on: every grid of each task it plays past the
+    smallest, forced first."""
+    past = [forced_setting(x) for x in sorted(PLANS_FORCED)[1:]]
+    past += [intention_setting(x) for x in sorted(PLANS_INTENTION)[1:]]
+    return [s for s in past if arm in PLANS_MAIN_ARMS or s in PLANS_EXTRA_ARMS.get(arm, ())]
 
 
 def plans_rate_runs(budget: Budget, seeds: int) -> list[RunSpec]:
@@ -181,16 +182,16 @@ def plans_rate_runs(budget: Budget, seeds: int) -> list[RunSpec]:
     lrs = plans_learning_rates()
     out = []
     for arm in PLANS_RATE_ARMS:
-        chosen = lrs.get(("forced", arm))
-        if chosen is None:  # its search is not complete: nothing to check yet
-            continue
-        out += [
-            plans_spec("plans_rates", arm, setting, seed, budget, lr)
-            for setting in plans_rate_settings(arm)
-            for lr in PLANS_TUNING_LRS
-            if lr != chosen
-            for seed in range(seeds)
-        ]
+        for setting in plans_rate_settings(arm):
+            chosen = lrs.get((plans_task(setting), arm))
+            if chosen is None:  # its search is not complete: nothing to check yet
+                continue
+            out += [
+                plans_spec("plans_rates", arm, setting, seed, budget, lr)
+                for lr in PLANS_TUNING_LRS
+                if lr != chosen
+                for seed in range(seeds)
+            ]
     return out
 
 
