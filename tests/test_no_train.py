@@ -162,3 +162,22 @@ def test_no_summary_refuses_what_would_write_or_need_a_summary(tmp_path, capsys,
         code == 2 and len(err.strip().splitlines()) == 1 and "--no-summary" in err and other in err
     )
     assert not (tmp_path / "r").exists()
+
+
+def test_no_train_writes_the_plans_answer_into_its_readme_line(tmp_path):
+    from plancomm import plans_rates
+    from plancomm.report_render import PLANS_END, PLANS_START
+    from plancomm.results import load_results, paper_results_dir
+
+    out = tmp_path / "paper"
+    for name in ("plans", "plans_rates"):
+        shutil.copytree(paper_results_dir() / name, out / name)
+    readme = tmp_path / "README.md"
+    readme.write_text(
+        f"{README_START}\n{README_END}\n- **Plans** (chapter 09): {PLANS_START}old{PLANS_END}.\n"
+    )
+    reproduce("paper", ["plans", "plans_rates"], out=out, readme=readme, train=False)
+    records = load_results(out, "plans") + load_results(out, "plans_rates")
+    line = plans_rates.verdicts_line(plans_rates.answer_from_records(records))
+    assert f"(chapter 09): {PLANS_START}{line}{PLANS_END}.\n" in readme.read_text()
+    assert line.startswith("forced 3x3 ") and "; intention 4x4" in line

@@ -1,6 +1,7 @@
 """The rate check read back: each talking arm at both rates, each cell at its better one, and
 the answer read both ways (a cell whose verdict moves with the rate must say so)."""
 
+import pandas as pd
 import pytest
 from _helpers import plans_record
 
@@ -89,3 +90,20 @@ def test_the_rate_check_judges_the_intention_task_at_its_deadline():
     assert row["chosen"] == pytest.approx(30.4) and row["other"] == pytest.approx(50.0)
     text = plans_rates.rate_sentence(check.reset_index().iloc[list(check.index).index(row.name)])
     assert text.startswith("LDC: percepts, straight-through bits on intention 6 x 6: 30.4% at")
+
+
+def test_the_readme_line_names_each_cells_verdict_and_joins_neighbours_that_share_one():
+    robust = pd.DataFrame(
+        {
+            "task": ["forced"] * 4 + ["intention"] * 2,
+            "grid": [3, 4, 5, 6, 4, 6],
+            "verdict": ["percepts ahead", "undecided", "undecided", "percepts ahead"]
+            + ["not measured"] * 2,
+        }
+    )
+    assert plans_rates.verdicts_line(robust.iloc[::-1]) == (
+        "forced 3x3 percepts ahead, 4x4/5x5 undecided, 6x6 percepts ahead; "
+        "intention 4x4/6x6 not measured"
+    )
+    with pytest.raises(ValueError, match="no plans run"):
+        plans_rates.answer_from_records([])

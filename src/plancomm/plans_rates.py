@@ -8,12 +8,24 @@ wrong rate. These functions say where that is so."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
 
-from .experiments import SETTINGS
-from .plans import ARM_NAMES, NOT_MEASURED, PLANS_SEEDS, RATE_DEPENDENT, compare, score_column
+from .experiments import PLANS_FORCED, PLANS_INTENTION, SETTINGS
+from .plans import (
+    ARM_NAMES,
+    NOT_MEASURED,
+    PLANS_SEEDS,
+    RATE_DEPENDENT,
+    answer,
+    compare,
+    runs_frame,
+    score_column,
+)
 from .plans_registry import PLANS_RATE_ARMS, plans_rate_settings, plans_task
+from .records import RunRecord
 
 
 def rate_check(runs: pd.DataFrame) -> pd.DataFrame:
@@ -98,3 +110,32 @@ def rate_sentence(row: dict | pd.Series) -> str:
         f"{row['other']:.1f}% at {row['other_lr']:g}; {row['verdict']} "
         f"({row['difference']:+.1f} points [{row['low']:+.1f}, {row['high']:+.1f}])."
     )
+
+
+def verdicts_line(robust: pd.DataFrame) -> str:
+    """Each (task, grid) cell's verdict of :func:`robust_answer`, task by task in one line, the
+    neighbouring grids that share a verdict named together (the README's line, so its grids
+    are written short: ``4x4/5x5 undecided``)."""
+    parts = []
+    for task, g in robust.sort_values(["task", "grid"]).groupby("task", sort=False):
+        runs: list[tuple[str, list[int]]] = []
+        for c in g.itertuples():
+            if runs and runs[-1][0] == c.verdict:
+                runs[-1][1].append(c.grid)
+            else:
+                runs.append((c.verdict, [c.grid]))
+        named = ", ".join("/".join(f"{x}x{x}" for x in xs) + f" {v}" for v, xs in runs)
+        parts.append(f"{task} {named}")
+    return "; ".join(parts)
+
+
+def answer_from_records(records: Sequence[RunRecord]) -> pd.DataFrame:
+    """:func:`robust_answer` of the plans runs among ``records`` (the sweep's and the rate
+    check's), on every grid of both tasks: what chapter 09 and the README's findings state
+    (ValueError if there is none)."""
+    runs = runs_frame(records)
+    if runs.empty:
+        raise ValueError("no plans run among the records: nothing to answer")
+    grids = {"forced": sorted(PLANS_FORCED), "intention": sorted(PLANS_INTENTION)}
+    at_chosen = answer(runs[runs["experiment"] == "plans"], grids)
+    return robust_answer(at_chosen, answer(best_rate_runs(runs), grids))

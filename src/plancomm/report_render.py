@@ -258,14 +258,21 @@ def headline_table(report: dict, beyond: bool = True) -> str:
 
 
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
+#: Where the README's findings give the plans sweep's answer, in one line of a bullet.
+PLANS_START, PLANS_END = "<!--plans-->", "<!--/plans-->"
 
 
-def update_readme(readme: Path, block: str) -> None:
-    """Replace the text between the results markers of ``readme`` with ``block``, atomically
-    (a killed call leaves the old README whole)."""
+def update_readme(
+    readme: Path, block: str, markers: tuple[str, str] = (README_START, README_END)
+) -> None:
+    """Replace the text between ``markers`` in ``readme`` with ``block``, atomically (a killed
+    call leaves the old README whole): on lines of their own for the results table, inside
+    the line for the plans answer."""
+    start, end = markers
     text = readme.read_text()
-    if README_START not in text or README_END not in text:
-        raise ValueError(f"{readme} has no {README_START} ... {README_END} markers")
-    head, rest = text.split(README_START, 1)
-    _, tail = rest.split(README_END, 1)
-    atomic_write(readme, f"{head}{README_START}\n{block}\n{README_END}{tail}")
+    if start not in text or end not in text:
+        raise ValueError(f"{readme} has no {start} ... {end} markers")
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    sep = "\n" if markers == (README_START, README_END) else ""
+    atomic_write(readme, f"{head}{start}{sep}{block}{sep}{end}{tail}")

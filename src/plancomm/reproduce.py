@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import plans_rates
 from .budgets import get_budget
 from .experiments import (
     EXPERIMENTS,
@@ -21,7 +22,14 @@ from .experiments import (
     scripted_reference_table,
 )
 from .records import RunRecord
-from .report_render import headline_table, summary, update_readme, write_summary
+from .report_render import (
+    PLANS_END,
+    PLANS_START,
+    headline_table,
+    summary,
+    update_readme,
+    write_summary,
+)
 from .runcheck import check_run, prune_checkpoints
 from .runio import check_writable, folder_lock
 from .sweep import run_all
@@ -255,6 +263,10 @@ def _write(
     write_summary(root, report, plan.name, extra_args)
     if readme is not None:
         update_readme(Path(readme), headline_table(report, beyond=False))
+        plans_runs = [r for r in results if r.spec.experiment in ("plans", "plans_rates")]
+        if plans_runs:  # the findings' one line on plans against percepts
+            robust = plans_rates.answer_from_records(plans_runs)
+            update_readme(Path(readme), plans_rates.verdicts_line(robust), (PLANS_START, PLANS_END))
         if any(r["table"] == "5" for r in report["rows"]):
             write_headline_figure(report, Path(readme).parent / HEADLINE_FIGURE)
     return report
