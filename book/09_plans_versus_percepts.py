@@ -47,7 +47,7 @@ import pandas as pd
 import torch
 from IPython.display import Markdown, display
 
-from plancomm import book, plans, plans_rates, plots
+from plancomm import book, plans, plans_rates, plans_text, plots
 from plancomm.analysis.protocol import channel_measures
 from plancomm.budgets import get_budget
 from plancomm.config import Config
@@ -127,24 +127,30 @@ forced_refs = {
     ],
 }
 intention_refs = intention_references(at_deadline, episodes)
+at_deadline6 = dataclasses.replace(
+    Config(model="ldc", **SETTINGS[intention_setting(6)]),
+    max_cycles=intention_deadline(intention_setting(6)),
+)
+intention6_refs = intention_references(at_deadline6, episodes)  # the larger grid's control
 announcer_channel = channel_measures(announcer, forced3, 500)
 announcer_bits = announcer_channel["speaker_bits"]
-intent_bits = channel_measures(IntentAnnouncer.from_config(at_deadline), at_deadline, 500)[
-    "speaker_bits"
-]
+intent_channel = channel_measures(IntentAnnouncer.from_config(at_deadline), at_deadline, 500)
+intent_bits = intent_channel["speaker_bits"]
 
 # %% tags=["remove-input"]
 refs = pd.DataFrame(
     [("forced 3 x 3", k, v) for k, v in forced_refs.items()]
     + [
-        ("intention 4 x 4, at the deadline", k, v["success_rate"])
-        for k, v in intention_refs.items()
+        (f"intention {x} x {x}, at the deadline", k, v["success_rate"])
+        for x, table in ((4, intention_refs), (6, intention6_refs))
+        for k, v in table.items()
     ],
     columns=["task", "team", "success"],
 )
 display(refs.assign(success=refs["success"].map("{:.1%}".format)).set_index(["task", "team"]))
-gap = 100 * (
-    intention_refs["announcer"]["success_rate"] - intention_refs["convention"]["success_rate"]
+gap, gap6 = (
+    100 * (t["announcer"]["success_rate"] - t["convention"]["success_rate"])
+    for t in (intention_refs, intention6_refs)
 )
 display(
     Markdown(
@@ -159,8 +165,13 @@ display(
         f"{intention_refs['convention']['success_rate']:.1%}; the oracle "
         f"{intention_refs['oracle']['success_rate']:.1%}, another episode's messages "
         f"{intention_refs['announcer_shuffled']['success_rate']:.1%}), and its messages carry "
-        f"{min(intent_bits):.2f}-{max(intent_bits):.2f} bits about the goal it ends on. Both tasks "
-        "reward talking, and the information measure detects a message that carries something."
+        f"{min(intent_bits):.2f}-{max(intent_bits):.2f} bits about the goal it ends on (the "
+        f"decoder names that goal at {min(intent_channel['decoded']):.1%} of steps or more, "
+        f"guessing at {max(intent_channel['decoded_majority']):.1%} or less); on 6 x 6 "
+        f"(judged at {at_deadline6.max_cycles} steps) the margin is {gap6:+.1f} points "
+        f"({intention6_refs['announcer']['success_rate']:.1%} against "
+        f"{intention6_refs['convention']['success_rate']:.1%}). Both tasks reward talking, and "
+        "the information measure detects a message that carries something."
     )
 )
 
@@ -244,7 +255,7 @@ display(
     .style.format(
         {
             "trained_steps": "{:,.0f}",
-            "solve_steps": lambda v: plans.steps_to_solve_text(v),
+            "solve_steps": lambda v: plans_text.steps_to_solve_text(v),
             "greedy": "{:.1%}",
             "sampled": "{:.1%}",
             "greedy_shuffled": "{:.1%}",
@@ -288,7 +299,7 @@ view = cells.assign(
         )
     ],
     solved=[f"{s} of {n}" for s, n in zip(cells["solved"], cells["seeds"], strict=True)],
-    steps=cells["median_solve_steps"].map(plans.steps_to_solve_text),
+    steps=cells["median_solve_steps"].map(plans_text.steps_to_solve_text),
     decoded=[
         "–" if d != d else f"{d:.0%} ({m:.0%})"
         for d, m in zip(cells["decoded"], cells["decoded_majority"], strict=True)
@@ -381,7 +392,38 @@ control = (
     sum(announcer_channel["decoded"]) / 2,
     sum(announcer_channel["decoded_majority"]) / 2,
 )
-display(Markdown(plans.decoding_sentence(cells, control)))
+display(Markdown(plans_text.decoding_sentence(cells, control)))
+
+# %% [markdown]
+# ### The intention task against its scripted teams
+#
+# On the intention task a team that never talks can still agree by convention, so the scripted
+# teams of Section 2 bracket what talking can add: a learned team that talks usefully should
+# score above the silent convention, and at best reach the announcer. Each arm's interval over
+# seeds is placed between the two (`judgement.reference_band`).
+
+# %% tags=["hide-input"]
+scripted = {
+    x: {"convention": t["convention"]["success_rate"], "announcer": t["announcer"]["success_rate"]}
+    for x, t in ((4, intention_refs), (6, intention6_refs))
+}
+fig = plots.plot_deadline_scores(runs, list(plans.MAIN_ARMS), plans.ARM_NAMES, scripted)
+
+# %% [markdown]
+# *Figure 4. Greedy success at the deadline on the intention task, each committed seed of the
+# main arms (dots) with the arm's mean and 95% t-interval (diamond), one panel per grid; the
+# lines are the scripted teams of Section 2 on that grid: the convention that never talks and
+# the announcer.*
+
+# %% tags=["remove-input"]
+display(
+    Markdown(
+        "\n".join(
+            f"* {plans_text.reference_sentence(cells, x, v['convention'], v['announcer'])}"
+            for x, v in scripted.items()
+        )
+    )
+)
 
 # %% [markdown]
 # ### Is it the learning rate?
@@ -420,7 +462,7 @@ grids = {"forced": sorted(PLANS_FORCED), "intention": sorted(PLANS_INTENTION)}
 answer = plans.answer(runs, grids)
 
 # %% tags=["remove-input"]
-display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in answer.iterrows())))
+display(Markdown("\n".join(f"* {plans_text.answer_sentence(r)}" for _, r in answer.iterrows())))
 
 # %% [markdown]
 # The rate check gives every talking arm a second rate on the larger grids, so the same
@@ -436,7 +478,9 @@ best_answer = plans.answer(plans_rates.best_rate_runs(both_rates), grids)
 robust = plans_rates.robust_answer(answer, best_answer)  # a verdict only where both agree
 
 # %% tags=["remove-input"]
-display(Markdown("\n".join(f"* {plans.answer_sentence(r)}" for _, r in best_answer.iterrows())))
+display(
+    Markdown("\n".join(f"* {plans_text.answer_sentence(r)}" for _, r in best_answer.iterrows()))
+)
 
 # %% [markdown]
 # ## What we found
@@ -446,18 +490,23 @@ done = answer[answer["measured"]]
 bullets = [
     f"Both tasks reward talking: a scripted announcer succeeds in {forced_refs['announcer']:.1%} "
     f"of forced 3 x 3 episodes ({forced_refs['announcer, shuffled']:.1%} with another episode's "
-    f"messages) and beats a silent convention on intention 4 x 4 by {gap:+.1f} points at the "
+    f"messages) and beats a silent convention on intention 4 x 4 and 6 x 6 by {gap:+.1f} and "
+    f"{gap6:+.1f} points at the "
     "deadline.",
-    plans.trend_paragraph(cells, "forced"),
-    plans.trend_paragraph(cells, "intention"),
-    plans.information_sentence(cells, min(announcer_bits)),
-    plans.decoding_sentence(cells, control),
+    plans_text.trend_paragraph(cells, "forced"),
+    plans_text.trend_paragraph(cells, "intention"),
+    plans_text.information_sentence(cells, min(announcer_bits)),
+    plans_text.decoding_sentence(cells, control),
+    *(
+        plans_text.reference_sentence(cells, x, v["convention"], v["announcer"])
+        for x, v in scripted.items()
+    ),
     *(plans_rates.rate_sentence(r) for _, r in rates[rates["measured"]].iterrows()),
     f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
     "are named above with the seeds they have.",
-] + [f"{plans.answer_sentence(r)}" for _, r in done.iterrows()]
+] + [f"{plans_text.answer_sentence(r)}" for _, r in done.iterrows()]
 bullets += [
-    f"At each arm's better rate, {plans.answer_sentence(r)}"
+    f"At each arm's better rate, {plans_text.answer_sentence(r)}"
     for _, r in best_answer[best_answer["measured"]].iterrows()
 ]
 display(Markdown("\n".join(f"* {b}" for b in bullets)))
@@ -466,7 +515,7 @@ display(Markdown("\n".join(f"* {b}" for b in bullets)))
 display(
     Markdown(
         f"**So what.** Read at the rates the search chose and at each arm's better rate, a cell "
-        f"keeps its verdict only where both readings agree. {plans.tally_sentence(robust)} The "
+        f"keeps its verdict only where both readings agree. {plans_text.tally_sentence(robust)} The "
         "paper's claim is about scaling, so it is answered only where both ways of talking were "
         "trained to the end on the larger grids."
     )

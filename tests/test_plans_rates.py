@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from _helpers import plans_record
 
-from plancomm import plans, plans_rates
+from plancomm import plans, plans_rates, plans_text
 from plancomm.experiments import forced_setting
 
 
@@ -68,7 +68,7 @@ def test_a_cell_whose_verdict_moves_with_the_rate_says_so():
     assert (both.loc[4, "at_chosen"], both.loc[4, "at_best"]) == ("percepts ahead", "no difference")
     assert both.loc[5, "verdict"] == "percepts ahead" and both.loc[5, "measured"]
     assert both.loc[6, "verdict"] == plans.NOT_MEASURED and not both.loc[6, "measured"]
-    tally = plans.tally_sentence(both.reset_index())
+    tally = plans_text.tally_sentence(both.reset_index())
     assert "1 percepts ahead" in tally and "1 depends on the rate" in tally
     assert tally.endswith("1 cells still wait for their seeds.")
 

@@ -733,3 +733,20 @@ def test_solve_curves_draw_a_line_per_seed_and_the_random_level_per_setting():
     plt.close(fig)
     with pytest.raises(ValueError, match="no curves"):
         plots.plot_solve_curves(pd.DataFrame(rows[:0], columns=list(rows[0])), ["ldc"], {}, levels)
+
+
+def test_deadline_scores_draw_each_seed_and_both_scripted_teams_per_intention_grid():
+    runs = _plans_runs().assign(deadline_greedy=lambda d: 0.4 + 0.05 * d["seed"])
+    references = {4: {"convention": 0.55, "announcer": 0.65}}
+    fig = plots.plot_deadline_scores(runs, ["ldc", "ic"], {"ldc": "L", "ic": "I"}, references)
+    (ax,) = fig.axes  # the intention task's one grid; forced runs are left out
+    assert ax.get_title() == "intention 4 x 4" and "deadline" in ax.get_ylabel()
+    levels = sorted(ln.get_ydata()[0] for ln in ax.get_lines() if list(ln.get_xdata()) == [0, 1])
+    assert levels == [0.55, 0.65]  # horizontal lines across the panel
+    seeds = [c.get_offsets() for c in ax.collections if type(c).__name__ == "PathCollection"]
+    assert [len(s) for s in seeds] == [3, 3]
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert legend == ["L", "I", "convention (never talks)", "announcer"]
+    plt.close(fig)
+    with pytest.raises(ValueError, match="no intention runs"):
+        plots.plot_deadline_scores(runs[runs["task"] == "forced"], ["ldc"], {}, references)

@@ -359,3 +359,25 @@ def compare_effects(
         n for n, s in ((name_a, sign_a), (name_b, sign_b)) if s == INDISTINGUISHABLE
     )
     return f"{head}: with {zero} possibly 0, the two have no ratio."
+
+
+def reference_band(low: float, high: float, silent: float, talking: float) -> str:
+    """Where a learned team's interval ``[low, high]`` sits between two scripted teams on the
+    same scale: one that never talks (``silent``) and one that talks (``talking``, above it).
+    "below the silent team", "level with the silent team", "between the two", "level with the
+    talking team", "above the talking team", or "undecided" where it spans both."""
+    if not silent < talking:
+        raise ValueError(
+            f"the talking team must score above the silent one, got {talking!r} <= {silent!r}"
+        )
+    if high < silent:
+        return "below the silent team"
+    if low > talking:
+        return "above the talking team"
+    if low <= silent and high >= talking:
+        return "undecided"
+    if low <= silent:
+        return "level with the silent team"
+    if high >= talking:
+        return "level with the talking team"
+    return "between the two"

@@ -23,7 +23,8 @@ The modules, by job (every name is re-exported here, so ``plots.<name>`` is the 
 * :mod:`.scaling`: chapter 06 (Table 5): scripted references, learning curves with their
   reference lines, Table 5 beside the paper, message ablations.
 * :mod:`.plans`: chapter 09: training curves per grid, steps to solve against the grid, what a
-  held-out decoder reads from the messages, per seed.
+  held-out decoder reads from the messages, per seed; the intention task's scores beside its
+  scripted teams.
 * :mod:`.diagrams`: the LDC and IC architecture diagrams, their sizes read from a config.
 """
 
@@ -49,7 +50,12 @@ from .figures import (
 from .headline import plot_headline
 from .ic import plot_attention_maps, plot_message_usage, plot_probe_bars
 from .levels import REFERENCE_STYLES, add_to_legend, draw_levels, level_handles, level_style
-from .plans import plot_decoding, plot_solve_curves, plot_steps_to_solve
+from .plans import (
+    plot_deadline_scores,
+    plot_decoding,
+    plot_solve_curves,
+    plot_steps_to_solve,
+)
 from .scaling import (
     plot_ablation_effects,
     plot_scripted_references,
@@ -95,6 +101,7 @@ __all__ = [
     "plot_capacity_effects",
     "plot_capacity_grid",
     "plot_capacity_scatter",
+    "plot_deadline_scores",
     "plot_decoding",
     "plot_headline",
     "plot_histograms",

@@ -14,6 +14,7 @@ REFERENCE_STYLES: dict[str, dict] = {
     "random policy": {"color": "0.3", "ls": ":", "lw": 1.4},
     "oracle": {"color": "0.3", "ls": "--", "lw": 1.2},
     "scripted team": {"color": "0.3", "ls": "-.", "lw": 1.2},
+    "talking scripted team": {"color": "0.3", "ls": (0, (6, 1.5)), "lw": 1.4},
     "the paper": {"color": "black", "ls": "--", "lw": 1.3},
     "a training length": {"color": "0.1", "ls": (0, (5, 2, 1, 2)), "lw": 1.1},
 }

@@ -184,3 +184,53 @@ def plot_decoding(
     if title:
         axes[0].figure.suptitle(title)
     return axes[0].figure
+
+
+def plot_deadline_scores(
+    runs: pd.DataFrame,
+    arms: Sequence[str],
+    names: Mapping[str, str],
+    references: Mapping[int, Mapping[str, float]],
+) -> Figure:
+    """The intention task's deciding score (greedy success at the deadline,
+    ``deadline_greedy``) of each seed of ``arms`` (models of :data:`MODEL_COLORS`), with each
+    arm's mean and 95% t-interval, one panel per grid, beside the scripted teams of
+    ``references`` (grid -> {"convention": y, "announcer": y}): the team that never talks and
+    the one that announces its goal."""
+    from ..stats import mean_ci
+
+    runs = _arms_runs(runs[runs["task"] == "intention"], arms, "intention runs")
+    grids = sorted(runs["grid"].unique())
+    axes = _panels(len(grids), 3.4, sharey=True)
+    kinds = {"convention (never talks)": "scripted team", "announcer": "talking scripted team"}
+    for ax, grid in zip(axes, grids, strict=True):
+        sub = runs[runs["grid"] == grid]
+        for k, arm in enumerate(arms):
+            y = sub.loc[sub["arm"] == arm, "deadline_greedy"].to_numpy(dtype=float)
+            if not y.size:
+                continue
+            colour = MODEL_COLORS[arm]
+            ax.scatter([k - 0.12] * y.size, y, color=colour, s=20, alpha=0.6)
+            ci = mean_ci(y)
+            err = [[ci.estimate - ci.low], [ci.high - ci.estimate]] if y.size > 1 else None
+            ax.errorbar(k + 0.12, ci.estimate, yerr=err, color=colour, marker="D", capsize=3)
+        levels = references[grid]
+        draw_levels(
+            ax,
+            {"convention (never talks)": levels["convention"], "announcer": levels["announcer"]},
+            legend=False,
+            kinds=kinds,
+        )
+        ax.set_xticks(range(len(arms)), list(arms))
+        ax.set_xlim(-0.6, len(arms) - 0.4)
+        ax.yaxis.set_major_formatter(PercentFormatter(1.0, decimals=0))
+        ax.set_xlabel("arm")
+        ax.set_title(f"intention {grid} x {grid}", fontsize="medium")
+    axes[0].set_ylabel("greedy success at the deadline")
+    handles = [Line2D([], [], color=MODEL_COLORS[a], marker="D", lw=0) for a in arms]
+    add_to_legend(
+        axes[-1],
+        handles + level_handles(list(kinds), kinds),
+        [names[a] for a in arms] + list(kinds),
+    )
+    return axes[0].figure
