@@ -448,7 +448,9 @@ display(Markdown("\n".join(f"* {plans_rates.rate_sentence(r)}" for _, r in rates
 # For each cell the comparison is Intention Communication's score minus LDC's, in points, with
 # Welch's 95% interval over the seeds (`stats.difference_ci`). `plans.compare` reads it: *plans
 # ahead* or *percepts ahead* when the interval excludes 0, *no difference* when it lies within
-# $\pm$5 points, *undecided* otherwise, and *not measured* while a cell lacks seeds.
+# $\pm$5 points, *undecided* otherwise, and *not measured* while a cell lacks seeds. A cell
+# where no seed of either arm left the random level is *neither took off* (`plans.answer`),
+# however close the two means: two curves that never started answer nothing.
 #
 # > **Key equations.** With per-seed scores $a_1..a_n$ (IC) and $b_1..b_m$ (LDC),
 # > $\hat\Delta = \bar a - \bar b$, $\mathrm{se} = \sqrt{s_a^2/n + s_b^2/m}$ and the interval

@@ -84,6 +84,13 @@ def test_cells_and_answers_carry_the_curve_labels_against_the_random_level():
     # flat well above the random level is converged, not "not taken off"
     flat = [_record("ic", f6, s, 0.2, plateau=(0.2, 0.2, 0.2)) for s in range(5)]
     assert plans.cells_frame(plans.runs_frame(flat, {f6: 0.028}))["curve"].iloc[0] == "converged"
+    # neither arm left the random level: no verdict, however the two means compare
+    stuck = [_record("ldc", f6, s, 0.003, plateau=(0.029, 0.03, 0.03)) for s in range(5)]
+    both = plans.runs_frame(stuck + records[5:], {f6: 0.028})
+    row = plans.answer(both, {"forced": [6]}).iloc[0]
+    assert plans.compare([0.3] * 5, [0.3] * 5)["verdict"] == "no difference"
+    assert row["verdict"] == plans.NEITHER_TOOK_OFF and row["measured"]
+    assert "neither took off" in plans_text.tally_sentence(plans.answer(both, {"forced": [6]}))
 
 
 def test_random_levels_cover_every_setting_and_fall_as_the_grid_grows():

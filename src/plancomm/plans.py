@@ -20,7 +20,7 @@ from .experiments import (
     plans_arm,
     plans_task,
 )
-from .judgement import cell_label
+from .judgement import NOT_TAKEN_OFF, cell_label
 from .records import RunRecord
 from .report_runs import plateau_labels
 from .stats import difference_ci, mean_ci
@@ -168,6 +168,8 @@ def cells_frame(runs: pd.DataFrame) -> pd.DataFrame:
 
 #: The verdict of a cell whose arms lack some of their seeds.
 NOT_MEASURED = "not measured"
+#: The verdict of a cell where no seed of either arm left the random level.
+NEITHER_TOOK_OFF = "neither took off"
 
 
 def compare(
@@ -211,7 +213,9 @@ def compare(
 def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
     """The question answered per task and grid of ``grids`` (task -> grid sides): IC's
     deciding success minus LDC's (:func:`compare`), with each arm's mean, seeds and curve
-    label (:func:`cells_frame`'s; None where ``runs`` has none)."""
+    label (:func:`cells_frame`'s; None where ``runs`` has none). A cell where neither arm's
+    seeds took off from the random level is :data:`NEITHER_TOOK_OFF`, whatever the difference:
+    it answers nothing."""
     rows = []
     for task, sides in grids.items():
         for grid in sides:
@@ -220,6 +224,9 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
             plan = 100 * cell.loc[cell["arm"] == PLAN_ARM, col].to_numpy(dtype=float)
             percept = 100 * cell.loc[cell["arm"] == PERCEPT_ARM, col].to_numpy(dtype=float)
             out = compare(plan, percept)
+            curves = [_cell_curve(cell[cell["arm"] == a]) for a in (PLAN_ARM, PERCEPT_ARM)]
+            if out["measured"] and curves == [NOT_TAKEN_OFF] * 2:
+                out["verdict"] = NEITHER_TOOK_OFF  # two curves at the random level answer nothing
             rows.append(
                 {
                     "task": task,
@@ -228,8 +235,8 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
                     "ldc": float(percept.mean()) if percept.size else float("nan"),
                     "ic_seeds": plan.size,
                     "ldc_seeds": percept.size,
-                    "ic_curve": _cell_curve(cell[cell["arm"] == PLAN_ARM]),
-                    "ldc_curve": _cell_curve(cell[cell["arm"] == PERCEPT_ARM]),
+                    "ic_curve": curves[0],
+                    "ldc_curve": curves[1],
                     **out,
                 }
             )

@@ -21,6 +21,7 @@ from .plans import (
     RATE_DEPENDENT,
     answer,
     compare,
+    random_levels,
     runs_frame,
     score_column,
 )
@@ -133,7 +134,7 @@ def answer_from_records(records: Sequence[RunRecord]) -> pd.DataFrame:
     """:func:`robust_answer` of the plans runs among ``records`` (the sweep's and the rate
     check's), on every grid of both tasks: what chapter 09 and the README's findings state
     (ValueError if there is none)."""
-    runs = runs_frame(records)
+    runs = runs_frame(records, random_levels())  # curve labels: a cell may not have taken off
     if runs.empty:
         raise ValueError("no plans run among the records: nothing to answer")
     grids = {"forced": sorted(PLANS_FORCED), "intention": sorted(PLANS_INTENTION)}

@@ -14,6 +14,7 @@ from .judgement import CONVERGED, reference_band
 from .plans import (
     ARM_NAMES,
     MAIN_ARMS,
+    NEITHER_TOOK_OFF,
     NOT_MEASURED,
     PLANS_SEEDS,
     RATE_DEPENDENT,
@@ -61,7 +62,7 @@ def tally_sentence(answer_table: pd.DataFrame) -> str:
     waiting = len(answer_table) - len(measured)
     counts = measured["verdict"].value_counts()
     verdicts = ["plans ahead", "percepts ahead", "no difference", "undecided"]
-    verdicts += [RATE_DEPENDENT] if RATE_DEPENDENT in counts else []
+    verdicts += [v for v in (NEITHER_TOOK_OFF, RATE_DEPENDENT) if v in counts]
     parts = [f"{counts.get(v, 0)} {v}" for v in verdicts]
     return (
         f"Of the {len(measured)} (task, grid) cells measured with every seed: {', '.join(parts)}; "
