@@ -181,3 +181,19 @@ def test_no_train_writes_the_plans_answer_into_its_readme_line(tmp_path):
     line = plans_rates.verdicts_line(plans_rates.answer_from_records(records))
     assert f"(chapter 09): {PLANS_START}{line}{PLANS_END}.\n" in readme.read_text()
     assert line.startswith("forced 3x3 ") and "; intention 4x4" in line
+
+
+def test_update_readme_puts_a_table_on_lines_of_its_own_and_a_sentence_inline(tmp_path):
+    from plancomm.report_render import PLANS_END, PLANS_START, update_readme
+
+    readme = tmp_path / "README.md"
+    readme.write_text(f"a\n{README_START}\nold\n{README_END}\nsee {PLANS_START}x{PLANS_END}.\n")
+    update_readme(readme, "| t |")
+    update_readme(readme, "y", (PLANS_START, PLANS_END), inline=True)
+    assert readme.read_text() == (
+        f"a\n{README_START}\n| t |\n{README_END}\nsee {PLANS_START}y{PLANS_END}.\n"
+    )
+    readme.write_text("no markers\n")
+    with pytest.raises(ValueError, match=r"no .* markers"):
+        update_readme(readme, "y", (PLANS_START, PLANS_END), inline=True)
+    assert readme.read_text() == "no markers\n"

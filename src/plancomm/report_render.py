@@ -263,16 +263,19 @@ PLANS_START, PLANS_END = "<!--plans-->", "<!--/plans-->"
 
 
 def update_readme(
-    readme: Path, block: str, markers: tuple[str, str] = (README_START, README_END)
+    readme: Path,
+    block: str,
+    markers: tuple[str, str] = (README_START, README_END),
+    inline: bool = False,
 ) -> None:
     """Replace the text between ``markers`` in ``readme`` with ``block``, atomically (a killed
-    call leaves the old README whole): on lines of their own for the results table, inside
-    the line for the plans answer."""
+    call leaves the old README whole): on lines of their own (a table), or ``inline`` inside
+    a sentence's line."""
     start, end = markers
     text = readme.read_text()
     if start not in text or end not in text:
         raise ValueError(f"{readme} has no {start} ... {end} markers")
     head, rest = text.split(start, 1)
     _, tail = rest.split(end, 1)
-    sep = "\n" if markers == (README_START, README_END) else ""
+    sep = "" if inline else "\n"
     atomic_write(readme, f"{head}{start}{sep}{block}{sep}{end}{tail}")

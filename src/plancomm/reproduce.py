@@ -266,7 +266,12 @@ def _write(
         plans_runs = [r for r in results if r.spec.experiment in ("plans", "plans_rates")]
         if plans_runs:  # the findings' one line on plans against percepts
             robust = plans_rates.answer_from_records(plans_runs)
-            update_readme(Path(readme), plans_rates.verdicts_line(robust), (PLANS_START, PLANS_END))
+            update_readme(
+                Path(readme),
+                plans_rates.verdicts_line(robust),
+                (PLANS_START, PLANS_END),
+                inline=True,
+            )
         if any(r["table"] == "5" for r in report["rows"]):
             write_headline_figure(report, Path(readme).parent / HEADLINE_FIGURE)
     return report

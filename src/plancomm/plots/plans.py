@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import EngFormatter, LogLocator, NullFormatter, PercentFormatter
 
+from ..stats import mean_ci
 from .levels import add_to_legend, draw_levels, level_handles
 from .style import MODEL_COLORS
 
@@ -197,7 +198,6 @@ def plot_deadline_scores(
     arm's mean and 95% t-interval, one panel per grid, beside the scripted teams of
     ``references`` (grid -> {"convention": y, "announcer": y}): the team that never talks and
     the one that announces its goal."""
-    from ..stats import mean_ci
 
     runs = _arms_runs(runs[runs["task"] == "intention"], arms, "intention runs")
     grids = sorted(runs["grid"].unique())
