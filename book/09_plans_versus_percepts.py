@@ -504,8 +504,7 @@ bullets = [
         for x, v in scripted.items()
     ),
     *(plans_rates.rate_sentence(r) for _, r in rates[rates["measured"]].iterrows()),
-    f"{len(done)} of {len(answer)} (task, grid) cells have all seeds of both arms; the others "
-    "are named above with the seeds they have.",
+    plans_text.coverage_sentence(answer),
 ] + [f"{plans_text.answer_sentence(r)}" for _, r in done.iterrows()]
 bullets += [
     f"At each arm's better rate, {plans_text.answer_sentence(r)}"

@@ -70,7 +70,16 @@ def test_a_cell_whose_verdict_moves_with_the_rate_says_so():
     assert both.loc[6, "verdict"] == plans.NOT_MEASURED and not both.loc[6, "measured"]
     tally = plans_text.tally_sentence(both.reset_index())
     assert "1 percepts ahead" in tally and "1 depends on the rate" in tally
-    assert tally.endswith("1 cells still wait for their seeds.")
+    assert tally.endswith("; 1 cell still waits for its seeds.")
+    assert plans_text.coverage_sentence(chosen) == (
+        "2 of 3 (task, grid) cells have every seed of both arms; still waiting for seeds: "
+        "forced 6 x 6 (IC 0, LDC 0 of 5)."
+    )
+    done = both.reset_index().iloc[:2]
+    assert plans_text.tally_sentence(done).endswith("1 depends on the rate.")
+    assert plans_text.coverage_sentence(chosen.iloc[:2]) == (
+        "All 2 (task, grid) cells have every seed of both arms."
+    )
 
 
 def test_the_rate_check_judges_the_intention_task_at_its_deadline():

@@ -64,9 +64,26 @@ def tally_sentence(answer_table: pd.DataFrame) -> str:
     verdicts = ["plans ahead", "percepts ahead", "no difference", "undecided"]
     verdicts += [v for v in (NEITHER_TOOK_OFF, RATE_DEPENDENT) if v in counts]
     parts = [f"{counts.get(v, 0)} {v}" for v in verdicts]
+    wait = f"; {waiting} {'cell still waits' if waiting == 1 else 'cells still wait'} for its seeds"
     return (
-        f"Of the {len(measured)} (task, grid) cells measured with every seed: {', '.join(parts)}; "
-        f"{waiting} cells still wait for their seeds."
+        f"Of the {len(measured)} (task, grid) cells measured with every seed: {', '.join(parts)}"
+        f"{wait if waiting else ''}."
+    )
+
+
+def coverage_sentence(answer_table: pd.DataFrame) -> str:
+    """How many cells of :func:`answer` have every seed of both arms, naming the others with
+    the seeds they have (what a reader must not yet read as an answer)."""
+    waiting = answer_table[~answer_table["measured"]]
+    if waiting.empty:
+        return f"All {len(answer_table)} (task, grid) cells have every seed of both arms."
+    named = "; ".join(
+        f"{r.task} {r.grid} x {r.grid} (IC {r.ic_seeds}, LDC {r.ldc_seeds} of {PLANS_SEEDS})"
+        for r in waiting.itertuples()
+    )
+    return (
+        f"{len(answer_table) - len(waiting)} of {len(answer_table)} (task, grid) cells have "
+        f"every seed of both arms; still waiting for seeds: {named}."
     )
 
 
