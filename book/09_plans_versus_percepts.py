@@ -446,7 +446,8 @@ display(Markdown("\n".join(f"* {plans_rates.rate_sentence(r)}" for _, r in rates
 # ## 6. The answer, per task and grid
 #
 # For each cell the comparison is Intention Communication's score minus LDC's, in points, with
-# Welch's 95% interval over the seeds (`stats.difference_ci`). `plans.compare` reads it: *plans
+# Welch's 95% interval over the seeds (`stats.difference_ci`, kept within $\pm$100 points, the
+# most two rates can differ). `plans.compare` reads it: *plans
 # ahead* or *percepts ahead* when the interval excludes 0, *no difference* when it lies within
 # $\pm$5 points, *undecided* otherwise, and *not measured* while a cell lacks seeds. A cell
 # where no seed of either arm left the random level is *neither took off* (`plans.answer`),
@@ -465,6 +466,17 @@ answer = plans.answer(runs, grids)
 
 # %% tags=["remove-input"]
 display(Markdown("\n".join(f"* {plans_text.answer_sentence(r)}" for _, r in answer.iterrows())))
+
+# %% [markdown]
+# Either way of talking can only win where talking pays at all, so each talking arm is also
+# measured against the silent arm on the same cells (`plans.against_silence`), with the same
+# interval and the verdicts *talking ahead*, *silence ahead*, *no difference* or *undecided*.
+
+# %%
+silence = plans.against_silence(runs, grids)
+
+# %% tags=["remove-input"]
+display(Markdown("\n".join(f"* {plans_text.silence_sentence(silence, t)}" for t in grids)))
 
 # %% [markdown]
 # The rate check gives every talking arm a second rate on the larger grids, so the same
@@ -497,6 +509,7 @@ bullets = [
     "deadline.",
     plans_text.trend_paragraph(cells, "forced"),
     plans_text.trend_paragraph(cells, "intention"),
+    *(plans_text.silence_sentence(silence, t) for t in grids),
     plans_text.information_sentence(cells, min(announcer_bits)),
     plans_text.decoding_sentence(cells, control),
     *(

@@ -102,3 +102,35 @@ def test_random_levels_cover_every_setting_and_fall_as_the_grid_grows():
     assert all(0 < v < 0.5 for v in levels.values())
     assert forced == sorted(forced, reverse=True)  # a random walk finds a far goal less often
     assert plans.random_levels(episodes=300) == levels  # seeded: the same numbers again
+
+
+def test_a_difference_of_two_rates_keeps_its_interval_within_100_points():
+    """Five seeds split between 0 and 100% give a Welch interval past -100 points; no two rates
+    differ by more, so the interval stops there and the verdict is the same."""
+    from plancomm.stats import difference_ci
+
+    plan, percept = [1, 2, 1, 2, 1], [100, 100, 99, 10, 15]
+    raw = difference_ci(plan, percept)
+    assert raw.low < -100  # the premise: the unclipped interval leaves the range
+    out = plans.compare(plan, percept)
+    assert out["low"] == -100.0 and out["high"] == pytest.approx(raw.high) and raw.high < 0
+    assert out["verdict"] == "percepts ahead"
+
+
+def test_each_talking_arm_is_measured_against_silence():
+    f4, f6 = forced_setting(4), forced_setting(6)
+    flat = (0.029, 0.03, 0.03)  # at the random level (2.8%) on 6 x 6
+    records = [_record("nocomm", f4, s, 0.08 + 0.01 * (s % 2)) for s in range(5)]
+    records += [_record("ldc", f4, s, 0.99 - 0.01 * (s % 2)) for s in range(5)]
+    records += [_record("ic", f4, s, 0.08 + 0.01 * (s % 3)) for s in range(5)]
+    records += [_record(a, f6, s, 0.003, plateau=flat) for a in ("nocomm", "ldc") for s in range(5)]
+    runs = plans.runs_frame(records, {f4: 0.07, f6: 0.028})
+    table = plans.against_silence(runs, {"forced": [4, 6]}).set_index(["grid", "arm"])
+    assert table.loc[(4, "ldc"), "verdict"] == "talking ahead"
+    assert table.loc[(4, "ldc"), "silent"] == pytest.approx(8.4)
+    assert table.loc[(4, "ic"), "verdict"] == "no difference"
+    assert table.loc[(6, "ldc"), "verdict"] == plans.NEITHER_TOOK_OFF
+    assert table.loc[(6, "ic"), "verdict"] == plans.NOT_MEASURED  # no IC seeds on 6 x 6
+    text = plans_text.silence_sentence(table.reset_index(), "forced")
+    assert text.startswith("Against no communication on forced: LDC on 4 x 4 98.6% against 8.4%")
+    assert "IC on 6 x 6 not measured." in text

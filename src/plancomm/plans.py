@@ -179,8 +179,8 @@ def compare(
     names: tuple[str, str] = ("plans ahead", "percepts ahead"),
 ) -> dict:
     """Plans against percepts on one cell, from per-seed scores in points: the difference of
-    means with Welch's 95% interval and a verdict: ``names`` ("plans ahead" / "percepts
-    ahead") when the interval excludes 0, "no difference" when it lies within +-``equal``
+    means with Welch's 95% interval (kept within +-100 points) and a verdict: ``names``
+    ("plans ahead" / "percepts ahead") when the interval excludes 0, "no difference" when it lies within +-``equal``
     points, else "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has
     fewer than :data:`PLANS_SEEDS` seeds."""
     a, b = np.asarray(plan_scores, dtype=float), np.asarray(percept_scores, dtype=float)
@@ -203,8 +203,8 @@ def compare(
         verdict = "undecided"
     return {
         "difference": d.estimate,
-        "low": d.low,
-        "high": d.high,
+        "low": max(-100.0, d.low),  # two rates differ by at most 100 points
+        "high": min(100.0, d.high),
         "verdict": verdict,
         "measured": True,
     }
@@ -240,6 +240,44 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
                     **out,
                 }
             )
+    return pd.DataFrame(rows)
+
+
+#: The arm every talking arm is measured against by :func:`against_silence`.
+SILENT_ARM = "nocomm"
+
+
+def against_silence(
+    runs: pd.DataFrame,
+    grids: dict[str, Sequence[int]],
+    arms: Sequence[str] = (PERCEPT_ARM, PLAN_ARM),
+) -> pd.DataFrame:
+    """Does talking pay at all? Each of ``arms`` against the silent arm on every cell of
+    ``grids``, on the score that decides the task (:func:`compare` with the verdicts "talking
+    ahead" / "silence ahead"; :data:`NEITHER_TOOK_OFF` as in :func:`answer`): a way of talking
+    that cannot beat silence has nothing to scale."""
+    rows = []
+    for task, sides in grids.items():
+        col = score_column(task)
+        for grid in sides:
+            cell = runs[(runs["task"] == task) & (runs["grid"] == grid)]
+            quiet = 100 * cell.loc[cell["arm"] == SILENT_ARM, col].to_numpy(dtype=float)
+            for arm in arms:
+                talk = 100 * cell.loc[cell["arm"] == arm, col].to_numpy(dtype=float)
+                out = compare(talk, quiet, names=("talking ahead", "silence ahead"))
+                curves = [_cell_curve(cell[cell["arm"] == a]) for a in (arm, SILENT_ARM)]
+                if out["measured"] and curves == [NOT_TAKEN_OFF] * 2:
+                    out["verdict"] = NEITHER_TOOK_OFF
+                rows.append(
+                    {
+                        "task": task,
+                        "grid": grid,
+                        "arm": arm,
+                        "talking": float(talk.mean()) if talk.size else float("nan"),
+                        "silent": float(quiet.mean()) if quiet.size else float("nan"),
+                        **out,
+                    }
+                )
     return pd.DataFrame(rows)
 
 
