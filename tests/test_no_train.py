@@ -180,7 +180,7 @@ def test_no_train_writes_the_plans_answer_into_its_readme_line(tmp_path):
     records = load_results(out, "plans") + load_results(out, "plans_rates")
     line = plans_rates.verdicts_line(plans_rates.answer_from_records(records))
     assert f"(chapter 09): {PLANS_START}{line}{PLANS_END}.\n" in readme.read_text()
-    assert line.startswith("forced 3x3 ") and "; intention 4x4" in line
+    assert line.startswith("IC ahead in ") and ": forced 3x3 " in line and "; intention 4x4" in line
 
 
 def test_update_readme_puts_a_table_on_lines_of_its_own_and_a_sentence_inline(tmp_path):

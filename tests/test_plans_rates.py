@@ -111,6 +111,7 @@ def test_the_readme_line_names_each_cells_verdict_and_joins_neighbours_that_shar
         }
     )
     assert plans_rates.verdicts_line(robust.iloc[::-1]) == (
+        "IC ahead in 0 of 4 measured cells, LDC in 2: "
         "forced 3x3 percepts ahead, 4x4/5x5 undecided, 6x6 percepts ahead; "
         "intention 4x4/6x6 not measured"
     )

@@ -115,8 +115,14 @@ def rate_sentence(row: dict | pd.Series) -> str:
 
 def verdicts_line(robust: pd.DataFrame) -> str:
     """Each (task, grid) cell's verdict of :func:`robust_answer`, task by task in one line, the
-    neighbouring grids that share a verdict named together (the README's line, so its grids
-    are written short: ``4x4/5x5 undecided``)."""
+    neighbouring grids that share a verdict named together, after the count of cells each
+    side wins (the README's line, so its grids are written short: ``4x4/5x5 undecided``)."""
+    measured = robust[robust["verdict"] != NOT_MEASURED]
+    won = measured["verdict"].value_counts()
+    lead = (
+        f"IC ahead in {won.get('plans ahead', 0)} of {len(measured)} measured cells, LDC in "
+        f"{won.get('percepts ahead', 0)}: "
+    )
     parts = []
     for task, g in robust.sort_values(["task", "grid"]).groupby("task", sort=False):
         runs: list[tuple[str, list[int]]] = []
@@ -127,7 +133,7 @@ def verdicts_line(robust: pd.DataFrame) -> str:
                 runs.append((c.verdict, [c.grid]))
         named = ", ".join("/".join(f"{x}x{x}" for x in xs) + f" {v}" for v, xs in runs)
         parts.append(f"{task} {named}")
-    return "; ".join(parts)
+    return lead + "; ".join(parts)
 
 
 def answer_from_records(records: Sequence[RunRecord]) -> pd.DataFrame:
