@@ -180,8 +180,8 @@ def compare(
 ) -> dict:
     """Plans against percepts on one cell, from per-seed scores in points: the difference of
     means with Welch's 95% interval (kept within +-100 points) and a verdict: ``names``
-    ("plans ahead" / "percepts ahead") when the interval excludes 0, "no difference" when it lies within +-``equal``
-    points, else "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has
+    ("plans ahead" / "percepts ahead") when the interval excludes 0, "no difference" when it
+    lies within +-``equal`` points, else "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has
     fewer than :data:`PLANS_SEEDS` seeds."""
     a, b = np.asarray(plan_scores, dtype=float), np.asarray(percept_scores, dtype=float)
     if a.size < PLANS_SEEDS or b.size < PLANS_SEEDS:
@@ -210,6 +210,25 @@ def compare(
     }
 
 
+def _compare_arms(
+    cell: pd.DataFrame,
+    col: str,
+    arm: str,
+    other: str,
+    names: tuple[str, str] = ("plans ahead", "percepts ahead"),
+) -> tuple[np.ndarray, np.ndarray, list[str | None], dict]:
+    """``arm`` against ``other`` on one cell's runs by score ``col``, in points: both arms'
+    scores, their curve labels and :func:`compare`'s result, which is :data:`NEITHER_TOOK_OFF`
+    where neither arm's seeds left the random level (two curves that never started answer
+    nothing, whatever the difference)."""
+    a, b = (100 * cell.loc[cell["arm"] == x, col].to_numpy(dtype=float) for x in (arm, other))
+    out = compare(a, b, names=names)
+    curves = [_cell_curve(cell[cell["arm"] == x]) for x in (arm, other)]
+    if out["measured"] and curves == [NOT_TAKEN_OFF] * 2:
+        out["verdict"] = NEITHER_TOOK_OFF
+    return a, b, curves, out
+
+
 def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
     """The question answered per task and grid of ``grids`` (task -> grid sides): IC's
     deciding success minus LDC's (:func:`compare`), with each arm's mean, seeds and curve
@@ -220,13 +239,9 @@ def answer(runs: pd.DataFrame, grids: dict[str, Sequence[int]]) -> pd.DataFrame:
     for task, sides in grids.items():
         for grid in sides:
             cell = runs[(runs["task"] == task) & (runs["grid"] == grid)]
-            col = score_column(task)
-            plan = 100 * cell.loc[cell["arm"] == PLAN_ARM, col].to_numpy(dtype=float)
-            percept = 100 * cell.loc[cell["arm"] == PERCEPT_ARM, col].to_numpy(dtype=float)
-            out = compare(plan, percept)
-            curves = [_cell_curve(cell[cell["arm"] == a]) for a in (PLAN_ARM, PERCEPT_ARM)]
-            if out["measured"] and curves == [NOT_TAKEN_OFF] * 2:
-                out["verdict"] = NEITHER_TOOK_OFF  # two curves at the random level answer nothing
+            plan, percept, curves, out = _compare_arms(
+                cell, score_column(task), PLAN_ARM, PERCEPT_ARM
+            )
             rows.append(
                 {
                     "task": task,
@@ -261,13 +276,10 @@ def against_silence(
         col = score_column(task)
         for grid in sides:
             cell = runs[(runs["task"] == task) & (runs["grid"] == grid)]
-            quiet = 100 * cell.loc[cell["arm"] == SILENT_ARM, col].to_numpy(dtype=float)
             for arm in arms:
-                talk = 100 * cell.loc[cell["arm"] == arm, col].to_numpy(dtype=float)
-                out = compare(talk, quiet, names=("talking ahead", "silence ahead"))
-                curves = [_cell_curve(cell[cell["arm"] == a]) for a in (arm, SILENT_ARM)]
-                if out["measured"] and curves == [NOT_TAKEN_OFF] * 2:
-                    out["verdict"] = NEITHER_TOOK_OFF
+                talk, quiet, _, out = _compare_arms(
+                    cell, col, arm, SILENT_ARM, ("talking ahead", "silence ahead")
+                )
                 rows.append(
                     {
                         "task": task,

@@ -212,12 +212,13 @@ def reference_sentence(
 def silence_sentence(table: pd.DataFrame, task: str) -> str:
     """One sentence for ``task``'s rows of :func:`plancomm.plans.against_silence`: each
     talking arm's score minus the silent arm's, grid by grid, with its verdict."""
-    sub = table[table["task"] == task]
-    parts = [
-        f"{ARM_NAMES[r.arm].split(':')[0]} on {r.grid} x {r.grid} {NOT_MEASURED}"
-        if not r.measured
-        else f"{ARM_NAMES[r.arm].split(':')[0]} on {r.grid} x {r.grid} {r.talking:.1f}% against "
-        f"{r.silent:.1f}%, {r.difference:+.1f} points [{r.low:+.1f}, {r.high:+.1f}], {r.verdict}"
-        for r in sub.itertuples()
-    ]
+    parts = []
+    for r in table[table["task"] == task].itertuples():
+        where = f"{ARM_NAMES[r.arm].split(':')[0]} on {r.grid} x {r.grid}"
+        parts.append(
+            f"{where} {r.talking:.1f}% against {r.silent:.1f}%, {r.difference:+.1f} points "
+            f"[{r.low:+.1f}, {r.high:+.1f}], {r.verdict}"
+            if r.measured
+            else f"{where} {NOT_MEASURED}"
+        )
     return f"Against {ARM_NAMES['nocomm']} on {task}: {'; '.join(parts)}."

@@ -198,7 +198,6 @@ def plot_deadline_scores(
     arm's mean and 95% t-interval, one panel per grid, beside the scripted teams of
     ``references`` (grid -> {"convention": y, "announcer": y}): the team that never talks and
     the one that announces its goal."""
-
     runs = _arms_runs(runs[runs["task"] == "intention"], arms, "intention runs")
     grids = sorted(runs["grid"].unique())
     axes = _panels(len(grids), 3.4, sharey=True)
