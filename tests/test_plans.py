@@ -113,18 +113,20 @@ def test_the_sweep_trains_the_arms_whose_search_is_done(monkeypatch):
     assert [(r.setting, r.seed) for r in quick] == [(ex.forced_setting(3), 0)]
 
 
-def test_the_long_control_keeps_every_seed_of_its_discrete_intention_arm_only():
-    long_runs = ex.registry(PAPER, ["control_long"])
+def test_the_controls_keep_every_seed_s_weights_so_any_cell_can_be_re_evaluated():
+    for name in ("control", "control_long"):
+        runs = ex.registry(PAPER, [name])
+        assert sorted({s.seed for s in runs}) == list(range(PAPER.seeds))
+        assert all(ex.keeps_checkpoint(s) for s in runs), name
     ic_st = [
         s
-        for s in long_runs
+        for s in ex.registry(PAPER, ["control_long"])
         if s.model == "ic" and dict(s.settings).get("channel") == "straight-through"
     ]
-    assert sorted(s.seed for s in ic_st) == list(range(PAPER.seeds))  # the arm is registered
-    assert ic_st[0].message_count == 8  # LDC's bandwidth: 8 bits a step
-    assert all(ex.keeps_checkpoint(s) for s in ic_st)
-    others = [s for s in long_runs if s not in ic_st]
-    assert [s.seed for s in others if ex.keeps_checkpoint(s)] == [0] * (len(others) // PAPER.seeds)
+    assert len(ic_st) == PAPER.seeds and ic_st[0].message_count == 8  # LDC's 8 bits a step
+    # the baseline's runs still keep seed 0's weights only (the default rule)
+    kept = [s.seed for s in ex.registry(PAPER, ["baseline"]) if ex.keeps_checkpoint(s)]
+    assert kept and set(kept) == {0}
 
 
 def test_the_rate_check_trains_each_talking_arm_at_the_rate_its_search_did_not_choose():

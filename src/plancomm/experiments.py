@@ -246,13 +246,6 @@ CONTROL_LONG_ARMS = (
 )
 
 
-def _control_long_keeps(spec: RunSpec) -> bool:
-    """Seed 0 of every arm keeps its weights, as the control's first runs did, and every seed of
-    Intention Communication's straight-through arm, the one trained since every seed is kept."""
-    channel = dict(spec.settings).get("channel")
-    return spec.seed == 0 or (spec.model == "ic" and channel == "straight-through")
-
-
 def _control_long(budget: Budget, seeds: int) -> list[RunSpec]:
     return [
         spec(
@@ -342,6 +335,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             "the positive control: forced communication, every model",
             _control,
             CONTROL_CONDITIONS,
+            keep_checkpoint=lambda s: True,
             tables=("control",),
         ),
         Experiment(
@@ -349,7 +343,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             "the positive control at the long runs' length (6 x 6)",
             _control_long,
             CONTROL_CONDITIONS,
-            keep_checkpoint=_control_long_keeps,
+            keep_checkpoint=lambda s: True,
             channel_measures=True,
             tables=("control_long",),
         ),
