@@ -144,3 +144,32 @@ def test_upgrade_measures_missing_channel_keys_on_the_kept_checkpoint_and_only_t
     assert records.upgrade(run) is False
     assert records.upgrade(bare) is False  # no checkpoint: nothing to measure on
     assert "decoded" not in json.loads((bare / "result.json").read_text())["channel"]
+
+
+def test_upgrade_measures_every_channel_key_of_a_run_trained_before_its_experiment_asked(tmp_path):
+    import shutil
+
+    from plancomm.analysis.protocol import channel_measures
+    from plancomm.runio import load_run
+
+    source = paper_results_dir() / "control/ldc_6x6-FO-forced_rolling_K6M2/seed0"
+    silent = paper_results_dir() / "control/nocomm_6x6-FO-forced_rolling/seed0"
+    run, quiet, other = tmp_path / "run", tmp_path / "quiet", tmp_path / "other"
+    for src, dst in ((source, run), (silent, quiet), (source, other)):
+        shutil.copytree(src, dst)
+        raw = json.loads((dst / "result.json").read_text())
+        raw.pop("channel", None)  # as trained before the control recorded its channel
+        (dst / "result.json").write_text(json.dumps(raw))
+    raw = json.loads((other / "result.json").read_text())
+    raw["spec"]["experiment"] = "table3"  # an experiment that records no channel
+    (other / "result.json").write_text(json.dumps(raw))
+    assert records.upgrade(run) is True
+    channel = json.loads((run / "result.json").read_text())["channel"]
+    assert channel["recomputed"] == list(records.CHANNEL_KEYS)
+    agent, cfg = load_run(run)
+    fresh = channel_measures(agent, cfg, min(cfg.eval_episodes, 500))
+    assert {k: channel[k] for k in fresh} == fresh  # what training would have recorded
+    assert records.upgrade(run) is False
+    for folder in (quiet, other):  # a silent team, or an experiment that does not ask
+        records.upgrade(folder)
+        assert "channel" not in json.loads((folder / "result.json").read_text())

@@ -336,6 +336,7 @@ EXPERIMENTS: dict[str, Experiment] = {
             _control,
             CONTROL_CONDITIONS,
             keep_checkpoint=lambda s: True,
+            channel_measures=True,
             tables=("control",),
         ),
         Experiment(
