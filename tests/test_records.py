@@ -9,7 +9,7 @@ import pytest
 
 from plancomm import records
 from plancomm.records import Condition
-from plancomm.results import evaluations_frame, load_results, paper_results_dir
+from plancomm.results import channel_frame, evaluations_frame, load_results, paper_results_dir
 from plancomm.runio import RunFileError
 
 
@@ -93,6 +93,21 @@ def test_the_tidy_table_has_a_row_per_run_and_condition():
     assert len(table) == sum(len(r.evaluations) for r in typed)
     assert {"run_id", "model", "setting", "mode", "ablate", "success_rate"} <= set(table.columns)
     assert table.groupby(["run_id", "mode", "ablate"]).size().max() == 1
+
+
+def test_the_channel_table_has_a_row_per_talking_run_with_its_record():
+    typed = load_results(paper_results_dir(), "control_long")
+    table = channel_frame(typed).set_index("run_id")
+    talking = [r for r in typed if r.channel]
+    assert len(table) == len(talking) and all(r.spec.model != "nocomm" for r in talking)
+    assert {r.run_id for r in typed if r.spec.model == "nocomm"}.isdisjoint(table.index)
+    r = talking[0]
+    row = table.loc[r.run_id]
+    assert row["saturation"] == r.channel["saturation"]
+    assert row["speaker_bits"] == pytest.approx(sum(r.channel["speaker_bits"]) / 2)
+    gap = 100 * (r.success("greedy") - r.success("sampled"))
+    assert row["greedy_minus_sampled"] == pytest.approx(gap)
+    assert channel_frame([]).empty
 
 
 def test_upgrade_writes_the_schema_recomputes_only_what_is_missing_and_is_idempotent(tmp_path):
