@@ -188,3 +188,16 @@ def test_upgrade_measures_every_channel_key_of_a_run_trained_before_its_experime
     for folder in (quiet, other):  # a silent team, or an experiment that does not ask
         records.upgrade(folder)
         assert "channel" not in json.loads((folder / "result.json").read_text())
+
+
+def test_every_committed_talking_run_of_a_channel_experiment_records_its_channel():
+    from plancomm.experiments import EXPERIMENTS
+    from plancomm.names import talks
+
+    asking = [name for name, e in EXPERIMENTS.items() if e.channel_measures]
+    assert {"control", "control_long", "plans"} <= set(asking)
+    for name in asking:
+        for r in load_results(paper_results_dir(), name):
+            if talks(r.spec.model):
+                assert r.channel and set(records.CHANNEL_KEYS) <= set(r.channel), r.run_id
+                assert r.has("greedy") and r.has("sampled"), r.run_id  # the greedy-sampled gap
