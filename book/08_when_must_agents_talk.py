@@ -54,7 +54,11 @@ from matplotlib.ticker import EngFormatter, PercentFormatter
 
 from plancomm import book, claims, judgement, paper, plots
 from plancomm.a2c import train
-from plancomm.analysis.protocol import listening_distance, speaker_goal_information
+from plancomm.analysis.protocol import (
+    channel_measures,
+    listening_distance,
+    speaker_goal_information,
+)
 from plancomm.budgets import BUDGETS, get_budget
 from plancomm.claims import points_text, rate_text
 from plancomm.config import Config, field_docs
@@ -65,6 +69,7 @@ from plancomm.names import EVAL_MODE_FLAGS
 from plancomm.report import PROTOCOL_DROP, table5_cells
 from plancomm.results import (
     binned_curves,
+    channel_frame,
     curves_frame,
     evaluations_frame,
     load_results,
@@ -439,9 +444,10 @@ print(f"{BUDGETS['paper'].table5_env_steps:,} env steps per run; random policy {
 #   $(1 - x)\,\text{embed}(0) + x\,\text{embed}(1)$): it sends $\operatorname{sigmoid}(l)$
 #   while training, not bits, and a code that never saturated loses what it carried when it
 #   is rounded to bits at evaluation;
-# * the straight-through channel for LDC: each bit drawn from the message policy and sent as
-#   exactly 0 or 1, as in evaluation, with the receiver's loss reaching the sender through the
-#   relaxation. A discrete channel with a gradient.
+# * the straight-through channel for LDC and for Intention Communication, at LDC's bandwidth
+#   (8 bits a step): each bit drawn from the message policy and sent as exactly 0 or 1, as in
+#   evaluation, with the receiver's loss reaching the sender through the relaxation. A
+#   discrete channel with a gradient.
 #
 # Every arm is evaluated with discrete messages.
 
@@ -490,28 +496,56 @@ display(labels_table.reindex([a for a in LONG_ARMS if a in labels_table.index]))
 # %% [markdown]
 # ## 5. What the learned messages carry, and whether anyone listens
 #
-# The same two measures as for the announcer, on the seed-0 agent of each talking arm (the
-# one whose weights the results keep), at both lengths:
+# Every talking run's record holds its channel's measures, taken on its weights after
+# training over 500 sampled evaluation episodes (`analysis.protocol.channel_measures`):
+#
+# * *saturation*, the share of sent tokens whose most likely symbol has probability 0.95 or
+#   more: near 1 the code is discrete, near 0 it is analog, and rounding it to symbols loses
+#   what it carried;
+# * *signalling*, what a message says about the teammate's goal cell, the one thing only the
+#   speaker sees: in bits (the mean of the two speakers), and as the accuracy of a decoder fit
+#   on half the episodes and scored on the other half, beside always guessing the most common
+#   cell;
+# * *listening*, how far hearing a message moves the receiver's action distribution (L1);
+# * greedy minus sampled success, in points: what taking each argmax gains or costs.
+#
+# Every run keeps its weights, so any record can be measured again. Here is the first seed
+# of LDC with discrete symbols at the long runs' length, measured live beside its record:
 
 # %%
-measures = []
-for r in runs + long_runs:
-    if r.spec.seed != 0 or r.spec.model == "nocomm":
-        continue
-    agent, run_cfg = load_run(root / r.run_id)
-    tr = play_episodes(agent, run_cfg, budget.eval_episodes, seed=1, record=("sent",))
-    bits = speaker_goal_information(tr)
-    measures.append(
-        {
-            "arm": arm(r.spec),
-            "steps": millions(r.env_steps),
-            "signalling bits (agent 0, 1)": f"{bits[0]:.3f}, {bits[1]:.3f}",
-            "max bits": max(bits),
-            "listening L1": listening_distance(agent, run_cfg, episodes=128, steps=10),
-        }
+first = next(r for r in long_runs if arm(r.spec) == f"LDC, {SPACE}" and r.spec.seed == 0)
+agent, run_cfg = load_run(root / first.run_id)
+again = channel_measures(agent, run_cfg, first.channel["episodes"])
+display(
+    pd.DataFrame(
+        {"record": first.channel, "measured now": again}, index=["saturation", "listening"]
     )
-measures = pd.DataFrame(measures).set_index(["arm", "steps"])
-display(measures.drop(columns="max bits"))
+)
+
+# %% [markdown]
+# The measures of every seed, as means over each arm's seeds at both lengths, under the
+# scripted announcer's (whose bits and listening were measured in Section 2):
+
+# %% tags=["hide-input"]
+channel = channel_frame(runs + long_runs)
+channel["arm"] = channel["run_id"].map({r.run_id: arm(r.spec) for r in runs + long_runs})
+channel["steps"] = channel["trained_steps"].map(millions)
+measures = channel.groupby(["arm", "steps"], sort=False).agg(
+    seeds=("seed", "size"),
+    saturation=("saturation", "mean"),
+    signalling_bits=("speaker_bits", "mean"),
+    decoded=("decoded", "mean"),
+    guessing=("decoded_majority", "mean"),
+    listening_L1=("listening", "mean"),
+    greedy_minus_sampled_points=("greedy_minus_sampled", "mean"),
+)
+order = [(a, s) for s in (millions(PAPER_LEN), millions(long_steps)) for a in ALL_ARMS]
+measures = measures.reindex([k for k in order if k in measures.index])
+announcer_row = pd.DataFrame(
+    {"signalling_bits": float(np.mean(announcer_bits)), "listening_L1": announcer_listening},
+    index=pd.MultiIndex.from_tuples([(ANNOUNCER, "scripted")], names=["arm", "steps"]),
+)
+display(pd.concat([announcer_row, measures])[measures.columns].round(3))
 
 # %% [markdown]
 # ## 6. The ingredients, trained live
@@ -576,9 +610,10 @@ best = plain.drop(index="No communication").idxmax()  # the best talker at the p
 long_greedy = success_by_arm(long_ev, "greedy")
 long_actions = success_by_arm(long_ev, "greedy-actions")
 long_shuffled = success_by_arm(long_ev, "greedy-actions", "shuffle")
-short_bits = measures.xs(millions(PAPER_LEN), level="steps")["max bits"].max()
+short_bits = channel.loc[channel["steps"] == millions(PAPER_LEN), "speaker_bits"].max()
 cont = {m: f"{MODEL_NAMES[m]}, continuous channel (upper bound)" for m in ("ldc", "ic")}
 dial, st = "LDC, DIAL channel (8 bits)", "LDC, straight-through bits (8)"
+ic_st = "Intention Comm., straight-through bits (8)"
 discrete = f"LDC, {SPACE}"
 
 
@@ -609,7 +644,8 @@ bullets = [
     f"- **At the paper budget's {millions(PAPER_LEN)} steps.** The best talking "
     f"arm, {best}, succeeds in {plain[best]:.1%} (sampled; {shuffled[best]:.1%} with shuffled "
     f"messages), beside {plain['No communication']:.1%} without communication and "
-    f"{random_rate:.1%} for the random policy; its messages carry at most {short_bits:.3f} bits.",
+    f"{random_rate:.1%} for the random policy; no seed's messages carry more than "
+    f"{short_bits:.3f} bits per speaker at this length.",
     f"- **At {millions(long_steps)} steps, with a gradient through the channel.** Greedy "
     f"success: {dial} {greedy_of(dial)}, {st} {greedy_of(st)}, against "
     f"{greedy_of(discrete)} for LDC's discrete symbols; seeds that formed a protocol (the "
@@ -617,6 +653,10 @@ bullets = [
     f"{formed_count(st)} straight-through, {formed_count(discrete)} with discrete symbols. With "
     f"greedy actions, shuffling the messages moves DIAL's arm from {long_actions[dial]:.1%} "
     f"to {long_shuffled[dial]:.1%}.",
+    f"- **Intention Communication with bits at LDC's bandwidth.** Straight-through, it "
+    f"reaches {greedy_of(ic_st)} greedy success ({long_actions[ic_st]:.1%} with greedy actions "
+    f"and sampled messages); {formed_count(ic_st)} formed a protocol, against "
+    f"{formed_count(st)} for LDC on the same channel.",
     f"- **The continuous channel is the upper bound.** Without DIAL's noise, LDC reaches "
     f"{greedy_of(cont['ldc'])} greedy success and Intention Communication "
     f"{greedy_of(cont['ic'])} ({long_actions[cont['ic']]:.1%} with greedy actions and sampled "
@@ -702,5 +742,43 @@ for mode in ("greedy", "greedy-actions"):
 # constant, every agent always sends the same symbols, and shuffling identical messages
 # changes nothing whatever the receiver does with them. `greedy-actions` keeps the messages
 # sampled, so the shuffle does replace them, and only there can a gap measure listening.
+#
+# </details>
+
+# %% [markdown]
+# **Exercise 3.** Every seed of the controls keeps its weights. Section 4 gives each seed's
+# curve for Intention Communication with straight-through bits. Put each seed's greedy
+# success beside its channel's measures (`results.channel_frame`): which measure orders the
+# seeds as their success does? Then load the best and the worst seed and compare their
+# greedy-actions success with real and with shuffled messages.
+
+# %% tags=["solution"]
+ic_runs = [r for r in long_runs if arm(r.spec) == ic_st]
+per_seed = channel_frame(ic_runs).set_index("seed")
+per_seed["greedy"] = per_seed["run_id"].map({r.run_id: r.success("greedy") for r in ic_runs})
+shown = ["greedy", "saturation", "speaker_bits", "decoded", "listening"]
+display(per_seed[shown].sort_values("greedy").round(3))
+rank = per_seed[shown].corr(method="spearman")["greedy"].drop("greedy")
+print("rank correlation with greedy success over seeds:", rank.round(2).to_dict())
+for seed in (per_seed["greedy"].idxmin(), per_seed["greedy"].idxmax()):
+    r = next(r for r in ic_runs if r.spec.seed == seed)
+    seed_agent, seed_cfg = load_run(root / r.run_id)
+    g, gm = EVAL_MODE_FLAGS["greedy-actions"]
+    found = [
+        evaluate(
+            seed_agent, seed_cfg, budget.agent_eval_episodes, greedy=g, greedy_messages=gm, ablate=a
+        )["success_rate"]
+        for a in ("none", "shuffle")
+    ]
+    print(f"seed {seed}: greedy-actions {found[0]:.1%}, shuffled messages {found[1]:.1%}")
+
+# %% [markdown] tags=["solution"]
+# <details><summary>Solution</summary>
+#
+# The printed rank correlations say which measure follows success over the seeds. With five
+# seeds a rank correlation is a hint, not a finding: two seeds swapping places moves it a
+# lot. The ablation is the test: a seed whose success falls when the receiver hears another
+# episode's messages uses them, whatever its bits say; a seed whose success does not move
+# has no protocol to lose.
 #
 # </details>
