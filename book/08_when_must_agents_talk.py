@@ -504,7 +504,7 @@ display(labels_table.reindex([a for a in LONG_ARMS if a in labels_table.index]))
 #   what it carried;
 # * *signalling*, what a message says about the teammate's goal cell, the one thing only the
 #   speaker sees: in bits (the mean of the two speakers), and as the accuracy of a decoder fit
-#   on half the episodes and scored on the other half, beside always guessing the most common
+#   on 70% of the episodes and scored on the other 30%, beside always guessing the most common
 #   cell;
 # * *listening*, how far hearing a message moves the receiver's action distribution (L1);
 # * greedy minus sampled success, in points: what taking each argmax gains or costs.

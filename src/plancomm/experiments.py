@@ -17,7 +17,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from .budgets import Budget
-from .names import SCHEMES
+from .names import SCHEMES, talks
 from .plans_registry import BUDGET_PAPER as BUDGET_PAPER
 from .plans_registry import PLANS_ARMS as PLANS_ARMS
 from .plans_registry import PLANS_BITS as PLANS_BITS
@@ -397,6 +397,13 @@ def registry(budget: Budget, only: Iterable[str] | None = None, seeds: int | Non
     if n_seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {n_seeds}")
     return [s for name in chosen for s in EXPERIMENTS[name].runs(budget, n_seeds)]
+
+
+def records_channel(experiment: str, model: str) -> bool:
+    """Whether a run of ``model`` in ``experiment`` records its channel's measures: a talking
+    model in an experiment with ``channel_measures``."""
+    e = EXPERIMENTS.get(experiment)
+    return e is not None and e.channel_measures and talks(model)
 
 
 def keeps_checkpoint(spec: RunSpec) -> bool:

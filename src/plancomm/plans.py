@@ -23,6 +23,7 @@ from .experiments import (
 from .judgement import NOT_TAKEN_OFF, cell_label
 from .records import RunRecord
 from .report_runs import plateau_labels
+from .results import channel_columns
 from .stats import difference_ci, mean_ci
 
 #: Seeds per cell at the paper budget: a cell with fewer is "incomplete".
@@ -81,10 +82,8 @@ def runs_frame(
             continue
         known = random_level is not None and sp.setting in random_level and r.plateau
         curve = plateau_labels([r], random_level[sp.setting])[0] if known else None
-        channel, solve = r.channel or {}, r.solve or {}
+        solve = r.solve or {}
         greedy, shuffled = _rate(r, "greedy"), _rate(r, "greedy", "shuffle")
-        bits, decoded = channel.get("speaker_bits"), channel.get("decoded")
-        majority = channel.get("decoded_majority")
         rows.append(
             {
                 "experiment": sp.experiment,
@@ -101,11 +100,7 @@ def runs_frame(
                 "sampled": _rate(r, "sampled"),
                 "greedy_shuffled": shuffled,
                 "shuffle_drop_points": 100 * (greedy - shuffled),
-                "speaker_bits": float(np.mean(bits)) if bits else float("nan"),
-                "decoded": float(np.mean(decoded)) if decoded else float("nan"),
-                "decoded_majority": float(np.mean(majority)) if majority else float("nan"),
-                "saturation": channel.get("saturation", float("nan")),
-                "listening": channel.get("listening", float("nan")),
+                **channel_columns(r),
                 "deadline": float("nan") if r.deadline_cycles is None else r.deadline_cycles,
                 "deadline_greedy": r.at_deadline("greedy"),
                 "deadline_shuffled": r.at_deadline("greedy", "shuffle"),
@@ -181,8 +176,8 @@ def compare(
     """Plans against percepts on one cell, from per-seed scores in points: the difference of
     means with Welch's 95% interval (kept within +-100 points) and a verdict: ``names``
     ("plans ahead" / "percepts ahead") when the interval excludes 0, "no difference" when it
-    lies within +-``equal`` points, else "undecided"; :data:`NOT_MEASURED` (``measured`` False) while either arm has
-    fewer than :data:`PLANS_SEEDS` seeds."""
+    lies within +-``equal`` points, else "undecided"; :data:`NOT_MEASURED` (``measured``
+    False) while either arm has fewer than :data:`PLANS_SEEDS` seeds."""
     a, b = np.asarray(plan_scores, dtype=float), np.asarray(percept_scores, dtype=float)
     if a.size < PLANS_SEEDS or b.size < PLANS_SEEDS:
         return {

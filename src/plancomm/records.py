@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
-from .experiments import RunSpec
+from .experiments import RunSpec, records_channel
 
 #: The version :func:`migrate` brings every record to. 1: records without a version (every
 #: committed run before this module); 2: the typed schema below.
@@ -252,37 +252,22 @@ def read(path: Path) -> RunRecord:
 CHANNEL_KEYS = ("saturation", "speaker_bits", "decoded", "decoded_majority", "listening")
 
 
-def _asks_channel(spec: Mapping) -> bool:
-    """Whether a run (its spec as stored) talks and belongs to an experiment that records its
-    channel's measures (``Experiment.channel_measures``)."""
-    from .experiments import EXPERIMENTS
-    from .names import talks
-
-    experiment = EXPERIMENTS.get(spec.get("experiment", ""))
-    return experiment is not None and experiment.channel_measures and talks(spec["model"])
-
-
-def _measured_channel(run_dir: Path) -> dict:
-    """Every channel measure of a run trained before its experiment recorded them, taken on its
-    kept checkpoint over the episodes training would have used; all are named ``recomputed``."""
-    from .analysis.protocol import channel_measures
-    from .runio import load_run
-
-    agent, cfg = load_run(run_dir)
-    fresh = channel_measures(agent, cfg, min(cfg.eval_episodes, 500))
-    return {**fresh, "recomputed": list(CHANNEL_KEYS)}
-
-
 def _remeasured_channel(run_dir: Path, channel: dict) -> dict:
     """``channel`` with the measures it lacks taken on ``run_dir``'s checkpoint, over as many
-    episodes as it was measured on; their names go in its ``recomputed``."""
-    from .analysis.protocol import channel_measures
+    episodes as it was measured on (a run never measured: as many as its training would have
+    used); their names go in its ``recomputed``."""
+    from .analysis.protocol import channel_episodes, channel_measures
     from .runio import load_run
 
     agent, cfg = load_run(run_dir)
-    fresh = channel_measures(agent, cfg, int(channel.get("episodes", 500)))
+    fresh = channel_measures(agent, cfg, int(channel.get("episodes", channel_episodes(cfg))))
     missing = [k for k in CHANNEL_KEYS if k not in channel]
-    return {**channel, **{k: fresh[k] for k in missing}, "recomputed": missing}
+    return {
+        "episodes": fresh["episodes"],
+        **channel,
+        **{k: fresh[k] for k in missing},
+        "recomputed": missing,
+    }
 
 
 def upgrade(run_dir: Path) -> bool:
@@ -293,8 +278,8 @@ def upgrade(run_dir: Path) -> bool:
     are named in the check's ``recomputed``; values the record has are kept. Likewise a record
     of the channel's measures that lacks some (:data:`CHANNEL_KEYS`) gets them measured on its
     kept checkpoint, on the same episodes (left as it is where no checkpoint was kept), and a
-    talking run of an experiment that now records them, trained before it did, gets them all. Returns
-    whether the file changed; a run already current is left alone."""
+    talking run of an experiment that now records them, trained before it did, gets them all.
+    Returns whether the file changed; a run already current is left alone."""
     from .runio import read_json, read_metrics, write_json
     from .sweep import run_plateau
 
@@ -309,10 +294,10 @@ def upgrade(run_dir: Path) -> bool:
         data["plateau"] = {**fresh, **check, "recomputed": missing}
     channel = data.get("channel")
     checkpoint = Path(run_dir) / "checkpoint.pt"
-    if channel is None and checkpoint.exists() and _asks_channel(data["spec"]):
-        data["channel"] = _measured_channel(Path(run_dir))
-    elif channel is not None and not set(CHANNEL_KEYS) <= set(channel) and checkpoint.exists():
-        data["channel"] = _remeasured_channel(Path(run_dir), channel)
+    spec = data["spec"]
+    asks = channel is not None or records_channel(spec.get("experiment", ""), spec["model"])
+    if asks and checkpoint.exists() and not set(CHANNEL_KEYS) <= set(channel or {}):
+        data["channel"] = _remeasured_channel(Path(run_dir), channel or {})
     if data == raw:
         return False
     write_json(path, data)

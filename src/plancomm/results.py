@@ -73,37 +73,48 @@ def evaluations_frame(records: list[RunRecord]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def channel_columns(record: RunRecord) -> dict:
+    """A run's channel record as table columns (NaN where it lacks one): the speakers' mean
+    information about what only they see (bits), the held-out decoder's mean accuracy and the
+    majority answer's, saturation and listening."""
+    import math
+
+    c = record.channel or {}
+
+    def mean(key: str) -> float:
+        values = c.get(key)
+        return sum(values) / len(values) if values else math.nan
+
+    return {
+        "speaker_bits": mean("speaker_bits"),
+        "decoded": mean("decoded"),
+        "decoded_majority": mean("decoded_majority"),
+        "saturation": c.get("saturation", math.nan),
+        "listening": c.get("listening", math.nan),
+    }
+
+
 def channel_frame(records: list[RunRecord]) -> pd.DataFrame:
     """One row per run that records its channel's measures (a talking run of an experiment
-    with ``channel_measures``), with its spec as columns: saturation, the speakers' mean
-    information about what only they see (bits), the held-out decoder's mean accuracy beside
-    the majority answer's, listening, and greedy minus sampled success in points (NaN where a
-    mode was not evaluated). Runs without the record are left out."""
+    with ``channel_measures``), with its spec as columns: :func:`channel_columns`, and greedy
+    minus sampled success in points (NaN where a mode was not evaluated). Runs without the
+    record are left out."""
     import math
 
     def rate(r: RunRecord, mode: str) -> float:
         return r.success(mode) if r.has(mode) else math.nan
 
-    def mean(values) -> float:
-        return sum(values) / len(values) if values else math.nan
-
-    rows = []
-    for r in records:
-        c = r.channel
-        if not c:
-            continue
-        rows.append(
+    return pd.DataFrame(
+        [
             {
                 **_spec_columns(r),
-                "saturation": c.get("saturation", math.nan),
-                "speaker_bits": mean(c.get("speaker_bits") or []),
-                "decoded": mean(c.get("decoded") or []),
-                "decoded_majority": mean(c.get("decoded_majority") or []),
-                "listening": c.get("listening", math.nan),
+                **channel_columns(r),
                 "greedy_minus_sampled": 100 * (rate(r, "greedy") - rate(r, "sampled")),
             }
-        )
-    return pd.DataFrame(rows)
+            for r in records
+            if r.channel
+        ]
+    )
 
 
 def curves_frame(root: Path, records: list[RunRecord]) -> pd.DataFrame:

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .budgets import Budget
-from .experiments import EXPERIMENTS, PLAIN_CONDITIONS, RunSpec
+from .experiments import EXPERIMENTS, PLAIN_CONDITIONS, RunSpec, records_channel
 from .names import EVAL_MODE_FLAGS, talks
 from .records import SCHEMA_VERSION, Condition, RunRecord, read
 from .runcheck import DAMAGED_DIR, SUPERSEDED_DIR, check_run, load_result, set_aside
@@ -100,10 +100,10 @@ def run_one(
             for mode, ablate in DEADLINE_CONDITIONS
             if talks(spec.model) or ablate == "none"
         }
-    if experiment.channel_measures and talks(spec.model):
-        from .analysis.protocol import channel_measures
+    if records_channel(spec.experiment, spec.model):
+        from .analysis.protocol import channel_episodes, channel_measures
 
-        summary["channel"] = channel_measures(result.agent, cfg, min(cfg.eval_episodes, 500))
+        summary["channel"] = channel_measures(result.agent, cfg, channel_episodes(cfg))
     with atomic_dir(Path(root) / spec.run_id) as tmp:
         save_run(result, tmp, checkpoint=experiment.keep_checkpoint(spec))
         write_json(tmp / "result.json", summary)  # the record: spec, evaluations, compute

@@ -373,6 +373,16 @@ def message_saturation(
     return float((trace["top"] >= SATURATION).mean())
 
 
+#: Sampled episodes a run's record measures its channel on (fewer where its budget evaluates
+#: fewer).
+CHANNEL_EPISODES = 500
+
+
+def channel_episodes(cfg: Config) -> int:
+    """How many sampled episodes a run trained with ``cfg`` measures its channel on."""
+    return min(cfg.eval_episodes, CHANNEL_EPISODES)
+
+
 def channel_measures(
     agent: TeamAgent, cfg: Config, episodes: int = 500, seed: int = EVAL_SEED
 ) -> dict:
